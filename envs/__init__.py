@@ -1,0 +1,17 @@
+"""The testbed's robots and tasks as Gymnasium environments.
+
+Importing this package registers:
+
+* ``TwoLinkArmTracking-v0`` -- :class:`envs.arm.TwoLinkArmTrackingEnv`
+* ``DoublePendulumBalance-v0`` -- :class:`envs.pendulum.DoublePendulumBalanceEnv`
+
+This package imports nothing else of the project.
+"""
+from gymnasium.envs.registration import register, registry
+
+ENV_IDS = ("TwoLinkArmTracking-v0", "DoublePendulumBalance-v0")
+
+if "TwoLinkArmTracking-v0" not in registry:
+    register(id="TwoLinkArmTracking-v0", entry_point="envs.arm:TwoLinkArmTrackingEnv")
+if "DoublePendulumBalance-v0" not in registry:
+    register(id="DoublePendulumBalance-v0", entry_point="envs.pendulum:DoublePendulumBalanceEnv")

@@ -1,0 +1,191 @@
+"""``TwoLinkArmTracking-v0``: Han & Hong's two-link manipulator tracking a joint reference.
+
+Description
+-----------
+A two-link arm in the vertical plane (Han & Hong 1998, section IV; uniform rods,
+m1 = 15.91 kg, m2 = 11.36 kg, l1 = l2 = 0.432 m), both joints torque-actuated,
+simulated in PyBullet at ``physics_hz`` (1 kHz).  At the tip sits the periodic
+top disturbance: a 2.0 kg, 0.2 m payload rod on its own servo following
+θp(t) = 45°·sin(πt + φ) (SPEC section 3), so its reaction forces act on the arm.
+The task is to track the paper's reference from θ = (0, 0) to (57.5°, 35°) and
+back: a cosine (eq. 45, 0.25 Hz) or a trapezoidal-velocity profile (2 s a move).
+
+Angles as in the paper: θ1 from the horizontal, θ2 relative to link 1, θp of the
+payload relative to link 2; counter-clockwise positive, gravity −z.
+
+Action space
+------------
+``Box(-1, 1, (2,), float32)``: torque = action × ``torque_limit`` (default
+250, 120 N·m).  Action 0 is zero torque (no hidden gravity feed-forward).
+
+Observation space
+-----------------
+``Box(-inf, inf, (12,), float32)``:
+
+===  =========================================  ======
+idx  observation                                unit
+===  =========================================  ======
+0-1  θ1, θ2 (joint angles)                      rad
+2-3  θ̇1, θ̇2                                     rad/s
+4-5  θd1, θd2 (reference)                       rad
+6-7  θ̇d1, θ̇d2                                   rad/s
+8-9  θ̈d1, θ̈d2                                   rad/s²
+10   θp, payload angle relative to link 2       rad (0 when the disturbance is off)
+11   θ̇p                                          rad/s
+===  =========================================  ======
+
+Measurement noise (``obs_noise``) is added to 0-3 and 10-11.
+
+Reward
+------
+``r = exp(−(‖θd − θ‖ / σ)²) − c_τ ‖a‖²`` with σ = ``reward_sigma_deg`` (2°) and
+c_τ = ``torque_cost`` (0.001): at most 1 per step, dense and bounded.
+
+Starting state
+--------------
+θ uniform in ±``start_noise_deg`` (1°) about (0, 0), at rest; payload at its
+servo target.  ``reset(options={"qpos": [θ1, θ2], "qvel": [θ̇1, θ̇2]})`` sets it.
+
+Episode end
+-----------
+Truncated after ``episode_s`` (8 s: two full reference cycles); terminated only
+if the simulation diverges (``info["diverged"]``).
+
+Arguments
+---------
+``reference`` ("cosine" | "trapezoid"), ``reference_kwargs`` (see
+:mod:`envs.references`), ``disturbance`` (None, "default" or a dict of mode,
+amplitude [deg or N·m], frequency_hz, phase [rad or "random"], servo_omega,
+mass [kg], length [m]), ``start_noise_deg``, ``reward_sigma_deg``,
+``torque_cost``, and the common ones of :mod:`envs.base` (friction,
+torque_limit, control_hz, physics_hz, episode_s, params, plant_error,
+obs_noise, action_delay_s, torque_lag_s, torque_pulse, render_mode,
+render_size).  Unknown keys raise a TypeError listing the valid ones.
+
+Info
+----
+``qpos``, ``qvel`` (true θ, θ̇), ``reference`` (θd, θ̇d, θ̈d as a (3, 2) array),
+``error`` (θd − θ, rad), ``torque`` (mean applied torque over the step, N·m),
+``disturbance_qpos``, ``disturbance_qvel``, ``time`` (s), ``diverged``.
+
+Version history
+---------------
+* v0: first release.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from gymnasium import spaces
+
+from .base import COMMON_DEFAULTS, PlanarRobotEnv, check_kwargs
+from .disturbance import parse_disturbance
+from .models import arm_chain, arm_payload_chain
+from .params import ArmParams, PayloadParams
+from .references import make_reference
+from .sim import World, fov_distance
+from .urdf import arm_urdf
+
+ARM_DEFAULTS = dict(COMMON_DEFAULTS, **{
+    "reference": "cosine",
+    "reference_kwargs": None,
+    "start_noise_deg": 1.0,
+    "reward_sigma_deg": 2.0,
+    "torque_cost": 0.001,
+})
+ARM_DISTURBANCE_DEFAULTS = {"mode": "position", "amplitude": 45.0, "frequency_hz": 0.5, "phase": 0.0,
+                            "servo_omega": 80.0, "mass": 2.0, "length": 0.2, "torque_amplitude": 1.0}
+ARM_DISTURBANCE_KEYS = ("mode", "amplitude", "frequency_hz", "phase", "servo_omega", "mass", "length")
+
+
+class TwoLinkArmTrackingEnv(PlanarRobotEnv):
+    __doc__ = __doc__
+    env_id = "TwoLinkArmTracking-v0"
+    default_episode_s = 8.0
+    n_robot_joints = 2
+
+    def __init__(self, **kwargs):
+        opts = check_kwargs(kwargs, ARM_DEFAULTS, self.env_id)
+        self.plant_params, self.nominal_params = self._apply_params(ArmParams(), opts)
+        self.disturbance = parse_disturbance(opts["disturbance"], ARM_DISTURBANCE_DEFAULTS, ARM_DISTURBANCE_KEYS)
+        self.reference = make_reference(opts["reference"], **dict(opts["reference_kwargs"] or {}))
+        self._setup_common(opts)
+        for key in ("start_noise_deg", "reward_sigma_deg", "torque_cost"):
+            v = float(opts[key])
+            if not (math.isfinite(v) and v >= 0) or (key == "reward_sigma_deg" and v == 0):
+                raise ValueError(f"{key} must be a finite number {'> 0' if key == 'reward_sigma_deg' else '>= 0'}, got {opts[key]!r}")
+        self.start_noise = math.radians(float(opts["start_noise_deg"]))
+        self.sigma = math.radians(float(opts["reward_sigma_deg"]))
+        self.torque_cost = float(opts["torque_cost"])
+
+        p = self.plant_params
+        if self.disturbance is None:
+            self.payload = None
+            self.plant_chain = arm_chain(p)
+        else:
+            self.payload = PayloadParams(mass=self.disturbance.mass, length=self.disturbance.length)
+            self.plant_chain = arm_payload_chain(p, self.payload)
+        self.actuated = [0, 1]
+        self.disturbance_joint = None if self.payload is None else 2
+        if self.payload is not None:
+            self.servo_inertia = self.payload.link().inertia_joint
+            self.servo_limit = 50.0  # N·m
+        self.torque_limit = np.array(p.torque_limit)
+        friction = tuple(p.friction) + ((0.0,) if self.payload is not None else ())
+        self.world = World(arm_urdf(p, self.payload), self.physics_dt, p.g, friction)
+        self.camera_target = (0.35, 0.0, 0.1)
+        self.camera_distance = fov_distance(2.4)
+        self.metadata = dict(self.metadata, render_fps=int(round(1 / self.dt)))
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(12,), dtype=np.float32)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = sorted(set(options) - {"qpos", "qvel"})
+        if unknown:
+            raise TypeError(f"{self.env_id}: unknown reset option(s) {unknown}; valid: ['qpos', 'qvel']")
+        if "qpos" in options:
+            q = np.asarray(options["qpos"], float).reshape(-1)[:2]
+        else:
+            q = self.np_random.uniform(-self.start_noise, self.start_noise, size=2)
+        qd = np.asarray(options.get("qvel", np.zeros(2)), float).reshape(-1)[:2]
+        if q.shape != (2,) or qd.shape != (2,) or not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
+            raise ValueError(f"{self.env_id}: qpos and qvel must be 2 finite values each")
+        phase = self._draw_phase()
+        if self.disturbance is not None:  # the payload starts on its servo target
+            pt, pdt, _ = self.disturbance.target(0.0, phase)
+            q, qd = np.append(q, pt), np.append(qd, pdt)
+        self._reset_common(q, qd, phase)
+        return self._obs(), self._info(np.zeros(2))
+
+    def _ref(self):
+        return np.array(self.reference(self.t))  # (3, 2): θd, θ̇d, θ̈d
+
+    def _obs(self):
+        ang, rate = self._noisy(self.q, self.qd)
+        ref = self._ref()
+        pq = ang[2] if self.payload is not None else 0.0
+        pqd = rate[2] if self.payload is not None else 0.0
+        return np.concatenate([ang[:2], rate[:2], ref.reshape(-1), [pq, pqd]]).astype(np.float32)
+
+    def _info(self, torque):
+        ref = self._ref()
+        return {
+            "qpos": self.q[:2].copy(), "qvel": self.qd[:2].copy(),
+            "reference": ref, "error": ref[0] - self.q[:2], "torque": torque,
+            "disturbance_qpos": float(self.q[2]) if self.payload is not None else 0.0,
+            "disturbance_qvel": float(self.qd[2]) if self.payload is not None else 0.0,
+            "time": self.t, "diverged": self.diverged,
+        }
+
+    def step(self, action):
+        a = self._check_action(action)
+        torque = self._physics(a * self.torque_limit)
+        ref = self._ref()
+        e = ref[0] - self.q[:2]
+        reward = math.exp(-float(e @ e) / self.sigma**2) - self.torque_cost * float(a @ a)
+        terminated = self.diverged
+        truncated = (not terminated) and self.steps >= self.max_steps
+        return self._obs(), float(reward), terminated, truncated, self._info(torque)

@@ -1,0 +1,242 @@
+"""What both environments share: options, the control/physics step, robustness knobs.
+
+An env subclass supplies its parameters, URDF, observation and reward; this class
+validates keyword arguments (unknown keys raise a TypeError that lists the valid
+ones), maps actions in [−1, 1] to torques (action 0 is zero torque), runs the
+physics sub-steps with the disturbance servo evaluated at every sub-step, and
+applies the robustness conditions the evaluation suites sweep:
+
+=================  ==========================================================
+``obs_noise``      (angle std rad, rate std rad/s) Gaussian measurement noise
+``action_delay_s`` s, transport delay of the torque command (whole control steps)
+``torque_lag_s``   s, first-order lag of the actuator torque (per sub-step)
+``torque_pulse``   {"time_s", "duration_s", "torque"}: an external torque pulse
+                   (N·m per robot joint, passive joints included) -- a push
+``plant_error``    {param: factor}: the simulated plant's parameters scaled while
+                   the model that controllers read (``nominal_params``) is not
+=================  ==========================================================
+"""
+from __future__ import annotations
+
+import collections
+import dataclasses
+import math
+from typing import Any, Mapping
+
+import gymnasium as gym
+import numpy as np
+
+from .disturbance import Disturbance
+from .sim import World
+
+COMMON_DEFAULTS: dict[str, Any] = {
+    "disturbance": "default",
+    "friction": None,          # None: the params' default
+    "torque_limit": None,      # None: the params' default
+    "control_hz": 200.0,
+    "physics_hz": 1000.0,
+    "episode_s": None,         # None: the env's default
+    "params": None,            # overrides of the robot's parameters (plant and nominal model)
+    "plant_error": None,       # {name: factor}: the plant only
+    "obs_noise": (0.0, 0.0),
+    "action_delay_s": 0.0,
+    "torque_lag_s": 0.0,
+    "torque_pulse": None,
+    "render_mode": None,
+    "render_size": (320, 240),
+}
+
+DIVERGED_RATE = 200.0  # rad/s: a joint faster than this means the simulation blew up
+
+
+def check_kwargs(kwargs: Mapping[str, Any], defaults: Mapping[str, Any], env_id: str) -> dict[str, Any]:
+    unknown = sorted(set(kwargs) - set(defaults))
+    if unknown:
+        raise TypeError(f"{env_id}: unknown keyword argument(s) {unknown}; valid: {sorted(defaults)}")
+    out = dict(defaults)
+    out.update(kwargs)
+    return out
+
+
+def _finite_pair(value, name):
+    v = tuple(float(x) for x in value)
+    if len(v) != 2 or any(not math.isfinite(x) or x < 0 for x in v):
+        raise ValueError(f"{name} must be two finite numbers >= 0, got {value!r}")
+    return v
+
+
+class PlanarRobotEnv(gym.Env):
+    """Base class: see the module docstring.  Not registered itself."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 50}
+    env_id = "PlanarRobot"
+    default_episode_s = 10.0
+
+    # subclasses set: self.plant_params, self.nominal_params, self.world_urdf,
+    # self.actuated (joint indices), self.disturbance_joint (or None),
+    # self.n_robot_joints, self.torque_limit (np.array)
+    def _setup_common(self, opts: dict[str, Any]) -> None:
+        self.opts = opts
+        if opts["render_mode"] not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {opts['render_mode']!r}")
+        self.render_mode = opts["render_mode"]
+        control_hz, physics_hz = float(opts["control_hz"]), float(opts["physics_hz"])
+        if not (math.isfinite(control_hz) and control_hz > 0 and math.isfinite(physics_hz) and physics_hz > 0):
+            raise ValueError(f"control_hz and physics_hz must be > 0, got {control_hz}, {physics_hz}")
+        n_sub = physics_hz / control_hz
+        if abs(n_sub - round(n_sub)) > 1e-9 or round(n_sub) < 1:
+            raise ValueError(f"physics_hz ({physics_hz}) must be a whole multiple of control_hz ({control_hz})")
+        self.n_sub = int(round(n_sub))
+        self.physics_dt = 1.0 / physics_hz
+        self.dt = self.n_sub * self.physics_dt           # control period, s
+        episode_s = self.default_episode_s if opts["episode_s"] is None else float(opts["episode_s"])
+        if not (math.isfinite(episode_s) and episode_s > 0):
+            raise ValueError(f"episode_s must be > 0, got {episode_s}")
+        self.episode_s = episode_s
+        self.max_steps = int(round(episode_s / self.dt))
+        self.obs_noise = _finite_pair(opts["obs_noise"], "obs_noise")
+        for key in ("action_delay_s", "torque_lag_s"):
+            v = float(opts[key])
+            if not (math.isfinite(v) and v >= 0):
+                raise ValueError(f"{key} must be a finite number >= 0, got {opts[key]!r}")
+        self.delay_steps = int(round(float(opts["action_delay_s"]) / self.dt))
+        self.torque_lag_s = float(opts["torque_lag_s"])
+        self.pulse = self._parse_pulse(opts["torque_pulse"])
+        rs = tuple(int(x) for x in opts["render_size"])
+        if len(rs) != 2 or min(rs) < 16:
+            raise ValueError(f"render_size must be (width, height) >= 16, got {opts['render_size']!r}")
+        self.render_size = rs
+
+    def _apply_params(self, base, opts):
+        """(plant, nominal) parameters from the defaults, ``params``, friction/torque_limit, ``plant_error``."""
+        overrides = dict(opts["params"] or {})
+        if opts["friction"] is not None:
+            overrides["friction"] = tuple(opts["friction"])
+        if opts["torque_limit"] is not None:
+            tl = opts["torque_limit"]
+            overrides["torque_limit"] = tuple(tl) if np.ndim(tl) else (float(tl),) * len(base.torque_limit)
+        nominal = base.replace(**overrides)
+        err = dict(opts["plant_error"] or {})
+        valid = [f.name for f in dataclasses.fields(nominal)
+                 if isinstance(getattr(nominal, f.name), (int, float)) and not isinstance(getattr(nominal, f.name), bool)]
+        unknown = sorted(set(err) - set(valid))
+        if unknown:
+            raise TypeError(f"{self.env_id}: unknown plant_error parameter(s) {unknown}; valid: {valid}")
+        for k, f in err.items():
+            if not (isinstance(f, (int, float)) and math.isfinite(f) and f > 0):
+                raise ValueError(f"plant_error[{k!r}] must be a factor > 0, got {f!r}")
+        plant = nominal.replace(**{k: getattr(nominal, k) * f for k, f in err.items()})
+        return plant, nominal
+
+    def _parse_pulse(self, pulse):
+        if pulse is None:
+            return None
+        if not isinstance(pulse, Mapping):
+            raise TypeError(f"torque_pulse must be a dict with time_s, duration_s, torque; got {pulse!r}")
+        keys = {"time_s", "duration_s", "torque"}
+        unknown = sorted(set(pulse) - keys)
+        if unknown or not keys <= set(pulse):
+            raise TypeError(f"torque_pulse needs exactly the keys {sorted(keys)}, got {sorted(pulse)}")
+        torque = np.atleast_1d(np.asarray(pulse["torque"], float))
+        if torque.shape == (1,):
+            torque = np.repeat(torque, self.n_robot_joints)
+        if torque.shape != (self.n_robot_joints,) or not np.all(np.isfinite(torque)):
+            raise ValueError(f"torque_pulse torque must be {self.n_robot_joints} finite values (N·m), got {pulse['torque']!r}")
+        t0, dur = float(pulse["time_s"]), float(pulse["duration_s"])
+        if not (math.isfinite(t0) and t0 >= 0 and math.isfinite(dur) and dur > 0):
+            raise ValueError(f"torque_pulse needs time_s >= 0 and duration_s > 0, got {t0}, {dur}")
+        return t0, t0 + dur, torque
+
+    # -- the loop -----------------------------------------------------------------
+    def _draw_phase(self) -> float:
+        """The disturbance phase for this episode (seeded when ``phase="random"``)."""
+        d = self.disturbance
+        if d is not None and d.phase == "random":
+            return float(self.np_random.uniform(0.0, 2 * math.pi))
+        return 0.0 if d is None else float(d.phase)
+
+    def _reset_common(self, q0: np.ndarray, qd0: np.ndarray, phase: float) -> None:
+        self.world.load()
+        self.world.reset_state(q0, qd0)
+        self.t = 0.0
+        self.steps = 0
+        self.dist_phase = phase
+        n = len(self.actuated)
+        self._queue = collections.deque([np.zeros(n)] * self.delay_steps)
+        self._tau_act = np.zeros(n)
+        self.q, self.qd = self.world.state()
+        self.diverged = False
+
+    def _check_action(self, action) -> np.ndarray:
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != self.action_space.shape:
+            a = a.reshape(-1) if a.size == self.action_space.shape[0] else a
+            if a.shape != self.action_space.shape:
+                raise ValueError(f"{self.env_id}: action must have shape {self.action_space.shape}, got {np.shape(action)}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"{self.env_id}: action contains NaN or infinity: {action!r}")
+        return np.clip(a, -1.0, 1.0)
+
+    def _physics(self, tau_cmd: np.ndarray) -> np.ndarray:
+        """Run one control period; return the mean applied actuator torque (N·m)."""
+        if self.delay_steps:
+            self._queue.append(tau_cmd)
+            tau_cmd = self._queue.popleft()
+        n_world, act = self.world.n, self.actuated
+        tau = [0.0] * n_world
+        applied = np.zeros(len(act))
+        lag = self.torque_lag_s
+        alpha = 1 - math.exp(-self.physics_dt / lag) if lag > 0 else 1.0
+        dj, servo = self.disturbance_joint, self.servo
+        pulse = self.pulse
+        world = self.world
+        for k in range(self.n_sub):
+            t = self.t + k * self.physics_dt
+            self._tau_act = self._tau_act + alpha * (tau_cmd - self._tau_act) if lag > 0 else tau_cmd
+            applied += self._tau_act
+            for i, j in enumerate(act):
+                tau[j] = float(self._tau_act[i])
+            if pulse is not None:
+                on = pulse[0] <= t < pulse[1]
+                for j in range(self.n_robot_joints):
+                    tau[j] = (tau[j] if j in act else 0.0) + (float(pulse[2][j]) if on else 0.0)
+            if dj is not None:
+                q3, qd3 = world.joint_state(dj)
+                tau[dj] = servo.servo_torque(t, self.dist_phase, q3, qd3, self.servo_inertia, self.servo_limit)
+            world.set_torques(tau)
+            world.step()
+        self.t += self.dt
+        self.steps += 1
+        q, qd = self.world.state()
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))) or np.max(np.abs(qd)) > DIVERGED_RATE:
+            self.diverged = True
+            q = np.nan_to_num(q, nan=0.0, posinf=0.0, neginf=0.0)
+            qd = np.clip(np.nan_to_num(qd, nan=0.0), -DIVERGED_RATE, DIVERGED_RATE)
+        self.q, self.qd = q, qd
+        return applied / self.n_sub
+
+    def _noisy(self, angles: np.ndarray, rates: np.ndarray):
+        sa, sr = self.obs_noise
+        if sa > 0:
+            angles = angles + self.np_random.normal(0.0, sa, size=angles.shape)
+        if sr > 0:
+            rates = rates + self.np_random.normal(0.0, sr, size=rates.shape)
+        return angles, rates
+
+    @property
+    def servo(self) -> Disturbance:
+        """The disturbance servo's drive (a zero-amplitude hold when the disturbance is off)."""
+        return self.disturbance if self.disturbance is not None else self._hold
+
+    _hold = Disturbance(mode="position", amplitude=0.0, frequency_hz=0.0)
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        w, h = self.render_size
+        return self.world.render(w, h, self.camera_target, self.camera_distance)
+
+    def close(self):
+        if getattr(self, "world", None) is not None:
+            self.world.close()
+            self.world = None

@@ -1,0 +1,208 @@
+"""``DoublePendulumBalance-v0``: Nam & Yi's double inverted pendulum with a disturbance link.
+
+Description
+-----------
+Three links in the vertical plane (Nam & Yi, Table 1).  Joint 1 (the ankle, on
+the base plate) is **passive** with a hard stop at ±10° about the vertical;
+joint 2 (motor M1) is torque-actuated; joint 3 (motor M2) drives link 3, the
+periodic top disturbance: by default link 3 follows θ3(t) = 24°·sin(πt + φ)
+through a stiff servo, which swings the virtual link's centre of mass by ±3.5°
+(the paper's stated disturbance, SPEC section 2).  The task: bring the
+pendulum upright and hold it there, *off the ankle stop*.
+
+Angles as in the paper: θ1 from the horizontal (upright = 90°), θ2 of link 2
+relative to link 1, θ3 of link 3 relative to link 2.  The virtual link angle
+θv = θ2 + θ2n(θ3) (eq. 4) is the direction of the combined CoM of links 2 and 3
+relative to link 1.
+
+Action space
+------------
+``Box(-1, 1, (1,), float32)``: τ2 = action × ``torque_limit`` (default 2 N·m).
+
+Observation space
+-----------------
+``Box(-inf, inf, (6,), float32)``: θ1, θ2, θ3 (rad), θ̇1, θ̇2, θ̇3 (rad/s).
+θ3, θ̇3 are the disturbance link's, assumed known as in the paper.
+
+Reward
+------
+``r = exp(−(Δθ1/σ1)² − (θv/σv)²) − p·[on stop] − c_τ a²`` with Δθ1 = θ1 − 90°,
+σ1 = 3°, σv = 10°, stop penalty p = ``stop_penalty`` (1.0) whenever link 1 is
+within 0.5° of the stop (|Δθ1| ≥ 9.5°), c_τ = ``torque_cost`` (0.01).  Leaning
+on the stop with link 2 upright therefore scores about −1 a step, balancing off
+it about +1 (SPEC section 5: a reward for an upright top link alone is won by
+leaning on the stop).
+
+Success ("balanced", SPEC section 2) is judged on the trace, not the reward:
+over the last 10 s of a 20 s episode |Δθ1| < 9.5° and both |Δθ1| and |θv| < 12°.
+Each step's info says ``on_stop``, ``upright`` and ``balanced_now``.
+
+Starting state
+--------------
+``start="random"`` (default): Δθ1 uniform in ±10° (the stop included), θ2
+uniform in ±30°, at rest.  ``start="paper"``: θ1 = 100° (on the stop),
+θ2 = −25°, at rest (section 3).  Link 3 starts on its servo target.
+``reset(options={"qpos": [θ1, θ2(, θ3)], "qvel": [...]})`` sets it.
+
+Episode end
+-----------
+Truncated after ``episode_s`` (20 s); terminated if the simulation diverges, or,
+when ``terminate_fall_deg`` is set, once |θv| exceeds it (off by default).
+
+Arguments
+---------
+``start``, ``start_range_deg`` (Δθ1, θ2 half-ranges), ``disturbance`` (None
+holds link 3 at 0; "default"; or a dict of mode, amplitude [deg or N·m],
+frequency_hz, phase [rad or "random"], servo_omega), ``stop_penalty``,
+``torque_cost``, ``terminate_fall_deg``, and the common ones of
+:mod:`envs.base`.  Unknown keys raise a TypeError listing the valid ones.
+
+Info
+----
+``qpos``, ``qvel`` (θ1, θ2, θ3 and rates, true), ``theta_v``, ``theta_v_dot``,
+``on_stop``, ``upright``, ``balanced_now``, ``torque`` (N·m, mean over the step),
+``disturbance_qpos``, ``disturbance_qvel``, ``time``, ``diverged``.
+
+Version history
+---------------
+* v0: first release.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from gymnasium import spaces
+
+from .base import COMMON_DEFAULTS, PlanarRobotEnv, check_kwargs
+from .disturbance import parse_disturbance
+from .models import pendulum_chain, virtual_link
+from .params import PendulumParams
+from .sim import World, fov_distance
+from .urdf import pendulum_urdf
+
+PAPER_START_DEG = (100.0, -25.0)
+UPRIGHT_DEG = 12.0        # the paper's hand-back threshold
+OFF_STOP_MARGIN_DEG = 0.5  # "on the stop" = within this of the ±10° limit
+
+PENDULUM_DEFAULTS = dict(COMMON_DEFAULTS, **{
+    "start": "random",
+    "start_range_deg": (10.0, 30.0),
+    "stop_penalty": 1.0,
+    "torque_cost": 0.01,
+    "terminate_fall_deg": None,
+})
+PENDULUM_DISTURBANCE_DEFAULTS = {"mode": "position", "amplitude": 24.0, "frequency_hz": 0.5, "phase": 0.0,
+                                 "servo_omega": 80.0, "torque_amplitude": 0.02}
+PENDULUM_DISTURBANCE_KEYS = ("mode", "amplitude", "frequency_hz", "phase", "servo_omega")
+
+
+class DoublePendulumBalanceEnv(PlanarRobotEnv):
+    __doc__ = __doc__
+    env_id = "DoublePendulumBalance-v0"
+    default_episode_s = 20.0
+    n_robot_joints = 2
+
+    def __init__(self, **kwargs):
+        opts = check_kwargs(kwargs, PENDULUM_DEFAULTS, self.env_id)
+        self.plant_params, self.nominal_params = self._apply_params(PendulumParams(), opts)
+        self.disturbance = parse_disturbance(opts["disturbance"], PENDULUM_DISTURBANCE_DEFAULTS,
+                                             PENDULUM_DISTURBANCE_KEYS)
+        self._setup_common(opts)
+        if opts["start"] not in ("random", "paper"):
+            raise ValueError(f"start must be 'random' or 'paper', got {opts['start']!r}")
+        self.start = opts["start"]
+        sr = tuple(float(x) for x in opts["start_range_deg"])
+        if len(sr) != 2 or any(not math.isfinite(x) or x < 0 for x in sr):
+            raise ValueError(f"start_range_deg must be two finite numbers >= 0, got {opts['start_range_deg']!r}")
+        self.start_range = np.radians(sr)
+        for key in ("stop_penalty", "torque_cost"):
+            v = float(opts[key])
+            if not (math.isfinite(v) and v >= 0):
+                raise ValueError(f"{key} must be a finite number >= 0, got {opts[key]!r}")
+        self.stop_penalty, self.torque_cost = float(opts["stop_penalty"]), float(opts["torque_cost"])
+        tf = opts["terminate_fall_deg"]
+        if tf is not None and not (math.isfinite(float(tf)) and float(tf) > 0):
+            raise ValueError(f"terminate_fall_deg must be None or > 0, got {tf!r}")
+        self.terminate_fall = None if tf is None else math.radians(float(tf))
+
+        p = self.plant_params
+        self.plant_chain = pendulum_chain(p)
+        self.actuated = [1]
+        self.disturbance_joint = 2
+        self.servo_inertia = p.links()[2].inertia_joint
+        self.servo_limit = p.servo_torque_limit
+        self.torque_limit = np.array(p.torque_limit)
+        self.world = World(pendulum_urdf(p), self.physics_dt, p.g, tuple(p.friction) + (0.0,))
+        self.camera_target = (0.0, 0.0, 0.22)
+        self.camera_distance = fov_distance(0.85)
+        self.metadata = dict(self.metadata, render_fps=int(round(1 / self.dt)))
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
+        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(6,), dtype=np.float32)
+        self.stop_dev = p.ankle_limit - math.radians(OFF_STOP_MARGIN_DEG)
+        self.upright_dev = math.radians(UPRIGHT_DEG)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = sorted(set(options) - {"qpos", "qvel"})
+        if unknown:
+            raise TypeError(f"{self.env_id}: unknown reset option(s) {unknown}; valid: ['qpos', 'qvel']")
+        lim = self.plant_params.ankle_limit
+        if "qpos" in options:
+            q = np.asarray(options["qpos"], float).reshape(-1)
+        elif self.start == "paper":
+            q = np.radians(PAPER_START_DEG)
+        else:
+            d1, d2 = self.start_range
+            q = np.array([math.pi / 2 + self.np_random.uniform(-min(d1, lim), min(d1, lim)),
+                          self.np_random.uniform(-d2, d2)])
+        qd = np.asarray(options.get("qvel", np.zeros(len(q))), float).reshape(-1)
+        if q.shape not in ((2,), (3,)) or qd.shape != q.shape or not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
+            raise ValueError(f"{self.env_id}: qpos and qvel must be 2 or 3 finite values each, of equal length")
+        if abs(q[0] - math.pi / 2) > lim + 1e-9:
+            raise ValueError(f"{self.env_id}: θ1 = {math.degrees(q[0]):.2f}° is outside the ankle stop "
+                             f"(90 ± {self.plant_params.ankle_limit_deg}°)")
+        phase = self._draw_phase()
+        if q.shape == (2,):
+            q3, qd3, _ = self.servo.target(0.0, phase)
+            q, qd = np.append(q, q3), np.append(qd, qd3)
+        self._reset_common(q, qd, phase)
+        return self._obs(), self._info(np.zeros(1))
+
+    def theta_v(self, q, qd):
+        """Virtual-link angle and rate (eqs. 4, 9), rad and rad/s."""
+        v = virtual_link(self.nominal_params, q[2], qd[2])
+        return q[1] + v.theta2n, qd[1] + v.theta2n_dot
+
+    def _obs(self):
+        ang, rate = self._noisy(self.q, self.qd)
+        return np.concatenate([ang, rate]).astype(np.float32)
+
+    def _flags(self):
+        dev1 = self.q[0] - math.pi / 2
+        tv, tvd = self.theta_v(self.q, self.qd)
+        on_stop = abs(dev1) >= self.stop_dev
+        upright = abs(dev1) < self.upright_dev and abs(tv) < self.upright_dev
+        return dev1, tv, tvd, on_stop, upright
+
+    def _info(self, torque, flags=None):
+        dev1, tv, tvd, on_stop, upright = self._flags() if flags is None else flags
+        return {
+            "qpos": self.q.copy(), "qvel": self.qd.copy(), "theta_v": tv, "theta_v_dot": tvd,
+            "on_stop": bool(on_stop), "upright": bool(upright), "balanced_now": bool(upright and not on_stop),
+            "torque": torque, "disturbance_qpos": float(self.q[2]), "disturbance_qvel": float(self.qd[2]),
+            "time": self.t, "diverged": self.diverged,
+        }
+
+    def step(self, action):
+        a = self._check_action(action)
+        torque = self._physics(a * self.torque_limit)
+        flags = self._flags()
+        dev1, tv, _, on_stop, _ = flags
+        reward = (math.exp(-(dev1 / math.radians(3.0)) ** 2 - (tv / math.radians(10.0)) ** 2)
+                  - self.stop_penalty * float(on_stop) - self.torque_cost * float(a @ a))
+        fell = self.terminate_fall is not None and abs(tv) > self.terminate_fall
+        terminated = self.diverged or fell
+        truncated = (not terminated) and self.steps >= self.max_steps
+        return self._obs(), float(reward), terminated, truncated, self._info(torque, flags)
