@@ -20,7 +20,8 @@ Action space
 
 Observation space
 -----------------
-``Box(-inf, inf, (12,), float32)``:
+``Box(-bound, bound, (12,), float32)`` (angles ±100 rad, rates ±200 rad/s,
+accelerations ±1000 rad/s²):
 
 ===  =========================================  ======
 idx  observation                                unit
@@ -79,7 +80,7 @@ import math
 import numpy as np
 from gymnasium import spaces
 
-from .base import COMMON_DEFAULTS, PlanarRobotEnv, check_kwargs
+from .base import COMMON_DEFAULTS, OBS_LIMITS, PlanarRobotEnv, check_kwargs
 from .disturbance import parse_disturbance
 from .models import arm_chain, arm_payload_chain
 from .params import ArmParams, PayloadParams
@@ -96,6 +97,10 @@ ARM_DEFAULTS = dict(COMMON_DEFAULTS, **{
 })
 ARM_DISTURBANCE_DEFAULTS = {"mode": "position", "amplitude": 45.0, "frequency_hz": 0.5, "phase": 0.0,
                             "servo_omega": 80.0, "mass": 2.0, "length": 0.2, "torque_amplitude": 1.0}
+# observation bounds: angles ±100 rad, rates ±200 rad/s (the divergence limit), accelerations ±1e3 rad/s²
+OBS_BOUND = np.array([OBS_LIMITS["angle"]] * 2 + [OBS_LIMITS["rate"]] * 2 + [OBS_LIMITS["angle"]] * 2
+                     + [OBS_LIMITS["rate"]] * 2 + [OBS_LIMITS["accel"]] * 2 + [OBS_LIMITS["angle"], OBS_LIMITS["rate"]],
+                     dtype=np.float32)
 ARM_DISTURBANCE_KEYS = ("mode", "amplitude", "frequency_hz", "phase", "servo_omega", "mass", "length")
 
 
@@ -138,7 +143,7 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
         self.camera_distance = fov_distance(2.4)
         self.metadata = dict(self.metadata, render_fps=int(round(1 / self.dt)))
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(12,), dtype=np.float32)
+        self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, dtype=np.float32)
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
@@ -168,7 +173,8 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
         ref = self._ref()
         pq = ang[2] if self.payload is not None else 0.0
         pqd = rate[2] if self.payload is not None else 0.0
-        return np.concatenate([ang[:2], rate[:2], ref.reshape(-1), [pq, pqd]]).astype(np.float32)
+        obs = np.concatenate([ang[:2], rate[:2], ref.reshape(-1), [pq, pqd]])
+        return np.clip(obs, -OBS_BOUND, OBS_BOUND).astype(np.float32)
 
     def _info(self, torque):
         ref = self._ref()

@@ -47,6 +47,7 @@ COMMON_DEFAULTS: dict[str, Any] = {
 }
 
 DIVERGED_RATE = 200.0  # rad/s: a joint faster than this means the simulation blew up
+OBS_LIMITS = {"angle": 100.0, "rate": DIVERGED_RATE, "accel": 1000.0}  # observation-space bounds
 
 
 def check_kwargs(kwargs: Mapping[str, Any], defaults: Mapping[str, Any], env_id: str) -> dict[str, Any]:

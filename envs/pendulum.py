@@ -21,7 +21,8 @@ Action space
 
 Observation space
 -----------------
-``Box(-inf, inf, (6,), float32)``: θ1, θ2, θ3 (rad), θ̇1, θ̇2, θ̇3 (rad/s).
+``Box(-bound, bound, (6,), float32)``: θ1, θ2, θ3 (rad, ±100), θ̇1, θ̇2, θ̇3
+(rad/s, ±200).
 θ3, θ̇3 are the disturbance link's, assumed known as in the paper.
 
 Reward
@@ -74,7 +75,7 @@ import math
 import numpy as np
 from gymnasium import spaces
 
-from .base import COMMON_DEFAULTS, PlanarRobotEnv, check_kwargs
+from .base import COMMON_DEFAULTS, OBS_LIMITS, PlanarRobotEnv, check_kwargs
 from .disturbance import parse_disturbance
 from .models import pendulum_chain, virtual_link
 from .params import PendulumParams
@@ -94,6 +95,7 @@ PENDULUM_DEFAULTS = dict(COMMON_DEFAULTS, **{
 })
 PENDULUM_DISTURBANCE_DEFAULTS = {"mode": "position", "amplitude": 24.0, "frequency_hz": 0.5, "phase": 0.0,
                                  "servo_omega": 80.0, "torque_amplitude": 0.02}
+OBS_BOUND = np.array([OBS_LIMITS["angle"]] * 3 + [OBS_LIMITS["rate"]] * 3, dtype=np.float32)
 PENDULUM_DISTURBANCE_KEYS = ("mode", "amplitude", "frequency_hz", "phase", "servo_omega")
 
 
@@ -138,7 +140,7 @@ class DoublePendulumBalanceEnv(PlanarRobotEnv):
         self.camera_distance = fov_distance(0.85)
         self.metadata = dict(self.metadata, render_fps=int(round(1 / self.dt)))
         self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
-        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(6,), dtype=np.float32)
+        self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, dtype=np.float32)
         self.stop_dev = p.ankle_limit - math.radians(OFF_STOP_MARGIN_DEG)
         self.upright_dev = math.radians(UPRIGHT_DEG)
 
@@ -177,7 +179,7 @@ class DoublePendulumBalanceEnv(PlanarRobotEnv):
 
     def _obs(self):
         ang, rate = self._noisy(self.q, self.qd)
-        return np.concatenate([ang, rate]).astype(np.float32)
+        return np.clip(np.concatenate([ang, rate]), -OBS_BOUND, OBS_BOUND).astype(np.float32)
 
     def _flags(self):
         dev1 = self.q[0] - math.pi / 2

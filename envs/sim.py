@@ -2,7 +2,7 @@
 
 Known traps handled here (SPEC section 5): PyBullet's default velocity motors are
 disabled (they act as brakes); link damping (0.04 by default) is zeroed so the
-analytic model holds; inertias are taken from the URDF
+analytic model holds; the default 100 rad/s joint-rate cap is lifted; inertias are taken from the URDF
 (``URDF_USE_INERTIA_FROM_FILE``; without it Bullet recomputes them from collision
 shapes); torques are re-sent before every ``stepSimulation`` (a TORQUE_CONTROL
 force lasts one call).  Viscous friction is PyBullet's joint damping
@@ -19,6 +19,9 @@ import pybullet as pb
 from pybullet_utils import bullet_client
 
 from .urdf import write_cached
+
+
+MAX_JOINT_RATE = 1e4  # rad/s
 
 
 class World:
@@ -64,6 +67,9 @@ class World:
         for link in [-1] + self.joints:
             c.changeDynamics(self.body, link, linearDamping=0.0, angularDamping=0.0)
         for j, f in zip(self.joints, self.friction):
+            # PyBullet caps joint rates at 100 rad/s by default: lift the cap so a blow-up is seen
+            # two calls: given together with maxJointVelocity, jointDamping is ignored (measured)
+            c.changeDynamics(self.body, j, maxJointVelocity=MAX_JOINT_RATE)
             c.changeDynamics(self.body, j, jointDamping=f)
 
     def reset_state(self, q: Sequence[float], qd: Sequence[float]) -> None:
