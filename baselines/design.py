@@ -10,5 +10,302 @@ import numpy as np
 # ===================================================================== manipulator
 # (Han & Hong: eqs. 17, 18, 24, 30)
 
+#: Han & Hong section IV prints F = diag(18, 16), E = diag(144, 100), K = diag(100, 100).
+#: With e_i = 2ζω, f_i = ω² (eq. 17) that gives ζ ≈ 17 and a pole at −0.125 rad/s; the
+#: swapped pair E = diag(18, 16), F = diag(144, 100) gives ω = 12, 10 rad/s with
+#: ζ = 0.75, 0.8 (SPEC section 1).  "swapped" is the default reading.
+ARM_READINGS = {
+    "swapped": {"E": (18.0, 16.0), "F": (144.0, 100.0), "K": (100.0, 100.0)},
+    "printed": {"E": (144.0, 100.0), "F": (18.0, 16.0), "K": (100.0, 100.0)},
+}
+
+
+def _square(name, X, n=None):
+    """``X`` as a finite float (n, n) array; raise ValueError naming ``name`` otherwise."""
+    try:
+        X = np.asarray(X, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a numeric (n, n) array, got {X!r}") from None
+    if X.ndim != 2 or X.shape[0] != X.shape[1] or X.shape[0] == 0:
+        raise ValueError(f"{name} must be a square (n, n) array, got shape {X.shape}")
+    if n is not None and X.shape[0] != n:
+        raise ValueError(f"{name} must be ({n}, {n}) like A_I, got shape {X.shape}")
+    if not np.all(np.isfinite(X)):
+        raise ValueError(f"{name} contains NaN or infinity")
+    return X
+
+
+def _diag_param(name, X, n=None):
+    """A design matrix given as (n,) diagonal values or an (n, n) array -> (n, n) float."""
+    try:
+        X = np.asarray(X, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be numeric: (n,) diagonal values or an (n, n) array, got {X!r}") from None
+    if X.ndim == 1:
+        if X.size == 0:
+            raise ValueError(f"{name} must not be empty")
+        X = np.diag(X)
+    return _square(name, X, n)
+
+
+def _inertia(A_I):
+    A_I = _square("A_I", A_I)
+    if not np.allclose(A_I, A_I.T, rtol=1e-9, atol=1e-12):
+        raise ValueError("A_I (the inertia matrix M(q_p), eq. 10) must be symmetric")
+    if np.min(np.linalg.eigvalsh(0.5 * (A_I + A_I.T))) <= 0:
+        raise ValueError("A_I (the inertia matrix M(q_p), eq. 10) must be positive definite")
+    return A_I
+
+
+def arm_design_params(reading: str = "swapped"):
+    """Design matrices E, F, K of Han & Hong section IV.
+
+    Parameters
+    ----------
+    reading : {"swapped", "printed"}
+        ``"swapped"`` (default, SPEC section 1): E = diag(18, 16), F = diag(144, 100),
+        i.e. ω = 12, 10 rad/s and ζ = 0.75, 0.8 in s² + e_i s + f_i (eq. 17).
+        ``"printed"``: E = diag(144, 100), F = diag(18, 16) as the text prints them
+        (ζ ≈ 17, a slow real pole at −0.125 rad/s).  K = diag(100, 100) in both.
+
+    Returns
+    -------
+    E, F, K : ndarray, shape (2, 2)
+        Diagonal design matrices: the damping terms e_i, the stiffness terms f_i of
+        eq. (17) and the extra poles −k_i of eq. (31).
+
+    Raises
+    ------
+    ValueError
+        If ``reading`` is not one of the two readings.
+    """
+    if reading not in ARM_READINGS:
+        raise ValueError(f"reading must be one of {sorted(ARM_READINGS)}, got {reading!r}")
+    r = ARM_READINGS[reading]
+    return np.diag(r["E"]), np.diag(r["F"]), np.diag(r["K"])
+
+
+def damping_and_frequency(E, F):
+    """ζ_i and ω_i of the factors s² + e_i s + f_i (eq. 17), and their roots.
+
+    Parameters
+    ----------
+    E, F : array_like, (n,) or diagonal (n, n)
+        e_i = 2 ζ_i ω_i and f_i = ω_i² (f_i > 0).
+
+    Returns
+    -------
+    zeta, omega : ndarray, shape (n,)
+    roots : ndarray, shape (n, 2), complex
+        The two roots of each factor.
+
+    Raises
+    ------
+    ValueError
+        If E or F is not diagonal, or some f_i <= 0.
+    """
+    E, F = _diag_param("E", E), _diag_param("F", F)
+    n = E.shape[0]
+    F = _diag_param("F", F, n)
+    for name, X in (("E", E), ("F", F)):
+        if np.any(X - np.diag(np.diag(X))):
+            raise ValueError(f"{name} must be diagonal for the factors of eq. (17)")
+    e, f = np.diag(E), np.diag(F)
+    if np.any(f <= 0):
+        raise ValueError(f"every f_i must be > 0 (f_i = ω_i²), got {f}")
+    omega = np.sqrt(f)
+    zeta = e / (2 * omega)
+    roots = np.array([np.roots([1.0, ei, fi]).astype(complex) for ei, fi in zip(e, f)])
+    return zeta, omega, roots
+
+
+def arm_target_poles(E, F, K):
+    """Roots of Δ2(s) = Π(s² + e_i s + f_i)·Π(s + k_i) (eqs. 17, 30, 31).
+
+    Parameters
+    ----------
+    E, F, K : array_like, (n,) or (n, n)
+        Design matrices; the product form holds for diagonal matrices.  For general
+        matrices the roots are those of det(I s² + E s + F)·det(I s + K).
+
+    Returns
+    -------
+    poles : ndarray, shape (3n,), complex, sorted by (real, imag)
+    """
+    E = _diag_param("E", E)
+    n = E.shape[0]
+    F, K = _diag_param("F", F, n), _diag_param("K", K, n)
+    Z, I = np.zeros((n, n)), np.eye(n)
+    companion = np.block([[Z, I], [-F, -E]])      # det(sI − companion) = det(I s² + E s + F)
+    poles = np.concatenate([np.linalg.eigvals(companion), np.linalg.eigvals(-K)]).astype(complex)
+    return np.sort_complex(poles)
+
+
+def pole_placement_pd(A_I, B_I, C_I, E, F):
+    """Pole-placement PD gains of Han & Hong eq. (18).
+
+    K_P = A_I F − C_I and K_D = A_I E − B_I, so that the inner loop (14)-(15) on the
+    linearized arm (8) has the characteristic polynomial
+    Δ1(s) = det(I s² + E s + F) = Π(s² + e_i s + f_i) (eqs. 16, 17).
+
+    Parameters
+    ----------
+    A_I, B_I, C_I : array_like, shape (n, n)
+        Linearized model at the operating point (eq. 10): A_I = M(q_p) (symmetric
+        positive definite), B_I = ∂N/∂q̇, C_I = ∂(N + G)/∂q.
+    E, F : array_like, (n,) or (n, n)
+        Design matrices of eq. (17) (see :func:`arm_design_params`).
+
+    Returns
+    -------
+    K_P, K_D : ndarray, shape (n, n)
+        Position and velocity feedback gains, N·m/rad and N·m·s/rad.
+
+    Raises
+    ------
+    ValueError
+        On non-square, mismatched or non-finite arrays, or an A_I that is not
+        symmetric positive definite.
+    """
+    A_I = _inertia(A_I)
+    n = A_I.shape[0]
+    B_I, C_I = _square("B_I", B_I, n), _square("C_I", C_I, n)
+    E, F = _diag_param("E", E, n), _diag_param("F", F, n)
+    return A_I @ F - C_I, A_I @ E - B_I
+
+
+def decoupling_pid(A_I, E, F, K):
+    """Decoupling PID gains of Han & Hong eq. (24) (also the gains (44)).
+
+    Q_P = A_I E K, Q_I = A_I F K and Q_D = A_I K: with the inner loop of
+    :func:`pole_placement_pd`, W_1(s) Q(s) = K / s (eq. 21), so each joint follows its
+    reference through k_i / (s + k_i) on the linear model.
+
+    Parameters
+    ----------
+    A_I : array_like, shape (n, n)
+        M(q_p), symmetric positive definite.
+    E, F, K : array_like, (n,) or (n, n)
+        Design matrices of eqs. (17) and (21).
+
+    Returns
+    -------
+    Q_P, Q_I, Q_D : ndarray, shape (n, n)
+        Proportional (N·m/rad), integral (N·m/(rad·s)) and derivative (N·m·s/rad) gains.
+
+    Raises
+    ------
+    ValueError
+        On non-square, mismatched or non-finite arrays, or an A_I that is not
+        symmetric positive definite.
+    """
+    A_I = _inertia(A_I)
+    n = A_I.shape[0]
+    E, F, K = (_diag_param(nm, X, n) for nm, X in (("E", E), ("F", F), ("K", K)))
+    return A_I @ E @ K, A_I @ F @ K, A_I @ K
+
+
+def closed_loop_system(A_I, B_I, C_I, K_P, K_D, Q_P, Q_I, Q_D):
+    """State and input matrices of the closed loop of Han & Hong eq. (28).
+
+    The linearized arm (8), A_I θ̈ + B_I θ̇ + C_I θ = τ, under the full law (33),
+    τ = −K_P θ − K_D θ̇ + Q_P e + Q_I γ + Q_D ė with e = θ_d − θ and γ̇ = e (eq. 27),
+    in the state (θ, θ̇, γ) and the input (θ_d, θ̇_d):
+
+    ::
+
+        d/dt [θ; θ̇; γ] = [[0, I, 0], [−A21, −A22, +A23], [−I, 0, 0]] [θ; θ̇; γ]
+                         + [[0, 0], [A_I⁻¹Q_P, A_I⁻¹Q_D], [I, 0]] [θ_d; θ̇_d]
+
+    with A21 = A_I⁻¹(C_I + K_P + Q_P), A22 = A_I⁻¹(B_I + K_D + Q_D),
+    A23 = A_I⁻¹Q_I.  Eq. (28) prints −A23 in the (2, 3) block; with γ̇ = θ_d − θ
+    (row 3, as printed) that sign would make the characteristic polynomial
+    s³ + A22 s² + A21 s − A23, contradicting the paper's own eq. (29).  The matrix
+    here is derived from (8), (27) and (33), and its characteristic polynomial is
+    (29): det(I s³ + A22 s² + A21 s + A23).  Pass K_P = K_D = 0 to get the PID (36)
+    alone on the linear model (the closed loop of eq. 37).
+
+    Parameters
+    ----------
+    A_I, B_I, C_I : array_like, shape (n, n)
+        Linearized model (eq. 10).
+    K_P, K_D, Q_P, Q_I, Q_D : array_like, shape (n, n)
+        Gains of eqs. (18) and (24), or any others.
+
+    Returns
+    -------
+    A_cl : ndarray, shape (3n, 3n)
+    B_cl : ndarray, shape (3n, 2n)
+
+    Raises
+    ------
+    ValueError
+        On non-square, mismatched or non-finite arrays, or a non-SPD A_I.
+    """
+    A_I = _inertia(A_I)
+    n = A_I.shape[0]
+    B_I, C_I, K_P, K_D, Q_P, Q_I, Q_D = (
+        _square(nm, X, n) for nm, X in (("B_I", B_I), ("C_I", C_I), ("K_P", K_P), ("K_D", K_D),
+                                         ("Q_P", Q_P), ("Q_I", Q_I), ("Q_D", Q_D)))
+    Ainv = np.linalg.inv(A_I)
+    Z, I = np.zeros((n, n)), np.eye(n)
+    A21 = Ainv @ (C_I + K_P + Q_P)
+    A22 = Ainv @ (B_I + K_D + Q_D)
+    A23 = Ainv @ Q_I
+    A_cl = np.block([[Z, I, Z], [-A21, -A22, A23], [-I, Z, Z]])
+    B_cl = np.block([[Z, Z], [Ainv @ Q_P, Ainv @ Q_D], [I, Z]])
+    return A_cl, B_cl
+
+
+def closed_loop_matrix(A_I, B_I, C_I, K_P, K_D, Q_P, Q_I, Q_D):
+    """The 3n × 3n state matrix of Han & Hong eq. (28); see :func:`closed_loop_system`.
+
+    Its eigenvalues are the roots of Δ2(s) = Δ1(s)·Δ(s) = Π(s² + e_i s + f_i)·Π(s + k_i)
+    (eq. 30) when the gains come from :func:`pole_placement_pd` and
+    :func:`decoupling_pid` at the same operating point as (A_I, B_I, C_I).
+
+    Returns
+    -------
+    A_cl : ndarray, shape (3n, 3n), state (θ, θ̇, γ)
+    """
+    return closed_loop_system(A_I, B_I, C_I, K_P, K_D, Q_P, Q_I, Q_D)[0]
+
+
+def ecc_closed_loop_matrix(A_I, B_I, C_I, Q_P, Q_I, Q_D):
+    """The state matrix of Han & Hong eq. (37): the PID (36) alone on the linear model (12).
+
+    With x = (θ, θ̇), A, B, C of eq. (12) and ė = θ̇_d − C ẋ,
+    ``[[(I + B Q_D C)⁻¹(A − B Q_P C), (I + B Q_D C)⁻¹ B Q_I], [−C, 0]]``, in the state
+    (x, γ).  This is the loop the error-compensation controller's outer PID sees once
+    the compensation makes the arm behave like the linear model; with the gains (44)
+    at an operating point where B_I = C_I = 0 (θ = 0 at rest) its characteristic
+    polynomial is Π(s³ + k_i s² + e_i k_i s + f_i k_i).  Equal to
+    ``closed_loop_matrix(A_I, B_I, C_I, 0, 0, Q_P, Q_I, Q_D)`` (tested).
+
+    Parameters
+    ----------
+    A_I, B_I, C_I, Q_P, Q_I, Q_D : array_like, shape (n, n)
+
+    Returns
+    -------
+    A_cl : ndarray, shape (3n, 3n)
+    """
+    A_I = _inertia(A_I)
+    n = A_I.shape[0]
+    B_I, C_I, Q_P, Q_I, Q_D = (_square(nm, X, n) for nm, X in (
+        ("B_I", B_I), ("C_I", C_I), ("Q_P", Q_P), ("Q_I", Q_I), ("Q_D", Q_D)))
+    Ainv = np.linalg.inv(A_I)
+    Z, I = np.zeros((n, n)), np.eye(n)
+    A = np.block([[Z, I], [-Ainv @ C_I, -Ainv @ B_I]])     # eq. (12)
+    B = np.vstack([Z, Ainv])
+    C = np.hstack([I, Z])
+    # ė = θ̇_d − θ̇ and θ̇ = ẋ1 = C ẋ: the Q_D term moves to the left as (I + B Q_D C) ẋ
+    S = np.eye(2 * n) + B @ Q_D @ C
+    Sinv = np.linalg.inv(S)
+    top = np.hstack([Sinv @ (A - B @ Q_P @ C), Sinv @ B @ Q_I])
+    bottom = np.hstack([-C, Z])
+    return np.vstack([top, bottom])
+
+
 # ======================================================================== pendulum
 # (Nam & Yi: eqs. 8, 10, 11; Ackermann via python-control)
