@@ -309,3 +309,177 @@ def ecc_closed_loop_matrix(A_I, B_I, C_I, Q_P, Q_I, Q_D):
 
 # ======================================================================== pendulum
 # (Nam & Yi: eqs. 8, 10, 11; Ackermann via python-control)
+
+import math as _math
+
+import control as _control
+
+from envs.models import virtual_chain as _virtual_chain
+from envs.params import PendulumParams as _PendulumParams
+
+#: Nam & Yi section 3: "임의의 특성근이 λ = 7.5": all four closed-loop poles at −7.5.
+PENDULUM_LAMBDA = 7.5
+
+
+def _check_pendulum_args(params, theta3, lam=PENDULUM_LAMBDA):
+    if not isinstance(params, _PendulumParams):
+        raise ValueError(f"params must be envs.params.PendulumParams, got {type(params).__name__}")
+    if not (isinstance(theta3, (int, float, np.floating, np.integer)) and _math.isfinite(float(theta3))):
+        raise ValueError(f"theta3 must be a finite angle in rad, got {theta3!r}")
+    if not (isinstance(lam, (int, float, np.floating, np.integer)) and _math.isfinite(float(lam)) and lam > 0):
+        raise ValueError(f"lam must be a finite number > 0 (the poles go to -lam), got {lam!r}")
+
+
+def pendulum_linearization(params, theta3, friction=True):
+    """Linearized virtual-link model about upright (Nam & Yi eq. 8).
+
+    The links 2 and 3 are folded into one virtual link for a frozen θ3 (eqs. 4,
+    5; :func:`envs.models.virtual_chain`), giving the two-link model of eqs. (2),
+    (3) in the coordinates (θ1, θv).  It is linearized about upright,
+    q = (π/2, 0), q̇ = 0: ``M Δq̈ + F Δq̇ + C Δq = (0, τ2)`` with M = A_I (the mass
+    matrix) and C = C_I = ∂G/∂q; the velocity terms of N vanish at rest.  The
+    input τ2 acts on joint 2 only: for a frozen θ3, θv − θ2 is a constant, so
+    τ2 is also the generalized force on θv (virtual work) and joint 1 is passive.
+
+    Parameters
+    ----------
+    params : envs.params.PendulumParams
+        The model (controllers pass ``env.unwrapped.nominal_params``).
+    theta3 : float
+        Disturbance-link angle, rad (it enters through l2n and the virtual
+        link's inertia, both even in θ3).
+    friction : bool, default True
+        Include the viscous friction f1, f2 of eqs. (2), (3) (``params.friction``)
+        in A.  The paper keeps f1, f2 in its model; with the default 0.002
+        N·m·s/rad it moves the gains by well under 1 %.
+
+    Returns
+    -------
+    A : ndarray, shape (4, 4)
+    B : ndarray, shape (4, 1)
+        ``ẋ = A x + B τ2`` with x = (θ1 − π/2, θ̇1, θv, θ̇v) (rad, rad/s) and τ2 in N·m.
+
+    Raises
+    ------
+    ValueError
+        If ``params`` is not a PendulumParams or ``theta3`` is not finite.
+    """
+    _check_pendulum_args(params, theta3)
+    chain = _virtual_chain(params, float(theta3))
+    M, _, C = chain.linearize(np.array([_math.pi / 2, 0.0]))
+    Minv = np.linalg.inv(M)
+    F = np.diag(chain.friction) if friction else np.zeros((2, 2))
+    A = np.zeros((4, 4))
+    A[0, 1] = A[2, 3] = 1.0
+    pos, vel = [0, 2], [1, 3]
+    A[np.ix_(vel, pos)] = -Minv @ C
+    A[np.ix_(vel, vel)] = -Minv @ F
+    B = np.zeros((4, 1))
+    B[vel, 0] = Minv @ np.array([0.0, 1.0])
+    return A, B
+
+
+def pendulum_sfc_gain(params, theta3, lam=PENDULUM_LAMBDA, friction=True):
+    """State-feedback gain with all four poles at −λ (Nam & Yi eqs. 10, 11).
+
+    Eq. (11), ``k = A_p(θ3)⁻¹ (L − B_p(θ3))``, is coefficient matching of the
+    characteristic polynomial, i.e. Ackermann's formula, evaluated for the
+    measured θ3.  Repeated poles need Ackermann (``control.acker``);
+    ``control.place`` refuses a pole of multiplicity above rank(B) = 1.
+
+    Parameters
+    ----------
+    params : envs.params.PendulumParams
+    theta3 : float
+        Disturbance-link angle, rad.
+    lam : float, default 7.5
+        The paper's λ: all poles at −lam (1/s), lam > 0.
+    friction : bool, default True
+        Passed to :func:`pendulum_linearization`.
+
+    Returns
+    -------
+    K : ndarray, shape (1, 4)
+        Gain for ``τ2 = −K x``, x = (θ1 − π/2, θ̇1, θv, θ̇v); then
+        det(sI − A + BK) = (s + lam)⁴.
+
+    Raises
+    ------
+    ValueError
+        On a bad ``params``, non-finite ``theta3``, or ``lam <= 0``.
+    """
+    _check_pendulum_args(params, theta3, lam)
+    A, B = pendulum_linearization(params, theta3, friction)
+    K = np.atleast_2d(np.asarray(_control.acker(A, B, [-float(lam)] * 4), dtype=float))
+    return K.reshape(1, 4)
+
+
+def pendulum_sfc_gain_table(params, lam=PENDULUM_LAMBDA, friction=True, step_deg=0.5):
+    """Gains of :func:`pendulum_sfc_gain` tabulated over |θ3| ∈ [0°, 180°].
+
+    The virtual link depends on θ3 only through cos θ3 (l2n and its inertia are
+    even in θ3), so the gain does too; a table over |θ3| with linear
+    interpolation replaces one linearization + Ackermann per control step
+    (about 0.3 ms, four times the cost of an env step).
+
+    Parameters
+    ----------
+    params : envs.params.PendulumParams
+    lam : float, default 7.5
+    friction : bool, default True
+    step_deg : float, default 0.5
+        Grid spacing in degrees, in (0, 180].
+
+    Returns
+    -------
+    theta3_grid : ndarray, shape (n,)
+        |θ3| grid, rad, from 0 to π.
+    K_table : ndarray, shape (n, 4)
+        One gain row per grid point.
+
+    Raises
+    ------
+    ValueError
+        On bad arguments (see :func:`pendulum_sfc_gain`) or a step outside (0, 180].
+    """
+    _check_pendulum_args(params, 0.0, lam)
+    if not (isinstance(step_deg, (int, float)) and _math.isfinite(step_deg) and 0 < step_deg <= 180):
+        raise ValueError(f"step_deg must be in (0, 180] degrees, got {step_deg!r}")
+    n = int(_math.ceil(180.0 / step_deg)) + 1
+    grid = np.linspace(0.0, _math.pi, n)
+    table = np.vstack([pendulum_sfc_gain(params, th, lam, friction) for th in grid])
+    return grid, table
+
+
+def nfc_dbar(d11, d12, d22, form="spec"):
+    """Effective inertia d̄ of the collocated linearization (Nam & Yi eqs. 12, 13).
+
+    Eliminating θ̈1 with the passive joint's equation (2) from eq. (3) gives
+    ``(d22 − d21 d12 / d11) θ̈v + N2 = τ2`` (d21 = d12).
+
+    Parameters
+    ----------
+    d11, d12, d22 : float
+        Entries of the virtual-link mass matrix, kg·m².
+    form : {"spec", "printed"}
+        ``"spec"`` (default): d22 − d12²/d11, the Schur complement (SPEC
+        section 2).  ``"printed"``: (d22 − d12/d11)², as printed in eqs. (12),
+        (13) -- dimensionally inconsistent (a typo), kept selectable because it
+        changes the loop gain.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ValueError
+        On an unknown ``form`` or d11 <= 0.
+    """
+    if form not in ("spec", "printed"):
+        raise ValueError(f"form must be 'spec' or 'printed', got {form!r}")
+    if not d11 > 0:
+        raise ValueError(f"d11 must be > 0 (a mass-matrix diagonal), got {d11!r}")
+    if form == "spec":
+        return float(d22 - d12 * d12 / d11)
+    return float((d22 - d12 / d11) ** 2)

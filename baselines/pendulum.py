@@ -1,0 +1,485 @@
+"""Nam & Yi's controllers for the double inverted pendulum (section 2.2).
+
+Observation (``DoublePendulumBalance-v0``): θ1, θ2, θ3, θ̇1, θ̇2, θ̇3 (rad, rad/s);
+action: τ2 / torque_limit in [−1, 1].  The controllers read only the
+observation and the env's nominal model parameters (``env.unwrapped.nominal_params``).
+
+* :class:`StateFeedback` (``dip-sfc``): τ2 = −k x, x = (θ1 − 90°, θ̇1, θv, θ̇v)
+  with the virtual link θv = θ2 + θ2n(θ3), θ̇v = θ̇2 + θ̇2n (eqs. 4, 9), all four
+  poles of the linearized virtual-link model (eq. 8) at −λ = −7.5, the gain
+  following the measured θ3 online (eq. 11, Ackermann:
+  :func:`baselines.design.pendulum_sfc_gain`).
+* :class:`NonlinearCompensator` (eqs. 12-14): collocated partial feedback
+  linearization of the virtual link, τ2 = d̄·U + N2, U = θ̈2d + 2ζωn ė + ωn² e,
+  e = θ2d − θv.
+* :class:`~baselines.fuzzy.FuzzyReference` (Table 2) gives θ2d.
+* :class:`SwitchingController` (``dip-hybrid``): SFC when both |θ1 − 90°| and
+  |θv| are below 2°, fuzzy + NFC again once either exceeds 12° (hysteresis).
+
+Readings and choices (the paper is silent or garbled)
+-----------------------------------------------------
+* Gains "online" (eq. 11): one linearization + ``control.acker`` per control
+  step costs about 0.3 ms (measured; an env step is about 0.09 ms), so the
+  default ``gain_mode="table"`` interpolates gains tabulated every 0.5° of |θ3|
+  (the gain depends on cos θ3 only); ``"online"`` does the exact computation
+  each step, ``"fixed"`` freezes the gain at θ3 = 0 (a variant that does *not*
+  follow the disturbance, for comparison; not the paper's).
+* The NFC model is the virtual-link two-link model of eqs. (2), (3) for the
+  measured θ3 (θ3 frozen over a step, as the paper does).  Eliminating θ̈1
+  with eq. (2) gives d̄ θ̈v + N2 = τ2 with d̄ = d22 − d12²/d11 and
+  N2 = n2 − (d21/d11) n1 (n = Coriolis + gravity + friction terms), so
+  τ2 = d̄ U + N2 gives θ̈v = U.  (The paper writes "− N2": its N2 has the other
+  sign.)  The printed d̄ = (d22 − d12/d11)² is selectable (``dbar_form``).
+  Eq. (3) prints the centrifugal term as −h θ̇v²; the derivative of the
+  Lagrangian gives −h θ̇1² (checked against the analytic chain in the tests);
+  ``coriolis_form="printed"`` keeps the printed term.
+* The fuzzy reference θ2d is treated as piecewise constant: θ̇2d = θ̈2d = 0 in
+  eq. (14) (the paper differentiates nothing; a numerical derivative of a
+  fuzzy surface would inject noise).  ζ = 1 (critically damped), ωn = 25 rad/s:
+  the inner loop must be clearly faster than the lower link's unstable pole
+  (10.7 1/s, the largest open-loop eigenvalue of eq. 8 at θ3 = 0), and
+  d̄·ωn²·e must stay inside the 2 N·m limit for errors up to the fuzzy
+  universe (25°): d̄ ≈ 0.005 kg·m² gives 0.005·625·0.44 ≈ 1.4 N·m, plus
+  ≈ 0.3 N·m of gravity in N2.  (ωn = 15 is only 1.4× the pole; the sensitivity
+  of the paper's start to ωn and the universes is measured in the report.)
+* The switch uses θ1 − 90° and θv ("both joint angles" read for the virtual
+  link the SFC controls); ``switch_angles="joint"`` uses θ2 instead of θv.
+  With the ankle stop at ±10°, the 12° hand-back can only come from the upper
+  angle.
+
+Run ``python -m baselines.pendulum --starts 50`` for the seeded random-start
+table of the report.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from envs.models import virtual_link
+from envs.params import PendulumParams
+
+from .base import Controller
+from .design import PENDULUM_LAMBDA, nfc_dbar, pendulum_sfc_gain, pendulum_sfc_gain_table
+from .fuzzy import (DEFAULT_HALF_CENTRES, DEFAULT_OUTPUT_RANGE_DEG, DEFAULT_THETA1_RANGE_DEG,
+                    DEFAULT_THETA2_RANGE_DEG, FuzzyReference)
+
+HALF_PI = math.pi / 2
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def _check_params(params):
+    if not isinstance(params, PendulumParams):
+        raise ValueError(f"params must be envs.params.PendulumParams, got {type(params).__name__}")
+
+
+def _check_limit(torque_limit):
+    tl = float(np.asarray(torque_limit, float).reshape(-1)[0])
+    if not (math.isfinite(tl) and tl > 0):
+        raise ValueError(f"torque_limit must be a finite number > 0 (N·m), got {torque_limit!r}")
+    return tl
+
+
+def virtual_state(params: PendulumParams, obs) -> np.ndarray:
+    """x = (θ1 − π/2, θ̇1, θv, θ̇v) from an observation (eqs. 4, 9), rad and rad/s."""
+    th1, th2, th3, w1, w2, w3 = (float(v) for v in obs)
+    v = virtual_link(params, th3, w3)
+    return np.array([th1 - HALF_PI, w1, _wrap(th2 + v.theta2n), w2 + v.theta2n_dot])
+
+
+def virtual_dynamics(params: PendulumParams, obs, coriolis_form="exact"):
+    """Terms of the virtual-link model, eqs. (2), (3), at the observed state.
+
+    Returns ``(d11, d12, d22, n1, n2)``: the mass matrix in (θ1, θv) and the
+    remaining terms n = Coriolis/centrifugal + gravity + friction, so that
+    ``d11 θ̈1 + d12 θ̈v + n1 = 0`` and ``d21 θ̈1 + d22 θ̈v + n2 = τ2``.  Link 2 is
+    the virtual link (mass m2 + m3, CoM distance l2n, its inertia about its CoM),
+    with θ3 frozen; friction f2 acts on the joint rate θ̇2.
+
+    ``coriolis_form="exact"``: n2 has −h θ̇1² (the Lagrangian's);
+    ``"printed"``: −h θ̇v² as printed in eq. (3).
+    """
+    th1, th2, th3, w1, w2, w3 = (float(v) for v in obs)
+    L1 = params.links()[0]
+    v = virtual_link(params, th3, w3)
+    qv, wv = th2 + v.theta2n, w2 + v.theta2n_dot
+    m2, lc, I2 = v.mass, v.l2n, v.inertia_com
+    m1, lc1, I1, l1 = L1.mass, L1.com, L1.inertia_com, L1.length
+    g = params.g
+    c2 = math.cos(qv)
+    d22 = m2 * lc * lc + I2
+    d12 = m2 * (lc * lc + l1 * lc * c2) + I2
+    d11 = m1 * lc1 * lc1 + I1 + m2 * (l1 * l1 + lc * lc + 2 * l1 * lc * c2) + I2
+    h = -m2 * l1 * lc * math.sin(qv)
+    g2 = m2 * lc * g * math.cos(th1 + qv)
+    g1 = (m1 * lc1 + m2 * l1) * g * math.cos(th1) + g2
+    f1, f2 = params.friction
+    n1 = 2 * h * w1 * wv + h * wv * wv + f1 * w1 + g1
+    cent = w1 * w1 if coriolis_form == "exact" else wv * wv
+    n2 = -h * cent + f2 * w2 + g2
+    return d11, d12, d22, n1, n2
+
+
+class StateFeedback(Controller):
+    """Nam & Yi state feedback (eqs. 8, 10, 11): τ2 = −k(θ3) x, poles at −λ.
+
+    Parameters
+    ----------
+    params : PendulumParams
+        The nominal model.
+    torque_limit : float
+        N·m; the action is τ2 / torque_limit (clipped to [−1, 1]).
+    lam : float, default 7.5
+        All four poles at −lam.
+    friction : bool, default True
+        Friction f1, f2 in the linearization.
+    gain_mode : {"table", "online", "fixed"}
+        See the module docstring.
+    step_deg : float, default 0.5
+        Grid spacing of the gain table (gain_mode="table").
+    """
+
+    name = "dip-sfc"
+
+    def __init__(self, params, torque_limit, lam=PENDULUM_LAMBDA, friction=True, gain_mode="table",
+                 step_deg=0.5):
+        super().__init__(obs_dim=6, act_dim=1)
+        _check_params(params)
+        if gain_mode not in ("table", "online", "fixed"):
+            raise ValueError(f"gain_mode must be 'table', 'online' or 'fixed', got {gain_mode!r}")
+        self.params, self.torque_limit = params, _check_limit(torque_limit)
+        self.lam, self.friction, self.gain_mode = float(lam), bool(friction), gain_mode
+        self.K0 = pendulum_sfc_gain(params, 0.0, lam, friction)
+        if gain_mode == "table":
+            self.grid, self.table = pendulum_sfc_gain_table(params, lam, friction, step_deg)
+        self.last_tau = 0.0
+
+    def gain(self, theta3: float) -> np.ndarray:
+        """The gain row k(θ3), shape (4,)."""
+        if self.gain_mode == "fixed":
+            return self.K0[0]
+        if self.gain_mode == "online":
+            return pendulum_sfc_gain(self.params, float(theta3), self.lam, self.friction)[0]
+        a = abs(_wrap(float(theta3)))
+        return np.array([np.interp(a, self.grid, self.table[:, k]) for k in range(4)])
+
+    def torque(self, obs) -> float:
+        x = virtual_state(self.params, obs)
+        return float(-self.gain(obs[2]) @ x)
+
+    def reset(self) -> None:
+        self.last_tau = 0.0
+
+    def act(self, obs):
+        self.last_tau = self.torque(obs)
+        return np.array([self.last_tau / self.torque_limit])
+
+
+class NonlinearCompensator:
+    """Nam & Yi eqs. (12)-(14): τ2 = d̄ U + N2, U = θ̈2d + 2ζωn ė + ωn² e, e = θ2d − θv.
+
+    Parameters
+    ----------
+    params : PendulumParams
+    zeta : float, default 1.0
+    omega_n : float, default 25.0 (rad/s)
+    dbar_form : {"spec", "printed"}
+        See :func:`baselines.design.nfc_dbar`.
+    coriolis_form : {"exact", "printed"}
+        See :func:`virtual_dynamics`.
+    """
+
+    def __init__(self, params, zeta=1.0, omega_n=25.0, dbar_form="spec", coriolis_form="exact"):
+        _check_params(params)
+        for name, v in (("zeta", zeta), ("omega_n", omega_n)):
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
+        if dbar_form not in ("spec", "printed"):
+            raise ValueError(f"dbar_form must be 'spec' or 'printed', got {dbar_form!r}")
+        if coriolis_form not in ("exact", "printed"):
+            raise ValueError(f"coriolis_form must be 'exact' or 'printed', got {coriolis_form!r}")
+        self.params, self.zeta, self.omega_n = params, float(zeta), float(omega_n)
+        self.dbar_form, self.coriolis_form = dbar_form, coriolis_form
+
+    def torque(self, obs, theta_d, theta_d_dot=0.0, theta_d_ddot=0.0) -> float:
+        """τ2 (N·m) that drives θv towards ``theta_d`` (rad)."""
+        d11, d12, d22, n1, n2 = virtual_dynamics(self.params, obs, self.coriolis_form)
+        x = virtual_state(self.params, obs)
+        e, edot = theta_d - x[2], theta_d_dot - x[3]
+        U = theta_d_ddot + 2 * self.zeta * self.omega_n * edot + self.omega_n ** 2 * e
+        N2 = n2 - d12 / d11 * n1
+        return nfc_dbar(d11, d12, d22, self.dbar_form) * U + N2
+
+
+class SwitchingController(Controller):
+    """Nam & Yi's switching controller (section 2.2): fuzzy + NFC, SFC near upright.
+
+    SFC takes over when |θ1 − 90°| < ``enter_deg`` and |θv| < ``enter_deg``;
+    fuzzy + NFC take it back when either exceeds ``exit_deg``.  After each
+    :meth:`act`, ``mode`` is ``"sfc"`` or ``"fuzzy"`` (the controller that
+    produced that action) and ``theta2d`` the fuzzy reference (rad, NaN in SFC).
+
+    Parameters
+    ----------
+    params : PendulumParams
+    torque_limit : float, N·m
+    enter_deg, exit_deg : float, default 2, 12
+    switch_angles : {"virtual", "joint"}
+        Upper angle of the switch: θv (default) or the joint angle θ2.
+    fuzzy_input : {"theta2", "theta_v"}
+        The fuzzy controller's second input: θ2 as printed (default) or θv.
+    sfc : dict
+        Keyword arguments of :class:`StateFeedback` (lam, friction, gain_mode, step_deg).
+    nfc : dict
+        Keyword arguments of :class:`NonlinearCompensator`.
+    fuzzy : dict
+        Keyword arguments of :class:`~baselines.fuzzy.FuzzyReference`.
+    """
+
+    name = "dip-hybrid"
+
+    def __init__(self, params, torque_limit, enter_deg=2.0, exit_deg=12.0, switch_angles="virtual",
+                 fuzzy_input="theta2", sfc=None, nfc=None, fuzzy=None):
+        super().__init__(obs_dim=6, act_dim=1)
+        _check_params(params)
+        if not (0 < enter_deg < exit_deg):
+            raise ValueError(f"need 0 < enter_deg < exit_deg, got {enter_deg!r}, {exit_deg!r}")
+        if switch_angles not in ("virtual", "joint"):
+            raise ValueError(f"switch_angles must be 'virtual' or 'joint', got {switch_angles!r}")
+        if fuzzy_input not in ("theta2", "theta_v"):
+            raise ValueError(f"fuzzy_input must be 'theta2' or 'theta_v', got {fuzzy_input!r}")
+        self.params, self.torque_limit = params, _check_limit(torque_limit)
+        self.enter, self.exit = math.radians(enter_deg), math.radians(exit_deg)
+        self.switch_angles, self.fuzzy_input = switch_angles, fuzzy_input
+        self.sfc = StateFeedback(params, torque_limit, **(sfc or {}))
+        self.nfc = NonlinearCompensator(params, **(nfc or {}))
+        self.fuzzy = FuzzyReference(**(fuzzy or {}))
+        self.reset()
+
+    def reset(self) -> None:
+        self.mode = None
+        self.theta2d = math.nan
+        self.last_tau = 0.0
+        self.switches = 0
+
+    def act(self, obs):
+        x = virtual_state(self.params, obs)
+        upper = x[2] if self.switch_angles == "virtual" else _wrap(float(obs[1]))
+        dev = max(abs(x[0]), abs(upper))
+        new = self.mode
+        if self.mode is None:
+            new = "sfc" if dev < self.enter else "fuzzy"
+        elif self.mode == "fuzzy" and dev < self.enter:
+            new = "sfc"
+        elif self.mode == "sfc" and dev > self.exit:
+            new = "fuzzy"
+        if self.mode is not None and new != self.mode:
+            self.switches += 1
+        self.mode = new
+        if new == "sfc":
+            self.theta2d = math.nan
+            tau = self.sfc.torque(obs)
+        else:
+            second = _wrap(float(obs[1])) if self.fuzzy_input == "theta2" else x[2]
+            self.theta2d = self.fuzzy(x[0], second)
+            tau = self.nfc.torque(obs, self.theta2d)
+        self.last_tau = tau
+        return np.array([tau / self.torque_limit])
+
+
+# ------------------------------------------------------------------ factories
+SFC_KWARGS = ("lam", "friction", "gain_mode", "step_deg")
+NFC_KWARGS = ("zeta", "omega_n", "dbar_form", "coriolis_form")
+FUZZY_KWARGS = ("theta1_range_deg", "theta2_range_deg", "output_range_deg", "half_centres", "defuzz")
+HYBRID_KWARGS = ("enter_deg", "exit_deg", "switch_angles", "fuzzy_input")
+
+
+def _reject_unknown(kw, valid, who):
+    unknown = sorted(set(kw) - set(valid))
+    if unknown:
+        raise TypeError(f"{who}: unknown keyword argument(s) {unknown}; valid: {sorted(valid)}")
+
+
+def make_sfc(env, **kw) -> StateFeedback:
+    """``dip-sfc`` for an env: keyword arguments lam, friction, gain_mode, step_deg."""
+    _reject_unknown(kw, SFC_KWARGS, "dip-sfc")
+    u = getattr(env, "unwrapped", env)
+    return StateFeedback(u.nominal_params, u.torque_limit[0], **kw)
+
+
+def make_hybrid(env, **kw) -> SwitchingController:
+    """``dip-hybrid`` for an env.
+
+    Keyword arguments: enter_deg, exit_deg, switch_angles, fuzzy_input (the
+    switch); lam, friction, gain_mode, step_deg (SFC); zeta, omega_n, dbar_form,
+    coriolis_form (NFC); theta1_range_deg, theta2_range_deg, output_range_deg,
+    half_centres, defuzz (fuzzy).
+    """
+    _reject_unknown(kw, SFC_KWARGS + NFC_KWARGS + FUZZY_KWARGS + HYBRID_KWARGS, "dip-hybrid")
+    u = getattr(env, "unwrapped", env)
+    pick = lambda keys: {k: kw[k] for k in keys if k in kw}  # noqa: E731
+    return SwitchingController(u.nominal_params, u.torque_limit[0], sfc=pick(SFC_KWARGS), nfc=pick(NFC_KWARGS),
+                               fuzzy=pick(FUZZY_KWARGS), **pick(HYBRID_KWARGS))
+
+
+# ------------------------------------------------------------ rollouts, metrics
+def rollout(env, controller, seed=None, options=None) -> dict:
+    """Run one episode; return its trace (arrays over control steps).
+
+    Keys: ``t`` (s), ``qpos`` (n, 3) true θ1, θ2, θ3 (rad), ``theta_v`` (rad),
+    ``on_stop`` (bool), ``tau`` (N·m applied), ``mode`` (the switching
+    controller's mode per step, or ``None`` entries), ``reward``.
+    """
+    obs, info = env.reset(seed=seed, options=options)
+    rows = {"t": [], "qpos": [], "theta_v": [], "on_stop": [], "tau": [], "mode": [], "reward": []}
+    start, done = True, False
+    while not done:
+        action, _ = controller.predict(obs, episode_start=start)
+        start = False
+        obs, r, term, trunc, info = env.step(action)
+        done = term or trunc
+        rows["t"].append(info["time"])
+        rows["qpos"].append(info["qpos"])
+        rows["theta_v"].append(info["theta_v"])
+        rows["on_stop"].append(info["on_stop"])
+        rows["tau"].append(float(np.asarray(info["torque"]).reshape(-1)[0]))
+        rows["mode"].append(getattr(controller, "mode", None))
+        rows["reward"].append(r)
+    out = {k: (np.asarray(v) if k != "mode" else v) for k, v in rows.items()}
+    out["terminated"] = bool(term)
+    return out
+
+
+def balance_metrics(trace: dict, window_s: float = 10.0, stop_dev_deg: float = 9.5, upright_deg: float = 12.0) -> dict:
+    """SPEC section 2 "balanced" over the last ``window_s`` of a trace.
+
+    Balanced: never |θ1 − 90°| ≥ ``stop_dev_deg`` (within 0.5° of the ankle stop)
+    and both |θ1 − 90°| and |θv| below ``upright_deg`` throughout the window.
+    Returns balanced, rms_theta1_deg, rms_theta_v_deg, max_theta1_deg,
+    max_theta_v_deg, final_theta1_deg, final_theta_v_deg (over the window).
+    """
+    t = trace["t"]
+    w = t > t[-1] - window_s + 1e-9
+    d1 = np.degrees(trace["qpos"][w, 0] - HALF_PI)
+    tv = np.degrees(trace["theta_v"][w])
+    ok = (not trace.get("terminated", False) and np.all(np.abs(d1) < stop_dev_deg)
+          and np.all(np.abs(d1) < upright_deg) and np.all(np.abs(tv) < upright_deg))
+    return {"balanced": bool(ok),
+            "rms_theta1_deg": float(np.sqrt(np.mean(d1 ** 2))),
+            "rms_theta_v_deg": float(np.sqrt(np.mean(tv ** 2))),
+            "max_theta1_deg": float(np.max(np.abs(d1))), "max_theta_v_deg": float(np.max(np.abs(tv))),
+            "final_theta1_deg": float(d1[-1]), "final_theta_v_deg": float(tv[-1])}
+
+
+# ------------------------------------------------------- random-start survey
+#: Controllers of the survey: label -> (factory, keyword arguments).  Besides the
+#: paper's two, ``dip-sfc-fixed`` freezes the gain at θ3 = 0 (does not follow the
+#: disturbance; not the paper's design, a comparison).
+SURVEY = {
+    "dip-sfc": ("make_sfc", {}),
+    "dip-hybrid": ("make_hybrid", {}),
+    "dip-sfc-fixed": ("make_sfc", {"gain_mode": "fixed"}),
+}
+
+
+def survey_starts(seeds, controllers=("dip-sfc", "dip-hybrid"), env_kwargs=None, progress=False) -> list[dict]:
+    """Seeded random starts (the env's ``start="random"``), one row per (controller, seed).
+
+    Each row: controller, seed, the start (dtheta1_deg, theta2_deg, on_stop_start),
+    and :func:`balance_metrics`' figures, plus ``sfc_fraction`` (share of the
+    last 10 s the switching controller spent in SFC; NaN for others).
+    """
+    import gymnasium as gym
+
+    import envs  # noqa: F401  (registers the ids)
+
+    rows = []
+    env = gym.make("DoublePendulumBalance-v0", **dict(env_kwargs or {}))
+    try:
+        for label in controllers:
+            if label not in SURVEY:
+                raise ValueError(f"unknown survey controller {label!r}; valid: {sorted(SURVEY)}")
+            factory, kw = SURVEY[label]
+            ctrl = globals()[factory](env, **kw)
+            for seed in seeds:
+                tr = rollout(env, ctrl, seed=int(seed))
+                q0 = np.asarray(env.reset(seed=int(seed))[1]["qpos"])
+                m = balance_metrics(tr)
+                n_last = int(round(10.0 / env.unwrapped.dt))
+                modes = tr["mode"][-n_last:]
+                sfc_frac = float(np.mean([x == "sfc" for x in modes])) if modes[0] is not None else math.nan
+                rows.append(dict(controller=label, seed=int(seed), dtheta1_deg=math.degrees(q0[0] - HALF_PI),
+                                 theta2_deg=math.degrees(q0[1]),
+                                 on_stop_start=bool(abs(q0[0] - HALF_PI) >= math.radians(9.5)),
+                                 sfc_fraction=sfc_frac, **m))
+                if progress:
+                    print(f"  {label} seed {seed}: start ({rows[-1]['dtheta1_deg']:+.1f}°, "
+                          f"{rows[-1]['theta2_deg']:+.1f}°) balanced={m['balanced']} "
+                          f"rms θ1={m['rms_theta1_deg']:.2f}°", flush=True)
+    finally:
+        env.close()
+    return rows
+
+
+def summarize_survey(rows, theta1_bins=(-10, -5, 0, 5, 10.001), theta2_bins=(-30, -10, 10, 30.001)) -> str:
+    """A plain-text table: per controller, success fraction, RMS, and success per start region."""
+    out = []
+    for label in dict.fromkeys(r["controller"] for r in rows):
+        rs = [r for r in rows if r["controller"] == label]
+        ok = [r for r in rs if r["balanced"]]
+        rms = [r["rms_theta1_deg"] for r in ok]
+        out.append(f"{label}: balanced {len(ok)}/{len(rs)} = {len(ok) / len(rs):.2f}; "
+                   f"RMS θ1-90° over the last 10 s of balanced episodes: "
+                   + (f"mean {np.mean(rms):.2f}°, max {np.max(rms):.2f}°" if rms else "n/a"))
+        stop = [r for r in rs if r["on_stop_start"]]
+        if stop:
+            out.append(f"  starts on the ankle stop (|Δθ1| ≥ 9.5°): {sum(r['balanced'] for r in stop)}/{len(stop)}")
+        header = "  θ2 \\ Δθ1  " + "".join(f"[{a:+.0f},{b:+.0f})".rjust(12) for a, b in zip(theta1_bins, theta1_bins[1:]))
+        out.append(header)
+        for a2, b2 in zip(theta2_bins, theta2_bins[1:]):
+            cells = []
+            for a1, b1 in zip(theta1_bins, theta1_bins[1:]):
+                cell = [r for r in rs if a1 <= r["dtheta1_deg"] < b1 and a2 <= r["theta2_deg"] < b2]
+                cells.append((f"{sum(r['balanced'] for r in cell)}/{len(cell)}" if cell else "-").rjust(12))
+            out.append(f"  [{a2:+.0f},{b2:+.0f})".ljust(12) + "".join(cells))
+        fails = [f"{r['seed']}({r['dtheta1_deg']:+.1f},{r['theta2_deg']:+.1f})" for r in rs if not r["balanced"]]
+        out.append("  failed seeds (Δθ1°, θ2°): " + (", ".join(fails) if fails else "none"))
+    return "\n".join(out)
+
+
+def main(argv=None) -> int:
+    import argparse
+    import json
+
+    ap = argparse.ArgumentParser(prog="python -m baselines.pendulum",
+                                 description="Seeded random-start survey of Nam & Yi's controllers "
+                                             "(DoublePendulumBalance-v0, start='random').")
+    ap.add_argument("--starts", type=int, default=50, help="number of seeds 0..N-1 (default 50)")
+    ap.add_argument("--controllers", default="dip-sfc,dip-hybrid",
+                    help=f"comma-separated, from {sorted(SURVEY)}")
+    ap.add_argument("--no-disturbance", action="store_true", help="disturbance=None")
+    ap.add_argument("--json", default=None, help="also write the rows to this JSON file")
+    ap.add_argument("-v", "--verbose", action="store_true", help="print every episode")
+    a = ap.parse_args(argv)
+    if a.starts < 1:
+        ap.error("--starts must be >= 1")
+    env_kwargs = {"disturbance": None} if a.no_disturbance else {}
+    rows = survey_starts(range(a.starts), a.controllers.split(","), env_kwargs, progress=a.verbose)
+    print(f"DoublePendulumBalance-v0, start='random' (Δθ1 ~ U±10°, θ2 ~ U±30°, at rest), seeds 0..{a.starts - 1}, "
+          f"disturbance={'None' if a.no_disturbance else 'default (θ3 = 24° sin πt)'}")
+    print(summarize_survey(rows))
+    if a.json:
+        import os
+        import tempfile
+        fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(a.json)) or ".", suffix=".tmp")
+        with os.fdopen(fd, "w") as f:
+            json.dump(rows, f, indent=1)
+        os.replace(tmp, a.json)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
