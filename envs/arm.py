@@ -137,6 +137,7 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
             self.servo_inertia = self.payload.link().inertia_joint
             self.servo_limit = 50.0  # N·m
         self.torque_limit = np.array(p.torque_limit)
+        self.torque_limit_list = [float(x) for x in p.torque_limit]
         friction = tuple(p.friction) + ((0.0,) if self.payload is not None else ())
         self.world = World(arm_urdf(p, self.payload), self.physics_dt, p.g, friction)
         self.camera_target = (0.35, 0.0, 0.1)
@@ -163,35 +164,42 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
             pt, pdt, _ = self.disturbance.target(0.0, phase)
             q, qd = np.append(q, pt), np.append(qd, pdt)
         self._reset_common(q, qd, phase)
-        return self._obs(), self._info(np.zeros(2))
+        self._update_ref()
+        return self._obs(), self._info(np.zeros(2), *self._error())
 
-    def _ref(self):
-        return np.array(self.reference(self.t))  # (3, 2): θd, θ̇d, θ̈d
+    def _update_ref(self):
+        self._ref_t = self.reference(self.t)  # ((θd1, θd2), (θ̇d1, θ̇d2), (θ̈d1, θ̈d2)) at the current time
 
     def _obs(self):
-        ang, rate = self._noisy(self.q, self.qd)
-        ref = self._ref()
-        pq = ang[2] if self.payload is not None else 0.0
-        pqd = rate[2] if self.payload is not None else 0.0
-        obs = np.concatenate([ang[:2], rate[:2], ref.reshape(-1), [pq, pqd]])
-        return np.clip(obs, -OBS_BOUND, OBS_BOUND).astype(np.float32)
+        ang, rate = self._noisy(self.q_list, self.qd_list)
+        (r0, r1), (v0, v1), (a0, a1) = self._ref_t
+        pq, pqd = (ang[2], rate[2]) if self.payload is not None else (0.0, 0.0)
+        obs = np.array([ang[0], ang[1], rate[0], rate[1], r0, r1, v0, v1, a0, a1, pq, pqd], dtype=np.float32)
+        if self.diverged or abs(ang[0]) > OBS_BOUND[0] or abs(ang[1]) > OBS_BOUND[0]:
+            obs = np.clip(obs, -OBS_BOUND, OBS_BOUND)
+        return obs
 
-    def _info(self, torque):
-        ref = self._ref()
+    def _info(self, torque, e0, e1):
+        q, qd = self.q_list, self.qd_list
         return {
-            "qpos": self.q[:2].copy(), "qvel": self.qd[:2].copy(),
-            "reference": ref, "error": ref[0] - self.q[:2], "torque": torque,
-            "disturbance_qpos": float(self.q[2]) if self.payload is not None else 0.0,
-            "disturbance_qvel": float(self.qd[2]) if self.payload is not None else 0.0,
+            "qpos": self.q[:2], "qvel": self.qd[:2],
+            "reference": np.array(self._ref_t), "error": np.array([e0, e1]), "torque": torque,
+            "disturbance_qpos": q[2] if self.payload is not None else 0.0,
+            "disturbance_qvel": qd[2] if self.payload is not None else 0.0,
             "time": self.t, "diverged": self.diverged,
         }
 
+    def _error(self):
+        (r0, r1), _, _ = self._ref_t
+        return r0 - self.q_list[0], r1 - self.q_list[1]
+
     def step(self, action):
         a = self._check_action(action)
-        torque = self._physics(a * self.torque_limit)
-        ref = self._ref()
-        e = ref[0] - self.q[:2]
-        reward = math.exp(-float(e @ e) / self.sigma**2) - self.torque_cost * float(a @ a)
+        lim = self.torque_limit_list
+        torque = self._physics([a[0] * lim[0], a[1] * lim[1]])
+        self._update_ref()
+        e0, e1 = self._error()
+        reward = math.exp(-(e0 * e0 + e1 * e1) / self.sigma**2) - self.torque_cost * (a[0] * a[0] + a[1] * a[1])
         terminated = self.diverged
         truncated = (not terminated) and self.steps >= self.max_steps
-        return self._obs(), float(reward), terminated, truncated, self._info(torque)
+        return self._obs(), float(reward), terminated, truncated, self._info(torque, e0, e1)

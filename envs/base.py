@@ -163,61 +163,94 @@ class PlanarRobotEnv(gym.Env):
         self.steps = 0
         self.dist_phase = phase
         n = len(self.actuated)
-        self._queue = collections.deque([np.zeros(n)] * self.delay_steps)
-        self._tau_act = np.zeros(n)
+        self._queue = collections.deque([[0.0] * n] * self.delay_steps)
+        self._tau_act = [0.0] * n
+        self._servo_fn = (None if self.disturbance_joint is None else
+                          self.servo.servo_law(phase, self.servo_inertia, self.servo_limit))
         self.q, self.qd = self.world.state()
+        self.q_list, self.qd_list = self.q.tolist(), self.qd.tolist()
         self.diverged = False
 
-    def _check_action(self, action) -> np.ndarray:
+    def _check_action(self, action) -> list[float]:
+        """Validate an action; return it clipped to [−1, 1] as a list of floats."""
         a = np.asarray(action, dtype=np.float64)
         if a.shape != self.action_space.shape:
-            a = a.reshape(-1) if a.size == self.action_space.shape[0] else a
-            if a.shape != self.action_space.shape:
-                raise ValueError(f"{self.env_id}: action must have shape {self.action_space.shape}, got {np.shape(action)}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"{self.env_id}: action contains NaN or infinity: {action!r}")
-        return np.clip(a, -1.0, 1.0)
+            if a.size != self.action_space.shape[0]:
+                raise ValueError(f"{self.env_id}: action must have shape {self.action_space.shape}, "
+                                 f"got {np.shape(action)}")
+            a = a.reshape(self.action_space.shape)
+        out = a.tolist()
+        for x in out:
+            if not math.isfinite(x):
+                raise ValueError(f"{self.env_id}: action contains NaN or infinity: {action!r}")
+        return [-1.0 if x < -1.0 else (1.0 if x > 1.0 else x) for x in out]
 
-    def _physics(self, tau_cmd: np.ndarray) -> np.ndarray:
-        """Run one control period; return the mean applied actuator torque (N·m)."""
+    def _physics(self, tau_cmd: list[float]) -> np.ndarray:
+        """Run one control period under the commanded torques (N·m, one per actuated joint).
+
+        Returns the mean applied actuator torque over the period (N·m).  The
+        disturbance servo, the torque lag and the pulse are evaluated at every
+        physics sub-step; torques are re-sent before every ``stepSimulation``.
+        """
         if self.delay_steps:
             self._queue.append(tau_cmd)
             tau_cmd = self._queue.popleft()
-        n_world, act = self.world.n, self.actuated
-        tau = [0.0] * n_world
-        applied = np.zeros(len(act))
-        lag = self.torque_lag_s
-        alpha = 1 - math.exp(-self.physics_dt / lag) if lag > 0 else 1.0
-        dj, servo = self.disturbance_joint, self.servo
-        pulse = self.pulse
-        world = self.world
-        for k in range(self.n_sub):
-            t = self.t + k * self.physics_dt
-            self._tau_act = self._tau_act + alpha * (tau_cmd - self._tau_act) if lag > 0 else tau_cmd
-            applied += self._tau_act
+        world, act, dt = self.world, self.actuated, self.physics_dt
+        tau = [0.0] * world.n
+        dj, servo_fn, pulse, lag = self.disturbance_joint, self._servo_fn, self.pulse, self.torque_lag_s
+        t0 = self.t
+        if lag <= 0 and pulse is None:            # the common case: constant torque over the period
             for i, j in enumerate(act):
-                tau[j] = float(self._tau_act[i])
-            if pulse is not None:
-                on = pulse[0] <= t < pulse[1]
-                for j in range(self.n_robot_joints):
-                    tau[j] = (tau[j] if j in act else 0.0) + (float(pulse[2][j]) if on else 0.0)
-            if dj is not None:
-                q3, qd3 = world.joint_state(dj)
-                tau[dj] = servo.servo_torque(t, self.dist_phase, q3, qd3, self.servo_inertia, self.servo_limit)
-            world.set_torques(tau)
-            world.step()
-        self.t += self.dt
+                tau[j] = tau_cmd[i]
+            body, joints, get, put, step = world.body, world.joints, world._get, world._set, world._step
+            if dj is None:
+                for _ in range(self.n_sub):
+                    put(body, joints, forces=tau)
+                    step()
+            else:
+                for k in range(self.n_sub):
+                    s = get(body, dj)
+                    tau[dj] = servo_fn(t0 + k * dt, s[0], s[1])
+                    put(body, joints, forces=tau)
+                    step()
+            applied = np.array(tau_cmd)
+        else:
+            alpha = 1.0 - math.exp(-dt / lag) if lag > 0 else 1.0
+            acc = [0.0] * len(act)
+            for k in range(self.n_sub):
+                t = t0 + k * dt
+                self._tau_act = [ta + alpha * (tc - ta) for ta, tc in zip(self._tau_act, tau_cmd)]
+                for j in range(world.n):
+                    tau[j] = 0.0
+                for i, j in enumerate(act):
+                    tau[j] = self._tau_act[i]
+                    acc[i] += self._tau_act[i]
+                if pulse is not None and pulse[0] <= t < pulse[1]:
+                    for j in range(self.n_robot_joints):
+                        tau[j] += float(pulse[2][j])
+                if dj is not None:
+                    q3, qd3 = world.joint_state(dj)
+                    tau[dj] = servo_fn(t, q3, qd3)
+                world.set_torques(tau)
+                world.step()
+            applied = np.array(acc) / self.n_sub
+        self.t = t0 + self.dt
         self.steps += 1
-        q, qd = self.world.state()
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))) or np.max(np.abs(qd)) > DIVERGED_RATE:
+        q, qd = world.state_lists()
+        if not all(math.isfinite(v) for v in q + qd) or max(abs(v) for v in qd) > DIVERGED_RATE:
             self.diverged = True
-            q = np.nan_to_num(q, nan=0.0, posinf=0.0, neginf=0.0)
-            qd = np.clip(np.nan_to_num(qd, nan=0.0), -DIVERGED_RATE, DIVERGED_RATE)
-        self.q, self.qd = q, qd
-        return applied / self.n_sub
+            q = np.nan_to_num(np.array(q), nan=0.0, posinf=0.0, neginf=0.0)
+            qd = np.clip(np.nan_to_num(np.array(qd), nan=0.0), -DIVERGED_RATE, DIVERGED_RATE)
+        self.q, self.qd = np.array(q), np.array(qd)
+        self.q_list, self.qd_list = q if isinstance(q, list) else q.tolist(), qd if isinstance(qd, list) else qd.tolist()
+        return applied
 
-    def _noisy(self, angles: np.ndarray, rates: np.ndarray):
+    def _noisy(self, angles, rates):
+        """Angles and rates as measured: with ``obs_noise`` drawn from the env's generator."""
         sa, sr = self.obs_noise
+        if sa == 0 and sr == 0:
+            return angles, rates
+        angles, rates = np.asarray(angles), np.asarray(rates)
         if sa > 0:
             angles = angles + self.np_random.normal(0.0, sa, size=angles.shape)
         if sr > 0:

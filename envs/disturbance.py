@@ -71,13 +71,32 @@ class Disturbance:
             return A * s, A * w * c, 0.0
         return 0.0, 0.0, self.amplitude * s
 
-    def servo_torque(self, t: float, phase: float, q: float, qd: float, inertia: float, limit: float) -> float:
-        """Torque of the disturbance servo: PD on the target plus the torque-mode drive."""
-        qt, qdt, tau_ff = self.target(t, phase)
+    def servo_law(self, phase: float, inertia: float, limit: float):
+        """The servo torque law as a closure ``f(t, q, q̇) -> τ`` (N·m), for one episode.
+
+        PD on the target with kp = I·ω², kd = 2·I·ω (critically damped at ``servo_omega``
+        for the link's inertia I about its joint), clipped to ±limit; in torque mode the
+        PD holds 0 and the drive a·sin(2πft + φ) is added on top (not clipped).
+        """
+        w = 2 * math.pi * self.frequency_hz
         kp = inertia * self.servo_omega**2
         kd = 2.0 * inertia * self.servo_omega
-        tau = kp * (qt - q) + kd * (qdt - qd)
-        return max(-limit, min(limit, tau)) + tau_ff
+        sin, cos = math.sin, math.cos
+        if self.mode == "position":
+            A = math.radians(self.amplitude)
+
+            def law(t, q, qd):
+                x = w * t + phase
+                tau = kp * (A * sin(x) - q) + kd * (A * w * cos(x) - qd)
+                return -limit if tau < -limit else (limit if tau > limit else tau)
+        else:
+            a = self.amplitude
+
+            def law(t, q, qd):
+                tau = -kp * q - kd * qd
+                tau = -limit if tau < -limit else (limit if tau > limit else tau)
+                return tau + a * sin(w * t + phase)
+        return law
 
 
 def parse_disturbance(value, defaults: Mapping[str, Any], allowed: tuple[str, ...]) -> Disturbance | None:

@@ -20,6 +20,7 @@ What lives here
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Sequence
 
@@ -262,19 +263,27 @@ def virtual_link(p: PendulumParams, theta3: float, theta3_dot: float = 0.0) -> V
     against PyBullet's centre of mass in the tests.  eq. (9) prints dθ2n/dθ3;
     the rate is that times θ̇3.
     """
+    C1, C2, C3 = virtual_link_constants(p)
+    theta2n, theta2n_dot = virtual_angle(C1, C2, C3, theta3, theta3_dot)
     L1, L2, L3 = p.links()
-    C1 = L3.mass * L3.com
-    C2 = L2.mass * L2.com + L3.mass * L2.length
-    C3 = L3.mass * L3.com
-    x = C2 + C3 * np.cos(theta3)
-    y = C1 * np.sin(theta3)
     m = L2.mass + L3.mass
-    theta2n = float(np.arctan2(y, x))
-    theta2n_dot = float(theta3_dot * (C1 * C3 + C1 * C2 * np.cos(theta3)) / (x**2 + y**2))
-    l2n = float(np.hypot(x, y) / m)
+    l2n = float(np.hypot(C2 + C3 * np.cos(theta3), C1 * np.sin(theta3)) / m)
     r3_sq = L2.length**2 + L3.com**2 + 2 * L2.length * L3.com * np.cos(theta3)
     inertia_joint = L2.inertia_joint + L3.inertia_com + L3.mass * r3_sq
     return VirtualLink(theta2n, theta2n_dot, l2n, m, float(inertia_joint - m * l2n**2))
+
+
+def virtual_link_constants(p: PendulumParams) -> tuple[float, float, float]:
+    """C1 = m3·lc3, C2 = m2·lc2 + m3·l2, C3 = m3·lc3 (the geometric reading of eq. 4)."""
+    L1, L2, L3 = p.links()
+    return L3.mass * L3.com, L2.mass * L2.com + L3.mass * L2.length, L3.mass * L3.com
+
+
+def virtual_angle(C1: float, C2: float, C3: float, theta3: float, theta3_dot: float = 0.0):
+    """θ2n (eq. 4) and θ̇2n (eq. 9) from the constants C1..C3; rad, rad/s (scalar, fast)."""
+    c, s = math.cos(theta3), math.sin(theta3)
+    x, y = C2 + C3 * c, C1 * s
+    return math.atan2(y, x), theta3_dot * (C1 * C3 + C1 * C2 * c) / (x * x + y * y)
 
 
 def virtual_chain(p: PendulumParams, theta3: float) -> PlanarChain:

@@ -77,7 +77,7 @@ from gymnasium import spaces
 
 from .base import COMMON_DEFAULTS, OBS_LIMITS, PlanarRobotEnv, check_kwargs
 from .disturbance import parse_disturbance
-from .models import pendulum_chain, virtual_link
+from .models import pendulum_chain, virtual_angle, virtual_link_constants
 from .params import PendulumParams
 from .sim import World, fov_distance
 from .urdf import pendulum_urdf
@@ -135,6 +135,8 @@ class DoublePendulumBalanceEnv(PlanarRobotEnv):
         self.servo_inertia = p.links()[2].inertia_joint
         self.servo_limit = p.servo_torque_limit
         self.torque_limit = np.array(p.torque_limit)
+        self.torque_limit_list = [float(x) for x in p.torque_limit]
+        self._vl_constants = virtual_link_constants(p)
         self.world = World(pendulum_urdf(p), self.physics_dt, p.g, tuple(p.friction) + (0.0,))
         self.camera_target = (0.0, 0.0, 0.22)
         self.camera_distance = fov_distance(0.85)
@@ -167,23 +169,27 @@ class DoublePendulumBalanceEnv(PlanarRobotEnv):
                              f"(90 ± {self.plant_params.ankle_limit_deg}°)")
         phase = self._draw_phase()
         if q.shape == (2,):
-            q3, qd3, _ = self.servo.target(0.0, phase)
+            q3, qd3, _ = self.servo.target(0.0, phase)  # link 3 starts on its servo target
             q, qd = np.append(q, q3), np.append(qd, qd3)
         self._reset_common(q, qd, phase)
         return self._obs(), self._info(np.zeros(1))
 
     def theta_v(self, q, qd):
-        """Virtual-link angle and rate (eqs. 4, 9), rad and rad/s."""
-        v = virtual_link(self.nominal_params, q[2], qd[2])
-        return q[1] + v.theta2n, qd[1] + v.theta2n_dot
+        """The plant's true virtual-link angle and rate (eqs. 4, 9), rad and rad/s."""
+        th2n, th2n_dot = virtual_angle(*self._vl_constants, q[2], qd[2])
+        return q[1] + th2n, qd[1] + th2n_dot
 
     def _obs(self):
-        ang, rate = self._noisy(self.q, self.qd)
-        return np.clip(np.concatenate([ang, rate]), -OBS_BOUND, OBS_BOUND).astype(np.float32)
+        ang, rate = self._noisy(self.q_list, self.qd_list)
+        obs = np.array([ang[0], ang[1], ang[2], rate[0], rate[1], rate[2]], dtype=np.float32)
+        if self.diverged or max(abs(ang[1]), abs(ang[2])) > OBS_BOUND[0]:
+            obs = np.clip(obs, -OBS_BOUND, OBS_BOUND)
+        return obs
 
     def _flags(self):
-        dev1 = self.q[0] - math.pi / 2
-        tv, tvd = self.theta_v(self.q, self.qd)
+        q, qd = self.q_list, self.qd_list
+        dev1 = q[0] - math.pi / 2
+        tv, tvd = self.theta_v(q, qd)
         on_stop = abs(dev1) >= self.stop_dev
         upright = abs(dev1) < self.upright_dev and abs(tv) < self.upright_dev
         return dev1, tv, tvd, on_stop, upright
@@ -191,19 +197,19 @@ class DoublePendulumBalanceEnv(PlanarRobotEnv):
     def _info(self, torque, flags=None):
         dev1, tv, tvd, on_stop, upright = self._flags() if flags is None else flags
         return {
-            "qpos": self.q.copy(), "qvel": self.qd.copy(), "theta_v": tv, "theta_v_dot": tvd,
+            "qpos": self.q, "qvel": self.qd, "theta_v": tv, "theta_v_dot": tvd,
             "on_stop": bool(on_stop), "upright": bool(upright), "balanced_now": bool(upright and not on_stop),
-            "torque": torque, "disturbance_qpos": float(self.q[2]), "disturbance_qvel": float(self.qd[2]),
+            "torque": torque, "disturbance_qpos": self.q_list[2], "disturbance_qvel": self.qd_list[2],
             "time": self.t, "diverged": self.diverged,
         }
 
     def step(self, action):
         a = self._check_action(action)
-        torque = self._physics(a * self.torque_limit)
+        torque = self._physics([a[0] * self.torque_limit_list[0]])
         flags = self._flags()
         dev1, tv, _, on_stop, _ = flags
         reward = (math.exp(-(dev1 / math.radians(3.0)) ** 2 - (tv / math.radians(10.0)) ** 2)
-                  - self.stop_penalty * float(on_stop) - self.torque_cost * float(a @ a))
+                  - self.stop_penalty * float(on_stop) - self.torque_cost * a[0] * a[0])
         fell = self.terminate_fall is not None and abs(tv) > self.terminate_fall
         terminated = self.diverged or fell
         truncated = (not terminated) and self.steps >= self.max_steps

@@ -11,8 +11,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
 PAPER_AMPLITUDE_DEG = (57.5, 35.0)
 
 
@@ -29,9 +27,12 @@ class CosineReference:
             raise ValueError(f"cosine reference frequency_hz must be > 0, got {self.frequency_hz}")
 
     def __call__(self, t: float):
-        A = np.radians(self.amplitude_deg)
+        """(θd, θ̇d, θ̈d) at time t, each a pair (joint 1, joint 2): rad, rad/s, rad/s²."""
+        a1, a2 = self.amplitude_deg
+        h1, h2 = math.radians(a1) / 2, math.radians(a2) / 2
         w = 2 * math.pi * self.frequency_hz
-        return (A / 2 * (1 - math.cos(w * t)), A / 2 * w * math.sin(w * t), A / 2 * w**2 * math.cos(w * t))
+        c, s = math.cos(w * t), math.sin(w * t)
+        return ((h1 * (1 - c), h2 * (1 - c)), (h1 * w * s, h2 * w * s), (h1 * w * w * c, h2 * w * w * c))
 
 
 @dataclass(frozen=True)
@@ -56,7 +57,8 @@ class TrapezoidReference:
             raise ValueError(f"trapezoid fractions need 0 < accel, 0 < decel, accel + decel <= 1; got {fa}, {fd}")
 
     def __call__(self, t: float):
-        A = np.radians(self.amplitude_deg)
+        """(θd, θ̇d, θ̈d) at time t, each a pair (joint 1, joint 2): rad, rad/s, rad/s²."""
+        A1, A2 = (math.radians(a) for a in self.amplitude_deg)
         T = self.move_s
         ta, td = self.accel_fraction * T, self.decel_fraction * T
         v = 1.0 / (T - (ta + td) / 2)            # unit displacement
@@ -70,7 +72,7 @@ class TrapezoidReference:
             s, ds, dds = 1 - 0.5 * v / td * r**2, v / td * r, -v / td
         if int(k) % 2 == 1:                      # the move back
             s, ds, dds = 1 - s, -ds, -dds
-        return A * s, A * ds, A * dds
+        return (A1 * s, A2 * s), (A1 * ds, A2 * ds), (A1 * dds, A2 * dds)
 
 
 REFERENCES = {"cosine": CosineReference, "trapezoid": TrapezoidReference}

@@ -92,6 +92,11 @@ class World:
         states = self._gets(self.body, self.joints)
         return (np.array([s[0] for s in states]), np.array([s[1] for s in states]))
 
+    def state_lists(self) -> tuple[list[float], list[float]]:
+        """Joint angles and rates as Python lists (the hot path)."""
+        states = self._gets(self.body, self.joints)
+        return [s[0] for s in states], [s[1] for s in states]
+
     def com(self, link: int) -> np.ndarray:
         """World position (x, z) of a link's centre of mass, m."""
         pos = self.client.getLinkState(self.body, link, computeForwardKinematics=1)[0]
