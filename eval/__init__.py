@@ -1,0 +1,1 @@
+"""Evaluation: rollouts, metrics, suites, reports and the papers' figures."""
