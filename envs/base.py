@@ -173,16 +173,18 @@ class PlanarRobotEnv(gym.Env):
 
     def _check_action(self, action) -> list[float]:
         """Validate an action; return it clipped to [−1, 1] as a list of floats."""
-        a = np.asarray(action, dtype=np.float64)
+        a = action if type(action) is np.ndarray else np.asarray(action, dtype=np.float64)
         if a.shape != self.action_space.shape:
             if a.size != self.action_space.shape[0]:
                 raise ValueError(f"{self.env_id}: action must have shape {self.action_space.shape}, "
                                  f"got {np.shape(action)}")
             a = a.reshape(self.action_space.shape)
-        out = a.tolist()
-        for x in out:
-            if not math.isfinite(x):
-                raise ValueError(f"{self.env_id}: action contains NaN or infinity: {action!r}")
+        try:
+            out = [float(x) for x in a.tolist()]
+        except (TypeError, ValueError):
+            raise ValueError(f"{self.env_id}: action must be numeric, got {action!r}") from None
+        if not math.isfinite(sum(out)):
+            raise ValueError(f"{self.env_id}: action contains NaN or infinity: {action!r}")
         return [-1.0 if x < -1.0 else (1.0 if x > 1.0 else x) for x in out]
 
     def _physics(self, tau_cmd: list[float]) -> np.ndarray:
@@ -237,12 +239,13 @@ class PlanarRobotEnv(gym.Env):
         self.t = t0 + self.dt
         self.steps += 1
         q, qd = world.state_lists()
-        if not all(math.isfinite(v) for v in q + qd) or max(abs(v) for v in qd) > DIVERGED_RATE:
+        # a NaN or infinity anywhere makes the sum non-finite
+        if not math.isfinite(sum(q) + sum(qd)) or max(map(abs, qd)) > DIVERGED_RATE:
             self.diverged = True
-            q = np.nan_to_num(np.array(q), nan=0.0, posinf=0.0, neginf=0.0)
-            qd = np.clip(np.nan_to_num(np.array(qd), nan=0.0), -DIVERGED_RATE, DIVERGED_RATE)
+            q = np.nan_to_num(np.array(q), nan=0.0, posinf=0.0, neginf=0.0).tolist()
+            qd = np.clip(np.nan_to_num(np.array(qd), nan=0.0), -DIVERGED_RATE, DIVERGED_RATE).tolist()
         self.q, self.qd = np.array(q), np.array(qd)
-        self.q_list, self.qd_list = q if isinstance(q, list) else q.tolist(), qd if isinstance(qd, list) else qd.tolist()
+        self.q_list, self.qd_list = q, qd
         return applied
 
     def _noisy(self, angles, rates):
