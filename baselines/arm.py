@@ -220,6 +220,12 @@ class ErrorCompensationController(_ArmController):
       mean acceleration over the previous period, so τ_er lags by half a period plus
       the filter.  On the first step of an episode θ̈_er = 0.
 
+    Gains: with ``reading="printed"`` Q_P = A_I E K is about ten times the swapped
+    reading's (≈ 85 000 N·m/rad on joint 1), so a 1° start offset saturates both
+    actuators, and from some seeded starts the arm is lost (tests: seed 2, RMS 81° /
+    365°); from the exact start θ = (0, 0) it tracks.  The default swapped reading does
+    not saturate in the paper's scenarios.
+
     Limitation: the parallel model runs open loop.  At the default P it is a double
     integrator (B_I = C_I = 0), whose state grows polynomially and harmlessly; at an
     operating point where C_I makes it unstable (θ1 > 0 in the vertical plane) it

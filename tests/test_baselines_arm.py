@@ -317,3 +317,20 @@ def test_predict_resets_on_episode_start(name):
     np.testing.assert_array_equal(runs[0], runs[1])
     # without the reset the integrator (and the ECC's model) carry over: the actions differ
     assert np.max(np.abs(runs[2] - runs[0])) > 1e-3
+
+
+def test_printed_reading_saturates_and_can_lose_the_arm():
+    # reading="printed" (E = diag(144, 100), F = diag(18, 16)) makes Q_P = A_I E K ten times
+    # larger than the swapped reading's (about 85 000 N·m/rad on joint 1): a 1° start offset
+    # asks for ~1500 N·m.  Measured, no disturbance, cosine, 8 s:
+    #   seed 2 (start offset ~1°): ECC printed RMS 81° / 365°, torque saturated 100 % of the
+    #   time (the arm is lost); ECC swapped 0.02° / 0.03°; MVC printed 0.32° / 0.25°.
+    #   exact start θ = (0, 0): ECC printed 0.003° / 0.003° (it tracks when nothing saturates).
+    # (with the payload, seeds 0, 2, 3 lose the arm under the printed ECC, seed 3 also under
+    # the printed MVC: 7.6° / 34.9°.)  A finding about the printed gains, kept selectable.
+    lost = _episode("arm-ecc", "cosine", None, seed=2, reading="printed")[0]
+    fine = _episode("arm-ecc", "cosine", None, seed=2)[0]
+    mvc = _episode("arm-mvc", "cosine", None, seed=2, reading="printed")[0]
+    assert np.all(lost > 10.0), lost
+    assert np.all(fine < 0.05), fine
+    assert np.all(mvc < 0.4), mvc
