@@ -1,0 +1,44 @@
+# PPO hyperparameters in rl-baselines3-zoo's conventions, keyed by env id.
+# rl_zoo3 reads only the env-id sections; the `env_kwargs` section is read by
+# `python -m train` only (give it to rl_zoo3 as --env-kwargs).
+DoublePendulumBalance-v0:
+  env_wrapper:
+    - agents.wrappers.PendulumAliveBonus: {alive_bonus: 2.0}
+  n_envs: 8
+  n_timesteps: !!float 1e6
+  policy: 'MlpPolicy'
+  normalize: "{'norm_obs': True, 'norm_reward': True}"
+  n_steps: 512
+  batch_size: 256
+  gamma: 0.99
+  gae_lambda: 0.95
+  n_epochs: 10
+  learning_rate: !!float 3e-4
+  ent_coef: 0.0
+  clip_range: 0.2
+  policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-1.0)"
+
+TwoLinkArmTracking-v0:
+  n_envs: 8
+  n_timesteps: !!float 1e6
+  policy: 'MlpPolicy'
+  normalize: "{'norm_obs': True, 'norm_reward': True}"
+  env_wrapper: agents.wrappers.ArmTrackingError
+  n_steps: 512
+  batch_size: 256
+  gamma: 0.98
+  gae_lambda: 0.95
+  n_epochs: 10
+  learning_rate: !!float 3e-4
+  ent_coef: 0.0
+  clip_range: 0.2
+  policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-1.0)"
+
+env_kwargs:
+  DoublePendulumBalance-v0:
+    control_hz: 50.0
+    episode_s: 10.0
+    terminate_fall_deg: 45.0
+  TwoLinkArmTracking-v0:
+    control_hz: 100.0
+    reward_sigma_deg: 5.0

@@ -1,0 +1,48 @@
+# TD3 hyperparameters in rl-baselines3-zoo's conventions, keyed by env id.
+# rl_zoo3 reads only the env-id sections; the `env_kwargs` section is read by
+# `python -m train` only (give it to rl_zoo3 as --env-kwargs).
+DoublePendulumBalance-v0:
+  env_wrapper:
+    - agents.wrappers.PendulumAliveBonus: {alive_bonus: 2.0}
+  n_envs: 1
+  n_timesteps: !!float 1.5e5
+  policy: 'MlpPolicy'
+  normalize: "{'norm_obs': True, 'norm_reward': False}"
+  learning_rate: !!float 1e-3
+  buffer_size: 300000
+  batch_size: 256
+  gamma: 0.99
+  tau: 0.005
+  train_freq: 8
+  gradient_steps: 8
+  learning_starts: 2000
+  noise_type: 'normal'
+  noise_std: 0.1
+  policy_kwargs: "dict(net_arch=[64, 64])"
+
+TwoLinkArmTracking-v0:
+  n_envs: 1
+  n_timesteps: !!float 1.5e5
+  policy: 'MlpPolicy'
+  normalize: "{'norm_obs': True, 'norm_reward': False}"
+  env_wrapper: agents.wrappers.ArmTrackingError
+  learning_rate: !!float 1e-3
+  buffer_size: 300000
+  batch_size: 256
+  gamma: 0.98
+  tau: 0.005
+  train_freq: 8
+  gradient_steps: 8
+  learning_starts: 2000
+  noise_type: 'normal'
+  noise_std: 0.1
+  policy_kwargs: "dict(net_arch=[64, 64])"
+
+env_kwargs:
+  DoublePendulumBalance-v0:
+    control_hz: 50.0
+    episode_s: 10.0
+    terminate_fall_deg: 45.0
+  TwoLinkArmTracking-v0:
+    control_hz: 100.0
+    reward_sigma_deg: 5.0

@@ -1,0 +1,206 @@
+"""A trained stable-baselines3 model as a controller with the baselines' ``predict`` interface.
+
+:class:`Policy` wraps one model with everything needed to act on the *raw*
+env observation exactly as during training: the observation wrapper (if any,
+see :mod:`agents.wrappers`), then the frozen VecNormalize observation
+statistics ``clip((x − μ) / √(σ² + ε), ±clip_obs)``, then the network's
+deterministic action, clipped to [−1, 1].  So the evaluation loop treats agents
+and baselines alike (SPEC section 4) and cannot lose the normalization
+statistics (SPEC section 5).
+
+Security: a stable-baselines3 zip and a VecNormalize pickle execute pickled
+code when loaded.  :func:`agents.load` loads only files whose sha256 matches
+``agents/trained/manifest.json``; :func:`load_run` (a fresh training run of
+your own) does not check.
+"""
+from __future__ import annotations
+
+import hashlib
+import pickle
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from .wrappers import normalize_spec, obs_transforms, raw_obs_dim
+
+#: env kwargs that change what an observation/action means or when it is taken:
+#: an agent trained with them must be evaluated with the same values.  The other
+#: training kwargs (reward shaping, episode length, start distribution,
+#: termination) are training-time curricula only.
+INTERFACE_KEYS = ("control_hz", "physics_hz", "torque_limit")
+
+ALGO_CLASSES = ("ppo", "sac", "td3")
+
+
+def sha256_of(path: str | Path) -> str:
+    """Hex sha256 of a file's bytes."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def interface_kwargs(env_kwargs: dict | None) -> dict:
+    """The subset of training env kwargs the evaluation must reuse (:data:`INTERFACE_KEYS`)."""
+    return {k: v for k, v in dict(env_kwargs or {}).items() if k in INTERFACE_KEYS}
+
+
+def _algo_class(algo: str):
+    import stable_baselines3 as sb3
+    if algo not in ALGO_CLASSES:
+        raise ValueError(f"unknown algo {algo!r}; valid: {list(ALGO_CLASSES)}")
+    return getattr(sb3, algo.upper())
+
+
+class Policy:
+    """A trained agent: ``predict(obs, state=None, episode_start=None, deterministic=True) -> (action, state)``.
+
+    Parameters
+    ----------
+    model : stable_baselines3 BaseAlgorithm
+    obs_stats : dict or None
+        ``{"mean", "var", "clip_obs", "epsilon"}`` of the VecNormalize observation
+        statistics (frozen), or None when the agent was trained without them.
+    name, algo, seed, env_id : identification.
+    env_kwargs : dict
+        Env kwargs the evaluation must also use (e.g. ``control_hz``); the
+        evaluation merges its condition on top.
+    train_env_kwargs : dict
+        All env kwargs of training (for the record).
+    wrapper : str, dict, list or None
+        The training ``env_wrapper`` spec (:mod:`agents.wrappers`); its observation
+        transforms are applied to raw observations, reward-only wrappers ignored.
+    """
+
+    kind = "agent"
+
+    def __init__(self, model, obs_stats, *, name: str, algo: str, seed: int, env_id: str,
+                 env_kwargs: dict | None = None, train_env_kwargs: dict | None = None,
+                 wrapper: str | None = None, meta: dict | None = None):
+        self.model = model
+        self.name, self.algo, self.seed, self.env_id = name, algo, int(seed), env_id
+        self.env_kwargs = dict(env_kwargs or {})
+        self.train_env_kwargs = dict(train_env_kwargs or {})
+        self.wrapper_name = wrapper
+        normalize_spec(wrapper)
+        self._transforms = obs_transforms(wrapper)
+        self.meta = dict(meta or {})
+        n_model = int(model.observation_space.shape[0])
+        self.obs_dim = raw_obs_dim(wrapper, n_model)
+        self.act_dim = int(model.action_space.shape[0])
+        if obs_stats is not None:
+            self._mean = np.asarray(obs_stats["mean"], dtype=np.float64)
+            self._std = np.sqrt(np.asarray(obs_stats["var"], dtype=np.float64) + float(obs_stats["epsilon"]))
+            self._clip = float(obs_stats["clip_obs"])
+            if self._mean.shape != (n_model,):
+                raise ValueError(f"{name}: normalization statistics have shape {self._mean.shape}, "
+                                 f"the model expects ({n_model},)")
+        else:
+            self._mean = None
+
+    def __repr__(self):
+        return f"Policy({self.name!r}, algo={self.algo!r}, env_id={self.env_id!r}, env_kwargs={self.env_kwargs})"
+
+    def reset(self) -> None:
+        """Agents are stateless (MLP policies): nothing to reset."""
+
+    def normalize(self, obs: np.ndarray) -> np.ndarray:
+        """Raw env observation(s) -> the network's input (wrapper, then frozen normalization)."""
+        x = np.asarray(obs, dtype=np.float32)
+        for transform in self._transforms:
+            x = transform(x)
+        if self._mean is not None:
+            x = np.clip((x - self._mean) / self._std, -self._clip, self._clip)
+        return x.astype(np.float32)
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        """Action(s) in [−1, 1] for observation(s) of shape ``(obs_dim,)`` or ``(n, obs_dim)``."""
+        obs = np.asarray(obs, dtype=np.float32)
+        if obs.ndim not in (1, 2) or obs.shape[-1] != self.obs_dim:
+            raise ValueError(f"{self.name}: observation must have shape ({self.obs_dim},) or (n, {self.obs_dim}), "
+                             f"got {obs.shape}")
+        if not np.all(np.isfinite(obs)):
+            raise ValueError(f"{self.name}: observation contains NaN or infinity")
+        single = obs.ndim == 1
+        x = self.normalize(obs[None] if single else obs)
+        action, _ = self.model.predict(x, deterministic=deterministic)
+        action = np.clip(np.asarray(action, dtype=np.float32).reshape(x.shape[0], self.act_dim), -1.0, 1.0)
+        return (action[0] if single else action), state
+
+    def check_env(self, env) -> None:
+        """Raise ValueError if ``env`` is not the task (id, control period) this agent was trained on."""
+        u = getattr(env, "unwrapped", env)
+        if getattr(u, "env_id", None) != self.env_id:
+            raise ValueError(f"agent {self.name!r} was trained on {self.env_id}, not on {getattr(u, 'env_id', env)!r}")
+        hz = self.env_kwargs.get("control_hz")
+        if hz is not None and abs(u.dt - 1.0 / float(hz)) > 1e-12:
+            raise ValueError(f"agent {self.name!r} acts at control_hz={hz} but the env steps at {1 / u.dt:g} Hz: "
+                             f"make the env with env_kwargs {self.env_kwargs}")
+        shape = getattr(env, "observation_space", u.observation_space).shape
+        if shape != (self.obs_dim,):
+            raise ValueError(f"agent {self.name!r} expects observations of shape ({self.obs_dim},), env gives {shape}")
+
+
+def read_obs_stats(path: str | Path) -> dict:
+    """Observation statistics from a VecNormalize pickle (executes pickled code: check the file first)."""
+    with open(path, "rb") as f:
+        vn = pickle.load(f)
+    rms = vn.obs_rms
+    return {"mean": np.array(rms.mean), "var": np.array(rms.var), "clip_obs": float(vn.clip_obs),
+            "epsilon": float(vn.epsilon)}
+
+
+def _custom_objects():
+    # schedules are not needed to act; not unpickling them avoids version clashes (as rl_zoo3 does)
+    return {"learning_rate": 0.0, "lr_schedule": lambda _: 0.0, "clip_range": lambda _: 0.0,
+            "exploration_schedule": lambda _: 0.0}
+
+
+def build_policy(model_path: Path, stats_path: Path | None, *, name: str, algo: str, seed: int, env_id: str,
+                 env_kwargs: dict, train_env_kwargs: dict, wrapper: str | None, meta: dict | None = None) -> Policy:
+    """Load the model zip (and stats pickle) and wrap them; errors become ValueError naming the file."""
+    cls = _algo_class(algo)
+    try:
+        model = cls.load(str(model_path), device="cpu", custom_objects=_custom_objects())
+    except Exception as e:  # a zip that passed its check but still fails: say which
+        raise ValueError(f"agent {name!r}: cannot load model {model_path}: {type(e).__name__}: {e}") from e
+    stats = None
+    if stats_path is not None:
+        try:
+            stats = read_obs_stats(stats_path)
+        except Exception as e:
+            raise ValueError(f"agent {name!r}: cannot load normalization stats {stats_path}: "
+                             f"{type(e).__name__}: {e}") from e
+    return Policy(model, stats, name=name, algo=algo, seed=seed, env_id=env_id, env_kwargs=env_kwargs,
+                  train_env_kwargs=train_env_kwargs, wrapper=wrapper, meta=meta)
+
+
+def load_run(run_dir: str | Path, which: str = "final") -> Policy:
+    """A Policy from a training run folder of ``python -m train`` (no sha256 check: your own files).
+
+    Parameters
+    ----------
+    run_dir : the run folder (holds ``config.yml``, ``model.zip``, ``vecnormalize.pkl``).
+    which : ``"final"`` (model.zip) or ``"best"`` (best_model.zip of the in-training evaluation).
+    """
+    run_dir = Path(run_dir)
+    cfg_path = run_dir / "config.yml"
+    if not cfg_path.is_file():
+        raise ValueError(f"{run_dir} is not a training run folder: no config.yml")
+    with open(cfg_path) as f:
+        cfg = yaml.safe_load(f)
+    if which not in ("final", "best"):
+        raise ValueError(f"which must be 'final' or 'best', got {which!r}")
+    model_path = run_dir / ("model.zip" if which == "final" else "best_model.zip")
+    stats_path = run_dir / ("vecnormalize.pkl" if which == "final" else "best_vecnormalize.pkl")
+    if not model_path.is_file():
+        raise ValueError(f"{run_dir}: no {model_path.name} (run unfinished? try --resume)")
+    if cfg.get("normalize") is not None and not stats_path.is_file():
+        raise ValueError(f"{run_dir}: the model was trained with VecNormalize but {stats_path.name} is missing")
+    return build_policy(model_path, stats_path if cfg.get("normalize") is not None else None,
+                        name=cfg.get("name", run_dir.name), algo=cfg["algo"], seed=cfg["seed"],
+                        env_id=cfg["env_id"], env_kwargs=interface_kwargs(cfg["env_kwargs"]),
+                        train_env_kwargs=cfg["env_kwargs"], wrapper=cfg.get("env_wrapper"), meta=cfg)

@@ -1,0 +1,138 @@
+"""A quick, self-contained score of an agent (or any controller) on its task.
+
+Used to record each committed agent's score in the manifest and by the test
+that checks the committed agents still reach it.  The evaluation pipeline
+(``eval/``) is the authoritative scorer; this mirrors SPEC's definitions:
+
+* ``DoublePendulumBalance-v0``: *balanced* (SPEC section 2) -- over the last
+  10 s of a 20 s episode |θ1 − 90°| < 9.5° at every step and both |θ1 − 90°|
+  and |θv| < 12°; quality = RMS of θ1 − 90° (and of θv) over that window.
+  Scored from the paper's start (θ1 = 100°, θ2 = −25°) and from seeded random
+  starts.
+* ``TwoLinkArmTracking-v0``: RMS tracking error per joint over the 8 s episode
+  (deg), from ``info["error"]``, and their root mean square over both joints.
+
+Episodes are seeded one by one (``reset(seed=s)``) with :data:`EVAL_SEEDS`,
+disjoint from the training env seeds (``1000·seed + i``) and from the
+in-training eval env's (500000 + seed).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+#: the committed evaluation seeds of this quick score (training seeds are 0..2999)
+EVAL_SEEDS = tuple(range(900_000, 900_020))
+
+
+def rollout(policy, env, seed: int) -> dict:
+    """One episode of ``policy`` on ``env`` from ``reset(seed=seed)``; per-step traces."""
+    obs, info = env.reset(seed=int(seed))
+    trace = {"qpos": [], "theta_v": [], "on_stop": [], "error": []}
+    start = True
+    done = False
+    steps = 0
+    while not done:
+        action, _ = policy.predict(obs, episode_start=np.array([start]), deterministic=True)
+        start = False
+        obs, _, term, trunc, info = env.step(action)
+        steps += 1
+        done = term or trunc
+        trace["qpos"].append(np.array(info["qpos"]))
+        if "theta_v" in info:
+            trace["theta_v"].append(info["theta_v"])
+            trace["on_stop"].append(info["on_stop"])
+        if "error" in info:
+            trace["error"].append(np.array(info["error"]))
+    trace["steps"] = steps
+    trace["terminated"] = bool(term)
+    return trace
+
+
+def pendulum_episode(trace: dict, dt: float, max_steps: int, window_s: float = 10.0) -> dict:
+    """Balanced flag and RMS of θ1 − 90°, θv (deg) over the last ``window_s``."""
+    n = int(round(window_s / dt))
+    d1 = np.degrees(np.array([q[0] for q in trace["qpos"]]) - math.pi / 2)[-n:]
+    tv = np.degrees(np.array(trace["theta_v"]))[-n:]
+    full = trace["steps"] == max_steps and not trace["terminated"]
+    balanced = bool(full and np.all(np.abs(d1) < 9.5) and np.all(np.abs(d1) < 12.0) and np.all(np.abs(tv) < 12.0))
+    return {"balanced": balanced, "rms_theta1_deg": float(np.sqrt(np.mean(d1 ** 2))),
+            "rms_theta_v_deg": float(np.sqrt(np.mean(tv ** 2))),
+            "on_stop_fraction": float(np.mean(np.array(trace["on_stop"])[-n:]))}
+
+
+def score(policy, env_id: str | None = None, env_kwargs: dict | None = None, seeds=EVAL_SEEDS) -> dict:
+    """Score ``policy`` on its task with the default disturbance.
+
+    Parameters
+    ----------
+    policy : a Policy (its ``env_kwargs`` are used) or any controller with predict.
+    env_id : defaults to ``policy.env_id``.
+    env_kwargs : extra env kwargs merged on top of ``policy.env_kwargs``.
+    seeds : evaluation episode seeds.
+
+    Returns
+    -------
+    dict; pendulum: ``paper`` (one episode: the paper's start is deterministic)
+    and ``random`` (success_rate, mean/max RMS θ1 − 90°) ; arm: ``rms_deg``
+    (mean over episodes of the root-mean-square over both joints), ``rms_joint_deg``.
+    """
+    import gymnasium as gym
+    import envs  # noqa: F401
+
+    env_id = env_id or policy.env_id
+    kw = dict(getattr(policy, "env_kwargs", {}) or {})
+    kw.update(env_kwargs or {})
+    seeds = [int(s) for s in seeds]
+    out = {"env_id": env_id, "env_kwargs": kw, "seeds": [seeds[0], seeds[-1], len(seeds)]}
+    if env_id == "DoublePendulumBalance-v0":
+        for start, ss in (("paper", seeds[:1]), ("random", seeds)):
+            env = gym.make(env_id, start=start, **kw)
+            u = env.unwrapped
+            eps = [pendulum_episode(rollout(policy, env, s), u.dt, u.max_steps) for s in ss]
+            env.close()
+            rms = [e["rms_theta1_deg"] for e in eps]
+            out[start] = {"episodes": len(eps), "success_rate": float(np.mean([e["balanced"] for e in eps])),
+                          "rms_theta1_deg_mean": float(np.mean(rms)), "rms_theta1_deg_max": float(np.max(rms)),
+                          "rms_theta_v_deg_mean": float(np.mean([e["rms_theta_v_deg"] for e in eps])),
+                          "on_stop_fraction_mean": float(np.mean([e["on_stop_fraction"] for e in eps]))}
+    elif env_id == "TwoLinkArmTracking-v0":
+        env = gym.make(env_id, **kw)
+        per = []
+        for s in seeds:
+            e = np.degrees(np.array(rollout(policy, env, s)["error"]))
+            per.append(np.sqrt(np.mean(e ** 2, axis=0)))
+        env.close()
+        per = np.array(per)
+        both = np.sqrt(np.mean(per ** 2, axis=1))
+        out.update(episodes=len(seeds), rms_deg=float(np.mean(both)), rms_deg_max=float(np.max(both)),
+                   rms_joint_deg=[float(x) for x in per.mean(axis=0)])
+    else:
+        raise ValueError(f"no score for env {env_id!r}")
+    return out
+
+
+def main(argv=None) -> int:
+    """``python -m agents.score NAME [NAME ...]``: score committed agents (after their sha256 check)."""
+    import argparse
+    import json
+
+    import agents
+    p = argparse.ArgumentParser(prog="python -m agents.score", description="quick score of committed agents")
+    p.add_argument("names", nargs="*", help="agent names (default: all committed)")
+    p.add_argument("--run", default=None, help="score a training run folder instead (agents.load_run)")
+    p.add_argument("--which", default="final", choices=("final", "best"))
+    p.add_argument("--n-seeds", type=int, default=len(EVAL_SEEDS))
+    a = p.parse_args(argv)
+    seeds = EVAL_SEEDS[:a.n_seeds]
+    if a.run:
+        print(json.dumps(score(agents.load_run(a.run, a.which), seeds=seeds), indent=1))
+        return 0
+    for name in a.names or agents.names():
+        print(name, json.dumps(score(agents.load(name), seeds=seeds)))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

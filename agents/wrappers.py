@@ -1,0 +1,128 @@
+"""Observation wrappers applied identically at training time and inside :class:`agents.policy.Policy`.
+
+Each wrapper's transform is a pure function of one observation (no state), so
+the :class:`~agents.policy.Policy` can apply it to the raw env observation that
+the evaluation feeds it, exactly as the training env did.  rl-baselines3-zoo
+can use them too (``env_wrapper: agents.wrappers.ArmTrackingError``).
+"""
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+
+class ArmTrackingError(gym.ObservationWrapper):
+    """Append the tracking errors θd − θ and θ̇d − θ̇ to the arm's observation.
+
+    ``TwoLinkArmTracking-v0``'s observation (12 values: θ, θ̇, θd, θ̇d, θ̈d, θp,
+    θ̇p) holds the reference and the state separately; a network has to learn
+    the difference itself, which at errors well under 1° against a ±57° range
+    is hard.  This wrapper appends ``obs[4:6] − obs[0:2]`` and
+    ``obs[6:8] − obs[2:4]`` (rad, rad/s), giving 16 values.
+
+    Parameters
+    ----------
+    env : gym.Env
+        A ``TwoLinkArmTracking-v0`` env (12-dimensional observation).
+    """
+
+    n_in = 12
+
+    def __init__(self, env: gym.Env):
+        super().__init__(env)
+        if env.observation_space.shape != (self.n_in,):
+            raise ValueError(f"ArmTrackingError needs a {self.n_in}-dim observation, got {env.observation_space.shape}")
+        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(self.n_in + 4,), dtype=np.float32)
+
+    @staticmethod
+    def transform(obs: np.ndarray) -> np.ndarray:
+        """The wrapped observation for raw observations of shape (..., 12)."""
+        obs = np.asarray(obs, dtype=np.float32)
+        err = np.concatenate([obs[..., 4:6] - obs[..., 0:2], obs[..., 6:8] - obs[..., 2:4]], axis=-1)
+        return np.concatenate([obs, err], axis=-1).astype(np.float32)
+
+    def observation(self, observation):
+        return self.transform(observation)
+
+
+class PendulumAliveBonus(gym.Wrapper):
+    """Training-time reward shaping for ``DoublePendulumBalance-v0``: an alive bonus and a wide quadratic.
+
+    ``r' = r + alive_bonus − w1·(Δθ1 / 10°)² − wv·(θv / 30°)²`` with ``r`` the env's
+    reward (its narrow Gaussian, its stop penalty and torque cost unchanged).
+    Meant with the env's ``terminate_fall_deg``: the bonus makes every surviving
+    step worth more than the zero of a terminated episode, so falling never
+    pays (with the env's reward alone, mostly ≤ 0 away from upright,
+    terminating would), while the ordering "balanced > off the stop > on the
+    stop" of the env's reward is kept: on the stop a step is worth about
+    ``alive_bonus − 1``, balanced about ``alive_bonus + 1``.  The quadratic
+    terms give a gradient where the env's Gaussian (σ1 = 3°) is flat.
+
+    A reward-only wrapper: :class:`agents.policy.Policy` has nothing to apply at
+    evaluation time, where the env's own reward and SPEC's success are used.
+    """
+
+    def __init__(self, env: gym.Env, alive_bonus: float = 2.0, w1: float = 0.5, wv: float = 0.5):
+        super().__init__(env)
+        self.alive_bonus, self.w1, self.wv = float(alive_bonus), float(w1), float(wv)
+
+    def step(self, action):
+        obs, r, term, trunc, info = self.env.step(action)
+        d1 = float(info["qpos"][0]) - np.pi / 2
+        tv = float(info["theta_v"])
+        r = r + self.alive_bonus - self.w1 * (d1 / np.radians(10.0)) ** 2 - self.wv * (tv / np.radians(30.0)) ** 2
+        return obs, float(r), term, trunc, info
+
+
+#: wrapper name (as written in the hyperparameter files) -> class
+WRAPPERS = {
+    "agents.wrappers.ArmTrackingError": ArmTrackingError,
+    "agents.wrappers.PendulumAliveBonus": PendulumAliveBonus,
+}
+
+
+def get_wrapper(name: str | None):
+    """The wrapper class for a name from a hyperparameter file (None: no wrapper)."""
+    if name is None:
+        return None
+    if name not in WRAPPERS:
+        raise ValueError(f"unknown env_wrapper {name!r}; valid: {sorted(WRAPPERS)}")
+    return WRAPPERS[name]
+
+
+def normalize_spec(spec) -> list[tuple[str, dict]]:
+    """A zoo ``env_wrapper`` value (str, {name: kwargs}, or a list of those) -> [(name, kwargs)]."""
+    if spec is None:
+        return []
+    items = spec if isinstance(spec, list) else [spec]
+    out = []
+    for item in items:
+        if isinstance(item, str):
+            out.append((item, {}))
+        elif isinstance(item, dict) and len(item) == 1:
+            (name, kw), = item.items()
+            out.append((name, dict(kw or {})))
+        else:
+            raise ValueError(f"env_wrapper entries must be a class path or {{path: kwargs}}, got {item!r}")
+    for name, _ in out:
+        get_wrapper(name)
+    return out
+
+
+def apply_wrappers(env: gym.Env, spec) -> gym.Env:
+    """Wrap ``env`` as the hyperparameter file's ``env_wrapper`` says (in order)."""
+    for name, kw in normalize_spec(spec):
+        env = get_wrapper(name)(env, **kw)
+    return env
+
+
+def obs_transforms(spec) -> list:
+    """The observation transforms of a wrapper spec, in order (what a Policy applies to raw observations)."""
+    return [get_wrapper(n).transform for n, _ in normalize_spec(spec) if hasattr(get_wrapper(n), "transform")]
+
+
+def raw_obs_dim(spec, model_obs_dim: int) -> int:
+    """The env's observation size before the spec's observation wrappers."""
+    obs_wrappers = [get_wrapper(n) for n, _ in normalize_spec(spec) if hasattr(get_wrapper(n), "transform")]
+    return obs_wrappers[0].n_in if obs_wrappers else model_obs_dim

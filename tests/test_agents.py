@@ -1,0 +1,107 @@
+"""The committed agents: manifest integrity, sha256 refusal, and their recorded scores still reached.
+
+Each agent is re-scored on the first :data:`N_CHECK` committed evaluation seeds
+(plus the paper's start for the pendulum) and must do at least as well as its
+manifest entry's ``check`` record, measured on exactly those seeds when the agent
+was exported (:func:`agents.score.score`; rollouts are deterministic, so on an
+unchanged env the numbers repeat exactly; the tolerances only absorb harmless
+floating-point drift).  A change to the envs that breaks an agent fails here.
+The full 20-seed score is in the manifest (``score``), reproduced by
+``python -m agents.score NAME``.
+"""
+from __future__ import annotations
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+import agents
+from agents.score import EVAL_SEEDS, score
+
+N_CHECK = 3
+NAMES = agents.names()
+RMS_TOL_DEG = 0.1
+
+
+def test_manifest_entries_complete():
+    doc = agents.read_manifest()
+    assert doc["agents"], "no committed agents"
+    assert doc["eval_seeds"]["list"] == list(EVAL_SEEDS)
+    train_seeds = {s for e in doc["agents"].values() for s in range(1000 * e["seed"], 1000 * e["seed"] + 16)}
+    assert not train_seeds & set(EVAL_SEEDS), "evaluation seeds overlap training env seeds"
+    for name, e in doc["agents"].items():
+        assert name == f"{e['algo']}-{agents.ENV_SHORT[e['env_id']]}-s{e['seed']}"
+        for key in ("command", "wall_time_s", "timesteps", "env_steps_per_s", "hardware", "versions", "score",
+                    "check", "env_kwargs"):
+            assert key in e, f"{name}: manifest lacks {key}"
+        assert e["command"].startswith("python -m train ") and f"--seed {e['seed']}" in e["command"]
+        assert set(e["files"]) == {"model", "vecnormalize"}
+
+
+def test_groups_and_names():
+    g = agents.groups("DoublePendulumBalance-v0")
+    assert g and all(len(v) >= 1 for v in g.values())
+    for algo, members in g.items():
+        assert all(n.startswith(f"{algo}-dip-") for n in members)
+    assert sorted(sum(agents.groups().values(), [])) == NAMES
+    with pytest.raises(ValueError, match="unknown agent"):
+        agents.load("ppo-dip-s99")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", NAMES)
+def test_committed_agent_reaches_recorded_score(name):
+    pol = agents.load(name)  # checks sha256 first
+    e = agents.entry(name)
+    assert (pol.kind, pol.algo, pol.seed, pol.env_id) == ("agent", e["algo"], e["seed"], e["env_id"])
+    assert pol.env_kwargs == e["env_kwargs"]
+    rec = e["check"]
+    got = score(pol, seeds=EVAL_SEEDS[:N_CHECK])
+    if pol.env_id == "DoublePendulumBalance-v0":
+        for start in ("paper", "random"):
+            assert got[start]["success_rate"] >= rec[start]["success_rate"], (start, got[start], rec[start])
+            assert got[start]["rms_theta1_deg_mean"] <= rec[start]["rms_theta1_deg_mean"] + RMS_TOL_DEG, start
+    else:
+        assert got["rms_deg"] <= rec["rms_deg"] + RMS_TOL_DEG * 0.1, (got, rec)
+
+
+def test_tampered_file_is_refused(tmp_path):
+    name = NAMES[0]
+    e = agents.entry(name)
+    for role, info in e["files"].items():
+        shutil.copyfile(agents.TRAINED_DIR / info["path"], tmp_path / info["path"])
+    manifest = tmp_path / "manifest.json"
+    manifest.write_text(json.dumps({"agents": {name: e}}))
+    agents.verify(name, manifest)  # the intact copy passes
+    p = tmp_path / e["files"]["model"]["path"]
+    data = bytearray(p.read_bytes())
+    data[len(data) // 2] ^= 0x01
+    p.write_bytes(bytes(data))
+    with pytest.raises(ValueError, match="sha256 .* refusing to load"):
+        agents.load(name, manifest=manifest)
+    p.unlink()
+    with pytest.raises(ValueError, match="missing"):
+        agents.load(name, manifest=manifest)
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    with pytest.raises(ValueError, match="cannot read agent manifest"):
+        agents.load(name, manifest=bad)
+
+
+def test_policy_checks_env_and_batches():
+    import gymnasium as gym
+    import envs  # noqa: F401
+    name = NAMES[0]
+    pol = agents.load(name)
+    env = gym.make(pol.env_id, **pol.env_kwargs)
+    obs, _ = env.reset(seed=EVAL_SEEDS[0])
+    agents.load(name, env=env)
+    a, _ = pol.predict(obs)
+    b, _ = pol.predict(np.stack([obs] * 3))
+    assert b.shape == (3,) + a.shape and np.allclose(b[1], a)
+    if "control_hz" in pol.env_kwargs:
+        other = gym.make(pol.env_id, control_hz=pol.env_kwargs["control_hz"] * 2)
+        with pytest.raises(ValueError, match="control_hz"):
+            agents.load(name, env=other)

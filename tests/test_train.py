@@ -1,0 +1,156 @@
+"""The training pipeline through its real command: train, interrupt, resume, reload.
+
+Each algorithm trains for a few hundred steps (a few seconds) in a temp folder;
+speed belongs to benchmarks, so nothing here is timed.
+"""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+import agents
+from train import config as cfgmod
+
+ROOT = Path(__file__).resolve().parent.parent
+PEN, ARM = "DoublePendulumBalance-v0", "TwoLinkArmTracking-v0"
+FAST = ["--eval-freq", "200", "--save-freq", "200", "--eval-episodes", "1", "--no-progress-bar",
+        "--env-kwargs", "episode_s:2.0"]
+SMALL = {"ppo": ["n_envs:2", "n_steps:64", "batch_size:64", "n_epochs:2"],
+         "sac": ["learning_starts:100", "buffer_size:5000", "gradient_steps:2"],
+         "td3": ["learning_starts:100", "buffer_size:5000", "gradient_steps:2"]}
+
+
+def run_train(*args, check=True):
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    p = subprocess.run([sys.executable, "-m", "train", *args], cwd=ROOT, env=env, capture_output=True, text=True,
+                       timeout=300)
+    if check and p.returncode != 0:
+        raise AssertionError(f"python -m train {' '.join(args)} failed ({p.returncode}):\n{p.stdout[-2000:]}\n"
+                             f"{p.stderr[-4000:]}")
+    return p
+
+
+def base_args(algo, env_id, out, timesteps):
+    return ["--algo", algo, "--env", env_id, "--seed", "3", "--timesteps", str(timesteps), "--out", str(out),
+            *FAST, "--hyperparams", *SMALL[algo]]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("algo,env_id", [("ppo", ARM), ("sac", PEN), ("td3", PEN)])
+def test_train_resume_reload(tmp_path, algo, env_id):
+    out = tmp_path / "run"
+    run_train(*base_args(algo, env_id, out, 300))
+    for f in ("model.zip", "vecnormalize.pkl", "config.yml", "command.txt", "run.json", "progress.csv",
+              "evaluations.npz"):
+        assert (out / f).is_file(), f"run folder lacks {f}: {sorted(p.name for p in out.iterdir())}"
+    assert list(out.glob("events.out.tfevents.*")), "no TensorBoard log"
+    assert list((out / "checkpoints").glob("rl_model_*_steps.zip"))
+    assert list((out / "checkpoints").glob("rl_model_vecnormalize_*_steps.pkl"))
+    if algo != "ppo":
+        assert len(list((out / "checkpoints").glob("rl_model_replay_buffer_*_steps.pkl"))) == 1  # pruned to newest
+    info = json.loads((out / "run.json").read_text())
+    assert info["seed"] == 3 and info["status"] == "finished" and info["num_timesteps"] >= 300
+    for pkg in ("torch", "stable-baselines3", "gymnasium", "pybullet"):
+        assert info["versions"][pkg], pkg
+    assert info["wall_time_s"] > 0 and info["env_steps_per_s"] > 0
+    cfg = yaml.safe_load((out / "config.yml").read_text())
+    assert cfg["policy_env_kwargs"] == {"control_hz": cfg["env_kwargs"]["control_hz"]}
+
+    # resume to a larger total: continues from the newest checkpoint
+    p = run_train(*base_args(algo, env_id, out, 600), "--resume")
+    assert "resuming" in p.stdout, p.stdout
+    info = json.loads((out / "run.json").read_text())
+    assert len(info["sessions"]) == 2 and info["num_timesteps"] >= 600
+    assert info["sessions"][1]["env_steps"] < 600  # continued, not restarted
+
+    pol = agents.load_run(out)
+    assert (pol.kind, pol.algo, pol.seed, pol.env_id) == ("agent", algo, 3, env_id)
+    import gymnasium as gym
+    import envs  # noqa: F401
+    env = gym.make(env_id, **pol.env_kwargs)
+    obs, _ = env.reset(seed=0)
+    pol.check_env(env)
+    a1, state = pol.predict(obs)
+    assert a1.shape == env.action_space.shape and state is None and np.all(np.abs(a1) <= 1)
+    a2, _ = pol.predict(np.stack([obs, obs]))
+    assert a2.shape == (2,) + env.action_space.shape
+    np.testing.assert_allclose(a2[0], a1, atol=1e-6)
+    with pytest.raises(ValueError, match="observation must have shape"):
+        pol.predict(obs[:-1])
+
+
+@pytest.mark.slow
+def test_ctrl_c_saves_and_resume_continues(tmp_path):
+    out = tmp_path / "run"
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    args = base_args("sac", PEN, out, 100000)
+    proc = subprocess.Popen([sys.executable, "-m", "train", *args], cwd=ROOT, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while not list((out / "checkpoints").glob("rl_model_*_steps.zip")) and time.time() < deadline:
+        time.sleep(0.5)
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 130, stderr[-3000:]
+    assert "interrupted: checkpoint saved" in stdout
+    info = json.loads((out / "run.json").read_text())
+    assert info["status"] == "interrupted"
+    n = info["num_timesteps"]
+    assert (out / "checkpoints" / f"rl_model_{n}_steps.zip").is_file()
+    assert (out / "checkpoints" / f"rl_model_replay_buffer_{n}_steps.pkl").is_file()
+    p = run_train(*base_args("sac", PEN, out, n + 200), "--resume")
+    assert f"at {n} steps with its replay buffer" in p.stdout
+    assert json.loads((out / "run.json").read_text())["status"] == "finished"
+
+
+def test_existing_run_is_not_overwritten(tmp_path):
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "config.yml").write_text("algo: sac\n")
+    p = run_train("--algo", "sac", "--env", PEN, "--out", str(out), check=False)
+    assert p.returncode != 0 and "already holds a run" in p.stderr
+
+
+def test_same_seed_same_run(tmp_path):
+    """Two runs with one seed give identical networks (in-process, through the CLI's main)."""
+    from train.__main__ import main
+    import torch
+    for name in ("a", "b"):
+        args = ["--algo", "td3", "--env", PEN, "--seed", "5", "--timesteps", "250", "--out", str(tmp_path / name),
+                *FAST, "--hyperparams", *SMALL["td3"]]
+        assert main(args) == 0
+    za = torch.load  # noqa: F841  (keep torch imported for sb3)
+    pa, pb = agents.load_run(tmp_path / "a"), agents.load_run(tmp_path / "b")
+    for (ka, va), (kb, vb) in zip(pa.model.policy.state_dict().items(), pb.model.policy.state_dict().items()):
+        assert ka == kb and torch.equal(va, vb), ka
+    obs = np.linspace(-1, 1, 6).astype(np.float32)
+    assert np.array_equal(pa.predict(obs)[0], pb.predict(obs)[0])
+
+
+def test_hyperparams_follow_zoo_conventions():
+    for algo in cfgmod.ALGOS:
+        for env_id in (PEN, ARM):
+            hp, env_kwargs = cfgmod.load_hyperparams(algo, env_id)
+            res = cfgmod.resolve(algo, hp, 2)
+            assert res["n_timesteps"] > 0 and res["n_envs"] >= 1 and res["normalize"] is not None
+            assert isinstance(res["algo_kwargs"]["policy_kwargs"], dict)
+            assert "control_hz" in env_kwargs
+    with pytest.raises(ValueError, match="no hyperparameters"):
+        cfgmod.load_hyperparams("ppo", "CartPole-v1")
+    with pytest.raises(ValueError, match="only dict"):
+        cfgmod.resolve("ppo", {"n_timesteps": 10, "policy_kwargs": "dict(x=__import__('os'))"}, 1)
+    with pytest.raises(ValueError, match="off-policy"):
+        cfgmod.resolve("ppo", {"n_timesteps": 10, "buffer_size": 10}, 1)
+    assert cfgmod.parse_key_values(["control_hz:50", "disturbance:{phase: random}"], "x") == {
+        "control_hz": 50, "disturbance": {"phase": "random"}}
+    with pytest.raises(ValueError, match="key:value"):
+        cfgmod.parse_key_values(["control_hz=50"], "--env-kwargs")

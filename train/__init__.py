@@ -1,0 +1,1 @@
+"""Training pipeline: ``python -m train`` (see train/__main__.py)."""

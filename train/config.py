@@ -1,0 +1,145 @@
+"""Hyperparameter files in rl-baselines3-zoo's conventions, and their resolution into sb3 arguments.
+
+``agents/hyperparams/<algo>.yml`` maps an env id to the zoo's keys: ``n_envs``,
+``n_timesteps``, ``policy``, ``normalize`` (bool or a string of a dict of
+VecNormalize kwargs), ``env_wrapper``, ``policy_kwargs`` (a string evaluated with
+``dict`` and ``nn`` only), schedules as ``lin_<x>``, ``train_freq`` as a list,
+``noise_type``/``noise_std`` for off-policy algorithms, and everything else passed
+to the algorithm's constructor.  rl_zoo3 reads only the env-id keys, so the
+same file trains with ``python -m rl_zoo3.train --algo ppo --env
+DoublePendulumBalance-v0 --gym-packages envs --conf-file agents/hyperparams/ppo.yml
+--env-kwargs ...``.
+
+One extra top-level key, ``env_kwargs: {env_id: {...}}``, which rl_zoo3 ignores
+(give it as ``--env-kwargs`` there), holds the env keyword arguments our
+``python -m train`` uses by default for that env (control rate, training
+episode length, ...).
+"""
+from __future__ import annotations
+
+import ast
+import copy
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+HYPERPARAMS_DIR = Path(__file__).resolve().parent.parent / "agents" / "hyperparams"
+ALGOS = ("ppo", "sac", "td3")
+OFF_POLICY = ("sac", "td3")
+# zoo keys consumed here, not by the algorithm's constructor
+ZOO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "env_wrapper", "noise_type", "noise_std")
+UNSUPPORTED_ZOO_KEYS = ("frame_stack", "callback", "vec_env_wrapper", "normalize_kwargs")
+
+
+def load_hyperparams(algo: str, env_id: str, path: str | Path | None = None) -> tuple[dict, dict]:
+    """The raw hyperparameters of ``algo`` for ``env_id`` and the default env kwargs.
+
+    Returns
+    -------
+    (hyperparams, env_kwargs) : the env-id section (a copy) and ``env_kwargs[env_id]`` (or {}).
+    """
+    if algo not in ALGOS:
+        raise ValueError(f"unknown algo {algo!r}; valid: {list(ALGOS)}")
+    path = Path(path) if path is not None else HYPERPARAMS_DIR / f"{algo}.yml"
+    if not path.is_file():
+        raise FileNotFoundError(f"hyperparameter file {path} not found")
+    with open(path) as f:
+        doc = yaml.safe_load(f) or {}
+    if env_id not in doc:
+        envs_in = sorted(k for k in doc if k != "env_kwargs")
+        raise ValueError(f"{path.name} has no hyperparameters for {env_id!r}; it has: {envs_in}")
+    env_kwargs = dict((doc.get("env_kwargs") or {}).get(env_id) or {})
+    return copy.deepcopy(dict(doc[env_id])), env_kwargs
+
+
+def parse_value(text: str) -> Any:
+    """A command-line value: YAML scalars/lists/dicts (``50``, ``true``, ``[1, 2]``, ``{phase: random}``)."""
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        raise ValueError(f"cannot parse value {text!r}: {e}") from None
+
+
+def parse_key_values(items: list[str] | None, what: str) -> dict:
+    """``["key:value", ...]`` (zoo's ``--env-kwargs`` syntax) -> dict."""
+    out = {}
+    for item in items or []:
+        if ":" not in item:
+            raise ValueError(f"{what}: expected key:value, got {item!r}")
+        key, value = item.split(":", 1)
+        out[key.strip()] = parse_value(value)
+    return out
+
+
+def _linear(initial: float):
+    def schedule(progress_remaining: float) -> float:
+        return progress_remaining * initial
+    return schedule
+
+
+def _eval_policy_kwargs(text: str) -> dict:
+    """Evaluate a zoo ``policy_kwargs`` string with only ``dict`` and ``nn`` in scope."""
+    import torch.nn as nn
+    tree = ast.parse(text, mode="eval")
+    for node in ast.walk(tree):
+        bad = isinstance(node, (ast.Lambda, ast.Import, ast.ImportFrom))
+        bad |= isinstance(node, ast.Name) and node.id not in ("dict", "nn")
+        bad |= isinstance(node, ast.Attribute) and (node.attr.startswith("_") or not (
+            isinstance(node.value, ast.Name) and node.value.id == "nn"))
+        if bad:
+            raise ValueError(f"policy_kwargs {text!r}: only dict(...), lists, numbers and nn.<Activation> allowed")
+    return eval(compile(tree, "<policy_kwargs>", "eval"), {"__builtins__": {}, "dict": dict, "nn": nn})
+
+
+def resolve(algo: str, hyperparams: dict, n_actions: int) -> dict:
+    """Split raw zoo hyperparameters into what the pipeline needs.
+
+    Returns
+    -------
+    dict with ``n_envs``, ``n_timesteps``, ``policy``, ``normalize`` (dict of
+    VecNormalize kwargs or None), ``env_wrapper`` (name or None) and
+    ``algo_kwargs`` (for the algorithm's constructor, schedules and noise built).
+    """
+    hp = dict(hyperparams)
+    bad = sorted(set(hp) & set(UNSUPPORTED_ZOO_KEYS))
+    if bad:
+        raise ValueError(f"hyperparameter(s) {bad} are not supported by python -m train")
+    out = {
+        "n_envs": int(hp.pop("n_envs", 1)),
+        "n_timesteps": int(float(hp.pop("n_timesteps"))) if "n_timesteps" in hp else None,
+        "policy": hp.pop("policy", "MlpPolicy"),
+    }
+    if out["n_timesteps"] is None:
+        raise ValueError("hyperparameters need n_timesteps")
+    norm = hp.pop("normalize", False)
+    if isinstance(norm, str):
+        norm = ast.literal_eval(norm)
+    out["normalize"] = (dict(norm) if isinstance(norm, dict) else {}) if norm else None
+    wrapper = hp.pop("env_wrapper", None)
+    from agents.wrappers import normalize_spec
+    normalize_spec(wrapper)  # validates names and form
+    out["env_wrapper"] = wrapper
+    noise_type, noise_std = hp.pop("noise_type", None), hp.pop("noise_std", None)
+    if noise_type is not None:
+        from stable_baselines3.common.noise import NormalActionNoise
+        if noise_type != "normal":
+            raise ValueError(f"noise_type {noise_type!r} not supported; use 'normal'")
+        hp["action_noise"] = NormalActionNoise(np.zeros(n_actions), float(noise_std) * np.ones(n_actions))
+    for key in ("learning_rate", "clip_range"):
+        v = hp.get(key)
+        if isinstance(v, str):
+            if not v.startswith("lin_"):
+                raise ValueError(f"{key} {v!r}: only lin_<value> schedules are supported")
+            hp[key] = _linear(float(v[4:]))
+    if isinstance(hp.get("train_freq"), list):
+        hp["train_freq"] = tuple(hp["train_freq"])
+    if isinstance(hp.get("policy_kwargs"), str):
+        hp["policy_kwargs"] = _eval_policy_kwargs(hp["policy_kwargs"])
+    if algo not in OFF_POLICY:
+        for key in ("buffer_size", "learning_starts", "train_freq", "gradient_steps", "tau", "action_noise"):
+            if key in hp:
+                raise ValueError(f"{key} is an off-policy hyperparameter, not valid for {algo}")
+    out["algo_kwargs"] = hp
+    return out
