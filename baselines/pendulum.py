@@ -47,6 +47,24 @@ Readings and choices (the paper is silent or garbled)
   With the ankle stop at ±10°, the 12° hand-back can only come from the upper
   angle.
 
+Findings (measured, see the report of issue 3)
+---------------------------------------------
+* From the paper's start with the default disturbance both ``dip-sfc`` and
+  ``dip-hybrid`` end balanced (RMS(θ1 − 90°) 2.73° and 2.75°): SFC alone also
+  recovers from that start, as SPEC's prototype did.
+* From seeded random starts (``python -m baselines.pendulum --starts 50``) SFC
+  alone balances 7/50 and the switching controller 33/50.  SFC's failures are
+  the pole choice itself: four poles at −7.5 give a large transient (in the
+  linear model a 1° tilt of link 1 at rest swings link 1 by 6.9° and θv by
+  18°), so most starts reach the ±10° ankle stop; the linear model alone
+  predicts 8/50 starts that stay inside the stop, and a 20 N·m torque limit
+  does not change the count (7/50).  The paper's start lies along the
+  closed loop's slow direction, which is why SFC holds it.
+* The fuzzy + NFC recovery is sensitive to what the paper leaves open: from the
+  paper's start with a random disturbance phase (20 seeds) it balances 15/20 at
+  ωn = 25 rad/s, 2/20 at ωn = 20, 6/20 at ωn = 30, 6/20 with
+  ``defuzz="weighted"``.
+
 Run ``python -m baselines.pendulum --starts 50`` for the seeded random-start
 table of the report.
 """
