@@ -157,3 +157,12 @@ def test_factories_and_interface():
     upright = np.array([math.pi / 2, 0.0, 0.0, 0.0, 0.0, 0.0], dtype=np.float32)
     ctrl.predict(upright, episode_start=True)
     assert ctrl.mode == "sfc"
+
+
+def test_same_seed_same_actions():
+    env = gym.make("DoublePendulumBalance-v0", episode_s=1.0, disturbance={"phase": "random"})
+    ctrl = baselines.make("dip-hybrid", env)
+    a, b = rollout(env, ctrl, seed=7), rollout(env, ctrl, seed=7)
+    assert np.array_equal(a["qpos"], b["qpos"]) and np.array_equal(a["tau"], b["tau"]) and a["mode"] == b["mode"]
+    c = rollout(env, ctrl, seed=8)
+    assert not np.array_equal(a["qpos"], c["qpos"])

@@ -133,3 +133,12 @@ def test_bad_arguments():
         FuzzyReference(theta2_range_deg=-1)
     with pytest.raises(ValueError, match="half_centres"):
         TriangularSets(1.0, (0.8, 0.5, 1.0))
+
+
+def test_paper_start_is_pl_nl():
+    """The paper calls its start (θ1 = 100°, θ2 = −25°) "(PL, NL)": the default universes put it there."""
+    f = FuzzyReference()
+    fired = f.fired(math.radians(10.0), math.radians(-25.0))
+    assert [(a, b, o) for a, b, o, _ in fired] == [("PL", "NL", "ZO")]
+    assert fired[0][3] == pytest.approx(1.0)
+    assert f(math.radians(10.0), math.radians(-25.0)) == pytest.approx(0.0, abs=1e-12)
