@@ -1,0 +1,335 @@
+"""Evaluation suites as data: scenarios (env id + base kwargs) × conditions × seeded episodes.
+
+A suite is a dict ``{"name", "description", "scenarios": [...], ...}``; a
+scenario is ``{"name", "env_id", "base": env kwargs, "episodes": n,
+"showcase": condition name, "conditions": [...]}``; a condition is
+``{"name", "kwargs", "criteria": [...], "grid": [(amplitude_scale, frequency_hz), ...]}``.
+The env kwargs of an episode are, merged in this order (dicts such as
+``disturbance`` or ``plant_error`` merged key by key, see :func:`merge_kwargs`):
+the agent's interface kwargs (e.g. ``control_hz``; none for a baseline), the
+scenario's ``base``, the condition's ``kwargs``.
+
+Suites
+------
+``smoke``
+    Seconds, for the tests: one short arm episode (2 s, cosine reference,
+    disturbance on) and the pendulum's recovery scenario (paper start, 20 s,
+    disturbance on), one episode each.
+``paper``
+    The papers' scenarios: the arm on both references (cosine, trapezoid),
+    the pendulum's recovery from the paper start (θ1 = 100°, θ2 = −25°, a
+    deterministic scenario: one episode) and from random starts, each with the
+    disturbance off and at its default.
+``robustness``
+    Sweeps, in the spirit of the double-pendulum robustness benchmark
+    (Wiebe et al. 2023, RealAIGym): one criterion per perturbed quantity, each
+    a 1-D sweep through the nominal point; per criterion the success fraction
+    over its conditions and episodes, overall the mean over criteria.  Base:
+    random starts on the pendulum, the cosine reference on the arm, the
+    disturbance on with a random (seeded) phase per episode.
+
+    ===========================  =================================================
+    disturbance amplitude        0, 0.5, 1, 1.5, 2 × default (pendulum 24°, arm 45°)
+    disturbance frequency        0.1, 0.25, 0.5, 1, 2, 4 Hz (at the default amplitude)
+    pendulum: amplitude × freq.  the full grid (heat map; amplitude 0 is one condition)
+    masses                       each link's mass × 0.75 and × 1.25 (plant only)
+    lengths                      each link's length × 0.75 and × 1.25 (plant only)
+    inertias (pendulum)          each link's inertia about its CoM × 0.75, × 1.25
+    friction                     viscous, pendulum 0, 0.01, 0.02; arm 2, 10, 20 N·m·s/rad
+    measurement noise            (angle, rate) std (0.001, 0.01), (0.003, 0.03), (0.01, 0.1)
+    action delay                 10, 20, 40 ms
+    torque-response lag          first-order, 10, 20, 40 ms
+    torque pulse                 0.1 s push: pendulum 0.05, 0.1, 0.2 N·m on the ankle
+                                 at t = 12 s; arm (25, 12), (50, 25), (100, 50) N·m at t = 3 s
+    ===========================  =================================================
+
+    "Plant only": ``plant_error`` changes the simulated robot while every
+    controller keeps its nominal model.  Pendulum masses scale each link's mass
+    and its inertia about the joint together (a uniformly heavier link);
+    lengths scale l_i, lc_i and the joint inertia by f² (a uniformly longer
+    link); inertias scale the inertia about the centre of mass (Table 1's
+    joint inertias read as SPEC section 2 does: I_com = I − m·lc²; scaling the
+    joint inertia itself by 0.75 would make I_com negative).  The arm's
+    inertias are m·l²/3 of its rods (eq. 40), so they follow its masses and
+    lengths and have no criterion of their own.  Friction and ``obs_noise``
+    etc. are env kwargs (friction is the model's friction too).
+
+Success per episode: the pendulum's is *balanced* (SPEC section 2, see
+:mod:`eval.metrics`).  The arm's (:data:`ARM_SUCCESS`): RMS joint error at most
+T_c = min(max(2·R_c, 1°), 5°), with R_c the same controller's mean RMS error
+in the robustness suite's nominal condition -- "no worse than twice its own
+nominal error", with a floor of 1° (so a near-perfect tracker is not failed for
+a fraction of a degree) and a cap of 5° (a controller that does not track
+nominally does not become "robust").
+"""
+from __future__ import annotations
+
+import ast
+import copy
+import json
+import math
+from pathlib import Path
+from typing import Any, Mapping
+
+from envs.params import PendulumParams
+
+from .rollout import ARM_ID, PENDULUM_ID
+
+SEEDS_FILE = Path(__file__).with_name("seeds.json")
+
+#: keys of env kwargs whose dict values are merged key by key
+DICT_KEYS = ("disturbance", "plant_error", "params", "reference_kwargs")
+
+ARM_SUCCESS = {"factor": 2.0, "floor_deg": 1.0, "cap_deg": 5.0, "nominal": "nominal"}
+
+PEND_AMP, ARM_AMP = 24.0, 45.0  # default disturbance amplitudes, deg (envs.pendulum / envs.arm)
+AMP_SCALES = (0.0, 0.5, 1.0, 1.5, 2.0)
+FREQS = (0.1, 0.25, 0.5, 1.0, 2.0, 4.0)
+DEFAULT_FREQ = 0.5
+PLANT_FACTORS = (0.75, 1.25)
+NOISE = ((0.001, 0.01), (0.003, 0.03), (0.01, 0.1))
+DELAYS = (0.01, 0.02, 0.04)
+LAGS = (0.01, 0.02, 0.04)
+
+
+def eval_seeds() -> list[int]:
+    """The committed evaluation seeds (eval/seeds.json), in order."""
+    with open(SEEDS_FILE) as f:
+        seeds = json.load(f)["seeds"]
+    if len(set(seeds)) != len(seeds) or any(int(s) < 100 for s in seeds):
+        raise ValueError(f"{SEEDS_FILE}: seeds must be distinct and >= 100 (0-99 are training seeds)")
+    return [int(s) for s in seeds]
+
+
+# ------------------------------------------------------------------ kwargs
+def merge_kwargs(*layers: Mapping[str, Any] | None) -> dict[str, Any]:
+    """Merge env kwargs left to right; dict values of :data:`DICT_KEYS` merge key by key.
+
+    A later ``None`` (e.g. ``disturbance=None``) replaces an earlier dict; a
+    later dict on top of ``"default"`` or ``None`` starts from the defaults.
+    """
+    out: dict[str, Any] = {}
+    for layer in layers:
+        for k, v in dict(layer or {}).items():
+            if k in DICT_KEYS and isinstance(v, Mapping) and isinstance(out.get(k), Mapping):
+                merged = dict(out[k])
+                merged.update(v)
+                out[k] = merged
+            else:
+                out[k] = copy.deepcopy(v)
+    return out
+
+
+def parse_value(text: str) -> Any:
+    """A ``--condition`` value: JSON, else a Python literal, else the string itself."""
+    try:
+        return json.loads(text)
+    except ValueError:
+        pass
+    try:
+        return ast.literal_eval(text)
+    except (ValueError, SyntaxError):
+        return text
+
+
+def parse_conditions(items: list[str]) -> dict[str, Any]:
+    """``["disturbance.frequency_hz=1.5", "obs_noise=[0.01, 0.1]"]`` -> env kwargs.
+
+    A dotted key sets one entry of a dict-valued kwarg.  Raises ValueError on a
+    malformed item.
+    """
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ValueError(f"--condition expects KEY=VALUE, got {item!r}")
+        value = parse_value(text.strip())
+        if "." in key:
+            head, _, sub = key.partition(".")
+            if not head or not sub or "." in sub:
+                raise ValueError(f"--condition key {key!r}: use KEY or KEY.SUBKEY")
+            cur = out.get(head)
+            if cur is None or not isinstance(cur, dict):
+                cur = {}
+            cur[sub] = value
+            out[head] = cur
+        else:
+            if isinstance(out.get(key), dict) and isinstance(value, dict):
+                out[key].update(value)
+            else:
+                out[key] = value
+    return out
+
+
+def condition_name(kwargs: Mapping[str, Any]) -> str:
+    """A compact, stable name for a user condition."""
+    parts = []
+    for k in sorted(kwargs):
+        v = kwargs[k]
+        if isinstance(v, Mapping):
+            parts.append(",".join(f"{k}.{s}={_short(v[s])}" for s in sorted(v)))
+        else:
+            parts.append(f"{k}={_short(v)}")
+    return "custom:" + ",".join(parts)
+
+
+def _short(v):
+    if isinstance(v, float):
+        return f"{v:g}"
+    if isinstance(v, (list, tuple)):
+        return "(" + ",".join(str(_short(x)) for x in v) + ")"
+    return str(v)
+
+
+# ------------------------------------------------------------------ helpers
+def _cond(name, kwargs=None, criteria=(), grid=()):
+    return {"name": name, "kwargs": dict(kwargs or {}), "criteria": list(criteria), "grid": [list(g) for g in grid]}
+
+
+def _pendulum_plant_errors():
+    """Pendulum plant-error conditions: masses, lengths, inertias (see the module docstring)."""
+    p = PendulumParams()
+    out = []
+    for i in (1, 2, 3):
+        m, lc, I = getattr(p, f"m{i}"), getattr(p, f"lc{i}"), getattr(p, f"I{i}")
+        i_com = I - m * lc**2
+        for f in PLANT_FACTORS:
+            tag = f"x{f:g}"
+            out.append(_cond(f"mass{i}-{tag}", {"plant_error": {f"m{i}": f, f"I{i}": f}}, ["masses"]))
+            out.append(_cond(f"length{i}-{tag}", {"plant_error": {f"l{i}": f, f"lc{i}": f, f"I{i}": f * f}},
+                             ["lengths"]))
+            fi = (m * lc**2 + f * i_com) / I
+            out.append(_cond(f"inertia{i}-{tag}", {"plant_error": {f"I{i}": round(fi, 12)}}, ["inertias"]))
+    return out
+
+
+def _arm_plant_errors():
+    out = []
+    for i in (1, 2):
+        for f in PLANT_FACTORS:
+            tag = f"x{f:g}"
+            out.append(_cond(f"mass{i}-{tag}", {"plant_error": {f"m{i}": f}}, ["masses"]))
+            out.append(_cond(f"length{i}-{tag}", {"plant_error": {f"l{i}": f}}, ["lengths"]))
+    return out
+
+
+def _common_sweeps(friction, pulses):
+    out = []
+    for fr in friction:
+        out.append(_cond(f"friction-{fr[0]:g}", {"friction": list(fr)}, ["friction"]))
+    for sa, sr in NOISE:
+        out.append(_cond(f"noise-{sa:g}-{sr:g}", {"obs_noise": [sa, sr]}, ["measurement noise"]))
+    for d in DELAYS:
+        out.append(_cond(f"delay-{1000 * d:g}ms", {"action_delay_s": d}, ["action delay"]))
+    for lag in LAGS:
+        out.append(_cond(f"lag-{1000 * lag:g}ms", {"torque_lag_s": lag}, ["torque lag"]))
+    for name, pulse in pulses:
+        out.append(_cond(name, {"torque_pulse": pulse}, ["torque pulse"]))
+    return out
+
+
+NOMINAL_CRITERIA = ["disturbance amplitude", "disturbance frequency", "masses", "lengths", "friction",
+                    "measurement noise", "action delay", "torque lag", "torque pulse"]
+
+
+def _robust_pendulum():
+    conds = [_cond("nominal", {}, NOMINAL_CRITERIA + ["inertias"], [(1.0, DEFAULT_FREQ)])]
+    conds.append(_cond("amp-0", {"disturbance": {"amplitude": 0.0}}, ["disturbance amplitude"],
+                       [(0.0, f) for f in FREQS]))
+    for a in AMP_SCALES[1:]:
+        for f in FREQS:
+            if a == 1.0 and f == DEFAULT_FREQ:
+                continue
+            crit = (["disturbance amplitude"] if f == DEFAULT_FREQ else []) + \
+                   (["disturbance frequency"] if a == 1.0 else [])
+            conds.append(_cond(f"amp-{a:g}x-freq-{f:g}Hz",
+                               {"disturbance": {"amplitude": a * PEND_AMP, "frequency_hz": f}}, crit, [(a, f)]))
+    conds += _pendulum_plant_errors()
+    conds += _common_sweeps([(0.0, 0.0), (0.01, 0.01), (0.02, 0.02)],
+                            [(f"pulse-{t:g}Nm", {"time_s": 12.0, "duration_s": 0.1, "torque": [t, 0.0]})
+                             for t in (0.05, 0.1, 0.2)])
+    return conds
+
+
+def _robust_arm():
+    conds = [_cond("nominal", {}, NOMINAL_CRITERIA)]
+    for a in AMP_SCALES:
+        if a != 1.0:
+            conds.append(_cond(f"amp-{a:g}x", {"disturbance": {"amplitude": a * ARM_AMP}}, ["disturbance amplitude"]))
+    for f in FREQS:
+        if f != DEFAULT_FREQ:
+            conds.append(_cond(f"freq-{f:g}Hz", {"disturbance": {"frequency_hz": f}}, ["disturbance frequency"]))
+    conds += _arm_plant_errors()
+    conds += _common_sweeps([(2.0, 2.0), (10.0, 10.0), (20.0, 20.0)],
+                            [(f"pulse-{t[0]:g}-{t[1]:g}Nm", {"time_s": 3.0, "duration_s": 0.1, "torque": list(t)})
+                             for t in ((25.0, 12.0), (50.0, 25.0), (100.0, 50.0))])
+    return conds
+
+
+OFF_DEFAULT = [_cond("disturbance-off", {"disturbance": None}), _cond("disturbance-default", {"disturbance": "default"})]
+
+
+def _suites() -> dict[str, dict]:
+    return {
+        "smoke": {
+            "name": "smoke",
+            "description": "a few short episodes, for the tests",
+            "scenarios": [
+                {"name": "arm-cosine", "env_id": ARM_ID, "base": {"reference": "cosine", "episode_s": 2.0},
+                 "episodes": 1, "showcase": "disturbance-default",
+                 "conditions": [_cond("disturbance-default", {"disturbance": "default"})]},
+                {"name": "pendulum-paper-start", "env_id": PENDULUM_ID, "base": {"start": "paper"},
+                 "episodes": 1, "showcase": "disturbance-default",
+                 "conditions": [_cond("disturbance-default", {"disturbance": "default"})]},
+            ],
+        },
+        "paper": {
+            "name": "paper",
+            "description": "the papers' scenarios: both arm references, the pendulum's recovery from the paper "
+                           "start and from random starts; disturbance off and at default",
+            "scenarios": [
+                {"name": "arm-cosine", "env_id": ARM_ID, "base": {"reference": "cosine"}, "episodes": 3,
+                 "showcase": "disturbance-default", "conditions": copy.deepcopy(OFF_DEFAULT)},
+                {"name": "arm-trapezoid", "env_id": ARM_ID, "base": {"reference": "trapezoid"}, "episodes": 3,
+                 "showcase": None, "conditions": copy.deepcopy(OFF_DEFAULT)},
+                # deterministic (fixed start, fixed disturbance phase): one episode
+                {"name": "pendulum-paper-start", "env_id": PENDULUM_ID, "base": {"start": "paper"}, "episodes": 1,
+                 "showcase": "disturbance-default", "conditions": copy.deepcopy(OFF_DEFAULT)},
+                {"name": "pendulum-random-start", "env_id": PENDULUM_ID, "base": {"start": "random"},
+                 "episodes": 4, "showcase": None, "conditions": copy.deepcopy(OFF_DEFAULT)},
+            ],
+        },
+        "robustness": {
+            "name": "robustness",
+            "description": "sweeps of the disturbance (amplitude, frequency), plant parameters, friction, "
+                           "measurement noise, action delay, torque lag and torque pulses",
+            "arm_success": dict(ARM_SUCCESS),
+            "scenarios": [
+                {"name": "arm-robustness", "env_id": ARM_ID,
+                 "base": {"reference": "cosine", "disturbance": {"phase": "random"}}, "episodes": 3,
+                 "showcase": "nominal", "conditions": _robust_arm()},
+                {"name": "pendulum-robustness", "env_id": PENDULUM_ID,
+                 "base": {"start": "random", "disturbance": {"phase": "random"}}, "episodes": 3,
+                 "showcase": "nominal", "conditions": _robust_pendulum()},
+            ],
+        },
+    }
+
+
+SUITE_NAMES = ("smoke", "paper", "robustness")
+
+
+def get_suite(name: str) -> dict:
+    """A fresh copy of suite ``name``; ValueError naming the valid suites otherwise."""
+    suites = _suites()
+    if name not in suites:
+        raise ValueError(f"unknown suite {name!r}; valid suites: {sorted(suites)}")
+    return suites[name]
+
+
+def arm_threshold(nominal_rms_deg: float, spec: Mapping = ARM_SUCCESS) -> float:
+    """The arm's success threshold T_c (deg) from the controller's nominal RMS error."""
+    if not math.isfinite(nominal_rms_deg):
+        return float(spec["floor_deg"])
+    return float(min(max(spec["factor"] * nominal_rms_deg, spec["floor_deg"]), spec["cap_deg"]))
