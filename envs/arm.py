@@ -116,13 +116,9 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
         self.disturbance = parse_disturbance(opts["disturbance"], ARM_DISTURBANCE_DEFAULTS, ARM_DISTURBANCE_KEYS)
         self.reference = make_reference(opts["reference"], **dict(opts["reference_kwargs"] or {}))
         self._setup_common(opts)
-        for key in ("start_noise_deg", "reward_sigma_deg", "torque_cost"):
-            v = float(opts[key])
-            if not (math.isfinite(v) and v >= 0) or (key == "reward_sigma_deg" and v == 0):
-                raise ValueError(f"{key} must be a finite number {'> 0' if key == 'reward_sigma_deg' else '>= 0'}, got {opts[key]!r}")
-        self.start_noise = math.radians(float(opts["start_noise_deg"]))
-        self.sigma = math.radians(float(opts["reward_sigma_deg"]))
-        self.torque_cost = float(opts["torque_cost"])
+        noise, sigma, self.torque_cost = self._floats(opts, ("start_noise_deg", "reward_sigma_deg", "torque_cost"),
+                                                      positive=("reward_sigma_deg",))
+        self.start_noise, self.sigma = math.radians(noise), math.radians(sigma)
 
         p = self.plant_params
         if self.disturbance is None:
@@ -148,10 +144,7 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
-        options = dict(options or {})
-        unknown = sorted(set(options) - {"qpos", "qvel"})
-        if unknown:
-            raise TypeError(f"{self.env_id}: unknown reset option(s) {unknown}; valid: ['qpos', 'qvel']")
+        options = self._check_reset_options(options)
         if "qpos" in options:
             q = np.asarray(options["qpos"], float).reshape(-1)[:2]
         else:

@@ -108,6 +108,25 @@ class PlanarRobotEnv(gym.Env):
             raise ValueError(f"render_size must be (width, height) >= 16, got {opts['render_size']!r}")
         self.render_size = rs
 
+    @staticmethod
+    def _floats(opts, keys, positive=()) -> list[float]:
+        """opts[key] as finite floats >= 0 (> 0 for the keys in ``positive``), or a ValueError."""
+        out = []
+        for key in keys:
+            v = float(opts[key])
+            if not math.isfinite(v) or v < 0 or (key in positive and v == 0):
+                raise ValueError(f"{key} must be a finite number {'> 0' if key in positive else '>= 0'}, "
+                                 f"got {opts[key]!r}")
+            out.append(v)
+        return out
+
+    def _check_reset_options(self, options) -> dict:
+        options = dict(options or {})
+        unknown = sorted(set(options) - {"qpos", "qvel"})
+        if unknown:
+            raise TypeError(f"{self.env_id}: unknown reset option(s) {unknown}; valid: ['qpos', 'qvel']")
+        return options
+
     def _apply_params(self, base, opts):
         """(plant, nominal) parameters from the defaults, ``params``, friction/torque_limit, ``plant_error``."""
         overrides = dict(opts["params"] or {})

@@ -118,11 +118,7 @@ class DoublePendulumBalanceEnv(PlanarRobotEnv):
         if len(sr) != 2 or any(not math.isfinite(x) or x < 0 for x in sr):
             raise ValueError(f"start_range_deg must be two finite numbers >= 0, got {opts['start_range_deg']!r}")
         self.start_range = np.radians(sr)
-        for key in ("stop_penalty", "torque_cost"):
-            v = float(opts[key])
-            if not (math.isfinite(v) and v >= 0):
-                raise ValueError(f"{key} must be a finite number >= 0, got {opts[key]!r}")
-        self.stop_penalty, self.torque_cost = float(opts["stop_penalty"]), float(opts["torque_cost"])
+        self.stop_penalty, self.torque_cost = self._floats(opts, ("stop_penalty", "torque_cost"))
         tf = opts["terminate_fall_deg"]
         if tf is not None and not (math.isfinite(float(tf)) and float(tf) > 0):
             raise ValueError(f"terminate_fall_deg must be None or > 0, got {tf!r}")
@@ -148,10 +144,7 @@ class DoublePendulumBalanceEnv(PlanarRobotEnv):
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
-        options = dict(options or {})
-        unknown = sorted(set(options) - {"qpos", "qvel"})
-        if unknown:
-            raise TypeError(f"{self.env_id}: unknown reset option(s) {unknown}; valid: ['qpos', 'qvel']")
+        options = self._check_reset_options(options)
         lim = self.plant_params.ankle_limit
         if "qpos" in options:
             q = np.asarray(options["qpos"], float).reshape(-1)
