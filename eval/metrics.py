@@ -56,7 +56,11 @@ Interval estimates (:func:`bootstrap_ci`)
     between evaluation episodes; with one row it is the ordinary bootstrap
     over episodes.  ``stratified=True`` instead resamples the training seeds
     independently for each evaluation episode (rliable's stratified
-    bootstrap, Agarwal et al. 2021, episodes as strata).
+    bootstrap, Agarwal et al. 2021, episodes as strata).  With the same
+    evaluation seeds for every training run the stratified interval averages
+    a run's offset away over the episodes and comes out about as narrow as
+    pooling all episodes (tests/test_metrics.py measures it), which is why the
+    two-stage bootstrap is the default.
 """
 from __future__ import annotations
 

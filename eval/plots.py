@@ -153,14 +153,15 @@ def heatmaps(path, title: str, amplitudes: Sequence[float], freqs: Sequence[floa
 
 def gif(path, frames: Sequence[np.ndarray], fps: float) -> Path:
     """An animated GIF (looping) of RGB frames."""
-    import imageio.v2 as imageio
+    import imageio.v3 as iio
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix="." + path.stem, suffix=".gif")
     os.close(fd)
     try:
-        imageio.mimsave(tmp, [np.asarray(f, dtype=np.uint8) for f in frames], format="GIF",
-                        duration=1.0 / fps, loop=0)
+        # imageio v3 / pillow: duration per frame in milliseconds
+        iio.imwrite(tmp, np.stack([np.asarray(f, dtype=np.uint8) for f in frames]), extension=".gif",
+                    duration=int(round(1000.0 / fps)), loop=0)
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):

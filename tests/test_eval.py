@@ -1,0 +1,223 @@
+"""The evaluation pipeline through the real command (``python -m eval``): schema, sane numbers,
+determinism, workers=1 vs workers=2, and failing fast on bad input.
+
+The agent path is exercised with two throw-away agents (untrained PPO models saved by this
+test in a temporary folder with their own manifest, ``--agents-manifest``), so these tests do
+not depend on which trained agents are committed.
+"""
+import hashlib
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from eval import suites as S
+from eval.rollout import ARM_ID, PENDULUM_ID, make_env
+
+ROOT = Path(__file__).resolve().parent.parent
+CONTROLLERS = ["dip-hybrid", "zero", "arm-mvc", "ppo"]
+
+
+def run_eval(*args, timeout=300):
+    return subprocess.run([sys.executable, "-m", "eval", *map(str, args)], cwd=ROOT, capture_output=True,
+                          text=True, timeout=timeout)
+
+
+def _sha(p):
+    return hashlib.sha256(Path(p).read_bytes()).hexdigest()
+
+
+@pytest.fixture(scope="module")
+def fake_agents(tmp_path_factory):
+    """A manifest with untrained PPO agents: two seeds on the pendulum, one on the arm."""
+    import gymnasium as gym
+    from stable_baselines3 import PPO
+    d = tmp_path_factory.mktemp("agents")
+    entries = {}
+    for env_id, short, seeds in ((PENDULUM_ID, "dip", (0, 1)), (ARM_ID, "arm", (0,))):
+        env = gym.make(env_id)
+        for s in seeds:
+            name = f"ppo-{short}-s{s}"
+            PPO("MlpPolicy", env, seed=s, n_steps=64, batch_size=64, policy_kwargs={"net_arch": [16]},
+                device="cpu").save(d / f"{name}.zip")
+            entries[name] = {"env_id": env_id, "algo": "ppo", "seed": s, "env_kwargs": {},
+                             "files": {"model": {"path": f"{name}.zip", "sha256": _sha(d / f"{name}.zip")}}}
+        env.close()
+    (d / "manifest.json").write_text(json.dumps({"agents": entries}))
+    return d
+
+
+@pytest.fixture(scope="module")
+def smoke(tmp_path_factory, fake_agents):
+    """The smoke suite three times: workers=2 twice (same command), workers=1 once."""
+    out = tmp_path_factory.mktemp("smoke")
+    man = fake_agents / "manifest.json"
+    runs = {}
+    for key, workers, extra in (("a", 2, []), ("b", 2, []), ("c", 1, ["--no-plots"])):
+        p = run_eval("--suite", "smoke", "--out", out / key, "--workers", workers, "--controllers", *CONTROLLERS,
+                     "--agents-manifest", man, "--quiet", *extra)
+        assert p.returncode == 0, p.stderr[-3000:]
+        runs[key] = json.loads((out / key / "results.json").read_text())
+    runs["dir"] = out
+    return runs
+
+
+def _strip(doc):
+    d = dict(doc)
+    d.pop("timing")
+    return d
+
+
+def test_schema(smoke):
+    doc = smoke["a"]
+    for key in ("suite", "records", "seeds", "versions", "git", "timing"):
+        assert key in doc
+    assert doc["suite"] == "smoke"
+    assert re.fullmatch(r"[0-9a-f]{40}", doc["git"]["commit"])
+    assert all(s >= 1000 for s in doc["seeds"]) and set(doc["seeds"]) <= set(S.eval_seeds())
+    assert {"numpy", "torch", "gymnasium", "stable_baselines3", "pybullet"} <= set(doc["versions"])
+    recs = doc["records"]
+    seen = {(r["task"], r["controller"]) for r in recs}
+    assert seen == {(PENDULUM_ID, "dip-hybrid"), (PENDULUM_ID, "zero"), (PENDULUM_ID, "ppo"),
+                    (ARM_ID, "arm-mvc"), (ARM_ID, "zero"), (ARM_ID, "ppo")}
+    for r in recs:
+        for key in ("task", "controller", "kind", "condition", "episodes", "metrics"):
+            assert key in r
+        assert r["kind"] == ("agent" if r["controller"] == "ppo" else "baseline")
+        need = {"torque_rms", "success_rate" if r["task"] == PENDULUM_ID else "rms_error_deg"}
+        assert need <= set(r["metrics"])
+        for name, v in r["metrics"].items():
+            assert set(v) == {"mean", "ci_low", "ci_high"}, name
+            assert v["ci_low"] <= v["mean"] <= v["ci_high"], (name, v)
+    ppo_dip = next(r for r in recs if r["task"] == PENDULUM_ID and r["controller"] == "ppo")
+    assert ppo_dip["members"] == ["ppo-dip-s0", "ppo-dip-s1"] and ppo_dip["episodes"] == 2
+    assert ppo_dip["train_seeds"] == [0, 1]
+    out = smoke["dir"] / "a"
+    lines = (out / "results.csv").read_text().strip().splitlines()
+    assert len(lines) == 1 + len(recs) and "rms_error_deg_mean" in lines[0]
+    report = (out / "report.md").read_text()
+    for png in ("plots/pendulum-paper-start_trajectories.png", "plots/arm-cosine_bars.png"):
+        assert png in report and (out / png).stat().st_size > 10_000
+    for c in ("dip-hybrid", "zero", "ppo"):
+        gif = out / "gifs" / f"pendulum-paper-start_{c}.gif"
+        assert gif.is_file() and f"gifs/pendulum-paper-start_{c}.gif" in report
+    assert not list(out.rglob(".*tmp")), "a temporary file was left behind"
+
+
+def test_sane_numbers(smoke):
+    m = {(r["task"], r["controller"]): r["metrics"] for r in smoke["a"]["records"]}
+    # the switching baseline recovers from the paper start under the default disturbance (measured:
+    # balanced, RMS θ1 − 90° = 2.7° over the last 10 s); zero torque falls onto the stop (RMS 10.0°)
+    assert m[(PENDULUM_ID, "dip-hybrid")]["success_rate"]["mean"] == 1.0
+    assert m[(PENDULUM_ID, "dip-hybrid")]["rms_theta1_deg"]["mean"] < 5.0
+    assert m[(PENDULUM_ID, "zero")]["success_rate"]["mean"] == 0.0
+    assert m[(PENDULUM_ID, "zero")]["torque_rms"]["mean"] == 0.0
+    # the arm baseline tracks (measured 0.31° RMS over the smoke's 2 s); zero torque drops the arm (94°)
+    assert m[(ARM_ID, "arm-mvc")]["rms_error_deg"]["mean"] < 1.0
+    assert m[(ARM_ID, "zero")]["rms_error_deg"]["mean"] > 30.0
+
+
+def test_deterministic_same_command_twice(smoke):
+    assert _strip(smoke["a"]) == _strip(smoke["b"])
+
+
+def test_workers_do_not_change_numbers(smoke):
+    assert smoke["a"]["records"] == smoke["c"]["records"]
+    assert smoke["a"]["timing"]["workers"] == 2 and smoke["c"]["timing"]["workers"] == 1
+
+
+def test_user_condition(tmp_path):
+    p = run_eval("--suite", "smoke", "--out", tmp_path, "--workers", 1, "--controllers", "arm-mvc", "zero",
+                 "--condition", "episode_s=1.0", "disturbance.frequency_hz=1.5", "--no-plots", "--quiet")
+    assert p.returncode == 0, p.stderr[-2000:]
+    doc = json.loads((tmp_path / "results.json").read_text())
+    for r in doc["records"]:
+        kw = r["condition"]["kwargs"]
+        assert kw["disturbance"] == {"frequency_hz": 1.5} and kw["episode_s"] == 1.0
+        assert r["condition"]["name"].startswith("custom:")
+    assert {r["task"] for r in doc["records"]} == {ARM_ID, PENDULUM_ID}
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--suite", "nope"], "unknown suite 'nope'; valid suites: ['paper', 'robustness', 'smoke']"),
+    (["--suite", "smoke", "--controllers", "dip-hybird"], "unknown controller 'dip-hybird'"),
+    (["--suite", "smoke", "--condition", "no_such_knob=1"], "no environment of suite 'smoke' accepts it"),
+    (["--suite", "smoke", "--condition", "obs_noise=-1"], "obs_noise"),
+    (["--suite", "smoke", "--condition", "justtext"], "--condition expects KEY=VALUE"),
+    (["--suite", "smoke", "--workers", "0"], "--workers must be >= 1"),
+])
+def test_bad_input_fails_before_running(tmp_path, args, message):
+    out = tmp_path / "out"
+    p = run_eval(*args, "--out", out, "--controllers", "zero") if "--controllers" not in args else \
+        run_eval(*args, "--out", out)
+    assert p.returncode == 2
+    assert message in p.stderr, p.stderr[-2000:]
+    assert not out.exists()
+
+
+def test_tampered_or_unreadable_model_stops(tmp_path, fake_agents):
+    doc = json.loads((fake_agents / "manifest.json").read_text())
+    bad = tmp_path / "tampered"
+    bad.mkdir()
+    for name, e in doc["agents"].items():
+        (bad / e["files"]["model"]["path"]).write_bytes((fake_agents / e["files"]["model"]["path"]).read_bytes())
+    doc["agents"]["ppo-dip-s1"]["files"]["model"]["sha256"] = "0" * 64
+    (bad / "manifest.json").write_text(json.dumps(doc))
+    p = run_eval("--suite", "smoke", "--out", tmp_path / "o1", "--controllers", "ppo", "--agents-manifest",
+                 bad / "manifest.json")
+    assert p.returncode == 2 and "ppo-dip-s1" in p.stderr and "sha256" in p.stderr, p.stderr[-2000:]
+    assert not (tmp_path / "o1").exists()
+    # a file whose sha256 matches the manifest but that is not a model
+    (bad / "ppo-dip-s1.zip").write_bytes(b"not a zip")
+    doc["agents"]["ppo-dip-s1"]["files"]["model"]["sha256"] = _sha(bad / "ppo-dip-s1.zip")
+    (bad / "manifest.json").write_text(json.dumps(doc))
+    p = run_eval("--suite", "smoke", "--out", tmp_path / "o2", "--controllers", "ppo", "--agents-manifest",
+                 bad / "manifest.json")
+    assert p.returncode == 2 and "cannot load model" in p.stderr, p.stderr[-2000:]
+    assert not (tmp_path / "o2").exists()
+
+
+def test_suites_are_valid_env_kwargs():
+    """Every condition of every suite makes its env (what the command checks before running)."""
+    for name in S.SUITE_NAMES:
+        suite = S.get_suite(name)
+        names = [(sc["name"], c["name"]) for sc in suite["scenarios"] for c in sc["conditions"]]
+        assert len(set(names)) == len(names), f"{name}: duplicate condition names"
+        for sc in suite["scenarios"]:
+            assert sc["showcase"] is None or sc["showcase"] in [c["name"] for c in sc["conditions"]]
+            for c in sc["conditions"]:
+                make_env(sc["env_id"], S.merge_kwargs(sc["base"], c["kwargs"])).close()
+
+
+def test_robustness_suite_content():
+    suite = S.get_suite("robustness")
+    pend = next(sc for sc in suite["scenarios"] if sc["env_id"] == PENDULUM_ID)
+    crit = {c for cond in pend["conditions"] for c in cond["criteria"]}
+    assert crit == {"disturbance amplitude", "disturbance frequency", "masses", "lengths", "inertias", "friction",
+                    "measurement noise", "action delay", "torque lag", "torque pulse"}
+    cells = [tuple(g) for cond in pend["conditions"] for g in cond["grid"]]
+    assert len(cells) == len(set(cells)) == len(S.AMP_SCALES) * len(S.FREQS)   # a full heat-map grid
+    # plant errors change the plant, not the controllers' nominal model; inertias ±25 % about the CoM
+    env = make_env(PENDULUM_ID, {"plant_error": next(c for c in pend["conditions"]
+                                                     if c["name"] == "inertia1-x0.75")["kwargs"]["plant_error"]})
+    u = env.unwrapped
+    i_com = lambda p: p.I1 - p.m1 * p.lc1**2  # noqa: E731
+    assert i_com(u.plant_params) == pytest.approx(0.75 * i_com(u.nominal_params))
+    assert u.nominal_params.I1 == 0.0132
+    env.close()
+
+
+def test_kwargs_merge_and_parse():
+    assert S.merge_kwargs({"disturbance": {"phase": "random"}}, {"disturbance": {"amplitude": 0.0}}) == \
+        {"disturbance": {"phase": "random", "amplitude": 0.0}}
+    assert S.merge_kwargs({"disturbance": {"phase": "random"}}, {"disturbance": None}) == {"disturbance": None}
+    assert S.parse_conditions(["disturbance.frequency_hz=1.5", "obs_noise=[0.01, 0.1]", "start=paper",
+                               "disturbance={\"amplitude\": 10}"]) == \
+        {"disturbance": {"frequency_hz": 1.5, "amplitude": 10}, "obs_noise": [0.01, 0.1], "start": "paper"}
+    assert S.parse_conditions(["disturbance=None"]) == {"disturbance": None}
+    assert S.arm_threshold(0.1) == 1.0 and S.arm_threshold(1.5) == 3.0 and S.arm_threshold(4.0) == 5.0
+    assert np.isfinite(S.arm_threshold(float("nan")))
