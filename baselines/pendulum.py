@@ -78,7 +78,8 @@ from envs.models import virtual_link
 from envs.params import PendulumParams
 
 from .base import Controller
-from .design import PENDULUM_LAMBDA, nfc_dbar, pendulum_sfc_gain, pendulum_sfc_gain_table
+from .design import (PENDULUM_LAMBDA, nfc_dbar, pendulum_linearization, pendulum_sfc_gain,
+                     pendulum_sfc_gain_table)
 from .fuzzy import (DEFAULT_HALF_CENTRES, DEFAULT_OUTPUT_RANGE_DEG, DEFAULT_THETA1_RANGE_DEG,
                     DEFAULT_THETA2_RANGE_DEG, FuzzyReference)
 
@@ -249,6 +250,16 @@ class SwitchingController(Controller):
         Upper angle of the switch: θv (default) or the joint angle θ2.
     fuzzy_input : {"theta2", "theta_v"}
         The fuzzy controller's second input: θ2 as printed (default) or θv.
+    entry : {"box", "predicted", "box+predicted"}
+        When SFC takes over.  ``"box"`` (default, the paper's): both angles
+        inside ±``enter_deg``.  The others are *not the paper's* (improved
+        variants, for comparison): ``"predicted"``: whenever the linearized
+        closed loop (eq. 8 under the SFC gain, θ3 = 0, no disturbance), started
+        from the measured state, keeps |θ1 − 90°| < 9.5° (off the ankle stop)
+        and |θv| < ``exit_deg`` over the next 2 s; ``"box+predicted"``: both.
+        The 2° box alone admits states whose SFC transient leaves the 12°
+        region again (the paper's Fig. 2 (b)-(c)): a 1° tilt of link 1 at rest
+        swings θv by 18° under the poles at −7.5.
     sfc : dict
         Keyword arguments of :class:`StateFeedback` (lam, friction, gain_mode, step_deg).
     nfc : dict
@@ -260,7 +271,7 @@ class SwitchingController(Controller):
     name = "dip-hybrid"
 
     def __init__(self, params, torque_limit, enter_deg=2.0, exit_deg=12.0, switch_angles="virtual",
-                 fuzzy_input="theta2", sfc=None, nfc=None, fuzzy=None):
+                 fuzzy_input="theta2", entry="box", sfc=None, nfc=None, fuzzy=None):
         super().__init__(obs_dim=6, act_dim=1)
         _check_params(params)
         if not (0 < enter_deg < exit_deg):
@@ -272,10 +283,29 @@ class SwitchingController(Controller):
         self.params, self.torque_limit = params, _check_limit(torque_limit)
         self.enter, self.exit = math.radians(enter_deg), math.radians(exit_deg)
         self.switch_angles, self.fuzzy_input = switch_angles, fuzzy_input
+        if entry not in ("box", "predicted", "box+predicted"):
+            raise ValueError(f"entry must be 'box', 'predicted' or 'box+predicted', got {entry!r}")
+        self.entry = entry
         self.sfc = StateFeedback(params, torque_limit, **(sfc or {}))
         self.nfc = NonlinearCompensator(params, **(nfc or {}))
         self.fuzzy = FuzzyReference(**(fuzzy or {}))
+        if entry != "box":
+            from scipy.linalg import expm
+
+            A, B = pendulum_linearization(params, 0.0, self.sfc.friction)
+            Acl = A - B @ pendulum_sfc_gain(params, 0.0, self.sfc.lam, self.sfc.friction)
+            step = expm(Acl * 0.01)
+            T = [np.eye(4)]
+            for _ in range(200):  # 2 s in 10 ms steps
+                T.append(step @ T[-1])
+            self._predict_rows = np.stack(T)[:, [0, 2], :]  # (201, 2, 4): θ1 − 90° and θv
+            self._predict_lim = np.array([math.radians(9.5), self.exit])
         self.reset()
+
+    def predicted_capture(self, x) -> bool:
+        """Would the linearized SFC loop from x stay off the stop and inside the exit region for 2 s?"""
+        peaks = np.max(np.abs(self._predict_rows @ x), axis=0)
+        return bool(np.all(peaks < self._predict_lim))
 
     def reset(self) -> None:
         self.mode = None
@@ -287,10 +317,16 @@ class SwitchingController(Controller):
         x = virtual_state(self.params, obs)
         upper = x[2] if self.switch_angles == "virtual" else _wrap(float(obs[1]))
         dev = max(abs(x[0]), abs(upper))
+        if self.entry == "box":
+            inside = dev < self.enter
+        elif self.entry == "predicted":
+            inside = self.mode != "sfc" and self.predicted_capture(x)
+        else:
+            inside = dev < self.enter and self.predicted_capture(x)
         new = self.mode
         if self.mode is None:
-            new = "sfc" if dev < self.enter else "fuzzy"
-        elif self.mode == "fuzzy" and dev < self.enter:
+            new = "sfc" if inside else "fuzzy"
+        elif self.mode == "fuzzy" and inside:
             new = "sfc"
         elif self.mode == "sfc" and dev > self.exit:
             new = "fuzzy"
@@ -312,7 +348,7 @@ class SwitchingController(Controller):
 SFC_KWARGS = ("lam", "friction", "gain_mode", "step_deg")
 NFC_KWARGS = ("zeta", "omega_n", "dbar_form", "coriolis_form")
 FUZZY_KWARGS = ("theta1_range_deg", "theta2_range_deg", "output_range_deg", "half_centres", "defuzz")
-HYBRID_KWARGS = ("enter_deg", "exit_deg", "switch_angles", "fuzzy_input")
+HYBRID_KWARGS = ("enter_deg", "exit_deg", "switch_angles", "fuzzy_input", "entry")
 
 
 def _reject_unknown(kw, valid, who):
@@ -331,8 +367,8 @@ def make_sfc(env, **kw) -> StateFeedback:
 def make_hybrid(env, **kw) -> SwitchingController:
     """``dip-hybrid`` for an env.
 
-    Keyword arguments: enter_deg, exit_deg, switch_angles, fuzzy_input (the
-    switch); lam, friction, gain_mode, step_deg (SFC); zeta, omega_n, dbar_form,
+    Keyword arguments: enter_deg, exit_deg, switch_angles, fuzzy_input,
+    entry (the switch; entry other than "box" is not the paper's); lam, friction, gain_mode, step_deg (SFC); zeta, omega_n, dbar_form,
     coriolis_form (NFC); theta1_range_deg, theta2_range_deg, output_range_deg,
     half_centres, defuzz (fuzzy).
     """
@@ -400,6 +436,8 @@ SURVEY = {
     "dip-sfc": ("make_sfc", {}),
     "dip-hybrid": ("make_hybrid", {}),
     "dip-sfc-fixed": ("make_sfc", {"gain_mode": "fixed"}),
+    "dip-hybrid-predicted": ("make_hybrid", {"entry": "predicted"}),
+    "dip-hybrid-box+predicted": ("make_hybrid", {"entry": "box+predicted"}),
 }
 
 

@@ -103,8 +103,10 @@ def test_hybrid_balances_from_paper_start_with_disturbance():
     """SPEC: from (100°, −25°) with the ±24° disturbance, balanced over the last 10 s of 20 s.
 
     Measured: RMS(θ1 − 90°) = 2.75°, max |θ1 − 90°| = 3.8°, max |θv| = 10.0°, SFC in
-    charge for all of the last 10 s after 35 switches; the bounds leave margin for
-    platform rounding only where the figure is not the criterion itself.
+    charge for all of the last 10 s after 35 switches.  The margin is thin in time:
+    the final SFC entry comes at 9.84 s, 0.16 s before the judged window opens
+    (deterministic, so the test is stable; with the disturbance phase drawn at
+    random the same start balances 15 of 20 seeds: see the issue-3 report).
     """
     env = _paper_env()
     ctrl = baselines.make("dip-hybrid", env)
@@ -166,3 +168,17 @@ def test_same_seed_same_actions():
     assert np.array_equal(a["qpos"], b["qpos"]) and np.array_equal(a["tau"], b["tau"]) and a["mode"] == b["mode"]
     c = rollout(env, ctrl, seed=8)
     assert not np.array_equal(a["qpos"], c["qpos"])
+
+
+def test_predicted_entry_variant():
+    """The non-paper entry="predicted": the linear SFC loop's 2-s peak decides (checked on known states)."""
+    env = _paper_env(episode_s=0.05)
+    ctrl = baselines.make("dip-hybrid", env, entry="predicted")
+    assert ctrl.predicted_capture(np.zeros(4))
+    # a 1° tilt of link 1 at rest: θv peaks at 18° under poles at −7.5 (linear model) -> refused
+    assert not ctrl.predicted_capture(np.radians([1.0, 0.0, 0.0, 0.0]))
+    # the balanced posture direction (θv ≈ −2.6·(θ1 − 90°)) is accepted at 1° but refused on the stop
+    assert ctrl.predicted_capture(np.radians([1.0, 0.0, -2.6, 0.0]))
+    assert not ctrl.predicted_capture(np.radians([10.0, 0.0, -25.0, 0.0]))
+    with pytest.raises(ValueError, match="entry"):
+        baselines.make("dip-hybrid", env, entry="always")
