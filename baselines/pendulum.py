@@ -63,7 +63,12 @@ Findings (measured, see the report of issue 3)
 * The fuzzy + NFC recovery is sensitive to what the paper leaves open: from the
   paper's start with a random disturbance phase (20 seeds) it balances 15/20 at
   ωn = 25 rad/s, 2/20 at ωn = 20, 6/20 at ωn = 30, 6/20 with
-  ``defuzz="weighted"``.
+  ``defuzz="weighted"``; from random starts ωn = 20 and 30 balance 2/50 and
+  1/50 (ωn = 25: 33/50).  The recovery is a sequence of SFC entry attempts
+  and is chaotic: ``gain_mode="online"`` instead of the table (gains equal to
+  3e-6) gives the same SFC trace to 2e-4° but a different hybrid episode from
+  the paper's start after 2.2 s, which there ends unbalanced.  Success rates
+  over starts and phases are the meaningful figures, not one episode.
 
 Run ``python -m baselines.pendulum --starts 50`` for the seeded random-start
 table of the report.

@@ -106,7 +106,9 @@ def test_hybrid_balances_from_paper_start_with_disturbance():
     charge for all of the last 10 s after 35 switches.  The margin is thin in time:
     the final SFC entry comes at 9.84 s, 0.16 s before the judged window opens
     (deterministic, so the test is stable; with the disturbance phase drawn at
-    random the same start balances 15 of 20 seeds: see the issue-3 report).
+    random the same start balances 15 of 20 seeds, and gain_mode="online" -- gains
+    equal to 3e-6 -- sends the switching sequence elsewhere after 2.2 s and ends
+    unbalanced: the recovery is chaotic, see the issue-3 report).
     """
     env = _paper_env()
     ctrl = baselines.make("dip-hybrid", env)
