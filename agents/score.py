@@ -13,7 +13,7 @@ that checks the committed agents still reach it.  The evaluation pipeline
   (deg), from ``info["error"]``, and their root mean square over both joints.
 
 Episodes are seeded one by one (``reset(seed=s)``) with :data:`EVAL_SEEDS`,
-disjoint from the training env seeds (``1000·seed + i``) and from the
+disjoint from the training env seeds (``16·seed + i``), from eval/seeds.json (1000-1099) and from the
 in-training eval env's (500000 + seed).
 """
 from __future__ import annotations
@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-#: the committed evaluation seeds of this quick score (training seeds are 0..2999)
+#: the committed evaluation seeds of this quick score (training env seeds are 16·seed + i < 160)
 EVAL_SEEDS = tuple(range(900_000, 900_020))
 
 

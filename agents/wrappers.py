@@ -49,8 +49,10 @@ class ArmTrackingError(gym.ObservationWrapper):
 class PendulumAliveBonus(gym.Wrapper):
     """Training-time reward shaping for ``DoublePendulumBalance-v0``: an alive bonus and a wide quadratic.
 
-    ``r' = r + alive_bonus − w1·(Δθ1 / 10°)² − wv·(θv / 30°)²`` with ``r`` the env's
-    reward (its narrow Gaussian, its stop penalty and torque cost unchanged).
+    ``r' = r + alive_bonus − w1·(Δθ1 / 10°)² − wv·(θv / 30°)² − w_rate·(θ̇1 / 60°/s)²``,
+    minus ``fall_penalty`` on the step that terminates the episode, with ``r`` the
+    env's reward (its narrow Gaussian, its stop penalty -- raise it with the env's
+    ``stop_penalty`` kwarg -- and torque cost unchanged).
     Meant with the env's ``terminate_fall_deg``: the bonus makes every surviving
     step worth more than the zero of a terminated episode, so falling never
     pays (with the env's reward alone, mostly ≤ 0 away from upright,
@@ -63,15 +65,45 @@ class PendulumAliveBonus(gym.Wrapper):
     evaluation time, where the env's own reward and SPEC's success are used.
     """
 
-    def __init__(self, env: gym.Env, alive_bonus: float = 2.0, w1: float = 0.5, wv: float = 0.5):
+    def __init__(self, env: gym.Env, alive_bonus: float = 2.0, w1: float = 0.5, wv: float = 0.5,
+                 w_rate: float = 0.0, fall_penalty: float = 0.0):
         super().__init__(env)
         self.alive_bonus, self.w1, self.wv = float(alive_bonus), float(w1), float(wv)
+        self.w_rate, self.fall_penalty = float(w_rate), float(fall_penalty)
 
     def step(self, action):
         obs, r, term, trunc, info = self.env.step(action)
         d1 = float(info["qpos"][0]) - np.pi / 2
         tv = float(info["theta_v"])
-        r = r + self.alive_bonus - self.w1 * (d1 / np.radians(10.0)) ** 2 - self.wv * (tv / np.radians(30.0)) ** 2
+        rate = float(info["qvel"][0])
+        r = (r + self.alive_bonus - self.w1 * (d1 / np.radians(10.0)) ** 2 - self.wv * (tv / np.radians(30.0)) ** 2
+             - self.w_rate * (rate / np.radians(60.0)) ** 2)
+        if term:
+            r -= self.fall_penalty
+        return obs, float(r), term, trunc, info
+
+
+class ArmTrackingReward(gym.Wrapper):
+    """Training-time reward for ``TwoLinkArmTracking-v0``: two Laplace kernels of the tracking error.
+
+    ``r' = ½·exp(−‖e‖/σ_fine) + ½·exp(−‖e‖/σ_coarse) − c_τ‖a‖²`` with ``e = θd − θ``
+    (``info["error"]``, deg), σ_fine = 0.5°, σ_coarse = 10° by default.  The
+    env's Gaussian exp(−(‖e‖/σ)²) is flat at zero error (no incentive to go from
+    0.5° to 0.1°) and flat far away; a Laplace kernel has a slope at zero, and
+    the coarse one keeps a gradient at tens of degrees.  This wrapper replaces
+    the env's reward and applies its own ``torque_cost``.  Reward-only: nothing to apply at evaluation time.
+    """
+
+    def __init__(self, env: gym.Env, sigma_fine_deg: float = 0.5, sigma_coarse_deg: float = 10.0,
+                 torque_cost: float = 0.001):
+        super().__init__(env)
+        self.sf, self.sc, self.tc = float(sigma_fine_deg), float(sigma_coarse_deg), float(torque_cost)
+
+    def step(self, action):
+        obs, r, term, trunc, info = self.env.step(action)
+        e = float(np.degrees(np.linalg.norm(info["error"])))
+        a = np.clip(np.asarray(action, dtype=np.float64).reshape(-1), -1, 1)
+        r = 0.5 * np.exp(-e / self.sf) + 0.5 * np.exp(-e / self.sc) - self.tc * float(a @ a)
         return obs, float(r), term, trunc, info
 
 
@@ -79,6 +111,7 @@ class PendulumAliveBonus(gym.Wrapper):
 WRAPPERS = {
     "agents.wrappers.ArmTrackingError": ArmTrackingError,
     "agents.wrappers.PendulumAliveBonus": PendulumAliveBonus,
+    "agents.wrappers.ArmTrackingReward": ArmTrackingReward,
 }
 
 

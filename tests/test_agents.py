@@ -29,7 +29,7 @@ def test_manifest_entries_complete():
     doc = agents.read_manifest()
     assert doc["agents"], "no committed agents"
     assert doc["eval_seeds"]["list"] == list(EVAL_SEEDS)
-    train_seeds = {s for e in doc["agents"].values() for s in range(1000 * e["seed"], 1000 * e["seed"] + 16)}
+    train_seeds = {s for e in doc["agents"].values() for s in range(16 * e["seed"], 16 * e["seed"] + 16)}
     assert not train_seeds & set(EVAL_SEEDS), "evaluation seeds overlap training env seeds"
     for name, e in doc["agents"].items():
         assert name == f"{e['algo']}-{agents.ENV_SHORT[e['env_id']]}-s{e['seed']}"

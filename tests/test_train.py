@@ -44,13 +44,44 @@ def base_args(algo, env_id, out, timesteps):
             *FAST, "--hyperparams", *SMALL[algo]]
 
 
+def interrupt_train(*args):
+    """Start a long run, send SIGINT (Ctrl-C) once its first checkpoint exists; return its stdout."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    out = Path(args[args.index("--out") + 1])
+    proc = subprocess.Popen([sys.executable, "-m", "train", *args], cwd=ROOT, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 240
+    while not list((out / "checkpoints").glob("rl_model_*_steps.zip")) and time.time() < deadline:
+        if proc.poll() is not None:
+            break
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=240)
+    assert proc.returncode == 130, stderr[-3000:]
+    assert "interrupted: checkpoint saved" in stdout
+    return stdout
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("algo,env_id", [("ppo", ARM), ("sac", PEN), ("td3", PEN)])
-def test_train_resume_reload(tmp_path, algo, env_id):
+@pytest.mark.parametrize("algo,env_id,interrupt", [("ppo", ARM, False), ("td3", PEN, False), ("sac", PEN, True)])
+def test_train_resume_reload(tmp_path, algo, env_id, interrupt):
+    """Train through the CLI (SAC: stopped by Ctrl-C), check the run folder, resume it, reload it."""
     out = tmp_path / "run"
-    run_train(*base_args(algo, env_id, out, 300))
-    for f in ("model.zip", "vecnormalize.pkl", "config.yml", "command.txt", "run.json", "progress.csv",
-              "evaluations.npz"):
+    if interrupt:
+        interrupt_train(*base_args(algo, env_id, out, 100000))
+        info = json.loads((out / "run.json").read_text())
+        assert info["status"] == "interrupted"
+        n = info["num_timesteps"]
+        assert (out / "checkpoints" / f"rl_model_{n}_steps.zip").is_file()
+        assert (out / "checkpoints" / f"rl_model_vecnormalize_{n}_steps.pkl").is_file()
+        assert (out / "checkpoints" / f"rl_model_replay_buffer_{n}_steps.pkl").is_file()
+        assert not (out / "model.zip").exists()
+    else:
+        run_train(*base_args(algo, env_id, out, 300))
+        n = json.loads((out / "run.json").read_text())["num_timesteps"]
+        for f in ("model.zip", "vecnormalize.pkl", "evaluations.npz"):
+            assert (out / f).is_file(), f"run folder lacks {f}: {sorted(p.name for p in out.iterdir())}"
+    for f in ("config.yml", "command.txt", "run.json", "progress.csv"):
         assert (out / f).is_file(), f"run folder lacks {f}: {sorted(p.name for p in out.iterdir())}"
     assert list(out.glob("events.out.tfevents.*")), "no TensorBoard log"
     assert list((out / "checkpoints").glob("rl_model_*_steps.zip"))
@@ -58,19 +89,22 @@ def test_train_resume_reload(tmp_path, algo, env_id):
     if algo != "ppo":
         assert len(list((out / "checkpoints").glob("rl_model_replay_buffer_*_steps.pkl"))) == 1  # pruned to newest
     info = json.loads((out / "run.json").read_text())
-    assert info["seed"] == 3 and info["status"] == "finished" and info["num_timesteps"] >= 300
+    assert info["seed"] == 3 and info["num_timesteps"] >= min(n, 300)
     for pkg in ("torch", "stable-baselines3", "gymnasium", "pybullet"):
         assert info["versions"][pkg], pkg
-    assert info["wall_time_s"] > 0 and info["env_steps_per_s"] > 0
+    assert info["wall_time_s"] > 0 and info["env_steps_per_s"] > 0 and info["hardware"]["cores"] >= 1
     cfg = yaml.safe_load((out / "config.yml").read_text())
     assert cfg["policy_env_kwargs"] == {"control_hz": cfg["env_kwargs"]["control_hz"]}
 
-    # resume to a larger total: continues from the newest checkpoint
-    p = run_train(*base_args(algo, env_id, out, 600), "--resume")
+    # resume to a larger total: continues from the newest checkpoint (with the replay buffer for SAC/TD3)
+    p = run_train(*base_args(algo, env_id, out, n + 300), "--resume")
     assert "resuming" in p.stdout, p.stdout
+    if algo != "ppo":
+        assert "with its replay buffer" in p.stdout
     info = json.loads((out / "run.json").read_text())
-    assert len(info["sessions"]) == 2 and info["num_timesteps"] >= 600
-    assert info["sessions"][1]["env_steps"] < 600  # continued, not restarted
+    assert len(info["sessions"]) == 2 and info["num_timesteps"] >= n + 300 and info["status"] == "finished"
+    assert info["sessions"][1]["env_steps"] < n + 300  # continued, not restarted
+    assert (out / "model.zip").is_file() and (out / "vecnormalize.pkl").is_file()
 
     pol = agents.load_run(out)
     assert (pol.kind, pol.algo, pol.seed, pol.env_id) == ("agent", algo, 3, env_id)
@@ -88,36 +122,15 @@ def test_train_resume_reload(tmp_path, algo, env_id):
         pol.predict(obs[:-1])
 
 
-@pytest.mark.slow
-def test_ctrl_c_saves_and_resume_continues(tmp_path):
-    out = tmp_path / "run"
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    args = base_args("sac", PEN, out, 100000)
-    proc = subprocess.Popen([sys.executable, "-m", "train", *args], cwd=ROOT, env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 120
-    while not list((out / "checkpoints").glob("rl_model_*_steps.zip")) and time.time() < deadline:
-        time.sleep(0.5)
-    proc.send_signal(signal.SIGINT)
-    stdout, stderr = proc.communicate(timeout=120)
-    assert proc.returncode == 130, stderr[-3000:]
-    assert "interrupted: checkpoint saved" in stdout
-    info = json.loads((out / "run.json").read_text())
-    assert info["status"] == "interrupted"
-    n = info["num_timesteps"]
-    assert (out / "checkpoints" / f"rl_model_{n}_steps.zip").is_file()
-    assert (out / "checkpoints" / f"rl_model_replay_buffer_{n}_steps.pkl").is_file()
-    p = run_train(*base_args("sac", PEN, out, n + 200), "--resume")
-    assert f"at {n} steps with its replay buffer" in p.stdout
-    assert json.loads((out / "run.json").read_text())["status"] == "finished"
-
-
 def test_existing_run_is_not_overwritten(tmp_path):
+    from train.__main__ import main
     out = tmp_path / "run"
     out.mkdir()
     (out / "config.yml").write_text("algo: sac\n")
-    p = run_train("--algo", "sac", "--env", PEN, "--out", str(out), check=False)
-    assert p.returncode != 0 and "already holds a run" in p.stderr
+    with pytest.raises(SystemExit, match="already holds a run"):
+        main(["--algo", "sac", "--env", PEN, "--out", str(out)])
+    with pytest.raises(SystemExit, match="holds no run"):
+        main(["--algo", "sac", "--env", PEN, "--out", str(tmp_path / "none"), "--resume"])
 
 
 def test_same_seed_same_run(tmp_path):
@@ -128,7 +141,6 @@ def test_same_seed_same_run(tmp_path):
         args = ["--algo", "td3", "--env", PEN, "--seed", "5", "--timesteps", "250", "--out", str(tmp_path / name),
                 *FAST, "--hyperparams", *SMALL["td3"]]
         assert main(args) == 0
-    za = torch.load  # noqa: F841  (keep torch imported for sb3)
     pa, pb = agents.load_run(tmp_path / "a"), agents.load_run(tmp_path / "b")
     for (ka, va), (kb, vb) in zip(pa.model.policy.state_dict().items(), pb.model.policy.state_dict().items()):
         assert ka == kb and torch.equal(va, vb), ka

@@ -44,7 +44,8 @@ import yaml
 from . import config as cfgmod
 
 ENV_SHORT = {"DoublePendulumBalance-v0": "dip", "TwoLinkArmTracking-v0": "arm"}
-TRAIN_SEED_STRIDE = 1000        # training env i of seed s is seeded 1000·s + i
+TRAIN_SEED_STRIDE = 16          # training env i (< 16) of seed s is seeded 16·s + i: seeds 0-9 stay below 160,
+                                # apart from eval/seeds.json (1000-1099) and agents.score (900000+)
 EVAL_ENV_SEED_OFFSET = 500_000  # the in-training eval env: 500000 + s (never a training or scoring seed)
 
 
@@ -221,6 +222,8 @@ def main(argv=None) -> int:
                train_env_seeds=[TRAIN_SEED_STRIDE * args.seed + i for i in range(res["n_envs"])],
                eval_env_seed=EVAL_ENV_SEED_OFFSET + args.seed)
     gamma = float(res["algo_kwargs"].get("gamma", 0.99))
+    if not 1 <= res["n_envs"] <= TRAIN_SEED_STRIDE:
+        raise SystemExit(f"n_envs must be 1..{TRAIN_SEED_STRIDE} (env seeds are {TRAIN_SEED_STRIDE}·seed + i)")
 
     run_dir.mkdir(parents=True, exist_ok=True)
     with open(run_dir / "config.yml", "w") as f:

@@ -5,7 +5,7 @@
 # [256, 256] nets runs at ~40-50 gradient steps/s on one core here.
 DoublePendulumBalance-v0:
   env_wrapper:
-    - agents.wrappers.PendulumAliveBonus: {alive_bonus: 2.0}
+    - agents.wrappers.PendulumAliveBonus: {alive_bonus: 2.0, w1: 1.0, wv: 0.5, w_rate: 0.1, fall_penalty: 100.0}
   n_envs: 1
   n_timesteps: !!float 1.5e5
   policy: 'MlpPolicy'
@@ -16,7 +16,7 @@ DoublePendulumBalance-v0:
   gamma: 0.99
   tau: 0.02
   train_freq: 8
-  gradient_steps: 8
+  gradient_steps: 4
   learning_starts: 2000
   policy_kwargs: "dict(net_arch=[64, 64])"
 
@@ -41,6 +41,7 @@ env_kwargs:
     control_hz: 50.0
     episode_s: 10.0
     terminate_fall_deg: 45.0
+    stop_penalty: 4.0
   TwoLinkArmTracking-v0:
     control_hz: 100.0
     reward_sigma_deg: 5.0

@@ -3,7 +3,7 @@
 # `python -m train` only (give it to rl_zoo3 as --env-kwargs).
 DoublePendulumBalance-v0:
   env_wrapper:
-    - agents.wrappers.PendulumAliveBonus: {alive_bonus: 2.0}
+    - agents.wrappers.PendulumAliveBonus: {alive_bonus: 2.0, w1: 1.0, wv: 0.5, w_rate: 0.1, fall_penalty: 100.0}
   n_envs: 1
   n_timesteps: !!float 1.5e5
   policy: 'MlpPolicy'
@@ -43,6 +43,7 @@ env_kwargs:
     control_hz: 50.0
     episode_s: 10.0
     terminate_fall_deg: 45.0
+    stop_penalty: 4.0
   TwoLinkArmTracking-v0:
     control_hz: 100.0
     reward_sigma_deg: 5.0
