@@ -264,13 +264,15 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m eval.pendulum_figures", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="runs/figures")
     ap.add_argument("--survey", type=int, default=0,
-                    help="also run N seeded random starts for dip-sfc and dip-hybrid (≈ 2 s each) and map them")
+                    help="also run N seeded random starts (≈ 2 s each per controller) and map them")
+    ap.add_argument("--controllers", default="dip-sfc,dip-hybrid",
+                    help="survey controllers, comma-separated (labels of baselines.pendulum.SURVEY)")
     a = ap.parse_args(argv)
     survey = None
     if a.survey > 0:
         from baselines.pendulum import survey_starts
 
-        survey = survey_starts(range(a.survey), ("dip-sfc", "dip-hybrid"))
+        survey = survey_starts(range(a.survey), tuple(a.controllers.split(",")))
         Path(a.out).mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=a.out, suffix=".tmp")
         with os.fdopen(fd, "w") as f:
