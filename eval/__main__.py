@@ -142,6 +142,13 @@ def check_controllers(units: dict[str, list[dict]], manifest: str | None, notes:
     import baselines
     agent_kwargs: dict[str, Any] = {}
     agents = _agents_module()
+    for us in units.values():  # every agent file's sha256 first, before anything is unpickled
+        for u in us:
+            for name in (u["members"] if u["kind"] == "agent" else []):
+                try:
+                    agents.verify(name, manifest=manifest)
+                except Exception as e:
+                    raise EvalError(f"agent {name!r} cannot be loaded: {type(e).__name__}: {e}") from e
     for env_id, us in units.items():
         keep = []
         env = None
@@ -296,7 +303,8 @@ def aggregate(suite: dict, units: dict, slots: list[dict], jobs: list[dict], res
             u = unit_of[(j["env_id"], r["member"])]
             by_slot.setdefault((r["scenario"], r["condition_index"], u["key"]), []).append(r)
             if "trace" in r:
-                showcase[(r["scenario"], u["key"])] = {"trace": r["trace"], "frames": r["frames"], "member": r["member"]}
+                showcase[(r["scenario"], u["key"])] = {"trace": r["trace"], "frames": r["frames"], "member": r["member"],
+                                                       "gif_fps": r["gif_fps"]}
     scen = {sc["name"]: sc for sc in suite["scenarios"]}
     records = []
     for sl in slots:

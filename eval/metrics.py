@@ -18,9 +18,13 @@ scalars                 ``dt`` (s), ``episode_s``, ``dist_freq_hz`` (the
                         off), ``diverged`` (bool)
 ======================  =========================================================
 
+Angle errors are wrapped into [−180°, 180°) (:func:`wrap_deg`): a joint
+that spins round counts as at most 180° off, not as thousands of degrees.
+
 Arm metrics (:func:`arm_metrics`)
     ``rms_error_deg``: RMS over time and both joints of θd − θ (deg);
-    ``rms_error_j1_deg``, ``rms_error_j2_deg``; ``max_error_deg``: max |θd − θ|;
+    ``rms_error_j1_deg``, ``rms_error_j2_deg``; ``max_error_deg``: max |θd − θ|
+    (the start's offset, up to the env's 1° start noise, included);
     ``rms_error_at_dist_freq_deg``: the RMS of the error's component at the
     disturbance frequency f (the amplitude a_j of a least-squares fit
     e_j ≈ c + a·sin(2πft) + b·cos(2πft), per joint, pooled as
@@ -79,6 +83,11 @@ PENDULUM_METRICS = ("success", "time_to_upright_s", "frac_upright", "stop_contac
                     "rms_theta_v_deg", "torque_rms", "energy_j", "smoothness", "saturation_frac")
 
 
+def wrap_deg(x):
+    """Angles (deg) wrapped into [−180°, 180°): an arm or link that spins round is 180° off at worst."""
+    return (np.asarray(x, dtype=np.float64) + 180.0) % 360.0 - 180.0
+
+
 def rms(x) -> float:
     """Root mean square of all entries (0 for an empty array)."""
     x = np.asarray(x, dtype=np.float64)
@@ -124,7 +133,7 @@ def _effort(trace: Mapping, joints) -> dict[str, float]:
 
 def arm_metrics(trace: Mapping) -> dict[str, float]:
     """Metrics of one arm episode (see the module docstring); angles in degrees."""
-    e = np.degrees(np.asarray(trace["error"], dtype=np.float64))
+    e = wrap_deg(np.degrees(np.asarray(trace["error"], dtype=np.float64)))
     t = np.asarray(trace["time"], dtype=np.float64)
     f = float(trace["dist_freq_hz"])
     amps = [sinusoid_amplitude(t, e[:, j], f) for j in range(e.shape[1])]
@@ -147,7 +156,7 @@ def pendulum_metrics(trace: Mapping, window_s: float = WINDOW_S) -> dict[str, fl
     """
     t = np.asarray(trace["time"], dtype=np.float64)
     d1 = np.degrees(np.asarray(trace["qpos"], dtype=np.float64)[:, 0]) - 90.0
-    tv = np.degrees(np.asarray(trace["theta_v"], dtype=np.float64))
+    tv = wrap_deg(np.degrees(np.asarray(trace["theta_v"], dtype=np.float64)))
     episode_s = float(trace["episode_s"])
     dt = float(trace["dt"])
     completed = (not bool(trace["diverged"])) and t[-1] >= episode_s - 0.5 * dt

@@ -157,8 +157,8 @@ def write_all(out: Path, doc: dict, showcase: dict, plots: bool = True) -> None:
             gifs[scen] = []
             for c in ctrls:
                 if (scen, c) in showcase and showcase[(scen, c)]["frames"]:
-                    every = 10 if env_id == ARM_ID else 20
-                    p = P.gif(out / "gifs" / f"{scen}_{c}.gif", showcase[(scen, c)]["frames"], fps=200.0 / every)
+                    p = P.gif(out / "gifs" / f"{scen}_{c}.gif", showcase[(scen, c)]["frames"],
+                              fps=showcase[(scen, c)]["gif_fps"])
                     gifs[scen].append((c, str(p.relative_to(out))))
         robust = doc.get("robustness") or []
         if robust:

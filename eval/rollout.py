@@ -212,7 +212,12 @@ def rollout_batch(envs_: Sequence[gym.Env], policy, seeds: Sequence[int], render
 
 
 # ------------------------------------------------------------------ jobs (run in worker processes)
-GIF_EVERY = {ARM_ID: 10, PENDULUM_ID: 20}   # control steps per GIF frame (200 Hz -> 20 / 10 fps)
+GIF_FRAME_S = {ARM_ID: 0.05, PENDULUM_ID: 0.1}   # s of simulated time per GIF frame (played in real time)
+
+
+def gif_every(env) -> int:
+    """Control steps per GIF frame for this env's control period."""
+    return max(1, int(round(GIF_FRAME_S[env.unwrapped.env_id] / env.unwrapped.dt)))
 
 _POLICIES: dict = {}
 
@@ -244,13 +249,14 @@ def _make_controller(name, env):
     return baselines.make(name, env)
 
 
-def _episode_result(ep, env_id, trace, frames):
+def _episode_result(ep, env_id, trace, frames, every=1):
     out = {"scenario": ep["scenario"], "condition_index": ep["condition_index"], "member": ep["member"],
            "seed": ep["seed"], "metrics": episode_metrics(env_id, trace)}
     if ep["showcase"]:
         keep = ("time", "qpos", "qvel", "torque", "action", "error", "reference", "theta_v", "disturbance_qpos")
         out["trace"] = {k: v for k, v in trace.items() if k in keep}
         out["frames"] = frames
+        out["gif_fps"] = 1.0 / (every * float(trace["dt"]))
     return out
 
 
@@ -264,9 +270,10 @@ def run_job(job: dict) -> tuple[int, list[dict], float]:
         render = any(ep["showcase"] for ep in job["episodes"])
         env = make_env(env_id, ep0["kwargs"], render=render)
         ctrl = _make_controller(job["controller"], env)
+        every = gif_every(env)
         for ep in job["episodes"]:
-            trace, frames = rollout(env, ctrl, ep["seed"], render=ep["showcase"], render_every=GIF_EVERY[env_id])
-            results.append(_episode_result(ep, env_id, trace, frames))
+            trace, frames = rollout(env, ctrl, ep["seed"], render=ep["showcase"], render_every=every)
+            results.append(_episode_result(ep, env_id, trace, frames, every))
         env.close()
     else:
         pol = _policy(job["controller"], job["manifest"])
@@ -274,10 +281,11 @@ def run_job(job: dict) -> tuple[int, list[dict], float]:
         for env in envs_:
             pol.check_env(env)
         show = [i for i, ep in enumerate(job["episodes"]) if ep["showcase"]]
+        every = gif_every(envs_[0])
         traces, frames = rollout_batch(envs_, pol, [ep["seed"] for ep in job["episodes"]],
-                                       render_index=show[0] if show else None, render_every=GIF_EVERY[env_id])
+                                       render_index=show[0] if show else None, render_every=every)
         for i, (ep, tr) in enumerate(zip(job["episodes"], traces)):
-            results.append(_episode_result(ep, env_id, tr, frames if i in show else []))
+            results.append(_episode_result(ep, env_id, tr, frames if i in show else [], every))
         for env in envs_:
             env.close()
     return job["id"], results, time.perf_counter() - t0

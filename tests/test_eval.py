@@ -67,8 +67,11 @@ def smoke(tmp_path_factory, fake_agents):
 
 
 def _strip(doc):
+    """Everything but the timing fields -- and the git state: the other helpers of this shared tree
+    commit between two runs (seen: HEAD moved between run a and run b)."""
     d = dict(doc)
     d.pop("timing")
+    d.pop("git")
     return d
 
 

@@ -50,6 +50,13 @@ def test_arm_metrics_known_values():
     assert m["saturation_frac"] == pytest.approx(0.5)                          # joint 1 at |a| = 1
 
 
+def test_errors_wrap_round():
+    # joint 1 spun round 2.5 turns: 900° behind is 180° off; joint 2 at -350° is 10° off
+    m = M.arm_metrics(_arm_trace(err=lambda t: np.radians(np.stack([np.full_like(t, 900.0), np.full_like(t, -350.0)], 1))))
+    assert m["max_error_deg"] == pytest.approx(180.0) and m["rms_error_j2_deg"] == pytest.approx(10.0)
+    assert M.pendulum_metrics(_pend_trace(0.0, 365.0))["rms_theta_v_deg"] == pytest.approx(5.0)
+
+
 def test_arm_rejection_metric():
     A = 2.0  # deg, at the disturbance frequency, joint 1 only
     m = M.arm_metrics(_arm_trace(err=lambda t: np.radians(np.stack([A * np.sin(2 * np.pi * 0.5 * t + 0.3),
