@@ -69,6 +69,12 @@ Findings (measured, see the report of issue 3)
   3e-6) gives the same SFC trace to 2e-4° but a different hybrid episode from
   the paper's start after 2.2 s, which there ends unbalanced.  Success rates
   over starts and phases are the meaningful figures, not one episode.
+* With a disturbance phase drawn per episode (seeded), random starts: SFC
+  10/50, switching 27/50.
+* Not the paper's, selectable: ``entry="predicted"`` (SFC takes over when the
+  linearized SFC loop from the measured state stays off the stop and inside
+  12° for 2 s) balances 46/50 random starts (48/50 with random phase) and
+  20/20 phases from the paper's start; ``entry="box+predicted"`` 31/50.
 
 Run ``python -m baselines.pendulum --starts 50`` for the seeded random-start
 table of the report.
