@@ -224,8 +224,9 @@ def survey_figure(rows, path) -> str:
         y = np.array([r["theta2_deg"] for r in rs])
         ax.scatter(x[ok], y[ok], marker="o", color="C2", label=f"balanced ({ok.sum()})")
         ax.scatter(x[~ok], y[~ok], marker="x", color="C3", label=f"failed ({(~ok).sum()})")
-        ax.plot([10], [-25], "*", color="k", ms=12, label="paper start")
-        ax.set_title(f"{lab}: {ok.sum()}/{len(rs)} balanced", fontsize=10)
+        ax.plot([10], [-25], "*", color="k", ms=12, label="paper start (location only)")
+        note = "" if lab in ("dip-sfc", "dip-hybrid") else " (variant, not the paper's)"
+        ax.set_title(f"{lab}{note}: {ok.sum()}/{len(rs)} balanced", fontsize=10)
         ax.set_xlabel("initial θ1 − 90° [deg]")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7.5, loc="upper right")
