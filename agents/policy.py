@@ -4,7 +4,8 @@
 env observation exactly as during training: the observation wrapper (if any,
 see :mod:`agents.wrappers`), then the frozen VecNormalize observation
 statistics ``clip((x − μ) / √(σ² + ε), ±clip_obs)``, then the network's
-deterministic action, clipped to [−1, 1].  So the evaluation loop treats agents
+deterministic action, clipped to [−1, 1], then the action wrappers' transforms
+(e.g. :class:`agents.wrappers.ActionScale`).  So the evaluation loop treats agents
 and baselines alike (SPEC section 4) and cannot lose the normalization
 statistics (SPEC section 5).
 
@@ -23,7 +24,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from .wrappers import normalize_spec, obs_transforms, raw_obs_dim
+from .wrappers import action_transforms, normalize_spec, obs_transforms, raw_obs_dim
 
 #: env kwargs that change what an observation/action means or when it is taken:
 #: an agent trained with them must be evaluated with the same values.  The other
@@ -87,6 +88,7 @@ class Policy:
         self.wrapper_name = wrapper
         normalize_spec(wrapper)
         self._transforms = obs_transforms(wrapper)
+        self._action_transforms = action_transforms(wrapper)
         self.meta = dict(meta or {})
         n_model = int(model.observation_space.shape[0])
         self.obs_dim = raw_obs_dim(wrapper, n_model)
@@ -128,6 +130,8 @@ class Policy:
         x = self.normalize(obs[None] if single else obs)
         action, _ = self.model.predict(x, deterministic=deterministic)
         action = np.clip(np.asarray(action, dtype=np.float32).reshape(x.shape[0], self.act_dim), -1.0, 1.0)
+        for transform in self._action_transforms:
+            action = transform(action)
         return (action[0] if single else action), state
 
     def check_env(self, env) -> None:

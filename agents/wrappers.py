@@ -49,7 +49,7 @@ class ArmTrackingError(gym.ObservationWrapper):
 class PendulumAliveBonus(gym.Wrapper):
     """Training-time reward shaping for ``DoublePendulumBalance-v0``: an alive bonus and a wide quadratic.
 
-    ``r' = r + alive_bonus − w1·(Δθ1 / 10°)² − wv·(θv / 30°)² − w_rate·(θ̇1 / 60°/s)²``,
+    ``r' = r + alive_bonus − w1·(Δθ1 / 10°)² − wv·(1 − cos θv)/(1 − cos 30°) − w_rate·(θ̇1 / 60°/s)²``,
     minus ``fall_penalty`` on the step that terminates the episode, with ``r`` the
     env's reward (its narrow Gaussian, its stop penalty -- raise it with the env's
     ``stop_penalty`` kwarg -- and torque cost unchanged).
@@ -76,7 +76,8 @@ class PendulumAliveBonus(gym.Wrapper):
         d1 = float(info["qpos"][0]) - np.pi / 2
         tv = float(info["theta_v"])
         rate = float(info["qvel"][0])
-        r = (r + self.alive_bonus - self.w1 * (d1 / np.radians(10.0)) ** 2 - self.wv * (tv / np.radians(30.0)) ** 2
+        r = (r + self.alive_bonus - self.w1 * (d1 / np.radians(10.0)) ** 2
+             - self.wv * (1.0 - np.cos(tv)) / (1.0 - np.cos(np.radians(30.0)))
              - self.w_rate * (rate / np.radians(60.0)) ** 2)
         if term:
             r -= self.fall_penalty
@@ -107,11 +108,38 @@ class ArmTrackingReward(gym.Wrapper):
         return obs, float(r), term, trunc, info
 
 
+class ActionScale(gym.ActionWrapper):
+    """The agent's own output range: env action = ``scale`` × agent action (both in [−1, 1]).
+
+    ``DoublePendulumBalance-v0`` allows ±2 N·m, but balancing needs about 0.1 N·m
+    (the paper's state feedback: RMS 0.07 N·m once upright, peak 0.82 N·m from
+    the paper's start, measured at 50 Hz).  With the full range, early policies
+    learn bang-bang torques whose reaction kicks the passive link 1 from −2° to
+    the stop within 40 ms and bounce on it.  Scaling the output (0.5: ±1 N·m) is
+    part of the agent, so :class:`agents.policy.Policy` applies it too
+    (:meth:`transform_action`).
+    """
+
+    def __init__(self, env: gym.Env, scale: float = 0.5):
+        super().__init__(env)
+        if not 0 < float(scale) <= 1:
+            raise ValueError(f"ActionScale scale must be in (0, 1], got {scale!r}")
+        self.scale = float(scale)
+
+    @staticmethod
+    def transform_action(action: np.ndarray, scale: float = 0.5) -> np.ndarray:
+        return (np.clip(np.asarray(action, dtype=np.float32), -1.0, 1.0) * np.float32(scale)).astype(np.float32)
+
+    def action(self, action):
+        return self.transform_action(action, self.scale)
+
+
 #: wrapper name (as written in the hyperparameter files) -> class
 WRAPPERS = {
     "agents.wrappers.ArmTrackingError": ArmTrackingError,
     "agents.wrappers.PendulumAliveBonus": PendulumAliveBonus,
     "agents.wrappers.ArmTrackingReward": ArmTrackingReward,
+    "agents.wrappers.ActionScale": ActionScale,
 }
 
 
@@ -153,6 +181,16 @@ def apply_wrappers(env: gym.Env, spec) -> gym.Env:
 def obs_transforms(spec) -> list:
     """The observation transforms of a wrapper spec, in order (what a Policy applies to raw observations)."""
     return [get_wrapper(n).transform for n, _ in normalize_spec(spec) if hasattr(get_wrapper(n), "transform")]
+
+
+def action_transforms(spec) -> list:
+    """The action transforms of a wrapper spec, innermost wrapper first (what a Policy applies to actions)."""
+    out = []
+    for n, kw in normalize_spec(spec):
+        cls = get_wrapper(n)
+        if hasattr(cls, "transform_action"):
+            out.append(lambda a, cls=cls, kw=kw: cls.transform_action(a, **kw))
+    return out[::-1]  # the outermost wrapper sees the agent's action first
 
 
 def raw_obs_dim(spec, model_obs_dim: int) -> int:

@@ -115,6 +115,8 @@ def test_train_resume_reload(tmp_path, algo, env_id, interrupt):
     pol.check_env(env)
     a1, state = pol.predict(obs)
     assert a1.shape == env.action_space.shape and state is None and np.all(np.abs(a1) <= 1)
+    if env_id == PEN:  # the yml's ActionScale(0.5) is part of the agent: applied by the Policy too
+        assert np.all(np.abs(a1) <= 0.5 + 1e-6)
     a2, _ = pol.predict(np.stack([obs, obs]))
     assert a2.shape == (2,) + env.action_space.shape
     np.testing.assert_allclose(a2[0], a1, atol=1e-6)
@@ -166,3 +168,26 @@ def test_hyperparams_follow_zoo_conventions():
         "control_hz": 50, "disturbance": {"phase": "random"}}
     with pytest.raises(ValueError, match="key:value"):
         cfgmod.parse_key_values(["control_hz=50"], "--env-kwargs")
+
+
+def test_wrappers_match_between_training_env_and_policy():
+    """The observation/action transforms a Policy applies equal what the training wrappers did."""
+    import gymnasium as gym
+    import envs  # noqa: F401
+    from agents.wrappers import ActionScale, ArmTrackingError, action_transforms, apply_wrappers, obs_transforms
+    spec = ["agents.wrappers.ArmTrackingError", {"agents.wrappers.ArmTrackingReward": {"sigma_fine_deg": 0.5}}]
+    env = apply_wrappers(gym.make(ARM), spec)
+    obs, _ = env.reset(seed=0)
+    raw = env.unwrapped._obs()
+    (tf,) = obs_transforms(spec)
+    np.testing.assert_array_equal(tf(raw), obs)
+    np.testing.assert_allclose(obs[12:14], raw[4:6] - raw[0:2], atol=1e-7)
+    assert action_transforms(spec) == []
+    (ta,) = action_transforms([{"agents.wrappers.ActionScale": {"scale": 0.25}}])
+    np.testing.assert_allclose(ta(np.array([1.0, -2.0])), [0.25, -0.25])
+    with pytest.raises(ValueError, match="scale"):
+        ActionScale(gym.make(PEN), scale=2.0)
+    with pytest.raises(ValueError, match="12-dim"):
+        ArmTrackingError(gym.make(PEN))
+    with pytest.raises(ValueError, match="unknown env_wrapper"):
+        apply_wrappers(gym.make(PEN), "agents.wrappers.Nope")

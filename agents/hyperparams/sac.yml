@@ -5,7 +5,8 @@
 # [256, 256] nets runs at ~40-50 gradient steps/s on one core here.
 DoublePendulumBalance-v0:
   env_wrapper:
-    - agents.wrappers.PendulumAliveBonus: {alive_bonus: 2.0, w1: 1.0, wv: 0.5, w_rate: 0.1, fall_penalty: 100.0}
+    - agents.wrappers.PendulumAliveBonus: {alive_bonus: 0.0, w1: 1.0, wv: 1.0, w_rate: 0.5}
+    - agents.wrappers.ActionScale: {scale: 0.5}
   n_envs: 1
   n_timesteps: !!float 1.5e5
   policy: 'MlpPolicy'
@@ -25,7 +26,9 @@ TwoLinkArmTracking-v0:
   n_timesteps: !!float 1.5e5
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': False}"
-  env_wrapper: agents.wrappers.ArmTrackingError
+  env_wrapper:
+    - agents.wrappers.ArmTrackingError
+    - agents.wrappers.ArmTrackingReward: {sigma_fine_deg: 0.5, sigma_coarse_deg: 10.0}
   learning_rate: !!float 1e-3
   buffer_size: 300000
   batch_size: 256
@@ -40,8 +43,7 @@ env_kwargs:
   DoublePendulumBalance-v0:
     control_hz: 50.0
     episode_s: 10.0
-    terminate_fall_deg: 45.0
-    stop_penalty: 4.0
+    stop_penalty: 10.0
+    torque_cost: 0.1
   TwoLinkArmTracking-v0:
     control_hz: 100.0
-    reward_sigma_deg: 5.0
