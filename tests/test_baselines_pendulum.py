@@ -25,12 +25,12 @@ def test_sfc_closed_loop_poles_all_at_minus_7_5(th3):
     K = pendulum_sfc_gain(P, th3)
     Acl = A - B @ K
     # characteristic polynomial (s + 7.5)^4 = s^4 + 30 s^3 + 337.5 s^2 + 1687.5 s + 3164.0625:
-    # measured relative error of the coefficients <= 3e-15
+    # measured max relative coefficient error 1.7e-13 (θ3 = 0), 4.9e-13 (±24°)
     coeffs = np.poly(Acl)
     target = np.poly([-LAM] * 4)
     assert np.allclose(coeffs, target, rtol=1e-9, atol=0)
-    # a 4-fold root is ill-conditioned: a backward error ε‖A_cl‖ (‖A_cl‖ ~ 1e3 here) moves it by
-    # ~ (ε‖A_cl‖)^(1/4) ~ 1e-3; measured max |λ + 7.5| / 7.5 = 7.8e-4 (θ3 = ±24°), 4.9e-4 (θ3 = 0)
+    # a 4-fold root is ill-conditioned: a relative coefficient error δ moves it by about δ^(1/4)
+    # relative, (5e-13)^(1/4) = 8e-4; measured max |λ + 7.5| / 7.5 = 4.8e-4 (θ3 = 0), 7.8e-4 (±24°)
     eig = np.linalg.eigvals(Acl)
     assert np.max(np.abs(eig + LAM)) / LAM < 2e-3
 
