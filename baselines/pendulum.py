@@ -66,7 +66,7 @@ Findings (measured, see the report of issue 3)
   ``defuzz="weighted"``; from random starts ωn = 20 and 30 balance 2/50 and
   1/50 (ωn = 25: 33/50).  The recovery is a sequence of SFC entry attempts
   and is chaotic: ``gain_mode="online"`` instead of the table (gains equal to
-  3e-6) gives the same SFC trace to 2e-4° but a different hybrid episode from
+  1e-6) gives the same SFC trace to 2e-4° but a different hybrid episode from
   the paper's start after 2.2 s, which there ends unbalanced.  Success rates
   over starts and phases are the meaningful figures, not one episode.
 * With a disturbance phase drawn per episode (seeded), random starts: SFC

@@ -41,7 +41,7 @@ def test_sfc_gain_follows_theta3():
     assert np.max(np.abs(k24 - k0) / np.abs(k0)) > 0.005  # and the gain does move (measured 1.4 %)
     grid, table = pendulum_sfc_gain_table(P, step_deg=0.5)
     sfc = StateFeedback(P, 2.0)
-    # table interpolation vs the exact online gain at off-grid angles: measured max rel. error 3e-6
+    # table interpolation vs the exact online gain off the grid: measured max rel. error 1.2e-6 (|θ3| <= 60°)
     for th in np.radians([3.3, 17.1, -24.0, 101.7]):
         exact = pendulum_sfc_gain(P, th)[0]
         assert np.allclose(sfc.gain(th), exact, rtol=1e-4)
@@ -107,7 +107,7 @@ def test_hybrid_balances_from_paper_start_with_disturbance():
     the final SFC entry comes at 9.84 s, 0.16 s before the judged window opens
     (deterministic, so the test is stable; with the disturbance phase drawn at
     random the same start balances 15 of 20 seeds, and gain_mode="online" -- gains
-    equal to 3e-6 -- sends the switching sequence elsewhere after 2.2 s and ends
+    equal to 1e-6 -- sends the switching sequence elsewhere after 2.2 s and ends
     unbalanced: the recovery is chaotic, see the issue-3 report).
     """
     env = _paper_env()
