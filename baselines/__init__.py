@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import importlib
 
-# name -> (module, factory function, env id it runs on, one-line description)
+# name -> (module, factory function, env id it runs on, one-line description[, factory kwargs])
 _REGISTRY = {
     "arm-mvc": ("baselines.arm", "make_mvc", "TwoLinkArmTracking-v0",
                 "Han & Hong multivariable pole-placement PD + decoupling PID, fixed operating point"),
@@ -20,6 +20,10 @@ _REGISTRY = {
                 "Nam & Yi state feedback, poles at -7.5, gains following theta3 (eq. 11)"),
     "dip-hybrid": ("baselines.pendulum", "make_hybrid", "DoublePendulumBalance-v0",
                    "Nam & Yi fuzzy reference + nonlinear compensator, switching to state feedback"),
+    "dip-hybrid-predicted": ("baselines.pendulum", "make_hybrid", "DoublePendulumBalance-v0",
+                             "NOT the paper's: dip-hybrid whose switch to state feedback also requires the "
+                             "linearized loop to predict staying off the stop (entry='predicted')",
+                             {"entry": "predicted"}),
 }
 
 
@@ -46,8 +50,11 @@ def _check(name: str) -> None:
 def make(name: str, env, **kwargs):
     """Build baseline ``name`` for ``env`` (a Gymnasium env, wrapped or not)."""
     _check(name)
-    module, factory, env_id, _ = _REGISTRY[name]
+    module, factory, env_id = _REGISTRY[name][:3]
+    preset = dict(_REGISTRY[name][4]) if len(_REGISTRY[name]) > 4 else {}
     unwrapped = getattr(env, "unwrapped", env)
     if getattr(unwrapped, "env_id", None) != env_id:
         raise ValueError(f"controller {name!r} runs on {env_id}, not on {getattr(unwrapped, 'env_id', env)!r}")
-    return getattr(importlib.import_module(module), factory)(unwrapped, **kwargs)
+    ctrl = getattr(importlib.import_module(module), factory)(unwrapped, **{**preset, **kwargs})
+    ctrl.name = name
+    return ctrl
