@@ -41,6 +41,7 @@ from typing import Any
 
 import numpy as np
 
+from . import report
 from . import suites as S
 from .metrics import ARM_METRICS, PENDULUM_METRICS, bootstrap_ci
 from .rollout import ARM_ID, PENDULUM_ID, make_env, run_job, set_threads
@@ -259,7 +260,10 @@ def apply_user_condition(suite: dict, user_kw: dict, notes: list[str]) -> None:
         raise EvalError(f"--condition {user_kw}: no environment of suite {suite['name']!r} accepts it: "
                         + "; ".join(errors))
     suite["scenarios"] = kept
-    suite.pop("arm_success", None) if not any(c["name"] == "nominal" for sc in kept for c in sc["conditions"]) else None
+    # the arm's success is relative to the nominal condition, which a custom condition replaces
+    if suite.pop("arm_success", None) is not None:
+        notes.append("arm success not scored: it is relative to the suite's nominal condition, replaced by "
+                     "--condition")
 
 
 def run_jobs(jobs: list[dict], workers: int, progress: bool = True) -> tuple[dict[int, list[dict]], dict]:
@@ -289,7 +293,8 @@ def run_jobs(jobs: list[dict], workers: int, progress: bool = True) -> tuple[dic
 
 
 # ------------------------------------------------------------------ aggregation
-def aggregate(suite: dict, units: dict, slots: list[dict], jobs: list[dict], results: dict[int, list[dict]]):
+def aggregate(suite: dict, units: dict, slots: list[dict], jobs: list[dict], results: dict[int, list[dict]],
+              stratified: bool = False):
     """Records (one per task, controller, condition) and the showcase traces/frames."""
     by_slot: dict[tuple, list[dict]] = {}
     showcase: dict[tuple, dict] = {}
@@ -303,8 +308,11 @@ def aggregate(suite: dict, units: dict, slots: list[dict], jobs: list[dict], res
             u = unit_of[(j["env_id"], r["member"])]
             by_slot.setdefault((r["scenario"], r["condition_index"], u["key"]), []).append(r)
             if "trace" in r:
+                cname = next(sc for sc in suite["scenarios"]
+                             if sc["name"] == r["scenario"])["conditions"][r["condition_index"]]["name"]
                 showcase[(r["scenario"], u["key"])] = {"trace": r["trace"], "frames": r["frames"], "member": r["member"],
-                                                       "gif_fps": r["gif_fps"]}
+                                                       "gif_fps": r["gif_fps"], "condition": cname,
+                                                       "seed": r["seed"]}
     scen = {sc["name"]: sc for sc in suite["scenarios"]}
     records = []
     for sl in slots:
@@ -342,7 +350,7 @@ def aggregate(suite: dict, units: dict, slots: list[dict], jobs: list[dict], res
         mat = r.pop("_matrix")
         metrics = {}
         for k, m in mat.items():
-            ci = bootstrap_ci(m, **BOOT)
+            ci = bootstrap_ci(m, stratified=stratified, **BOOT)
             metrics["success_rate" if k == "success" else k] = ci
         r["metrics"] = metrics
         if len(r["members"]) > 1:
@@ -374,18 +382,15 @@ def robustness_summary(records: list[dict]) -> list[dict]:
 
 # ------------------------------------------------------------------ provenance
 def versions() -> dict[str, str]:
+    """Python's and the installed distributions' versions (read from metadata, nothing imported)."""
+    from importlib import metadata
     out = {"python": platform.python_version()}
-    for mod in ("numpy", "gymnasium", "stable_baselines3", "torch", "pybullet", "scipy", "control", "matplotlib"):
+    for dist in ("numpy", "gymnasium", "stable-baselines3", "torch", "pybullet", "scipy", "control",
+                 "matplotlib", "imageio"):
         try:
-            m = importlib.import_module(mod)
-            out[mod] = str(getattr(m, "__version__", "unknown"))
-        except Exception:  # pragma: no cover
-            out[mod] = "missing"
-    try:
-        import pybullet
-        out["pybullet"] = str(pybullet.getAPIVersion()) if out.get("pybullet") == "unknown" else out["pybullet"]
-    except Exception:  # pragma: no cover
-        pass
+            out[dist.replace("-", "_")] = metadata.version(dist)
+        except metadata.PackageNotFoundError:  # pragma: no cover
+            out[dist.replace("-", "_")] = "missing"
     return out
 
 
@@ -413,6 +418,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--condition", nargs="+", action="extend", default=None, metavar="KEY=VALUE",
                    help="evaluate under these env kwargs instead of the suite's conditions")
     p.add_argument("--episodes", type=int, default=None, help="episodes per condition (default: the suite's)")
+    p.add_argument("--bootstrap", choices=("two-stage", "stratified"), default="two-stage",
+                   help="interval resampling for agent groups (see eval.metrics.bootstrap_ci)")
     p.add_argument("--agents-manifest", default=None, help="alternative agents manifest (tests)")
     p.add_argument("--no-plots", action="store_true", help="write results.json/csv and report.md without PNG/GIF")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -466,7 +473,7 @@ def main(argv: list[str] | None = None) -> int:
     t_prep = time.time() - t_start
     results, job_s = run_jobs(jobs, args.workers, progress=not args.quiet)
     t_run = time.time() - t_start - t_prep
-    records, showcase = aggregate(suite, units, slots, jobs, results)
+    records, showcase = aggregate(suite, units, slots, jobs, results, stratified=args.bootstrap == "stratified")
     robust = robustness_summary(records) if suite["name"] == "robustness" or suite.get("arm_success") else []
     used_seeds = sorted({s for r in records for s in r["eval_seeds"]})
     doc = {
@@ -476,7 +483,9 @@ def main(argv: list[str] | None = None) -> int:
         "robustness": robust,
         "seeds": used_seeds,
         "seeds_file": "eval/seeds.json",
-        "bootstrap": dict(BOOT, method="percentile; two-stage over training seeds then episodes (eval.metrics)"),
+        "bootstrap": dict(BOOT, method=("percentile; " + (
+            "stratified: training seeds resampled per episode (rliable)" if args.bootstrap == "stratified"
+            else "two-stage: training seeds, then episodes within each") + " (eval.metrics.bootstrap_ci)")),
         "arm_success": suite.get("arm_success"),
         "controllers": {e: [{k: u[k] for k in ("key", "kind", "members") if k in u} for u in us]
                         for e, us in units.items()},
@@ -485,11 +494,11 @@ def main(argv: list[str] | None = None) -> int:
         "versions": versions(),
         "git": git_info(),
     }
-    from . import report
     t_rep = time.time()
     doc["timing"] = {"started_utc": started, "workers": args.workers, "prepare_s": round(t_prep, 2),
                      "run_s": round(t_run, 2), "episodes": n_ep, "jobs": len(jobs),
                      "cpu_s_in_jobs": round(float(sum(job_s.values())), 2)}
+    report.write_json(out / "results.json", doc)  # first: the numbers survive a failing plot
     report.write_all(out, doc, showcase, plots=not args.no_plots)
     doc["timing"]["report_s"] = round(time.time() - t_rep, 2)
     doc["timing"]["wall_s"] = round(time.time() - t_start, 2)

@@ -55,7 +55,8 @@ def trajectories(path, env_id: str, title: str, traces: dict[str, dict]) -> Path
             t, q = tr["time"], np.degrees(tr["qpos"])
             for j in (0, 1):
                 axes[j].plot(t, q[:, j], color=_color(i), lw=1.2, label=n)
-            axes[2].plot(t, np.degrees(np.linalg.norm(tr["error"], axis=1)), color=_color(i), lw=1.0, label=n)
+            err = (np.degrees(tr["error"]) + 180.0) % 360.0 - 180.0   # wrapped, as in eval.metrics
+            axes[2].plot(t, np.maximum(np.linalg.norm(err, axis=1), 1e-3), color=_color(i), lw=1.0, label=n)
         ref = np.degrees(traces[names[0]]["reference"])
         t0 = traces[names[0]]["time"]
         for j in (0, 1):
@@ -63,8 +64,9 @@ def trajectories(path, env_id: str, title: str, traces: dict[str, dict]) -> Path
             axes[j].set_ylabel(f"θ{j + 1} (deg)")
             lo, hi = float(np.min(ref[:, j])), float(np.max(ref[:, j]))
             axes[j].set_ylim(lo - 15.0, hi + 15.0)  # a controller that loses the arm leaves the axis
-        axes[2].set_ylabel("‖θd − θ‖ (deg)")
-        axes[2].set_yscale("symlog", linthresh=0.1)
+        axes[2].set_ylabel("‖θd − θ‖ (deg, wrapped)")
+        axes[2].set_yscale("log")
+        axes[2].set_ylim(1e-3, 400.0)
     else:
         fig, axes = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
         for i, n in enumerate(names):
@@ -98,8 +100,8 @@ def bars(path, title: str, conditions: Sequence[str], controllers: Sequence[str]
     ``panels``: (ylabel, {(condition, controller): {"mean", "ci_low", "ci_high"}}).
     """
     n_c, n_k = len(conditions), len(controllers)
-    fig, axes = plt.subplots(len(panels), 1, figsize=(max(6.0, 1.2 + 0.45 * n_c * n_k), 3.2 * len(panels)),
-                             squeeze=False)
+    fig, axes = plt.subplots(len(panels), 1, figsize=(min(max(6.0, 1.2 + 0.3 * n_c * n_k), 16.0),
+                                                      3.2 * len(panels)), squeeze=False)
     width = 0.8 / max(n_k, 1)
     x = np.arange(n_c)
     for ax, (label, vals) in zip(axes[:, 0], panels):
@@ -117,7 +119,7 @@ def bars(path, title: str, conditions: Sequence[str], controllers: Sequence[str]
                            fontsize=8)
         ax.grid(axis="y", alpha=0.3)
     axes[0, 0].set_title(title)
-    axes[0, 0].legend(fontsize=8, ncol=min(n_k, 4), loc="best")
+    axes[0, 0].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return _save(fig, path)
 
 
@@ -128,7 +130,8 @@ def heatmaps(path, title: str, amplitudes: Sequence[float], freqs: Sequence[floa
     n = len(names)
     cols = min(n, 3)
     rows = (n + cols - 1) // cols
-    fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols + 0.8, 3.0 * rows), squeeze=False)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols + 1.0, 3.4 * rows + 0.4), squeeze=False,
+                             constrained_layout=True)
     im = None
     for ax in axes.flat[n:]:
         ax.axis("off")

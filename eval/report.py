@@ -130,9 +130,10 @@ def write_all(out: Path, doc: dict, showcase: dict, plots: bool = True) -> None:
             figs[scen] = []
             traces = {c: showcase[(scen, c)]["trace"] for c in _controller_order(recs) if (scen, c) in showcase}
             if traces:
-                cond = next((r["condition"]["name"] for r in recs if (scen, r["controller"]) in showcase), "")
+                first = showcase[(scen, next(iter(traces)))]
                 p = P.trajectories(out / "plots" / f"{scen}_trajectories.png", env_id,
-                                   f"{scen}, {cond}, seed {recs[0]['eval_seeds'][0]}", traces)
+                                   f"{scen}, {first['condition']}, seed {first['seed']} "
+                                   "(agents: first training seed)", traces)
                 figs[scen].append(str(p.relative_to(out)))
             conds = []
             for r in recs:
@@ -162,8 +163,7 @@ def write_all(out: Path, doc: dict, showcase: dict, plots: bool = True) -> None:
                     gifs[scen].append((c, str(p.relative_to(out))))
         robust = doc.get("robustness") or []
         if robust:
-            p = _robust_bars(out, robust, P)
-            figs["_robustness"] = [str(p.relative_to(out))]
+            figs["_robustness"] = [str(p.relative_to(out)) for p in _robust_bars(out, robust, P)]
     write_text(out / "report.md", report_text(doc, scen_order, figs, gifs))
 
 
@@ -190,21 +190,28 @@ def _grid(recs):
 
 
 def _robust_bars(out, robust, P):
-    crits = []
-    for row in robust:
-        for c in list(row["criteria"]) + ["overall"]:
-            if c not in crits and c != "overall":
-                crits.append(c)
-    crits.append("overall")
-    ctrls = [f"{row['controller']} [{'arm' if row['task'] == ARM_ID else 'pendulum'}]" for row in robust]
-    vals = {}
-    for row, name in zip(robust, ctrls):
-        for c in crits:
-            v = row["overall"] if c == "overall" else row["criteria"].get(c)
-            if v is not None:
-                vals[(c, name)] = {"mean": v, "ci_low": v, "ci_high": v}
-    return P.bars(out / "plots" / "robustness_criteria.png", "success fraction per criterion", crits, ctrls,
-                  [("success fraction", vals)])
+    """One bar chart per task: success fraction per criterion and overall, per controller."""
+    paths = []
+    for task in (ARM_ID, PENDULUM_ID):
+        rows = [r for r in robust if r["task"] == task]
+        if not rows:
+            continue
+        crits = []
+        for row in rows:
+            crits += [c for c in row["criteria"] if c not in crits]
+        crits.append("overall")
+        ctrls = [row["controller"] for row in rows]
+        vals = {}
+        for row in rows:
+            for c in crits:
+                v = row["overall"] if c == "overall" else row["criteria"].get(c)
+                if v is not None:
+                    vals[(c, row["controller"])] = {"mean": v, "ci_low": v, "ci_high": v}
+        short = "arm" if task == ARM_ID else "pendulum"
+        paths.append(P.bars(out / "plots" / f"robustness_criteria_{short}.png",
+                            f"{TASK_TITLE[task]}: success fraction per robustness criterion", crits, ctrls,
+                            [("success fraction", vals)]))
+    return paths
 
 
 def report_text(doc: dict, scen_order: list[str], figs: dict, gifs: dict) -> str:
@@ -219,8 +226,8 @@ def report_text(doc: dict, scen_order: list[str], figs: dict, gifs: dict) -> str
           f"- evaluation seeds: {len(doc['seeds'])} from `{doc['seeds_file']}` "
           f"({doc['seeds'][0]}…{doc['seeds'][-1]}); every episode `env.reset(seed=s)`; the same seeds for every "
           "controller" if doc["seeds"] else "- no seeds",
-          "- intervals: mean and 95 % percentile-bootstrap interval (2000 resamples, seeded); for an agent group "
-          "the resampling is two-stage, training seeds then episodes within each (see `eval/metrics.py`)",
+          f"- intervals: mean and 95 % bootstrap interval, {doc['bootstrap']['n_boot']} resamples, seeded; "
+          f"{doc['bootstrap']['method']}",
           "- versions: " + ", ".join(f"{k} {v}" for k, v in doc["versions"].items())]
     if doc.get("condition_override"):
         L.append(f"- conditions replaced by `--condition {' '.join(doc['condition_override'])}`")

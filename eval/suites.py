@@ -297,7 +297,7 @@ def _suites() -> dict[str, dict]:
                 {"name": "pendulum-paper-start", "env_id": PENDULUM_ID, "base": {"start": "paper"}, "episodes": 1,
                  "showcase": "disturbance-default", "conditions": copy.deepcopy(OFF_DEFAULT)},
                 {"name": "pendulum-random-start", "env_id": PENDULUM_ID, "base": {"start": "random"},
-                 "episodes": 4, "showcase": None, "conditions": copy.deepcopy(OFF_DEFAULT)},
+                 "episodes": 6, "showcase": None, "conditions": copy.deepcopy(OFF_DEFAULT)},
             ],
         },
         "robustness": {
