@@ -61,18 +61,35 @@ class PendulumAliveBonus(gym.Wrapper):
     ``alive_bonus − 1``, balanced about ``alive_bonus + 1``.  The quadratic
     terms give a gradient where the env's Gaussian (σ1 = 3°) is flat.
 
-    A reward-only wrapper: :class:`agents.policy.Policy` has nothing to apply at
+    With ``terminate_on_touch``, touching the stop again once link 1 has left it
+    ends the episode (with ``fall_penalty``): bouncing off the stop, which early
+    policies learn because a touch lasts only a step or two and costs only the
+    stop penalty per step, becomes a failure like falling, as in SPEC's success.
+    Starting on the stop (the paper's start) is not a failure.
+
+    A training-only wrapper: :class:`agents.policy.Policy` has nothing to apply at
     evaluation time, where the env's own reward and SPEC's success are used.
     """
 
     def __init__(self, env: gym.Env, alive_bonus: float = 2.0, w1: float = 0.5, wv: float = 0.5,
-                 w_rate: float = 0.0, fall_penalty: float = 0.0):
+                 w_rate: float = 0.0, fall_penalty: float = 0.0, terminate_on_touch: bool = False):
         super().__init__(env)
         self.alive_bonus, self.w1, self.wv = float(alive_bonus), float(w1), float(wv)
         self.w_rate, self.fall_penalty = float(w_rate), float(fall_penalty)
+        self.terminate_on_touch = bool(terminate_on_touch)
+        self._left_stop = False
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self._left_stop = not info["on_stop"]
+        return obs, info
 
     def step(self, action):
         obs, r, term, trunc, info = self.env.step(action)
+        if self.terminate_on_touch:
+            if info["on_stop"] and self._left_stop:
+                term, trunc = True, False  # a touch after having left the stop ends the episode: a failure
+            self._left_stop = self._left_stop or not info["on_stop"]
         d1 = float(info["qpos"][0]) - np.pi / 2
         tv = float(info["theta_v"])
         rate = float(info["qvel"][0])

@@ -5,10 +5,10 @@
 # [256, 256] nets runs at ~40-50 gradient steps/s on one core here.
 DoublePendulumBalance-v0:
   env_wrapper:
-    - agents.wrappers.PendulumAliveBonus: {alive_bonus: 0.0, w1: 1.0, wv: 1.0, w_rate: 0.5}
+    - agents.wrappers.PendulumAliveBonus: {alive_bonus: 4.0, w1: 2.0, wv: 4.0, w_rate: 0.2}
     - agents.wrappers.ActionScale: {scale: 0.5}
   n_envs: 1
-  n_timesteps: !!float 1.5e5
+  n_timesteps: !!float 6e4
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': False}"
   learning_rate: !!float 1e-3
@@ -43,7 +43,8 @@ env_kwargs:
   DoublePendulumBalance-v0:
     control_hz: 50.0
     episode_s: 10.0
-    stop_penalty: 10.0
+    terminate_fall_deg: 45.0
+    stop_penalty: 2.0
     torque_cost: 0.1
   TwoLinkArmTracking-v0:
     control_hz: 100.0
