@@ -214,6 +214,43 @@ def _robust_bars(out, robust, P):
     return paths
 
 
+def _summary(recs, scen_order) -> list[str]:
+    """Who wins where: the main metric of every controller per scenario and condition, the best in bold."""
+    L = ["## Summary", "",
+         "Pendulum: success rate (balanced over the last 10 s); arm: RMS joint error (deg). Mean [95 % interval]; "
+         "the best mean of each row in bold.", ""]
+    for task in (ARM_ID, PENDULUM_ID):
+        trec = [r for r in recs if r["task"] == task]
+        if trec:
+            L += _summary_task(trec, [s for s in scen_order if any(r["scenario"] == s for r in trec)])
+    return L
+
+
+def _summary_task(recs, scen_order) -> list[str]:
+    ctrls = _controller_order(recs)
+    rows = []
+    for scen in scen_order:
+        srec = [r for r in recs if r["scenario"] == scen]
+        env_id = srec[0]["task"]
+        main = "success_rate" if env_id == PENDULUM_ID else "rms_error_deg"
+        conds = []
+        for r in srec:
+            if r["condition"]["name"] not in conds:
+                conds.append(r["condition"]["name"])
+        for c in conds:
+            cell = {r["controller"]: r["metrics"][main] for r in srec if r["condition"]["name"] == c}
+            if not cell:
+                continue
+            best = (max if main == "success_rate" else min)(v["mean"] for v in cell.values())
+            row = [scen, c, main]
+            for k in ctrls:
+                v = cell.get(k)
+                txt = _fmt(v, main) if v is not None else ""
+                row.append(f"**{txt}**" if v is not None and v["mean"] == best else txt)
+            rows.append(row)
+    return [_table(rows, ["scenario", "condition", "metric"] + ctrls), ""]
+
+
 def report_text(doc: dict, scen_order: list[str], figs: dict, gifs: dict) -> str:
     recs = doc["records"]
     L = [f"# Evaluation report: suite `{doc['suite']}`", "",
@@ -241,6 +278,8 @@ def report_text(doc: dict, scen_order: list[str], figs: dict, gifs: dict) -> str
               "Pendulum success: balanced over the last 10 s (SPEC section 2: |θ1 − 90°| < 9.5°, "
               "|θ1 − 90°| and |θv| < 12°).", ""]
     robust = doc.get("robustness") or []
+    if not robust and recs:
+        L += _summary(recs, scen_order)
     if robust:
         crits = []
         for row in robust:
