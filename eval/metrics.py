@@ -42,6 +42,8 @@ Pendulum metrics (:func:`pendulum_metrics`), with Δθ1 = θ1 − 90°
     ``time_to_upright_s``: first time the pendulum is *balanced now* (both
     angles within 12° and link 1 off the stop) -- censored at the episode
     length when it never gets there, so the mean stays defined;
+    ``settle_time_s``: the time from which it stays balanced now to the end
+    (the episode length if it is not balanced at the end);
     ``frac_upright``: fraction of samples balanced now (leaning on the stop
     does not count, SPEC section 5);
     ``stop_contacts``: entries into the stop region (rising edges of
@@ -79,7 +81,7 @@ WINDOW_S = 10.0         # the "last 10 s" of SPEC's balanced definition
 
 ARM_METRICS = ("rms_error_deg", "rms_error_j1_deg", "rms_error_j2_deg", "max_error_deg",
                "rms_error_at_dist_freq_deg", "torque_rms", "energy_j", "smoothness", "saturation_frac")
-PENDULUM_METRICS = ("success", "time_to_upright_s", "frac_upright", "stop_contacts", "rms_theta1_deg",
+PENDULUM_METRICS = ("success", "time_to_upright_s", "settle_time_s", "frac_upright", "stop_contacts", "rms_theta1_deg",
                     "rms_theta_v_deg", "torque_rms", "energy_j", "smoothness", "saturation_frac")
 
 
@@ -166,9 +168,15 @@ def pendulum_metrics(trace: Mapping, window_s: float = WINDOW_S) -> dict[str, fl
     on_stop = np.abs(d1) >= STOP_DEV_DEG
     balanced = (~on_stop) & (np.abs(d1) < UPRIGHT_DEG) & (np.abs(tv) < UPRIGHT_DEG)
     first = np.flatnonzero(balanced)
+    last_out = np.flatnonzero(~balanced)
+    if not balanced[-1]:
+        settle = episode_s
+    else:
+        settle = float(t[last_out[-1] + 1]) if last_out.size else float(t[0])
     out = {
         "success": float(success),
         "time_to_upright_s": float(t[first[0]]) if first.size else episode_s,
+        "settle_time_s": settle,
         "frac_upright": float(np.mean(balanced)),
         "stop_contacts": float(np.count_nonzero(on_stop[1:] & ~on_stop[:-1])),
         "rms_theta1_deg": rms(d1[win]),

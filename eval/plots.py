@@ -25,6 +25,18 @@ def _color(i: int) -> str:
     return COLORS[i % len(COLORS)]
 
 
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def _publish(tmp: str, path) -> None:
+    """chmod the temporary file to what a plain open() would have made (mkstemp makes 0600), then os.replace."""
+    os.chmod(tmp, 0o666 & ~_umask())
+    os.replace(tmp, path)
+
+
 def _save(fig, path: Path) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -32,7 +44,7 @@ def _save(fig, path: Path) -> Path:
     os.close(fd)
     try:
         fig.savefig(tmp, dpi=110, bbox_inches="tight")
-        os.replace(tmp, path)
+        _publish(tmp, path)
     finally:
         plt.close(fig)
         if os.path.exists(tmp):
@@ -165,7 +177,7 @@ def gif(path, frames: Sequence[np.ndarray], fps: float) -> Path:
         # imageio v3 / pillow: duration per frame in milliseconds
         iio.imwrite(tmp, np.stack([np.asarray(f, dtype=np.uint8) for f in frames]), extension=".gif",
                     duration=int(round(1000.0 / fps)), loop=0)
-        os.replace(tmp, path)
+        _publish(tmp, path)
     finally:
         if os.path.exists(tmp):
             os.remove(tmp)

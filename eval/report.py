@@ -17,16 +17,28 @@ from .rollout import ARM_ID, PENDULUM_ID
 TABLE_METRICS = {
     ARM_ID: ["rms_error_deg", "max_error_deg", "rms_error_at_dist_freq_deg", "torque_rms", "energy_j",
              "smoothness", "saturation_frac"],
-    PENDULUM_ID: ["success_rate", "time_to_upright_s", "frac_upright", "stop_contacts", "rms_theta1_deg",
+    PENDULUM_ID: ["success_rate", "time_to_upright_s", "settle_time_s", "frac_upright", "stop_contacts", "rms_theta1_deg",
                   "rms_theta_v_deg", "torque_rms", "energy_j"],
 }
 UNITS = {"rms_error_deg": "deg", "max_error_deg": "deg", "rms_error_at_dist_freq_deg": "deg", "torque_rms": "N·m",
-         "energy_j": "J", "smoothness": "N·m", "time_to_upright_s": "s", "rms_theta1_deg": "deg",
+         "energy_j": "J", "smoothness": "N·m", "time_to_upright_s": "s", "settle_time_s": "s", "rms_theta1_deg": "deg",
          "rms_theta_v_deg": "deg"}
 TASK_TITLE = {ARM_ID: "two-link arm (Han & Hong)", PENDULUM_ID: "double inverted pendulum (Nam & Yi)"}
 
 
 # ------------------------------------------------------------------ atomic writes
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def _publish(tmp: str, path) -> None:
+    """chmod the temporary file to what a plain open() would have made (mkstemp makes 0600), then os.replace."""
+    os.chmod(tmp, 0o666 & ~_umask())
+    os.replace(tmp, path)
+
 def write_text(path, text: str) -> Path:
     """Write ``text`` to ``path`` atomically (temporary file in the same folder, then os.replace)."""
     path = Path(path)
@@ -35,7 +47,7 @@ def write_text(path, text: str) -> Path:
     try:
         with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
             f.write(text)
-        os.replace(tmp, path)
+        _publish(tmp, path)
     finally:
         if os.path.exists(tmp):
             os.remove(tmp)

@@ -109,6 +109,11 @@ def test_schema(smoke):
         gif = out / "gifs" / f"pendulum-paper-start_{c}.gif"
         assert gif.is_file() and f"gifs/pendulum-paper-start_{c}.gif" in report
     assert not list(out.rglob(".*tmp")), "a temporary file was left behind"
+    import os
+    mask = os.umask(0)
+    os.umask(mask)
+    for f in ("results.json", "report.md", "plots/arm-cosine_bars.png", "gifs/pendulum-paper-start_zero.gif"):
+        assert (out / f).stat().st_mode & 0o777 == 0o666 & ~mask, f  # not mkstemp's 0600
 
 
 def test_sane_numbers(smoke):
@@ -152,6 +157,8 @@ def test_user_condition(tmp_path):
     (["--suite", "smoke", "--condition", "obs_noise=-1"], "obs_noise"),
     (["--suite", "smoke", "--condition", "justtext"], "--condition expects KEY=VALUE"),
     (["--suite", "smoke", "--workers", "0"], "--workers must be >= 1"),
+    (["--suite", "smoke", "--controllers", "agents", "--agents-manifest", "/nonexistent/manifest.json"],
+     "no trained agents available"),
 ])
 def test_bad_input_fails_before_running(tmp_path, args, message):
     out = tmp_path / "out"

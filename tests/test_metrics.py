@@ -73,6 +73,7 @@ def test_pendulum_balanced_and_failures():
     assert ok["rms_theta1_deg"] == pytest.approx(3.0 / math.sqrt(2), rel=0.05)
     assert ok["rms_theta_v_deg"] == pytest.approx(5.0)
     assert ok["frac_upright"] == 1.0 and ok["time_to_upright_s"] == 0.0 and ok["stop_contacts"] == 0.0
+    assert ok["settle_time_s"] == 0.0
     assert ok["torque_rms"] == pytest.approx(0.5) and ok["energy_j"] == pytest.approx(0.5 * 2.0 * 20.0)
     # one sample within 0.5° of the stop inside the last 10 s fails; outside the window it does not
     for t_touch, expect in ((15.0, 0.0), (5.0, 1.0)):
@@ -90,6 +91,7 @@ def test_pendulum_leaning_on_stop_is_not_upright():
     # the reward trap of SPEC section 5: link 1 on the stop, link 2 upright
     m = M.pendulum_metrics(_pend_trace(10.0, 0.0))
     assert m["success"] == 0.0 and m["frac_upright"] == 0.0 and m["time_to_upright_s"] == 20.0
+    assert m["settle_time_s"] == 20.0
 
 
 def test_pendulum_stop_contacts_and_time_to_upright():
@@ -100,6 +102,7 @@ def test_pendulum_stop_contacts_and_time_to_upright():
     m = M.pendulum_metrics(_pend_trace(d1, lambda t: np.where(t < 2.0, 20.0, 0.0)))
     assert m["stop_contacts"] == 2.0
     assert m["time_to_upright_s"] == pytest.approx(2.0)
+    assert m["settle_time_s"] == pytest.approx(8.1, abs=0.006)   # balanced for good after the touch at 8 s
     assert m["success"] == 1.0
 
 
