@@ -3,10 +3,9 @@
 # `python -m train` only (give it to rl_zoo3 as --env-kwargs).
 DoublePendulumBalance-v0:
   env_wrapper:
-    - agents.wrappers.PendulumAliveBonus: {alive_bonus: 4.0, w1: 2.0, wv: 4.0, w_rate: 0.2}
-    - agents.wrappers.ActionScale: {scale: 0.5}
+    - agents.wrappers.PendulumAliveBonus: {alive_bonus: 2.0, w1: 0.5, wv: 0.5}
   n_envs: 8
-  n_timesteps: !!float 3.5e5
+  n_timesteps: !!float 3e5
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': True}"
   n_steps: 512
@@ -21,7 +20,7 @@ DoublePendulumBalance-v0:
 
 TwoLinkArmTracking-v0:
   n_envs: 8
-  n_timesteps: !!float 1e6
+  n_timesteps: !!float 3.5e5
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': True}"
   env_wrapper:
@@ -35,14 +34,12 @@ TwoLinkArmTracking-v0:
   learning_rate: !!float 3e-4
   ent_coef: 0.0
   clip_range: 0.2
-  policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-1.0)"
+  policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-1.5)"
 
 env_kwargs:
   DoublePendulumBalance-v0:
     control_hz: 50.0
     episode_s: 10.0
     terminate_fall_deg: 45.0
-    stop_penalty: 2.0
-    torque_cost: 0.1
   TwoLinkArmTracking-v0:
     control_hz: 100.0

@@ -23,7 +23,7 @@ DoublePendulumBalance-v0:
 
 TwoLinkArmTracking-v0:
   n_envs: 1
-  n_timesteps: !!float 1.5e5
+  n_timesteps: !!float 4e4
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': False}"
   env_wrapper:
@@ -35,7 +35,7 @@ TwoLinkArmTracking-v0:
   gamma: 0.98
   tau: 0.02
   train_freq: 8
-  gradient_steps: 8
+  gradient_steps: 4
   learning_starts: 2000
   policy_kwargs: "dict(net_arch=[64, 64])"
 

@@ -23,7 +23,7 @@ DoublePendulumBalance-v0:
 
 TwoLinkArmTracking-v0:
   n_envs: 1
-  n_timesteps: !!float 1.5e5
+  n_timesteps: !!float 6e4
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': False}"
   env_wrapper:
