@@ -410,8 +410,9 @@ def git_info() -> dict[str, Any]:
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="python -m eval", description=__doc__.split("\n\n")[0],
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--suite", required=True, help=f"one of {list(S.SUITE_NAMES)}")
-    p.add_argument("--out", required=True, help="output directory (created)")
+    p.add_argument("--suite", help=f"one of {list(S.SUITE_NAMES)}")
+    p.add_argument("--out", help="output directory (created)")
+    p.add_argument("--list", action="store_true", help="list the suites and the available controllers, then exit")
     p.add_argument("--controllers", nargs="+", default=None,
                    help="baseline names, zero, agent groups (ppo, sac), agent names, all, baselines, agents")
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="worker processes (default: CPUs)")
@@ -453,8 +454,34 @@ def prepare(args, notes: list[str]):
     return suite, units, jobs, slots
 
 
+def list_all(manifest: str | None) -> int:
+    """Print the suites (scenarios, conditions, episodes) and the controllers one could ask for."""
+    import baselines
+    for name in S.SUITE_NAMES:
+        suite = S.get_suite(name)
+        print(f"suite {name}: {suite['description']}")
+        for sc in suite["scenarios"]:
+            print(f"  {sc['name']:<24} {sc['env_id']:<26} {len(sc['conditions']):>3} condition(s) x "
+                  f"{sc['episodes']} episode(s)")
+    print("baselines: " + ", ".join(baselines.names()) + "; reference: zero")
+    agents = _agents_module()
+    groups = {}
+    if agents is not None:
+        try:
+            groups = agents.groups(manifest=manifest)
+        except ValueError as e:
+            print(f"agents: {e}")
+    print("agent groups: " + (", ".join(f"{g} ({', '.join(m)})" for g, m in groups.items()) or "none committed"))
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.list:
+        return list_all(args.agents_manifest)
+    if not args.suite or not args.out:
+        parser.error("--suite and --out are required (or --list)")
     t_start = time.time()
     started = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
     notes: list[str] = []

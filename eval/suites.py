@@ -54,6 +54,15 @@ Suites
     lengths and have no criterion of their own.  Friction and ``obs_noise``
     etc. are env kwargs (friction is the model's friction too).
 
+Episode counts and budget (2-core machine, ``--workers 2``; measured while two RL trainings shared the
+cores, load average about 4.5, with 5 pendulum + 4 arm controller units of which 2 per task were agent
+groups of 3 untrained stand-in agents at the trained agents' control rates, 50 / 100 Hz)
+    ``paper``: 260 episodes, 95 s wall (the budget is 3 min): arm 3 episodes per condition (only the
+    ±1° start noise varies), pendulum paper start 1 (deterministic), random starts 6.
+    ``robustness``: 2457 episodes, 863 s wall (budget 20 min): 3 episodes per condition; pendulum and
+    arm sweeps use a random disturbance phase and, on the pendulum, random starts, so the episodes differ.
+    ``--episodes N`` overrides the counts (up to the 100 committed seeds).
+
 Success per episode: the pendulum's is *balanced* (SPEC section 2, see
 :mod:`eval.metrics`).  The arm's (:data:`ARM_SUCCESS`): RMS joint error at most
 T_c = min(max(2·R_c, 1°), 5°), with R_c the same controller's mean RMS error
