@@ -105,6 +105,10 @@ def resolve_controllers(tokens: list[str] | None, env_ids: list[str], suite_name
                 for algo, members in groups.get(e, {}).items():
                     any_agent = True
                     add(e, {"key": algo, "kind": "agent", "algo": algo, "members": list(members)})
+            if any_agent:
+                for e in env_ids:
+                    if not groups.get(e):
+                        notes.append(f"no trained agents for {e}: only baselines there")
             if not any_agent:
                 msg = ("no trained agents available (agents/trained/manifest.json lists none"
                        + ("" if agents is not None else "; the agents package is missing") + ")")
@@ -125,6 +129,8 @@ def resolve_controllers(tokens: list[str] | None, env_ids: list[str], suite_name
             for e in env_ids:
                 if tok in groups.get(e, {}):
                     add(e, {"key": tok, "kind": "agent", "algo": tok, "members": list(groups[e][tok])})
+                else:
+                    notes.append(f"no {tok} agents for {e}")
         elif tok in all_agents:
             e = all_agents[tok]
             add(e, {"key": tok, "kind": "agent", "algo": None, "members": [tok]})
