@@ -14,6 +14,8 @@ applies the robustness conditions the evaluation suites sweep:
                    (N·m per robot joint, passive joints included) -- a push
 ``plant_error``    {param: factor}: the simulated plant's parameters scaled while
                    the model that controllers read (``nominal_params``) is not
+``plant_friction`` viscous friction (N·m·s/rad per joint) of the plant only
+                   (``friction`` changes the plant and the nominal model alike)
 =================  ==========================================================
 """
 from __future__ import annotations
@@ -38,6 +40,7 @@ COMMON_DEFAULTS: dict[str, Any] = {
     "episode_s": None,         # None: the env's default
     "params": None,            # overrides of the robot's parameters (plant and nominal model)
     "plant_error": None,       # {name: factor}: the plant only
+    "plant_friction": None,    # viscous friction of the plant only (N·m·s/rad per joint)
     "obs_noise": (0.0, 0.0),
     "action_delay_s": 0.0,
     "torque_lag_s": 0.0,
@@ -146,6 +149,8 @@ class PlanarRobotEnv(gym.Env):
             if not (isinstance(f, (int, float)) and math.isfinite(f) and f > 0):
                 raise ValueError(f"plant_error[{k!r}] must be a factor > 0, got {f!r}")
         plant = nominal.replace(**{k: getattr(nominal, k) * f for k, f in err.items()})
+        if opts["plant_friction"] is not None:
+            plant = plant.replace(friction=tuple(opts["plant_friction"]))
         return plant, nominal
 
     def _parse_pulse(self, pulse):

@@ -52,7 +52,8 @@ Suites
     joint inertia itself by 0.75 would make I_com negative).  The arm's
     inertias are m·l²/3 of its rods (eq. 40), so they follow its masses and
     lengths and have no criterion of their own.  Friction and ``obs_noise``
-    etc. are env kwargs (friction is the model's friction too).
+    etc. are env kwargs; the friction sweep uses ``plant_friction`` (the plant's friction only: controllers
+    keep their nominal model's).
 
 Episode counts and budget (2-core machine, ``--workers 2``; measured while two RL trainings shared the
 cores, load average about 4.5, with 5 pendulum + 4 arm controller units of which 2 per task were agent
@@ -226,7 +227,7 @@ def _arm_plant_errors():
 def _common_sweeps(friction, pulses):
     out = []
     for fr in friction:
-        out.append(_cond(f"friction-{fr[0]:g}", {"friction": list(fr)}, ["friction"]))
+        out.append(_cond(f"friction-{fr[0]:g}", {"plant_friction": list(fr)}, ["friction"]))
     for sa, sr in NOISE:
         out.append(_cond(f"noise-{sa:g}-{sr:g}", {"obs_noise": [sa, sr]}, ["measurement noise"]))
     for d in DELAYS:

@@ -169,6 +169,10 @@ def test_robustness_knobs_act():
     # plant error changes the plant, not the nominal model
     env = gym.make(env_id, plant_error={"m2": 1.25}).unwrapped
     assert env.plant_params.m2 == pytest.approx(1.25 * env.nominal_params.m2)
+    env = gym.make(env_id, plant_friction=(3.0, 1.0)).unwrapped
+    assert env.plant_params.friction == (3.0, 1.0) and env.nominal_params.friction == (0.0, 0.0)
+    with pytest.raises(ValueError, match="friction"):
+        gym.make(env_id, plant_friction=(-1.0, 0.0))
     # measurement noise: the observation differs from the true state
     env = gym.make(env_id, obs_noise=(0.01, 0.1)).unwrapped
     obs, info = env.reset(seed=0)
