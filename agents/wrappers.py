@@ -65,19 +65,26 @@ class PendulumAliveBonus(gym.Wrapper):
     ends the episode (with ``fall_penalty``): bouncing off the stop, which early
     policies learn because a touch lasts only a step or two and costs only the
     stop penalty per step, becomes a failure like falling, as in SPEC's success.
-    Starting on the stop (the paper's start) is not a failure.
+    Starting on the stop (the paper's start) is not a failure, nor is a touch in
+    the first ``touch_grace_s`` of an episode (recovering from a random start
+    may need one; SPEC judges only the last 10 s), nor any touch before this
+    env's ``touch_from_step``-th step (a curriculum: first learn to stay up,
+    then to stay off the stop; the count is per env instance, so deterministic).
 
     A training-only wrapper: :class:`agents.policy.Policy` has nothing to apply at
     evaluation time, where the env's own reward and SPEC's success are used.
     """
 
     def __init__(self, env: gym.Env, alive_bonus: float = 2.0, w1: float = 0.5, wv: float = 0.5,
-                 w_rate: float = 0.0, fall_penalty: float = 0.0, terminate_on_touch: bool = False):
+                 w_rate: float = 0.0, fall_penalty: float = 0.0, terminate_on_touch: bool = False,
+                 touch_grace_s: float = 0.0, touch_from_step: int = 0):
         super().__init__(env)
         self.alive_bonus, self.w1, self.wv = float(alive_bonus), float(w1), float(wv)
         self.w_rate, self.fall_penalty = float(w_rate), float(fall_penalty)
         self.terminate_on_touch = bool(terminate_on_touch)
+        self.touch_grace_s, self.touch_from_step = float(touch_grace_s), int(touch_from_step)
         self._left_stop = False
+        self._total_steps = 0
 
     def reset(self, **kwargs):
         obs, info = self.env.reset(**kwargs)
@@ -86,7 +93,8 @@ class PendulumAliveBonus(gym.Wrapper):
 
     def step(self, action):
         obs, r, term, trunc, info = self.env.step(action)
-        if self.terminate_on_touch:
+        self._total_steps += 1
+        if self.terminate_on_touch and self._total_steps > self.touch_from_step and info["time"] > self.touch_grace_s:
             if info["on_stop"] and self._left_stop:
                 term, trunc = True, False  # a touch after having left the stop ends the episode: a failure
             self._left_stop = self._left_stop or not info["on_stop"]

@@ -20,12 +20,12 @@ DoublePendulumBalance-v0:
 
 TwoLinkArmTracking-v0:
   n_envs: 8
-  n_timesteps: !!float 3.5e5
+  n_timesteps: !!float 1.5e6
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': True}"
   env_wrapper:
     - agents.wrappers.ArmTrackingError
-    - agents.wrappers.ArmTrackingReward: {sigma_fine_deg: 0.5, sigma_coarse_deg: 10.0}
+    - agents.wrappers.ArmTrackingReward: {sigma_fine_deg: 1.0, sigma_coarse_deg: 30.0}
   n_steps: 512
   batch_size: 256
   gamma: 0.98

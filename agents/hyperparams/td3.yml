@@ -28,7 +28,7 @@ TwoLinkArmTracking-v0:
   normalize: "{'norm_obs': True, 'norm_reward': False}"
   env_wrapper:
     - agents.wrappers.ArmTrackingError
-    - agents.wrappers.ArmTrackingReward: {sigma_fine_deg: 0.5, sigma_coarse_deg: 10.0}
+    - agents.wrappers.ArmTrackingReward: {sigma_fine_deg: 1.0, sigma_coarse_deg: 30.0}
   learning_rate: !!float 1e-3
   buffer_size: 300000
   batch_size: 256
