@@ -23,7 +23,7 @@ DoublePendulumBalance-v0:
 
 TwoLinkArmTracking-v0:
   n_envs: 1
-  n_timesteps: !!float 4e4
+  n_timesteps: !!float 1e5
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': False}"
   env_wrapper:
