@@ -1,6 +1,6 @@
 """Speed benchmark: env.step throughput against a bare PyBullet loop and Acrobot-v1.
 
-``python -m eval.bench_envs [--seconds S] [--repeats R]``
+``python -m eval.bench_envs [--seconds S] [--repeats R] [--control-hz HZ]``
 
 For each environment, in one process (one core), interleaved and repeated so that
 machine noise hits all alike (the best of R repeats is kept):
@@ -57,8 +57,8 @@ def _env_stepper(env):
     return step
 
 
-def _bare_stepper(env_id: str):
-    u = gym.make(env_id).unwrapped
+def _bare_stepper(env_id: str, kwargs):
+    u = gym.make(env_id, **kwargs).unwrapped
     u.reset(seed=0)
     w = u.world
     cid, body, joints, n_sub = w.client._client, w.body, w.joints, u.n_sub
@@ -79,15 +79,18 @@ def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=1.5, help="measuring time per contender per repeat")
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--control-hz", type=float, default=200.0,
+                    help="the envs' control rate (physics stays at 1 kHz): 200 (default) is 5 sub-steps a step")
     args = ap.parse_args(argv)
+    kw = {"control_hz": args.control_hz}
     acro = gym.make("Acrobot-v1")
     acro_step = _env_stepper(acro)
-    out = {"machine": platform.processor() or platform.machine(), "python": platform.python_version(),
+    out = {"control_hz": args.control_hz, "machine": platform.processor() or platform.machine(), "python": platform.python_version(),
            "pybullet": pb.getAPIVersion(), "envs": {}}
     for env_id in envs.ENV_IDS:
-        made = gym.make(env_id)
-        raw = gym.make(env_id).unwrapped
-        bare, keep = _bare_stepper(env_id)
+        made = gym.make(env_id, **kw)
+        raw = gym.make(env_id, **kw).unwrapped
+        bare, keep = _bare_stepper(env_id, kw)
         contenders = {"env": _env_stepper(made), "env_unwrapped": _env_stepper(raw), "bare": bare,
                       "acrobot": acro_step}
         best = {k: 0.0 for k in contenders}
