@@ -197,16 +197,16 @@ class PlanarRobotEnv(gym.Env):
 
     def _check_action(self, action) -> list[float]:
         """Validate an action; return it clipped to [−1, 1] as a list of floats."""
-        a = action if type(action) is np.ndarray else np.asarray(action, dtype=np.float64)
+        try:
+            a = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"{self.env_id}: action must be numeric, got {action!r}") from None
         if a.shape != self.action_space.shape:
             if a.size != self.action_space.shape[0]:
                 raise ValueError(f"{self.env_id}: action must have shape {self.action_space.shape}, "
                                  f"got {np.shape(action)}")
             a = a.reshape(self.action_space.shape)
-        try:
-            out = [float(x) for x in a.tolist()]
-        except (TypeError, ValueError):
-            raise ValueError(f"{self.env_id}: action must be numeric, got {action!r}") from None
+        out = a.tolist()
         if not math.isfinite(sum(out)):
             raise ValueError(f"{self.env_id}: action contains NaN or infinity: {action!r}")
         return [-1.0 if x < -1.0 else (1.0 if x > 1.0 else x) for x in out]

@@ -86,6 +86,8 @@ PAPER_START_DEG = (100.0, -25.0)
 UPRIGHT_DEG = 12.0        # the paper's hand-back threshold
 OFF_STOP_MARGIN_DEG = 0.5  # "on the stop" = within this of the ±10° limit
 
+_INV_SIGMA1, _INV_SIGMAV = 1 / math.radians(3.0), 1 / math.radians(10.0)  # reward widths σ1 = 3°, σv = 10°
+
 PENDULUM_DEFAULTS = dict(COMMON_DEFAULTS, **{
     "start": "random",
     "start_range_deg": (10.0, 30.0),
@@ -201,7 +203,7 @@ class DoublePendulumBalanceEnv(PlanarRobotEnv):
         torque = self._physics([a[0] * self.torque_limit_list[0]])
         flags = self._flags()
         dev1, tv, _, on_stop, _ = flags
-        reward = (math.exp(-(dev1 / math.radians(3.0)) ** 2 - (tv / math.radians(10.0)) ** 2)
+        reward = (math.exp(-(dev1 * _INV_SIGMA1) ** 2 - (tv * _INV_SIGMAV) ** 2)
                   - self.stop_penalty * float(on_stop) - self.torque_cost * a[0] * a[0])
         fell = self.terminate_fall is not None and abs(tv) > self.terminate_fall
         terminated = self.diverged or fell
