@@ -16,6 +16,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .report import _publish  # noqa: E402  (the one atomic-publish helper)
 from .rollout import ARM_ID  # noqa: E402
 
 COLORS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
@@ -23,18 +24,6 @@ COLORS = plt.rcParams["axes.prop_cycle"].by_key()["color"]
 
 def _color(i: int) -> str:
     return COLORS[i % len(COLORS)]
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-def _publish(tmp: str, path) -> None:
-    """chmod the temporary file to what a plain open() would have made (mkstemp makes 0600), then os.replace."""
-    os.chmod(tmp, 0o666 & ~_umask())
-    os.replace(tmp, path)
 
 
 def _save(fig, path: Path) -> Path:
