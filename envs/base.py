@@ -27,6 +27,7 @@ from typing import Any, Mapping
 
 import gymnasium as gym
 import numpy as np
+import pybullet as pb
 
 from .disturbance import Disturbance
 from .sim import World
@@ -228,17 +229,19 @@ class PlanarRobotEnv(gym.Env):
         if lag <= 0 and pulse is None:            # the common case: constant torque over the period
             for i, j in enumerate(act):
                 tau[j] = tau_cmd[i]
-            body, joints, get, put, step = world.body, world.joints, world._get, world._set, world._step
+            # direct PyBullet calls (no partial()): exactly the calls a bare loop makes
+            body, joints, cid, mode = world.body, world.joints, world.cid, pb.TORQUE_CONTROL
+            put, step, get = pb.setJointMotorControlArray, pb.stepSimulation, pb.getJointState
             if dj is None:
                 for _ in range(self.n_sub):
-                    put(body, joints, forces=tau)
-                    step()
+                    put(body, joints, mode, forces=tau, physicsClientId=cid)
+                    step(physicsClientId=cid)
             else:
                 for k in range(self.n_sub):
-                    s = get(body, dj)
+                    s = get(body, dj, physicsClientId=cid)
                     tau[dj] = servo_fn(t0 + k * dt, s[0], s[1])
-                    put(body, joints, forces=tau)
-                    step()
+                    put(body, joints, mode, forces=tau, physicsClientId=cid)
+                    step(physicsClientId=cid)
             applied = np.array(tau_cmd)
         else:
             alpha = 1.0 - math.exp(-dt / lag) if lag > 0 else 1.0

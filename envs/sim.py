@@ -41,7 +41,7 @@ class World:
         self.g = float(g)
         self.friction = tuple(float(f) for f in friction)
         self.client = bullet_client.BulletClient(connection_mode=pb.DIRECT)
-        cid = self.client._client
+        cid = self.cid = self.client._client
         # hot-path calls bound once, bypassing BulletClient's per-call partial()
         self._step = functools.partial(pb.stepSimulation, physicsClientId=cid)
         self._set = functools.partial(pb.setJointMotorControlArray, controlMode=pb.TORQUE_CONTROL,
