@@ -528,15 +528,20 @@ def main(argv=None) -> int:
     ap.add_argument("--controllers", default="dip-sfc,dip-hybrid",
                     help=f"comma-separated, from {sorted(SURVEY)}")
     ap.add_argument("--no-disturbance", action="store_true", help="disturbance=None")
+    ap.add_argument("--random-phase", action="store_true",
+                    help="draw the disturbance phase per episode from the env's seeded generator")
     ap.add_argument("--json", default=None, help="also write the rows to this JSON file")
     ap.add_argument("-v", "--verbose", action="store_true", help="print every episode")
     a = ap.parse_args(argv)
     if a.starts < 1:
         ap.error("--starts must be >= 1")
     env_kwargs = {"disturbance": None} if a.no_disturbance else {}
+    if a.random_phase and not a.no_disturbance:
+        env_kwargs = {"disturbance": {"phase": "random"}}
     rows = survey_starts(range(a.starts), a.controllers.split(","), env_kwargs, progress=a.verbose)
     print(f"DoublePendulumBalance-v0, start='random' (Δθ1 ~ U±10°, θ2 ~ U±30°, at rest), seeds 0..{a.starts - 1}, "
-          f"disturbance={'None' if a.no_disturbance else 'default (θ3 = 24° sin πt)'}")
+          f"disturbance={'None' if a.no_disturbance else 'default (θ3 = 24° sin πt)'}"
+          f"{', phase drawn per episode' if a.random_phase and not a.no_disturbance else ''}")
     print(summarize_survey(rows))
     if a.json:
         import os
