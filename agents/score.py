@@ -22,6 +22,8 @@ import math
 
 import numpy as np
 
+from envs.pendulum import window_balanced
+
 #: the committed evaluation seeds of this quick score (training env seeds are 16·seed + i < 160)
 EVAL_SEEDS = tuple(range(900_000, 900_020))
 
@@ -56,7 +58,7 @@ def pendulum_episode(trace: dict, dt: float, max_steps: int, window_s: float = 1
     d1 = np.degrees(np.array([q[0] for q in trace["qpos"]]) - math.pi / 2)[-n:]
     tv = np.degrees(np.array(trace["theta_v"]))[-n:]
     full = trace["steps"] == max_steps and not trace["terminated"]
-    balanced = bool(full and np.all(np.abs(d1) < 9.5) and np.all(np.abs(d1) < 12.0) and np.all(np.abs(tv) < 12.0))
+    balanced = bool(full and window_balanced(d1, tv))
     return {"balanced": balanced, "rms_theta1_deg": float(np.sqrt(np.mean(d1 ** 2))),
             "rms_theta_v_deg": float(np.sqrt(np.mean(tv ** 2))),
             "on_stop_fraction": float(np.mean(np.array(trace["on_stop"])[-n:]))}

@@ -87,6 +87,7 @@ import numpy as np
 
 from envs.models import virtual_link
 from envs.params import PendulumParams
+from envs.pendulum import window_balanced
 
 from .base import Controller
 from .design import (PENDULUM_LAMBDA, nfc_dbar, pendulum_linearization, pendulum_sfc_gain,
@@ -430,8 +431,7 @@ def balance_metrics(trace: dict, window_s: float = 10.0, stop_dev_deg: float = 9
     w = t > t[-1] - window_s + 1e-9
     d1 = np.degrees(trace["qpos"][w, 0] - HALF_PI)
     tv = np.degrees(trace["theta_v"][w])
-    ok = (not trace.get("terminated", False) and np.all(np.abs(d1) < stop_dev_deg)
-          and np.all(np.abs(d1) < upright_deg) and np.all(np.abs(tv) < upright_deg))
+    ok = not trace.get("terminated", False) and window_balanced(d1, tv, stop_dev_deg, upright_deg)
     return {"balanced": bool(ok),
             "rms_theta1_deg": float(np.sqrt(np.mean(d1 ** 2))),
             "rms_theta_v_deg": float(np.sqrt(np.mean(tv ** 2))),

@@ -85,6 +85,21 @@ from .urdf import pendulum_urdf
 PAPER_START_DEG = (100.0, -25.0)
 UPRIGHT_DEG = 12.0        # the paper's hand-back threshold
 OFF_STOP_MARGIN_DEG = 0.5  # "on the stop" = within this of the ±10° limit
+STOP_DEV_DEG = 10.0 - OFF_STOP_MARGIN_DEG  # |θ1 − 90°| at or above this is "on the stop" (default ankle limit)
+BALANCE_WINDOW_S = 10.0   # "balanced" is judged over the last 10 s of a 20 s episode
+
+
+def window_balanced(dev1_deg, theta_v_deg, stop_dev_deg: float = STOP_DEV_DEG,
+                    upright_deg: float = UPRIGHT_DEG) -> bool:
+    """SPEC section 2's "balanced" test on the samples of the judged window (degrees).
+
+    True when link 1 never comes within 0.5° of the ankle stop (|θ1 − 90°| < 9.5°)
+    and both |θ1 − 90°| and |θv| stay below the 12° hand-back threshold.  The one
+    place of this criterion: the evaluation, the agents' scorer and the baselines'
+    survey all call it (each picks its window and its completeness condition).
+    """
+    a1, av = np.abs(np.asarray(dev1_deg, float)), np.abs(np.asarray(theta_v_deg, float))
+    return bool(np.all(a1 < stop_dev_deg) and np.all(a1 < upright_deg) and np.all(av < upright_deg))
 
 _INV_SIGMA1, _INV_SIGMAV = 1 / math.radians(3.0), 1 / math.radians(10.0)  # reward widths σ1 = 3°, σv = 10°
 

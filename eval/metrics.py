@@ -75,9 +75,8 @@ from typing import Mapping
 
 import numpy as np
 
-STOP_DEV_DEG = 9.5      # |Δθ1| at or above this is "on the stop" (10° stop − 0.5°)
-UPRIGHT_DEG = 12.0      # the paper's hand-back threshold
-WINDOW_S = 10.0         # the "last 10 s" of SPEC's balanced definition
+from envs.pendulum import BALANCE_WINDOW_S as WINDOW_S  # the criterion lives with the env
+from envs.pendulum import STOP_DEV_DEG, UPRIGHT_DEG, window_balanced
 
 ARM_METRICS = ("rms_error_deg", "rms_error_j1_deg", "rms_error_j2_deg", "max_error_deg",
                "rms_error_at_dist_freq_deg", "torque_rms", "energy_j", "smoothness", "saturation_frac")
@@ -163,8 +162,7 @@ def pendulum_metrics(trace: Mapping, window_s: float = WINDOW_S) -> dict[str, fl
     dt = float(trace["dt"])
     completed = (not bool(trace["diverged"])) and t[-1] >= episode_s - 0.5 * dt
     win = t >= t[-1] - window_s - 1e-9
-    a1, av = np.abs(d1[win]), np.abs(tv[win])
-    success = completed and bool(np.all(a1 < STOP_DEV_DEG) and np.all(a1 < UPRIGHT_DEG) and np.all(av < UPRIGHT_DEG))
+    success = completed and window_balanced(d1[win], tv[win])
     on_stop = np.abs(d1) >= STOP_DEV_DEG
     balanced = (~on_stop) & (np.abs(d1) < UPRIGHT_DEG) & (np.abs(tv) < UPRIGHT_DEG)
     first = np.flatnonzero(balanced)
