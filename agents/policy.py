@@ -114,6 +114,11 @@ class Policy:
         x = np.asarray(obs, dtype=np.float32)
         for transform in self._transforms:
             x = transform(x)
+        return self._normalize_seen(x)
+
+    def _normalize_seen(self, x: np.ndarray) -> np.ndarray:
+        """The frozen VecNormalize statistics applied to a wrapped observation."""
+        x = np.asarray(x, dtype=np.float32)
         if self._mean is not None:
             x = np.clip((x - self._mean) / self._std, -self._clip, self._clip)
         return x.astype(np.float32)
@@ -127,11 +132,14 @@ class Policy:
         if not np.all(np.isfinite(obs)):
             raise ValueError(f"{self.name}: observation contains NaN or infinity")
         single = obs.ndim == 1
-        x = self.normalize(obs[None] if single else obs)
+        seen = obs[None] if single else obs
+        for transform in self._transforms:
+            seen = transform(seen)
+        x = self._normalize_seen(seen)
         action, _ = self.model.predict(x, deterministic=deterministic)
         action = np.clip(np.asarray(action, dtype=np.float32).reshape(x.shape[0], self.act_dim), -1.0, 1.0)
         for transform in self._action_transforms:
-            action = transform(action)
+            action = transform(action, seen)
         return (action[0] if single else action), state
 
     def check_env(self, env) -> None:

@@ -206,21 +206,27 @@ def arm_payload_chain(p: ArmParams, payload: PayloadParams) -> PlanarChain:
 
 
 def arm_eq40(p: ArmParams, q, qd):
-    """Han & Hong eq. (40) as printed (M, N, G of the two-link arm), for checking.
+    """Han & Hong eq. (40) as printed (M, N, G of the two-link arm).
 
-    Written with the lumped parameters a1..a5 (section IV).
+    Written with the lumped parameters a1..a5 (section IV).  ``q``, ``qd`` may be
+    batched, shape (..., 2); then M has shape (..., 2, 2) and N, G (..., 2).  The
+    closed form is what the agents' computed-torque feed-forward
+    (:class:`agents.wrappers.ArmComputedTorque`) uses; the tests check it
+    against the chain to 1e-12.
     """
     a = p.lumped()
     a1, a2, a3, a4, a5 = (a[k] for k in ("a1", "a2", "a3", "a4", "a5"))
-    t1, t2 = q
-    d1, d2 = qd
+    q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
+    t1, t2 = q[..., 0], q[..., 1]
+    d1, d2 = qd[..., 0], qd[..., 1]
     c2, s2 = np.cos(t2), np.sin(t2)
-    M = np.array([[a1 + a2 * c2, a3 + 0.5 * a2 * c2],
-                  [a3 + 0.5 * a2 * c2, a3]])
-    N = np.array([-a2 * s2 * d1 * d2 - 0.5 * a2 * s2 * d2**2,
-                  0.5 * a2 * s2 * d1**2])
-    G = np.array([a4 * np.cos(t1) + a5 * np.cos(t1 + t2),
-                  a5 * np.cos(t1 + t2)])
+    m12 = a3 + 0.5 * a2 * c2
+    M = np.stack([np.stack([a1 + a2 * c2, m12], -1),
+                  np.stack([m12, np.full_like(c2, a3)], -1)], -2)
+    N = np.stack([-a2 * s2 * d1 * d2 - 0.5 * a2 * s2 * d2**2,
+                  0.5 * a2 * s2 * d1**2], -1)
+    G = np.stack([a4 * np.cos(t1) + a5 * np.cos(t1 + t2),
+                  a5 * np.cos(t1 + t2)], -1)
     return M, N, G
 
 

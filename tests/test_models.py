@@ -32,6 +32,14 @@ def test_chain_equals_printed_eq40():
         np.testing.assert_allclose(chain.mass_matrix(q), M, rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(chain.coriolis(q, qd), N, rtol=1e-12, atol=1e-12)
         np.testing.assert_allclose(chain.gravity(q), G, rtol=1e-12, atol=1e-12)
+    # batched: row i of a (n, 2) call equals the single call
+    qs, qds = rng.uniform(-3, 3, (5, 2)), rng.uniform(-4, 4, (5, 2))
+    Mb, Nb, Gb = arm_eq40(p, qs, qds)
+    assert Mb.shape == (5, 2, 2) and Nb.shape == Gb.shape == (5, 2)
+    for i in range(5):
+        np.testing.assert_allclose(chain.mass_matrix(qs[i]), Mb[i], rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(chain.coriolis(qs[i], qds[i]) + chain.gravity(qs[i]), Nb[i] + Gb[i],
+                                   rtol=1e-12, atol=1e-12)
 
 
 CASES = [

@@ -184,10 +184,42 @@ def test_wrappers_match_between_training_env_and_policy():
     np.testing.assert_allclose(obs[12:14], raw[4:6] - raw[0:2], atol=1e-7)
     assert action_transforms(spec) == []
     (ta,) = action_transforms([{"agents.wrappers.ActionScale": {"scale": 0.25}}])
-    np.testing.assert_allclose(ta(np.array([1.0, -2.0])), [0.25, -0.25])
+    np.testing.assert_allclose(ta(np.array([1.0, -2.0]), None), [0.25, -0.25])
     with pytest.raises(ValueError, match="scale"):
         ActionScale(gym.make(PEN), scale=2.0)
     with pytest.raises(ValueError, match="12-dim"):
         ArmTrackingError(gym.make(PEN))
     with pytest.raises(ValueError, match="unknown env_wrapper"):
         apply_wrappers(gym.make(PEN), "agents.wrappers.Nope")
+
+
+def test_computed_torque_prior_matches_policy_and_tracks():
+    """ArmComputedTorque: the env action the training wrapper sends equals the Policy's transform of the
+    same network action and observation; with a zero residual it is the computed-torque PD on the nominal
+    model, which tracks with the payload on to 0.03 / 0.17 deg RMS (measured, seed 1000, 100 Hz)."""
+    import gymnasium as gym
+    import envs  # noqa: F401
+    from agents.wrappers import ArmComputedTorque, action_transforms, apply_wrappers
+    spec = ["agents.wrappers.ArmTrackingError", {"agents.wrappers.ArmComputedTorque": {"omega": 80.0, "scale": 0.1}}]
+    env = apply_wrappers(gym.make(ARM, control_hz=100.0), spec)
+    (ta,) = action_transforms(spec)
+    obs, _ = env.reset(seed=1000)
+    sent = []
+    inner_step = env.env.step
+    env.env.step = lambda a: (sent.append(np.array(a)), inner_step(a))[1]
+    rng, errs, done = np.random.default_rng(0), [], False
+    while not done:
+        a = rng.uniform(-1, 1, 2).astype(np.float32) if len(errs) < 5 else np.zeros(2, np.float32)
+        expect = ta(a[None], obs[None])[0]
+        obs, _, term, trunc, info = env.step(a)
+        np.testing.assert_array_equal(sent[-1], expect)
+        errs.append(info["error"])
+        done = term or trunc
+    rms = np.degrees(np.sqrt(np.mean(np.square(errs[100:]), axis=0)))
+    assert rms[0] < 0.06 and 0.08 < rms[1] < 0.3, rms  # j2 carries the payload the nominal model lacks
+    with pytest.raises(ValueError, match="scale"):
+        ArmComputedTorque(gym.make(ARM), scale=0.0)
+    with pytest.raises(ValueError, match="TwoLinkArmTracking"):
+        ArmComputedTorque(gym.make(PEN))
+    with pytest.raises(ValueError, match="torque limits"):
+        ArmComputedTorque(gym.make(ARM, torque_limit=(100.0, 50.0)))
