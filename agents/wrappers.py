@@ -246,6 +246,82 @@ class ArmComputedTorque(gym.Wrapper):
         return obs, r, term, trunc, info
 
 
+class PendulumStateFeedback(gym.Wrapper):
+    """Nam & Yi's state feedback inside the agent for ``DoublePendulumBalance-v0``; the network adds a residual.
+
+    ``τ2 = −k(θ3)·x + scale · a · τmax`` with x = (θ1 − 90°, θ̇1, θv, θ̇v) and k the
+    paper's pole-placement gain (eqs. 8, 10, 11; all poles at −7.5, the gain
+    table of :class:`baselines.pendulum.StateFeedback`, i.e. ``dip-sfc``) on the
+    nominal model; the env receives ``clip(τ2 / τmax, −1, 1)``.  Residual
+    reinforcement learning: the paper's switching controller puts a fuzzy
+    reference in front of the same state feedback to recover from starts the
+    state feedback alone does not (7/50 random starts); here a network learns
+    that part instead.  Part of the agent: :class:`agents.policy.Policy` applies
+    :meth:`transform_action`.
+
+    Parameters
+    ----------
+    env : gym.Env
+        A ``DoublePendulumBalance-v0`` env with the nominal torque limit (2 N·m).
+    scale : float
+        The residual's range as a fraction of the torque limit, in (0, 1].
+    """
+
+    needs_obs = True
+    _sfc = None
+
+    def __init__(self, env: gym.Env, scale: float = 0.5):
+        super().__init__(env)
+        self.kw = self.check_kwargs(scale=scale)
+        u = env.unwrapped
+        if getattr(u, "env_id", None) != "DoublePendulumBalance-v0":
+            raise ValueError(f"PendulumStateFeedback wraps DoublePendulumBalance-v0, not {getattr(u, 'env_id', env)!r}")
+        from envs.params import PendulumParams
+        if not np.allclose(u.torque_limit, PendulumParams().torque_limit):
+            raise ValueError(f"PendulumStateFeedback assumes the nominal torque limit {PendulumParams().torque_limit}, "
+                             f"the env has {tuple(u.torque_limit)}")
+        self._obs = None
+
+    @staticmethod
+    def check_kwargs(scale: float = 0.5) -> dict:
+        scale = float(scale)
+        if not 0 < scale <= 1:
+            raise ValueError(f"PendulumStateFeedback scale must be in (0, 1], got {scale!r}")
+        return {"scale": scale}
+
+    @classmethod
+    def controller(cls):
+        """The (stateless) nominal ``dip-sfc`` controller, built once."""
+        if cls._sfc is None:
+            from baselines.pendulum import StateFeedback
+            from envs.params import PendulumParams
+            p = PendulumParams()
+            cls._sfc = StateFeedback(p, p.torque_limit[0])
+        return cls._sfc
+
+    @classmethod
+    def transform_action(cls, action: np.ndarray, obs: np.ndarray, scale: float = 0.5) -> np.ndarray:
+        """Env action(s) for network action(s) ``(..., 1)`` and observation(s) ``(..., 6)``."""
+        sfc = cls.controller()
+        obs = np.asarray(obs, dtype=np.float64)
+        flat = obs.reshape(-1, obs.shape[-1])
+        prior = np.array([sfc.torque(o) for o in flat]).reshape(obs.shape[:-1] + (1,)) / sfc.torque_limit
+        a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
+        return np.clip(prior + scale * a, -1.0, 1.0).astype(np.float32)
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self._obs = obs
+        return obs, info
+
+    def step(self, action):
+        if self._obs is None:
+            raise RuntimeError("PendulumStateFeedback: step() before reset()")
+        obs, r, term, trunc, info = self.env.step(self.transform_action(action, self._obs, **self.kw))
+        self._obs = obs
+        return obs, r, term, trunc, info
+
+
 #: wrapper name (as written in the hyperparameter files) -> class
 WRAPPERS = {
     "agents.wrappers.ArmTrackingError": ArmTrackingError,
@@ -253,6 +329,7 @@ WRAPPERS = {
     "agents.wrappers.ArmTrackingReward": ArmTrackingReward,
     "agents.wrappers.ActionScale": ActionScale,
     "agents.wrappers.ArmComputedTorque": ArmComputedTorque,
+    "agents.wrappers.PendulumStateFeedback": PendulumStateFeedback,
 }
 
 

@@ -223,3 +223,31 @@ def test_computed_torque_prior_matches_policy_and_tracks():
         ArmComputedTorque(gym.make(PEN))
     with pytest.raises(ValueError, match="torque limits"):
         ArmComputedTorque(gym.make(ARM, torque_limit=(100.0, 50.0)))
+
+
+def test_state_feedback_prior_is_dip_sfc():
+    """PendulumStateFeedback with a zero residual sends exactly dip-sfc's action; a residual adds scale·a."""
+    import gymnasium as gym
+    import baselines
+    import envs  # noqa: F401
+    from agents.wrappers import PendulumStateFeedback, action_transforms
+    spec = [{"agents.wrappers.PendulumStateFeedback": {"scale": 0.25}}]
+    (ta,) = action_transforms(spec)
+    env = gym.make(PEN, control_hz=50.0)
+    sfc = baselines.make("dip-sfc", env)
+    obs, _ = env.reset(seed=3)
+    batch = []
+    for _ in range(50):
+        a_raw = sfc.torque(obs) / sfc.torque_limit  # dip-sfc's action before its clip
+        a_sfc = np.clip(sfc.predict(obs)[0], -1, 1)
+        np.testing.assert_allclose(ta(np.zeros((1, 1), np.float32), obs[None])[0], a_sfc, atol=1e-6)
+        np.testing.assert_allclose(ta(np.full((1, 1), 0.4, np.float32), obs[None])[0],
+                                   np.clip(a_raw + 0.1, -1, 1), atol=1e-6)
+        batch.append(obs)
+        obs, *_ = env.step(a_sfc.astype(np.float32))
+    batch = np.array(batch)
+    assert ta(np.zeros((50, 1)), batch).shape == (50, 1)
+    with pytest.raises(ValueError, match="scale"):
+        PendulumStateFeedback(gym.make(PEN), scale=1.5)
+    with pytest.raises(ValueError, match="DoublePendulumBalance"):
+        PendulumStateFeedback(gym.make(ARM))
