@@ -53,14 +53,18 @@ def names(env_id: str | None = None, manifest: str | Path | None = None) -> list
 
 
 def groups(env_id: str | None = None, manifest: str | Path | None = None) -> dict[str, list[str]]:
-    """Agents grouped by algorithm, one entry per training seed: ``{"ppo": [...], "sac": [...]}``.
+    """Agents grouped by family, one entry per training seed: ``{"ppo": [...], "ppo-res": [...], "sac": [...]}``.
+
+    A family is the manifest entry's ``group``: the algorithm for plain agents,
+    ``<algo>-res`` for residual agents whose policy adds to a model-based prior
+    (:class:`agents.wrappers.ArmComputedTorque`, :class:`agents.wrappers.PendulumStateFeedback`).
 
     With ``env_id=None`` the groups span both envs; pass an env id to compare on one task.
     """
     agents = read_manifest(manifest)["agents"]
     out: dict[str, list[str]] = {}
     for n in names(env_id, manifest):
-        out.setdefault(agents[n]["algo"], []).append(n)
+        out.setdefault(agents[n].get("group", agents[n]["algo"]), []).append(n)
     return {k: sorted(v, key=lambda n: agents[n]["seed"]) for k, v in sorted(out.items())}
 
 

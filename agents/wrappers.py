@@ -49,7 +49,8 @@ class ArmTrackingError(gym.ObservationWrapper):
 class PendulumAliveBonus(gym.Wrapper):
     """Training-time reward shaping for ``DoublePendulumBalance-v0``: an alive bonus and a wide quadratic.
 
-    ``r' = r + alive_bonus − w1·(Δθ1 / 10°)² − wv·(1 − cos θv)/(1 − cos 30°) − w_rate·(θ̇1 / 60°/s)²``,
+    ``r' = r + alive_bonus − w1·(Δθ1 / 10°)² − wv·(1 − cos θv)/(1 − cos 30°) − w_rate·(θ̇1 / 60°/s)²
+    − w_wall·(max(0, |Δθ1| − wall_deg) / (10° − wall_deg))²``,
     minus ``fall_penalty`` on the step that terminates the episode, with ``r`` the
     env's reward (its narrow Gaussian, its stop penalty -- raise it with the env's
     ``stop_penalty`` kwarg -- and torque cost unchanged).
@@ -59,7 +60,9 @@ class PendulumAliveBonus(gym.Wrapper):
     terminating would), while the ordering "balanced > off the stop > on the
     stop" of the env's reward is kept: on the stop a step is worth about
     ``alive_bonus − 1``, balanced about ``alive_bonus + 1``.  The quadratic
-    terms give a gradient where the env's Gaussian (σ1 = 3°) is flat.
+    terms give a gradient where the env's Gaussian (σ1 = 3°) is flat; the wall term
+    (off by default) rises from 0 at ``wall_deg`` to ``w_wall`` on the stop, a dense
+    warning before the touch that the stop penalty only charges once it happens.
 
     With ``terminate_on_touch``, touching the stop again once link 1 has left it
     ends the episode (with ``fall_penalty``): bouncing off the stop, which early
@@ -77,8 +80,12 @@ class PendulumAliveBonus(gym.Wrapper):
 
     def __init__(self, env: gym.Env, alive_bonus: float = 2.0, w1: float = 0.5, wv: float = 0.5,
                  w_rate: float = 0.0, fall_penalty: float = 0.0, terminate_on_touch: bool = False,
-                 touch_grace_s: float = 0.0, touch_from_step: int = 0):
+                 touch_grace_s: float = 0.0, touch_from_step: int = 0, w_wall: float = 0.0,
+                 wall_deg: float = 5.0):
         super().__init__(env)
+        if not 0.0 <= float(wall_deg) < 10.0:
+            raise ValueError(f"PendulumAliveBonus wall_deg must be in [0, 10) deg, got {wall_deg!r}")
+        self.w_wall, self.wall = float(w_wall), np.radians(float(wall_deg))
         self.alive_bonus, self.w1, self.wv = float(alive_bonus), float(w1), float(wv)
         self.w_rate, self.fall_penalty = float(w_rate), float(fall_penalty)
         self.terminate_on_touch = bool(terminate_on_touch)
@@ -103,7 +110,8 @@ class PendulumAliveBonus(gym.Wrapper):
         rate = float(info["qvel"][0])
         r = (r + self.alive_bonus - self.w1 * (d1 / np.radians(10.0)) ** 2
              - self.wv * (1.0 - np.cos(tv)) / (1.0 - np.cos(np.radians(30.0)))
-             - self.w_rate * (rate / np.radians(60.0)) ** 2)
+             - self.w_rate * (rate / np.radians(60.0)) ** 2
+             - self.w_wall * (max(0.0, abs(d1) - self.wall) / (np.radians(10.0) - self.wall)) ** 2)
         if term:
             r -= self.fall_penalty
         return obs, float(r), term, trunc, info

@@ -32,7 +32,12 @@ def test_manifest_entries_complete():
     train_seeds = {s for e in doc["agents"].values() for s in range(16 * e["seed"], 16 * e["seed"] + 16)}
     assert not train_seeds & set(EVAL_SEEDS), "evaluation seeds overlap training env seeds"
     for name, e in doc["agents"].items():
-        assert name == f"{e['algo']}-{agents.ENV_SHORT[e['env_id']]}-s{e['seed']}"
+        group = e.get("group", e["algo"])
+        assert group in (e["algo"], f"{e['algo']}-res"), (name, group)
+        assert name == f"{group}-{agents.ENV_SHORT[e['env_id']]}-s{e['seed']}"
+        if group.endswith("-res"):  # a residual agent: its prior is in its wrapper spec, so the Policy applies it
+            spec = json.dumps(e["env_wrapper"])
+            assert "ArmComputedTorque" in spec or "PendulumStateFeedback" in spec, name
         for key in ("command", "wall_time_s", "timesteps", "env_steps_per_s", "hardware", "versions", "score",
                     "check", "env_kwargs"):
             assert key in e, f"{name}: manifest lacks {key}"
@@ -43,8 +48,8 @@ def test_manifest_entries_complete():
 def test_groups_and_names():
     g = agents.groups("DoublePendulumBalance-v0")
     assert g and all(len(v) >= 1 for v in g.values())
-    for algo, members in g.items():
-        assert all(n.startswith(f"{algo}-dip-") for n in members)
+    for group, members in g.items():
+        assert all(n.startswith(f"{group}-dip-") for n in members)
     assert sorted(sum(agents.groups().values(), [])) == NAMES
     with pytest.raises(ValueError, match="unknown agent"):
         agents.load("ppo-dip-s99")

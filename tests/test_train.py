@@ -158,6 +158,15 @@ def test_hyperparams_follow_zoo_conventions():
             assert res["n_timesteps"] > 0 and res["n_envs"] >= 1 and res["normalize"] is not None
             assert isinstance(res["algo_kwargs"]["policy_kwargs"], dict)
             assert "control_hz" in env_kwargs
+    for path in sorted((ROOT / "agents" / "hyperparams" / "residual").glob("*.yml")):
+        with open(path) as f:
+            ids = [k for k in yaml.safe_load(f) if k != "env_kwargs"]
+        assert ids, path
+        for env_id in ids:
+            hp, env_kwargs = cfgmod.load_hyperparams(path.stem, env_id, str(path))
+            res = cfgmod.resolve(path.stem, hp, 2)
+            assert res["n_timesteps"] > 0 and "control_hz" in env_kwargs
+            assert "ArmComputedTorque" in str(hp["env_wrapper"]) or "PendulumStateFeedback" in str(hp["env_wrapper"])
     with pytest.raises(ValueError, match="no hyperparameters"):
         cfgmod.load_hyperparams("ppo", "CartPole-v1")
     with pytest.raises(ValueError, match="only dict"):

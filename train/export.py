@@ -10,11 +10,19 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import shutil
 import sys
 from pathlib import Path
 
 import yaml
+
+
+def _write_atomic(path: Path, doc: dict) -> None:
+    """Write the manifest through a temp file and a rename: an interrupted export never leaves half a file."""
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n")
+    os.replace(tmp, path)
 
 
 def main(argv=None) -> int:
@@ -24,6 +32,9 @@ def main(argv=None) -> int:
     p.add_argument("--which", default="final", choices=("final", "best"),
                    help="the final model or the best in-training evaluation's")
     p.add_argument("--note", default="", help="free text stored in the entry")
+    p.add_argument("--group", default=None,
+                   help="the agent's family in agents.groups (default: the algo, or <algo>-res when the run's "
+                        "env_wrapper holds a prior the network adds to)")
     a = p.parse_args(argv)
 
     import agents
@@ -49,8 +60,11 @@ def main(argv=None) -> int:
         v["sha256"] = sha256_of(out / v["path"])
         v["bytes"] = (out / v["path"]).stat().st_size
     cmds = [s["command"] for s in info["sessions"]]
+    from agents.wrappers import get_wrapper, normalize_spec
+    has_prior = any(getattr(get_wrapper(n), "needs_obs", False) for n, _ in normalize_spec(cfg.get("env_wrapper")))
+    group = a.group or (f"{cfg['algo']}-res" if has_prior else cfg["algo"])
     entry = {
-        "algo": cfg["algo"], "env_id": cfg["env_id"], "seed": cfg["seed"],
+        "algo": cfg["algo"], "group": group, "env_id": cfg["env_id"], "seed": cfg["seed"],
         "env_kwargs": interface_kwargs(cfg["env_kwargs"]), "train_env_kwargs": cfg["env_kwargs"],
         "env_wrapper": cfg.get("env_wrapper"), "normalize": cfg.get("normalize"),
         "files": files, "model": a.which,
@@ -67,13 +81,13 @@ def main(argv=None) -> int:
     doc["eval_seeds"] = {"first": EVAL_SEEDS[0], "count": len(EVAL_SEEDS), "list": list(EVAL_SEEDS)}
     doc["security"] = ("Loading a stable-baselines3 zip or VecNormalize pickle executes pickled code: "
                        "agents.load checks every file's sha256 against this manifest before loading.")
-    manifest_path.write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n")  # files verifiable now
+    _write_atomic(manifest_path, doc)  # files verifiable now
     pol = agents.load(a.name)
     entry["score"] = score(pol, seeds=EVAL_SEEDS)
     entry["check"] = score(pol, seeds=EVAL_SEEDS[:3])  # what tests/test_agents.py re-checks
     entry["score_command"] = f"python -m agents.score {a.name}"
     doc["agents"][a.name] = entry
-    manifest_path.write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n")
+    _write_atomic(manifest_path, doc)
     print(a.name, json.dumps(entry["score"]))
     return 0
 
