@@ -50,7 +50,7 @@ class PendulumAliveBonus(gym.Wrapper):
     """Training-time reward shaping for ``DoublePendulumBalance-v0``: an alive bonus and a wide quadratic.
 
     ``r' = r + alive_bonus − w1·(Δθ1 / 10°)² − wv·(1 − cos θv)/(1 − cos 30°) − w_rate·(θ̇1 / 60°/s)²
-    − w_wall·(max(0, |Δθ1| − wall_deg) / (10° − wall_deg))²``,
+    − w_wall·(max(0, |Δθ1| − wall_deg) / (10° − wall_deg))² − w_dtau·((τ_t − τ_{t−1}) / τmax)²``,
     minus ``fall_penalty`` on the step that terminates the episode, with ``r`` the
     env's reward (its narrow Gaussian, its stop penalty -- raise it with the env's
     ``stop_penalty`` kwarg -- and torque cost unchanged).
@@ -63,6 +63,11 @@ class PendulumAliveBonus(gym.Wrapper):
     terms give a gradient where the env's Gaussian (σ1 = 3°) is flat; the wall term
     (off by default) rises from 0 at ``wall_deg`` to ``w_wall`` on the stop, a dense
     warning before the touch that the stop penalty only charges once it happens.
+    The ``w_dtau`` term (off by default) charges step-to-step changes of the applied
+    torque: early policies balance with a chatter of ±0.7 N·m at the 25 Hz
+    Nyquist rate (torque RMS 0.8 N·m, where dip-sfc needs 0.07 N·m) whose
+    reaction kicks the passive link 1 into the stop; the env's torque cost is too
+    small to notice it.
 
     With ``terminate_on_touch``, touching the stop again once link 1 has left it
     ends the episode (with ``fall_penalty``): bouncing off the stop, which early
@@ -81,8 +86,10 @@ class PendulumAliveBonus(gym.Wrapper):
     def __init__(self, env: gym.Env, alive_bonus: float = 2.0, w1: float = 0.5, wv: float = 0.5,
                  w_rate: float = 0.0, fall_penalty: float = 0.0, terminate_on_touch: bool = False,
                  touch_grace_s: float = 0.0, touch_from_step: int = 0, w_wall: float = 0.0,
-                 wall_deg: float = 5.0):
+                 wall_deg: float = 5.0, w_dtau: float = 0.0):
         super().__init__(env)
+        self.w_dtau = float(w_dtau)
+        self._tau_prev = 0.0
         if not 0.0 <= float(wall_deg) < 10.0:
             raise ValueError(f"PendulumAliveBonus wall_deg must be in [0, 10) deg, got {wall_deg!r}")
         self.w_wall, self.wall = float(w_wall), np.radians(float(wall_deg))
@@ -96,6 +103,7 @@ class PendulumAliveBonus(gym.Wrapper):
     def reset(self, **kwargs):
         obs, info = self.env.reset(**kwargs)
         self._left_stop = not info["on_stop"]
+        self._tau_prev = 0.0
         return obs, info
 
     def step(self, action):
@@ -112,6 +120,10 @@ class PendulumAliveBonus(gym.Wrapper):
              - self.wv * (1.0 - np.cos(tv)) / (1.0 - np.cos(np.radians(30.0)))
              - self.w_rate * (rate / np.radians(60.0)) ** 2
              - self.w_wall * (max(0.0, abs(d1) - self.wall) / (np.radians(10.0) - self.wall)) ** 2)
+        if self.w_dtau:
+            tau = float(np.asarray(info["torque"], dtype=float).reshape(-1)[0])
+            r -= self.w_dtau * ((tau - self._tau_prev) / float(self.env.unwrapped.torque_limit[0])) ** 2
+            self._tau_prev = tau
         if term:
             r -= self.fall_penalty
         return obs, float(r), term, trunc, info
@@ -257,7 +269,9 @@ class ArmComputedTorque(gym.Wrapper):
 class PendulumStateFeedback(gym.Wrapper):
     """Nam & Yi's state feedback inside the agent for ``DoublePendulumBalance-v0``; the network adds a residual.
 
-    ``τ2 = −k(θ3)·x + scale · a · τmax`` with x = (θ1 − 90°, θ̇1, θv, θ̇v) and k the
+    ``τ2 = sat(−k(θ3)·x) + scale · a · τmax`` with x = (θ1 − 90°, θ̇1, θv, θ̇v), sat the
+    torque limit (dip-sfc's own saturation, so a residual of ``scale`` = 1 can
+    cancel a saturated prior), and k the
     paper's pole-placement gain (eqs. 8, 10, 11; all poles at −7.5, the gain
     table of :class:`baselines.pendulum.StateFeedback`, i.e. ``dip-sfc``) on the
     nominal model; the env receives ``clip(τ2 / τmax, −1, 1)``.  Residual
@@ -314,6 +328,7 @@ class PendulumStateFeedback(gym.Wrapper):
         obs = np.asarray(obs, dtype=np.float64)
         flat = obs.reshape(-1, obs.shape[-1])
         prior = np.array([sfc.torque(o) for o in flat]).reshape(obs.shape[:-1] + (1,)) / sfc.torque_limit
+        prior = np.clip(prior, -1.0, 1.0)  # dip-sfc's own saturation, so the residual keeps its authority
         a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
         return np.clip(prior + scale * a, -1.0, 1.0).astype(np.float32)
 
@@ -330,6 +345,49 @@ class PendulumStateFeedback(gym.Wrapper):
         return obs, r, term, trunc, info
 
 
+class PendulumStartCurriculum(gym.Wrapper):
+    """Training-time curriculum of starts for ``DoublePendulumBalance-v0``: near upright first, then wider.
+
+    Each reset draws θ1 − 90° and θ2 uniformly in ±(r1, r2), the half-ranges
+    growing linearly from ``start_deg`` to ``full_deg`` over this env instance's
+    first ``ramp_steps`` steps (then ``full_deg``, the env's default random start);
+    θ1 is clipped to the ankle stop.  Draws come from the wrapper's own generator,
+    seeded by the first ``reset(seed=...)``, so a seeded run repeats exactly.
+    A training-only wrapper: :class:`agents.policy.Policy` has nothing to apply.
+    """
+
+    def __init__(self, env: gym.Env, start_deg=(2.0, 5.0), full_deg=(10.0, 30.0), ramp_steps: int = 100_000):
+        super().__init__(env)
+        self.start_deg, self.full_deg = np.asarray(start_deg, float), np.asarray(full_deg, float)
+        if self.start_deg.shape != (2,) or self.full_deg.shape != (2,) or np.any(self.start_deg < 0) \
+                or np.any(self.full_deg < self.start_deg):
+            raise ValueError(f"PendulumStartCurriculum needs 0 <= start_deg <= full_deg, two values each; "
+                             f"got {start_deg!r}, {full_deg!r}")
+        if int(ramp_steps) < 1:
+            raise ValueError(f"PendulumStartCurriculum ramp_steps must be >= 1, got {ramp_steps!r}")
+        self.ramp_steps = int(ramp_steps)
+        self._steps = 0
+        self._rng = np.random.default_rng(0)
+
+    def current_range_deg(self) -> np.ndarray:
+        frac = min(1.0, self._steps / self.ramp_steps)
+        return self.start_deg + frac * (self.full_deg - self.start_deg)
+
+    def reset(self, *, seed=None, options=None):
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        if options and ("qpos" in options or "qvel" in options):
+            return self.env.reset(seed=seed, options=options)
+        r1, r2 = np.radians(self.current_range_deg())
+        lim = self.env.unwrapped.plant_params.ankle_limit
+        q = [np.pi / 2 + self._rng.uniform(-min(r1, lim), min(r1, lim)), self._rng.uniform(-r2, r2)]
+        return self.env.reset(seed=seed, options=dict(options or {}, qpos=q, qvel=[0.0, 0.0]))
+
+    def step(self, action):
+        self._steps += 1
+        return self.env.step(action)
+
+
 #: wrapper name (as written in the hyperparameter files) -> class
 WRAPPERS = {
     "agents.wrappers.ArmTrackingError": ArmTrackingError,
@@ -338,6 +396,7 @@ WRAPPERS = {
     "agents.wrappers.ActionScale": ActionScale,
     "agents.wrappers.ArmComputedTorque": ArmComputedTorque,
     "agents.wrappers.PendulumStateFeedback": PendulumStateFeedback,
+    "agents.wrappers.PendulumStartCurriculum": PendulumStartCurriculum,
 }
 
 

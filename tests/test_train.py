@@ -251,7 +251,7 @@ def test_state_feedback_prior_is_dip_sfc():
         a_sfc = np.clip(sfc.predict(obs)[0], -1, 1)
         np.testing.assert_allclose(ta(np.zeros((1, 1), np.float32), obs[None])[0], a_sfc, atol=1e-6)
         np.testing.assert_allclose(ta(np.full((1, 1), 0.4, np.float32), obs[None])[0],
-                                   np.clip(a_raw + 0.1, -1, 1), atol=1e-6)
+                                   np.clip(np.clip(a_raw, -1, 1) + 0.1, -1, 1), atol=1e-6)
         batch.append(obs)
         obs, *_ = env.step(a_sfc.astype(np.float32))
     batch = np.array(batch)
@@ -260,3 +260,28 @@ def test_state_feedback_prior_is_dip_sfc():
         PendulumStateFeedback(gym.make(PEN), scale=1.5)
     with pytest.raises(ValueError, match="DoublePendulumBalance"):
         PendulumStateFeedback(gym.make(ARM))
+
+
+def test_start_curriculum_widens_and_repeats():
+    import gymnasium as gym
+    import envs  # noqa: F401
+    from agents.wrappers import PendulumStartCurriculum
+
+    def starts(n_resets):
+        env = PendulumStartCurriculum(gym.make(PEN, control_hz=50.0), start_deg=(1.0, 2.0), full_deg=(10.0, 30.0),
+                                      ramp_steps=20)
+        out = [env.reset(seed=5)[1]["qpos"][:2]]
+        for _ in range(n_resets):
+            for _ in range(5):
+                env.step(np.zeros(1, np.float32))
+            out.append(env.reset()[1]["qpos"][:2])
+        return np.degrees(np.array(out)) - [90.0, 0.0], env
+
+    a, env = starts(6)
+    b, _ = starts(6)
+    np.testing.assert_array_equal(a, b)                      # seeded: the same starts
+    assert np.all(np.abs(a[0]) <= [1.0, 2.0])                 # first reset: the narrow range
+    np.testing.assert_allclose(env.current_range_deg(), [10.0, 30.0])  # after 30 steps > ramp: full range
+    assert np.all(np.abs(a) <= [10.0 + 1e-9, 30.0])
+    with pytest.raises(ValueError, match="start_deg"):
+        PendulumStartCurriculum(gym.make(PEN), start_deg=(20.0, 5.0), full_deg=(10.0, 30.0))
