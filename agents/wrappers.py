@@ -50,7 +50,8 @@ class PendulumAliveBonus(gym.Wrapper):
     """Training-time reward shaping for ``DoublePendulumBalance-v0``: an alive bonus and a wide quadratic.
 
     ``r' = r + alive_bonus − w1·(Δθ1 / 10°)² − wv·(1 − cos θv)/(1 − cos 30°) − w_rate·(θ̇1 / 60°/s)²
-    − w_wall·(max(0, |Δθ1| − wall_deg) / (10° − wall_deg))² − w_dtau·((τ_t − τ_{t−1}) / τmax)²``,
+    − w_wall·(max(0, |Δθ1| − wall_deg) / (10° − wall_deg))² − w_dtau·((τ_t − τ_{t−1}) / τmax)²
+    − w_lqr·min(xᵀPx, lqr_cap)``,
     minus ``fall_penalty`` on the step that terminates the episode, with ``r`` the
     env's reward (its narrow Gaussian, its stop penalty -- raise it with the env's
     ``stop_penalty`` kwarg -- and torque cost unchanged).
@@ -68,6 +69,14 @@ class PendulumAliveBonus(gym.Wrapper):
     Nyquist rate (torque RMS 0.8 N·m, where dip-sfc needs 0.07 N·m) whose
     reaction kicks the passive link 1 into the stop; the env's torque cost is too
     small to notice it.
+    The ``w_lqr`` term (off by default) charges the LQR cost-to-go xᵀPx of the
+    virtual-link state x = (θ1 − 90°, θ̇1, θv, θ̇v) (:meth:`lqr_cost_matrix`,
+    Nam & Yi eq. 8 linearized at θ3 = 0, Q = diag(5°, 60°/s, 10°, 100°/s)⁻²,
+    R = (0.2 N·m)⁻²).  It sees the passive ankle's unstable mode building up
+    long before the stop does: dip-sfc's steady state stays below xᵀPx = 0.45,
+    while a learned policy that let θv drift to −3.5° had xᵀPx = 5-15 for the
+    0.3 s before its link 1 hit the stop.  Model knowledge in the training
+    reward only; the policy stays a plain network.
 
     With ``terminate_on_touch``, touching the stop again once link 1 has left it
     ends the episode (with ``fall_penalty``): bouncing off the stop, which early
@@ -86,9 +95,10 @@ class PendulumAliveBonus(gym.Wrapper):
     def __init__(self, env: gym.Env, alive_bonus: float = 2.0, w1: float = 0.5, wv: float = 0.5,
                  w_rate: float = 0.0, fall_penalty: float = 0.0, terminate_on_touch: bool = False,
                  touch_grace_s: float = 0.0, touch_from_step: int = 0, w_wall: float = 0.0,
-                 wall_deg: float = 5.0, w_dtau: float = 0.0):
+                 wall_deg: float = 5.0, w_dtau: float = 0.0, w_lqr: float = 0.0, lqr_cap: float = 6.0):
         super().__init__(env)
-        self.w_dtau = float(w_dtau)
+        self.w_dtau, self.w_lqr, self.lqr_cap = float(w_dtau), float(w_lqr), float(lqr_cap)
+        self._P = self.lqr_cost_matrix() if self.w_lqr else None
         self._tau_prev = 0.0
         if not 0.0 <= float(wall_deg) < 10.0:
             raise ValueError(f"PendulumAliveBonus wall_deg must be in [0, 10) deg, got {wall_deg!r}")
@@ -99,6 +109,17 @@ class PendulumAliveBonus(gym.Wrapper):
         self.touch_grace_s, self.touch_from_step = float(touch_grace_s), int(touch_from_step)
         self._left_stop = False
         self._total_steps = 0
+
+    @staticmethod
+    def lqr_cost_matrix() -> np.ndarray:
+        """P of the LQR cost-to-go xᵀPx on the nominal virtual-link model (see the class docstring)."""
+        import control
+        from baselines.design import pendulum_linearization
+        from envs.params import PendulumParams
+        A, B = pendulum_linearization(PendulumParams(), 0.0)
+        Q = np.diag(1.0 / np.radians([5.0, 60.0, 10.0, 100.0]) ** 2)
+        _, P, _ = control.lqr(A, B, Q, np.array([[1.0 / 0.2 ** 2]]))
+        return np.asarray(P, dtype=float)
 
     def reset(self, **kwargs):
         obs, info = self.env.reset(**kwargs)
@@ -120,6 +141,10 @@ class PendulumAliveBonus(gym.Wrapper):
              - self.wv * (1.0 - np.cos(tv)) / (1.0 - np.cos(np.radians(30.0)))
              - self.w_rate * (rate / np.radians(60.0)) ** 2
              - self.w_wall * (max(0.0, abs(d1) - self.wall) / (np.radians(10.0) - self.wall)) ** 2)
+        if self.w_lqr:
+            from baselines.pendulum import virtual_state
+            x = virtual_state(self.env.unwrapped.nominal_params, np.concatenate([info["qpos"], info["qvel"]]))
+            r -= self.w_lqr * min(float(x @ self._P @ x), self.lqr_cap)
         if self.w_dtau:
             tau = float(np.asarray(info["torque"], dtype=float).reshape(-1)[0])
             r -= self.w_dtau * ((tau - self._tau_prev) / float(self.env.unwrapped.torque_limit[0])) ** 2
