@@ -115,6 +115,24 @@ def score(policy, env_id: str | None = None, env_kwargs: dict | None = None, see
     return out
 
 
+def table_row(name: str, s: dict) -> str:
+    """One markdown row of a score (pendulum: success and RMS per start; arm: RMS both / per joint)."""
+    if "paper" in s:
+        p, r = s["paper"], s["random"]
+        return (f"| {name} | {p['success_rate']:.2f} | {p['rms_theta1_deg_mean']:.2f} | {r['success_rate']:.2f} "
+                f"| {r['rms_theta1_deg_mean']:.2f} | {r['on_stop_fraction_mean']:.3f} |")
+    j1, j2 = s["rms_joint_deg"]
+    return f"| {name} | {s['rms_deg']:.4f} | {s['rms_deg_max']:.4f} | {j1:.4f} / {j2:.4f} |"
+
+
+TABLE_HEAD = {
+    "DoublePendulumBalance-v0": ("| controller | paper start: success | RMS θ1−90° (deg) | random starts: success "
+                                 "| RMS θ1−90° (deg) | on-stop fraction |\n|---|---|---|---|---|---|"),
+    "TwoLinkArmTracking-v0": ("| controller | RMS error (deg) | worst episode (deg) | joint 1 / joint 2 (deg) |"
+                              "\n|---|---|---|---|"),
+}
+
+
 def main(argv=None) -> int:
     """``python -m agents.score NAME [NAME ...]``: score committed agents (after their sha256 check)."""
     import argparse
@@ -126,13 +144,43 @@ def main(argv=None) -> int:
     p.add_argument("--run", default=None, help="score a training run folder instead (agents.load_run)")
     p.add_argument("--which", default="final", choices=("final", "best"))
     p.add_argument("--n-seeds", type=int, default=len(EVAL_SEEDS))
+    p.add_argument("--baselines", action="store_true",
+                   help="also score the classical baselines of the agents' tasks on the same seeds (env defaults)")
+    p.add_argument("--table", action="store_true", help="print markdown tables (one per task) instead of JSON")
     a = p.parse_args(argv)
+    if not 1 <= a.n_seeds <= len(EVAL_SEEDS):
+        p.error(f"--n-seeds must be in 1..{len(EVAL_SEEDS)}")
     seeds = EVAL_SEEDS[:a.n_seeds]
     if a.run:
         print(json.dumps(score(agents.load_run(a.run, a.which), seeds=seeds), indent=1))
         return 0
-    for name in a.names or agents.names():
-        print(name, json.dumps(score(agents.load(name), seeds=seeds)))
+    names = a.names or agents.names()
+    unknown = [n for n in names if n not in agents.names()]
+    if unknown:
+        p.error(f"unknown agent(s) {unknown}; committed: {agents.names()}")
+    rows: dict[str, list[str]] = {}
+    env_ids = []
+    for name in names:
+        s = score(agents.load(name), seeds=seeds)
+        env_ids.append(s["env_id"])
+        if a.table:
+            rows.setdefault(s["env_id"], []).append(table_row(name, s))
+        else:
+            print(name, json.dumps(s))
+    if a.baselines:
+        import gymnasium as gym
+
+        import baselines
+        for env_id in dict.fromkeys(env_ids):
+            for b in baselines.names(env_id):
+                s = score(baselines.make(b, gym.make(env_id)), env_id, {}, seeds=seeds)
+                if a.table:
+                    rows.setdefault(env_id, []).append(table_row(b + " (baseline)", s))
+                else:
+                    print(b, json.dumps(s))
+    for env_id, rs in rows.items():
+        print(f"\n{env_id}, seeds {seeds[0]}-{seeds[-1]}\n{TABLE_HEAD[env_id]}")
+        print("\n".join(rs))
     return 0
 
 

@@ -311,7 +311,8 @@ class PendulumStateFeedback(gym.Wrapper):
     env : gym.Env
         A ``DoublePendulumBalance-v0`` env with the nominal torque limit (2 N·m).
     scale : float
-        The residual's range as a fraction of the torque limit, in (0, 1].
+        The residual's range as a fraction of the torque limit, in (0, 2]: with 2
+        the network can turn a saturated prior into any torque.
     """
 
     needs_obs = True
@@ -332,8 +333,8 @@ class PendulumStateFeedback(gym.Wrapper):
     @staticmethod
     def check_kwargs(scale: float = 0.5) -> dict:
         scale = float(scale)
-        if not 0 < scale <= 1:
-            raise ValueError(f"PendulumStateFeedback scale must be in (0, 1], got {scale!r}")
+        if not 0 < scale <= 2:
+            raise ValueError(f"PendulumStateFeedback scale must be in (0, 2], got {scale!r}")
         return {"scale": scale}
 
     @classmethod
