@@ -12,6 +12,29 @@ import numpy as np
 from gymnasium import spaces
 
 
+_LQR_P = None
+
+
+def pendulum_lqr_cost_matrix() -> np.ndarray:
+    """P of the LQR cost-to-go xᵀPx of the nominal virtual-link model, x = (θ1 − 90°, θ̇1, θv, θ̇v).
+
+    Nam & Yi eq. 8 linearized at θ3 = 0 (:func:`baselines.design.pendulum_linearization`),
+    Q = diag(5°, 60°/s, 10°, 100°/s)⁻², R = (0.2 N·m)⁻² (python-control's ``lqr``).
+    dip-sfc's steady state under the default disturbance stays below xᵀPx = 0.45.
+    Computed once.
+    """
+    global _LQR_P
+    if _LQR_P is None:
+        import control
+        from baselines.design import pendulum_linearization
+        from envs.params import PendulumParams
+        A, B = pendulum_linearization(PendulumParams(), 0.0)
+        Q = np.diag(1.0 / np.radians([5.0, 60.0, 10.0, 100.0]) ** 2)
+        _, P, _ = control.lqr(A, B, Q, np.array([[1.0 / 0.2 ** 2]]))
+        _LQR_P = np.asarray(P, dtype=float)
+    return _LQR_P
+
+
 class ArmTrackingError(gym.ObservationWrapper):
     """Append the tracking errors θd − θ and θ̇d − θ̇ to the arm's observation.
 
@@ -110,16 +133,7 @@ class PendulumAliveBonus(gym.Wrapper):
         self._left_stop = False
         self._total_steps = 0
 
-    @staticmethod
-    def lqr_cost_matrix() -> np.ndarray:
-        """P of the LQR cost-to-go xᵀPx on the nominal virtual-link model (see the class docstring)."""
-        import control
-        from baselines.design import pendulum_linearization
-        from envs.params import PendulumParams
-        A, B = pendulum_linearization(PendulumParams(), 0.0)
-        Q = np.diag(1.0 / np.radians([5.0, 60.0, 10.0, 100.0]) ** 2)
-        _, P, _ = control.lqr(A, B, Q, np.array([[1.0 / 0.2 ** 2]]))
-        return np.asarray(P, dtype=float)
+    lqr_cost_matrix = staticmethod(lambda: pendulum_lqr_cost_matrix())
 
     def reset(self, **kwargs):
         obs, info = self.env.reset(**kwargs)
@@ -299,7 +313,11 @@ class PendulumStateFeedback(gym.Wrapper):
     cancel a saturated prior), and k the
     paper's pole-placement gain (eqs. 8, 10, 11; all poles at −7.5, the gain
     table of :class:`baselines.pendulum.StateFeedback`, i.e. ``dip-sfc``) on the
-    nominal model; the env receives ``clip(τ2 / τmax, −1, 1)``.  Residual
+    nominal model; the env receives ``clip(τ2 / τmax, −1, 1)``.  With ``gate`` = V0
+    the prior is faded by ``exp(−(xᵀPx / V0)²)`` (P: :func:`pendulum_lqr_cost_matrix`),
+    so it acts inside its basin near upright and leaves the network alone far
+    from it, where dip-sfc's saturated first kick (at 50 Hz) loses link 2 from
+    most random starts.  Residual
     reinforcement learning: the paper's switching controller puts a fuzzy
     reference in front of the same state feedback to recover from starts the
     state feedback alone does not (7/50 random starts); here a network learns
@@ -318,9 +336,9 @@ class PendulumStateFeedback(gym.Wrapper):
     needs_obs = True
     _sfc = None
 
-    def __init__(self, env: gym.Env, scale: float = 0.5):
+    def __init__(self, env: gym.Env, scale: float = 0.5, gate: float | None = None):
         super().__init__(env)
-        self.kw = self.check_kwargs(scale=scale)
+        self.kw = self.check_kwargs(scale=scale, gate=gate)
         u = env.unwrapped
         if getattr(u, "env_id", None) != "DoublePendulumBalance-v0":
             raise ValueError(f"PendulumStateFeedback wraps DoublePendulumBalance-v0, not {getattr(u, 'env_id', env)!r}")
@@ -331,11 +349,13 @@ class PendulumStateFeedback(gym.Wrapper):
         self._obs = None
 
     @staticmethod
-    def check_kwargs(scale: float = 0.5) -> dict:
+    def check_kwargs(scale: float = 0.5, gate: float | None = None) -> dict:
         scale = float(scale)
         if not 0 < scale <= 2:
             raise ValueError(f"PendulumStateFeedback scale must be in (0, 2], got {scale!r}")
-        return {"scale": scale}
+        if gate is not None and not (np.isfinite(float(gate)) and float(gate) > 0):
+            raise ValueError(f"PendulumStateFeedback gate must be None or > 0, got {gate!r}")
+        return {"scale": scale, "gate": None if gate is None else float(gate)}
 
     @classmethod
     def controller(cls):
@@ -348,13 +368,20 @@ class PendulumStateFeedback(gym.Wrapper):
         return cls._sfc
 
     @classmethod
-    def transform_action(cls, action: np.ndarray, obs: np.ndarray, scale: float = 0.5) -> np.ndarray:
+    def transform_action(cls, action: np.ndarray, obs: np.ndarray, scale: float = 0.5,
+                         gate: float | None = None) -> np.ndarray:
         """Env action(s) for network action(s) ``(..., 1)`` and observation(s) ``(..., 6)``."""
+        from baselines.pendulum import virtual_state
         sfc = cls.controller()
         obs = np.asarray(obs, dtype=np.float64)
         flat = obs.reshape(-1, obs.shape[-1])
-        prior = np.array([sfc.torque(o) for o in flat]).reshape(obs.shape[:-1] + (1,)) / sfc.torque_limit
+        prior = np.array([sfc.torque(o) for o in flat]) / sfc.torque_limit
         prior = np.clip(prior, -1.0, 1.0)  # dip-sfc's own saturation, so the residual keeps its authority
+        if gate is not None:
+            P = pendulum_lqr_cost_matrix()
+            v = np.array([(lambda x: x @ P @ x)(virtual_state(sfc.params, o)) for o in flat])
+            prior = prior * np.exp(-(v / gate) ** 2)
+        prior = prior.reshape(obs.shape[:-1] + (1,))
         a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
         return np.clip(prior + scale * a, -1.0, 1.0).astype(np.float32)
 
