@@ -74,7 +74,7 @@ class PendulumAliveBonus(gym.Wrapper):
 
     ``r' = r + alive_bonus − w1·(Δθ1 / 10°)² − wv·(1 − cos θv)/(1 − cos 30°) − w_rate·(θ̇1 / 60°/s)²
     − w_wall·(max(0, |Δθ1| − wall_deg) / (10° − wall_deg))² − w_dtau·((τ_t − τ_{t−1}) / τmax)²
-    − w_lqr·min(xᵀPx, lqr_cap)``,
+    − w_lqr·min(xᵀPx, lqr_cap) − w_action·a²``,
     minus ``fall_penalty`` on the step that terminates the episode, with ``r`` the
     env's reward (its narrow Gaussian, its stop penalty -- raise it with the env's
     ``stop_penalty`` kwarg -- and torque cost unchanged).
@@ -100,6 +100,10 @@ class PendulumAliveBonus(gym.Wrapper):
     while a learned policy that let θv drift to −3.5° had xᵀPx = 5-15 for the
     0.3 s before its link 1 hit the stop.  Model knowledge in the training
     reward only; the policy stays a plain network.
+    The ``w_action`` term charges the square of the action this wrapper receives
+    (the network's own output when it is the outermost wrapper): for a residual
+    agent (:class:`PendulumStateFeedback`) it keeps the network quiet where the
+    prior balances on its own.
 
     With ``terminate_on_touch``, touching the stop again once link 1 has left it
     ends the episode (with ``fall_penalty``): bouncing off the stop, which early
@@ -118,8 +122,10 @@ class PendulumAliveBonus(gym.Wrapper):
     def __init__(self, env: gym.Env, alive_bonus: float = 2.0, w1: float = 0.5, wv: float = 0.5,
                  w_rate: float = 0.0, fall_penalty: float = 0.0, terminate_on_touch: bool = False,
                  touch_grace_s: float = 0.0, touch_from_step: int = 0, w_wall: float = 0.0,
-                 wall_deg: float = 5.0, w_dtau: float = 0.0, w_lqr: float = 0.0, lqr_cap: float = 6.0):
+                 wall_deg: float = 5.0, w_dtau: float = 0.0, w_lqr: float = 0.0, lqr_cap: float = 6.0,
+                 w_action: float = 0.0):
         super().__init__(env)
+        self.w_action = float(w_action)
         self.w_dtau, self.w_lqr, self.lqr_cap = float(w_dtau), float(w_lqr), float(lqr_cap)
         self._P = self.lqr_cost_matrix() if self.w_lqr else None
         self._tau_prev = 0.0
@@ -144,6 +150,9 @@ class PendulumAliveBonus(gym.Wrapper):
     def step(self, action):
         obs, r, term, trunc, info = self.env.step(action)
         self._total_steps += 1
+        if self.w_action:
+            a = np.clip(np.asarray(action, dtype=np.float64).reshape(-1), -1.0, 1.0)
+            r -= self.w_action * float(a @ a)
         if self.terminate_on_touch and self._total_steps > self.touch_from_step and info["time"] > self.touch_grace_s:
             if info["on_stop"] and self._left_stop:
                 term, trunc = True, False  # a touch after having left the stop ends the episode: a failure
