@@ -326,7 +326,10 @@ class PendulumStateFeedback(gym.Wrapper):
     the prior is faded by ``exp(−(xᵀPx / V0)²)`` (P: :func:`pendulum_lqr_cost_matrix`),
     so it acts inside its basin near upright and leaves the network alone far
     from it, where dip-sfc's saturated first kick (at 50 Hz) loses link 2 from
-    most random starts.  Residual
+    most random starts.  With ``blend`` the network's share is faded by ``1 − gate``
+    too: ``τ2 = g·sat(−k x) + (1 − g)·scale·a·τmax`` -- a smooth hand-over, the
+    structure of the paper's switching controller with the network in the place of
+    its fuzzy recovery stage.  Residual
     reinforcement learning: the paper's switching controller puts a fuzzy
     reference in front of the same state feedback to recover from starts the
     state feedback alone does not (7/50 random starts); here a network learns
@@ -345,9 +348,9 @@ class PendulumStateFeedback(gym.Wrapper):
     needs_obs = True
     _sfc = None
 
-    def __init__(self, env: gym.Env, scale: float = 0.5, gate: float | None = None):
+    def __init__(self, env: gym.Env, scale: float = 0.5, gate: float | None = None, blend: bool = False):
         super().__init__(env)
-        self.kw = self.check_kwargs(scale=scale, gate=gate)
+        self.kw = self.check_kwargs(scale=scale, gate=gate, blend=blend)
         u = env.unwrapped
         if getattr(u, "env_id", None) != "DoublePendulumBalance-v0":
             raise ValueError(f"PendulumStateFeedback wraps DoublePendulumBalance-v0, not {getattr(u, 'env_id', env)!r}")
@@ -358,13 +361,15 @@ class PendulumStateFeedback(gym.Wrapper):
         self._obs = None
 
     @staticmethod
-    def check_kwargs(scale: float = 0.5, gate: float | None = None) -> dict:
+    def check_kwargs(scale: float = 0.5, gate: float | None = None, blend: bool = False) -> dict:
         scale = float(scale)
         if not 0 < scale <= 2:
             raise ValueError(f"PendulumStateFeedback scale must be in (0, 2], got {scale!r}")
         if gate is not None and not (np.isfinite(float(gate)) and float(gate) > 0):
             raise ValueError(f"PendulumStateFeedback gate must be None or > 0, got {gate!r}")
-        return {"scale": scale, "gate": None if gate is None else float(gate)}
+        if blend and gate is None:
+            raise ValueError("PendulumStateFeedback blend=True needs a gate")
+        return {"scale": scale, "gate": None if gate is None else float(gate), "blend": bool(blend)}
 
     @classmethod
     def controller(cls):
@@ -378,7 +383,7 @@ class PendulumStateFeedback(gym.Wrapper):
 
     @classmethod
     def transform_action(cls, action: np.ndarray, obs: np.ndarray, scale: float = 0.5,
-                         gate: float | None = None) -> np.ndarray:
+                         gate: float | None = None, blend: bool = False) -> np.ndarray:
         """Env action(s) for network action(s) ``(..., 1)`` and observation(s) ``(..., 6)``."""
         from baselines.pendulum import virtual_state
         sfc = cls.controller()
@@ -386,12 +391,15 @@ class PendulumStateFeedback(gym.Wrapper):
         flat = obs.reshape(-1, obs.shape[-1])
         prior = np.array([sfc.torque(o) for o in flat]) / sfc.torque_limit
         prior = np.clip(prior, -1.0, 1.0)  # dip-sfc's own saturation, so the residual keeps its authority
+        g = np.ones(len(flat))
         if gate is not None:
             P = pendulum_lqr_cost_matrix()
             v = np.array([(lambda x: x @ P @ x)(virtual_state(sfc.params, o)) for o in flat])
-            prior = prior * np.exp(-(v / gate) ** 2)
-        prior = prior.reshape(obs.shape[:-1] + (1,))
+            g = np.exp(-(v / gate) ** 2)
+        prior = (prior * g).reshape(obs.shape[:-1] + (1,))
         a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
+        if blend:  # hand-over: the network's share fades where the prior's grows
+            a = a * (1.0 - g).reshape(obs.shape[:-1] + (1,))
         return np.clip(prior + scale * a, -1.0, 1.0).astype(np.float32)
 
     def reset(self, **kwargs):

@@ -30,7 +30,7 @@ DoublePendulumBalance-v0:
   normalize: "{'norm_obs': True, 'norm_reward': False}"
   env_wrapper:
     - agents.wrappers.PendulumStartCurriculum: {start_deg: [2.0, 5.0], full_deg: [10.0, 30.0], ramp_steps: 60000}
-    - agents.wrappers.PendulumStateFeedback: {scale: 1.0, gate: 4.0}
+    - agents.wrappers.PendulumStateFeedback: {scale: 1.0, gate: 3.0, blend: true}
     - agents.wrappers.PendulumAliveBonus: {alive_bonus: 5.0, w1: 0.5, wv: 0.5, w_rate: 0.1, w_wall: 1.5, wall_deg: 5.0, w_dtau: 2.0}
   learning_rate: !!float 1e-3
   buffer_size: 300000
