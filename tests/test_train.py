@@ -256,8 +256,17 @@ def test_state_feedback_prior_is_dip_sfc():
         obs, *_ = env.step(a_sfc.astype(np.float32))
     batch = np.array(batch)
     assert ta(np.zeros((50, 1)), batch).shape == (50, 1)
+    # the hand-over blend: dip-sfc alone at the upright rest state, the network alone far from it
+    (tb,) = action_transforms([{"agents.wrappers.PendulumStateFeedback": {"scale": 1.0, "gate": 3.0, "blend": True}}])
+    up = np.array([[np.pi / 2 + np.radians(0.2), 0.0, 0.0, 0.0, 0.0, 0.0]], np.float32)
+    far = np.array([[np.pi / 2 + np.radians(8.0), np.radians(25.0), 0.0, 0.0, 0.0, 0.0]], np.float32)
+    np.testing.assert_allclose(tb(np.full((1, 1), 0.7), up), np.clip(sfc.torque(up[0]) / 2.0, -1, 1)[None, None],
+                               atol=1e-3)
+    np.testing.assert_allclose(tb(np.full((1, 1), 0.7), far), [[0.7]], atol=1e-6)
+    with pytest.raises(ValueError, match="blend"):
+        PendulumStateFeedback(gym.make(PEN), blend=True)
     with pytest.raises(ValueError, match="scale"):
-        PendulumStateFeedback(gym.make(PEN), scale=1.5)
+        PendulumStateFeedback(gym.make(PEN), scale=2.5)
     with pytest.raises(ValueError, match="DoublePendulumBalance"):
         PendulumStateFeedback(gym.make(ARM))
 
