@@ -227,7 +227,33 @@ class ActionScale(gym.ActionWrapper):
         return self.transform_action(action, self.scale)
 
 
-class ArmComputedTorque(gym.Wrapper):
+class _PriorWrapper(gym.Wrapper):
+    """Common part of the agents' priors: remember the last observation, send the prior plus the action.
+
+    Subclasses define ``transform_action(action, obs, **kw)`` and set ``self.kw``;
+    :class:`agents.policy.Policy` calls the same ``transform_action`` at evaluation time.
+    """
+
+    needs_obs = True
+
+    def __init__(self, env: gym.Env):
+        super().__init__(env)
+        self._obs = None
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self._obs = obs
+        return obs, info
+
+    def step(self, action):
+        if self._obs is None:
+            raise RuntimeError(f"{type(self).__name__}: step() before reset()")
+        obs, r, term, trunc, info = self.env.step(self.transform_action(action, self._obs, **self.kw))
+        self._obs = obs
+        return obs, r, term, trunc, info
+
+
+class ArmComputedTorque(_PriorWrapper):
     """A computed-torque prior inside the agent for ``TwoLinkArmTracking-v0``; the network adds a residual.
 
     ``τ = M(θ)(θ̈d + 2ζω ė + ω² e) + N(θ, θ̇) + G(θ) + F θ̇ + scale · a · τmax`` with
@@ -259,7 +285,6 @@ class ArmComputedTorque(gym.Wrapper):
         The residual's range as a fraction of the torque limit, in (0, 1].
     """
 
-    needs_obs = True
 
     def __init__(self, env: gym.Env, omega: float = 80.0, zeta: float = 0.9, scale: float = 0.1):
         super().__init__(env)
@@ -272,7 +297,6 @@ class ArmComputedTorque(gym.Wrapper):
         if not np.allclose(u.torque_limit, nominal.torque_limit):
             raise ValueError(f"ArmComputedTorque assumes the nominal torque limits {nominal.torque_limit}, "
                              f"the env has {tuple(u.torque_limit)}")
-        self._obs = None
 
     @staticmethod
     def check_kwargs(omega: float = 80.0, zeta: float = 0.9, scale: float = 0.1) -> dict:
@@ -301,20 +325,8 @@ class ArmComputedTorque(gym.Wrapper):
         a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
         return np.clip(tau / lim + scale * a, -1.0, 1.0).astype(np.float32)
 
-    def reset(self, **kwargs):
-        obs, info = self.env.reset(**kwargs)
-        self._obs = obs
-        return obs, info
 
-    def step(self, action):
-        if self._obs is None:
-            raise RuntimeError("ArmComputedTorque: step() before reset()")
-        obs, r, term, trunc, info = self.env.step(self.transform_action(action, self._obs, **self.kw))
-        self._obs = obs
-        return obs, r, term, trunc, info
-
-
-class PendulumStateFeedback(gym.Wrapper):
+class PendulumStateFeedback(_PriorWrapper):
     """Nam & Yi's state feedback inside the agent for ``DoublePendulumBalance-v0``; the network adds a residual.
 
     ``τ2 = sat(−k(θ3)·x) + scale · a · τmax`` with x = (θ1 − 90°, θ̇1, θv, θ̇v), sat the
@@ -345,7 +357,6 @@ class PendulumStateFeedback(gym.Wrapper):
         the network can turn a saturated prior into any torque.
     """
 
-    needs_obs = True
     _sfc = None
 
     def __init__(self, env: gym.Env, scale: float = 0.5, gate: float | None = None, blend: bool = False):
@@ -358,7 +369,6 @@ class PendulumStateFeedback(gym.Wrapper):
         if not np.allclose(u.torque_limit, PendulumParams().torque_limit):
             raise ValueError(f"PendulumStateFeedback assumes the nominal torque limit {PendulumParams().torque_limit}, "
                              f"the env has {tuple(u.torque_limit)}")
-        self._obs = None
 
     @staticmethod
     def check_kwargs(scale: float = 0.5, gate: float | None = None, blend: bool = False) -> dict:
@@ -401,18 +411,6 @@ class PendulumStateFeedback(gym.Wrapper):
         if blend:  # hand-over: the network's share fades where the prior's grows
             a = a * (1.0 - g).reshape(obs.shape[:-1] + (1,))
         return np.clip(prior + scale * a, -1.0, 1.0).astype(np.float32)
-
-    def reset(self, **kwargs):
-        obs, info = self.env.reset(**kwargs)
-        self._obs = obs
-        return obs, info
-
-    def step(self, action):
-        if self._obs is None:
-            raise RuntimeError("PendulumStateFeedback: step() before reset()")
-        obs, r, term, trunc, info = self.env.step(self.transform_action(action, self._obs, **self.kw))
-        self._obs = obs
-        return obs, r, term, trunc, info
 
 
 class PendulumStartCurriculum(gym.Wrapper):
