@@ -292,9 +292,22 @@ def main(argv=None) -> int:
     ck_cb = PrunedCheckpoint(save_freq=max(save_freq // n_envs, 1), save_path=str(run_dir / "checkpoints"),
                                name_prefix="rl_model", save_replay_buffer=off_policy, save_vecnormalize=True)
 
-    def on_term(signum, frame):
-        raise KeyboardInterrupt
-    signal.signal(signal.SIGTERM, on_term)
+    # Ctrl-C / SIGTERM: set a flag that a callback turns into a clean stop at the next env step.  An
+    # exception raised asynchronously inside the handler could land in a logger's or writer's critical
+    # section and leave a lock held (a hang at exit, seen on a loaded machine); a second signal still
+    # raises KeyboardInterrupt at once.
+    stop = {"signal": None}
+
+    def on_signal(signum, frame):
+        if stop["signal"] is not None:
+            raise KeyboardInterrupt
+        stop["signal"] = signum
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+
+    class StopOnSignal(BaseCallback):
+        def _on_step(self) -> bool:
+            return stop["signal"] is None
 
     remaining = total - int(model.num_timesteps)
     start_steps = int(model.num_timesteps)
@@ -302,9 +315,13 @@ def main(argv=None) -> int:
     status = "finished"
     try:
         if remaining > 0:
-            model.learn(remaining, callback=CallbackList([eval_cb, ck_cb]), reset_num_timesteps=ck is None,
-                        progress_bar=not args.no_progress_bar, tb_log_name="tb")
+            model.learn(remaining, callback=CallbackList([StopOnSignal(), eval_cb, ck_cb]),
+                        reset_num_timesteps=ck is None, progress_bar=not args.no_progress_bar, tb_log_name="tb")
+        if stop["signal"] is not None:
+            raise KeyboardInterrupt
     except KeyboardInterrupt:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # saving the checkpoint must not be cut short
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
         status = "interrupted"
         n = save_checkpoint(model, run_dir, off_policy)
         print(f"\ninterrupted: checkpoint saved at {n} steps in {run_dir / 'checkpoints'}; "
@@ -343,7 +360,9 @@ def main(argv=None) -> int:
         info["best_eval_mean_reward"] = float(ev["results"].mean(axis=1).max())
     except (OSError, KeyError, IndexError):
         pass
-    info_path.write_text(json.dumps(info, indent=1, default=_json_default) + "\n")
+    tmp = info_path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(info, indent=1, default=_json_default) + "\n")
+    os.replace(tmp, info_path)  # atomic: an interrupted write never leaves half a run.json
     venv.close()
     eval_env.close()
     print(f"{status}: {run_dir} {int(model.num_timesteps)} steps, {wall:.1f} s this session, "
