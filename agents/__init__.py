@@ -17,7 +17,7 @@ pickled code.  :func:`load` first checks every file's sha256 against the
 manifest and refuses (ValueError) on an unknown name, a missing file or a
 mismatch, before unpickling anything.  Only load files you trust.
 
-This package imports only ``envs`` (through the wrappers' spaces) of the project.
+This package imports ``envs`` and, for the residual agents' priors, ``baselines`` (never ``train`` or ``eval``).
 """
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""Observation wrappers applied identically at training time and inside :class:`agents.policy.Policy`.
+"""Wrappers of the agents: observation transforms and priors (applied identically at training time and
+inside :class:`agents.policy.Policy`), and training-only reward shaping and start curricula.
 
 Each wrapper's transform is a pure function of one observation (no state), so
 the :class:`~agents.policy.Policy` can apply it to the raw env observation that
