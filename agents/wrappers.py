@@ -94,7 +94,7 @@ class PendulumAliveBonus(gym.Wrapper):
     reaction kicks the passive link 1 into the stop; the env's torque cost is too
     small to notice it.
     The ``w_lqr`` term (off by default) charges the LQR cost-to-go xᵀPx of the
-    virtual-link state x = (θ1 − 90°, θ̇1, θv, θ̇v) (:meth:`lqr_cost_matrix`,
+    virtual-link state x = (θ1 − 90°, θ̇1, θv, θ̇v) (:func:`pendulum_lqr_cost_matrix`,
     Nam & Yi eq. 8 linearized at θ3 = 0, Q = diag(5°, 60°/s, 10°, 100°/s)⁻²,
     R = (0.2 N·m)⁻²).  It sees the passive ankle's unstable mode building up
     long before the stop does: dip-sfc's steady state stays below xᵀPx = 0.45,
@@ -128,7 +128,7 @@ class PendulumAliveBonus(gym.Wrapper):
         super().__init__(env)
         self.w_action = float(w_action)
         self.w_dtau, self.w_lqr, self.lqr_cap = float(w_dtau), float(w_lqr), float(lqr_cap)
-        self._P = self.lqr_cost_matrix() if self.w_lqr else None
+        self._P = pendulum_lqr_cost_matrix() if self.w_lqr else None
         self._tau_prev = 0.0
         if not 0.0 <= float(wall_deg) < 10.0:
             raise ValueError(f"PendulumAliveBonus wall_deg must be in [0, 10) deg, got {wall_deg!r}")
@@ -139,8 +139,6 @@ class PendulumAliveBonus(gym.Wrapper):
         self.touch_grace_s, self.touch_from_step = float(touch_grace_s), int(touch_from_step)
         self._left_stop = False
         self._total_steps = 0
-
-    lqr_cost_matrix = staticmethod(lambda: pendulum_lqr_cost_matrix())
 
     def reset(self, **kwargs):
         obs, info = self.env.reset(**kwargs)
@@ -228,6 +226,18 @@ class ActionScale(gym.ActionWrapper):
         return self.transform_action(action, self.scale)
 
 
+_ARM = None
+
+
+def _nominal_arm():
+    """The nominal ArmParams, built once (the prior runs at every control step)."""
+    global _ARM
+    if _ARM is None:
+        from envs.params import ArmParams
+        _ARM = ArmParams()
+    return _ARM
+
+
 class _PriorWrapper(gym.Wrapper):
     """Common part of the agents' priors: remember the last observation, send the prior plus the action.
 
@@ -293,8 +303,7 @@ class ArmComputedTorque(_PriorWrapper):
         u = env.unwrapped
         if getattr(u, "env_id", None) != "TwoLinkArmTracking-v0":
             raise ValueError(f"ArmComputedTorque wraps TwoLinkArmTracking-v0, not {getattr(u, 'env_id', env)!r}")
-        from envs.params import ArmParams
-        nominal = ArmParams()
+        nominal = _nominal_arm()
         if not np.allclose(u.torque_limit, nominal.torque_limit):
             raise ValueError(f"ArmComputedTorque assumes the nominal torque limits {nominal.torque_limit}, "
                              f"the env has {tuple(u.torque_limit)}")
@@ -315,8 +324,7 @@ class ArmComputedTorque(_PriorWrapper):
                          scale: float = 0.1) -> np.ndarray:
         """Env action(s) for network action(s) ``(..., 2)`` and observation(s) ``(..., ≥12)``."""
         from envs.models import arm_eq40
-        from envs.params import ArmParams
-        p = ArmParams()
+        p = _nominal_arm()
         lim = np.asarray(p.torque_limit, dtype=np.float64)
         obs = np.asarray(obs, dtype=np.float64)
         q, qd, qr, qdr, qddr = obs[..., 0:2], obs[..., 2:4], obs[..., 4:6], obs[..., 6:8], obs[..., 8:10]
@@ -400,13 +408,13 @@ class PendulumStateFeedback(_PriorWrapper):
         sfc = cls.controller()
         obs = np.asarray(obs, dtype=np.float64)
         flat = obs.reshape(-1, obs.shape[-1])
-        prior = np.array([sfc.torque(o) for o in flat]) / sfc.torque_limit
+        xs = [virtual_state(sfc.params, o) for o in flat]
+        prior = np.array([-sfc.gain(o[2]) @ x for o, x in zip(flat, xs)]) / sfc.torque_limit  # dip-sfc's torque
         prior = np.clip(prior, -1.0, 1.0)  # dip-sfc's own saturation, so the residual keeps its authority
         g = np.ones(len(flat))
         if gate is not None:
             P = pendulum_lqr_cost_matrix()
-            v = np.array([(lambda x: x @ P @ x)(virtual_state(sfc.params, o)) for o in flat])
-            g = np.exp(-(v / gate) ** 2)
+            g = np.exp(-(np.array([x @ P @ x for x in xs]) / gate) ** 2)
         prior = (prior * g).reshape(obs.shape[:-1] + (1,))
         a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
         if blend:  # hand-over: the network's share fades where the prior's grows
