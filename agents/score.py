@@ -31,7 +31,7 @@ EVAL_SEEDS = tuple(range(900_000, 900_020))
 def rollout(policy, env, seed: int) -> dict:
     """One episode of ``policy`` on ``env`` from ``reset(seed=seed)``; per-step traces."""
     obs, info = env.reset(seed=int(seed))
-    trace = {"qpos": [], "theta_v": [], "on_stop": [], "error": []}
+    trace = {"qpos": [], "qvel": [], "torque": [], "theta_v": [], "on_stop": [], "error": []}
     start = True
     done = False
     steps = 0
@@ -42,6 +42,8 @@ def rollout(policy, env, seed: int) -> dict:
         steps += 1
         done = term or trunc
         trace["qpos"].append(np.array(info["qpos"]))
+        trace["qvel"].append(np.array(info["qvel"]))
+        trace["torque"].append(np.array(info["torque"], dtype=float).reshape(-1))
         if "theta_v" in info:
             trace["theta_v"].append(info["theta_v"])
             trace["on_stop"].append(info["on_stop"])
@@ -115,6 +117,84 @@ def score(policy, env_id: str | None = None, env_kwargs: dict | None = None, see
     return out
 
 
+def diagnose(policy, env_id: str | None = None, env_kwargs: dict | None = None, seeds=EVAL_SEEDS[:3],
+             window: int = 15) -> list[dict]:
+    """Per-episode diagnostics behind agents/README.md's account of how controllers fail.
+
+    Pendulum (the paper's start, then ``seeds``), over the last 10 s: ``max_dev1_deg``
+    (max |θ1 − 90°|), ``stop_steps``, ``torque_rms`` and ``mean_dtau`` (mean |Δτ|
+    between steps, N·m), ``max_lqr_cost`` (xᵀPx,
+    :func:`agents.wrappers.pendulum_lqr_cost_matrix`), and ``before_touch``: rows
+    (t, θ1 − 90°, θv, xᵀPx, τ) of the ``window`` steps up to the first touch of the
+    stop in that window (empty without one).  Arm: ``rms_deg``, ``rms_after_1s_deg``
+    (per joint) and ``max_first_1s_deg``.  :func:`diagnose_lines` prints them.
+    """
+    import gymnasium as gym
+
+    import envs  # noqa: F401
+    from baselines.pendulum import virtual_state
+    from .wrappers import pendulum_lqr_cost_matrix
+
+    env_id = env_id or policy.env_id
+    kw = dict(getattr(policy, "env_kwargs", {}) or {})
+    kw.update(env_kwargs or {})
+    rows = []
+    if env_id == "DoublePendulumBalance-v0":
+        P = pendulum_lqr_cost_matrix()
+        for start, ss in (("paper", [int(seeds[0])]), ("random", [int(s) for s in seeds])):
+            env = gym.make(env_id, start=start, **kw)
+            u = env.unwrapped
+            n = int(round(10.0 / u.dt))
+            for seed in ss:
+                tr = rollout(policy, env, seed)
+                t = (np.arange(tr["steps"]) + 1) * u.dt
+                d1 = np.degrees(np.array([q[0] for q in tr["qpos"]]) - math.pi / 2)
+                tv = np.degrees(np.array(tr["theta_v"]))
+                tau = np.array([x[0] for x in tr["torque"]])
+                xs = [virtual_state(u.nominal_params, np.concatenate([q, w])) for q, w in zip(tr["qpos"], tr["qvel"])]
+                v = np.array([x @ P @ x for x in xs])
+                stop = np.array(tr["on_stop"])
+                last = slice(max(0, tr["steps"] - n), tr["steps"])
+                touches = np.flatnonzero(stop[last]) + last.start
+                before = ([(t[k], d1[k], tv[k], v[k], tau[k]) for k in range(max(0, touches[0] - window), touches[0] + 1)]
+                          if len(touches) else [])
+                rows.append({"start": start, "seed": seed, "max_dev1_deg": float(np.abs(d1[last]).max()),
+                             "stop_steps": int(stop[last].sum()), "torque_rms": float(np.sqrt(np.mean(tau[last] ** 2))),
+                             "mean_dtau": float(np.abs(np.diff(tau[last])).mean()),
+                             "max_lqr_cost": float(v[last].max()), "before_touch": before})
+            env.close()
+    elif env_id == "TwoLinkArmTracking-v0":
+        env = gym.make(env_id, **kw)
+        n1 = int(round(1.0 / env.unwrapped.dt))
+        for seed in seeds:
+            e = np.degrees(np.array(rollout(policy, env, int(seed))["error"]))
+            rows.append({"seed": int(seed), "rms_deg": np.sqrt(np.mean(e ** 2, axis=0)).tolist(),
+                         "rms_after_1s_deg": np.sqrt(np.mean(e[n1:] ** 2, axis=0)).tolist(),
+                         "max_first_1s_deg": np.abs(e[:n1]).max(axis=0).tolist()})
+        env.close()
+    else:
+        raise ValueError(f"no diagnostics for env {env_id!r}")
+    return rows
+
+
+def diagnose_lines(rows: list[dict]) -> list[str]:
+    """Text lines for :func:`diagnose`'s rows."""
+    lines = []
+    for r in rows:
+        if "start" in r:
+            lines.append(f"{r['start']} seed {r['seed']}: last 10 s max|θ1−90°| {r['max_dev1_deg']:.2f}°, on the "
+                         f"stop {r['stop_steps']} steps, torque RMS {r['torque_rms']:.3f} N·m, mean |Δτ| "
+                         f"{r['mean_dtau']:.3f} N·m, max xᵀPx {r['max_lqr_cost']:.2f}")
+            if r["before_touch"]:
+                lines.append("    t (s)   θ1−90°    θv     xᵀPx   τ (N·m)   up to the first touch")
+                lines += [f"    {t:6.2f} {d:7.2f} {v:7.2f} {c:8.2f} {tau:8.3f}" for t, d, v, c, tau in r["before_touch"]]
+        else:
+            (a1, a2), (b1, b2), (m1, m2) = r["rms_deg"], r["rms_after_1s_deg"], r["max_first_1s_deg"]
+            lines.append(f"seed {r['seed']}: RMS {a1:.4f} / {a2:.4f}°, after the first second {b1:.4f} / {b2:.4f}°, "
+                         f"max in the first second {m1:.2f} / {m2:.2f}°")
+    return lines
+
+
 def table_row(name: str, s: dict) -> str:
     """One markdown row of a score (pendulum: success and RMS per start; arm: RMS both / per joint)."""
     if "paper" in s:
@@ -147,10 +227,32 @@ def main(argv=None) -> int:
     p.add_argument("--baselines", action="store_true",
                    help="also score the classical baselines of the agents' tasks on the same seeds (env defaults)")
     p.add_argument("--table", action="store_true", help="print markdown tables (one per task) instead of JSON")
+    p.add_argument("--diagnose", action="store_true",
+                   help="per-episode diagnostics instead of scores (agents.score.diagnose); with --baselines, "
+                        "NAMES may be baseline names")
     a = p.parse_args(argv)
     if not 1 <= a.n_seeds <= len(EVAL_SEEDS):
         p.error(f"--n-seeds must be in 1..{len(EVAL_SEEDS)}")
     seeds = EVAL_SEEDS[:a.n_seeds]
+    if a.diagnose:
+        import gymnasium as gym
+
+        import baselines
+        targets = []
+        if a.run:
+            targets.append((a.run, agents.load_run(a.run, a.which), None))
+        for name in a.names:
+            if name in baselines.names():
+                env_id = baselines.env_id_of(name)
+                targets.append((name, baselines.make(name, gym.make(env_id)), env_id))
+            elif name in agents.names():
+                targets.append((name, agents.load(name), None))
+            else:
+                p.error(f"unknown agent or baseline {name!r}")
+        for name, ctrl, env_id in targets:
+            print(name)
+            print("\n".join("  " + line for line in diagnose_lines(diagnose(ctrl, env_id, seeds=seeds))))
+        return 0
     if a.run:
         print(json.dumps(score(agents.load_run(a.run, a.which), seeds=seeds), indent=1))
         return 0

@@ -21,7 +21,8 @@ def pendulum_lqr_cost_matrix() -> np.ndarray:
 
     Nam & Yi eq. 8 linearized at θ3 = 0 (:func:`baselines.design.pendulum_linearization`),
     Q = diag(5°, 60°/s, 10°, 100°/s)⁻², R = (0.2 N·m)⁻² (python-control's ``lqr``).
-    dip-sfc's steady state under the default disturbance stays below xᵀPx = 0.45.
+    From the paper's start under the default disturbance dip-sfc keeps xᵀPx ≤ 0.47 over the last
+    10 s (``python -m agents.score --diagnose dip-sfc``).
     Computed once.
     """
     global _LQR_P
@@ -89,17 +90,17 @@ class PendulumAliveBonus(gym.Wrapper):
     (off by default) rises from 0 at ``wall_deg`` to ``w_wall`` on the stop, a dense
     warning before the touch that the stop penalty only charges once it happens.
     The ``w_dtau`` term (off by default) charges step-to-step changes of the applied
-    torque: early policies balance with a chatter of ±0.7 N·m at the 25 Hz
-    Nyquist rate (torque RMS 0.8 N·m, where dip-sfc needs 0.07 N·m) whose
+    torque: the plain agents balance with a chatter at the 25 Hz Nyquist rate
+    (ppo-dip-s0: torque RMS 0.9 N·m, mean |Δτ| 1.1 N·m; dip-sfc needs 0.07 N·m) whose
     reaction kicks the passive link 1 into the stop; the env's torque cost is too
     small to notice it.
     The ``w_lqr`` term (off by default) charges the LQR cost-to-go xᵀPx of the
     virtual-link state x = (θ1 − 90°, θ̇1, θv, θ̇v) (:func:`pendulum_lqr_cost_matrix`,
     Nam & Yi eq. 8 linearized at θ3 = 0, Q = diag(5°, 60°/s, 10°, 100°/s)⁻²,
     R = (0.2 N·m)⁻²).  It sees the passive ankle's unstable mode building up
-    long before the stop does: dip-sfc's steady state stays below xᵀPx = 0.45,
-    while a learned policy that let θv drift to −3.5° had xᵀPx = 5-15 for the
-    0.3 s before its link 1 hit the stop.  Model knowledge in the training
+    long before the stop does: dip-sfc keeps xᵀPx ≤ 0.47, while ppo-dip-s0's is
+    above 5 for the 0.3 s before its link 1 hits the stop
+    (``python -m agents.score --diagnose --n-seeds 1 dip-sfc ppo-dip-s0``).  Model knowledge in the training
     reward only; the policy stays a plain network.
     The ``w_action`` term charges the square of the action this wrapper receives
     (the network's own output when it is the outermost wrapper): for a residual

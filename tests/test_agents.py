@@ -23,6 +23,7 @@ from agents.score import EVAL_SEEDS, score
 N_CHECK = 3
 NAMES = agents.names()
 RMS_TOL_DEG = 0.1
+PEN = "DoublePendulumBalance-v0"
 
 
 def test_manifest_entries_complete():
@@ -110,3 +111,21 @@ def test_policy_checks_env_and_batches():
         other = gym.make(pol.env_id, control_hz=pol.env_kwargs["control_hz"] * 2)
         with pytest.raises(ValueError, match="control_hz"):
             agents.load(name, env=other)
+
+
+def test_diagnose_tells_the_plain_agents_failure_from_dip_sfc():
+    """agents.score.diagnose, the numbers behind agents/README.md's account of the plain pendulum agents:
+    from the paper's start dip-sfc never touches the stop, needs a torque RMS of 0.07 N·m and keeps the LQR
+    cost-to-go at 0.47 or below; ppo-dip-s0 chatters (torque RMS 0.9 N·m, mean |Δτ| 1.1 N·m) and touches,
+    its cost-to-go above 5 for the steps before the touch (measured values; bounds with margin)."""
+    import gymnasium as gym
+
+    import baselines
+    from agents.score import diagnose
+    (sfc,) = diagnose(baselines.make("dip-sfc", gym.make(PEN)), PEN, seeds=[900000])[:1]
+    assert sfc["stop_steps"] == 0 and sfc["torque_rms"] < 0.1 and sfc["max_lqr_cost"] < 0.6 and not sfc["before_touch"]
+    (ppo,) = diagnose(agents.load("ppo-dip-s0"), seeds=[900000])[:1]
+    assert ppo["stop_steps"] > 0 and ppo["torque_rms"] > 0.5 and ppo["mean_dtau"] > 0.5
+    assert min(row[3] for row in ppo["before_touch"][:-1]) > 5.0
+    (arm,) = diagnose(agents.load("ppo-res-arm-s0"), seeds=[900000])
+    assert max(arm["rms_after_1s_deg"]) < 0.02 < max(arm["max_first_1s_deg"])
