@@ -1,0 +1,61 @@
+"""The one declared controller interface of the testbed.
+
+Every controller the testbed runs (the papers' baselines, the all-zero
+reference, trained agents, a user's plug-in) implements :class:`Controller`:
+stable-baselines3's ``PolicyPredictor`` signature, so one episode loop (and
+``stable_baselines3.common.evaluation.evaluate_policy``) runs them all.
+
+``predict(obs, state=None, episode_start=None, deterministic=True) -> (action, state)``
+
+* ``obs``: one observation ``(obs_dim,)`` or a batch ``(n, obs_dim)``; the raw
+  env observation (no normalisation: a controller applies its own).
+* ``episode_start``: true on the first step of an episode (an array of one bool
+  per batch row); a stateful controller resets its internal state then.
+* returns the action in the env's action space (``Box(-1, 1)``), with the
+  batch shape of ``obs``, and the recurrent state (``None`` for most).
+
+A controller that can act on several episodes at once sets the class attribute
+``batched = True`` (trained agents do); the others are run one env at a time.
+``kind`` is ``"baseline"`` or ``"agent"`` (how reports group it), ``name`` its
+display name.
+
+This module lives in ``envs`` (the bottom of the package graph) so that every
+package may import it.
+"""
+from __future__ import annotations
+
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+__all__ = ["Controller", "ControllerError", "check_controller"]
+
+
+class ControllerError(TypeError):
+    """An object offered as a controller does not implement :class:`Controller`."""
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """What every controller implements (see the module docstring)."""
+
+    name: str
+
+    def predict(self, obs: np.ndarray, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        ...
+
+
+def check_controller(obj: Any, where: str = "controller") -> Any:
+    """Return ``obj`` if it implements :class:`Controller`, else raise :class:`ControllerError`.
+
+    ``where`` names the source in the message (e.g. ``"my_pkg.mod:make"``).
+    """
+    pred = getattr(obj, "predict", None)
+    if pred is None or not callable(pred):
+        raise ControllerError(f"{where}: {type(obj).__name__!s} has no predict(obs, state=None, "
+                              "episode_start=None, deterministic=True) method (envs.controller.Controller)")
+    if not isinstance(getattr(obj, "name", None), str):
+        raise ControllerError(f"{where}: {type(obj).__name__!s} has no str attribute 'name' "
+                              "(envs.controller.Controller)")
+    return obj
