@@ -20,7 +20,7 @@ NM | NS ZO PS PM PM PS PS
 NL | ZO PS PL PL PM PS PS
 """
 ORDER = ["PL", "PM", "PS", "ZO", "NS", "NM", "NL"]
-SPEC_MD = pathlib.Path(__file__).resolve().parents[2] / "shared" / "SPEC.md"
+SPEC_MD = pathlib.Path(__file__).resolve().parents[1] / "docs" / "SPEC.md"
 
 
 def _parse(text):
@@ -39,7 +39,6 @@ def test_rule_table_is_spec_table2():
     assert list(TABLE2_ORDER) == ORDER and len(TABLE2) == 7
 
 
-@pytest.mark.skipif(not SPEC_MD.exists(), reason="shared/SPEC.md not beside the repository")
 def test_rule_table_matches_spec_markdown():
     """Read the table straight from SPEC.md's markdown as well."""
     text = SPEC_MD.read_text(encoding="utf-8")
