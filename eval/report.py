@@ -23,6 +23,8 @@ TABLE_METRICS = {
 UNITS = {"rms_error_deg": "deg", "max_error_deg": "deg", "rms_error_at_dist_freq_deg": "deg", "torque_rms": "N·m",
          "energy_j": "J", "smoothness": "N·m", "time_to_upright_s": "s", "settle_time_s": "s", "rms_theta1_deg": "deg",
          "rms_theta_v_deg": "deg"}
+#: reference controllers that are never marked best (eval.rollout.ZeroController: all-zero torque)
+REFERENCE_CONTROLLERS = ("zero",)
 TASK_TITLE = {ARM_ID: "two-link arm (Han & Hong)", PENDULUM_ID: "double inverted pendulum (Nam & Yi)"}
 
 
@@ -93,12 +95,21 @@ def csv_text(records: list[dict]) -> str:
 
 
 # ------------------------------------------------------------------ report
+def _number_format(m: float, metric: str):
+    digits = 2 if metric in ("success_rate", "frac_upright", "saturation_frac") else 3
+    return (lambda x: f"{x:.{digits}f}") if abs(m) < 1000 else (lambda x: f"{x:.4g}")
+
+
+def _fmt_mean(m: float, metric: str) -> str:
+    """A mean as the report prints it (the precision ties are judged at)."""
+    return _number_format(m, metric)(m)
+
+
 def _fmt(v: dict | None, metric: str) -> str:
     if v is None:
         return "–"
     m, lo, hi = v["mean"], v["ci_low"], v["ci_high"]
-    digits = 2 if metric in ("success_rate", "frac_upright", "saturation_frac") else 3
-    f = (lambda x: f"{x:.{digits}f}") if abs(m) < 1000 else (lambda x: f"{x:.4g}")
+    f = _number_format(m, metric)
     return f(m) if lo == hi else f"{f(m)} [{f(lo)}, {f(hi)}]"
 
 
@@ -130,6 +141,7 @@ def write_all(out: Path, doc: dict, showcase: dict, plots: bool = True) -> None:
     write_text(out / "results.csv", csv_text(records))
     figs: dict[str, list[str]] = {}
     gifs: dict[str, list[tuple[str, str]]] = {}
+    compare: dict[str, tuple[str, str] | None] = {}
     scen_order = []
     for r in records:
         if r["scenario"] not in scen_order:
@@ -143,16 +155,23 @@ def write_all(out: Path, doc: dict, showcase: dict, plots: bool = True) -> None:
             traces = {c: showcase[(scen, c)]["trace"] for c in _controller_order(recs) if (scen, c) in showcase}
             if traces:
                 first = showcase[(scen, next(iter(traces)))]
+                main = _main_metric(env_id)
+                outcomes = {}
+                for c in traces:
+                    r = _record(recs, showcase[(scen, c)]["condition"], c)
+                    if r is not None and main in r["metrics"]:
+                        outcomes[c] = f"{main} {_fmt(r['metrics'][main], main)}"
                 p = P.trajectories(out / "plots" / f"{scen}_trajectories.png", env_id,
                                    f"{scen}, {first['condition']}, seed {first['seed']} "
-                                   "(agents: first training seed)", traces)
+                                   "(agents: first training seed); panel titles: the condition's mean", traces,
+                                   outcomes=outcomes)
                 figs[scen].append(str(p.relative_to(out)))
             conds = []
             for r in recs:
                 if r["condition"]["name"] not in conds:
                     conds.append(r["condition"]["name"])
             ctrls = _controller_order(recs)
-            main = "success_rate" if env_id == PENDULUM_ID else "rms_error_deg"
+            main = _main_metric(env_id)
             if len(conds) <= 8:
                 panels = [(f"{m} ({UNITS[m]})" if m in UNITS else m,
                            {(r["condition"]["name"], r["controller"]): r["metrics"][m] for r in recs if m in r["metrics"]})
@@ -167,16 +186,81 @@ def write_all(out: Path, doc: dict, showcase: dict, plots: bool = True) -> None:
                 p = P.heatmaps(out / "plots" / f"{scen}_heatmap.png",
                                f"{scen}: success rate over disturbance amplitude × frequency", amps, freqs, grids)
                 figs[scen].append(str(p.relative_to(out)))
-            gifs[scen] = []
-            for c in ctrls:
-                if (scen, c) in showcase and showcase[(scen, c)]["frames"]:
-                    p = P.gif(out / "gifs" / f"{scen}_{c}.gif", showcase[(scen, c)]["frames"],
-                              fps=showcase[(scen, c)]["gif_fps"])
-                    gifs[scen].append((c, str(p.relative_to(out))))
+            gifs[scen], compare[scen] = _animations(out, scen, env_id, recs, ctrls, showcase)
         robust = doc.get("robustness") or []
         if robust:
             figs["_robustness"] = [str(p.relative_to(out)) for p in _robust_bars(out, robust, P)]
-    write_text(out / "report.md", report_text(doc, scen_order, figs, gifs))
+    write_text(out / "report.md", report_text(doc, scen_order, figs, gifs, compare))
+
+
+def _record(recs, condition: str, controller: str):
+    return next((r for r in recs if r["condition"]["name"] == condition and r["controller"] == controller), None)
+
+
+def _main_metric(env_id: str) -> str:
+    """The metric a scenario is judged by: success rate (pendulum), RMS joint error (arm)."""
+    return "success_rate" if env_id == PENDULUM_ID else "rms_error_deg"
+
+
+def best_of(recs, kind: str, condition: str, env_id: str):
+    """The best controller of ``kind`` ("baseline" | "agent") in ``condition`` by the main metric.
+
+    The all-zero reference never counts.  Ties on the main metric go to the
+    lower RMS of θ1 − 90° (pendulum), then to the first in the suite's order.
+    Returns None when there is no candidate.
+    """
+    main = _main_metric(env_id)
+    cand = [r for r in recs if r["kind"] == kind and r["condition"]["name"] == condition
+            and r["controller"] not in REFERENCE_CONTROLLERS and main in r["metrics"]]
+    if not cand:
+        return None
+    sign = -1.0 if main == "success_rate" else 1.0
+    second = "rms_theta1_deg" if env_id == PENDULUM_ID else main
+
+    def key(r):
+        return (sign * r["metrics"][main]["mean"], r["metrics"].get(second, {"mean": 0.0})["mean"])
+    return min(cand, key=key)["controller"]
+
+
+def _animations(out, scen, env_id, recs, ctrls, showcase):
+    """One GIF per controller with a showcase trace, and best baseline vs best agent side by side."""
+    from . import animate as A
+    scenes: dict[str, Any] = {}
+
+    def scene(cond):
+        if cond not in scenes:
+            r = next(x for x in recs if x["condition"]["name"] == cond)
+            scenes[cond] = A.scene_for(env_id, r["condition"]["kwargs"])
+        return scenes[cond]
+
+    def note(c, sh):
+        r = _record(recs, sh["condition"], c)
+        agent = r is not None and r["kind"] == "agent"
+        return f"seed {sh['seed']}" + (f", agent {sh['member']}" if agent else "")
+
+    gifs = []
+    for c in ctrls:
+        sh = showcase.get((scen, c))
+        if sh is None or "trace" not in sh:
+            continue
+        p = A.episode_gif(out / "gifs" / f"{scen}_{c}.gif", scene(sh["condition"]), sh["trace"], c,
+                          sh["condition"], note=note(c, sh))
+        gifs.append((c, str(p.relative_to(out))))
+    compare = None
+    shown = [showcase[(scen, c)] for c in ctrls if (scen, c) in showcase]
+    if shown:
+        cond = shown[0]["condition"]
+        pair = [best_of(recs, "baseline", cond, env_id), best_of(recs, "agent", cond, env_id)]
+        if all(c is not None and (scen, c) in showcase for c in pair):
+            main = _main_metric(env_id)
+            eps = [{"trace": showcase[(scen, c)]["trace"], "controller": c,
+                    "note": f"best {k} by {main}: {_fmt(_record(recs, cond, c)['metrics'][main], main)}; "
+                            + note(c, showcase[(scen, c)])}
+                   for c, k in zip(pair, ("baseline", "agent"))]
+            p = A.side_by_side_gif(out / "gifs" / f"{scen}_best-baseline-vs-best-agent.gif", scene(cond), eps, cond,
+                                   title=f"{scen}: best baseline vs best agent")
+            compare = (f"{pair[0]} vs {pair[1]}", str(p.relative_to(out)))
+    return gifs, compare
 
 
 def _grid(recs):
@@ -229,13 +313,40 @@ def _robust_bars(out, robust, P):
 def _summary(recs, scen_order) -> list[str]:
     """Who wins where: the main metric of every controller per scenario and condition, the best in bold."""
     L = ["## Summary", "",
-         "Pendulum: success rate (balanced over the last 10 s); arm: RMS joint error (deg). Mean [95 % interval]; "
-         "the best mean of each row in bold.", ""]
+         "Pendulum: success rate (balanced over the last 10 s); arm: RMS joint error (deg). Mean [95 % interval]. "
+         "**Bold**: the best mean of the row, and every mean equal to it at the printed precision (a tie; the "
+         "*best* column then lists all of them joined by \"=\"). The all-zero reference (`zero`) is never "
+         "marked best, and a row where no controller succeeds (best success rate 0) marks none. *Not separated*: "
+         "controllers whose 95 % interval overlaps the best's, so the data do not tell them apart.", ""]
     for task in (ARM_ID, PENDULUM_ID):
         trec = [r for r in recs if r["task"] == task]
         if trec:
             L += _summary_task(trec, [s for s in scen_order if any(r["scenario"] == s for r in trec)])
     return L
+
+
+def winners(cell: dict[str, dict], metric: str) -> tuple[list[str], list[str]]:
+    """The best controllers of one summary row, and those the intervals do not separate from them.
+
+    ``cell``: {controller: {"mean", "ci_low", "ci_high"}}.  Candidates exclude
+    :data:`REFERENCE_CONTROLLERS`.  Best: the highest mean success rate, or the
+    lowest mean of any other metric; every candidate whose mean prints the same
+    (:func:`_fmt` precision) ties with it.  A success rate whose best is 0 has no
+    winner.  Not separated: candidates outside the best whose interval overlaps
+    the interval of some best one.  Both lists follow ``cell``'s order.
+    """
+    cand = {k: v for k, v in cell.items() if k not in REFERENCE_CONTROLLERS and v is not None}
+    if not cand:
+        return [], []
+    higher = metric in ("success_rate", "frac_upright")
+    best_mean = (max if higher else min)(v["mean"] for v in cand.values())
+    if higher and best_mean <= 0.0:
+        return [], []
+    printed = _fmt_mean(best_mean, metric)
+    best = [k for k, v in cand.items() if _fmt_mean(v["mean"], metric) == printed]
+    near = [k for k, v in cand.items() if k not in best
+            and any(v["ci_low"] <= cand[b]["ci_high"] and cand[b]["ci_low"] <= v["ci_high"] for b in best)]
+    return best, near
 
 
 def _summary_task(recs, scen_order) -> list[str]:
@@ -244,26 +355,29 @@ def _summary_task(recs, scen_order) -> list[str]:
     for scen in scen_order:
         srec = [r for r in recs if r["scenario"] == scen]
         env_id = srec[0]["task"]
-        main = "success_rate" if env_id == PENDULUM_ID else "rms_error_deg"
+        main = _main_metric(env_id)
         conds = []
         for r in srec:
             if r["condition"]["name"] not in conds:
                 conds.append(r["condition"]["name"])
         for c in conds:
-            cell = {r["controller"]: r["metrics"][main] for r in srec if r["condition"]["name"] == c}
+            cell = {r["controller"]: r["metrics"][main] for r in srec
+                    if r["condition"]["name"] == c and main in r["metrics"]}
             if not cell:
                 continue
-            best = (max if main == "success_rate" else min)(v["mean"] for v in cell.values())
+            best, near = winners(cell, main)
             row = [scen, c, main]
             for k in ctrls:
                 v = cell.get(k)
-                txt = _fmt(v, main) if v is not None else ""
-                row.append(f"**{txt}**" if v is not None and v["mean"] == best else txt)
+                txt = _fmt(v, main) if v is not None else "–"
+                row.append(f"**{txt}**" if k in best else txt)
+            row.append(" = ".join(best) + (" (tie)" if len(best) > 1 else "") if best else "none")
+            row.append(", ".join(near) if near else "–")
             rows.append(row)
-    return [_table(rows, ["scenario", "condition", "metric"] + ctrls), ""]
+    return [_table(rows, ["scenario", "condition", "metric"] + ctrls + ["best", "not separated"]), ""]
 
 
-def report_text(doc: dict, scen_order: list[str], figs: dict, gifs: dict) -> str:
+def report_text(doc: dict, scen_order: list[str], figs: dict, gifs: dict, compare: dict | None = None) -> str:
     recs = doc["records"]
     L = [f"# Evaluation report: suite `{doc['suite']}`", "",
          f"{doc['description']}.", ""]
@@ -287,8 +401,9 @@ def report_text(doc: dict, scen_order: list[str], figs: dict, gifs: dict) -> str
         s = doc["arm_success"]
         L += [f"Arm success: RMS joint error ≤ T_c = min(max({s['factor']:g} × R_c, {s['floor_deg']:g}°), "
               f"{s['cap_deg']:g}°), R_c = the controller's own mean RMS error in the `{s['nominal']}` condition. "
-              "Pendulum success: balanced over the last 10 s (SPEC section 2: |θ1 − 90°| < 9.5°, "
-              "|θ1 − 90°| and |θv| < 12°).", ""]
+              "Pendulum success: balanced over the last 10 s (docs/SPEC.md section 2: |θ1 − 90°| < 9.5°, "
+              "never within 0.5° of the ankle stop, and not fallen, |θv| < 45°; the paper's 12° region is "
+              "a separate metric).", ""]
     robust = doc.get("robustness") or []
     if not robust and recs:
         L += _summary(recs, scen_order)
@@ -347,8 +462,14 @@ def report_text(doc: dict, scen_order: list[str], figs: dict, gifs: dict) -> str
         L.append("")
         for f in figs.get(scen, []):
             L += [f"![{scen}]({f})", ""]
+        cmp_ = (compare or {}).get(scen)
+        if cmp_:
+            L += [f"Best baseline vs best agent ({cmp_[0]}; by the scenario's main metric in the showcase "
+                  "condition, the all-zero reference excluded), one episode each on one time axis:", "",
+                  f"![{scen}: {cmp_[0]}]({cmp_[1]})", ""]
         if gifs.get(scen):
-            L += ["One episode per controller (first seed, showcase condition):", ""]
+            L += ["One episode per controller (first seed, showcase condition; drawn from the recorded trace, "
+                  "the arm's reference pose as a grey ghost):", ""]
             L += [" ".join(f"![{c}]({g})" for c, g in gifs[scen]), ""]
             L += [", ".join(f"[{c}]({g})" for c, g in gifs[scen]), ""]
         _ = base
