@@ -3,6 +3,9 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 PIP    := $(VENV)/bin/pip
 STAMP  := $(VENV)/.installed-$(shell sha1sum requirements.txt | cut -c1-12)
+# Importable from any directory: a .pth file in the venv's site-packages naming this checkout (the layout
+# stays as it is: the top-level packages are not a wheel, see pyproject.toml). Rewritten by every `make setup`.
+PTH    := $(PY) -c 'import os, pathlib, sysconfig; p = pathlib.Path(sysconfig.get_paths()["purelib"], "dip_arm_testbed.pth"); t = p.with_suffix(".tmp"); t.write_text(os.getcwd() + "\n"); os.replace(t, p); print("importable from any directory:", p, "->", os.getcwd())'
 
 .PHONY: setup test demo bench figures clean
 
@@ -13,9 +16,11 @@ $(STAMP): requirements.txt
 	$(PIP) install --quiet torch==2.13.0
 	$(PIP) install --quiet -r requirements.txt
 	rm -f $(VENV)/.installed-*
+	$(PTH)
 	touch $(STAMP)
 
 setup: $(STAMP)
+	$(PTH)
 
 test: $(STAMP)
 	$(PY) -m pytest -q
