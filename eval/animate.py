@@ -4,7 +4,7 @@ A frame is drawn from the trace's joint angles with the robot's forward
 kinematics (:meth:`envs.models.PlanarChain.joint_positions` of the plant the
 episode ran on), so the animation needs no renderer, costs about 2 ms a frame,
 and can draw what a camera cannot: the arm's reference pose as a grey *ghost*,
-the pendulum's ankle stop and the ±9.5° stop margin.  Every frame carries the
+the pendulum's ankle stop (red while link 1 is within 0.5° of it).  Every frame carries the
 controller's name, the condition and the simulated time.
 
 Public functions
@@ -15,7 +15,7 @@ Public functions
 :func:`episode_gif`      one controller's episode as a GIF
 :func:`side_by_side_gif` several episodes of one scenario side by side, one time axis
 
-Frame size: each panel is :data:`PANEL_W` × :data:`PANEL_H` pixels (480 × 440);
+Frame size: each panel is :data:`PANEL_W` × :data:`PANEL_H` pixels (480 × 480);
 a side-by-side GIF is the panels in a row.  Frames are played in real time
 (``frame_s`` of simulated time per frame).
 """
@@ -32,6 +32,7 @@ import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from envs.models import PlanarChain, arm_chain
+from envs.pendulum import OFF_STOP_MARGIN_DEG as STOP_MARGIN_DEG  # "on the stop": within this of the limit
 
 from .metrics import WINDOW_S as BALANCE_WINDOW_S
 from .report import _publish
@@ -40,12 +41,11 @@ from .rollout import ARM_ID, PENDULUM_ID, make_env
 __all__ = ["PANEL_W", "PANEL_H", "FRAME_S", "AnimationError", "Scene", "scene_for", "frame_indices", "poses",
            "episode_gif", "side_by_side_gif"]
 
-PANEL_W, PANEL_H = 480, 440          # px per panel
+PANEL_W, PANEL_H = 480, 480          # px per panel
 SS = 2                               # supersampling factor (drawn at SS×, reduced: smooth lines)
 FRAME_S = {ARM_ID: 0.05, PENDULUM_ID: 0.1}   # s of simulated time per frame (played in real time)
-STOP_MARGIN_DEG = 0.5                # "on the stop": within this of the ankle limit (envs.pendulum)
 
-# colours (RGB); the GIF palette is these blended with white at three levels
+# colours (RGB); the GIF palette is these blended with white at four levels (smooth edges survive)
 WHITE, BLACK, GREY, LIGHT = (255, 255, 255), (20, 20, 20), (120, 120, 120), (225, 225, 225)
 ROBOT, DIST, GHOST, STOP, WINDOW = (31, 78, 156), (224, 123, 0), (165, 165, 165), (200, 30, 30), (200, 225, 210)
 _COLOURS = (WHITE, BLACK, GREY, LIGHT, ROBOT, DIST, GHOST, STOP, WINDOW)
@@ -192,7 +192,7 @@ class _Panel:
     the reduced frame (sharp, and a quarter of the cost).
     """
 
-    HEAD, FOOT = 70, 62   # px: header (name, condition, note) and footer (numbers, time bar)
+    HEAD, FOOT = 88, 62   # px: header (name, condition, two note lines) and footer (numbers, time bar)
 
     def __init__(self, scene: Scene, trace: Mapping, controller: str, condition: str, note: str = "",
                  x0: int = 0, y0: int = 0):
@@ -258,8 +258,9 @@ class _Panel:
         x0, y0 = self.x0, self.y0
         d.text((x0 + 12, y0 + 8), self.controller, fill=BLACK, font=self.f_big)
         d.text((x0 + 12, y0 + 32), self.condition, fill=GREY, font=self.f_small)
-        if self.note:
-            d.text((x0 + 12, y0 + 50), self.note, fill=GREY, font=self.f_small)
+        for k, line in enumerate(self.note.splitlines()[:2]):   # "\n" separates the note's lines
+            d.text((x0 + 12, y0 + 50 + 17 * k), _fit(d, line, self.f_small, PANEL_W - 24), fill=GREY,
+                   font=self.f_small)
         bx0, bx1, by = self._bar()
         d.rectangle([bx0, by, bx1, by + 8], fill=LIGHT)
         if self.s.env_id == PENDULUM_ID:   # the judged window of the success measure
@@ -284,7 +285,7 @@ class _Panel:
         if s.env_id == ARM_ID:
             e = np.degrees(np.asarray(tr["error"][i], dtype=float))
             e = (e + 180.0) % 360.0 - 180.0
-            txt = f"error θd − θ: {e[0]:+.2f}°, {e[1]:+.2f}°"
+            txt = f"error θd − θ: {e[0]:+.3f}°, {e[1]:+.3f}°"
         else:
             txt = f"θ1 − 90°: {self._dev(i):+6.2f}°   θv: {math.degrees(float(tr['theta_v'][i])):+7.2f}°"
             status = "on the stop" if self._on_stop(i) else ""
@@ -294,6 +295,15 @@ class _Panel:
             d.text((x0 + PANEL_W - 12, yb), status, fill=STOP, font=self.f_small, anchor="ra")
         bx0, bx1, by = self._bar()
         d.rectangle([bx0, by, bx0 + (bx1 - bx0) * min(t / self._T(), 1.0), by + 8], fill=ROBOT)
+
+
+def _fit(d, text: str, font, width: float) -> str:
+    """``text`` cut to ``width`` px with an ellipsis."""
+    if d.textlength(text, font=font) <= width:
+        return text
+    while text and d.textlength(text + "…", font=font) > width:
+        text = text[:-1]
+    return text + "…"
 
 
 def _legend(d, env_id: str, y: int) -> None:

@@ -254,7 +254,7 @@ def _animations(out, scen, env_id, recs, ctrls, showcase):
         if all(c is not None and (scen, c) in showcase for c in pair):
             main = _main_metric(env_id)
             eps = [{"trace": showcase[(scen, c)]["trace"], "controller": c,
-                    "note": f"best {k} by {main}: {_fmt(_record(recs, cond, c)['metrics'][main], main)}; "
+                    "note": f"best {k}: {main} {_fmt(_record(recs, cond, c)['metrics'][main], main)}\n"
                             + note(c, showcase[(scen, c)])}
                    for c, k in zip(pair, ("baseline", "agent"))]
             p = A.side_by_side_gif(out / "gifs" / f"{scen}_best-baseline-vs-best-agent.gif", scene(cond), eps, cond,
@@ -414,10 +414,17 @@ def report_text(doc: dict, scen_order: list[str], figs: dict, gifs: dict, compar
         L += ["## Robustness: success fraction per criterion", "",
               "Each criterion is a sweep through the nominal point; its success fraction is the mean success "
               "over its conditions and episodes; overall is the mean over criteria (in the spirit of the "
-              "double-pendulum robustness benchmark).", ""]
+              "double-pendulum robustness benchmark). **Bold**: the best overall of each task (ties at the "
+              "printed precision all bold; never the all-zero reference).", ""]
+        top = set()
+        for task in (ARM_ID, PENDULUM_ID):
+            cell = {row["controller"]: {"mean": row["overall"], "ci_low": row["overall"], "ci_high": row["overall"]}
+                    for row in robust if row["task"] == task}
+            top |= {(task, c) for c in winners(cell, "success_rate")[0]}
         rows = [[row["controller"], "arm" if row["task"] == ARM_ID else "pendulum"]
                 + [f"{row['criteria'][c]:.2f}" if c in row["criteria"] else "–" for c in crits]
-                + [f"**{row['overall']:.2f}**"] for row in robust]
+                + [f"**{row['overall']:.2f}**" if (row["task"], row["controller"]) in top else f"{row['overall']:.2f}"]
+                for row in robust]
         L += [_table(rows, ["controller", "task"] + crits + ["overall"]), ""]
         for f in figs.get("_robustness", []):
             L += [f"![robustness criteria]({f})", ""]
