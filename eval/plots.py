@@ -202,7 +202,7 @@ def bars(path, title: str, conditions: Sequence[str], controllers: Sequence[str]
 
 def heatmaps(path, title: str, amplitudes: Sequence[float], freqs: Sequence[float],
              grids: dict[str, np.ndarray], amp_unit: str = "× default") -> Path:
-    """Success rate over disturbance amplitude × frequency, one panel per controller."""
+    """Success rate over disturbance amplitude × frequency, one panel per controller (missing cells: "n/a")."""
     names = list(grids)
     n = len(names)
     cols = min(n, 3)
@@ -218,6 +218,10 @@ def heatmaps(path, title: str, amplitudes: Sequence[float], freqs: Sequence[floa
         for (i, j), v in np.ndenumerate(g):
             if np.isfinite(v):
                 ax.text(j, i, f"{v:.2f}", ha="center", va="center", fontsize=7)
+            else:   # not measured: hatched, unlike a measured 0.00 (red)
+                ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, hatch="///", edgecolor="0.6",
+                                           lw=0))
+                ax.text(j, i, "n/a", ha="center", va="center", fontsize=7, color="0.4")
         ax.set_xticks(range(len(freqs)))
         ax.set_xticklabels([f"{f:g}" for f in freqs], fontsize=8)
         ax.set_yticks(range(len(amplitudes)))
