@@ -77,6 +77,7 @@ class Policy:
     """
 
     kind = "agent"
+    batched = True     # predict takes (n, obs_dim) batches (envs.controller.Controller)
 
     def __init__(self, model, obs_stats, *, name: str, algo: str, seed: int, env_id: str,
                  env_kwargs: dict | None = None, train_env_kwargs: dict | None = None,

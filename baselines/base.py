@@ -22,6 +22,7 @@ class Controller:
 
     name = "controller"
     kind = "baseline"
+    batched = False    # stateful: one env at a time (envs.controller.Controller)
 
     def __init__(self, obs_dim: int, act_dim: int):
         self.obs_dim, self.act_dim = int(obs_dim), int(act_dim)

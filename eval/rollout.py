@@ -41,9 +41,10 @@ class ZeroController:
     """
 
     kind = "baseline"
+    name = "zero"
+    batched = True     # acts on a batch of observations too (envs.controller.Controller)
 
     def __init__(self, env):
-        self.name = "zero"
         self.act_dim = int(np.prod(env.action_space.shape))
 
     def predict(self, obs, state=None, episode_start=None, deterministic=True):
@@ -238,13 +239,17 @@ def _policy(name, manifest):
     if name not in _POLICIES:
         set_threads(force=True)
         import agents
-        _POLICIES[name] = agents.load(name, manifest=manifest)
+        # an absolute path is a training run folder (eval.controllers), anything else a manifest entry
+        _POLICIES[name] = agents.load_run(name) if name.startswith("/") else agents.load(name, manifest=manifest)
     return _POLICIES[name]
 
 
 def _make_controller(name, env):
     if name == "zero":
         return ZeroController(env)
+    if ":" in name:  # a plug-in spec 'module:function' / '/abs/file.py:function' (eval.controllers)
+        from .controllers import build_plugin
+        return build_plugin(name, env)
     import baselines
     return baselines.make(name, env)
 

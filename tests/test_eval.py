@@ -1,9 +1,10 @@
 """The evaluation pipeline through the real command (``python -m eval``): schema, sane numbers,
 determinism, workers=1 vs workers=2, and failing fast on bad input.
 
-The agent path is exercised with two throw-away agents (untrained PPO models saved by this
-test in a temporary folder with their own manifest, ``--agents-manifest``), so these tests do
-not depend on which trained agents are committed.
+The agent path is exercised with throw-away agents (untrained PPO models saved by this
+test in a temporary folder with their own manifest, ``--agents-manifest``; their own group
+``fake-ppo`` and names, so that they neither clash with nor depend on the committed agents
+whether a user manifest replaces the committed one or is added to it).
 """
 import hashlib
 import json
@@ -19,7 +20,7 @@ from eval import suites as S
 from eval.rollout import ARM_ID, PENDULUM_ID, make_env
 
 ROOT = Path(__file__).resolve().parent.parent
-CONTROLLERS = ["dip-hybrid", "zero", "arm-mvc", "ppo"]
+CONTROLLERS = ["dip-hybrid", "zero", "arm-mvc", "fake-ppo"]
 
 
 def run_eval(*args, timeout=300):
@@ -41,10 +42,10 @@ def fake_agents(tmp_path_factory):
     for env_id, short, seeds in ((PENDULUM_ID, "dip", (0, 1)), (ARM_ID, "arm", (0,))):
         env = gym.make(env_id)
         for s in seeds:
-            name = f"ppo-{short}-s{s}"
+            name = f"fake-ppo-{short}-s{s}"
             PPO("MlpPolicy", env, seed=s, n_steps=64, batch_size=64, policy_kwargs={"net_arch": [16]},
                 device="cpu").save(d / f"{name}.zip")
-            entries[name] = {"env_id": env_id, "algo": "ppo", "seed": s, "env_kwargs": {},
+            entries[name] = {"env_id": env_id, "algo": "ppo", "group": "fake-ppo", "seed": s, "env_kwargs": {},
                              "files": {"model": {"path": f"{name}.zip", "sha256": _sha(d / f"{name}.zip")}}}
         env.close()
     (d / "manifest.json").write_text(json.dumps({"agents": entries}))
@@ -67,11 +68,11 @@ def smoke(tmp_path_factory, fake_agents):
 
 
 def _strip(doc):
-    """Everything but the timing fields -- and the git state: the other helpers of this shared tree
-    commit between two runs (seen: HEAD moved between run a and run b)."""
+    """Everything but the timing, host and executor fields -- and the git state: the other helpers of
+    this shared tree commit between two runs (seen: HEAD moved between run a and run b)."""
     d = dict(doc)
-    d.pop("timing")
-    d.pop("git")
+    for k in ("timing", "git", "host", "executor"):
+        d.pop(k)
     return d
 
 
@@ -85,19 +86,19 @@ def test_schema(smoke):
     assert {"numpy", "torch", "gymnasium", "stable_baselines3", "pybullet"} <= set(doc["versions"])
     recs = doc["records"]
     seen = {(r["task"], r["controller"]) for r in recs}
-    assert seen == {(PENDULUM_ID, "dip-hybrid"), (PENDULUM_ID, "zero"), (PENDULUM_ID, "ppo"),
-                    (ARM_ID, "arm-mvc"), (ARM_ID, "zero"), (ARM_ID, "ppo")}
+    assert seen == {(PENDULUM_ID, "dip-hybrid"), (PENDULUM_ID, "zero"), (PENDULUM_ID, "fake-ppo"),
+                    (ARM_ID, "arm-mvc"), (ARM_ID, "zero"), (ARM_ID, "fake-ppo")}
     for r in recs:
         for key in ("task", "controller", "kind", "condition", "episodes", "metrics"):
             assert key in r
-        assert r["kind"] == ("agent" if r["controller"] == "ppo" else "baseline")
+        assert r["kind"] == ("agent" if r["controller"] == "fake-ppo" else "baseline")
         need = {"torque_rms", "success_rate" if r["task"] == PENDULUM_ID else "rms_error_deg"}
         assert need <= set(r["metrics"])
         for name, v in r["metrics"].items():
             assert set(v) == {"mean", "ci_low", "ci_high"}, name
             assert v["ci_low"] <= v["mean"] <= v["ci_high"], (name, v)
-    ppo_dip = next(r for r in recs if r["task"] == PENDULUM_ID and r["controller"] == "ppo")
-    assert ppo_dip["members"] == ["ppo-dip-s0", "ppo-dip-s1"] and ppo_dip["episodes"] == 2
+    ppo_dip = next(r for r in recs if r["task"] == PENDULUM_ID and r["controller"] == "fake-ppo")
+    assert ppo_dip["members"] == ["fake-ppo-dip-s0", "fake-ppo-dip-s1"] and ppo_dip["episodes"] == 2
     assert ppo_dip["train_seeds"] == [0, 1]
     out = smoke["dir"] / "a"
     lines = (out / "results.csv").read_text().strip().splitlines()
@@ -105,7 +106,7 @@ def test_schema(smoke):
     report = (out / "report.md").read_text()
     for png in ("plots/pendulum-paper-start_trajectories.png", "plots/arm-cosine_bars.png"):
         assert png in report and (out / png).stat().st_size > 10_000
-    for c in ("dip-hybrid", "zero", "ppo"):
+    for c in ("dip-hybrid", "zero", "fake-ppo"):
         gif = out / "gifs" / f"pendulum-paper-start_{c}.gif"
         assert gif.is_file() and f"gifs/pendulum-paper-start_{c}.gif" in report
     assert not list(out.rglob(".*tmp")), "a temporary file was left behind"
@@ -158,7 +159,15 @@ def test_user_condition(tmp_path):
     (["--suite", "smoke", "--condition", "justtext"], "--condition expects KEY=VALUE"),
     (["--suite", "smoke", "--workers", "0"], "--workers must be >= 1"),
     (["--suite", "smoke", "--controllers", "agents", "--agents-manifest", "/nonexistent/manifest.json"],
-     "no trained agents available"),
+     "--agents-manifest /nonexistent/manifest.json: no such file"),
+    (["--suite", "smoke", "--controllers", "nocolon.py"], "unknown controller 'nocolon.py'"),
+    (["--suite", "smoke", "--controllers", "no_such_module_xyz:make"], "module 'no_such_module_xyz' not found"),
+    (["--suite", "smoke", "--controllers", "eval.rollout:nothing_here"], "has no attribute 'nothing_here'"),
+    (["--suite", "smoke", "--controllers", "eval.rollout:ARM_ID"], "is a str, not callable"),
+    (["--suite", "smoke", "--controllers", "os.path:join"], "join(env) raised TypeError"),
+    (["--suite", "smoke", "--controllers", "builtins:repr"], "str has no predict("),
+    (["--suite", "smoke", "--controllers", "/nonexistent/ctrl.py:make"], "no such file '/nonexistent/ctrl.py'"),
+    (["--suite", "smoke", "--executor", "local", "--ray-address", "127.0.0.1:1"], "--ray-address needs --executor ray"),
 ])
 def test_bad_input_fails_before_running(tmp_path, args, message):
     out = tmp_path / "out"
@@ -175,17 +184,17 @@ def test_tampered_or_unreadable_model_stops(tmp_path, fake_agents):
     bad.mkdir()
     for name, e in doc["agents"].items():
         (bad / e["files"]["model"]["path"]).write_bytes((fake_agents / e["files"]["model"]["path"]).read_bytes())
-    doc["agents"]["ppo-dip-s1"]["files"]["model"]["sha256"] = "0" * 64
+    doc["agents"]["fake-ppo-dip-s1"]["files"]["model"]["sha256"] = "0" * 64
     (bad / "manifest.json").write_text(json.dumps(doc))
-    p = run_eval("--suite", "smoke", "--out", tmp_path / "o1", "--controllers", "ppo", "--agents-manifest",
+    p = run_eval("--suite", "smoke", "--out", tmp_path / "o1", "--controllers", "fake-ppo", "--agents-manifest",
                  bad / "manifest.json")
-    assert p.returncode == 2 and "ppo-dip-s1" in p.stderr and "sha256" in p.stderr, p.stderr[-2000:]
+    assert p.returncode == 2 and "fake-ppo-dip-s1" in p.stderr and "sha256" in p.stderr, p.stderr[-2000:]
     assert not (tmp_path / "o1").exists()
     # a file whose sha256 matches the manifest but that is not a model
-    (bad / "ppo-dip-s1.zip").write_bytes(b"not a zip")
-    doc["agents"]["ppo-dip-s1"]["files"]["model"]["sha256"] = _sha(bad / "ppo-dip-s1.zip")
+    (bad / "fake-ppo-dip-s1.zip").write_bytes(b"not a zip")
+    doc["agents"]["fake-ppo-dip-s1"]["files"]["model"]["sha256"] = _sha(bad / "fake-ppo-dip-s1.zip")
     (bad / "manifest.json").write_text(json.dumps(doc))
-    p = run_eval("--suite", "smoke", "--out", tmp_path / "o2", "--controllers", "ppo", "--agents-manifest",
+    p = run_eval("--suite", "smoke", "--out", tmp_path / "o2", "--controllers", "fake-ppo", "--agents-manifest",
                  bad / "manifest.json")
     assert p.returncode == 2 and "cannot load model" in p.stderr, p.stderr[-2000:]
     assert not (tmp_path / "o2").exists()
