@@ -194,6 +194,7 @@ def run(args: EvalArgs) -> int:
     try:
         suite, units, jobs, slots = prepare(args, notes)
         executor = make_executor(args.executor, args.workers, args.ray_address, args.retries, jobs)
+        executor.start()  # e.g. an unreachable cluster: an error before any job runs
     except EvalError as e:
         print(f"python -m eval: error: {e}", file=sys.stderr)
         return 2
@@ -208,12 +209,13 @@ def run(args: EvalArgs) -> int:
         print(f"note: {n}", file=sys.stderr)
     t_prep = time.time() - t_start
     try:
-        with executor:
-            done = executor.map(jobs, progress=not args.quiet)
-            exec_info = executor.describe()
-    except EvalError as e:
+        done = executor.map(jobs, progress=not args.quiet)
+        exec_info = executor.describe()
+    except EvalError as e:  # jobs that failed (eval.executors.JobsFailed): nothing is written
         print(f"python -m eval: error: {e}", file=sys.stderr)
         return 3
+    finally:
+        executor.close()
     t_run = time.time() - t_start - t_prep
     results = {j["id"]: res for j, (res, _) in zip(jobs, done)}
     records, showcase = aggregate(suite, units, slots, jobs, results, stratified=args.bootstrap == "stratified")

@@ -14,7 +14,7 @@ not depend on the executor, the worker count or the machines.
 
 A worker that dies (killed process, lost node) costs only the jobs it was
 running: they are run again, up to ``max_retries`` times (Ray: the tasks'
-``max_retries``; local: a new pool for the jobs without results).  Jobs that
+``max_retries``; local: each job of the broken pool again in a process of its own).  Jobs that
 still fail raise :class:`JobsFailed`, which names each (scenario, controller,
 seeds); the caller then writes nothing.  An exception raised inside a job (a
 bug, not a lost worker) is not retried.
@@ -158,35 +158,43 @@ class LocalExecutor(Executor):
 
     def _pool_map(self, jobs, out, bar):
         import multiprocessing as mp
-        pending = _longest_first(jobs)
-        attempt = 0
-        while pending:
-            lost = []
-            with ProcessPoolExecutor(self.workers, mp_context=mp.get_context("spawn"),
-                                     initializer=set_threads) as pool:
-                futs = {pool.submit(_worker_run, j): j for j in pending}
-                todo = set(futs)
-                while todo:
-                    done, todo = wait(todo, return_when=FIRST_COMPLETED)
-                    for f in done:
-                        j = futs[f]
-                        try:
-                            jid, res, secs = f.result()
-                        except BrokenProcessPool:
-                            lost.append(j)
-                            continue
-                        except Exception as e:  # raised inside the job: a bug, not retried
-                            raise JobsFailed([(j, f"{type(e).__name__}: {e}")], self.name) from e
-                        out[jid] = (res, secs)
-                        bar.update(len(res))
-            if lost and attempt >= self.max_retries:
-                raise JobsFailed([(j, f"its worker process died ({attempt + 1} attempt(s))") for j in lost],
-                                 self.name)
-            if lost:
-                print(f"note: a worker process died; running its pool's {len(lost)} unfinished job(s) again",
-                      file=sys.stderr)
-            attempt += 1
-            pending = lost
+        ctx = mp.get_context("spawn")
+        lost = self._run_pool(ctx, self.workers, _longest_first(jobs), out, bar)
+        if lost:
+            # a dead worker breaks the whole pool: which of its jobs killed it is unknown, so each
+            # unfinished job runs again alone (one process each), up to max_retries times
+            print(f"note: a worker process died; running {len(lost)} unfinished job(s) again, one process "
+                  "each", file=sys.stderr)
+        failed = []
+        for j in lost:
+            for _ in range(self.max_retries):
+                if not self._run_pool(ctx, 1, [j], out, bar):
+                    break
+            else:
+                failed.append((j, f"its worker died on each of {self.max_retries + 1} attempt(s)"))
+        if failed:
+            raise JobsFailed(failed, self.name)
+
+    def _run_pool(self, ctx, n, jobs, out, bar) -> list[dict]:
+        """Run ``jobs`` on a pool of ``n`` processes; return those lost to a dead worker."""
+        lost = []
+        with ProcessPoolExecutor(n, mp_context=ctx, initializer=set_threads) as pool:
+            futs = {pool.submit(_worker_run, j): j for j in jobs}
+            todo = set(futs)
+            while todo:
+                done, todo = wait(todo, return_when=FIRST_COMPLETED)
+                for f in done:
+                    j = futs[f]
+                    try:
+                        jid, res, secs = f.result()
+                    except BrokenProcessPool:
+                        lost.append(j)
+                        continue
+                    except Exception as e:  # raised inside the job: a bug, not retried
+                        raise JobsFailed([(j, f"{type(e).__name__}: {e}")], self.name) from e
+                    out[jid] = (res, secs)
+                    bar.update(len(res))
+        return sorted(lost, key=lambda j: j["id"])
 
 
 class RayExecutor(Executor):
@@ -313,7 +321,7 @@ class RayExecutor(Executor):
                     try:
                         jid, res, secs = ray.get(ref)
                     except (rex.WorkerCrashedError, rex.NodeDiedError, rex.LocalRayletDiedError) as e:
-                        failed.append((j, f"its worker died {self.max_retries + 1} time(s) "
+                        failed.append((j, f"its worker died on each of {self.max_retries + 1} attempt(s) "
                                           f"({type(e).__name__})"))
                         continue
                     except rex.RayTaskError as e:  # raised inside the job
