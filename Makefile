@@ -4,7 +4,7 @@ PY     := $(VENV)/bin/python
 PIP    := $(VENV)/bin/pip
 STAMP  := $(VENV)/.installed-$(shell sha1sum requirements.txt | cut -c1-12)
 
-.PHONY: setup test demo bench figures clean
+.PHONY: setup test demo bench bench-executors figures clean
 
 $(STAMP): requirements.txt
 	python3 -m venv $(VENV)
@@ -25,6 +25,9 @@ demo: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) -m eval.bench_envs
+
+bench-executors: $(STAMP)
+	$(PY) -m eval.bench_executors $(ARGS)
 
 figures: $(STAMP)
 	$(PY) -m eval.paper_figures --out runs/figures
