@@ -62,7 +62,7 @@ class EvalArgs:
 
     suite: str | None = None
     out: str | None = None
-    list: bool = False
+    show_list: bool = False        # --list
     controllers: list[str] | None = None
     workers: int = dataclasses.field(default_factory=lambda: os.cpu_count() or 1)
     condition: list[str] | None = None
@@ -77,7 +77,8 @@ class EvalArgs:
 
     @classmethod
     def from_namespace(cls, ns: argparse.Namespace) -> "EvalArgs":
-        return cls(**{f.name: getattr(ns, f.name) for f in dataclasses.fields(cls)})
+        names = {"show_list": "list"}
+        return cls(**{f.name: getattr(ns, names.get(f.name, f.name)) for f in dataclasses.fields(cls)})
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -240,7 +241,7 @@ def run(args: EvalArgs) -> int:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = EvalArgs.from_namespace(parser.parse_args(argv))
-    if args.list:
+    if args.show_list:
         try:
             return list_all(manifest_arg(args.agents_manifest))
         except EvalError as e:
