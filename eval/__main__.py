@@ -33,6 +33,9 @@ Modules: :mod:`eval.controllers` (what ``--controllers`` means, checked here),
 :mod:`eval.plan` (jobs), :mod:`eval.executors`, :mod:`eval.aggregate`
 (records), :mod:`eval.provenance`, :mod:`eval.report` (files).
 
+Exit status: 0 done; 2 bad input or an unreachable cluster (nothing ran); 3 jobs
+failed even after their retries (nothing written).
+
 Output in DIR (each file written atomically): ``results.json``,
 ``results.csv``, ``report.md``, ``plots/*.png``, ``gifs/*.gif``.
 """
