@@ -12,6 +12,14 @@ Committed agents live in ``agents/trained/`` with ``manifest.json`` (per agent:
 files and their sha256, the command that reproduces it, wall time, timesteps,
 steps/s, hardware, versions, its recorded score).
 
+Manifests: the committed one (``agents/trained/manifest.json``) and, added to it,
+user manifests (default ``agents/user/manifest.json``, gitignored, written by
+``python -m train.export``).  Every function taking ``manifest=`` accepts ``None``
+(the committed manifest plus the default user manifest when it exists), one path
+(that manifest alone) or a list of paths (committed first, user ones added); a
+name defined in two of them is an error naming both files.  Each agent's files are
+relative to the folder of the manifest that lists it.  Schema: ``docs/manifest.md``.
+
 **Security**: loading a stable-baselines3 zip or a VecNormalize pickle executes
 pickled code.  :func:`load` first checks every file's sha256 against the
 manifest and refuses (ValueError) on an unknown name, a missing file or a
@@ -28,11 +36,28 @@ from .policy import INTERFACE_KEYS, Policy, build_policy, load_run, sha256_of  #
 
 TRAINED_DIR = Path(__file__).resolve().parent / "trained"
 MANIFEST = TRAINED_DIR / "manifest.json"
+USER_DIR = Path(__file__).resolve().parent / "user"
+USER_MANIFEST = USER_DIR / "manifest.json"
 ENV_SHORT = {"DoublePendulumBalance-v0": "dip", "TwoLinkArmTracking-v0": "arm"}
 
 
+def manifest_paths(manifest=None) -> list[Path]:
+    """The manifests ``manifest=`` stands for, committed first.
+
+    ``None``: the committed manifest, plus :data:`USER_MANIFEST` if it exists; a str or
+    Path: that one; a list or tuple: those, in order.
+    """
+    if manifest is None:
+        return [MANIFEST] + ([USER_MANIFEST] if USER_MANIFEST.is_file() else [])
+    if isinstance(manifest, (list, tuple)):
+        if not manifest:
+            raise ValueError("manifest=[]: give at least one manifest path")
+        return [Path(m) for m in manifest]
+    return [Path(manifest)]
+
+
 def read_manifest(manifest: str | Path | None = None) -> dict:
-    """The manifest as a dict (``{"agents": {name: entry}, "eval_seeds": {...}}``)."""
+    """One manifest file as a dict (``{"agents": {name: entry}, "eval_seeds": {...}}``); {} agents if absent."""
     path = Path(manifest) if manifest is not None else MANIFEST
     if not path.is_file():
         return {"agents": {}}
@@ -46,13 +71,32 @@ def read_manifest(manifest: str | Path | None = None) -> dict:
     return doc
 
 
-def names(env_id: str | None = None, manifest: str | Path | None = None) -> list[str]:
-    """Names of the committed agents (e.g. ``"ppo-dip-s0"``), optionally for one env id."""
-    agents = read_manifest(manifest)["agents"]
-    return sorted(n for n, e in agents.items() if env_id is None or e["env_id"] == env_id)
+def _merged(manifest=None) -> tuple[dict[str, dict], dict[str, Path]]:
+    """({name: entry}, {name: manifest path}) over the manifests ``manifest=`` stands for."""
+    agents_, source = {}, {}
+    for path in manifest_paths(manifest):
+        for name, e in read_manifest(path)["agents"].items():
+            if name in agents_:
+                raise ValueError(f"agent {name!r} is defined twice: in {source[name]} and in {path}")
+            agents_[name], source[name] = e, path
+    return agents_, source
 
 
-def groups(env_id: str | None = None, manifest: str | Path | None = None) -> dict[str, list[str]]:
+def source(name: str, manifest=None) -> Path:
+    """The manifest file that defines agent ``name``."""
+    agents_, src = _merged(manifest)
+    if name not in agents_:
+        raise ValueError(f"unknown agent {name!r}; agents: {sorted(agents_)}")
+    return src[name]
+
+
+def names(env_id: str | None = None, manifest=None) -> list[str]:
+    """Names of the agents (e.g. ``"ppo-dip-s0"``), optionally for one env id."""
+    agents_ = _merged(manifest)[0]
+    return sorted(n for n, e in agents_.items() if env_id is None or e["env_id"] == env_id)
+
+
+def groups(env_id: str | None = None, manifest=None) -> dict[str, list[str]]:
     """Agents grouped by family, one entry per training seed: ``{"ppo": [...], "ppo-res": [...], "sac": [...]}``.
 
     A family is the manifest entry's ``group``: the algorithm for plain agents,
@@ -61,31 +105,31 @@ def groups(env_id: str | None = None, manifest: str | Path | None = None) -> dic
 
     With ``env_id=None`` the groups span both envs; pass an env id to compare on one task.
     """
-    agents = read_manifest(manifest)["agents"]
+    agents_ = _merged(manifest)[0]
     out: dict[str, list[str]] = {}
     for n in names(env_id, manifest):
-        out.setdefault(agents[n].get("group", agents[n]["algo"]), []).append(n)
-    return {k: sorted(v, key=lambda n: agents[n]["seed"]) for k, v in sorted(out.items())}
+        out.setdefault(agents_[n].get("group", agents_[n]["algo"]), []).append(n)
+    return {k: sorted(v, key=lambda n: agents_[n]["seed"]) for k, v in sorted(out.items())}
 
 
-def entry(name: str, manifest: str | Path | None = None) -> dict:
+def entry(name: str, manifest=None) -> dict:
     """The manifest entry of one agent (ValueError for an unknown name)."""
-    agents = read_manifest(manifest)["agents"]
-    if name not in agents:
-        raise ValueError(f"unknown agent {name!r}; committed agents: {sorted(agents)}")
-    return agents[name]
+    agents_ = _merged(manifest)[0]
+    if name not in agents_:
+        raise ValueError(f"unknown agent {name!r}; agents: {sorted(agents_)}")
+    return agents_[name]
 
 
-def verify(name: str, manifest: str | Path | None = None) -> dict[str, Path]:
-    """Check an agent's files against the manifest; return ``{role: path}``.
+def verify(name: str, manifest=None) -> dict[str, Path]:
+    """Check an agent's files against its manifest; return ``{role: path}``.
 
     Raises
     ------
     ValueError
-        Unknown name, a file missing, or a sha256 that differs from the manifest's.
+        Unknown name, a name defined twice, a file missing, or a sha256 that differs from the manifest's.
     """
     e = entry(name, manifest)
-    base = (Path(manifest) if manifest is not None else MANIFEST).parent
+    base = source(name, manifest).parent
     paths = {}
     for role, info in e["files"].items():
         p = base / info["path"]
@@ -101,14 +145,15 @@ def verify(name: str, manifest: str | Path | None = None) -> dict[str, Path]:
     return paths
 
 
-def load(name: str, env=None, manifest: str | Path | None = None) -> Policy:
-    """Load committed agent ``name`` after checking its files' sha256 against the manifest.
+def load(name: str, env=None, manifest=None) -> Policy:
+    """Load agent ``name`` after checking its files' sha256 against its manifest.
 
     Parameters
     ----------
     name : an entry of :func:`names`.
     env : optional env; if given, checked to be the agent's task at its control rate.
-    manifest : path of an alternative manifest (tests); files are relative to its folder.
+    manifest : None, a manifest path or a list of them (see the module docstring); files are
+        relative to the folder of the manifest that lists the agent.
     """
     paths = verify(name, manifest)  # before anything is unpickled
     e = entry(name, manifest)

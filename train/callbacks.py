@@ -1,0 +1,165 @@
+"""Callbacks of a training run (:func:`train.run.train`).
+
+* :class:`TaskEval` -- the periodic seeded evaluation: stable-baselines3's
+  ``EvalCallback`` (mean reward, best model) that reseeds its env before every
+  evaluation (the same episodes each time) and also computes the task's metric
+  from the episodes' ``info`` (pendulum: balanced fraction and RMS θ1 − 90° over
+  the last 10 s, :func:`agents.score.pendulum_episode`; arm: RMS tracking error over
+  both joints, deg).  ``on_eval(metrics)`` is called after each evaluation (the
+  sweep reports to Ray Tune there).
+* :class:`SaveBestStats` -- saves the VecNormalize statistics beside a new best model.
+* :class:`PrunedCheckpoint` -- periodic checkpoints keeping only the newest replay buffer.
+* :class:`StopOnFlag` -- a clean stop at the next env step once a flag is set (Ctrl-C / SIGTERM).
+"""
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
+
+__all__ = ["TaskEval", "SaveBestStats", "PrunedCheckpoint", "StopOnFlag", "prune_replay_buffers", "task_metrics"]
+
+PEN, ARM = "DoublePendulumBalance-v0", "TwoLinkArmTracking-v0"
+
+
+def prune_replay_buffers(run_dir: Path) -> None:
+    """Delete all but the newest replay-buffer checkpoint in ``run_dir/checkpoints``."""
+    import re
+    bufs = []
+    for p in (Path(run_dir) / "checkpoints").glob("rl_model_replay_buffer_*_steps.pkl"):
+        m = re.fullmatch(r"rl_model_replay_buffer_(\d+)_steps\.pkl", p.name)
+        if m:
+            bufs.append((int(m.group(1)), p))
+    for _, p in sorted(bufs)[:-1]:
+        p.unlink()
+
+
+def task_metrics(env_id: str, episodes: list[dict], dt: float, max_steps: int) -> dict:
+    """The task metric of evaluation episodes (traces as :func:`agents.score.rollout` returns them).
+
+    Returns
+    -------
+    pendulum: ``balanced_fraction`` (SPEC's balanced, :func:`agents.score.pendulum_episode`),
+    ``rms_theta1_deg`` (mean over episodes of RMS θ1 − 90° over the last 10 s);
+    arm: ``rms_deg`` (mean over episodes of the RMS error over both joints, deg).
+    Every env: ``episodes``.
+    """
+    out = {"episodes": len(episodes)}
+    if not episodes:
+        return out
+    if env_id == PEN:
+        from agents.score import pendulum_episode
+        window = min(10.0, max_steps * dt)
+        eps = [pendulum_episode(t, dt, max_steps, window_s=window) for t in episodes]
+        out.update(balanced_fraction=float(np.mean([e["balanced"] for e in eps])),
+                   rms_theta1_deg=float(np.mean([e["rms_theta1_deg"] for e in eps])))
+    elif env_id == ARM:
+        per = []
+        for t in episodes:
+            e = np.degrees(np.array(t["error"]))
+            per.append(math.sqrt(float(np.mean(e ** 2))))
+        out.update(rms_deg=float(np.mean(per)))
+    return out
+
+
+class TaskEval(EvalCallback):
+    """EvalCallback, reseeded before every evaluation, that also computes the task metric.
+
+    Parameters
+    ----------
+    eval_env : the evaluation VecEnv (one env).
+    seed : its seed, set before every evaluation.
+    env_id : the task (chooses the metric, :func:`task_metrics`).
+    on_eval : optional ``f(metrics: dict)`` called after every evaluation with
+        ``timesteps``, ``mean_reward``, the task metric and ``eval_time_s``.
+    **kwargs : EvalCallback's.
+    """
+
+    def __init__(self, eval_env, *, seed: int, env_id: str, on_eval: Callable[[dict], None] | None = None,
+                 **kwargs):
+        super().__init__(eval_env, **kwargs)
+        self.seed, self.env_id, self.on_eval = int(seed), env_id, on_eval
+        self.eval_time_s = 0.0
+        self.last_metrics: dict | None = None
+        self._traces: dict[int, dict] = {}
+        self._episodes: list[dict] = []
+
+    def _log_success_callback(self, locals_, globals_) -> None:
+        super()._log_success_callback(locals_, globals_)
+        i, info, done = locals_["i"], locals_["info"], locals_["done"]
+        tr = self._traces.setdefault(i, {"qpos": [], "theta_v": [], "on_stop": [], "error": [], "steps": 0})
+        tr["steps"] += 1
+        if "qpos" in info:
+            tr["qpos"].append(np.asarray(info["qpos"]))
+        if "theta_v" in info:
+            tr["theta_v"].append(info["theta_v"])
+            tr["on_stop"].append(info["on_stop"])
+        if "error" in info:
+            tr["error"].append(np.asarray(info["error"]))
+        if done:
+            tr["terminated"] = not info.get("TimeLimit.truncated", False)
+            self._episodes.append(self._traces.pop(i))
+
+    def _on_step(self) -> bool:
+        if not (self.eval_freq > 0 and self.n_calls % self.eval_freq == 0):
+            return super()._on_step()
+        self.eval_env.seed(self.seed)
+        self._traces, self._episodes = {}, []
+        t0 = time.perf_counter()
+        ok = super()._on_step()
+        dt_eval = time.perf_counter() - t0
+        self.eval_time_s += dt_eval
+        dt, max_steps = self.eval_env.get_attr("dt")[0], self.eval_env.get_attr("max_steps")[0]
+        m = task_metrics(self.env_id, self._episodes, float(dt), int(max_steps))
+        m.update(timesteps=int(self.num_timesteps), mean_reward=float(self.last_mean_reward),
+                 eval_time_s=round(dt_eval, 3))
+        for k, v in m.items():
+            if k not in ("timesteps", "episodes"):
+                self.logger.record(f"eval/{k}", v)
+        self.last_metrics = m
+        if self.on_eval is not None:
+            self.on_eval(m)
+        return ok
+
+
+class SaveBestStats(BaseCallback):
+    """Called on a new best model: saves the VecNormalize statistics as ``best_vecnormalize.pkl``."""
+
+    def __init__(self, run_dir: Path):
+        super().__init__()
+        self.run_dir = Path(run_dir)
+
+    def _on_step(self) -> bool:
+        vn = self.model.get_vec_normalize_env()
+        if vn is not None:
+            vn.save(str(self.run_dir / "best_vecnormalize.pkl"))
+        return True
+
+
+class PrunedCheckpoint(CheckpointCallback):
+    """CheckpointCallback that keeps only the newest replay buffer (each is tens of MB)."""
+
+    def __init__(self, *args, run_dir: Path, off_policy: bool, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.run_dir, self.off_policy = Path(run_dir), off_policy
+
+    def _on_step(self) -> bool:
+        ok = super()._on_step()
+        if self.off_policy and self.n_calls % self.save_freq == 0:
+            prune_replay_buffers(self.run_dir)
+        return ok
+
+
+class StopOnFlag(BaseCallback):
+    """Stops training at the next env step once ``flag["signal"]`` is set."""
+
+    def __init__(self, flag: dict):
+        super().__init__()
+        self.flag = flag
+
+    def _on_step(self) -> bool:
+        return self.flag.get("signal") is None

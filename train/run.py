@@ -1,0 +1,472 @@
+"""One training run as steps: config -> envs -> callbacks -> learn -> save (:func:`train`).
+
+``python -m train`` (:mod:`train.__main__`, a thin CLI) and every trial of
+``python -m train.sweep`` call :func:`train` with a :class:`TrainArgs`: one code
+path.  The steps follow rl-baselines3-zoo's ``exp_manager.py``:
+
+1. :func:`make_config` -- the resolved configuration (yml + overrides, or the
+   run folder's ``config.yml`` on ``resume``), validated before anything is written;
+2. :func:`make_envs` -- the training VecEnv (seeds ``16·seed + i``) and the
+   evaluation VecEnv (seed ``500000 + seed``), VecNormalize restored on resume;
+3. :func:`make_model` -- a new model, or the newest checkpoint's (with its replay buffer);
+4. :func:`make_callbacks` -- seeded periodic evaluation with the task metric
+   (:class:`train.callbacks.TaskEval`), checkpoints, stop flag;
+5. :func:`learn` and :func:`save` -- the final model and stats, ``run.json``.
+
+The run folder's content is described in :mod:`train.__main__`.
+"""
+from __future__ import annotations
+
+import datetime
+import json
+import math
+import os
+import platform
+import re
+import signal
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import yaml
+
+from . import config as cfgmod
+
+__all__ = ["TrainArgs", "TrainError", "RunResult", "train", "make_config", "make_envs", "make_model",
+           "make_callbacks", "learn", "save", "default_eval_schedule", "eval_command", "check_seed",
+           "latest_checkpoint", "save_checkpoint", "ENV_SHORT", "TRAIN_SEED_STRIDE", "EVAL_ENV_SEED_OFFSET"]
+
+ENV_SHORT = {"DoublePendulumBalance-v0": "dip", "TwoLinkArmTracking-v0": "arm"}
+TRAIN_SEED_STRIDE = 16          # training env i (< 16) of seed s is seeded 16·s + i: seeds 0-61 stay below 1000,
+                                # apart from eval/seeds.json (1000-1099) and agents.score (900000+)
+EVAL_ENV_SEED_OFFSET = 500_000  # the in-training eval env: 500000 + s (never a training or scoring seed)
+RESERVED_SEEDS = ((1000, 1099, "eval/seeds.json"), (900_000, 900_019, "agents.score"))
+EVAL_BUDGET = 0.15              # default periodic evaluation: at most this fraction of the run's env steps
+MAX_EVALS, MAX_EVAL_EPISODES = 20, 5
+
+
+class TrainError(ValueError):
+    """A training run that cannot start (bad arguments, a run folder in the way); nothing was written."""
+
+
+@dataclass
+class TrainArgs:
+    """The arguments of one training run (``python -m train`` and each sweep trial).
+
+    ``hyperparams`` and ``env_kwargs`` go on top of the yml's; ``timesteps``
+    overrides its ``n_timesteps``; ``eval_freq`` / ``eval_episodes`` / ``save_freq``
+    default to :func:`default_eval_schedule` and ``timesteps / 10``.
+    ``on_eval`` is called with each periodic evaluation's metrics (the sweep's
+    report to Ray Tune); ``handle_signals`` installs the Ctrl-C / SIGTERM handler
+    (main thread only); ``command`` is recorded in ``command.txt`` / ``run.json``.
+    """
+
+    algo: str
+    env: str
+    seed: int = 0
+    timesteps: int | None = None
+    env_kwargs: dict = field(default_factory=dict)
+    hyperparams: dict = field(default_factory=dict)
+    conf_file: str | None = None
+    out: str | None = None
+    resume: bool = False
+    eval_freq: int | None = None
+    eval_episodes: int | None = None
+    save_freq: int | None = None
+    progress_bar: bool = True
+    verbose: int = 0
+    threads: int = 1
+    command: str | None = None
+    handle_signals: bool = True
+    on_eval: Callable[[dict], None] | None = None
+
+    def run_dir(self) -> Path:
+        short = ENV_SHORT.get(self.env, self.env)
+        return Path(self.out) if self.out else Path("runs") / "train" / f"{self.algo}-{short}-s{self.seed}"
+
+
+@dataclass
+class RunResult:
+    """What :func:`train` returns: the run folder, ``"finished"`` or ``"interrupted"``, the last evaluation."""
+
+    run_dir: Path
+    status: str
+    num_timesteps: int
+    last_eval: dict | None
+    info: dict
+
+    @property
+    def exit_code(self) -> int:
+        return 0 if self.status == "finished" else 130
+
+
+def check_seed(seed: int, n_envs: int) -> None:
+    """Refuse a seed whose training env seeds or eval env seed fall in a reserved evaluation range."""
+    if seed < 0:
+        raise TrainError(f"seed must be >= 0, got {seed}")
+    if not 1 <= n_envs <= TRAIN_SEED_STRIDE:
+        raise TrainError(f"n_envs must be 1..{TRAIN_SEED_STRIDE} (env seeds are {TRAIN_SEED_STRIDE}·seed + i)")
+    used = [(TRAIN_SEED_STRIDE * seed, TRAIN_SEED_STRIDE * seed + n_envs - 1, "training envs"),
+            (EVAL_ENV_SEED_OFFSET + seed, EVAL_ENV_SEED_OFFSET + seed, "in-training evaluation")]
+    for lo, hi, what in used:
+        for rlo, rhi, owner in RESERVED_SEEDS:
+            if lo <= rhi and rlo <= hi:
+                raise TrainError(f"seed {seed}: its {what} seeds {lo}-{hi} overlap {owner}'s {rlo}-{rhi}; "
+                                 f"use a seed <= {(1000 - TRAIN_SEED_STRIDE) // TRAIN_SEED_STRIDE}")
+
+
+def default_eval_schedule(total_timesteps: int, episode_steps: int) -> tuple[int, int]:
+    """(eval_freq, eval_episodes) whose evaluation costs at most ~15 % of the run's env steps.
+
+    At most 20 evaluations of at most 5 episodes of ``episode_steps`` steps each,
+    spending ``EVAL_BUDGET · total_timesteps`` eval env steps: first the number of
+    episodes (down to 1, aiming at >= 4 evaluations), then the number of evaluations
+    (at least 1).  Long runs get the old schedule (every T/20 steps, 5 episodes).
+    """
+    budget = EVAL_BUDGET * total_timesteps
+    episode_steps = max(int(episode_steps), 1)
+    episodes = int(min(MAX_EVAL_EPISODES, max(1, budget // (4 * episode_steps))))
+    n_evals = int(min(MAX_EVALS, max(1, budget // (episodes * episode_steps))))
+    return max(total_timesteps // n_evals, 1), episodes
+
+
+def eval_command(run_dir: Path) -> str:
+    """The command that evaluates a finished run folder with the evaluation pipeline."""
+    name = Path(run_dir).name
+    return f"python -m eval --suite paper --controllers {run_dir} --out runs/eval-{name}"
+
+
+def versions() -> dict:
+    from importlib.metadata import version
+    out = {"python": platform.python_version()}
+    for pkg in ("torch", "stable-baselines3", "gymnasium", "pybullet", "numpy"):
+        try:
+            out[pkg] = version(pkg)
+        except Exception:  # pragma: no cover
+            out[pkg] = None
+    return out
+
+
+def hardware(threads: int = 1) -> dict:
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:  # pragma: no cover
+        pass
+    return {"cpu": cpu, "cores": os.cpu_count(), "threads_used": int(threads), "platform": platform.platform()}
+
+
+def make_env_fn(env_id, env_kwargs, wrapper_name):
+    """A picklable factory for make_vec_env."""
+    def factory(**kw):
+        import gymnasium as gym
+        import envs  # noqa: F401  (registers the ids)
+        from agents.wrappers import apply_wrappers
+        return apply_wrappers(gym.make(env_id, **kw), wrapper_name)
+    return factory
+
+
+def build_vec_env(env_id, env_kwargs, wrapper, n_envs, seed, normalize, gamma, training=True, stats=None):
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+    venv = make_vec_env(make_env_fn(env_id, env_kwargs, wrapper), n_envs=n_envs, seed=seed,
+                        env_kwargs=env_kwargs, vec_env_cls=DummyVecEnv)
+    if normalize is not None:
+        if stats is not None:
+            venv = VecNormalize.load(str(stats), venv)
+            venv.training = training
+        else:
+            kw = dict(normalize)
+            kw.setdefault("gamma", gamma)
+            if not training:
+                kw.update(training=False, norm_reward=False)
+            venv = VecNormalize(venv, **kw)
+    return venv
+
+
+def latest_checkpoint(run_dir: Path):
+    """(steps, model zip) of the newest checkpoint in run_dir/checkpoints, or None."""
+    best = None
+    for p in (Path(run_dir) / "checkpoints").glob("rl_model_*_steps.zip"):
+        m = re.fullmatch(r"rl_model_(\d+)_steps\.zip", p.name)
+        if m and (best is None or int(m.group(1)) > best[0]):
+            best = (int(m.group(1)), p)
+    return best
+
+
+def save_checkpoint(model, run_dir: Path, off_policy: bool) -> int:
+    from .callbacks import prune_replay_buffers
+    ck = Path(run_dir) / "checkpoints"
+    ck.mkdir(parents=True, exist_ok=True)
+    n = int(model.num_timesteps)
+    model.save(ck / f"rl_model_{n}_steps.zip")
+    vn = model.get_vec_normalize_env()
+    if vn is not None:
+        vn.save(str(ck / f"rl_model_vecnormalize_{n}_steps.pkl"))
+    if off_policy:
+        model.save_replay_buffer(ck / f"rl_model_replay_buffer_{n}_steps.pkl")
+        prune_replay_buffers(run_dir)
+    return n
+
+
+def _json_default(o):
+    try:
+        import numpy as np
+        if isinstance(o, np.generic):
+            return o.item()
+        if isinstance(o, np.ndarray):
+            return o.tolist()
+    except ImportError:  # pragma: no cover
+        pass
+    return str(o)
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)  # atomic: an interrupted write never leaves half a file
+
+
+# ----------------------------------------------------------------------------------------------- step 1: config
+def make_config(args: TrainArgs) -> tuple[dict, dict]:
+    """The run's configuration (``config.yml``) and its resolution (:func:`train.config.resolve`).
+
+    Validates everything (algo, env kwargs by building one env, hyperparameters,
+    seed) before the run folder is touched.  Raises :class:`TrainError`.
+    """
+    if args.algo not in cfgmod.ALGOS:
+        raise TrainError(f"unknown algo {args.algo!r}; valid: {list(cfgmod.ALGOS)}")
+    run_dir = args.run_dir()
+    if args.resume:
+        if not (run_dir / "config.yml").is_file():
+            raise TrainError(f"--resume: {run_dir} holds no run (no config.yml)")
+        with open(run_dir / "config.yml") as f:
+            cfg = yaml.safe_load(f)
+        if (cfg["algo"], cfg["env_id"], cfg["seed"]) != (args.algo, args.env, args.seed):
+            raise TrainError(f"--resume: {run_dir} is a run of {cfg['algo']} on {cfg['env_id']} seed {cfg['seed']}, "
+                             f"not {args.algo} on {args.env} seed {args.seed}")
+        if args.timesteps is not None:
+            cfg["n_timesteps"] = int(args.timesteps)
+    else:
+        if (run_dir / "config.yml").exists():
+            raise TrainError(f"{run_dir} already holds a run: use --resume to continue it or another --out")
+        try:
+            hp, env_kwargs = cfgmod.load_hyperparams(args.algo, args.env, args.conf_file)
+        except (ValueError, FileNotFoundError) as e:
+            raise TrainError(str(e)) from None
+        hp.update(args.hyperparams or {})
+        env_kwargs.update(args.env_kwargs or {})
+        if args.timesteps is not None:
+            hp["n_timesteps"] = int(args.timesteps)
+        cfg = {"name": run_dir.name, "algo": args.algo, "env_id": args.env, "seed": args.seed,
+               "hyperparams": hp, "env_kwargs": env_kwargs}
+    hp, env_kwargs = cfg["hyperparams"], cfg["env_kwargs"]
+    import gymnasium as gym
+    import envs  # noqa: F401
+    from agents.policy import interface_kwargs
+    try:
+        probe = gym.make(args.env, **env_kwargs)  # validates the kwargs early (unknown keys raise)
+        n_actions = probe.action_space.shape[0]
+        probe.close()
+        eval_kwargs = interface_kwargs(env_kwargs)
+        probe = gym.make(args.env, **eval_kwargs)
+        episode_steps = int(probe.unwrapped.max_steps)
+        probe.close()
+        res = cfgmod.resolve(args.algo, dict(hp, n_timesteps=cfg.get("n_timesteps", hp["n_timesteps"])), n_actions)
+    except (TypeError, ValueError, KeyError, gym.error.Error) as e:
+        raise TrainError(f"{args.algo} on {args.env}: {e}") from None
+    total = int(cfg.get("n_timesteps") or res["n_timesteps"])
+    check_seed(args.seed, res["n_envs"])
+    cfg.update(n_timesteps=total, n_envs=res["n_envs"], normalize=res["normalize"], env_wrapper=res["env_wrapper"],
+               policy=res["policy"], policy_env_kwargs=eval_kwargs, eval_env_kwargs=eval_kwargs,
+               train_env_seeds=[TRAIN_SEED_STRIDE * args.seed + i for i in range(res["n_envs"])],
+               eval_env_seed=EVAL_ENV_SEED_OFFSET + args.seed)
+    res["episode_steps"] = episode_steps
+    return cfg, res
+
+
+# ------------------------------------------------------------------------------------------------ step 2: envs
+def make_envs(args: TrainArgs, cfg: dict, res: dict, run_dir: Path):
+    """(training VecEnv, evaluation VecEnv, checkpoint to resume from or None)."""
+    gamma = float(res["algo_kwargs"].get("gamma", 0.99))
+    stats = None
+    ck = latest_checkpoint(run_dir) if args.resume else None
+    if args.resume and ck is None and (run_dir / "model.zip").is_file():
+        ck = (None, run_dir / "model.zip")
+    if ck is not None and res["normalize"] is not None:
+        stats = (ck[1].parent / f"rl_model_vecnormalize_{ck[0]}_steps.pkl") if ck[0] is not None \
+            else run_dir / "vecnormalize.pkl"
+        if not stats.is_file():
+            raise TrainError(f"--resume: normalization stats {stats} missing")
+    venv = build_vec_env(args.env, cfg["env_kwargs"], res["env_wrapper"], res["n_envs"],
+                         TRAIN_SEED_STRIDE * args.seed, res["normalize"], gamma, training=True, stats=stats)
+    eval_env = build_vec_env(args.env, cfg["eval_env_kwargs"], res["env_wrapper"], 1, cfg["eval_env_seed"],
+                             res["normalize"], gamma, training=False)
+    return venv, eval_env, ck
+
+
+# ----------------------------------------------------------------------------------------------- step 3: model
+def make_model(args: TrainArgs, res: dict, venv, ck, run_dir: Path):
+    import stable_baselines3 as sb3
+    from stable_baselines3.common.logger import configure
+    algo_cls = getattr(sb3, args.algo.upper())
+    off_policy = args.algo in cfgmod.OFF_POLICY
+    if ck is not None:
+        model = algo_cls.load(str(ck[1]), env=venv, device="cpu")
+        rb = ck[1].parent / f"rl_model_replay_buffer_{ck[0]}_steps.pkl"
+        if off_policy and ck[0] is not None and rb.is_file():
+            model.load_replay_buffer(rb)
+        print(f"resuming {run_dir} from {ck[1].name} at {model.num_timesteps} steps"
+              f"{' with its replay buffer' if off_policy and rb.is_file() else ''}", flush=True)
+    else:
+        model = algo_cls(res["policy"], venv, seed=args.seed, device="cpu", verbose=args.verbose,
+                         **res["algo_kwargs"])
+    # tensorboard files land in run_dir too; sb3 names them events.out.tfevents.*
+    model.set_logger(configure(str(run_dir), ["csv", "tensorboard"] + (["stdout"] if args.verbose else [])))
+    return model
+
+
+# ------------------------------------------------------------------------------------------- step 4: callbacks
+def make_callbacks(args: TrainArgs, cfg: dict, res: dict, eval_env, run_dir: Path, stop: dict):
+    """(CallbackList, the TaskEval callback, eval_freq, eval_episodes, save_freq)."""
+    from stable_baselines3.common.callbacks import CallbackList
+    from .callbacks import PrunedCheckpoint, SaveBestStats, StopOnFlag, TaskEval
+    total, n_envs = cfg["n_timesteps"], res["n_envs"]
+    d_freq, d_eps = default_eval_schedule(total, res["episode_steps"])
+    eval_freq = args.eval_freq or d_freq
+    eval_episodes = args.eval_episodes or d_eps
+    save_freq = args.save_freq or max(total // 10, 1000)
+    eval_cb = TaskEval(eval_env, seed=cfg["eval_env_seed"], env_id=args.env, on_eval=args.on_eval,
+                       callback_on_new_best=SaveBestStats(run_dir), n_eval_episodes=eval_episodes,
+                       eval_freq=max(eval_freq // n_envs, 1), log_path=str(run_dir),
+                       best_model_save_path=str(run_dir / "best"), deterministic=True, verbose=0)
+    ck_cb = PrunedCheckpoint(save_freq=max(save_freq // n_envs, 1), save_path=str(run_dir / "checkpoints"),
+                             name_prefix="rl_model", save_replay_buffer=args.algo in cfgmod.OFF_POLICY,
+                             save_vecnormalize=True, run_dir=run_dir, off_policy=args.algo in cfgmod.OFF_POLICY)
+    # checkpoint before evaluation: a reported evaluation always has a checkpoint at its step
+    return CallbackList([StopOnFlag(stop), ck_cb, eval_cb]), eval_cb, eval_freq, eval_episodes, save_freq
+
+
+# ----------------------------------------------------------------------------------------------- step 5: learn
+def learn(args: TrainArgs, model, callback, cfg: dict, run_dir: Path, stop: dict, resumed: bool) -> str:
+    """Train up to the run's total timesteps; ``"finished"`` or ``"interrupted"`` (checkpoint saved)."""
+    remaining = cfg["n_timesteps"] - int(model.num_timesteps)
+    off_policy = args.algo in cfgmod.OFF_POLICY
+    try:
+        if remaining > 0:
+            model.learn(remaining, callback=callback, reset_num_timesteps=not resumed,
+                        progress_bar=args.progress_bar, tb_log_name="tb")
+        if stop["signal"] is not None:
+            raise KeyboardInterrupt
+    except KeyboardInterrupt:
+        if args.handle_signals and threading.current_thread() is threading.main_thread():
+            signal.signal(signal.SIGINT, signal.SIG_IGN)  # saving the checkpoint must not be cut short
+            signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        n = save_checkpoint(model, run_dir, off_policy)
+        print(f"\ninterrupted: checkpoint saved at {n} steps in {run_dir / 'checkpoints'}; "
+              f"continue with the same command plus --resume", flush=True)
+        return "interrupted"
+    return "finished"
+
+
+def save(args: TrainArgs, model, cfg: dict, run_dir: Path, status: str, session: dict, eval_cb) -> dict:
+    """Final model and stats (finished runs), and ``run.json`` (every run), written atomically."""
+    import numpy as np
+    if status == "finished":
+        model.save(run_dir / "model.zip")
+        vn = model.get_vec_normalize_env()
+        if vn is not None:
+            vn.save(str(run_dir / "vecnormalize.pkl"))
+        if (run_dir / "best" / "best_model.zip").is_file():
+            os.replace(run_dir / "best" / "best_model.zip", run_dir / "best_model.zip")
+    if (run_dir / "best").is_dir() and not any((run_dir / "best").iterdir()):
+        (run_dir / "best").rmdir()
+    info_path = run_dir / "run.json"
+    info = json.loads(info_path.read_text()) if info_path.is_file() else {"sessions": []}
+    info["sessions"].append(session)
+    tot_wall = sum(s["wall_time_s"] for s in info["sessions"])
+    tot_steps = sum(s["env_steps"] for s in info["sessions"])
+    tot_cpu = sum(s.get("cpu_time_s", 0.0) for s in info["sessions"])
+    info.update(algo=args.algo, env_id=args.env, seed=args.seed, status=status,
+                num_timesteps=int(model.num_timesteps), total_timesteps=cfg["n_timesteps"],
+                wall_time_s=round(tot_wall, 2),
+                env_steps_per_s=round(tot_steps / tot_wall, 1) if tot_wall > 0 else None,
+                cpu_time_s=round(tot_cpu, 2),
+                env_steps_per_cpu_s=round(tot_steps / tot_cpu, 1) if tot_cpu > 0 else None,
+                eval_time_s=round(sum(s.get("eval_time_s", 0.0) for s in info["sessions"]), 2),
+                load_avg_at_end=[round(x, 2) for x in os.getloadavg()],
+                versions=versions(), hardware=hardware(args.threads))
+    if eval_cb.last_metrics is not None:
+        info["last_eval"] = eval_cb.last_metrics
+    try:
+        ev = np.load(run_dir / "evaluations.npz")
+        info["last_eval_mean_reward"] = float(ev["results"][-1].mean())
+        info["best_eval_mean_reward"] = float(ev["results"].mean(axis=1).max())
+    except (OSError, KeyError, IndexError):
+        pass
+    _write_atomic(info_path, json.dumps(info, indent=1, default=_json_default) + "\n")
+    return info
+
+
+def train(args: TrainArgs) -> RunResult:
+    """Run (or resume) one training run; see the module docstring for the steps.
+
+    Raises
+    ------
+    TrainError
+        Bad arguments or a run folder in the way, before anything is written.
+    """
+    import torch
+    torch.set_num_threads(max(int(args.threads), 1))
+    run_dir = args.run_dir()
+    cfg, res = make_config(args)
+    command = args.command or f"train.run.train({args.algo!r}, {args.env!r}, seed={args.seed})"
+
+    run_dir.mkdir(parents=True, exist_ok=True)
+    _write_atomic(run_dir / "config.yml", yaml.safe_dump(cfg, sort_keys=False))
+    with open(run_dir / "command.txt", "a") as f:
+        f.write(command + "\n")
+
+    venv, eval_env, ck = make_envs(args, cfg, res, run_dir)
+    model = make_model(args, res, venv, ck, run_dir)
+
+    # Ctrl-C / SIGTERM: set a flag that a callback turns into a clean stop at the next env step.  An
+    # exception raised asynchronously inside the handler could land in a logger's or writer's critical
+    # section and leave a lock held (a hang at exit, seen on a loaded machine); a second signal still
+    # raises KeyboardInterrupt at once.
+    stop = {"signal": None}
+    if args.handle_signals and threading.current_thread() is threading.main_thread():
+        def on_signal(signum, frame):
+            if stop["signal"] is not None:
+                raise KeyboardInterrupt
+            stop["signal"] = signum
+        signal.signal(signal.SIGINT, on_signal)
+        signal.signal(signal.SIGTERM, on_signal)
+    callback, eval_cb, eval_freq, eval_episodes, save_freq = make_callbacks(args, cfg, res, eval_env, run_dir, stop)
+
+    start_steps = int(model.num_timesteps)
+    t0, c0 = time.time(), time.process_time()
+    status = learn(args, model, callback, cfg, run_dir, stop, resumed=ck is not None)
+    wall, cpu = time.time() - t0, time.process_time() - c0
+    steps = int(model.num_timesteps) - start_steps
+    session = {"command": command, "start_utc": datetime.datetime.fromtimestamp(
+        t0, datetime.timezone.utc).isoformat(timespec="seconds"), "wall_time_s": round(wall, 2),
+        "cpu_time_s": round(cpu, 2), "env_steps": steps, "status": status,
+        "eval_freq": int(eval_freq), "eval_episodes": int(eval_episodes), "save_freq": int(save_freq),
+        "eval_time_s": round(eval_cb.eval_time_s, 2)}
+    info = save(args, model, cfg, run_dir, status, session, eval_cb)
+    venv.close()
+    eval_env.close()
+    frac = eval_cb.eval_time_s / wall if wall > 0 else math.nan
+    print(f"{status}: {run_dir} {int(model.num_timesteps)} steps, {wall:.1f} s this session "
+          f"({frac:.0%} in periodic evaluation), {steps / max(wall, 1e-9):.0f} env steps/s", flush=True)
+    if status == "finished":
+        print(f"evaluate it: {eval_command(run_dir)}", flush=True)
+    return RunResult(run_dir=run_dir, status=status, num_timesteps=int(model.num_timesteps),
+                     last_eval=eval_cb.last_metrics, info=info)
