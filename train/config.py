@@ -5,15 +5,13 @@
 VecNormalize kwargs), ``env_wrapper``, ``policy_kwargs`` (a string evaluated with
 ``dict`` and ``nn`` only), schedules as ``lin_<x>``, ``train_freq`` as a list,
 ``noise_type``/``noise_std`` for off-policy algorithms, and everything else passed
-to the algorithm's constructor.  rl_zoo3 reads only the env-id keys, so the
-same file trains with ``python -m rl_zoo3.train --algo ppo --env
-DoublePendulumBalance-v0 --gym-packages envs --conf-file agents/hyperparams/ppo.yml
---env-kwargs ...``.
-
-One extra top-level key, ``env_kwargs: {env_id: {...}}``, which rl_zoo3 ignores
-(give it as ``--env-kwargs`` there), holds the env keyword arguments our
-``python -m train`` uses by default for that env (control rate, training
-episode length, ...).
+to the algorithm's constructor.  Each env-id section may hold ``env_kwargs`` (the env keyword arguments:
+control rate, training episode length, ...), where rl_zoo3's ExperimentManager
+reads them too, so the same file trains the same task with ``python -m
+rl_zoo3.train --algo ppo --env DoublePendulumBalance-v0 --gym-packages envs
+--conf-file agents/hyperparams/ppo.yml`` (docs/zoo.md).  The older layout, one
+top-level ``env_kwargs: {env_id: {...}}`` section (which rl_zoo3 ignores), is still
+read; a file that defines an env's kwargs in both places is refused.
 """
 from __future__ import annotations
 
@@ -50,8 +48,13 @@ def load_hyperparams(algo: str, env_id: str, path: str | Path | None = None) -> 
     if env_id not in doc:
         envs_in = sorted(k for k in doc if k != "env_kwargs")
         raise ValueError(f"{path.name} has no hyperparameters for {env_id!r}; it has: {envs_in}")
-    env_kwargs = dict((doc.get("env_kwargs") or {}).get(env_id) or {})
-    return copy.deepcopy(dict(doc[env_id])), env_kwargs
+    hp = copy.deepcopy(dict(doc[env_id]))
+    top = (doc.get("env_kwargs") or {}).get(env_id)
+    inner = hp.pop("env_kwargs", None)
+    if top is not None and inner is not None:
+        raise ValueError(f"{path.name}: env kwargs of {env_id!r} given twice (top-level env_kwargs and inside "
+                         f"its section); keep the section's (rl_zoo3 reads only that one)")
+    return hp, dict(copy.deepcopy(inner if inner is not None else top) or {})
 
 
 def parse_value(text: str) -> Any:

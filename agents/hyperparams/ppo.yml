@@ -1,6 +1,6 @@
 # PPO hyperparameters in rl-baselines3-zoo's conventions, keyed by env id.
-# rl_zoo3 reads only the env-id sections; the `env_kwargs` section is read by
-# `python -m train` only (give it to rl_zoo3 as --env-kwargs).
+# Each env-id section holds its env_kwargs, where rl_zoo3 reads them too: the same file trains
+# the same task with python -m train and python -m rl_zoo3.train (docs/zoo.md).
 DoublePendulumBalance-v0:
   env_wrapper:
     - agents.wrappers.PendulumAliveBonus: {alive_bonus: 2.0, w1: 0.5, wv: 0.5}
@@ -17,6 +17,11 @@ DoublePendulumBalance-v0:
   ent_coef: 0.0
   clip_range: 0.2
   policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-1.0)"
+  # env keyword arguments: read by python -m train and by rl_zoo3 (ExperimentManager's env_kwargs)
+  env_kwargs:
+    control_hz: 50.0
+    episode_s: 10.0
+    terminate_fall_deg: 45.0
 
 TwoLinkArmTracking-v0:
   n_envs: 8
@@ -35,11 +40,6 @@ TwoLinkArmTracking-v0:
   ent_coef: 0.0
   clip_range: 0.2
   policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-1.5)"
-
-env_kwargs:
-  DoublePendulumBalance-v0:
-    control_hz: 50.0
-    episode_s: 10.0
-    terminate_fall_deg: 45.0
-  TwoLinkArmTracking-v0:
+  # env keyword arguments: read by python -m train and by rl_zoo3 (ExperimentManager's env_kwargs)
+  env_kwargs:
     control_hz: 100.0

@@ -22,6 +22,9 @@ TwoLinkArmTracking-v0:
   ent_coef: 0.0
   clip_range: 0.2
   policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-1.0)"
+  # env keyword arguments: read by python -m train and by rl_zoo3 (ExperimentManager's env_kwargs)
+  env_kwargs:
+    control_hz: 100.0
 
 DoublePendulumBalance-v0:
   n_envs: 8
@@ -41,11 +44,8 @@ DoublePendulumBalance-v0:
   ent_coef: 0.0
   clip_range: 0.2
   policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-1.5)"
-
-env_kwargs:
-  DoublePendulumBalance-v0:
+  # env keyword arguments: read by python -m train and by rl_zoo3 (ExperimentManager's env_kwargs)
+  env_kwargs:
     control_hz: 50.0
     episode_s: 10.0
     terminate_fall_deg: 45.0
-  TwoLinkArmTracking-v0:
-    control_hz: 100.0

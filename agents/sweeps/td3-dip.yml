@@ -1,0 +1,34 @@
+# Optuna search for TD3 on DoublePendulumBalance-v0 (python -m train.sweep agents/sweeps/td3-dip.yml; docs/sweeps.md).
+# Space in the spirit of rl-baselines3-zoo's sample_td3_params around agents/hyperparams/td3.yml, plus the
+# control rate and the reward-shaping terms.
+name: td3-dip-optuna
+algo: td3
+env_id: DoublePendulumBalance-v0
+seeds: [0]
+timesteps: 100000
+num_samples: 20
+max_concurrent: 2
+metric: score
+mode: max
+scheduler: {type: asha, grace_period: 25000, reduction_factor: 3}
+eval_freq: 12500
+eval_episodes: 5
+optuna_seed: 0
+search:
+  learning_rate: {loguniform: [1.0e-4, 3.0e-3]}
+  batch_size: {choice: [64, 128, 256, 512]}
+  buffer_size: {choice: [30000, 100000, 300000]}
+  learning_starts: {choice: [1000, 2000, 5000]}
+  gamma: {choice: [0.98, 0.99, 0.995]}
+  tau: {choice: [0.005, 0.01, 0.02]}
+  train_freq: {choice: [1, 4, 8, 16]}
+  gradient_steps: {choice: [1, 4, 8]}
+  noise_std: {uniform: [0.05, 0.5]}
+  policy_kwargs.net_arch: {choice: {small: [64, 64], medium: [256, 256]}}
+  env_kwargs.control_hz: {choice: [50.0, 100.0, 200.0]}
+  env_kwargs.stop_penalty: {uniform: [0.0, 4.0]}
+  env_kwargs.torque_cost: {loguniform: [1.0e-3, 0.3]}
+  env_wrapper.ActionScale.scale: {uniform: [0.25, 1.0]}
+  env_wrapper.PendulumAliveBonus.alive_bonus: {uniform: [0.5, 5.0]}
+  env_wrapper.PendulumAliveBonus.w1: {uniform: [0.1, 4.0]}
+  env_wrapper.PendulumAliveBonus.wv: {uniform: [0.1, 4.0]}
