@@ -9,7 +9,7 @@ to the algorithm's constructor.  Each env-id section may hold ``env_kwargs`` (th
 control rate, training episode length, ...), where rl_zoo3's ExperimentManager
 reads them too, so the same file trains the same task with ``python -m
 rl_zoo3.train --algo ppo --env DoublePendulumBalance-v0 --gym-packages envs
---conf-file agents/hyperparams/ppo.yml`` (docs/zoo.md).  The older layout, one
+--conf-file agents/hyperparams/ppo.yml`` (docs/sweeps.md, "rl-baselines3-zoo").  The older layout, one
 top-level ``env_kwargs: {env_id: {...}}`` section (which rl_zoo3 ignores), is still
 read; a file that defines an env's kwargs in both places is refused.
 """

@@ -113,8 +113,9 @@ def check_seed(seed: int, n_envs: int) -> None:
     for lo, hi, what in used:
         for rlo, rhi, owner in RESERVED_SEEDS:
             if lo <= rhi and rlo <= hi:
-                raise TrainError(f"seed {seed}: its {what} seeds {lo}-{hi} overlap {owner}'s {rlo}-{rhi}; "
-                                 f"use a seed <= {(1000 - TRAIN_SEED_STRIDE) // TRAIN_SEED_STRIDE}")
+                raise TrainError(f"seed {seed}: its {what} seeds {lo}-{hi} overlap {owner}'s {rlo}-{rhi} "
+                                 f"(training env i of seed s is seeded {TRAIN_SEED_STRIDE}·s + i): use another seed, "
+                                 f"e.g. 0-61")
 
 
 def default_eval_schedule(total_timesteps: int, episode_steps: int) -> tuple[int, int]:

@@ -47,7 +47,7 @@ from typing import Any
 import yaml
 
 from . import config as cfgmod
-from .run import TrainArgs, TrainError, check_seed, train
+from .run import TRAIN_SEED_STRIDE, TrainArgs, TrainError, check_seed, train
 
 __all__ = ["SweepError", "SweepArgs", "Sweep", "load_sweep", "apply_overrides", "run_sweep", "main",
            "SWEEP_KEYS", "DISTRIBUTIONS", "PROJECT_ROOT"]
@@ -375,7 +375,7 @@ def load_sweep(path: str | Path, validate_trials: bool = True) -> Sweep:
         raise SweepError(f"{path}: eval_freq and eval_episodes must be >= 1")
     for s in seeds:
         try:
-            check_seed(s, 1)
+            check_seed(s, TRAIN_SEED_STRIDE)  # the widest vector env a trial may use
         except TrainError as e:
             raise SweepError(f"{path}: {e}") from None
     sw = Sweep(path=path.resolve(), sha256=hashlib.sha256(data).hexdigest(), name=str(raw.get("name", path.stem)),
@@ -506,6 +506,16 @@ def run_trial(config: dict, sweep: dict) -> None:
     ekw_diff = _ekw_diff(algo, env_id, sweep["conf_file"], env_kwargs)
     ck = tune.get_checkpoint()
     resume = (run_dir / "config.yml").is_file()
+    info_path = run_dir / "run.json"
+    if resume and info_path.is_file():
+        info = json.loads(info_path.read_text())
+        if info.get("status") == "finished" and info.get("num_timesteps", 0) >= sweep["timesteps"]:
+            # finished before the sweep was interrupted, its final report lost: report it, never retrain
+            m = dict(info.get("last_eval") or {"timesteps": info["num_timesteps"]})
+            metrics = {k: v for k, v in m.items() if isinstance(v, (int, float))}
+            metrics["score"] = objective(env_id, m)
+            tune.report(metrics)
+            return
     if ck is not None and not resume:  # pragma: no cover - a checkpoint without its run folder
         raise RuntimeError(f"trial {trial_id}: Tune restored a checkpoint but {run_dir} holds no run")
 
@@ -639,8 +649,8 @@ def init_ray(address: str | None, num_cpus: int | None, timeout_s: float, thread
     return True
 
 
-def run_sweep(args: SweepArgs) -> Path:
-    """Validate, run (or resume) the sweep, write the results; returns the sweep folder."""
+def run_sweep(args: SweepArgs) -> tuple[Path, list[dict]]:
+    """Validate, run (or resume) the sweep, write the results; returns the sweep folder and the table's rows."""
     sw = load_sweep(args.sweep_file)
     out = Path(args.out) if args.out else Path("runs") / "sweeps" / sw.name
     out = out.resolve()
@@ -693,7 +703,7 @@ def run_sweep(args: SweepArgs) -> Path:
     if any(r["status"] == "unfinished" for r in rows):
         print(f"unfinished trials: continue with python -m train.sweep {args.sweep_file} --out {out} --resume",
               flush=True)
-    return out
+    return out, rows
 
 
 def write_results(sw: Sweep, out: Path, grid) -> list[dict]:
@@ -792,11 +802,11 @@ def main(argv=None) -> int:
     p.add_argument("--ray-timeout", type=float, default=5.0, help="seconds to wait for --ray-address (default 5)")
     a = p.parse_args(argv)
     try:
-        run_sweep(SweepArgs(sweep_file=a.sweep_file, out=a.out, resume=a.resume, ray_address=a.ray_address,
-                            num_cpus=a.num_cpus, ray_timeout_s=a.ray_timeout))
+        _, rows = run_sweep(SweepArgs(sweep_file=a.sweep_file, out=a.out, resume=a.resume,
+                                      ray_address=a.ray_address, num_cpus=a.num_cpus, ray_timeout_s=a.ray_timeout))
     except SweepError as e:
         raise SystemExit(f"python -m train.sweep: {e}") from None
-    return 0
+    return 130 if any(r["status"] == "unfinished" for r in rows) else 0
 
 
 if __name__ == "__main__":

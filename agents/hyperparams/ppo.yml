@@ -1,6 +1,6 @@
 # PPO hyperparameters in rl-baselines3-zoo's conventions, keyed by env id.
 # Each env-id section holds its env_kwargs, where rl_zoo3 reads them too: the same file trains
-# the same task with python -m train and python -m rl_zoo3.train (docs/zoo.md).
+# the same task with python -m train and python -m rl_zoo3.train (docs/sweeps.md, "rl-baselines3-zoo").
 DoublePendulumBalance-v0:
   env_wrapper:
     - agents.wrappers.PendulumAliveBonus: {alive_bonus: 2.0, w1: 0.5, wv: 0.5}

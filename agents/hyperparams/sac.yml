@@ -1,6 +1,6 @@
 # SAC hyperparameters in rl-baselines3-zoo's conventions, keyed by env id.
 # Each env-id section holds its env_kwargs, where rl_zoo3 reads them too: the same file trains
-# the same task with python -m train and python -m rl_zoo3.train (docs/zoo.md).
+# the same task with python -m train and python -m rl_zoo3.train (docs/sweeps.md, "rl-baselines3-zoo").
 # Small nets and batched updates (train_freq/gradient_steps): SAC with default
 # [256, 256] nets runs at ~40-50 gradient steps/s on one core here.
 DoublePendulumBalance-v0:

@@ -1,0 +1,198 @@
+"""python -m train.sweep: the shipped sweep files validate; bad input is refused before Ray starts;
+a tiny version of a shipped file runs on a local 2-CPU Ray, is interrupted after its first trial and
+resumes without retraining it; its best trial exports into a user manifest.
+
+Speed belongs to benchmarks: nothing here is timed.
+"""
+from __future__ import annotations
+
+import glob
+import json
+import os
+import shlex
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+import agents
+from train import config as cfgmod
+from train.sweep import SWEEP_KEYS, SweepArgs, SweepError, apply_overrides, load_sweep, run_sweep
+
+ROOT = Path(__file__).resolve().parent.parent
+PEN, ARM = "DoublePendulumBalance-v0", "TwoLinkArmTracking-v0"
+SHIPPED = sorted((ROOT / "agents" / "sweeps").glob("*.yml"))
+
+
+def write(tmp_path, doc, name="s.yml") -> Path:
+    p = tmp_path / name
+    p.write_text(yaml.safe_dump(doc, sort_keys=False))
+    return p
+
+
+BASE = {"algo": "ppo", "env_id": PEN, "seeds": [0], "timesteps": 2000}
+
+
+def test_shipped_sweep_files_are_valid():
+    """Every shipped file loads and validates (keys, Optuna space, overrides, trial configs built)."""
+    tasks = set()
+    for path in SHIPPED:
+        sw = load_sweep(path)
+        assert sw.kind == "search" and sw.num_samples >= 10 and sw.scheduler["type"] == "asha", path.name
+        keys = set(sw.search)
+        assert "env_kwargs.control_hz" in keys, path.name                   # control rate is searched
+        assert any(k.startswith("env_wrapper.") for k in keys), path.name     # reward shaping is searched
+        assert "learning_rate" in keys and "gamma" in keys
+        assert all(s < 62 for s in sw.seeds)  # training env seeds stay below eval/seeds.json's 1000
+        tasks.add((sw.algos[0], sw.env_ids[0]))
+    assert tasks >= {(a, e) for a in ("ppo", "sac", "td3") for e in (PEN, ARM)}
+
+
+@pytest.mark.parametrize("doc,match", [
+    ({**BASE, "trials": 3}, "unknown key.*'trials'.*valid keys"),
+    ({**BASE, "search": {"policy_kwargs.net_arch": {"choice": [[64, 64], [256, 256]]}}}, "categorical.*label"),
+    ({**BASE, "search": {"learning_rate": {"loguniform": [0.0, 1e-3]}}}, "loguniform needs low > 0"),
+    ({**BASE, "search": {"learning_rate": {"normal": [0.0, 1.0]}}}, "unknown distribution 'normal'"),
+    ({**BASE, "search": {"gamma": {"uniform": [0.99, 0.9]}}}, "low < high"),
+    ({**BASE, "grid": {"learning_rat": [1e-4]}}, "'learning_rat' is not a hyperparameter.*learning_rate"),
+    ({**BASE, "grid": {"env_wrapper.Nope.x": [1]}}, "unknown wrapper 'Nope'"),
+    ({**BASE, "grid": {"env_kwargs.control_hzz": [50.0]}}, "control_hzz"),
+    ({**BASE, "seeds": [63]}, "overlap eval/seeds.json"),
+    ({**BASE, "metric": "reward"}, "metric 'reward' is not reported"),
+    ({**BASE, "seeds": [0, 1], "search": {"gamma": {"uniform": [0.9, 0.99]}}}, "one seed"),
+])
+def test_bad_sweep_files_are_refused(tmp_path, doc, match):
+    with pytest.raises(SweepError, match=match):
+        load_sweep(write(tmp_path, doc))
+
+
+def test_refusals_before_anything_is_written(tmp_path):
+    ok = write(tmp_path, BASE)
+    # an unreachable Ray address: refused within the short timeout, no sweep folder created
+    out = tmp_path / "out"
+    with pytest.raises(SweepError, match="cannot reach Ray at 127.0.0.1:9"):
+        run_sweep(SweepArgs(str(ok), out=str(out), ray_address="127.0.0.1:9", ray_timeout_s=1.0))
+    assert not out.exists()
+    # a folder of another sweep: refused, its files untouched
+    other = tmp_path / "other"
+    other.mkdir()
+    meta = {"sha256": "0" * 64, "sweep_file": "x.yml"}
+    (other / "sweep.json").write_text(json.dumps(meta))
+    (other / "results.csv").write_text("keep me\n")
+    with pytest.raises(SweepError, match="belongs to another sweep"):
+        run_sweep(SweepArgs(str(ok), out=str(other)))
+    assert json.loads((other / "sweep.json").read_text()) == meta and (other / "results.csv").read_text() == "keep me\n"
+    with pytest.raises(SweepError, match="holds no sweep"):
+        run_sweep(SweepArgs(str(ok), out=str(tmp_path / "none"), resume=True))
+    assert set(SWEEP_KEYS) >= {"algo", "env_id", "seeds", "timesteps", "grid", "search", "num_samples",
+                               "max_concurrent"}
+
+
+def test_overrides_reach_policy_env_and_wrapper_kwargs():
+    hp, ekw = apply_overrides("sac", PEN, None, {
+        "learning_rate": 5e-4, "policy_kwargs.net_arch": [256, 256], "policy_kwargs.activation_fn": "relu",
+        "env_kwargs.control_hz": 100.0, "env_wrapper.PendulumAliveBonus.w1": 3.0, "env_wrapper.ActionScale.scale": 0.3})
+    base_hp, base_ekw = cfgmod.load_hyperparams("sac", PEN)
+    assert hp["learning_rate"] == 5e-4 and ekw == dict(base_ekw, control_hz=100.0)
+    pk = cfgmod.resolve("sac", hp, 1)["algo_kwargs"]["policy_kwargs"]
+    import torch.nn as nn
+    assert pk["net_arch"] == [256, 256] and pk["activation_fn"] is nn.ReLU
+    (bonus, kw1), (scale, kw2) = [next(iter(d.items())) for d in hp["env_wrapper"]]
+    assert bonus.endswith("PendulumAliveBonus") and kw1 == {**base_hp["env_wrapper"][0][bonus], "w1": 3.0}
+    assert scale.endswith("ActionScale") and kw2 == {"scale": 0.3}
+
+
+def _tiny_sweep(tmp_path) -> Path:
+    """agents/sweeps/ppo-dip.yml cut down: 2000 steps, 2 trials one at a time, small rollouts, 50 Hz."""
+    doc = yaml.safe_load((ROOT / "agents" / "sweeps" / "ppo-dip.yml").read_text())
+    fixed = {"n_envs": 2, "n_steps": 256, "batch_size": 128, "n_epochs": 2, "env_kwargs.control_hz": 50.0}
+    for k in list(fixed) + ["policy_kwargs.net_arch"]:
+        doc["search"].pop(k, None)
+    doc.update(name="tiny", timesteps=2000, num_samples=2, max_concurrent=1, eval_freq=1000, eval_episodes=1,
+               fixed=fixed, scheduler={"type": "asha", "grace_period": 1000, "reduction_factor": 2})
+    return write(tmp_path, doc, "tiny.yml")
+
+
+def _sweep_cmd(sweep, out, *extra):
+    return [sys.executable, "-m", "train.sweep", str(sweep), "--out", str(out), "--num-cpus", "2", *extra]
+
+
+@pytest.mark.slow
+def test_tiny_sweep_interrupted_resumes_and_exports(tmp_path):
+    sweep, out = _tiny_sweep(tmp_path), tmp_path / "sweep"
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    env.pop("RAY_ADDRESS", None)
+    log = open(tmp_path / "log1", "w")
+    proc = subprocess.Popen(_sweep_cmd(sweep, out), cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT)
+    first, deadline = None, time.time() + 400
+    while first is None and time.time() < deadline and proc.poll() is None:
+        for f in glob.glob(str(out / "trials" / "*" / "run.json")):
+            if json.loads(Path(f).read_text()).get("status") == "finished":
+                first = Path(f).parent
+        time.sleep(0.2)
+    assert first is not None, (tmp_path / "log1").read_text()[-3000:]
+    proc.send_signal(signal.SIGINT)  # Tune saves the experiment state and returns
+    assert proc.wait(timeout=240) == 130, (tmp_path / "log1").read_text()[-3000:]
+    rows = list(__import__("csv").DictReader(open(out / "results.csv")))
+    assert [r["status"] for r in rows].count("finished") == 1, rows
+
+    p = subprocess.run(_sweep_cmd(sweep, out, "--resume"), cwd=ROOT, env=env, capture_output=True, text=True,
+                       timeout=400)
+    assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
+    rows = list(__import__("csv").DictReader(open(out / "results.csv")))
+    assert len(rows) == 2 and all(r["status"] == "finished" for r in rows), rows
+    assert sorted(int(r["rank"]) for r in rows) == [1, 2]
+    for r in rows:
+        assert 0.0 <= float(r["balanced_fraction"]) <= 1.0 and float(r["rms_theta1_deg"]) > 0
+        assert float(r["metric"]) == pytest.approx(float(r["balanced_fraction"]) - float(r["rms_theta1_deg"]) / 100)
+        assert int(r["timesteps"]) >= 2000 and float(r["wall_time_s"]) > 0
+    # the trial that finished before the interruption was not retrained
+    info = json.loads((first / "run.json").read_text())
+    assert len(info["sessions"]) == 1 and len((first / "command.txt").read_text().splitlines()) == 1
+    assert (out / "results.md").read_text().count("| finished |") == 2
+
+    # best.yml: agents/hyperparams' conventions (env kwargs inside the env-id section)
+    hp, ekw = cfgmod.load_hyperparams("ppo", PEN, out / "best.yml")
+    assert ekw["control_hz"] == 50.0 and cfgmod.resolve("ppo", hp, 1)["n_timesteps"] == 2000
+    # each trial's recorded python -m train command rebuilds its exact configuration
+    from train.__main__ import parse_args
+    from train.run import make_config
+    for r in rows:
+        run = Path(r["run_dir"])
+        cmd = shlex.split((run / "command.txt").read_text().splitlines()[0])
+        args = parse_args(cmd[3:])
+        args.out = str(tmp_path / "rebuild" / run.name)
+        cfg, _ = make_config(args)
+        saved = yaml.safe_load((run / "config.yml").read_text())
+        assert cfg["hyperparams"] == saved["hyperparams"] and cfg["env_kwargs"] == saved["env_kwargs"]
+
+    # export the best trial into a user manifest: added to the committed agents, in its own group
+    user = tmp_path / "user" / "manifest.json"
+    from train.export import ExportArgs, ExportError, export
+    with pytest.raises(ExportError, match="committed group"):
+        export(ExportArgs(run_dir=None, name="ppo-s0", sweep=str(out), trial="best", manifest=str(user)))
+    assert not user.exists()
+    e = export(ExportArgs(run_dir=None, name="tiny-ppo-dip-s0", sweep=str(out), trial="best", manifest=str(user)))
+    assert e["group"] == "tiny-ppo-dip" and e["sweep"]["trial_id"] == rows[0]["trial_id"]
+    both = [agents.MANIFEST, user]
+    assert "tiny-ppo-dip-s0" in agents.names(manifest=both) and "tiny-ppo-dip-s0" not in agents.names()
+    assert agents.groups(PEN, manifest=both)["ppo"] == agents.groups(PEN)["ppo"]
+    pol = agents.load("tiny-ppo-dip-s0", manifest=both)
+    assert pol.env_kwargs == {"control_hz": 50.0}
+    assert 0.0 <= e["score"]["random"]["success_rate"] <= 1.0
+
+
+def test_manifest_lists_refuse_a_name_defined_twice(tmp_path):
+    name = agents.names()[0]
+    dup = tmp_path / "m.json"
+    dup.write_text(json.dumps({"agents": {name: agents.entry(name)}}))
+    with pytest.raises(ValueError, match=f"'{name}' is defined twice: in .*manifest.json and in .*m.json"):
+        agents.names(manifest=[agents.MANIFEST, dup])
+    # a single path is that manifest alone (files relative to it: missing here)
+    assert agents.names(manifest=dup) == [name]
+    with pytest.raises(ValueError, match="missing"):
+        agents.verify(name, manifest=dup)
