@@ -106,14 +106,27 @@ def test_overrides_reach_policy_env_and_wrapper_kwargs():
     assert scale.endswith("ActionScale") and kw2 == {"scale": 0.3}
 
 
+def test_grid_space_crosses_algos_envs_seeds_and_labels_structured_values(tmp_path):
+    from train.sweep import _param_space, trial_overrides
+    sw = load_sweep(write(tmp_path, {**BASE, "algo": ["ppo"], "seeds": [0, 1], "fixed": {"n_envs": 2},
+                                     "grid": {"gamma": [0.98, 0.99],
+                                              "policy_kwargs.net_arch": [[64, 64], [32, 32]]}}))
+    space, labels = _param_space(sw)
+    assert space["seed"] == {"grid_search": [0, 1]} and space["gamma"] == {"grid_search": [0.98, 0.99]}
+    assert space["policy_kwargs.net_arch"] == {"grid_search": ["v0", "v1"]}
+    trial = {"algo": "ppo", "env_id": PEN, "seed": 1, "gamma": 0.99, "policy_kwargs.net_arch": "v1",
+             "__fixed__": space["__fixed__"], "__labels__": labels}
+    assert trial_overrides(trial) == {"n_envs": 2, "gamma": 0.99, "policy_kwargs.net_arch": [32, 32]}
+
+
 def _tiny_sweep(tmp_path) -> Path:
-    """agents/sweeps/ppo-dip.yml cut down: 2000 steps, 2 trials one at a time, small rollouts, 50 Hz."""
+    """agents/sweeps/ppo-dip.yml cut down: 1024 steps, 2 trials one at a time, small rollouts, 50 Hz."""
     doc = yaml.safe_load((ROOT / "agents" / "sweeps" / "ppo-dip.yml").read_text())
     fixed = {"n_envs": 2, "n_steps": 256, "batch_size": 128, "n_epochs": 2, "env_kwargs.control_hz": 50.0}
-    for k in list(fixed) + ["policy_kwargs.net_arch"]:
+    for k in fixed:
         doc["search"].pop(k, None)
-    doc.update(name="tiny", timesteps=2000, num_samples=2, max_concurrent=1, eval_freq=1000, eval_episodes=1,
-               fixed=fixed, scheduler={"type": "asha", "grace_period": 1000, "reduction_factor": 2})
+    doc.update(name="tiny", timesteps=1024, num_samples=2, max_concurrent=1, eval_freq=512, eval_episodes=1,
+               fixed=fixed, scheduler={"type": "asha", "grace_period": 512, "reduction_factor": 2})
     return write(tmp_path, doc, "tiny.yml")
 
 
@@ -149,7 +162,8 @@ def test_tiny_sweep_interrupted_resumes_and_exports(tmp_path):
     for r in rows:
         assert 0.0 <= float(r["balanced_fraction"]) <= 1.0 and float(r["rms_theta1_deg"]) > 0
         assert float(r["metric"]) == pytest.approx(float(r["balanced_fraction"]) - float(r["rms_theta1_deg"]) / 100)
-        assert int(r["timesteps"]) >= 2000 and float(r["wall_time_s"]) > 0
+        assert int(r["timesteps"]) >= 1024 and float(r["wall_time_s"]) > 0
+        assert json.loads(r["policy_kwargs.net_arch"]) in ([64, 64], [256, 256])  # a labelled choice, mapped
     # the trial that finished before the interruption was not retrained
     info = json.loads((first / "run.json").read_text())
     assert len(info["sessions"]) == 1 and len((first / "command.txt").read_text().splitlines()) == 1
@@ -157,7 +171,7 @@ def test_tiny_sweep_interrupted_resumes_and_exports(tmp_path):
 
     # best.yml: agents/hyperparams' conventions (env kwargs inside the env-id section)
     hp, ekw = cfgmod.load_hyperparams("ppo", PEN, out / "best.yml")
-    assert ekw["control_hz"] == 50.0 and cfgmod.resolve("ppo", hp, 1)["n_timesteps"] == 2000
+    assert ekw["control_hz"] == 50.0 and cfgmod.resolve("ppo", hp, 1)["n_timesteps"] == 1024
     # each trial's recorded python -m train command rebuilds its exact configuration
     from train.__main__ import parse_args
     from train.run import make_config
@@ -176,14 +190,17 @@ def test_tiny_sweep_interrupted_resumes_and_exports(tmp_path):
     with pytest.raises(ExportError, match="committed group"):
         export(ExportArgs(run_dir=None, name="ppo-s0", sweep=str(out), trial="best", manifest=str(user)))
     assert not user.exists()
-    e = export(ExportArgs(run_dir=None, name="tiny-ppo-dip-s0", sweep=str(out), trial="best", manifest=str(user)))
+    e = export(ExportArgs(run_dir=None, name="tiny-ppo-dip-s0", sweep=str(out), trial="best", manifest=str(user),
+                          no_score=True))  # the score itself is agents.score's, tested in test_agents
     assert e["group"] == "tiny-ppo-dip" and e["sweep"]["trial_id"] == rows[0]["trial_id"]
     both = [agents.MANIFEST, user]
     assert "tiny-ppo-dip-s0" in agents.names(manifest=both) and "tiny-ppo-dip-s0" not in agents.names()
     assert agents.groups(PEN, manifest=both)["ppo"] == agents.groups(PEN)["ppo"]
     pol = agents.load("tiny-ppo-dip-s0", manifest=both)
     assert pol.env_kwargs == {"control_hz": 50.0}
-    assert 0.0 <= e["score"]["random"]["success_rate"] <= 1.0
+    assert "score" not in e and agents.entry("tiny-ppo-dip-s0", manifest=both)["files"] == e["files"]
+    with pytest.raises(ExportError, match="already in"):
+        export(ExportArgs(run_dir=None, name="tiny-ppo-dip-s0", sweep=str(out), trial="best", manifest=str(user)))
 
 
 def test_manifest_lists_refuse_a_name_defined_twice(tmp_path):

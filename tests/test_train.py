@@ -77,7 +77,8 @@ def test_train_resume_reload(tmp_path, algo, env_id, interrupt):
         assert (out / "checkpoints" / f"rl_model_replay_buffer_{n}_steps.pkl").is_file()
         assert not (out / "model.zip").exists()
     else:
-        run_train(*base_args(algo, env_id, out, 300))
+        p = run_train(*base_args(algo, env_id, out, 300))
+        assert f"python -m eval --suite paper --controllers {out} --out runs/eval-run" in p.stdout, p.stdout
         n = json.loads((out / "run.json").read_text())["num_timesteps"]
         for f in ("model.zip", "vecnormalize.pkl", "evaluations.npz"):
             assert (out / f).is_file(), f"run folder lacks {f}: {sorted(p.name for p in out.iterdir())}"
@@ -294,3 +295,25 @@ def test_start_curriculum_widens_and_repeats():
     assert np.all(np.abs(a) <= [10.0 + 1e-9, 30.0])
     with pytest.raises(ValueError, match="start_deg"):
         PendulumStartCurriculum(gym.make(PEN), start_deg=(20.0, 5.0), full_deg=(10.0, 30.0))
+
+
+def test_default_eval_schedule_scales_with_the_run():
+    """Short runs: the periodic evaluation's env steps stay within 15 % of the run's; long runs keep
+    the old schedule (5 episodes every T/20 steps)."""
+    from train.run import default_eval_schedule
+    for total in (3_000, 20_000, 60_000, 120_000, 300_000, 1_500_000):
+        for episode_steps in (500, 800, 1000, 4000):
+            freq, eps = default_eval_schedule(total, episode_steps)
+            n_evals = total // freq
+            assert 1 <= eps <= 5 and 1 <= n_evals <= 20
+            if n_evals > 1 or eps > 1:  # one single-episode evaluation is the floor
+                assert n_evals * eps * episode_steps <= 0.15 * total + 1e-9, (total, episode_steps, freq, eps)
+    assert default_eval_schedule(1_500_000, 800) == (75_000, 5)   # the committed PPO arm agents' schedule
+    assert default_eval_schedule(20_000, 1000) == (6_666, 1)      # was 20 evaluations of 5 episodes
+
+
+def test_train_refuses_seeds_that_touch_evaluation_seeds(tmp_path):
+    from train.run import TrainArgs, TrainError, train
+    with pytest.raises(TrainError, match="overlap eval/seeds.json"):
+        train(TrainArgs(algo="ppo", env=PEN, seed=63, out=str(tmp_path / "r")))
+    assert not (tmp_path / "r").exists()

@@ -55,6 +55,7 @@ class ExportArgs:
     replace: bool = False
     sweep: str | None = None
     trial: str | None = None
+    no_score: bool = False
 
 
 def _write_atomic(path: Path, doc: dict) -> None:
@@ -177,6 +178,9 @@ def export(a: ExportArgs) -> dict:
     doc["agents"][a.name] = entry
     _write_atomic(manifest_path, doc)  # files verifiable now
     pol = agents.load(a.name, manifest=[agents.MANIFEST, manifest_path] if others else manifest_path)
+    if a.no_score:
+        print(f"{a.name} -> {manifest_path} (group {group!r}), not scored: python -m agents.score {a.name}")
+        return entry
     entry["score"] = score(pol, seeds=EVAL_SEEDS)
     entry["check"] = score(pol, seeds=EVAL_SEEDS[:3])  # what tests/test_agents.py re-checks
     entry["score_command"] = f"python -m agents.score {a.name}"
@@ -202,6 +206,8 @@ def main(argv=None) -> int:
     p.add_argument("--replace", action="store_true", help="overwrite an entry of the same name in that manifest")
     p.add_argument("--sweep", default=None, help="a python -m train.sweep folder (with --trial)")
     p.add_argument("--trial", default=None, help="trial id from the sweep's results.csv, or 'best'")
+    p.add_argument("--no-score", action="store_true",
+                   help="skip the score on the evaluation seeds (the entry then has no score / check)")
     a = p.parse_args(argv)
     try:
         export(ExportArgs(**vars(a)))

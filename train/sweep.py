@@ -378,8 +378,15 @@ def load_sweep(path: str | Path, validate_trials: bool = True) -> Sweep:
             check_seed(s, TRAIN_SEED_STRIDE)  # the widest vector env a trial may use
         except TrainError as e:
             raise SweepError(f"{path}: {e}") from None
+    conf_file = raw.get("conf_file")
+    if conf_file is not None:  # relative to the current folder, else to the project root; absolute for the workers
+        c = Path(conf_file)
+        c = c if c.is_absolute() else (Path.cwd() / c if (Path.cwd() / c).is_file() else PROJECT_ROOT / c)
+        if not c.is_file():
+            raise SweepError(f"{path}: conf_file {conf_file} not found")
+        conf_file = str(c.resolve())
     sw = Sweep(path=path.resolve(), sha256=hashlib.sha256(data).hexdigest(), name=str(raw.get("name", path.stem)),
-               algos=algos, env_ids=env_ids, seeds=seeds, timesteps=timesteps, conf_file=raw.get("conf_file"),
+               algos=algos, env_ids=env_ids, seeds=seeds, timesteps=timesteps, conf_file=conf_file,
                fixed=dict(fixed), grid=dict(grid), search=dict(search), num_samples=num_samples,
                max_concurrent=max_concurrent, metric=metric, mode=mode, scheduler=sched,
                optuna_seed=int(raw.get("optuna_seed", 0)), eval_freq=eval_freq, eval_episodes=eval_episodes,
@@ -610,7 +617,7 @@ def prepare_folder(sw: Sweep, out: Path, resume: bool) -> None:
             raise SweepError(f"{out} belongs to another sweep (its sweep file {meta.get('sweep_file')} has sha256 "
                              f"{str(meta.get('sha256'))[:12]}..., {sw.path.name} has {sw.sha256[:12]}...): "
                              f"choose another --out")
-        if not resume:
+        if not resume and state.is_dir():
             raise SweepError(f"{out} already holds this sweep: pass --resume to continue it")
     elif out.exists() and any(out.iterdir()):
         raise SweepError(f"{out} exists and is not a sweep folder (no sweep.json): choose another --out")
