@@ -60,6 +60,7 @@ def test_shipped_sweep_files_are_valid():
     ({**BASE, "search": {"gamma": {"uniform": [0.99, 0.9]}}}, "low < high"),
     ({**BASE, "grid": {"learning_rat": [1e-4]}}, "'learning_rat' is not a hyperparameter.*learning_rate"),
     ({**BASE, "grid": {"env_wrapper.Nope.x": [1]}}, "unknown wrapper 'Nope'"),
+    ({**BASE, "grid": {"policy_kwargs.netarch": [[64]]}}, "'netarch' is not a keyword of ppo's policy.*net_arch"),
     ({**BASE, "grid": {"env_kwargs.control_hzz": [50.0]}}, "control_hzz"),
     ({**BASE, "seeds": [63]}, "overlap eval/seeds.json"),
     ({**BASE, "metric": "reward"}, "metric 'reward' is not reported"),

@@ -6,8 +6,10 @@ Usage::
         [--env-kwargs key:value ...] [--hyperparams key:value ...] [--out DIR] [--resume]
 
 Hyperparameters come from ``agents/hyperparams/<algo>.yml`` (rl-baselines3-zoo's
-conventions, see :mod:`train.config`), the env kwargs from that file's
-``env_kwargs`` section with ``--env-kwargs`` on top.  The run folder (default
+conventions, see :mod:`train.config`), the env kwargs from the ``env_kwargs`` key of the
+file's env-id section (where rl_zoo3 reads them too) with ``--env-kwargs`` on top.  This
+CLI builds a :class:`train.run.TrainArgs` and calls :func:`train.run.train`, the one code
+path that ``python -m train.sweep``'s trials run too.  The run folder (default
 ``runs/train/<algo>-<env>-s<seed>``) receives:
 
 * ``model.zip`` and ``vecnormalize.pkl`` (the final model and its observation statistics),

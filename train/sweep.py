@@ -202,6 +202,10 @@ def apply_overrides(algo: str, env_id: str, conf_file: str | None, overrides: di
         if parts[0] == "env_kwargs" and len(parts) == 2:
             env_kwargs[parts[1]] = value
         elif parts[0] == "policy_kwargs" and len(parts) == 2:
+            valid_pk = _valid_policy_kwargs(algo, hp.get("policy", "MlpPolicy"))
+            if parts[1] not in valid_pk:
+                raise SweepError(f"override {key!r}: {parts[1]!r} is not a keyword of {algo}'s policy; valid: "
+                                 f"{sorted(valid_pk)}")
             pk = _policy_kwargs_dict(hp.get("policy_kwargs")) if pk is None else pk
             pk[parts[1]] = value
         elif parts[0] == "env_wrapper" and len(parts) == 3:
@@ -227,6 +231,16 @@ def apply_overrides(algo: str, env_id: str, conf_file: str | None, overrides: di
     if spec is not None:
         hp["env_wrapper"] = [{n: kw} if kw else n for n, kw in spec]
     return hp, env_kwargs
+
+
+def _valid_policy_kwargs(algo: str, policy: str) -> set[str]:
+    import inspect
+    import stable_baselines3 as sb3
+    cls = getattr(sb3, algo.upper()).policy_aliases.get(policy)
+    if cls is None:
+        raise SweepError(f"{algo}: unknown policy {policy!r}")
+    return set(inspect.signature(cls.__init__).parameters) - {"self", "observation_space", "action_space",
+                                                               "lr_schedule"}
 
 
 def _valid_hyperparams(algo: str) -> set[str]:
