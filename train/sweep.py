@@ -30,7 +30,6 @@ evaluation ``500000 + seed`` (:mod:`train.run`), apart from eval/seeds.json
 from __future__ import annotations
 
 import argparse
-import copy
 import csv
 import hashlib
 import itertools
