@@ -663,7 +663,10 @@ def init_ray(address: str | None, num_cpus: int | None, timeout_s: float, thread
     kw: dict[str, Any] = {"runtime_env": {"env_vars": env_vars}, "include_dashboard": False,
                           "logging_level": "WARNING", "log_to_driver": True}
     if address:
-        ray.init(address=address, **kw)
+        try:
+            ray.init(address=address, **kw)
+        except (ConnectionError, RuntimeError, ValueError) as e:
+            raise SweepError(f"cannot connect to Ray at {address}: {e} (docs/cluster.md)") from None
     else:
         ray.init(address="local", num_cpus=num_cpus, **kw)  # a new local Ray, never another user's cluster
     return True
