@@ -198,17 +198,21 @@ def _agents_module():
 def manifest_arg(paths: list[str] | None):
     """What eval passes to ``agents.*(manifest=...)`` for the ``--agents-manifest`` paths.
 
-    None without user manifests; one path as a string (today's agents API: it is
-    read instead of the committed manifest); several as a list of paths, for an
-    agents API that reads a list of manifests (the committed one and the user's).
-    Every path must be an existing file.
+    ``--agents-manifest`` ADDS manifests: the committed manifest (and the user
+    manifest ``agents/user/manifest.json`` if it exists) come first, then the given
+    paths in order (``agents.manifest_paths``); a name defined twice is an error
+    naming both files.  None without ``--agents-manifest``.  Every path must be an
+    existing file.
     """
     if not paths:
         return None
+    import agents
     for p in paths:
         if not Path(p).is_file():
             raise EvalError(f"--agents-manifest {p}: no such file")
-    return str(paths[0]) if len(paths) == 1 else [str(p) for p in paths]
+    base = [Path(m).resolve() for m in agents.manifest_paths(None)]
+    extra = [Path(p).resolve() for p in paths if Path(p).resolve() not in base]
+    return [str(m) for m in base + extra]
 
 
 def resolve_controllers(tokens: list[str] | None, env_ids: list[str], suite_name: str,
