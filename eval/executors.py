@@ -286,7 +286,7 @@ class RayExecutor(Executor):
                                 " (docs/cluster.md)") from e
         else:
             try:
-                ray.init(num_cpus=self.workers, runtime_env=self._runtime_env(False), **kw)
+                ray.init(address="local", num_cpus=self.workers, runtime_env=self._runtime_env(False), **kw)
             except Exception as e:
                 raise EvalError(f"cannot start a local Ray: {type(e).__name__}: {e}") from e
         self.startup_s = time.perf_counter() - t0
