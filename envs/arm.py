@@ -4,7 +4,7 @@ Description
 -----------
 A two-link arm in the vertical plane (Han & Hong 1998, section IV; uniform rods,
 m1 = 15.91 kg, m2 = 11.36 kg, l1 = l2 = 0.432 m), both joints torque-actuated,
-simulated in PyBullet at ``physics_hz`` (1 kHz).  At the tip sits the periodic
+simulated in PyBullet (or MuJoCo: ``engine="mujoco"``) at ``physics_hz`` (1 kHz).  At the tip sits the periodic
 top disturbance: a 2.0 kg, 0.2 m payload rod on its own servo following
 θp(t) = 45°·sin(πt + φ) (SPEC section 3), so its reaction forces act on the arm.
 The task is to track the paper's reference from θ = (0, 0) to (57.5°, 35°) and
@@ -15,8 +15,10 @@ payload relative to link 2; counter-clockwise positive, gravity −z.
 
 Action space
 ------------
-``Box(-1, 1, (2,), float32)``: torque = action × ``torque_limit`` (default
-250, 120 N·m).  Action 0 is zero torque (no hidden gravity feed-forward).
+``Box(-1, 1, (2,), float32)``: torque = action × ``torque_limit`` (shape (2,):
+τ1, τ2 limits, default (250, 120) N·m; one number sets both).  Action 0 is zero
+torque (no hidden gravity feed-forward).  An action outside [−1, 1] is clipped
+(``info["action_clipped"]``); NaN/inf or a size other than 2 is a ValueError.
 
 Observation space
 -----------------
@@ -58,16 +60,17 @@ Arguments
 :mod:`envs.references`), ``disturbance`` (None, "default" or a dict of mode,
 amplitude [deg or N·m], frequency_hz, phase [rad or "random"], servo_omega,
 mass [kg], length [m]), ``start_noise_deg``, ``reward_sigma_deg``,
-``torque_cost``, and the common ones of :mod:`envs.base` (friction,
-torque_limit, control_hz, physics_hz, episode_s, params, plant_error,
-obs_noise, action_delay_s, torque_lag_s, torque_pulse, render_mode,
-render_size).  Unknown keys raise a TypeError listing the valid ones.
+``torque_cost``, and the common ones of :mod:`envs.base` (friction [shape (2,)
+N·m·s/rad, or one number], torque_limit, control_hz, physics_hz, episode_s,
+params, plant_error, plant_friction, obs_noise, action_delay_s, torque_lag_s,
+torque_pulse, render_mode, render_size, engine, integrator).  Unknown keys raise a TypeError listing the valid ones.
 
 Info
 ----
 ``qpos``, ``qvel`` (true θ, θ̇), ``reference`` (θd, θ̇d, θ̈d as a (3, 2) array),
 ``error`` (θd − θ, rad), ``torque`` (mean applied torque over the step, N·m),
-``disturbance_qpos``, ``disturbance_qvel``, ``time`` (s), ``diverged``.
+``disturbance_qpos``, ``disturbance_qvel``, ``time`` (s, steps × dt), ``diverged``,
+``action_clipped``.
 
 Version history
 ---------------
@@ -84,9 +87,8 @@ from .base import COMMON_DEFAULTS, OBS_LIMITS, PlanarRobotEnv, check_kwargs
 from .disturbance import parse_disturbance
 from .models import arm_chain, arm_payload_chain
 from .params import ArmParams, PayloadParams
+from .engines import arm_spec, fov_distance
 from .references import make_reference
-from .sim import World, fov_distance
-from .urdf import arm_urdf
 
 ARM_DEFAULTS = dict(COMMON_DEFAULTS, **{
     "reference": "cosine",
@@ -134,12 +136,12 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
             self.servo_limit = 50.0  # N·m
         self.torque_limit = np.array(p.torque_limit)
         self.torque_limit_list = [float(x) for x in p.torque_limit]
-        friction = tuple(p.friction) + ((0.0,) if self.payload is not None else ())
-        self.world = World(arm_urdf(p, self.payload), self.physics_dt, p.g, friction)
+        self.world = self._make_world(arm_spec(p, self.payload))
         self.camera_target = (0.35, 0.0, 0.1)
         self.camera_distance = fov_distance(2.4)
         self.metadata = dict(self.metadata, render_fps=int(round(1 / self.dt)))
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        self._action_shape = self.action_space.shape
         self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, dtype=np.float32)
 
     def reset(self, *, seed=None, options=None):
@@ -179,7 +181,7 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
             "reference": np.array(self._ref_t), "error": np.array([e0, e1]), "torque": torque,
             "disturbance_qpos": q[2] if self.payload is not None else 0.0,
             "disturbance_qvel": qd[2] if self.payload is not None else 0.0,
-            "time": self.t, "diverged": self.diverged,
+            "time": self.t, "diverged": self.diverged, "action_clipped": self.action_clipped,
         }
 
     def _error(self):

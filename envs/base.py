@@ -17,6 +17,21 @@ applies the robustness conditions the evaluation suites sweep:
 ``plant_friction`` viscous friction (N·m·s/rad per joint) of the plant only
                    (``friction`` changes the plant and the nominal model alike)
 =================  ==========================================================
+
+Engine: ``engine="pybullet"`` (default) or ``"mujoco"`` (with ``integrator=``
+"RK4" (default), "Euler" or "implicitfast"), behind :mod:`envs.engines`: the
+same parameters, observation, action, reward, info, start states, servo and
+knobs.  An unknown engine or integrator is a ValueError naming the valid ones;
+MuJoCo not installed is an :class:`envs.engines.EngineError`.
+
+Conventions of both envs: an action outside [−1, 1] is **clipped** (a NaN or
+infinity is refused) and ``info["action_clipped"]`` says whether this step's
+was; an action of the right size but another shape (a scalar for the one-joint
+pendulum, a (2, 1) array for the arm) is accepted and flattened, any other size
+refused.  ``friction``, ``plant_friction`` and ``torque_limit`` take one value per
+joint (a tuple, shapes in the env docstrings) or one number for every joint.
+``info["time"]`` is ``steps × dt`` (no accumulated rounding).  ``render()``
+without ``render_mode="rgb_array"`` warns and returns None.
 """
 from __future__ import annotations
 
@@ -27,10 +42,9 @@ from typing import Any, Mapping
 
 import gymnasium as gym
 import numpy as np
-import pybullet as pb
 
 from .disturbance import Disturbance
-from .sim import World
+from .engines import ChainSpec, World, check_engine, make_world
 
 COMMON_DEFAULTS: dict[str, Any] = {
     "disturbance": "default",
@@ -48,6 +62,8 @@ COMMON_DEFAULTS: dict[str, Any] = {
     "torque_pulse": None,
     "render_mode": None,
     "render_size": (320, 240),
+    "engine": "pybullet",      # "pybullet" | "mujoco"
+    "integrator": None,        # MuJoCo only: "RK4" (None: the default) | "Euler" | "implicitfast"
 }
 
 DIVERGED_RATE = 200.0  # rad/s: a joint faster than this means the simulation blew up
@@ -82,6 +98,8 @@ class PlanarRobotEnv(gym.Env):
     # self.n_robot_joints, self.torque_limit (np.array)
     def _setup_common(self, opts: dict[str, Any]) -> None:
         self.opts = opts
+        self.engine = opts["engine"]
+        self._engine_opts = check_engine(opts["engine"], opts["integrator"])
         if opts["render_mode"] not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {opts['render_mode']!r}")
         self.render_mode = opts["render_mode"]
@@ -131,14 +149,27 @@ class PlanarRobotEnv(gym.Env):
             raise TypeError(f"{self.env_id}: unknown reset option(s) {unknown}; valid: ['qpos', 'qvel']")
         return options
 
+    def _make_world(self, spec: ChainSpec) -> World:
+        """The engine's world for this robot (the only place an env meets the engine)."""
+        return make_world(self.engine, spec, self.physics_dt, **self._engine_opts)
+
+    @staticmethod
+    def _per_joint(value, n: int, name: str) -> tuple:
+        """A per-joint tuple from a sequence, or one number broadcast to every joint."""
+        if isinstance(value, (int, float, np.number)) and not isinstance(value, bool):
+            return (float(value),) * n
+        try:
+            return tuple(float(x) for x in value)
+        except (TypeError, ValueError):
+            raise ValueError(f"{name} must be a number or {n} numbers (one per joint), got {value!r}") from None
+
     def _apply_params(self, base, opts):
         """(plant, nominal) parameters from the defaults, ``params``, friction/torque_limit, ``plant_error``."""
         overrides = dict(opts["params"] or {})
         if opts["friction"] is not None:
-            overrides["friction"] = tuple(opts["friction"])
+            overrides["friction"] = self._per_joint(opts["friction"], len(base.friction), "friction")
         if opts["torque_limit"] is not None:
-            tl = opts["torque_limit"]
-            overrides["torque_limit"] = tuple(tl) if np.ndim(tl) else (float(tl),) * len(base.torque_limit)
+            overrides["torque_limit"] = self._per_joint(opts["torque_limit"], len(base.torque_limit), "torque_limit")
         nominal = base.replace(**overrides)
         err = dict(opts["plant_error"] or {})
         valid = [f.name for f in dataclasses.fields(nominal)
@@ -151,7 +182,8 @@ class PlanarRobotEnv(gym.Env):
                 raise ValueError(f"plant_error[{k!r}] must be a factor > 0, got {f!r}")
         plant = nominal.replace(**{k: getattr(nominal, k) * f for k, f in err.items()})
         if opts["plant_friction"] is not None:
-            plant = plant.replace(friction=tuple(opts["plant_friction"]))
+            plant = plant.replace(friction=self._per_joint(opts["plant_friction"], len(base.friction),
+                                                           "plant_friction"))
         return plant, nominal
 
     def _parse_pulse(self, pulse):
@@ -186,6 +218,7 @@ class PlanarRobotEnv(gym.Env):
         self.world.reset_state(q0, qd0)
         self.t = 0.0
         self.steps = 0
+        self.action_clipped = False
         self.dist_phase = phase
         n = len(self.actuated)
         self._queue = collections.deque([[0.0] * n] * self.delay_steps)
@@ -197,20 +230,27 @@ class PlanarRobotEnv(gym.Env):
         self.diverged = False
 
     def _check_action(self, action) -> list[float]:
-        """Validate an action; return it clipped to [−1, 1] as a list of floats."""
+        """Validate an action; return it clipped to [−1, 1] as a list of floats.
+
+        Sets ``self.action_clipped`` (reported as ``info["action_clipped"]``).
+        """
         try:
             a = np.asarray(action, dtype=np.float64)
         except (TypeError, ValueError):
             raise ValueError(f"{self.env_id}: action must be numeric, got {action!r}") from None
-        if a.shape != self.action_space.shape:
-            if a.size != self.action_space.shape[0]:
-                raise ValueError(f"{self.env_id}: action must have shape {self.action_space.shape}, "
+        if a.shape != self._action_shape:
+            if a.size != self._action_shape[0]:
+                raise ValueError(f"{self.env_id}: action must have shape {self._action_shape}, "
                                  f"got {np.shape(action)}")
-            a = a.reshape(self.action_space.shape)
+            a = a.reshape(self._action_shape)
         out = a.tolist()
         if not math.isfinite(sum(out)):
             raise ValueError(f"{self.env_id}: action contains NaN or infinity: {action!r}")
-        return [-1.0 if x < -1.0 else (1.0 if x > 1.0 else x) for x in out]
+        if max(out) > 1.0 or min(out) < -1.0:
+            self.action_clipped = True
+            return [-1.0 if x < -1.0 else (1.0 if x > 1.0 else x) for x in out]
+        self.action_clipped = False
+        return out
 
     def _physics(self, tau_cmd: list[float]) -> np.ndarray:
         """Run one control period under the commanded torques (N·m, one per actuated joint).
@@ -229,19 +269,7 @@ class PlanarRobotEnv(gym.Env):
         if lag <= 0 and pulse is None:            # the common case: constant torque over the period
             for i, j in enumerate(act):
                 tau[j] = tau_cmd[i]
-            # direct PyBullet calls (no partial()): exactly the calls a bare loop makes
-            body, joints, cid, mode = world.body, world.joints, world.cid, pb.TORQUE_CONTROL
-            put, step, get = pb.setJointMotorControlArray, pb.stepSimulation, pb.getJointState
-            if dj is None:
-                for _ in range(self.n_sub):
-                    put(body, joints, mode, forces=tau, physicsClientId=cid)
-                    step(physicsClientId=cid)
-            else:
-                for k in range(self.n_sub):
-                    s = get(body, dj, physicsClientId=cid)
-                    tau[dj] = servo_fn(t0 + k * dt, s[0], s[1])
-                    put(body, joints, mode, forces=tau, physicsClientId=cid)
-                    step(physicsClientId=cid)
+            world.run(tau, self.n_sub, servo_fn, dj, t0)
             applied = np.array(tau_cmd)
         else:
             alpha = 1.0 - math.exp(-dt / lag) if lag > 0 else 1.0
@@ -263,8 +291,8 @@ class PlanarRobotEnv(gym.Env):
                 world.set_torques(tau)
                 world.step()
             applied = np.array(acc) / self.n_sub
-        self.t = t0 + self.dt
         self.steps += 1
+        self.t = self.steps * self.dt         # no accumulated rounding
         q, qd = world.state_lists()
         # a NaN or infinity anywhere makes the sum non-finite
         if not math.isfinite(sum(q) + sum(qd)) or max(map(abs, qd)) > DIVERGED_RATE:
@@ -296,6 +324,8 @@ class PlanarRobotEnv(gym.Env):
 
     def render(self):
         if self.render_mode != "rgb_array":
+            gym.logger.warn(f"{self.env_id}: render() called without render_mode='rgb_array' "
+                            f"(got render_mode={self.render_mode!r}); returning None")
             return None
         w, h = self.render_size
         return self.world.render(w, h, self.camera_target, self.camera_distance)

@@ -17,7 +17,10 @@ relative to link 1.
 
 Action space
 ------------
-``Box(-1, 1, (1,), float32)``: τ2 = action × ``torque_limit`` (default 2 N·m).
+``Box(-1, 1, (1,), float32)``: τ2 = action × ``torque_limit`` (shape (1,),
+default (2.0,) N·m; a number is accepted).  A scalar action is accepted as the
+one joint's; outside [−1, 1] it is clipped (``info["action_clipped"]``); NaN/inf
+or a size other than 1 is a ValueError.
 
 Observation space
 -----------------
@@ -56,13 +59,15 @@ Arguments
 holds link 3 at 0; "default"; or a dict of mode, amplitude [deg or N·m],
 frequency_hz, phase [rad or "random"], servo_omega), ``stop_penalty``,
 ``torque_cost``, ``terminate_fall_deg``, and the common ones of
-:mod:`envs.base`.  Unknown keys raise a TypeError listing the valid ones.
+:mod:`envs.base` (``friction`` has shape (2,): f1, f2 in N·m·s/rad, or one
+number for both; ``engine`` "pybullet" | "mujoco", ``integrator``).  Unknown keys raise a TypeError listing the valid ones.
 
 Info
 ----
 ``qpos``, ``qvel`` (θ1, θ2, θ3 and rates, true), ``theta_v``, ``theta_v_dot``,
 ``on_stop``, ``upright``, ``balanced_now``, ``torque`` (N·m, mean over the step),
-``disturbance_qpos``, ``disturbance_qvel``, ``time``, ``diverged``.
+``disturbance_qpos``, ``disturbance_qvel``, ``time`` (s, steps × dt), ``diverged``,
+``action_clipped``.
 
 Version history
 ---------------
@@ -79,8 +84,7 @@ from .base import COMMON_DEFAULTS, OBS_LIMITS, PlanarRobotEnv, check_kwargs
 from .disturbance import parse_disturbance
 from .models import pendulum_chain, virtual_angle, virtual_link_constants
 from .params import PendulumParams
-from .sim import World, fov_distance
-from .urdf import pendulum_urdf
+from .engines import fov_distance, pendulum_spec
 
 PAPER_START_DEG = (100.0, -25.0)
 UPRIGHT_DEG = 12.0        # the paper's hand-back threshold
@@ -150,11 +154,12 @@ class DoublePendulumBalanceEnv(PlanarRobotEnv):
         self.torque_limit = np.array(p.torque_limit)
         self.torque_limit_list = [float(x) for x in p.torque_limit]
         self._vl_constants = virtual_link_constants(p)
-        self.world = World(pendulum_urdf(p), self.physics_dt, p.g, tuple(p.friction) + (0.0,))
+        self.world = self._make_world(pendulum_spec(p))
         self.camera_target = (0.0, 0.0, 0.22)
         self.camera_distance = fov_distance(0.85)
         self.metadata = dict(self.metadata, render_fps=int(round(1 / self.dt)))
         self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
+        self._action_shape = self.action_space.shape
         self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, dtype=np.float32)
         self.stop_dev = p.ankle_limit - math.radians(OFF_STOP_MARGIN_DEG)
         self.upright_dev = math.radians(UPRIGHT_DEG)
@@ -210,7 +215,7 @@ class DoublePendulumBalanceEnv(PlanarRobotEnv):
             "qpos": self.q, "qvel": self.qd, "theta_v": tv, "theta_v_dot": tvd,
             "on_stop": bool(on_stop), "upright": bool(upright), "balanced_now": bool(upright and not on_stop),
             "torque": torque, "disturbance_qpos": self.q_list[2], "disturbance_qvel": self.qd_list[2],
-            "time": self.t, "diverged": self.diverged,
+            "time": self.t, "diverged": self.diverged, "action_clipped": self.action_clipped,
         }
 
     def step(self, action):

@@ -81,17 +81,19 @@ def chain_urdf(name: str, links: Sequence[Link], joint_names: Sequence[str],
     return "".join(out)
 
 
+def spec_urdf(spec) -> str:
+    """URDF text for an :class:`envs.engines.base.ChainSpec` (friction is set by the engine, not here)."""
+    return chain_urdf(spec.name, spec.links, spec.joint_names, spec.limits, spec.radius, spec.base_size)
+
+
 def arm_urdf(p: ArmParams, payload: PayloadParams | None) -> str:
-    links = p.links() + ((payload.link(),) if payload is not None else ())
-    names = ["shoulder", "elbow", "payload"][: len(links)]
-    return chain_urdf("two_link_arm" + ("_payload" if payload else ""), links, names,
-                      [None] * len(links), radius=0.03, base_size=0.15)
+    from .engines.base import arm_spec
+    return spec_urdf(arm_spec(p, payload))
 
 
 def pendulum_urdf(p: PendulumParams) -> str:
-    up, lim = math.pi / 2, p.ankle_limit
-    return chain_urdf("double_inverted_pendulum", p.links(), ["ankle", "m1", "m2"],
-                      [(up - lim, up + lim), None, None], radius=0.008, base_size=0.12)
+    from .engines.base import pendulum_spec
+    return spec_urdf(pendulum_spec(p))
 
 
 def write_cached(text: str) -> str:

@@ -1,0 +1,45 @@
+"""Physics engines behind one interface (:mod:`envs.engines.base`).
+
+``make_world(engine, spec, physics_dt, **engine_opts)`` returns a world of the
+named engine: ``"pybullet"`` (default) or ``"mujoco"`` (``integrator=`` "RK4",
+"Euler" or "implicitfast").  The env classes call only this and the interface.
+"""
+from __future__ import annotations
+
+from .base import ChainSpec, EngineError, World, arm_spec, fov_distance, pendulum_spec
+
+__all__ = ["ENGINES", "ENGINE_OPTIONS", "make_world", "check_engine", "ChainSpec", "EngineError", "World",
+           "arm_spec", "pendulum_spec", "fov_distance"]
+
+ENGINES = ("pybullet", "mujoco")
+ENGINE_OPTIONS = {"pybullet": {}, "mujoco": {"integrator": ("RK4", "Euler", "implicitfast")}}
+DEFAULT_INTEGRATOR = "RK4"
+
+
+def check_engine(engine, integrator) -> dict:
+    """Validate ``engine`` and its options; return the options to pass to the world."""
+    if engine not in ENGINES:
+        raise ValueError(f"unknown engine {engine!r}; valid: {list(ENGINES)}")
+    if engine == "pybullet":
+        if integrator is not None:
+            raise ValueError(f"integrator= is a MuJoCo option (PyBullet has one integrator); "
+                             f"got integrator={integrator!r} with engine='pybullet'")
+        return {}
+    integrator = DEFAULT_INTEGRATOR if integrator is None else integrator
+    valid = ENGINE_OPTIONS["mujoco"]["integrator"]
+    if integrator not in valid:
+        raise ValueError(f"unknown MuJoCo integrator {integrator!r}; valid: {list(valid)}")
+    return {"integrator": integrator}
+
+
+def make_world(engine: str, spec: ChainSpec, physics_dt: float, integrator: str | None = None) -> World:
+    """A world of the named engine for the chain ``spec`` (options checked by :func:`check_engine`)."""
+    opts = check_engine(engine, integrator)
+    if engine == "pybullet":
+        from .pybullet import PyBulletWorld
+        return PyBulletWorld(spec, physics_dt)
+    try:
+        from .mujoco import MuJoCoWorld
+    except ImportError as exc:  # pragma: no cover - depends on the install
+        raise EngineError(f"engine='mujoco' needs the mujoco package (see requirements.txt): {exc}") from exc
+    return MuJoCoWorld(spec, physics_dt, **opts)
