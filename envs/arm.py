@@ -181,7 +181,7 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
             "reference": np.array(self._ref_t), "error": np.array([e0, e1]), "torque": torque,
             "disturbance_qpos": q[2] if self.payload is not None else 0.0,
             "disturbance_qvel": qd[2] if self.payload is not None else 0.0,
-            "time": self.t, "diverged": self.diverged, "action_clipped": self.action_clipped,
+            "time": self.steps * self.dt, "diverged": self.diverged, "action_clipped": self.action_clipped,
         }
 
     def _error(self):

@@ -291,8 +291,12 @@ class PlanarRobotEnv(gym.Env):
                 world.set_torques(tau)
                 world.step()
             applied = np.array(acc) / self.n_sub
+        # the clock that samples the servo target and the reference: kept as the running sum t0 + dt
+        # (not steps * dt) so every PyBullet trace stays bit-identical to the committed results (the
+        # paper-start recovery of dip-hybrid is chaotic: one ulp of servo time changes its verdict);
+        # info["time"] reports steps * dt (see time_s)
+        self.t = t0 + self.dt
         self.steps += 1
-        self.t = self.steps * self.dt         # no accumulated rounding
         q, qd = world.state_lists()
         # a NaN or infinity anywhere makes the sum non-finite
         if not math.isfinite(sum(q) + sum(qd)) or max(map(abs, qd)) > DIVERGED_RATE:
@@ -302,6 +306,11 @@ class PlanarRobotEnv(gym.Env):
         self.q, self.qd = np.array(q), np.array(qd)
         self.q_list, self.qd_list = q, qd
         return applied
+
+    @property
+    def time_s(self) -> float:
+        """Elapsed episode time, s: steps × dt (no accumulated rounding; ``info["time"]``)."""
+        return self.steps * self.dt
 
     def _noisy(self, angles, rates):
         """Angles and rates as measured: with ``obs_noise`` drawn from the env's generator."""

@@ -66,6 +66,7 @@ def spec_mjcf(spec: ChainSpec, physics_dt: float = 0.001, integrator: str = "RK4
            f'    <geom contype="0" conaffinity="0"/>\n'
            f'  </default>\n'
            f'  <visual><global offwidth="1280" offheight="960"/></visual>\n'
+           f'  <asset><texture type="skybox" builtin="flat" rgb1="1 1 1" rgb2="1 1 1" width="8" height="8"/></asset>\n'
            f'  <worldbody>\n'
            f'    <light pos="0.3 -1.5 1.5" dir="-0.2 1 -0.8" directional="true"/>\n'
            f'    <geom name="base" type="box" size="{b / 2} {b / 2} {b / 4}" pos="0 0 {-b / 4}" rgba="{_COLOURS[3]}"/>\n']

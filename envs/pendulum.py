@@ -215,7 +215,7 @@ class DoublePendulumBalanceEnv(PlanarRobotEnv):
             "qpos": self.q, "qvel": self.qd, "theta_v": tv, "theta_v_dot": tvd,
             "on_stop": bool(on_stop), "upright": bool(upright), "balanced_now": bool(upright and not on_stop),
             "torque": torque, "disturbance_qpos": self.q_list[2], "disturbance_qvel": self.qd_list[2],
-            "time": self.t, "diverged": self.diverged, "action_clipped": self.action_clipped,
+            "time": self.steps * self.dt, "diverged": self.diverged, "action_clipped": self.action_clipped,
         }
 
     def step(self, action):

@@ -9,6 +9,7 @@
     <geom contype="0" conaffinity="0"/>
   </default>
   <visual><global offwidth="1280" offheight="960"/></visual>
+  <asset><texture type="skybox" builtin="flat" rgb1="1 1 1" rgb2="1 1 1" width="8" height="8"/></asset>
   <worldbody>
     <light pos="0.3 -1.5 1.5" dir="-0.2 1 -0.8" directional="true"/>
     <geom name="base" type="box" size="0.06 0.06 0.03" pos="0 0 -0.03" rgba="0.6 0.6 0.6 1"/>

@@ -111,7 +111,7 @@ class MuJoCoWorld(World):
     def mass_matrix(self, q=None) -> np.ndarray:
         """MuJoCo's dense joint-space mass matrix (``mj_fullM``) at the current state, kg·m²."""
         M = np.zeros((self.model.nv, self.model.nv))
-        mujoco.mj_fullM(self.model, M, self.data.qM)
+        mujoco.mj_fullM(self.model, self.data, M)  # MuJoCo >= 3.4 signature (m, d, dst)
         return M
 
     def render(self, width: int, height: int, target: Sequence[float], distance: float) -> np.ndarray:

@@ -1,0 +1,250 @@
+"""The MuJoCo engine against the analytic models, PyBullet, the API checkers and the papers' scenarios.
+
+Every figure in the comments is measured by the test next to it (run with ``-s`` to see
+the printed ones); docs/engines.md collects them.
+"""
+import math
+import sys
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gym_check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+import baselines
+import envs
+from envs import mjcf
+from envs.engines import EngineError
+from envs.models import arm_chain, virtual_link
+from envs.pendulum import window_balanced
+
+MJ = {"engine": "mujoco"}
+CASES = [
+    ("TwoLinkArmTracking-v0", {"disturbance": None}),
+    ("TwoLinkArmTracking-v0", {}),
+    ("DoublePendulumBalance-v0", {}),
+]
+
+
+@pytest.mark.parametrize("env_id,kw", CASES)
+def test_mass_matrix_and_bias_forces_equal_the_analytic_model(env_id, kw):
+    """mj_fullM and qfrc_bias = N + G at random states: measured max relative error 5.6e-16 (arm), 1.3e-15 (pendulum); 1e-9 asserted."""
+    env = gym.make(env_id, **MJ, **kw).unwrapped
+    env.reset(seed=0)
+    chain, w = env.plant_chain, env.world
+    rng = np.random.default_rng(2)
+    worst = 0.0
+    for _ in range(25):
+        q, qd = rng.uniform(-3, 3, chain.n), rng.uniform(-4, 4, chain.n)
+        if env_id.startswith("Double"):  # inside the ankle stop: no limit force in the way
+            q[0] = math.pi / 2 + rng.uniform(-0.15, 0.15)
+        w.reset_state(q, qd)
+        M, bias = w.mass_matrix(), np.array(w.data.qfrc_bias)
+        M_ref, bias_ref = chain.mass_matrix(q), chain.coriolis(q, qd) + chain.gravity(q)
+        eM = np.max(np.abs(M - M_ref)) / np.max(np.abs(M_ref))
+        eb = np.max(np.abs(bias - bias_ref)) / np.max(np.abs(bias_ref))
+        worst = max(worst, eM, eb)
+        # the link centres of mass (xipos) are the chain's
+        for i in range(chain.n):
+            np.testing.assert_allclose(w.com(i), chain.com_positions(q)[i], atol=1e-12)
+    assert worst < 1e-9, worst
+    env.close()
+
+
+def test_virtual_link_equals_mujocos_subtree_centre_of_mass():
+    env = gym.make("DoublePendulumBalance-v0", **MJ).unwrapped
+    env.reset(seed=0)
+    p, w = env.nominal_params, env.world
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        q = np.array([rng.uniform(1.4, 1.75), rng.uniform(-1, 1), rng.uniform(-1.2, 1.2)])
+        w.reset_state(q, np.zeros(3))
+        c = w.data.subtree_com[2]                 # body 2 = link 2: the CoM of links 2 and 3
+        d = np.array([c[0], c[2]]) - env.plant_chain.joint_positions(q)[1]
+        v = virtual_link(p, q[2])
+        assert abs(np.hypot(*d) - v.l2n) < 1e-12
+        ang = math.atan2(d[1], d[0]) - (q[0] + q[1])
+        assert abs(math.remainder(ang - v.theta2n, 2 * math.pi)) < 1e-12
+    env.close()
+
+
+def _mujoco_vs_rk4(integrator, physics_hz, torques, q0, friction):
+    env = gym.make("TwoLinkArmTracking-v0", disturbance=None, control_hz=100.0, physics_hz=physics_hz,
+                   friction=friction, engine="mujoco", integrator=integrator).unwrapped
+    env.reset(seed=0, options={"qpos": q0, "qvel": [0.0, 0.0]})
+    chain = arm_chain(env.plant_params)
+    q, qd = np.array(q0, float), np.zeros(2)
+    for tau in torques:
+        env.step(np.asarray(tau) / env.torque_limit)
+        q, qd = chain.rk4(q, qd, tau, dt=1e-4, steps=100)  # "exact": RK4 at 10 kHz
+    err = np.max(np.abs(env.q - q))
+    env.close()
+    return err
+
+
+# Measured (max angle error after 0.1 s from (0.5, −0.3) rad; 1 / 2 / 4 kHz):
+#   RK4    torque-free 6.8e-12 / 4.3e-13 / 2.6e-14 (ratios 15.9, 16.5); random torque 6.7e-11 (16.2);
+#          friction (2, 1) N·m·s/rad 1.6e-10 (16.1)
+#   Euler  torque-free 1.26e-3 / 6.3e-4 / 3.2e-4 (ratios 2.00): PyBullet's error (tests/test_models.py);
+#          random torque 8.0e-4; friction 1.9e-3
+@pytest.mark.parametrize("kind", ["torque-free", "random-torque", "friction"])
+def test_trajectories_converge_to_the_analytic_model(kind):
+    q0 = [0.5, -0.3]
+    rng = np.random.default_rng(3)
+    torques = [np.zeros(2)] * 10 if kind == "torque-free" else [rng.uniform(-60, 60, 2) for _ in range(10)]
+    friction = (2.0, 1.0) if kind == "friction" else (0.0, 0.0)
+    e1, e2 = (_mujoco_vs_rk4("RK4", hz, torques, q0, friction) for hz in (1000.0, 2000.0))
+    assert e1 < 1e-9, e1                       # fourth order: 1e-11..1e-10 rad at 1 kHz
+    assert 12 < e1 / e2 < 20, (e1, e2)         # the error falls 16-fold when the rate doubles
+    u1, u2 = (_mujoco_vs_rk4("Euler", hz, torques, q0, friction) for hz in (1000.0, 2000.0))
+    assert 2e-4 < u1 < 5e-3, u1                # first order, as PyBullet
+    assert 1.8 < u1 / u2 < 2.2, (u1, u2)
+
+
+@pytest.mark.parametrize("env_id,kw", [(i, {}) for i in envs.ENV_IDS] + [("TwoLinkArmTracking-v0", {"disturbance": None})])
+def test_gymnasium_and_sb3_checkers_pass(env_id, kw):
+    env = gym.make(env_id, **MJ, **kw)
+    gym_check_env(env.unwrapped, skip_render_check=True)
+    sb3_check_env(env.unwrapped, warn=True)
+    env.close()
+
+
+def _rollout(env_id, seed, n=100, **kw):
+    env = gym.make(env_id, **MJ, **kw)
+    obs, _ = env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    out = [obs]
+    for _ in range(n):
+        obs, r, term, trunc, info = env.step(rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
+        out.append(np.r_[obs, r, info["qpos"]])
+    env.close()
+    return np.concatenate(out)
+
+
+@pytest.mark.parametrize("env_id", envs.ENV_IDS)
+def test_same_seed_bit_identical(env_id):
+    kw = {"disturbance": {"phase": "random"}}
+    a, b = _rollout(env_id, 7, **kw), _rollout(env_id, 7, **kw)
+    assert np.array_equal(a, b)
+    assert not np.array_equal(a, _rollout(env_id, 8, **kw))
+    # a reset in the middle of an episode gives the same episode as a fresh env
+    env, fresh = gym.make(env_id, **MJ, **kw), gym.make(env_id, **MJ, **kw)
+    env.reset(seed=3)
+    for _ in range(50):
+        env.step(env.action_space.sample())
+    assert np.array_equal(env.reset(seed=7)[0], fresh.reset(seed=7)[0])
+    for _ in range(30):
+        act = np.full(env.action_space.shape, 0.3, np.float32)
+        assert np.array_equal(env.step(act)[0], fresh.step(act)[0])
+
+
+def _overshoot_deg(**kw):
+    """Full-torque impact on the ankle stop: from upright at rest, τ2 = +2 N·m held for 0.5 s;
+    the most |θ1 − 90°| goes past the 10° stop, deg."""
+    env = gym.make("DoublePendulumBalance-v0", disturbance=None, **kw).unwrapped
+    env.reset(seed=0, options={"qpos": [math.pi / 2, 0.0], "qvel": [0.0, 0.0]})
+    worst = max(abs(env.step(np.ones(1, np.float32))[4]["qpos"][0] - math.pi / 2) for _ in range(100))
+    env.close()
+    return math.degrees(worst) - 10.0
+
+
+def test_ankle_stop_overshoot_matches_pybullet():
+    """Measured: PyBullet 0.383°, MuJoCo RK4 0.447°, MuJoCo Euler 0.316° (link 1 hits at 13.6 rad/s).
+
+    MuJoCo's limit is a soft constraint: solref time constant 2 ms (two physics steps, the
+    stiffest MuJoCo allows safely; below it the Euler loop blows up), critical damping.
+    """
+    pb, rk4, eul = _overshoot_deg(), _overshoot_deg(**MJ), _overshoot_deg(**MJ, integrator="Euler")
+    print(f"\nankle-stop overshoot on a full-torque impact: PyBullet {pb:.3f}°, MuJoCo RK4 {rk4:.3f}°, "
+          f"MuJoCo Euler {eul:.3f}°")
+    assert 0.2 < pb < 0.6 and 0.2 < rk4 < 0.6 and 0.2 < eul < 0.6
+    assert abs(rk4 - pb) < 0.1 and abs(eul - pb) < 0.1
+
+
+def test_dip_hybrid_balances_from_the_paper_start_in_mujoco():
+    """The paper's scenario (start (100°, −25°), the ±24° disturbance), judged over the last 10 s.
+
+    Measured (MuJoCo RK4): RMS(θ1 − 90°) 2.72° over the window, max |θ1 − 90°| 3.80°, max |θv|
+    9.96° (PyBullet: 2.75°, 3.81°, 9.99°).  A knife edge, as in PyBullet (tests/test_baselines_pendulum.py):
+    MuJoCo's Euler integrator does not balance from this start (max |θ1 − 90°| 10.1°).
+    """
+    env = gym.make("DoublePendulumBalance-v0", start="paper", **MJ)
+    ctrl = baselines.make("dip-hybrid", env)
+    obs, _ = env.reset(seed=0)
+    d1, tv, t = [], [], []
+    start, done = True, False
+    while not done:
+        a, _ = ctrl.predict(obs, episode_start=start)
+        start = False
+        obs, _, term, trunc, info = env.step(a)
+        done = term or trunc
+        d1.append(math.degrees(info["qpos"][0] - math.pi / 2))
+        tv.append(math.degrees(info["theta_v"]))
+        t.append(info["time"])
+    t, d1, tv = np.array(t), np.array(d1), np.array(tv)
+    w = t > t[-1] - 10.0 + 1e-9
+    assert not term and window_balanced(d1[w], tv[w])
+    assert np.sqrt(np.mean(d1[w] ** 2)) < 3.5
+    env.close()
+
+
+def _ecc_rms(**kw):
+    env = gym.make("TwoLinkArmTracking-v0", reference="cosine", **kw)
+    ctrl = baselines.make("arm-ecc", env)
+    obs, _ = env.reset(seed=0)
+    errs = []
+    for k in range(env.unwrapped.max_steps):
+        a, _ = ctrl.predict(obs, episode_start=(k == 0))
+        obs, _, term, trunc, info = env.step(a)
+        errs.append(info["error"])
+        assert not info["diverged"]
+    env.close()
+    return np.sqrt(np.mean(np.degrees(np.array(errs)) ** 2, axis=0))
+
+
+def test_arm_ecc_tracking_error_in_mujoco():
+    """arm-ecc, cosine reference, payload on, seed 0 (8 s).  Measured RMS error, joint 1 / 2, deg:
+    PyBullet 0.0201 / 0.0457, MuJoCo RK4 0.0204 / 0.0460, MuJoCo Euler 0.0201 / 0.0457.
+
+    Bounds: the PyBullet test's (< 0.08°, tests/test_baselines_arm.py), and the engines within
+    5 % of each other (measured 1.5 %): the error is the start transient and the compensation
+    lag, physics both engines share; what differs is PyBullet's first-order integrator (MuJoCo's
+    Euler reproduces PyBullet to 4 digits), worth ~0.0003° here.
+    """
+    mj, pb = _ecc_rms(**MJ), _ecc_rms()
+    print(f"\narm-ecc RMS error (deg): MuJoCo {mj.round(4)}, PyBullet {pb.round(4)}")
+    assert np.all(mj < 0.08), mj
+    assert np.all(np.abs(mj - pb) < 0.05 * pb), (mj, pb)
+
+
+def test_engine_choice_errors_are_clear(monkeypatch):
+    with pytest.raises(ValueError, match=r"unknown engine 'bullet'; valid: \['pybullet', 'mujoco'\]"):
+        gym.make("DoublePendulumBalance-v0", engine="bullet")
+    with pytest.raises(ValueError, match=r"unknown MuJoCo integrator 'rk45'; valid: \['RK4', 'Euler', 'implicitfast'\]"):
+        gym.make("TwoLinkArmTracking-v0", engine="mujoco", integrator="rk45")
+    with pytest.raises(ValueError, match="integrator= is a MuJoCo option"):
+        gym.make("TwoLinkArmTracking-v0", integrator="RK4")
+    # MuJoCo not installed: a clear error at make time, naming the package
+    monkeypatch.setitem(sys.modules, "mujoco", None)
+    monkeypatch.delitem(sys.modules, "envs.engines.mujoco", raising=False)
+    with pytest.raises(EngineError, match="needs the mujoco package"):
+        gym.make("TwoLinkArmTracking-v0", engine="mujoco")
+
+
+def test_render_draws_the_robot_or_says_why_not():
+    env = gym.make("DoublePendulumBalance-v0", render_mode="rgb_array", **MJ)
+    env.reset(seed=0)
+    try:
+        img = env.render()
+    except EngineError as exc:  # no OpenGL on this machine: rendering only is refused, by name
+        assert "OpenGL" in str(exc)
+    else:
+        assert img.shape == (240, 320, 3) and img.dtype == np.uint8
+        assert img.std() > 5
+    env.close()
+
+
+def test_committed_mjcf_files_are_what_the_generator_writes():
+    for name, text in mjcf.default_files().items():
+        assert (mjcf.ASSETS / name).read_text() == text, f"regenerate with python -m envs.mjcf ({name})"
