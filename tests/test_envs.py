@@ -230,3 +230,79 @@ def test_window_balanced_is_specs_criterion():
     assert window_balanced(ok + 9.49, ok + 11.9)
     assert not window_balanced(np.r_[ok, 9.5], np.r_[ok, 0.0])     # one sample within 0.5° of the stop
     assert not window_balanced(ok, np.r_[ok[:-1], -12.0])            # the upper link past the hand-back angle
+
+
+# ------------------------------------------------------------ small conventions (envs/base.py docstring)
+@pytest.mark.parametrize("env_id", IDS)
+def test_render_without_a_mode_warns_and_returns_none(env_id):
+    env = gym.make(env_id).unwrapped
+    env.reset(seed=0)
+    with pytest.warns(UserWarning, match="render_mode"):
+        assert env.render() is None
+    env.close()
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_out_of_range_action_is_clipped_and_flagged(env_id):
+    env = gym.make(env_id, disturbance=None).unwrapped
+    n = env.action_space.shape[0]
+    _, info = env.reset(seed=0)
+    assert info["action_clipped"] is False
+    info = env.step(np.full(n, 3.0, np.float32))[4]
+    assert info["action_clipped"] is True
+    np.testing.assert_array_equal(info["torque"], env.torque_limit)   # clipped to +1: the full limit
+    info = env.step(np.full(n, -0.5, np.float32))[4]
+    assert info["action_clipped"] is False
+    np.testing.assert_array_equal(info["torque"], -0.5 * env.torque_limit)
+    env.close()
+
+
+def test_scalar_action_is_accepted_for_the_one_joint_pendulum_only():
+    a, b = (gym.make("DoublePendulumBalance-v0").unwrapped for _ in range(2))
+    a.reset(seed=0)
+    b.reset(seed=0)
+    assert np.array_equal(a.step(0.4)[0], b.step(np.array([0.4], np.float32))[0])
+    arm = gym.make("TwoLinkArmTracking-v0").unwrapped
+    arm.reset(seed=0)
+    with pytest.raises(ValueError, match=r"shape \(2,\)"):
+        arm.step(0.4)
+
+
+def test_per_joint_scalars_are_broadcast_or_refused_by_name():
+    env = gym.make("DoublePendulumBalance-v0", friction=0.0, plant_friction=0.01).unwrapped
+    assert env.nominal_params.friction == (0.0, 0.0) and env.plant_params.friction == (0.01, 0.01)
+    env = gym.make("TwoLinkArmTracking-v0", friction=1.5, torque_limit=100).unwrapped
+    assert env.plant_params.friction == (1.5, 1.5) and env.plant_params.torque_limit == (100.0, 100.0)
+    with pytest.raises(ValueError, match="friction must be a number or 2 numbers"):
+        gym.make("TwoLinkArmTracking-v0", friction="high")
+    with pytest.raises(ValueError, match="friction must be 2 finite values"):
+        gym.make("TwoLinkArmTracking-v0", friction=(1.0, 2.0, 3.0))
+
+
+def test_info_time_is_steps_times_dt():
+    env = gym.make("DoublePendulumBalance-v0", disturbance=None).unwrapped
+    env.reset(seed=0)
+    for n in range(1, 1001):
+        t = env.step(np.zeros(1, np.float32))[4]["time"]
+        assert t == n * env.dt
+    assert t == 5.0        # a running sum of 0.005 s is 4.999999999999916 here
+    env.close()
+
+
+def test_making_an_env_prints_nothing(capfd):
+    """PyBullet's C-level banners (argv[0]=, build time) are filtered at the fd level."""
+    capfd.readouterr()
+    for env_id in IDS:
+        env = gym.make(env_id)
+        env.reset(seed=0)
+        env.step(env.action_space.sample())
+        env.close()
+    out, err = capfd.readouterr()
+    assert out == "" and "argv[0]" not in err, (out, err)
+    # real output still gets through the filter
+    import os
+    from envs.engines._quiet import quiet_fds
+    with quiet_fds(("argv[0]=",)):
+        os.write(1, b"argv[0]=\nreal error\n")
+    out, _ = capfd.readouterr()
+    assert out == "real error\n"
