@@ -103,6 +103,7 @@ ARM_DISTURBANCE_DEFAULTS = {"mode": "position", "amplitude": 45.0, "frequency_hz
 OBS_BOUND = np.array([OBS_LIMITS["angle"]] * 2 + [OBS_LIMITS["rate"]] * 2 + [OBS_LIMITS["angle"]] * 2
                      + [OBS_LIMITS["rate"]] * 2 + [OBS_LIMITS["accel"]] * 2 + [OBS_LIMITS["angle"], OBS_LIMITS["rate"]],
                      dtype=np.float32)
+_ANGLE_BOUND = float(OBS_LIMITS["angle"])  # rad, as a Python float (cheaper than a numpy scalar)
 ARM_DISTURBANCE_KEYS = ("mode", "amplitude", "frequency_hz", "phase", "servo_omega", "mass", "length")
 
 
@@ -142,6 +143,7 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
         self.metadata = dict(self.metadata, render_fps=int(round(1 / self.dt)))
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self._action_shape = self.action_space.shape
+        self._noise_free = self.obs_noise == (0.0, 0.0)
         self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, dtype=np.float32)
 
     def reset(self, *, seed=None, options=None):
@@ -160,27 +162,33 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
             q, qd = np.append(q, pt), np.append(qd, pdt)
         self._reset_common(q, qd, phase)
         self._update_ref()
-        return self._obs(), self._info(np.zeros(2), *self._error())
+        return self._obs(), self._info(*self._error())
 
     def _update_ref(self):
         self._ref_t = self.reference(self.t)  # ((θd1, θd2), (θ̇d1, θ̇d2), (θ̈d1, θ̈d2)) at the current time
 
     def _obs(self):
-        ang, rate = self._noisy(self.q_list, self.qd_list)
+        if self._noise_free:
+            ang, rate = self.q_list, self.qd_list
+        else:
+            ang, rate = self._noisy(self.q_list, self.qd_list)
         (r0, r1), (v0, v1), (a0, a1) = self._ref_t
         pq, pqd = (ang[2], rate[2]) if self.payload is not None else (0.0, 0.0)
         obs = np.array([ang[0], ang[1], rate[0], rate[1], r0, r1, v0, v1, a0, a1, pq, pqd], dtype=np.float32)
-        if self.diverged or abs(ang[0]) > OBS_BOUND[0] or abs(ang[1]) > OBS_BOUND[0]:
+        if self.diverged or abs(ang[0]) > _ANGLE_BOUND or abs(ang[1]) > _ANGLE_BOUND:
             obs = np.clip(obs, -OBS_BOUND, OBS_BOUND)
         return obs
 
-    def _info(self, torque, e0, e1):
-        q, qd = self.q_list, self.qd_list
+    def _info(self, e0, e1):
+        q, qd, T = self.q_list, self.qd_list, self._applied
+        (r0, r1), (v0, v1), (c0, c1) = self._ref_t
+        # one array per step, the entries views of it (fewer allocations on the hot path)
+        buf = np.array([q[0], q[1], qd[0], qd[1], r0, r1, v0, v1, c0, c1, e0, e1, T[0], T[1]])
+        pay = self.payload is not None
         return {
-            "qpos": self.q[:2], "qvel": self.qd[:2],
-            "reference": np.array(self._ref_t), "error": np.array([e0, e1]), "torque": torque,
-            "disturbance_qpos": q[2] if self.payload is not None else 0.0,
-            "disturbance_qvel": qd[2] if self.payload is not None else 0.0,
+            "qpos": buf[0:2], "qvel": buf[2:4], "reference": buf[4:10].reshape(3, 2), "error": buf[10:12],
+            "torque": buf[12:14],
+            "disturbance_qpos": q[2] if pay else 0.0, "disturbance_qvel": qd[2] if pay else 0.0,
             "time": self.steps * self.dt, "diverged": self.diverged, "action_clipped": self.action_clipped,
         }
 
@@ -191,10 +199,12 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
     def step(self, action):
         a = self._check_action(action)
         lim = self.torque_limit_list
-        torque = self._physics([a[0] * lim[0], a[1] * lim[1]])
-        self._update_ref()
-        e0, e1 = self._error()
+        self._physics([a[0] * lim[0], a[1] * lim[1]])
+        self._ref_t = self.reference(self.t)
+        q = self.q_list
+        (r0, r1), _, _ = self._ref_t
+        e0, e1 = r0 - q[0], r1 - q[1]
         reward = math.exp(-(e0 * e0 + e1 * e1) / self.sigma**2) - self.torque_cost * (a[0] * a[0] + a[1] * a[1])
         terminated = self.diverged
         truncated = (not terminated) and self.steps >= self.max_steps
-        return self._obs(), float(reward), terminated, truncated, self._info(torque, e0, e1)
+        return self._obs(), float(reward), terminated, truncated, self._info(e0, e1)

@@ -225,25 +225,41 @@ class PlanarRobotEnv(gym.Env):
         self._tau_act = [0.0] * n
         self._servo_fn = (None if self.disturbance_joint is None else
                           self.servo.servo_law(phase, self.servo_inertia, self.servo_limit))
-        self.q, self.qd = self.world.state()
-        self.q_list, self.qd_list = self.q.tolist(), self.qd.tolist()
+        # torques of the common case are placed by list concatenation: (zeros before, zeros after)
+        act = list(self.actuated)
+        self._pad = (([0.0] * act[0], [0.0] * (self.world.n - act[-1] - 1))
+                     if act == list(range(act[0], act[0] + n)) else None)
+        self._fast = self.torque_lag_s <= 0 and self.pulse is None
+        self.q_list, self.qd_list = self.world.state_lists()
+        self._applied = [0.0] * n
         self.diverged = False
+
+    @property
+    def q(self) -> np.ndarray:
+        """The plant's true joint angles now, rad (every joint, the disturbance link's included)."""
+        return np.array(self.q_list)
+
+    @property
+    def qd(self) -> np.ndarray:
+        """The plant's true joint rates now, rad/s."""
+        return np.array(self.qd_list)
 
     def _check_action(self, action) -> list[float]:
         """Validate an action; return it clipped to [−1, 1] as a list of floats.
 
         Sets ``self.action_clipped`` (reported as ``info["action_clipped"]``).
         """
-        try:
-            a = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError(f"{self.env_id}: action must be numeric, got {action!r}") from None
-        if a.shape != self._action_shape:
+        if type(action) is np.ndarray and action.shape == self._action_shape:
+            out = action.tolist()                 # the common case: no conversion, no reshape
+        else:
+            try:
+                a = np.asarray(action, dtype=np.float64)
+            except (TypeError, ValueError):
+                raise ValueError(f"{self.env_id}: action must be numeric, got {action!r}") from None
             if a.size != self._action_shape[0]:
                 raise ValueError(f"{self.env_id}: action must have shape {self._action_shape}, "
                                  f"got {np.shape(action)}")
-            a = a.reshape(self._action_shape)
-        out = a.tolist()
+            out = a.reshape(self._action_shape).tolist()
         if not math.isfinite(sum(out)):
             raise ValueError(f"{self.env_id}: action contains NaN or infinity: {action!r}")
         if max(out) > 1.0 or min(out) < -1.0:
@@ -252,45 +268,25 @@ class PlanarRobotEnv(gym.Env):
         self.action_clipped = False
         return out
 
-    def _physics(self, tau_cmd: list[float]) -> np.ndarray:
+    def _physics(self, tau_cmd: list[float]) -> None:
         """Run one control period under the commanded torques (N·m, one per actuated joint).
 
-        Returns the mean applied actuator torque over the period (N·m).  The
-        disturbance servo, the torque lag and the pulse are evaluated at every
-        physics sub-step; torques are re-sent before every ``stepSimulation``.
+        Leaves the new joint state in ``q_list``/``qd_list`` and the mean applied
+        actuator torque over the period (N·m) in ``_applied``.  The disturbance
+        servo, the torque lag and the pulse are evaluated at every physics sub-step;
+        torques are re-sent before every engine step.
         """
         if self.delay_steps:
             self._queue.append(tau_cmd)
             tau_cmd = self._queue.popleft()
-        world, act, dt = self.world, self.actuated, self.physics_dt
-        tau = [0.0] * world.n
-        dj, servo_fn, pulse, lag = self.disturbance_joint, self._servo_fn, self.pulse, self.torque_lag_s
+        world = self.world
         t0 = self.t
-        if lag <= 0 and pulse is None:            # the common case: constant torque over the period
-            for i, j in enumerate(act):
-                tau[j] = tau_cmd[i]
-            world.run(tau, self.n_sub, servo_fn, dj, t0)
-            applied = np.array(tau_cmd)
+        if self._fast and self._pad is not None:  # the common case: constant torque over the period
+            pre, post = self._pad
+            world.run(pre + tau_cmd + post, self.n_sub, self._servo_fn, self.disturbance_joint, t0)
+            self._applied = tau_cmd
         else:
-            alpha = 1.0 - math.exp(-dt / lag) if lag > 0 else 1.0
-            acc = [0.0] * len(act)
-            for k in range(self.n_sub):
-                t = t0 + k * dt
-                self._tau_act = [ta + alpha * (tc - ta) for ta, tc in zip(self._tau_act, tau_cmd)]
-                for j in range(world.n):
-                    tau[j] = 0.0
-                for i, j in enumerate(act):
-                    tau[j] = self._tau_act[i]
-                    acc[i] += self._tau_act[i]
-                if pulse is not None and pulse[0] <= t < pulse[1]:
-                    for j in range(self.n_robot_joints):
-                        tau[j] += float(pulse[2][j])
-                if dj is not None:
-                    q3, qd3 = world.joint_state(dj)
-                    tau[dj] = servo_fn(t, q3, qd3)
-                world.set_torques(tau)
-                world.step()
-            applied = np.array(acc) / self.n_sub
+            self._physics_general(tau_cmd, t0)
         # the clock that samples the servo target and the reference: kept as the running sum t0 + dt
         # (not steps * dt) so every PyBullet trace stays bit-identical to the committed results (the
         # paper-start recovery of dip-hybrid is chaotic: one ulp of servo time changes its verdict);
@@ -299,18 +295,42 @@ class PlanarRobotEnv(gym.Env):
         self.steps += 1
         q, qd = world.state_lists()
         # a NaN or infinity anywhere makes the sum non-finite
-        if not math.isfinite(sum(q) + sum(qd)) or max(map(abs, qd)) > DIVERGED_RATE:
+        if not math.isfinite(sum(q) + sum(qd)) or max(qd) > DIVERGED_RATE or min(qd) < -DIVERGED_RATE:
             self.diverged = True
             q = np.nan_to_num(np.array(q), nan=0.0, posinf=0.0, neginf=0.0).tolist()
             qd = np.clip(np.nan_to_num(np.array(qd), nan=0.0), -DIVERGED_RATE, DIVERGED_RATE).tolist()
-        self.q, self.qd = np.array(q), np.array(qd)
         self.q_list, self.qd_list = q, qd
-        return applied
 
-    @property
-    def time_s(self) -> float:
-        """Elapsed episode time, s: steps × dt (no accumulated rounding; ``info["time"]``)."""
-        return self.steps * self.dt
+    def _physics_general(self, tau_cmd: list[float], t0: float) -> None:
+        """Sub-step by sub-step: the torque lag, the pulse, any actuated-joint layout."""
+        world, act, dt = self.world, self.actuated, self.physics_dt
+        dj, servo_fn, pulse, lag = self.disturbance_joint, self._servo_fn, self.pulse, self.torque_lag_s
+        tau = [0.0] * world.n
+        if lag <= 0 and pulse is None:
+            for i, j in enumerate(act):
+                tau[j] = tau_cmd[i]
+            world.run(tau, self.n_sub, servo_fn, dj, t0)
+            self._applied = tau_cmd
+            return
+        alpha = 1.0 - math.exp(-dt / lag) if lag > 0 else 1.0
+        acc = [0.0] * len(act)
+        for k in range(self.n_sub):
+            t = t0 + k * dt
+            self._tau_act = [ta + alpha * (tc - ta) for ta, tc in zip(self._tau_act, tau_cmd)]
+            for j in range(world.n):
+                tau[j] = 0.0
+            for i, j in enumerate(act):
+                tau[j] = self._tau_act[i]
+                acc[i] += self._tau_act[i]
+            if pulse is not None and pulse[0] <= t < pulse[1]:
+                for j in range(self.n_robot_joints):
+                    tau[j] += float(pulse[2][j])
+            if dj is not None:
+                q3, qd3 = world.joint_state(dj)
+                tau[dj] = servo_fn(t, q3, qd3)
+            world.set_torques(tau)
+            world.step()
+        self._applied = (np.array(acc) / self.n_sub).tolist()
 
     def _noisy(self, angles, rates):
         """Angles and rates as measured: with ``obs_noise`` drawn from the env's generator."""

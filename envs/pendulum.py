@@ -105,6 +105,8 @@ def window_balanced(dev1_deg, theta_v_deg, stop_dev_deg: float = STOP_DEV_DEG,
     a1, av = np.abs(np.asarray(dev1_deg, float)), np.abs(np.asarray(theta_v_deg, float))
     return bool(np.all(a1 < stop_dev_deg) and np.all(a1 < upright_deg) and np.all(av < upright_deg))
 
+_ANGLE_BOUND = float(OBS_LIMITS["angle"])  # rad, as a Python float (cheaper than a numpy scalar)
+_HALF_PI = math.pi / 2
 _INV_SIGMA1, _INV_SIGMAV = 1 / math.radians(3.0), 1 / math.radians(10.0)  # reward widths σ1 = 3°, σv = 10°
 
 PENDULUM_DEFAULTS = dict(COMMON_DEFAULTS, **{
@@ -160,6 +162,7 @@ class DoublePendulumBalanceEnv(PlanarRobotEnv):
         self.metadata = dict(self.metadata, render_fps=int(round(1 / self.dt)))
         self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float32)
         self._action_shape = self.action_space.shape
+        self._noise_free = self.obs_noise == (0.0, 0.0)
         self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, dtype=np.float32)
         self.stop_dev = p.ankle_limit - math.radians(OFF_STOP_MARGIN_DEG)
         self.upright_dev = math.radians(UPRIGHT_DEG)
@@ -187,7 +190,7 @@ class DoublePendulumBalanceEnv(PlanarRobotEnv):
             q3, qd3, _ = self.servo.target(0.0, phase)  # link 3 starts on its servo target
             q, qd = np.append(q, q3), np.append(qd, qd3)
         self._reset_common(q, qd, phase)
-        return self._obs(), self._info(np.zeros(1))
+        return self._obs(), self._info()
 
     def theta_v(self, q, qd):
         """The plant's true virtual-link angle and rate (eqs. 4, 9), rad and rad/s."""
@@ -195,32 +198,38 @@ class DoublePendulumBalanceEnv(PlanarRobotEnv):
         return q[1] + th2n, qd[1] + th2n_dot
 
     def _obs(self):
-        ang, rate = self._noisy(self.q_list, self.qd_list)
+        if self._noise_free:
+            ang, rate = self.q_list, self.qd_list
+        else:
+            ang, rate = self._noisy(self.q_list, self.qd_list)
         obs = np.array([ang[0], ang[1], ang[2], rate[0], rate[1], rate[2]], dtype=np.float32)
-        if self.diverged or max(abs(ang[1]), abs(ang[2])) > OBS_BOUND[0]:
+        if self.diverged or abs(ang[1]) > _ANGLE_BOUND or abs(ang[2]) > _ANGLE_BOUND:
             obs = np.clip(obs, -OBS_BOUND, OBS_BOUND)
         return obs
 
     def _flags(self):
         q, qd = self.q_list, self.qd_list
-        dev1 = q[0] - math.pi / 2
-        tv, tvd = self.theta_v(q, qd)
+        dev1 = q[0] - _HALF_PI
+        th2n, th2n_dot = virtual_angle(*self._vl_constants, q[2], qd[2])
+        tv, tvd = q[1] + th2n, qd[1] + th2n_dot
         on_stop = abs(dev1) >= self.stop_dev
         upright = abs(dev1) < self.upright_dev and abs(tv) < self.upright_dev
         return dev1, tv, tvd, on_stop, upright
 
-    def _info(self, torque, flags=None):
+    def _info(self, flags=None):
         dev1, tv, tvd, on_stop, upright = self._flags() if flags is None else flags
+        q, qd = self.q_list, self.qd_list
+        buf = np.array(q + qd + self._applied)  # one array per step, the entries views of it
         return {
-            "qpos": self.q, "qvel": self.qd, "theta_v": tv, "theta_v_dot": tvd,
-            "on_stop": bool(on_stop), "upright": bool(upright), "balanced_now": bool(upright and not on_stop),
-            "torque": torque, "disturbance_qpos": self.q_list[2], "disturbance_qvel": self.qd_list[2],
+            "qpos": buf[0:3], "qvel": buf[3:6], "theta_v": tv, "theta_v_dot": tvd,
+            "on_stop": on_stop, "upright": upright, "balanced_now": upright and not on_stop,
+            "torque": buf[6:7], "disturbance_qpos": q[2], "disturbance_qvel": qd[2],
             "time": self.steps * self.dt, "diverged": self.diverged, "action_clipped": self.action_clipped,
         }
 
     def step(self, action):
         a = self._check_action(action)
-        torque = self._physics([a[0] * self.torque_limit_list[0]])
+        self._physics([a[0] * self.torque_limit_list[0]])
         flags = self._flags()
         dev1, tv, _, on_stop, _ = flags
         reward = (math.exp(-(dev1 * _INV_SIGMA1) ** 2 - (tv * _INV_SIGMAV) ** 2)
@@ -228,4 +237,4 @@ class DoublePendulumBalanceEnv(PlanarRobotEnv):
         fell = self.terminate_fall is not None and abs(tv) > self.terminate_fall
         terminated = self.diverged or fell
         truncated = (not terminated) and self.steps >= self.max_steps
-        return self._obs(), float(reward), terminated, truncated, self._info(torque, flags)
+        return self._obs(), float(reward), terminated, truncated, self._info(flags)

@@ -1,19 +1,21 @@
-"""Speed benchmark: env.step throughput against a bare PyBullet loop and Acrobot-v1.
+"""Speed benchmark: env.step throughput against a bare engine loop, per engine, and Acrobot-v1.
 
-``python -m eval.bench_envs [--seconds S] [--repeats R] [--control-hz HZ]``
+``python -m eval.bench_envs [--seconds S] [--repeats R] [--control-hz HZ] [--engines pybullet,mujoco]``
 
-For each environment, in one process (one core), interleaved and repeated so that
-machine noise hits all alike (the best of R repeats is kept):
+For each engine and environment, in one process (one core), interleaved and repeated so
+that machine noise hits all alike (the best of R repeats is kept):
 
-* ``env``: ``gym.make(id).step`` with random actions (the user's view, wrappers
-  included) and the unwrapped env's step;
-* ``bare``: a bare PyBullet loop on the same body doing the same work the env's
-  physics must do: per control step, ``n_sub`` times (set all joint torques, read
-  the disturbance joint, ``stepSimulation``), then one read of all joint states;
+* ``env``: ``gym.make(id, engine=...).step`` with random actions (the user's view,
+  wrappers included) and the unwrapped env's step;
+* ``bare``: a bare loop of the same engine on the same model doing the work the env's
+  physics must do: per control step, ``n_sub`` times (set all joint torques, read the
+  disturbance joint, one physics step), then one read of all joint states.  (MuJoCo with
+  no servo joint: set the torques once and ``mj_step(m, d, n_sub)``, as the env does);
 * ``acrobot``: Gymnasium's ``Acrobot-v1`` ``step`` with random actions.
 
-Prints steps/s, the ratios env/bare (target ≥ 0.75) and env/acrobot (target ≥ 1.5),
-and a final JSON line.
+Prints steps/s, the ratios env/bare (target >= 0.8) and env/acrobot, MuJoCo's env
+steps/s against PyBullet's (same env id, same run), and a final JSON line.  The
+machine may be shared: only the ratios measured side by side mean anything.
 """
 from __future__ import annotations
 
@@ -24,18 +26,18 @@ import time
 
 import gymnasium as gym
 import numpy as np
-import pybullet as pb
 
 import envs
+from envs.engines import ENGINES
 
 
 def _rate(fn, seconds: float) -> float:
-    n, t0 = 0, time.perf_counter()
+    n, t0 = 0, time.process_time()
     while True:
         for _ in range(200):
             fn()
         n += 200
-        dt = time.perf_counter() - t0
+        dt = time.process_time() - t0
         if dt >= seconds:
             return n / dt
 
@@ -57,12 +59,10 @@ def _env_stepper(env):
     return step
 
 
-def _bare_stepper(env_id: str, kwargs):
-    u = gym.make(env_id, **kwargs).unwrapped
-    u.reset(seed=0)
+def _bare_pybullet(u):
+    import pybullet as pb
     w = u.world
-    cid, body, joints, n_sub = w.client._client, w.body, w.joints, u.n_sub
-    dj = u.disturbance_joint
+    cid, body, joints, n_sub, dj = w.cid, w.body, w.joints, u.n_sub, u.disturbance_joint
     tau = [0.0] * len(joints)
 
     def step():
@@ -72,7 +72,34 @@ def _bare_stepper(env_id: str, kwargs):
                 pb.getJointState(body, dj, physicsClientId=cid)
             pb.stepSimulation(physicsClientId=cid)
         pb.getJointStates(body, joints, physicsClientId=cid)
-    return step, u
+    return step
+
+
+def _bare_mujoco(u):
+    import mujoco
+    w = u.world
+    m, d, n_sub, dj = w.model, w.data, u.n_sub, u.disturbance_joint
+    qpos, qvel, qfrc = d.qpos, d.qvel, d.qfrc_applied
+    tau = [0.0] * w.n
+    mj_step = mujoco.mj_step
+
+    def step():
+        if dj is None:
+            qfrc[:] = tau
+            mj_step(m, d, n_sub)
+        else:
+            for _ in range(n_sub):
+                qfrc[:] = tau
+                float(qpos[dj]), float(qvel[dj])
+                mj_step(m, d)
+        qpos.tolist(), qvel.tolist()
+    return step
+
+
+def _bare_stepper(env_id: str, kwargs):
+    u = gym.make(env_id, **kwargs).unwrapped
+    u.reset(seed=0)
+    return (_bare_mujoco(u) if u.engine == "mujoco" else _bare_pybullet(u)), u
 
 
 def main(argv=None) -> dict:
@@ -81,33 +108,45 @@ def main(argv=None) -> dict:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--control-hz", type=float, default=200.0,
                     help="the envs' control rate (physics stays at 1 kHz): 200 (default) is 5 sub-steps a step")
+    ap.add_argument("--engines", default=",".join(ENGINES), help="comma-separated: pybullet,mujoco")
     args = ap.parse_args(argv)
-    kw = {"control_hz": args.control_hz}
+    engines = [e.strip() for e in args.engines.split(",") if e.strip()]
+    for e in engines:
+        if e not in ENGINES:
+            ap.error(f"unknown engine {e!r}; valid: {list(ENGINES)}")
     acro = gym.make("Acrobot-v1")
     acro_step = _env_stepper(acro)
-    out = {"control_hz": args.control_hz, "machine": platform.processor() or platform.machine(), "python": platform.python_version(),
-           "pybullet": pb.getAPIVersion(), "envs": {}}
+    out = {"control_hz": args.control_hz, "machine": platform.processor() or platform.machine(),
+           "python": platform.python_version(), "envs": {}}
     for env_id in envs.ENV_IDS:
-        made = gym.make(env_id, **kw)
-        raw = gym.make(env_id, **kw).unwrapped
-        bare, keep = _bare_stepper(env_id, kw)
-        contenders = {"env": _env_stepper(made), "env_unwrapped": _env_stepper(raw), "bare": bare,
-                      "acrobot": acro_step}
+        contenders, keep = {"acrobot": acro_step}, []
+        for eng in engines:
+            kw = {"control_hz": args.control_hz, "engine": eng}
+            made, raw = gym.make(env_id, **kw), gym.make(env_id, **kw).unwrapped
+            bare, u = _bare_stepper(env_id, kw)
+            contenders.update({f"{eng}/env": _env_stepper(made), f"{eng}/env_unwrapped": _env_stepper(raw),
+                               f"{eng}/bare": bare})
+            keep += [made, raw, u]
         best = {k: 0.0 for k in contenders}
         for _ in range(args.repeats):
             for k, fn in contenders.items():
                 best[k] = max(best[k], _rate(fn, args.seconds))
         res = {k: round(v) for k, v in best.items()}
-        res["env_over_bare"] = round(best["env"] / best["bare"], 3)
-        res["env_unwrapped_over_bare"] = round(best["env_unwrapped"] / best["bare"], 3)
-        res["env_over_acrobot"] = round(best["env"] / best["acrobot"], 3)
-        res["physics_substeps"] = keep.n_sub
+        for eng in engines:
+            res[f"{eng}/env_over_bare"] = round(best[f"{eng}/env"] / best[f"{eng}/bare"], 3)
+            res[f"{eng}/env_unwrapped_over_bare"] = round(best[f"{eng}/env_unwrapped"] / best[f"{eng}/bare"], 3)
+            res[f"{eng}/env_over_acrobot"] = round(best[f"{eng}/env"] / best["acrobot"], 3)
+            print(f"{env_id:26s} {eng:8s} env {best[f'{eng}/env']:8.0f} steps/s (unwrapped "
+                  f"{best[f'{eng}/env_unwrapped']:8.0f})  bare {best[f'{eng}/bare']:8.0f}  |  env/bare "
+                  f"{res[f'{eng}/env_over_bare']:.2f} (unwrapped {res[f'{eng}/env_unwrapped_over_bare']:.2f}, "
+                  f"target >= 0.8)  env/Acrobot-v1 {res[f'{eng}/env_over_acrobot']:.2f}")
+        if {"pybullet", "mujoco"} <= set(engines):
+            res["mujoco_over_pybullet"] = round(best["mujoco/env"] / best["pybullet/env"], 3)
+            print(f"{env_id:26s} MuJoCo env / PyBullet env {res['mujoco_over_pybullet']:.2f}  "
+                  f"(Acrobot-v1 {best['acrobot']:.0f} steps/s)")
+        res["physics_substeps"] = keep[-1].n_sub
         out["envs"][env_id] = res
-        print(f"{env_id:28s} env {best['env']:8.0f} steps/s (unwrapped {best['env_unwrapped']:8.0f})  "
-              f"bare PyBullet {best['bare']:8.0f}  Acrobot-v1 {best['acrobot']:8.0f}  |  "
-              f"env/bare {res['env_over_bare']:.2f} (unwrapped {res['env_unwrapped_over_bare']:.2f}, target >= 0.75)  "
-              f"env/Acrobot {res['env_over_acrobot']:.2f} (target >= 1.5)")
-        for e in (made, raw, keep):
+        for e in keep:
             e.close()
     print(json.dumps(out))
     return out

@@ -90,11 +90,11 @@ class MuJoCoWorld(World):
             return
         qpos, qvel, dt = self._qpos, self._qvel, self.physics_dt
         for k in range(n_sub):
-            qfrc[dj] = servo(t0 + k * dt, float(qpos[dj]), float(qvel[dj]))
+            qfrc[dj] = servo(t0 + k * dt, qpos.item(dj), qvel.item(dj))
             step(m, d)
 
     def joint_state(self, j: int) -> tuple[float, float]:
-        return float(self._qpos[j]), float(self._qvel[j])
+        return self._qpos.item(j), self._qvel.item(j)
 
     def state_lists(self) -> tuple[list[float], list[float]]:
         return self._qpos.tolist(), self._qvel.tolist()

@@ -57,11 +57,13 @@ class PyBulletWorld(World):
         self._get = functools.partial(pb.getJointState, physicsClientId=cid)
         self._gets = functools.partial(pb.getJointStates, physicsClientId=cid)
         self.body = -1
+        self._last = None  # the joint state last read by state_lists(), while nothing has moved since
         self.load()
 
     def load(self) -> None:
         """(Re)build the world from scratch: the same call gives the same state, bit for bit."""
         c = self.client
+        self._last = None
         c.resetSimulation()
         c.setGravity(0, 0, -self.g)
         c.setTimeStep(self.physics_dt)
@@ -80,6 +82,7 @@ class PyBulletWorld(World):
             c.changeDynamics(self.body, j, jointDamping=f)
 
     def reset_state(self, q: Sequence[float], qd: Sequence[float]) -> None:
+        self._last = None
         for j in self.joints:
             self.client.resetJointState(self.body, j, float(q[j]), float(qd[j]))
 
@@ -88,6 +91,7 @@ class PyBulletWorld(World):
         self._set(self.body, self.joints, forces=tau)
 
     def step(self) -> None:
+        self._last = None
         self._step()
 
     def run(self, tau: list, n_sub: int, servo: Callable | None, dj: int | None, t0: float) -> None:
@@ -99,11 +103,17 @@ class PyBulletWorld(World):
                 put(body, joints, mode, forces=tau, physicsClientId=cid)
                 step(physicsClientId=cid)
         else:
-            for k in range(n_sub):
+            last = self._last
+            if last is not None:  # nothing moved since the last full read: the servo's first sample is in it
+                tau[dj] = servo(t0, last[0][dj], last[1][dj])
+                put(body, joints, mode, forces=tau, physicsClientId=cid)
+                step(physicsClientId=cid)
+            for k in range(0 if last is None else 1, n_sub):
                 s = get(body, dj, physicsClientId=cid)
                 tau[dj] = servo(t0 + k * dt, s[0], s[1])
                 put(body, joints, mode, forces=tau, physicsClientId=cid)
                 step(physicsClientId=cid)
+        self._last = None
 
     def joint_state(self, j: int) -> tuple[float, float]:
         s = self._get(self.body, j)
@@ -112,7 +122,8 @@ class PyBulletWorld(World):
     def state_lists(self) -> tuple[list[float], list[float]]:
         """Joint angles and rates as Python lists (the hot path)."""
         states = self._gets(self.body, self.joints)
-        return [s[0] for s in states], [s[1] for s in states]
+        last = self._last = [s[0] for s in states], [s[1] for s in states]
+        return last
 
     def com(self, link: int) -> np.ndarray:
         """World position (x, z) of a link's centre of mass, m."""
