@@ -38,6 +38,9 @@ INTEGRATORS = ("RK4", "Euler", "implicitfast")
 STOP_TIMECONST_STEPS = 2
 STOP_DAMPRATIO = 1.0
 STOP_SOLIMP = (0.99, 0.999, 0.001, 0.5, 2.0)
+# offscreen framebuffer (px): the largest render_size MuJoCo can draw; no shadows, no multisampling, so
+# software OpenGL (Mesa llvmpipe) draws a 160x120 frame in a few ms instead of 40-100 ms
+OFFSCREEN = (640, 480)
 _COLOURS = ["0.20 0.40 0.80 1", "0.85 0.45 0.10 1", "0.20 0.65 0.30 1", "0.6 0.6 0.6 1"]
 
 
@@ -65,7 +68,8 @@ def spec_mjcf(spec: ChainSpec, physics_dt: float = 0.001, integrator: str = "RK4
            f'    <joint type="hinge" axis="0 -1 0" armature="0" damping="0" frictionloss="0" stiffness="0"/>\n'
            f'    <geom contype="0" conaffinity="0"/>\n'
            f'  </default>\n'
-           f'  <visual><global offwidth="1280" offheight="960"/></visual>\n'
+           f'  <visual><global offwidth="{OFFSCREEN[0]}" offheight="{OFFSCREEN[1]}"/>'
+           f'<quality shadowsize="0" offsamples="0"/></visual>\n'
            f'  <asset><texture type="skybox" builtin="flat" rgb1="1 1 1" rgb2="1 1 1" width="8" height="8"/></asset>\n'
            f'  <worldbody>\n'
            f'    <light pos="0.3 -1.5 1.5" dir="-0.2 1 -0.8" directional="true"/>\n'

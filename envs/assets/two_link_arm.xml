@@ -8,7 +8,7 @@
     <joint type="hinge" axis="0 -1 0" armature="0" damping="0" frictionloss="0" stiffness="0"/>
     <geom contype="0" conaffinity="0"/>
   </default>
-  <visual><global offwidth="1280" offheight="960"/></visual>
+  <visual><global offwidth="640" offheight="480"/><quality shadowsize="0" offsamples="0"/></visual>
   <asset><texture type="skybox" builtin="flat" rgb1="1 1 1" rgb2="1 1 1" width="8" height="8"/></asset>
   <worldbody>
     <light pos="0.3 -1.5 1.5" dir="-0.2 1 -0.8" directional="true"/>

@@ -6,12 +6,23 @@ named engine: ``"pybullet"`` (default) or ``"mujoco"`` (``integrator=`` "RK4",
 """
 from __future__ import annotations
 
+import os
+
 from .base import ChainSpec, EngineError, World, arm_spec, fov_distance, pendulum_spec
 
-__all__ = ["ENGINES", "ENGINE_OPTIONS", "make_world", "check_engine", "ChainSpec", "EngineError", "World",
+__all__ = ["headless_gl_default", "ENGINES", "ENGINE_OPTIONS", "make_world", "check_engine", "ChainSpec", "EngineError", "World",
            "arm_spec", "pendulum_spec", "fov_distance"]
 
 ENGINES = ("pybullet", "mujoco")
+
+
+def headless_gl_default() -> None:
+    """MUJOCO_GL=egl when it is unset and there is no display (MuJoCo reads it once, on import)."""
+    if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
+        os.environ["MUJOCO_GL"] = "egl"
+
+
+headless_gl_default()
 ENGINE_OPTIONS = {"pybullet": {}, "mujoco": {"integrator": ("RK4", "Euler", "implicitfast")}}
 DEFAULT_INTEGRATOR = "RK4"
 

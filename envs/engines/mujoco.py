@@ -11,8 +11,10 @@ Integrators: ``"RK4"`` (default: 4th order, the analytic model to ~1e-11 rad),
 calls give the same numbers, bit for bit.
 
 Rendering needs an OpenGL context: when ``MUJOCO_GL`` is unset and there is no
-display, this module sets it to ``egl`` before importing MuJoCo (headless GPU or
-Mesa EGL); if no GL can be had, :meth:`MuJoCoWorld.render` raises
+display, :func:`envs.engines.headless_gl_default` sets it to ``egl`` before MuJoCo is
+first imported (headless GPU or Mesa EGL; it must precede any ``import mujoco``); the
+model draws without shadows or multisampling, 1-3 ms a frame on Mesa's software
+renderer (measured, llvmpipe).  If no GL can be had, :meth:`MuJoCoWorld.render` raises
 :class:`EngineError` (rendering only: stepping needs no GL).
 """
 from __future__ import annotations
@@ -24,8 +26,9 @@ import numpy as np
 
 from .base import ChainSpec, EngineError, World
 
-if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
-    os.environ["MUJOCO_GL"] = "egl"  # headless: EGL (the default, GLFW, needs a display)
+from . import headless_gl_default
+
+headless_gl_default()
 
 try:
     import mujoco
@@ -116,6 +119,10 @@ class MuJoCoWorld(World):
 
     def render(self, width: int, height: int, target: Sequence[float], distance: float) -> np.ndarray:
         """An RGB image (height, width, 3) from the −y side (``mujoco.Renderer``; needs OpenGL)."""
+        from ..mjcf import OFFSCREEN
+        if width > OFFSCREEN[0] or height > OFFSCREEN[1]:
+            raise EngineError(f"render_size ({width}, {height}) exceeds MuJoCo's offscreen buffer {OFFSCREEN} "
+                              f"(envs.mjcf.OFFSCREEN)")
         if self._renderer is None or (self._renderer.width, self._renderer.height) != (width, height):
             try:
                 self._renderer = mujoco.Renderer(self.model, height=height, width=width)
