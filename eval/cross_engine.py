@@ -28,8 +28,10 @@ Verdicts
 * success (where the record has ``success_rate``: the pendulum's "balanced", the arm's
   when its suite scores it): succeeds = success rate ≥ 0.5;
 * rank against the best baseline, on the task's primary metric (pendulum: success rate,
-  higher is better, ties broken by lower RMS(θ1 − 90°); arm: RMS tracking error, lower is
-  better): an agent or ``zero`` "beats the best baseline"; a baseline "is the best baseline".
+  higher is better; arm: RMS tracking error, lower is better): an agent or ``zero``
+  "beats the best baseline" when strictly better; a baseline "is the best baseline" when
+  none is better.  The table's place column orders all controllers (pendulum ties by
+  lower RMS(θ1 − 90°)).
 
 A controller's verdict flips when either differs between the engines.
 """
@@ -115,12 +117,18 @@ def diff_interval(p: dict, m: dict) -> tuple[float, float, float]:
     return d, lo, hi
 
 
-def _primary(rec: dict) -> tuple[float, ...]:
-    """Sort key, smaller is better."""
+def _primary(rec: dict) -> float:
+    """The task's primary metric, smaller is better (pendulum: −success rate; arm: RMS error)."""
     m = rec["metrics"]
     if rec["task"].startswith("DoublePendulum"):
-        return (-m["success_rate"]["mean"], m["rms_theta1_deg"]["mean"])
-    return (m["rms_error_deg"]["mean"],)
+        return -m["success_rate"]["mean"]
+    return m["rms_error_deg"]["mean"]
+
+
+def _place_key(rec: dict) -> tuple[float, ...]:
+    """Ordering for the place column: the primary metric, pendulum ties by lower RMS(θ1 − 90°)."""
+    tie = rec["metrics"].get("rms_theta1_deg", {"mean": 0.0})["mean"] if rec["task"].startswith("Double") else 0.0
+    return (_primary(rec), tie)
 
 
 def _verdicts(records: list[dict]) -> dict[tuple, dict]:
@@ -133,7 +141,7 @@ def _verdicts(records: list[dict]) -> dict[tuple, dict]:
     for recs in groups.values():
         base = [r for r in recs if r["kind"] == "baseline"]
         best = min(base, key=_primary) if base else None
-        ranked = sorted(recs, key=_primary)
+        ranked = sorted(recs, key=_place_key)
         for r in recs:
             sr = r["metrics"].get("success_rate")
             if best is None:
@@ -165,7 +173,8 @@ def compare(pb: dict, mj: dict) -> dict:
                          "mujoco": m["metrics"][metric]["mean"], "mujoco_ci_low": m["metrics"][metric]["ci_low"],
                          "mujoco_ci_high": m["metrics"][metric]["ci_high"],
                          "diff": d, "diff_ci_low": lo, "diff_ci_high": hi,
-                         "interval_excludes_zero": bool(lo > 0 or hi < 0)})
+                         # None: both intervals are points (one episode, one member): no uncertainty measured
+                         "interval_excludes_zero": None if lo == hi else bool(lo > 0 or hi < 0)})
         a, b = vp[k], vm[k]
         what = [f"success {_yn(a['succeeds'])} → {_yn(b['succeeds'])}"] if a["succeeds"] != b["succeeds"] else []
         if a["rank"] != b["rank"]:
@@ -197,7 +206,8 @@ def markdown(res: dict, pb_dir: Path, mj_dir: Path) -> str:
            "Cells: mean [95 % interval]; Δ = MuJoCo − PyBullet with an interval built from the two runs' "
            "bootstrap intervals (results.json keeps no per-episode values; the episodes are paired, so the "
            "interval is conservative).  Agents were trained in PyBullet: their MuJoCo column is sim-to-sim "
-           "transfer.  **bold** Δ: the interval excludes 0.", ""]
+           "transfer.  **bold** Δ: the interval excludes 0.  A cell without an interval is one deterministic "
+           "episode (no uncertainty measured: its Δ is exact, not a sampling difference).", ""]
     out += ["## Verdicts that flip between engines", ""]
     if res["flips"]:
         out += ["| task | scenario | controller | kind | flip (PyBullet → MuJoCo) |", "|---|---|---|---|---|"]

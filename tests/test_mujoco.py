@@ -248,3 +248,49 @@ def test_render_draws_the_robot_or_says_why_not():
 def test_committed_mjcf_files_are_what_the_generator_writes():
     for name, text in mjcf.default_files().items():
         assert (mjcf.ASSETS / name).read_text() == text, f"regenerate with python -m envs.mjcf ({name})"
+
+
+# ------------------------------------------------------------ eval.cross_engine
+def _rec(task, ctrl, kind, engine, metrics, scenario="s"):
+    return {"task": task, "scenario": scenario, "controller": ctrl, "kind": kind, "episodes": 3,
+            "condition": {"name": f"custom:engine={engine}", "kwargs": {"engine": engine, "start": "paper"}},
+            "metrics": {k: {"mean": m, "ci_low": lo, "ci_high": hi} for k, (m, lo, hi) in metrics.items()}}
+
+
+def test_cross_engine_pairs_differences_and_flips(tmp_path):
+    import json
+
+    from eval import cross_engine as ce
+    P, A = "DoublePendulumBalance-v0", "TwoLinkArmTracking-v0"
+    pb = {"suite": "paper", "records": [
+        _rec(P, "dip-hybrid", "baseline", "pybullet", {"success_rate": (1.0, 1.0, 1.0), "rms_theta1_deg": (2.7, 2.7, 2.7)}),
+        _rec(P, "ppo", "agent", "pybullet", {"success_rate": (0.0, 0.0, 0.0), "rms_theta1_deg": (3.2, 3.0, 3.4)}),
+        _rec(A, "arm-ecc", "baseline", "pybullet", {"rms_error_deg": (0.020, 0.019, 0.021)}),
+        _rec(A, "sac-res", "agent", "pybullet", {"rms_error_deg": (0.013, 0.012, 0.014)})]}
+    mj = {"suite": "paper", "records": [
+        _rec(P, "dip-hybrid", "baseline", "mujoco", {"success_rate": (0.0, 0.0, 0.0), "rms_theta1_deg": (6.8, 6.8, 6.8)}),
+        _rec(P, "ppo", "agent", "mujoco", {"success_rate": (0.0, 0.0, 0.0), "rms_theta1_deg": (3.1, 2.9, 3.3)}),
+        _rec(A, "arm-ecc", "baseline", "mujoco", {"rms_error_deg": (0.020, 0.019, 0.021)}),
+        _rec(A, "sac-res", "agent", "mujoco", {"rms_error_deg": (0.030, 0.028, 0.032)})]}
+    res = ce.compare(pb, mj)
+    flips = {f["controller"]: f["flip"] for f in res["flips"]}
+    assert set(flips) == {"dip-hybrid", "sac-res"}
+    assert "success yes → no" in flips["dip-hybrid"]
+    assert flips["sac-res"] == "beats best baseline → does not beat best baseline"
+    # the interval of the difference from the two intervals: 0.017 ± hypot(0.002, 0.001)
+    row = next(r for r in res["rows"] if r["controller"] == "sac-res")
+    assert row["diff"] == pytest.approx(0.017)
+    assert row["diff_ci_low"] == pytest.approx(0.017 - math.hypot(0.002, 0.001))
+    assert row["interval_excludes_zero"]
+    for name, doc in (("pb", pb), ("mj", mj)):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "results.json").write_text(json.dumps(doc))
+    ce.main([str(tmp_path / "pb"), str(tmp_path / "mj"), "--out", str(tmp_path / "out")])
+    md = (tmp_path / "out" / "cross_engine.md").read_text()
+    assert "| DoublePendulumBalance-v0 | s | dip-hybrid | baseline | success yes → no" in md
+    assert (tmp_path / "out" / "cross_engine.csv").read_text().count("\n") == 1 + len(res["rows"])
+    # runs that cannot be compared are refused by name
+    with pytest.raises(ce.CrossEngineError, match="expected only engine 'mujoco'"):
+        ce.compare(pb, pb)
+    with pytest.raises(SystemExit, match="results.json: not found"):
+        ce.main([str(tmp_path), str(tmp_path / "mj"), "--out", str(tmp_path / "o2")])
