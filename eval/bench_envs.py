@@ -1,6 +1,7 @@
 """Speed benchmark: env.step throughput against a bare engine loop, per engine, and Acrobot-v1.
 
-``python -m eval.bench_envs [--seconds S] [--repeats R] [--control-hz HZ] [--engines pybullet,mujoco]``
+``python -m eval.bench_envs [--seconds S] [--repeats R] [--control-hz HZ] [--engines pybullet,mujoco]
+[--integrator RK4|Euler|implicitfast]``
 
 For each engine and environment, in one process (one core), interleaved and repeated so
 that machine noise hits all alike (the best of R repeats is kept):
@@ -109,6 +110,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--control-hz", type=float, default=200.0,
                     help="the envs' control rate (physics stays at 1 kHz): 200 (default) is 5 sub-steps a step")
     ap.add_argument("--engines", default=",".join(ENGINES), help="comma-separated: pybullet,mujoco")
+    ap.add_argument("--integrator", default=None, help="MuJoCo's integrator (default: the env's, RK4)")
     args = ap.parse_args(argv)
     engines = [e.strip() for e in args.engines.split(",") if e.strip()]
     for e in engines:
@@ -116,12 +118,14 @@ def main(argv=None) -> dict:
             ap.error(f"unknown engine {e!r}; valid: {list(ENGINES)}")
     acro = gym.make("Acrobot-v1")
     acro_step = _env_stepper(acro)
-    out = {"control_hz": args.control_hz, "machine": platform.processor() or platform.machine(),
+    out = {"control_hz": args.control_hz, "mujoco_integrator": args.integrator or "RK4", "machine": platform.processor() or platform.machine(),
            "python": platform.python_version(), "envs": {}}
     for env_id in envs.ENV_IDS:
         contenders, keep = {"acrobot": acro_step}, []
         for eng in engines:
             kw = {"control_hz": args.control_hz, "engine": eng}
+            if eng == "mujoco" and args.integrator is not None:
+                kw["integrator"] = args.integrator
             made, raw = gym.make(env_id, **kw), gym.make(env_id, **kw).unwrapped
             bare, u = _bare_stepper(env_id, kw)
             contenders.update({f"{eng}/env": _env_stepper(made), f"{eng}/env_unwrapped": _env_stepper(raw),
