@@ -5,7 +5,8 @@ Importing this package registers:
 * ``TwoLinkArmTracking-v0`` -- :class:`envs.arm.TwoLinkArmTrackingEnv`
 * ``DoublePendulumBalance-v0`` -- :class:`envs.pendulum.DoublePendulumBalanceEnv`
 
-This package imports nothing else of the project.
+Both take ``engine="pybullet"`` (default) or ``engine="mujoco"`` (:mod:`envs.engines`,
+docs/engines.md).  This package imports nothing else of the project.
 """
 from gymnasium.envs.registration import register, registry
 
