@@ -4,7 +4,7 @@ Description
 -----------
 A two-link arm in the vertical plane (Han & Hong 1998, section IV; uniform rods,
 m1 = 15.91 kg, m2 = 11.36 kg, l1 = l2 = 0.432 m), both joints torque-actuated,
-simulated in PyBullet at ``physics_hz`` (1 kHz).  At the tip sits the periodic
+simulated in PyBullet (or MuJoCo: ``engine="mujoco"``) at ``physics_hz`` (1 kHz).  At the tip sits the periodic
 top disturbance: a 2.0 kg, 0.2 m payload rod on its own servo following
 θp(t) = 45°·sin(πt + φ) (SPEC section 3), so its reaction forces act on the arm.
 The task is to track the paper's reference from θ = (0, 0) to (57.5°, 35°) and
@@ -15,8 +15,10 @@ payload relative to link 2; counter-clockwise positive, gravity −z.
 
 Action space
 ------------
-``Box(-1, 1, (2,), float32)``: torque = action × ``torque_limit`` (default
-250, 120 N·m).  Action 0 is zero torque (no hidden gravity feed-forward).
+``Box(-1, 1, (2,), float32)``: torque = action × ``torque_limit`` (shape (2,):
+τ1, τ2 limits, default (250, 120) N·m; one number sets both).  Action 0 is zero
+torque (no hidden gravity feed-forward).  An action outside [−1, 1] is clipped
+(``info["action_clipped"]``); NaN/inf or a size other than 2 is a ValueError.
 
 Observation space
 -----------------
@@ -58,16 +60,17 @@ Arguments
 :mod:`envs.references`), ``disturbance`` (None, "default" or a dict of mode,
 amplitude [deg or N·m], frequency_hz, phase [rad or "random"], servo_omega,
 mass [kg], length [m]), ``start_noise_deg``, ``reward_sigma_deg``,
-``torque_cost``, and the common ones of :mod:`envs.base` (friction,
-torque_limit, control_hz, physics_hz, episode_s, params, plant_error,
-obs_noise, action_delay_s, torque_lag_s, torque_pulse, render_mode,
-render_size).  Unknown keys raise a TypeError listing the valid ones.
+``torque_cost``, and the common ones of :mod:`envs.base` (friction [shape (2,)
+N·m·s/rad, or one number], torque_limit, control_hz, physics_hz, episode_s,
+params, plant_error, plant_friction, obs_noise, action_delay_s, torque_lag_s,
+torque_pulse, render_mode, render_size, engine, integrator).  Unknown keys raise a TypeError listing the valid ones.
 
 Info
 ----
 ``qpos``, ``qvel`` (true θ, θ̇), ``reference`` (θd, θ̇d, θ̈d as a (3, 2) array),
 ``error`` (θd − θ, rad), ``torque`` (mean applied torque over the step, N·m),
-``disturbance_qpos``, ``disturbance_qvel``, ``time`` (s), ``diverged``.
+``disturbance_qpos``, ``disturbance_qvel``, ``time`` (s, steps × dt), ``diverged``,
+``action_clipped``.
 
 Version history
 ---------------
@@ -84,9 +87,8 @@ from .base import COMMON_DEFAULTS, OBS_LIMITS, PlanarRobotEnv, check_kwargs
 from .disturbance import parse_disturbance
 from .models import arm_chain, arm_payload_chain
 from .params import ArmParams, PayloadParams
+from .engines import arm_spec, fov_distance
 from .references import make_reference
-from .sim import World, fov_distance
-from .urdf import arm_urdf
 
 ARM_DEFAULTS = dict(COMMON_DEFAULTS, **{
     "reference": "cosine",
@@ -101,6 +103,7 @@ ARM_DISTURBANCE_DEFAULTS = {"mode": "position", "amplitude": 45.0, "frequency_hz
 OBS_BOUND = np.array([OBS_LIMITS["angle"]] * 2 + [OBS_LIMITS["rate"]] * 2 + [OBS_LIMITS["angle"]] * 2
                      + [OBS_LIMITS["rate"]] * 2 + [OBS_LIMITS["accel"]] * 2 + [OBS_LIMITS["angle"], OBS_LIMITS["rate"]],
                      dtype=np.float32)
+_ANGLE_BOUND = float(OBS_LIMITS["angle"])  # rad, as a Python float (cheaper than a numpy scalar)
 ARM_DISTURBANCE_KEYS = ("mode", "amplitude", "frequency_hz", "phase", "servo_omega", "mass", "length")
 
 
@@ -134,12 +137,13 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
             self.servo_limit = 50.0  # N·m
         self.torque_limit = np.array(p.torque_limit)
         self.torque_limit_list = [float(x) for x in p.torque_limit]
-        friction = tuple(p.friction) + ((0.0,) if self.payload is not None else ())
-        self.world = World(arm_urdf(p, self.payload), self.physics_dt, p.g, friction)
+        self.world = self._make_world(arm_spec(p, self.payload))
         self.camera_target = (0.35, 0.0, 0.1)
         self.camera_distance = fov_distance(2.4)
         self.metadata = dict(self.metadata, render_fps=int(round(1 / self.dt)))
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        self._action_shape = self.action_space.shape
+        self._noise_free = self.obs_noise == (0.0, 0.0)
         self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, dtype=np.float32)
 
     def reset(self, *, seed=None, options=None):
@@ -158,28 +162,34 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
             q, qd = np.append(q, pt), np.append(qd, pdt)
         self._reset_common(q, qd, phase)
         self._update_ref()
-        return self._obs(), self._info(np.zeros(2), *self._error())
+        return self._obs(), self._info(*self._error())
 
     def _update_ref(self):
         self._ref_t = self.reference(self.t)  # ((θd1, θd2), (θ̇d1, θ̇d2), (θ̈d1, θ̈d2)) at the current time
 
     def _obs(self):
-        ang, rate = self._noisy(self.q_list, self.qd_list)
+        if self._noise_free:
+            ang, rate = self.q_list, self.qd_list
+        else:
+            ang, rate = self._noisy(self.q_list, self.qd_list)
         (r0, r1), (v0, v1), (a0, a1) = self._ref_t
         pq, pqd = (ang[2], rate[2]) if self.payload is not None else (0.0, 0.0)
         obs = np.array([ang[0], ang[1], rate[0], rate[1], r0, r1, v0, v1, a0, a1, pq, pqd], dtype=np.float32)
-        if self.diverged or abs(ang[0]) > OBS_BOUND[0] or abs(ang[1]) > OBS_BOUND[0]:
+        if self.diverged or abs(ang[0]) > _ANGLE_BOUND or abs(ang[1]) > _ANGLE_BOUND:
             obs = np.clip(obs, -OBS_BOUND, OBS_BOUND)
         return obs
 
-    def _info(self, torque, e0, e1):
-        q, qd = self.q_list, self.qd_list
+    def _info(self, e0, e1):
+        q, qd, T = self.q_list, self.qd_list, self._applied
+        (r0, r1), (v0, v1), (c0, c1) = self._ref_t
+        # one array per step, the entries views of it (fewer allocations on the hot path)
+        buf = np.array([q[0], q[1], qd[0], qd[1], r0, r1, v0, v1, c0, c1, e0, e1, T[0], T[1]])
+        pay = self.payload is not None
         return {
-            "qpos": self.q[:2], "qvel": self.qd[:2],
-            "reference": np.array(self._ref_t), "error": np.array([e0, e1]), "torque": torque,
-            "disturbance_qpos": q[2] if self.payload is not None else 0.0,
-            "disturbance_qvel": qd[2] if self.payload is not None else 0.0,
-            "time": self.t, "diverged": self.diverged,
+            "qpos": buf[0:2], "qvel": buf[2:4], "reference": buf[4:10].reshape(3, 2), "error": buf[10:12],
+            "torque": buf[12:14],
+            "disturbance_qpos": q[2] if pay else 0.0, "disturbance_qvel": qd[2] if pay else 0.0,
+            "time": self.steps * self.dt, "diverged": self.diverged, "action_clipped": self.action_clipped,
         }
 
     def _error(self):
@@ -189,10 +199,12 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
     def step(self, action):
         a = self._check_action(action)
         lim = self.torque_limit_list
-        torque = self._physics([a[0] * lim[0], a[1] * lim[1]])
-        self._update_ref()
-        e0, e1 = self._error()
+        self._physics([a[0] * lim[0], a[1] * lim[1]])
+        self._ref_t = self.reference(self.t)
+        q = self.q_list
+        (r0, r1), _, _ = self._ref_t
+        e0, e1 = r0 - q[0], r1 - q[1]
         reward = math.exp(-(e0 * e0 + e1 * e1) / self.sigma**2) - self.torque_cost * (a[0] * a[0] + a[1] * a[1])
         terminated = self.diverged
         truncated = (not terminated) and self.steps >= self.max_steps
-        return self._obs(), float(reward), terminated, truncated, self._info(torque, e0, e1)
+        return self._obs(), float(reward), terminated, truncated, self._info(e0, e1)

@@ -17,6 +17,21 @@ applies the robustness conditions the evaluation suites sweep:
 ``plant_friction`` viscous friction (N·m·s/rad per joint) of the plant only
                    (``friction`` changes the plant and the nominal model alike)
 =================  ==========================================================
+
+Engine: ``engine="pybullet"`` (default) or ``"mujoco"`` (with ``integrator=``
+"RK4" (default), "Euler" or "implicitfast"), behind :mod:`envs.engines`: the
+same parameters, observation, action, reward, info, start states, servo and
+knobs.  An unknown engine or integrator is a ValueError naming the valid ones;
+MuJoCo not installed is an :class:`envs.engines.EngineError`.
+
+Conventions of both envs: an action outside [−1, 1] is **clipped** (a NaN or
+infinity is refused) and ``info["action_clipped"]`` says whether this step's
+was; an action of the right size but another shape (a scalar for the one-joint
+pendulum, a (2, 1) array for the arm) is accepted and flattened, any other size
+refused.  ``friction``, ``plant_friction`` and ``torque_limit`` take one value per
+joint (a tuple, shapes in the env docstrings) or one number for every joint.
+``info["time"]`` is ``steps × dt`` (no accumulated rounding).  ``render()``
+without ``render_mode="rgb_array"`` warns and returns None.
 """
 from __future__ import annotations
 
@@ -27,10 +42,9 @@ from typing import Any, Mapping
 
 import gymnasium as gym
 import numpy as np
-import pybullet as pb
 
 from .disturbance import Disturbance
-from .sim import World
+from .engines import ChainSpec, World, check_engine, make_world
 
 COMMON_DEFAULTS: dict[str, Any] = {
     "disturbance": "default",
@@ -48,6 +62,8 @@ COMMON_DEFAULTS: dict[str, Any] = {
     "torque_pulse": None,
     "render_mode": None,
     "render_size": (320, 240),
+    "engine": "pybullet",      # "pybullet" | "mujoco"
+    "integrator": None,        # MuJoCo only: "RK4" (None: the default) | "Euler" | "implicitfast"
 }
 
 DIVERGED_RATE = 200.0  # rad/s: a joint faster than this means the simulation blew up
@@ -82,6 +98,8 @@ class PlanarRobotEnv(gym.Env):
     # self.n_robot_joints, self.torque_limit (np.array)
     def _setup_common(self, opts: dict[str, Any]) -> None:
         self.opts = opts
+        self.engine = opts["engine"]
+        self._engine_opts = check_engine(opts["engine"], opts["integrator"])
         if opts["render_mode"] not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {opts['render_mode']!r}")
         self.render_mode = opts["render_mode"]
@@ -131,14 +149,27 @@ class PlanarRobotEnv(gym.Env):
             raise TypeError(f"{self.env_id}: unknown reset option(s) {unknown}; valid: ['qpos', 'qvel']")
         return options
 
+    def _make_world(self, spec: ChainSpec) -> World:
+        """The engine's world for this robot (the only place an env meets the engine)."""
+        return make_world(self.engine, spec, self.physics_dt, **self._engine_opts)
+
+    @staticmethod
+    def _per_joint(value, n: int, name: str) -> tuple:
+        """A per-joint tuple from a sequence, or one number broadcast to every joint."""
+        if isinstance(value, (int, float, np.number)) and not isinstance(value, bool):
+            return (float(value),) * n
+        try:
+            return tuple(float(x) for x in value)
+        except (TypeError, ValueError):
+            raise ValueError(f"{name} must be a number or {n} numbers (one per joint), got {value!r}") from None
+
     def _apply_params(self, base, opts):
         """(plant, nominal) parameters from the defaults, ``params``, friction/torque_limit, ``plant_error``."""
         overrides = dict(opts["params"] or {})
         if opts["friction"] is not None:
-            overrides["friction"] = tuple(opts["friction"])
+            overrides["friction"] = self._per_joint(opts["friction"], len(base.friction), "friction")
         if opts["torque_limit"] is not None:
-            tl = opts["torque_limit"]
-            overrides["torque_limit"] = tuple(tl) if np.ndim(tl) else (float(tl),) * len(base.torque_limit)
+            overrides["torque_limit"] = self._per_joint(opts["torque_limit"], len(base.torque_limit), "torque_limit")
         nominal = base.replace(**overrides)
         err = dict(opts["plant_error"] or {})
         valid = [f.name for f in dataclasses.fields(nominal)
@@ -151,7 +182,8 @@ class PlanarRobotEnv(gym.Env):
                 raise ValueError(f"plant_error[{k!r}] must be a factor > 0, got {f!r}")
         plant = nominal.replace(**{k: getattr(nominal, k) * f for k, f in err.items()})
         if opts["plant_friction"] is not None:
-            plant = plant.replace(friction=tuple(opts["plant_friction"]))
+            plant = plant.replace(friction=self._per_joint(opts["plant_friction"], len(base.friction),
+                                                           "plant_friction"))
         return plant, nominal
 
     def _parse_pulse(self, pulse):
@@ -186,94 +218,119 @@ class PlanarRobotEnv(gym.Env):
         self.world.reset_state(q0, qd0)
         self.t = 0.0
         self.steps = 0
+        self.action_clipped = False
         self.dist_phase = phase
         n = len(self.actuated)
         self._queue = collections.deque([[0.0] * n] * self.delay_steps)
         self._tau_act = [0.0] * n
         self._servo_fn = (None if self.disturbance_joint is None else
                           self.servo.servo_law(phase, self.servo_inertia, self.servo_limit))
-        self.q, self.qd = self.world.state()
-        self.q_list, self.qd_list = self.q.tolist(), self.qd.tolist()
+        # torques of the common case are placed by list concatenation: (zeros before, zeros after)
+        act = list(self.actuated)
+        self._pad = (([0.0] * act[0], [0.0] * (self.world.n - act[-1] - 1))
+                     if act == list(range(act[0], act[0] + n)) else None)
+        self._fast = self.torque_lag_s <= 0 and self.pulse is None
+        self.q_list, self.qd_list = self.world.state_lists()
+        self._applied = [0.0] * n
         self.diverged = False
 
+    @property
+    def q(self) -> np.ndarray:
+        """The plant's true joint angles now, rad (every joint, the disturbance link's included)."""
+        return np.array(self.q_list)
+
+    @property
+    def qd(self) -> np.ndarray:
+        """The plant's true joint rates now, rad/s."""
+        return np.array(self.qd_list)
+
     def _check_action(self, action) -> list[float]:
-        """Validate an action; return it clipped to [−1, 1] as a list of floats."""
-        try:
-            a = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError(f"{self.env_id}: action must be numeric, got {action!r}") from None
-        if a.shape != self.action_space.shape:
-            if a.size != self.action_space.shape[0]:
-                raise ValueError(f"{self.env_id}: action must have shape {self.action_space.shape}, "
+        """Validate an action; return it clipped to [−1, 1] as a list of floats.
+
+        Sets ``self.action_clipped`` (reported as ``info["action_clipped"]``).
+        """
+        if type(action) is np.ndarray and action.shape == self._action_shape:
+            out = action.tolist()                 # the common case: no conversion, no reshape
+        else:
+            try:
+                a = np.asarray(action, dtype=np.float64)
+            except (TypeError, ValueError):
+                raise ValueError(f"{self.env_id}: action must be numeric, got {action!r}") from None
+            if a.size != self._action_shape[0]:
+                raise ValueError(f"{self.env_id}: action must have shape {self._action_shape}, "
                                  f"got {np.shape(action)}")
-            a = a.reshape(self.action_space.shape)
-        out = a.tolist()
+            out = a.reshape(self._action_shape).tolist()
         if not math.isfinite(sum(out)):
             raise ValueError(f"{self.env_id}: action contains NaN or infinity: {action!r}")
-        return [-1.0 if x < -1.0 else (1.0 if x > 1.0 else x) for x in out]
+        if max(out) > 1.0 or min(out) < -1.0:
+            self.action_clipped = True
+            return [-1.0 if x < -1.0 else (1.0 if x > 1.0 else x) for x in out]
+        self.action_clipped = False
+        return out
 
-    def _physics(self, tau_cmd: list[float]) -> np.ndarray:
+    def _physics(self, tau_cmd: list[float]) -> None:
         """Run one control period under the commanded torques (N·m, one per actuated joint).
 
-        Returns the mean applied actuator torque over the period (N·m).  The
-        disturbance servo, the torque lag and the pulse are evaluated at every
-        physics sub-step; torques are re-sent before every ``stepSimulation``.
+        Leaves the new joint state in ``q_list``/``qd_list`` and the mean applied
+        actuator torque over the period (N·m) in ``_applied``.  The disturbance
+        servo, the torque lag and the pulse are evaluated at every physics sub-step;
+        torques are re-sent before every engine step.
         """
         if self.delay_steps:
             self._queue.append(tau_cmd)
             tau_cmd = self._queue.popleft()
-        world, act, dt = self.world, self.actuated, self.physics_dt
-        tau = [0.0] * world.n
-        dj, servo_fn, pulse, lag = self.disturbance_joint, self._servo_fn, self.pulse, self.torque_lag_s
+        world = self.world
         t0 = self.t
-        if lag <= 0 and pulse is None:            # the common case: constant torque over the period
-            for i, j in enumerate(act):
-                tau[j] = tau_cmd[i]
-            # direct PyBullet calls (no partial()): exactly the calls a bare loop makes
-            body, joints, cid, mode = world.body, world.joints, world.cid, pb.TORQUE_CONTROL
-            put, step, get = pb.setJointMotorControlArray, pb.stepSimulation, pb.getJointState
-            if dj is None:
-                for _ in range(self.n_sub):
-                    put(body, joints, mode, forces=tau, physicsClientId=cid)
-                    step(physicsClientId=cid)
-            else:
-                for k in range(self.n_sub):
-                    s = get(body, dj, physicsClientId=cid)
-                    tau[dj] = servo_fn(t0 + k * dt, s[0], s[1])
-                    put(body, joints, mode, forces=tau, physicsClientId=cid)
-                    step(physicsClientId=cid)
-            applied = np.array(tau_cmd)
+        if self._fast and self._pad is not None:  # the common case: constant torque over the period
+            pre, post = self._pad
+            world.run(pre + tau_cmd + post, self.n_sub, self._servo_fn, self.disturbance_joint, t0)
+            self._applied = tau_cmd
         else:
-            alpha = 1.0 - math.exp(-dt / lag) if lag > 0 else 1.0
-            acc = [0.0] * len(act)
-            for k in range(self.n_sub):
-                t = t0 + k * dt
-                self._tau_act = [ta + alpha * (tc - ta) for ta, tc in zip(self._tau_act, tau_cmd)]
-                for j in range(world.n):
-                    tau[j] = 0.0
-                for i, j in enumerate(act):
-                    tau[j] = self._tau_act[i]
-                    acc[i] += self._tau_act[i]
-                if pulse is not None and pulse[0] <= t < pulse[1]:
-                    for j in range(self.n_robot_joints):
-                        tau[j] += float(pulse[2][j])
-                if dj is not None:
-                    q3, qd3 = world.joint_state(dj)
-                    tau[dj] = servo_fn(t, q3, qd3)
-                world.set_torques(tau)
-                world.step()
-            applied = np.array(acc) / self.n_sub
+            self._physics_general(tau_cmd, t0)
+        # the clock that samples the servo target and the reference: kept as the running sum t0 + dt
+        # (not steps * dt) so every PyBullet trace stays bit-identical to the committed results (the
+        # paper-start recovery of dip-hybrid is chaotic: one ulp of servo time changes its verdict);
+        # info["time"] reports steps * dt (see time_s)
         self.t = t0 + self.dt
         self.steps += 1
         q, qd = world.state_lists()
         # a NaN or infinity anywhere makes the sum non-finite
-        if not math.isfinite(sum(q) + sum(qd)) or max(map(abs, qd)) > DIVERGED_RATE:
+        if not math.isfinite(sum(q) + sum(qd)) or max(qd) > DIVERGED_RATE or min(qd) < -DIVERGED_RATE:
             self.diverged = True
             q = np.nan_to_num(np.array(q), nan=0.0, posinf=0.0, neginf=0.0).tolist()
             qd = np.clip(np.nan_to_num(np.array(qd), nan=0.0), -DIVERGED_RATE, DIVERGED_RATE).tolist()
-        self.q, self.qd = np.array(q), np.array(qd)
         self.q_list, self.qd_list = q, qd
-        return applied
+
+    def _physics_general(self, tau_cmd: list[float], t0: float) -> None:
+        """Sub-step by sub-step: the torque lag, the pulse, any actuated-joint layout."""
+        world, act, dt = self.world, self.actuated, self.physics_dt
+        dj, servo_fn, pulse, lag = self.disturbance_joint, self._servo_fn, self.pulse, self.torque_lag_s
+        tau = [0.0] * world.n
+        if lag <= 0 and pulse is None:
+            for i, j in enumerate(act):
+                tau[j] = tau_cmd[i]
+            world.run(tau, self.n_sub, servo_fn, dj, t0)
+            self._applied = tau_cmd
+            return
+        alpha = 1.0 - math.exp(-dt / lag) if lag > 0 else 1.0
+        acc = [0.0] * len(act)
+        for k in range(self.n_sub):
+            t = t0 + k * dt
+            self._tau_act = [ta + alpha * (tc - ta) for ta, tc in zip(self._tau_act, tau_cmd)]
+            for j in range(world.n):
+                tau[j] = 0.0
+            for i, j in enumerate(act):
+                tau[j] = self._tau_act[i]
+                acc[i] += self._tau_act[i]
+            if pulse is not None and pulse[0] <= t < pulse[1]:
+                for j in range(self.n_robot_joints):
+                    tau[j] += float(pulse[2][j])
+            if dj is not None:
+                q3, qd3 = world.joint_state(dj)
+                tau[dj] = servo_fn(t, q3, qd3)
+            world.set_torques(tau)
+            world.step()
+        self._applied = (np.array(acc) / self.n_sub).tolist()
 
     def _noisy(self, angles, rates):
         """Angles and rates as measured: with ``obs_noise`` drawn from the env's generator."""
@@ -296,6 +353,8 @@ class PlanarRobotEnv(gym.Env):
 
     def render(self):
         if self.render_mode != "rgb_array":
+            gym.logger.warn(f"{self.env_id}: render() called without render_mode='rgb_array' "
+                            f"(got render_mode={self.render_mode!r}); returning None")
             return None
         w, h = self.render_size
         return self.world.render(w, h, self.camera_target, self.camera_distance)
