@@ -1,16 +1,19 @@
 """A quick, self-contained score of an agent (or any controller) on its task.
 
-Used to record each committed agent's score in the manifest and by the test
-that checks the committed agents still reach it.  The evaluation pipeline
-(``eval/``) is the authoritative scorer; this mirrors SPEC's definitions:
+Used to record each committed agent's score in the manifest (``python -m
+agents.score --update-manifest``) and by the test that checks the committed
+agents still reach it.  The evaluation pipeline (``eval/``) is the
+authoritative scorer; this one runs the same loop (:mod:`envs.episode`) and the
+same metrics (:mod:`envs.scoring`), on its own seeds:
 
-* ``DoublePendulumBalance-v0``: *balanced* (SPEC section 2) -- over the last
-  10 s of a 20 s episode |θ1 − 90°| < 9.5° at every step and both |θ1 − 90°|
-  and |θv| < 12°; quality = RMS of θ1 − 90° (and of θv) over that window.
-  Scored from the paper's start (θ1 = 100°, θ2 = −25°) and from seeded random
-  starts.
+* ``DoublePendulumBalance-v0``: *balanced* (SPEC section 2,
+  :func:`envs.scoring.balanced`) -- over the last 10 s of a 20 s episode link 1
+  never within 0.5° of the ankle stop (|θ1 − 90°| < 9.5°) and the upper body not
+  fallen (|θv| < 45°); quality = RMS of θ1 − 90° (and of θv) over that window;
+  the paper's 12° region as the fraction of the window inside it.  Scored from
+  the paper's start (θ1 = 100°, θ2 = −25°) and from seeded random starts.
 * ``TwoLinkArmTracking-v0``: RMS tracking error per joint over the 8 s episode
-  (deg), from ``info["error"]``, and their root mean square over both joints.
+  (deg), and their root mean square over both joints.
 
 Episodes are seeded one by one (``reset(seed=s)``) with :data:`EVAL_SEEDS`,
 disjoint from the training env seeds (``16·seed + i``), from eval/seeds.json (1000-1099) and from the
@@ -22,48 +25,20 @@ import math
 
 import numpy as np
 
-from envs.pendulum import window_balanced
+from envs.episode import make_env, rollout as _rollout, run_episodes
+from envs.scoring import arm_metrics, judged_window, pendulum_metrics, wrap_deg
 
 #: the committed evaluation seeds of this quick score (training env seeds are 16·seed + i < 160)
 EVAL_SEEDS = tuple(range(900_000, 900_020))
 
 
-def rollout(policy, env, seed: int) -> dict:
-    """One episode of ``policy`` on ``env`` from ``reset(seed=seed)``; per-step traces."""
-    obs, info = env.reset(seed=int(seed))
-    trace = {"qpos": [], "qvel": [], "torque": [], "theta_v": [], "on_stop": [], "error": []}
-    start = True
-    done = False
-    steps = 0
-    while not done:
-        action, _ = policy.predict(obs, episode_start=np.array([start]), deterministic=True)
-        start = False
-        obs, _, term, trunc, info = env.step(action)
-        steps += 1
-        done = term or trunc
-        trace["qpos"].append(np.array(info["qpos"]))
-        trace["qvel"].append(np.array(info["qvel"]))
-        trace["torque"].append(np.array(info["torque"], dtype=float).reshape(-1))
-        if "theta_v" in info:
-            trace["theta_v"].append(info["theta_v"])
-            trace["on_stop"].append(info["on_stop"])
-        if "error" in info:
-            trace["error"].append(np.array(info["error"]))
-    trace["steps"] = steps
-    trace["terminated"] = bool(term)
-    return trace
-
-
-def pendulum_episode(trace: dict, dt: float, max_steps: int, window_s: float = 10.0) -> dict:
-    """Balanced flag and RMS of θ1 − 90°, θv (deg) over the last ``window_s``."""
-    n = int(round(window_s / dt))
-    d1 = np.degrees(np.array([q[0] for q in trace["qpos"]]) - math.pi / 2)[-n:]
-    tv = np.degrees(np.array(trace["theta_v"]))[-n:]
-    full = trace["steps"] == max_steps and not trace["terminated"]
-    balanced = bool(full and window_balanced(d1, tv))
-    return {"balanced": balanced, "rms_theta1_deg": float(np.sqrt(np.mean(d1 ** 2))),
-            "rms_theta_v_deg": float(np.sqrt(np.mean(tv ** 2))),
-            "on_stop_fraction": float(np.mean(np.array(trace["on_stop"])[-n:]))}
+def _pendulum_summary(eps: list[dict]) -> dict:
+    rms1 = [e["rms_theta1_deg"] for e in eps]
+    return {"episodes": len(eps), "success_rate": float(np.mean([e["success"] for e in eps])),
+            "rms_theta1_deg_mean": float(np.mean(rms1)), "rms_theta1_deg_max": float(np.max(rms1)),
+            "rms_theta_v_deg_mean": float(np.mean([e["rms_theta_v_deg"] for e in eps])),
+            "region12_frac_mean": float(np.mean([e["region12_frac"] for e in eps])),
+            "on_stop_fraction_mean": float(np.mean([e["on_stop_frac"] for e in eps]))}
 
 
 def score(policy, env_id: str | None = None, env_kwargs: dict | None = None, seeds=EVAL_SEEDS) -> dict:
@@ -82,9 +57,6 @@ def score(policy, env_id: str | None = None, env_kwargs: dict | None = None, see
     and ``random`` (success_rate, mean/max RMS θ1 − 90°) ; arm: ``rms_deg``
     (mean over episodes of the root-mean-square over both joints), ``rms_joint_deg``.
     """
-    import gymnasium as gym
-    import envs  # noqa: F401
-
     env_id = env_id or policy.env_id
     kw = dict(getattr(policy, "env_kwargs", {}) or {})
     kw.update(env_kwargs or {})
@@ -92,24 +64,13 @@ def score(policy, env_id: str | None = None, env_kwargs: dict | None = None, see
     out = {"env_id": env_id, "env_kwargs": kw, "seeds": [seeds[0], seeds[-1], len(seeds)]}
     if env_id == "DoublePendulumBalance-v0":
         for start, ss in (("paper", seeds[:1]), ("random", seeds)):
-            env = gym.make(env_id, start=start, **kw)
-            u = env.unwrapped
-            eps = [pendulum_episode(rollout(policy, env, s), u.dt, u.max_steps) for s in ss]
-            env.close()
-            rms = [e["rms_theta1_deg"] for e in eps]
-            out[start] = {"episodes": len(eps), "success_rate": float(np.mean([e["balanced"] for e in eps])),
-                          "rms_theta1_deg_mean": float(np.mean(rms)), "rms_theta1_deg_max": float(np.max(rms)),
-                          "rms_theta_v_deg_mean": float(np.mean([e["rms_theta_v_deg"] for e in eps])),
-                          "on_stop_fraction_mean": float(np.mean([e["on_stop_fraction"] for e in eps]))}
+            traces = run_episodes(lambda: make_env(env_id, dict(kw, start=start)), policy, ss)
+            out[start] = _pendulum_summary([pendulum_metrics(tr) for tr in traces])
     elif env_id == "TwoLinkArmTracking-v0":
-        env = gym.make(env_id, **kw)
-        per = []
-        for s in seeds:
-            e = np.degrees(np.array(rollout(policy, env, s)["error"]))
-            per.append(np.sqrt(np.mean(e ** 2, axis=0)))
-        env.close()
-        per = np.array(per)
-        both = np.sqrt(np.mean(per ** 2, axis=1))
+        traces = run_episodes(lambda: make_env(env_id, kw), policy, seeds)
+        ms = [arm_metrics(tr) for tr in traces]
+        per = np.array([[m["rms_error_j1_deg"], m["rms_error_j2_deg"]] for m in ms])
+        both = np.array([m["rms_error_deg"] for m in ms])
         out.update(episodes=len(seeds), rms_deg=float(np.mean(both)), rms_deg_max=float(np.max(both)),
                    rms_joint_deg=[float(x) for x in per.mean(axis=0)])
     else:
@@ -129,9 +90,6 @@ def diagnose(policy, env_id: str | None = None, env_kwargs: dict | None = None, 
     stop in that window (empty without one).  Arm: ``rms_deg``, ``rms_after_1s_deg``
     (per joint) and ``max_first_1s_deg``.  :func:`diagnose_lines` prints them.
     """
-    import gymnasium as gym
-
-    import envs  # noqa: F401
     from baselines.pendulum import virtual_state
     from .wrappers import pendulum_lqr_cost_matrix
 
@@ -142,19 +100,19 @@ def diagnose(policy, env_id: str | None = None, env_kwargs: dict | None = None, 
     if env_id == "DoublePendulumBalance-v0":
         P = pendulum_lqr_cost_matrix()
         for start, ss in (("paper", [int(seeds[0])]), ("random", [int(s) for s in seeds])):
-            env = gym.make(env_id, start=start, **kw)
-            u = env.unwrapped
-            n = int(round(10.0 / u.dt))
+            env = make_env(env_id, dict(kw, start=start))
             for seed in ss:
-                tr = rollout(policy, env, seed)
-                t = (np.arange(tr["steps"]) + 1) * u.dt
-                d1 = np.degrees(np.array([q[0] for q in tr["qpos"]]) - math.pi / 2)
-                tv = np.degrees(np.array(tr["theta_v"]))
-                tau = np.array([x[0] for x in tr["torque"]])
-                xs = [virtual_state(u.nominal_params, np.concatenate([q, w])) for q, w in zip(tr["qpos"], tr["qvel"])]
+                tr, _ = _rollout(env, policy, seed)
+                t = tr["time"][1:]                       # the states after each step
+                d1 = np.degrees(tr["qpos"][1:, 0] - math.pi / 2)
+                tv = np.degrees(tr["theta_v"][1:])
+                tau = tr["torque"][:, 0]
+                xs = [virtual_state(env.unwrapped.nominal_params, np.concatenate([q, w]))
+                      for q, w in zip(tr["qpos"][1:], tr["qvel"][1:])]
                 v = np.array([x @ P @ x for x in xs])
-                stop = np.array(tr["on_stop"])
-                last = slice(max(0, tr["steps"] - n), tr["steps"])
+                stop = tr["on_stop"][1:]
+                last = np.flatnonzero(judged_window(t, tr["episode_s"]))
+                last = slice(int(last[0]), len(t)) if last.size else slice(len(t), len(t))
                 touches = np.flatnonzero(stop[last]) + last.start
                 before = ([(t[k], d1[k], tv[k], v[k], tau[k]) for k in range(max(0, touches[0] - window), touches[0] + 1)]
                           if len(touches) else [])
@@ -164,10 +122,10 @@ def diagnose(policy, env_id: str | None = None, env_kwargs: dict | None = None, 
                              "max_lqr_cost": float(v[last].max()), "before_touch": before})
             env.close()
     elif env_id == "TwoLinkArmTracking-v0":
-        env = gym.make(env_id, **kw)
+        env = make_env(env_id, kw)
         n1 = int(round(1.0 / env.unwrapped.dt))
         for seed in seeds:
-            e = np.degrees(np.array(rollout(policy, env, int(seed))["error"]))
+            e = np.degrees(_rollout(env, policy, int(seed))[0]["error"][1:])
             rows.append({"seed": int(seed), "rms_deg": np.sqrt(np.mean(e ** 2, axis=0)).tolist(),
                          "rms_after_1s_deg": np.sqrt(np.mean(e[n1:] ** 2, axis=0)).tolist(),
                          "max_first_1s_deg": np.abs(e[:n1]).max(axis=0).tolist()})
@@ -213,6 +171,33 @@ TABLE_HEAD = {
 }
 
 
+def update_manifest(names, manifest=None) -> int:
+    """Re-measure ``score`` (all :data:`EVAL_SEEDS`) and ``check`` (the first 3) of committed agents in place.
+
+    The manifest is rewritten atomically after each agent (an interrupted run keeps
+    the agents done so far); nothing else in an entry changes.
+    """
+    import json
+    import os
+    import tempfile
+
+    import agents
+    path = agents.MANIFEST if manifest is None else manifest
+    for name in names:
+        pol = agents.load(name, manifest=manifest)  # sha256 first
+        new_score, new_check = score(pol, seeds=EVAL_SEEDS), score(pol, seeds=EVAL_SEEDS[:3])
+        doc = agents.read_manifest(manifest)
+        doc["agents"][name]["score"], doc["agents"][name]["check"] = new_score, new_check
+        fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(path)), suffix=".tmp")
+        with os.fdopen(fd, "w") as f:
+            json.dump(doc, f, indent=1, sort_keys=True)
+            f.write("\n")
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+        print(name, json.dumps(new_check), flush=True)
+    return 0
+
+
 def main(argv=None) -> int:
     """``python -m agents.score NAME [NAME ...]``: score committed agents (after their sha256 check)."""
     import argparse
@@ -227,6 +212,9 @@ def main(argv=None) -> int:
     p.add_argument("--baselines", action="store_true",
                    help="also score the classical baselines of the agents' tasks on the same seeds (env defaults)")
     p.add_argument("--table", action="store_true", help="print markdown tables (one per task) instead of JSON")
+    p.add_argument("--update-manifest", action="store_true",
+                   help="re-measure the committed agents' manifest records (score: all seeds; check: the first 3, "
+                        "what tests/test_agents.py re-checks) and rewrite them in agents/trained/manifest.json")
     p.add_argument("--diagnose", action="store_true",
                    help="per-episode diagnostics instead of scores (agents.score.diagnose); with --baselines, "
                         "NAMES may be baseline names")
@@ -256,6 +244,8 @@ def main(argv=None) -> int:
     if a.run:
         print(json.dumps(score(agents.load_run(a.run, a.which), seeds=seeds), indent=1))
         return 0
+    if a.update_manifest:
+        return update_manifest(a.names or agents.names())
     names = a.names or agents.names()
     unknown = [n for n in names if n not in agents.names()]
     if unknown:

@@ -87,7 +87,8 @@ import numpy as np
 
 from envs.models import virtual_link
 from envs.params import PendulumParams
-from envs.pendulum import window_balanced
+from envs.episode import make_env, rollout as _rollout
+from envs.scoring import WINDOW_S, pendulum_metrics
 
 from .base import Controller
 from .design import (PENDULUM_LAMBDA, nfc_dbar, pendulum_linearization, pendulum_sfc_gain,
@@ -393,50 +394,34 @@ def make_hybrid(env, **kw) -> SwitchingController:
 
 # ------------------------------------------------------------ rollouts, metrics
 def rollout(env, controller, seed=None, options=None) -> dict:
-    """Run one episode; return its trace (arrays over control steps).
+    """One episode on the testbed's one loop (:func:`envs.episode.rollout`); return its trace.
 
-    Keys: ``t`` (s), ``qpos`` (n, 3) true θ1, θ2, θ3 (rad), ``theta_v`` (rad),
-    ``on_stop`` (bool), ``tau`` (N·m applied), ``mode`` (the switching
-    controller's mode per step, or ``None`` entries), ``reward``.
+    The trace is :mod:`envs.scoring`'s (``time``, ``qpos``, ``theta_v``,
+    ``on_stop``: N + 1 samples from the reset state on; ``torque``, ``reward``:
+    N), plus ``mode`` (the switching controller's mode after each of the N
+    steps, ``None`` entries for other controllers), ``t`` = ``time[1:]`` and
+    ``tau`` = the applied τ2 per step (N·m), the per-step views the figures use.
     """
-    obs, info = env.reset(seed=seed, options=options)
-    rows = {"t": [], "qpos": [], "theta_v": [], "on_stop": [], "tau": [], "mode": [], "reward": []}
-    start, done = True, False
-    while not done:
-        action, _ = controller.predict(obs, episode_start=start)
-        start = False
-        obs, r, term, trunc, info = env.step(action)
-        done = term or trunc
-        rows["t"].append(info["time"])
-        rows["qpos"].append(info["qpos"])
-        rows["theta_v"].append(info["theta_v"])
-        rows["on_stop"].append(info["on_stop"])
-        rows["tau"].append(float(np.asarray(info["torque"]).reshape(-1)[0]))
-        rows["mode"].append(getattr(controller, "mode", None))
-        rows["reward"].append(r)
-    out = {k: (np.asarray(v) if k != "mode" else v) for k, v in rows.items()}
-    out["terminated"] = bool(term)
-    return out
+    tr, _ = _rollout(env, controller, seed, options=options, attrs=("mode",))
+    tr["t"] = tr["time"][1:]
+    tr["tau"] = tr["torque"][:, 0]
+    return tr
 
 
-def balance_metrics(trace: dict, window_s: float = 10.0, stop_dev_deg: float = 9.5, upright_deg: float = 12.0) -> dict:
-    """SPEC section 2 "balanced" over the last ``window_s`` of a trace.
+def balance_metrics(trace: dict) -> dict:
+    """:func:`envs.scoring.pendulum_metrics` of a trace, with ``balanced`` (bool) for ``success``.
 
-    Balanced: never |θ1 − 90°| ≥ ``stop_dev_deg`` (within 0.5° of the ankle stop)
-    and both |θ1 − 90°| and |θv| below ``upright_deg`` throughout the window.
-    Returns balanced, rms_theta1_deg, rms_theta_v_deg, max_theta1_deg,
-    max_theta_v_deg, final_theta1_deg, final_theta_v_deg (over the window).
+    Balanced is SPEC section 2's (the one definition, :func:`envs.scoring.balanced`):
+    over the last 10 s link 1 never within 0.5° of the ankle stop and the upper
+    body not fallen (|θv| < 45°).  Also: rms/max of θ1 − 90° and θv over the
+    window, ``region12_frac`` (the paper's 12° region), ``final_theta1_deg``,
+    ``final_theta_v_deg``.
     """
-    t = trace["t"]
-    w = t > t[-1] - window_s + 1e-9
-    d1 = np.degrees(trace["qpos"][w, 0] - HALF_PI)
-    tv = np.degrees(trace["theta_v"][w])
-    ok = not trace.get("terminated", False) and window_balanced(d1, tv, stop_dev_deg, upright_deg)
-    return {"balanced": bool(ok),
-            "rms_theta1_deg": float(np.sqrt(np.mean(d1 ** 2))),
-            "rms_theta_v_deg": float(np.sqrt(np.mean(tv ** 2))),
-            "max_theta1_deg": float(np.max(np.abs(d1))), "max_theta_v_deg": float(np.max(np.abs(tv))),
-            "final_theta1_deg": float(d1[-1]), "final_theta_v_deg": float(tv[-1])}
+    m = pendulum_metrics(trace)
+    m["balanced"] = bool(m["success"])
+    m["final_theta1_deg"] = float(math.degrees(trace["qpos"][-1, 0] - HALF_PI))
+    m["final_theta_v_deg"] = float(math.degrees(trace["theta_v"][-1]))
+    return m
 
 
 # ------------------------------------------------------- random-start survey
@@ -459,12 +444,8 @@ def survey_starts(seeds, controllers=("dip-sfc", "dip-hybrid"), env_kwargs=None,
     and :func:`balance_metrics`' figures, plus ``sfc_fraction`` (share of the
     last 10 s the switching controller spent in SFC; NaN for others).
     """
-    import gymnasium as gym
-
-    import envs  # noqa: F401  (registers the ids)
-
     rows = []
-    env = gym.make("DoublePendulumBalance-v0", **dict(env_kwargs or {}))
+    env = make_env("DoublePendulumBalance-v0", dict(env_kwargs or {}))
     try:
         for label in controllers:
             if label not in SURVEY:
@@ -473,14 +454,14 @@ def survey_starts(seeds, controllers=("dip-sfc", "dip-hybrid"), env_kwargs=None,
             ctrl = globals()[factory](env, **kw)
             for seed in seeds:
                 tr = rollout(env, ctrl, seed=int(seed))
-                q0 = np.asarray(env.reset(seed=int(seed))[1]["qpos"])
+                q0 = tr["qpos"][0]
                 m = balance_metrics(tr)
-                n_last = int(round(10.0 / env.unwrapped.dt))
-                modes = tr["mode"][-n_last:]
-                sfc_frac = float(np.mean([x == "sfc" for x in modes])) if modes[0] is not None else math.nan
+                win = tr["time"][1:] > tr["episode_s"] - WINDOW_S + 1e-9  # envs.scoring.judged_window, per step
+                modes = [x for x, w in zip(tr["mode"], win) if w]
+                sfc_frac = float(np.mean([x == "sfc" for x in modes])) if modes and modes[0] is not None else math.nan
                 rows.append(dict(controller=label, seed=int(seed), dtheta1_deg=math.degrees(q0[0] - HALF_PI),
                                  theta2_deg=math.degrees(q0[1]),
-                                 on_stop_start=bool(abs(q0[0] - HALF_PI) >= math.radians(9.5)),
+                                 on_stop_start=bool(abs(q0[0] - HALF_PI) >= math.radians(tr["stop_dev_deg"])),
                                  sfc_fraction=sfc_frac, **m))
                 if progress:
                     print(f"  {label} seed {seed}: start ({rows[-1]['dtheta1_deg']:+.1f}°, "
@@ -524,7 +505,9 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m baselines.pendulum",
                                  description="Seeded random-start survey of Nam & Yi's controllers "
                                              "(DoublePendulumBalance-v0, start='random').")
-    ap.add_argument("--starts", type=int, default=50, help="number of seeds 0..N-1 (default 50)")
+    ap.add_argument("--starts", type=int, default=50, help="number of seeds (default 50)")
+    ap.add_argument("--first-seed", type=int, default=0,
+                    help="seeds FIRST..FIRST+N-1 (default 0; agents.score uses 900000, eval/seeds.json 1000)")
     ap.add_argument("--controllers", default="dip-sfc,dip-hybrid",
                     help=f"comma-separated, from {sorted(SURVEY)}")
     ap.add_argument("--no-disturbance", action="store_true", help="disturbance=None")
@@ -538,8 +521,11 @@ def main(argv=None) -> int:
     env_kwargs = {"disturbance": None} if a.no_disturbance else {}
     if a.random_phase and not a.no_disturbance:
         env_kwargs = {"disturbance": {"phase": "random"}}
-    rows = survey_starts(range(a.starts), a.controllers.split(","), env_kwargs, progress=a.verbose)
-    print(f"DoublePendulumBalance-v0, start='random' (Δθ1 ~ U±10°, θ2 ~ U±30°, at rest), seeds 0..{a.starts - 1}, "
+    if a.first_seed < 0:
+        ap.error("--first-seed must be >= 0")
+    seeds = range(a.first_seed, a.first_seed + a.starts)
+    rows = survey_starts(seeds, a.controllers.split(","), env_kwargs, progress=a.verbose)
+    print(f"DoublePendulumBalance-v0, start='random' (Δθ1 ~ U±10°, θ2 ~ U±30°, at rest), seeds {seeds[0]}..{seeds[-1]}, "
           f"disturbance={'None' if a.no_disturbance else 'default (θ3 = 24° sin πt)'}"
           f"{', phase drawn per episode' if a.random_phase and not a.no_disturbance else ''}")
     print(summarize_survey(rows))

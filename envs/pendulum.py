@@ -34,9 +34,12 @@ on the stop with link 2 upright therefore scores about −1 a step, balancing of
 it about +1 (SPEC section 5: a reward for an upright top link alone is won by
 leaning on the stop).
 
-Success ("balanced", SPEC section 2) is judged on the trace, not the reward:
-over the last 10 s of a 20 s episode |Δθ1| < 9.5° and both |Δθ1| and |θv| < 12°.
-Each step's info says ``on_stop``, ``upright`` and ``balanced_now``.
+Success ("balanced", SPEC section 2) is judged on the trace, not the reward,
+by :func:`envs.scoring.balanced`: over the last 10 s of a 20 s episode
+|Δθ1| < 9.5° (never within 0.5° of the stop) and the upper body not fallen
+(|θv| < 45°, or ``terminate_fall_deg`` when set).  The paper's 12° region is a
+separate metric.  Each step's info says ``on_stop``, ``upright`` (both angles
+inside 12°) and ``balanced_now`` (upright and off the stop).
 
 Starting state
 --------------
@@ -79,28 +82,14 @@ from .base import COMMON_DEFAULTS, OBS_LIMITS, PlanarRobotEnv, check_kwargs
 from .disturbance import parse_disturbance
 from .models import pendulum_chain, virtual_angle, virtual_link_constants
 from .params import PendulumParams
+# the scoring constants live in envs.scoring (the one place of the judged window and of "balanced")
+from .scoring import REGION_DEG as UPRIGHT_DEG  # the paper's hand-back threshold, 12°
+from .scoring import STOP_DEV_DEG, WINDOW_S as BALANCE_WINDOW_S  # noqa: F401  (±10° stop − 0.5°; 10 s)
+from .scoring import STOP_MARGIN_DEG as OFF_STOP_MARGIN_DEG  # "on the stop" = within 0.5° of the limit
 from .sim import World, fov_distance
 from .urdf import pendulum_urdf
 
 PAPER_START_DEG = (100.0, -25.0)
-UPRIGHT_DEG = 12.0        # the paper's hand-back threshold
-OFF_STOP_MARGIN_DEG = 0.5  # "on the stop" = within this of the ±10° limit
-STOP_DEV_DEG = 10.0 - OFF_STOP_MARGIN_DEG  # |θ1 − 90°| at or above this is "on the stop" (default ankle limit)
-BALANCE_WINDOW_S = 10.0   # "balanced" is judged over the last 10 s of a 20 s episode
-
-
-def window_balanced(dev1_deg, theta_v_deg, stop_dev_deg: float = STOP_DEV_DEG,
-                    upright_deg: float = UPRIGHT_DEG) -> bool:
-    """SPEC section 2's "balanced" test on the samples of the judged window (degrees).
-
-    True when link 1 never comes within 0.5° of the ankle stop (|θ1 − 90°| < 9.5°)
-    and both |θ1 − 90°| and |θv| stay below the 12° hand-back threshold.  The one
-    place of this criterion: the evaluation, the agents' scorer and the baselines'
-    survey all call it (each picks its window and its completeness condition).
-    """
-    a1, av = np.abs(np.asarray(dev1_deg, float)), np.abs(np.asarray(theta_v_deg, float))
-    return bool(np.all(a1 < stop_dev_deg) and np.all(a1 < upright_deg) and np.all(av < upright_deg))
-
 _INV_SIGMA1, _INV_SIGMAV = 1 / math.radians(3.0), 1 / math.radians(10.0)  # reward widths σ1 = 3°, σv = 10°
 
 PENDULUM_DEFAULTS = dict(COMMON_DEFAULTS, **{

@@ -43,7 +43,8 @@ import numpy as np
 
 from . import report
 from . import suites as S
-from .metrics import ARM_METRICS, PENDULUM_METRICS, bootstrap_ci
+from . import aggregates
+from .metrics import ARM_METRICS, PENDULUM_METRICS, metric_interval
 from .rollout import ARM_ID, PENDULUM_ID, make_env, run_job, set_threads
 
 AGENT_CHUNK = 24        # episodes of one agent run in lockstep (fixed by the suite, not by --workers)
@@ -354,9 +355,10 @@ def aggregate(suite: dict, units: dict, slots: list[dict], jobs: list[dict], res
                 r["_matrix"]["success"] = (r["_matrix"]["rms_error_deg"] <= thr).astype(float)
     for r in records:
         mat = r.pop("_matrix")
+        r["per_episode"] = {k: m.tolist() for k, m in mat.items()}  # training seeds × eval_seeds
         metrics = {}
         for k, m in mat.items():
-            ci = bootstrap_ci(m, stratified=stratified, **BOOT)
+            ci = metric_interval(k, m, stratified=stratified, **BOOT)
             metrics["success_rate" if k == "success" else k] = ci
         r["metrics"] = metrics
         if len(r["members"]) > 1:
@@ -527,6 +529,7 @@ def main(argv: list[str] | None = None) -> int:
         "versions": versions(),
         "git": git_info(),
     }
+    aggregates.attach(doc)  # 95 % intervals per robustness criterion and overall; rliable aggregates
     t_rep = time.time()
     doc["timing"] = {"started_utc": started, "workers": args.workers, "prepare_s": round(t_prep, 2),
                      "run_s": round(t_run, 2), "episodes": n_ep, "jobs": len(jobs),

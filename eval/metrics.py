@@ -1,58 +1,26 @@
-"""Per-episode metrics (pure functions of a trace) and bootstrap interval estimates.
+"""Cross-episode statistics: interval estimates of a metric over episodes (and training seeds).
 
-A *trace* is what :func:`eval.rollout.rollout` returns: a dict of numpy arrays.
-State arrays hold N + 1 samples (the reset state, then the state after each of
-the N control steps); ``action`` and ``torque`` hold N samples (the command of
-step k and the mean applied torque during it).  Keys:
+The per-episode metrics and the judged window are defined once, in
+:mod:`envs.scoring` (re-exported here for the evaluation's convenience); this
+module turns the per-episode values of one record (a controller on one
+scenario and condition) into a mean and a 95 % interval.
 
-======================  =========================================================
-``time``                (N+1,) s
-``qpos``, ``qvel``      (N+1, n) true joint angles (rad) and rates (rad/s)
-``action``              (N, n_act) commanded action in [−1, 1]
-``torque``              (N, n_act) applied actuator torque, N·m
-arm: ``error``          (N+1, 2) θd − θ, rad
-pendulum: ``theta_v``   (N+1,) virtual-link angle, rad; also ``on_stop``,
-                        ``upright``, ``balanced_now`` (N+1,) bool
-scalars                 ``dt`` (s), ``episode_s``, ``dist_freq_hz`` (the
-                        disturbance's frequency, or the env's default when it is
-                        off), ``diverged`` (bool)
-======================  =========================================================
+Which interval (:func:`metric_interval`)
+    *Success fractions* (the pendulum's balanced, the arm's relative success)
+    are proportions of binary outcomes.  For a single controller (a baseline,
+    one agent: one row of episodes) the interval is Wilson's score interval
+    (:func:`wilson_ci`): it keeps close to its nominal coverage at the sample
+    sizes used here (10-30 episodes) and, unlike a percentile bootstrap, is not
+    degenerate at 0/n or n/n (30/30 successes give [0.886, 1], a bootstrap
+    would give [1, 1]).  For an agent group (rows = training seeds) the
+    outcomes are not independent draws of one proportion (training runs
+    differ), so the interval is the hull of the two-stage bootstrap (below) and
+    the Wilson interval of the pooled episodes: the first carries the spread
+    between training runs, the second keeps the binomial floor.
+    *Every other metric* (RMS errors, times, fractions of a window) uses the
+    bootstrap of the mean (:func:`bootstrap_ci`).
 
-Angle errors are wrapped into [−180°, 180°) (:func:`wrap_deg`): a joint
-that spins round counts as at most 180° off, not as thousands of degrees.
-
-Arm metrics (:func:`arm_metrics`)
-    ``rms_error_deg``: RMS over time and both joints of θd − θ (deg);
-    ``rms_error_j1_deg``, ``rms_error_j2_deg``; ``max_error_deg``: max |θd − θ|
-    (the start's offset, up to the env's 1° start noise, included);
-    ``rms_error_at_dist_freq_deg``: the RMS of the error's component at the
-    disturbance frequency f (the amplitude a_j of a least-squares fit
-    e_j ≈ c + a·sin(2πft) + b·cos(2πft), per joint, pooled as
-    sqrt(mean_j a_j² / 2)) -- how much of the top disturbance leaks into the
-    tracking error (rejection); ``torque_rms`` (N·m, pooled over joints);
-    ``energy_j``: ∫ Σ_j |τ_j q̇_j| dt (J, q̇ at the end of each step);
-    ``smoothness``: std of Δτ between consecutive steps (N·m, pooled);
-    ``saturation_frac``: fraction of (step, joint) commands with |a| ≥ 1.
-
-Pendulum metrics (:func:`pendulum_metrics`), with Δθ1 = θ1 − 90°
-    ``success``: balanced in SPEC section 2's sense over the last 10 s
-    (``window_s``) of the episode: |Δθ1| < 9.5° (never within 0.5° of the
-    ankle stop) and |Δθ1|, |θv| < 12° at every sample, and the episode ran to
-    its end without diverging (1.0 or 0.0);
-    ``time_to_upright_s``: first time the pendulum is *balanced now* (both
-    angles within 12° and link 1 off the stop) -- censored at the episode
-    length when it never gets there, so the mean stays defined;
-    ``settle_time_s``: the time from which it stays balanced now to the end
-    (the episode length if it is not balanced at the end);
-    ``frac_upright``: fraction of samples balanced now (leaning on the stop
-    does not count, SPEC section 5);
-    ``stop_contacts``: entries into the stop region (rising edges of
-    ``on_stop``; starting on the stop is not an entry);
-    ``rms_theta1_deg``, ``rms_theta_v_deg``: RMS of Δθ1 and θv over the last
-    10 s (the quality of the balance); ``torque_rms``, ``energy_j``
-    (∫|τ2 θ̇2| dt), ``smoothness``, ``saturation_frac`` as for the arm.
-
-Interval estimates (:func:`bootstrap_ci`)
+Bootstrap (:func:`bootstrap_ci`)
     Percentile bootstrap of the mean, seeded, 2000 resamples, 95 %.  The data
     of one record is a matrix *training seeds × episodes* (one row for a
     baseline).  Each resample draws the rows (training seeds) with
@@ -67,130 +35,29 @@ Interval estimates (:func:`bootstrap_ci`)
     a run's offset away over the episodes and comes out about as narrow as
     pooling all episodes (tests/test_metrics.py measures it), which is why the
     two-stage bootstrap is the default.
+
+Criteria and the overall score (:func:`criterion_intervals`)
+    The robustness suite's success fraction per criterion pools the episodes of
+    the criterion's conditions; the overall score is the mean over criteria.
+    Their intervals: Wilson / hull as above for a criterion; for the overall
+    score a bootstrap that resamples, per resample, the training seeds (once,
+    shared by all conditions) and within every condition its episodes, then
+    recomputes every criterion and their mean.
 """
 from __future__ import annotations
 
 import math
-from typing import Mapping
+from typing import Mapping, Sequence
 
 import numpy as np
 
-from envs.pendulum import BALANCE_WINDOW_S as WINDOW_S  # the criterion lives with the env
-from envs.pendulum import STOP_DEV_DEG, UPRIGHT_DEG, window_balanced
+# the per-episode definitions (one place: envs.scoring), re-exported
+from envs.scoring import (ARM_METRICS, PENDULUM_METRICS, WINDOW_S, arm_metrics,  # noqa: F401
+                          episode_metrics, pendulum_metrics, rms, sinusoid_amplitude, wrap_deg)
 
-ARM_METRICS = ("rms_error_deg", "rms_error_j1_deg", "rms_error_j2_deg", "max_error_deg",
-               "rms_error_at_dist_freq_deg", "torque_rms", "energy_j", "smoothness", "saturation_frac")
-PENDULUM_METRICS = ("success", "time_to_upright_s", "settle_time_s", "frac_upright", "stop_contacts", "rms_theta1_deg",
-                    "rms_theta_v_deg", "torque_rms", "energy_j", "smoothness", "saturation_frac")
-
-
-def wrap_deg(x):
-    """Angles (deg) wrapped into [−180°, 180°): an arm or link that spins round is 180° off at worst."""
-    return (np.asarray(x, dtype=np.float64) + 180.0) % 360.0 - 180.0
-
-
-def rms(x) -> float:
-    """Root mean square of all entries (0 for an empty array)."""
-    x = np.asarray(x, dtype=np.float64)
-    return float(np.sqrt(np.mean(x * x))) if x.size else 0.0
-
-
-def sinusoid_amplitude(t, x, freq_hz: float) -> float:
-    """Amplitude of the component of ``x(t)`` at ``freq_hz`` (least squares with an offset).
-
-    Fits x ≈ c + a·sin(2πft) + b·cos(2πft) and returns sqrt(a² + b²); for
-    ``freq_hz`` = 0 it returns |mean(x)|.  Exact for a pure sinusoid plus a
-    constant, and for components at other frequencies when the window holds a
-    whole number of periods of each.
-    """
-    t = np.asarray(t, dtype=np.float64)
-    x = np.asarray(x, dtype=np.float64)
-    if t.shape != x.shape or t.ndim != 1:
-        raise ValueError(f"t and x must be 1-D of equal length, got {t.shape} and {x.shape}")
-    if not math.isfinite(freq_hz) or freq_hz < 0:
-        raise ValueError(f"freq_hz must be a finite number >= 0, got {freq_hz!r}")
-    if freq_hz == 0:
-        return float(abs(np.mean(x)))
-    w = 2 * math.pi * freq_hz
-    basis = np.stack([np.ones_like(t), np.sin(w * t), np.cos(w * t)], axis=1)
-    coef, *_ = np.linalg.lstsq(basis, x, rcond=None)
-    return float(math.hypot(coef[1], coef[2]))
-
-
-def _effort(trace: Mapping, joints) -> dict[str, float]:
-    """Torque RMS, energy, smoothness and saturation of the actuated joints ``joints``."""
-    tau = np.asarray(trace["torque"], dtype=np.float64).reshape(len(trace["torque"]), -1)
-    act = np.asarray(trace["action"], dtype=np.float64).reshape(tau.shape)
-    qd = np.asarray(trace["qvel"], dtype=np.float64)[1:, joints].reshape(tau.shape)
-    dt = float(trace["dt"])
-    dtau = np.diff(tau, axis=0)
-    return {
-        "torque_rms": rms(tau),
-        "energy_j": float(np.sum(np.abs(tau * qd)) * dt),
-        "smoothness": float(np.std(dtau)) if dtau.size else 0.0,
-        "saturation_frac": float(np.mean(np.abs(act) >= 1.0 - 1e-6)) if act.size else 0.0,
-    }
-
-
-def arm_metrics(trace: Mapping) -> dict[str, float]:
-    """Metrics of one arm episode (see the module docstring); angles in degrees."""
-    e = wrap_deg(np.degrees(np.asarray(trace["error"], dtype=np.float64)))
-    t = np.asarray(trace["time"], dtype=np.float64)
-    f = float(trace["dist_freq_hz"])
-    amps = [sinusoid_amplitude(t, e[:, j], f) for j in range(e.shape[1])]
-    out = {
-        "rms_error_deg": rms(e),
-        "rms_error_j1_deg": rms(e[:, 0]),
-        "rms_error_j2_deg": rms(e[:, 1]),
-        "max_error_deg": float(np.max(np.abs(e))),
-        "rms_error_at_dist_freq_deg": float(math.sqrt(np.mean(np.square(amps)) / 2.0)),
-    }
-    out.update(_effort(trace, [0, 1]))
-    return out
-
-
-def pendulum_metrics(trace: Mapping, window_s: float = WINDOW_S) -> dict[str, float]:
-    """Metrics of one pendulum episode (see the module docstring); angles in degrees.
-
-    The balanced criterion is SPEC section 2's: over the last ``window_s`` of the
-    episode (the whole episode if it is shorter) |Δθ1| < 9.5° and |Δθ1|, |θv| < 12°.
-    """
-    t = np.asarray(trace["time"], dtype=np.float64)
-    d1 = np.degrees(np.asarray(trace["qpos"], dtype=np.float64)[:, 0]) - 90.0
-    tv = wrap_deg(np.degrees(np.asarray(trace["theta_v"], dtype=np.float64)))
-    episode_s = float(trace["episode_s"])
-    dt = float(trace["dt"])
-    completed = (not bool(trace["diverged"])) and t[-1] >= episode_s - 0.5 * dt
-    win = t >= t[-1] - window_s - 1e-9
-    success = completed and window_balanced(d1[win], tv[win])
-    on_stop = np.abs(d1) >= STOP_DEV_DEG
-    balanced = (~on_stop) & (np.abs(d1) < UPRIGHT_DEG) & (np.abs(tv) < UPRIGHT_DEG)
-    first = np.flatnonzero(balanced)
-    last_out = np.flatnonzero(~balanced)
-    if not balanced[-1]:
-        settle = episode_s
-    else:
-        settle = float(t[last_out[-1] + 1]) if last_out.size else float(t[0])
-    out = {
-        "success": float(success),
-        "time_to_upright_s": float(t[first[0]]) if first.size else episode_s,
-        "settle_time_s": settle,
-        "frac_upright": float(np.mean(balanced)),
-        "stop_contacts": float(np.count_nonzero(on_stop[1:] & ~on_stop[:-1])),
-        "rms_theta1_deg": rms(d1[win]),
-        "rms_theta_v_deg": rms(tv[win]),
-    }
-    out.update(_effort(trace, [1]))
-    return out
-
-
-def episode_metrics(env_id: str, trace: Mapping) -> dict[str, float]:
-    """Dispatch on the env id."""
-    if env_id.startswith("TwoLinkArm"):
-        return arm_metrics(trace)
-    if env_id.startswith("DoublePendulum"):
-        return pendulum_metrics(trace)
-    raise ValueError(f"no metrics for env id {env_id!r}")
+#: metrics that are proportions of binary per-episode outcomes (Wilson-based intervals)
+PROPORTIONS = ("success",)
+BOOT = {"n_boot": 2000, "confidence": 0.95, "seed": 0}
 
 
 # ------------------------------------------------------------------ intervals
@@ -242,3 +109,112 @@ def bootstrap_ci(data, n_boot: int = 2000, confidence: float = 0.95, seed: int =
     alpha = (1 - confidence) / 2
     lo, hi = np.percentile(means, [100 * alpha, 100 * (1 - alpha)])
     return {"mean": mean, "ci_low": float(min(lo, mean)), "ci_high": float(max(hi, mean))}
+
+
+def wilson_ci(successes: float, n: int, confidence: float = 0.95) -> dict[str, float]:
+    """Wilson's score interval of a proportion ``successes / n``.
+
+    Parameters
+    ----------
+    successes : number of successes (0 <= successes <= n; a float is allowed for
+        pooled fractions, e.g. 0.5-valued outcomes never occur here but do no harm)
+    n : number of trials (> 0)
+    confidence : coverage (0.95: z = 1.95996)
+
+    Returns
+    -------
+    dict with ``mean`` (successes / n), ``ci_low``, ``ci_high``.
+    """
+    n = int(n)
+    if n < 1:
+        raise ValueError(f"n must be >= 1, got {n}")
+    if not 0 <= successes <= n:
+        raise ValueError(f"successes must be in [0, n={n}], got {successes}")
+    if not 0 < confidence < 1:
+        raise ValueError(f"confidence must be in (0, 1), got {confidence}")
+    from statistics import NormalDist
+    z = NormalDist().inv_cdf(0.5 + confidence / 2)
+    p = successes / n
+    den = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / den
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return {"mean": float(p), "ci_low": float(max(0.0, centre - half)), "ci_high": float(min(1.0, centre + half))}
+
+
+def proportion_ci(data, stratified: bool = False, **boot) -> dict[str, float]:
+    """Interval of a success fraction: Wilson for one row, hull of bootstrap and Wilson for several rows."""
+    x = np.asarray(data, dtype=np.float64)
+    if x.ndim == 1:
+        x = x[None, :]
+    if x.size == 0 or not np.all((x == 0) | (x == 1)):
+        raise ValueError("a success fraction needs per-episode outcomes 0 or 1")
+    conf = boot.get("confidence", 0.95)
+    w = wilson_ci(float(x.sum()), x.size, conf)
+    if x.shape[0] == 1:
+        return w
+    b = bootstrap_ci(x, stratified=stratified, **boot)
+    return {"mean": b["mean"], "ci_low": min(w["ci_low"], b["ci_low"]), "ci_high": max(w["ci_high"], b["ci_high"])}
+
+
+def metric_interval(name: str, data, stratified: bool = False, **boot) -> dict[str, float]:
+    """The interval of metric ``name`` over a (training seeds × episodes) matrix (see the module docstring)."""
+    if name in PROPORTIONS:
+        return proportion_ci(data, stratified=stratified, **boot)
+    return bootstrap_ci(data, stratified=stratified, **boot)
+
+
+def criterion_intervals(conditions: Sequence[Mapping], criteria: Sequence[str] | None = None,
+                        n_boot: int = 2000, confidence: float = 0.95, seed: int = 0) -> dict:
+    """Success fraction with a 95 % interval per criterion, and the overall score (mean over criteria).
+
+    Parameters
+    ----------
+    conditions : list of ``{"criteria": [names], "success": matrix (training seeds × episodes) of 0/1}``
+        One entry per condition of one controller on one scenario; every matrix
+        has the same rows (the controller's training seeds; one row for a
+        baseline).
+    criteria : the criteria to report (default: every one named, in order of appearance).
+
+    Returns
+    -------
+    ``{"criteria": {name: {"mean", "ci_low", "ci_high", "episodes", "conditions"}},
+    "overall": {"mean", "ci_low", "ci_high"}}``.
+    """
+    mats = [np.asarray(c["success"], dtype=np.float64) for c in conditions]
+    mats = [m[None, :] if m.ndim == 1 else m for m in mats]
+    if not mats:
+        raise ValueError("no conditions")
+    rows = {m.shape[0] for m in mats}
+    if len(rows) != 1:
+        raise ValueError(f"every condition needs the same training seeds (rows), got {sorted(rows)}")
+    S = rows.pop()
+    names = list(criteria) if criteria is not None else list(dict.fromkeys(c for x in conditions
+                                                                            for c in x["criteria"]))
+    names = [c for c in names if c != "custom"]
+    member = {c: [i for i, x in enumerate(conditions) if c in x["criteria"]] for c in names}
+    names = [c for c in names if member[c]]
+    out = {"criteria": {}, "overall": None}
+    boot = {"n_boot": n_boot, "confidence": confidence, "seed": seed}
+    for c in names:
+        pooled = np.concatenate([mats[i] for i in member[c]], axis=1)
+        ci = proportion_ci(pooled, **boot)
+        out["criteria"][c] = dict(ci, episodes=int(pooled.size), conditions=len(member[c]))
+    if not names:
+        return out
+    point = float(np.mean([out["criteria"][c]["mean"] for c in names]))
+    rng = np.random.default_rng(seed)
+    # resample training seeds once per resample (shared by all conditions), episodes within each condition
+    rows_b = rng.integers(0, S, size=(n_boot, S))
+    cond_means = np.empty((n_boot, len(mats)))
+    cond_n = np.array([m.size for m in mats], dtype=np.float64)
+    for k, m in enumerate(mats):
+        E = m.shape[1]
+        cols = rng.integers(0, E, size=(n_boot, S, E))
+        cond_means[:, k] = m[rows_b[:, :, None], cols].mean(axis=(1, 2))
+    crit = np.stack([(cond_means[:, member[c]] * cond_n[member[c]]).sum(1) / cond_n[member[c]].sum()
+                     for c in names], axis=1)
+    overall = crit.mean(axis=1)
+    alpha = (1 - confidence) / 2
+    lo, hi = np.percentile(overall, [100 * alpha, 100 * (1 - alpha)])
+    out["overall"] = {"mean": point, "ci_low": float(min(lo, point)), "ci_high": float(max(hi, point))}
+    return out

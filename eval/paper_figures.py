@@ -56,29 +56,20 @@ def simulate_arm(name: str, reference: str, disturbance, episode_s: float = 8.0,
     (deg, deg/s, shape (T, 2)), ``q_ref``, ``qd_ref``, ``err`` (θd − θ), ``err_d``
     (θ̇d − θ̇), ``torque`` (N·m).  Sample 0 is the initial state.
     """
-    import gymnasium as gym
-
     import baselines
-    import envs  # noqa: F401  (registers the ids)
+    from envs.episode import make_env, rollout
 
-    env = gym.make("TwoLinkArmTracking-v0", reference=reference, disturbance=disturbance, episode_s=episode_s)
+    env = make_env("TwoLinkArmTracking-v0", {"reference": reference, "disturbance": disturbance,
+                                             "episode_s": episode_s})
     try:
-        ctrl = baselines.make(name, env)
-        obs, info = env.reset(seed=seed, options={"qpos": [0.0, 0.0], "qvel": [0.0, 0.0]})
-        rows = [(info["time"], info["qpos"], info["qvel"], info["reference"], np.zeros(2))]
-        for t in range(env.unwrapped.max_steps):
-            a, _ = ctrl.predict(obs, episode_start=(t == 0))
-            obs, _, term, trunc, info = env.step(a)
-            rows.append((info["time"], info["qpos"], info["qvel"], info["reference"], info["torque"]))
-            if term or trunc:
-                break
+        tr, _ = rollout(env, baselines.make(name, env), seed, options={"qpos": [0.0, 0.0], "qvel": [0.0, 0.0]})
     finally:
         env.close()
-    t = np.array([r[0] for r in rows])
-    q, qd = np.degrees([r[1] for r in rows]), np.degrees([r[2] for r in rows])
-    ref = np.degrees([r[3] for r in rows])
-    return {"t": t, "q": q, "qd": qd, "q_ref": ref[:, 0], "qd_ref": ref[:, 1],
-            "err": ref[:, 0] - q, "err_d": ref[:, 1] - qd, "torque": np.array([r[4] for r in rows])}
+    q, qd = np.degrees(tr["qpos"][:, :2]), np.degrees(tr["qvel"][:, :2])
+    ref, ref_d = np.degrees(tr["reference"]), np.degrees(tr["reference_rate"])
+    torque = np.vstack([np.zeros((1, tr["torque"].shape[1])), tr["torque"]])
+    return {"t": tr["time"], "q": q, "qd": qd, "q_ref": ref, "qd_ref": ref_d,
+            "err": ref - q, "err_d": ref_d - qd, "torque": torque}
 
 
 def _rms(x):

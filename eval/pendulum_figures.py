@@ -52,28 +52,21 @@ def _save(fig, path: Path) -> str:
 
 
 def paper_run(seed: int = 0, disturbance="default"):
-    """The paper's scenario under ``dip-hybrid``: (trace, controller, env)."""
-    import gymnasium as gym
+    """The paper's scenario under ``dip-hybrid`` on the one loop (:func:`envs.episode.rollout`).
 
+    Returns (trace, controller, env); the trace is :mod:`envs.scoring`'s plus the
+    per-step views the figures draw (the states after each step): ``t``, ``q``
+    (θ1, θ2, θ3, rad), ``tv`` (θv, rad), ``tau`` (τ2, N·m), ``mode`` and
+    ``theta2d`` (the controller's mode and fuzzy reference after each step).
+    """
     import baselines
-    import envs  # noqa: F401
-    from baselines.pendulum import rollout
+    from envs.episode import make_env, rollout
 
-    env = gym.make("DoublePendulumBalance-v0", start="paper", disturbance=disturbance)
+    env = make_env("DoublePendulumBalance-v0", {"start": "paper", "disturbance": disturbance})
     ctrl = baselines.make("dip-hybrid", env)
-    obs, _ = env.reset(seed=seed)
-    theta2d = []
-    # rollout() records modes; θ2d is recorded here by wrapping predict
-    orig = ctrl.predict
-
-    def predict(o, state=None, episode_start=None, deterministic=True):
-        out = orig(o, state, episode_start, deterministic)
-        theta2d.append(ctrl.theta2d)
-        return out
-
-    ctrl.predict = predict
-    tr = rollout(env, ctrl, seed=seed)
-    tr["theta2d"] = np.asarray(theta2d)
+    tr, _ = rollout(env, ctrl, seed, attrs=("mode", "theta2d"))
+    tr.update(t=tr["time"][1:], q=tr["qpos"][1:], tv=tr["theta_v"][1:], tau=tr["torque"][:, 0],
+              theta2d=np.asarray(tr["theta2d"], dtype=float))
     return tr, ctrl, env
 
 
@@ -99,9 +92,9 @@ def recovery_figure(tr, path) -> str:
     from baselines.pendulum import balance_metrics
 
     t = tr["t"]
-    d1 = np.degrees(tr["qpos"][:, 0] - math.pi / 2)
-    th2, th3 = np.degrees(tr["qpos"][:, 1]), np.degrees(tr["qpos"][:, 2])
-    tv = np.degrees(tr["theta_v"])
+    d1 = np.degrees(tr["q"][:, 0] - math.pi / 2)
+    th2, th3 = np.degrees(tr["q"][:, 1]), np.degrees(tr["q"][:, 2])
+    tv = np.degrees(tr["tv"])
     segs = _segments(t, tr["mode"])
     m = balance_metrics(tr)
     fig, axes = plt.subplots(2, 2, figsize=(13, 6.5), sharex="col", gridspec_kw={"height_ratios": [2.2, 1],
@@ -165,7 +158,7 @@ def snapshot_times(tr):
         out.append(("(d) final SFC entry", entries[-1]))
     # (d)/(e): disturbed balance, at the extremes and the middle of one disturbance period
     # over the last disturbance period (2 s = 400 steps at 200 Hz)
-    last = np.abs(tr["qpos"][-400:, 0] - math.pi / 2)
+    last = np.abs(tr["q"][-400:, 0] - math.pi / 2)
     tail = sorted([(int(np.argmax(last)) + n - 400, "(d)-(e) disturbed: max lean"),
                    (int(np.argmin(last)) + n - 400, "(d)-(e) disturbed: upright")])
     out += [(lab, k) for k, lab in tail]
@@ -180,7 +173,7 @@ def snapshots_figure(tr, params, path) -> str:
     fig, axes = plt.subplots(1, len(picks), figsize=(2.4 * len(picks), 4.4), sharey=True)
     lim = params.ankle_limit
     for ax, (label, i) in zip(axes, picks):
-        q = tr["qpos"][i]
+        q = tr["q"][i]
         pts = chain.joint_positions(q)
         mode = tr["mode"][i]
         ax.set_facecolor(SFC_COLOR if mode == "sfc" else FUZZY_COLOR)

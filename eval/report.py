@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from . import aggregates as A
 from .rollout import ARM_ID, PENDULUM_ID
 
 #: metrics shown in the report's tables, per task (all of them are in results.json/csv)
@@ -176,6 +177,9 @@ def write_all(out: Path, doc: dict, showcase: dict, plots: bool = True) -> None:
         robust = doc.get("robustness") or []
         if robust:
             figs["_robustness"] = [str(p.relative_to(out)) for p in _robust_bars(out, robust, P)]
+        if (doc.get("aggregates") or {}).get("tasks"):  # eval.aggregates (rliable)
+            figs["_aggregates"] = [str(A.write_figure(out / "plots" / "aggregates.png", doc["aggregates"]).relative_to(out))]
+    doc["figures"] = A.figure_sources(doc, figs, showcase)  # provenance: seeds and records of every figure
     write_text(out / "report.md", report_text(doc, scen_order, figs, gifs))
 
 
@@ -288,7 +292,7 @@ def report_text(doc: dict, scen_order: list[str], figs: dict, gifs: dict) -> str
         L += [f"Arm success: RMS joint error ≤ T_c = min(max({s['factor']:g} × R_c, {s['floor_deg']:g}°), "
               f"{s['cap_deg']:g}°), R_c = the controller's own mean RMS error in the `{s['nominal']}` condition. "
               "Pendulum success: balanced over the last 10 s (SPEC section 2: |θ1 − 90°| < 9.5°, "
-              "|θ1 − 90°| and |θv| < 12°).", ""]
+              "|θv| < 45°; the 12° region is the separate metric region12_frac).", ""]
     robust = doc.get("robustness") or []
     if not robust and recs:
         L += _summary(recs, scen_order)
@@ -306,6 +310,7 @@ def report_text(doc: dict, scen_order: list[str], figs: dict, gifs: dict) -> str
         L += [_table(rows, ["controller", "task"] + crits + ["overall"]), ""]
         for f in figs.get("_robustness", []):
             L += [f"![robustness criteria]({f})", ""]
+    L += A.report_lines(doc, (figs.get("_aggregates") or [None])[0])
     for scen in scen_order:
         srec = [r for r in recs if r["scenario"] == scen]
         env_id = srec[0]["task"]

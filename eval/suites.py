@@ -280,6 +280,30 @@ def _robust_arm():
 OFF_DEFAULT = [_cond("disturbance-off", {"disturbance": None}), _cond("disturbance-default", {"disturbance": "default"})]
 
 
+#: episodes per condition of each suite's scenarios (the counts and their reasons: docs/statistics.md)
+PAPER_EPISODES = 30       # stochastic conditions of the paper suite (pendulum random starts)
+ROBUST_EPISODES = 10      # every condition of the robustness suite
+QUICK_EPISODES = 10       # the quick profile of the paper suite (make demo)
+
+
+def _paper_scenarios(random_episodes: int) -> list[dict]:
+    # the arm's paper scenarios start where the paper does, θ = (0, 0) at rest (start_noise_deg = 0) with the
+    # disturbance's fixed phase: deterministic, one episode (the arm's random starts and phases are swept in
+    # `robustness`); the pendulum's paper start likewise; its random starts are the stochastic condition
+    arm0 = {"start_noise_deg": 0.0}
+    return [
+        {"name": "arm-cosine", "env_id": ARM_ID, "base": dict(arm0, reference="cosine"), "episodes": 1,
+         "stochastic": False, "showcase": "disturbance-default", "conditions": copy.deepcopy(OFF_DEFAULT)},
+        {"name": "arm-trapezoid", "env_id": ARM_ID, "base": dict(arm0, reference="trapezoid"), "episodes": 1,
+         "stochastic": False, "showcase": None, "conditions": copy.deepcopy(OFF_DEFAULT)},
+        {"name": "pendulum-paper-start", "env_id": PENDULUM_ID, "base": {"start": "paper"}, "episodes": 1,
+         "stochastic": False, "showcase": "disturbance-default", "conditions": copy.deepcopy(OFF_DEFAULT)},
+        {"name": "pendulum-random-start", "env_id": PENDULUM_ID, "base": {"start": "random"},
+         "episodes": random_episodes, "stochastic": True, "showcase": None,
+         "conditions": copy.deepcopy(OFF_DEFAULT)},
+    ]
+
+
 def _suites() -> dict[str, dict]:
     return {
         "smoke": {
@@ -287,47 +311,46 @@ def _suites() -> dict[str, dict]:
             "description": "a few short episodes, for the tests",
             "scenarios": [
                 {"name": "arm-cosine", "env_id": ARM_ID, "base": {"reference": "cosine", "episode_s": 2.0},
-                 "episodes": 1, "showcase": "disturbance-default",
+                 "episodes": 1, "stochastic": True, "showcase": "disturbance-default",
                  "conditions": [_cond("disturbance-default", {"disturbance": "default"})]},
                 {"name": "pendulum-paper-start", "env_id": PENDULUM_ID, "base": {"start": "paper"},
-                 "episodes": 1, "showcase": "disturbance-default",
+                 "episodes": 1, "stochastic": False, "showcase": "disturbance-default",
                  "conditions": [_cond("disturbance-default", {"disturbance": "default"})]},
             ],
         },
         "paper": {
             "name": "paper",
-            "description": "the papers' scenarios: both arm references, the pendulum's recovery from the paper "
-                           "start and from random starts; disturbance off and at default",
-            "scenarios": [
-                {"name": "arm-cosine", "env_id": ARM_ID, "base": {"reference": "cosine"}, "episodes": 3,
-                 "showcase": "disturbance-default", "conditions": copy.deepcopy(OFF_DEFAULT)},
-                {"name": "arm-trapezoid", "env_id": ARM_ID, "base": {"reference": "trapezoid"}, "episodes": 3,
-                 "showcase": None, "conditions": copy.deepcopy(OFF_DEFAULT)},
-                # deterministic (fixed start, fixed disturbance phase): one episode
-                {"name": "pendulum-paper-start", "env_id": PENDULUM_ID, "base": {"start": "paper"}, "episodes": 1,
-                 "showcase": "disturbance-default", "conditions": copy.deepcopy(OFF_DEFAULT)},
-                {"name": "pendulum-random-start", "env_id": PENDULUM_ID, "base": {"start": "random"},
-                 "episodes": 6, "showcase": None, "conditions": copy.deepcopy(OFF_DEFAULT)},
-            ],
+            "description": "the papers' scenarios: both arm references and the pendulum's recovery from the paper "
+                           "start (deterministic: one episode each) and from random starts "
+                           f"({PAPER_EPISODES} seeded episodes per condition); disturbance off and at default",
+            "scenarios": _paper_scenarios(PAPER_EPISODES),
+        },
+        "paper-quick": {
+            "name": "paper-quick",
+            "description": "QUICK PROFILE of the paper suite (make demo): the same scenarios with "
+                           f"{QUICK_EPISODES} instead of {PAPER_EPISODES} random starts per condition, so its "
+                           "intervals are wider; `python -m eval --suite paper` is the full suite",
+            "scenarios": _paper_scenarios(QUICK_EPISODES),
         },
         "robustness": {
             "name": "robustness",
             "description": "sweeps of the disturbance (amplitude, frequency), plant parameters, friction, "
-                           "measurement noise, action delay, torque lag and torque pulses",
+                           f"measurement noise, action delay, torque lag and torque pulses; {ROBUST_EPISODES} "
+                           "seeded episodes per condition",
             "arm_success": dict(ARM_SUCCESS),
             "scenarios": [
                 {"name": "arm-robustness", "env_id": ARM_ID,
-                 "base": {"reference": "cosine", "disturbance": {"phase": "random"}}, "episodes": 3,
-                 "showcase": "nominal", "conditions": _robust_arm()},
+                 "base": {"reference": "cosine", "disturbance": {"phase": "random"}}, "episodes": ROBUST_EPISODES,
+                 "stochastic": True, "showcase": "nominal", "conditions": _robust_arm()},
                 {"name": "pendulum-robustness", "env_id": PENDULUM_ID,
-                 "base": {"start": "random", "disturbance": {"phase": "random"}}, "episodes": 3,
-                 "showcase": "nominal", "conditions": _robust_pendulum()},
+                 "base": {"start": "random", "disturbance": {"phase": "random"}}, "episodes": ROBUST_EPISODES,
+                 "stochastic": True, "showcase": "nominal", "conditions": _robust_pendulum()},
             ],
         },
     }
 
 
-SUITE_NAMES = ("smoke", "paper", "robustness")
+SUITE_NAMES = ("smoke", "paper", "paper-quick", "robustness")
 
 
 def get_suite(name: str) -> dict:

@@ -222,11 +222,3 @@ def test_episode_length_and_truncation():
 def test_committed_urdf_files_are_what_the_generator_writes():
     for name, text in urdf.default_files().items():
         assert (urdf.ASSETS / name).read_text() == text, f"regenerate with python -m envs.urdf ({name})"
-
-
-def test_window_balanced_is_specs_criterion():
-    from envs.pendulum import window_balanced
-    ok = np.zeros(100)
-    assert window_balanced(ok + 9.49, ok + 11.9)
-    assert not window_balanced(np.r_[ok, 9.5], np.r_[ok, 0.0])     # one sample within 0.5° of the stop
-    assert not window_balanced(ok, np.r_[ok[:-1], -12.0])            # the upper link past the hand-back angle

@@ -1,4 +1,4 @@
-"""eval.metrics on synthetic traces with known answers, and the bootstrap intervals."""
+"""envs.scoring (via eval.metrics's re-export) on synthetic traces with known answers, and the intervals."""
 import math
 
 import numpy as np
@@ -79,7 +79,11 @@ def test_pendulum_balanced_and_failures():
     for t_touch, expect in ((15.0, 0.0), (5.0, 1.0)):
         d1 = lambda t, tt=t_touch: np.where(np.abs(t - tt) < 1e-9, 9.6, 0.0)  # noqa: E731
         assert M.pendulum_metrics(_pend_trace(d1, 0.0))["success"] == expect
-    assert M.pendulum_metrics(_pend_trace(0.0, lambda t: np.where(t > 19.0, 12.5, 0.0)))["success"] == 0.0
+    # the upper body past the paper's 12° region is still balanced (SPEC: the region is its own metric) ...
+    late = M.pendulum_metrics(_pend_trace(0.0, lambda t: np.where(t > 19.0, 12.5, 0.0)))
+    assert late["success"] == 1.0 and late["region12_frac"] == pytest.approx(0.9, abs=0.001)  # 1 s of 10 outside
+    # ... a fall of the upper body (|θv| >= 45°) is not
+    assert M.pendulum_metrics(_pend_trace(0.0, lambda t: np.where(t > 19.0, 45.0, 0.0)))["success"] == 0.0
     assert M.pendulum_metrics(_pend_trace(0.0, 0.0, diverged=True))["success"] == 0.0
     short = _pend_trace(0.0, 0.0, T=20.0)
     short = {k: (v[:2001] if isinstance(v, np.ndarray) and len(v) == 4001 else
@@ -133,3 +137,70 @@ def test_bootstrap_two_stage_reflects_seed_spread():
     assert w["two"] > 2 * w["flat"]
     assert w["two"] > 2 * w["strat"] and 0.5 * w["flat"] < w["strat"] < 1.5 * w["flat"]
     assert two["ci_low"] < 5.0 < two["ci_high"]
+
+
+def test_balanced_is_specs_criterion():
+    """SPEC section 2: |θ1 − 90°| < 9.5° and |θv| < 45° at every window sample; the 12° region is not success."""
+    from envs.scoring import balanced
+    ok = np.zeros(10)
+    assert balanced(ok + 9.49, ok + 44.9)
+    assert not balanced(np.r_[ok, 9.5], np.r_[ok, 0.0])      # one sample within 0.5° of the stop
+    assert not balanced(ok, np.r_[ok[:-1], -45.0])             # the upper body fell
+    assert balanced(ok, ok + 14.0)                             # past the 12° hand-back angle: still balanced
+    assert not balanced([], [])                                # nothing judged is not balanced
+
+
+def test_larger_disturbance_link_is_not_judged_as_failure():
+    """The case that moved the definition: at 1.5x the disturbance amplitude θv swings with RMS ≈ 10° (peak
+    14°) while link 1 stays 3° off upright; balanced, but only part of the window inside the 12° region."""
+    m = M.pendulum_metrics(_pend_trace(lambda t: 3.0 * np.sin(np.pi * t), lambda t: 14.0 * np.sin(np.pi * t)))
+    assert m["success"] == 1.0 and m["rms_theta_v_deg"] == pytest.approx(14 / math.sqrt(2), rel=0.01)
+    assert 0.4 < m["region12_frac"] < 0.7 and m["max_theta_v_deg"] == pytest.approx(14.0, abs=0.01)
+
+
+def test_env_fall_threshold_and_window():
+    from envs.scoring import judged_window
+    tr = _pend_trace(0.0, 35.0)
+    assert M.pendulum_metrics(tr)["success"] == 1.0              # 35° < the default 45°
+    tr["fall_deg"] = 30.0                                       # the env's terminate_fall_deg = 30°
+    assert M.pendulum_metrics(tr)["success"] == 0.0
+    tr = _pend_trace(0.0, 0.0)
+    tr["terminated"] = True                                     # ended by the env: not balanced
+    assert M.pendulum_metrics(tr)["success"] == 0.0
+    w = judged_window(np.arange(4001) * 0.005, 20.0)            # (10 s, 20 s]: exactly 2000 samples at 200 Hz
+    assert w.sum() == 2000 and not w[2000] and w[2001]
+
+
+def test_wilson_interval_known_values():
+    # closed form (Wilson 1927), z = 1.959964: 0/30 -> [0, 0.1135], 30/30 -> [0.8865, 1], 15/30 -> [0.332, 0.668]
+    assert M.wilson_ci(0, 30)["ci_high"] == pytest.approx(0.11351, abs=1e-4)
+    assert M.wilson_ci(30, 30)["ci_low"] == pytest.approx(0.88649, abs=1e-4)
+    ci = M.wilson_ci(15, 30)
+    assert (ci["ci_low"], ci["ci_high"]) == pytest.approx((0.3315, 0.6685), abs=1e-3)
+    with pytest.raises(ValueError, match="successes"):
+        M.wilson_ci(31, 30)
+    # a single controller's success fraction gets Wilson; an agent group also the training-seed spread
+    assert M.metric_interval("success", np.ones(30)) == M.wilson_ci(30, 30)
+    grp = np.array([np.ones(10), np.zeros(10), np.ones(10)])
+    g, w = M.metric_interval("success", grp), M.wilson_ci(20, 30)
+    assert g["ci_low"] < w["ci_low"] - 0.2 and g["ci_high"] >= w["ci_high"]
+
+
+def test_criterion_intervals():
+    conds = [{"criteria": ["a", "b"], "success": np.array([1, 1, 0, 1, 1, 1, 0, 1, 0, 1.0])},
+             {"criteria": ["a"], "success": np.zeros(10)},
+             {"criteria": ["b"], "success": np.ones(10)}]
+    out = M.criterion_intervals(conds)
+    a, b = out["criteria"]["a"], out["criteria"]["b"]
+    n0 = conds[0]["success"].sum()
+    assert a["mean"] == pytest.approx(n0 / 20) and a["episodes"] == 20 and a["conditions"] == 2
+    assert (a["ci_low"], a["ci_high"]) == pytest.approx(
+        tuple(M.wilson_ci(n0, 20)[k] for k in ("ci_low", "ci_high")))
+    assert b["mean"] == pytest.approx((n0 + 10) / 20)
+    o = out["overall"]
+    assert o["mean"] == pytest.approx((a["mean"] + b["mean"]) / 2)
+    # overall = (p0 + 0.5) / 2 with p0 the first condition's fraction (7/10): its bootstrap sd is
+    # sqrt(0.7·0.3/10) / 2 = 0.072, a 95 % width of about 3.92 × 0.072 = 0.28 (measured 0.30)
+    assert o["ci_low"] < o["mean"] < o["ci_high"]
+    assert o["ci_high"] - o["ci_low"] == pytest.approx(3.92 * math.sqrt(0.21 / 10) / 2, rel=0.2)
+    assert M.criterion_intervals(conds) == out                     # seeded

@@ -1,0 +1,253 @@
+"""The one episode loop of the testbed: env + controller + seed -> per-step trace.
+
+Every controller is driven through the shared interface
+(:class:`envs.controller.Controller`)
+``predict(obs, state=None, episode_start=None, deterministic=True) -> (action, state)``.
+
+* :func:`rollout` runs one seeded episode of any controller;
+* :func:`rollout_batch` runs several episodes of one *batch-capable*
+  controller (``batched = True``: a trained agent, whose ``predict`` takes an
+  ``(n, obs_dim)`` batch) in lockstep, one ``predict`` call per control step for
+  all of them, which amortizes a network's per-call overhead.  Each episode
+  still has its own env, reset with its own seed, and its own recorder;
+* :func:`run_episodes` picks one of the two for a list of seeds.
+
+Which episodes share a batch is the caller's decision (fixed by the suite, never
+by the number of worker processes), so results do not depend on ``--workers``.
+The trace format and every metric computed from it are in :mod:`envs.scoring`.
+This module is at the bottom of the package graph (``envs``), so baselines,
+agents, the evaluation and the figure scripts all use this loop.
+"""
+from __future__ import annotations
+
+import math
+from typing import Any, Callable, Mapping, Sequence
+
+import gymnasium as gym
+import numpy as np
+
+from .arm import ARM_DISTURBANCE_DEFAULTS
+from .pendulum import PENDULUM_DISTURBANCE_DEFAULTS
+from .scoring import FALL_DEG
+
+__all__ = ["ARM_ID", "PENDULUM_ID", "EpisodeError", "make_env", "disturbance_frequency", "Recorder", "rollout",
+           "rollout_batch", "run_episodes"]
+
+ARM_ID = "TwoLinkArmTracking-v0"
+PENDULUM_ID = "DoublePendulumBalance-v0"
+
+
+class EpisodeError(ValueError):
+    """Bad arguments to the episode loop (seeds and envs that do not match, no env)."""
+
+
+def make_env(env_id: str, kwargs: Mapping[str, Any] | None = None, render: bool = False,
+             render_size=(160, 120)) -> gym.Env:
+    """``gym.make(env_id, **kwargs)`` without the passive checker (the env tests run the checkers)."""
+    kw = dict(kwargs or {})
+    if render:
+        kw.update(render_mode="rgb_array", render_size=tuple(render_size))
+    return gym.make(env_id, disable_env_checker=True, **kw)
+
+
+def disturbance_frequency(env) -> float:
+    """The env's disturbance frequency (Hz), or the robot's default when the disturbance is off."""
+    u = env.unwrapped
+    if u.disturbance is not None:
+        return float(u.disturbance.frequency_hz)
+    defaults = ARM_DISTURBANCE_DEFAULTS if u.env_id == ARM_ID else PENDULUM_DISTURBANCE_DEFAULTS
+    return float(defaults["frequency_hz"])
+
+
+class Recorder:
+    """Preallocated per-step arrays of one episode (see :mod:`envs.scoring` for the trace).
+
+    ``attrs`` names controller attributes read after every ``predict`` (e.g.
+    the switching controller's ``mode``); they are recorded as lists under
+    their own names (one entry per control step).
+    """
+
+    def __init__(self, env, info0: Mapping, attrs: Sequence[str] = ()):
+        u = env.unwrapped
+        self.env_id = u.env_id
+        n = u.max_steps
+        self.k = 0
+        nq = len(info0["qpos"])
+        self.time = np.zeros(n + 1)
+        self.qpos = np.zeros((n + 1, nq))
+        self.qvel = np.zeros((n + 1, nq))
+        act_dim = int(np.prod(env.action_space.shape))
+        self.action = np.zeros((n, act_dim))
+        self.torque = np.zeros((n, act_dim))
+        self.reward = np.zeros(n)
+        self.arm = self.env_id == ARM_ID
+        if self.arm:
+            self.error = np.zeros((n + 1, 2))
+            self.reference = np.zeros((n + 1, 2))
+            self.reference_rate = np.zeros((n + 1, 2))
+        else:
+            self.theta_v = np.zeros(n + 1)
+            self.on_stop = np.zeros(n + 1, dtype=bool)
+        self.dist_q = np.zeros(n + 1)
+        self.attrs = {a: [] for a in attrs}
+        self.meta = {"dt": float(u.dt), "episode_s": float(u.episode_s), "dist_freq_hz": disturbance_frequency(env)}
+        if not self.arm:
+            self.meta["stop_dev_deg"] = math.degrees(float(u.stop_dev))
+            tf = getattr(u, "terminate_fall", None)
+            self.meta["fall_deg"] = FALL_DEG if tf is None else math.degrees(float(tf))
+        self.diverged = False
+        self.terminated = False
+        self._state(0, info0)
+
+    def _state(self, i, info):
+        self.time[i] = info["time"]
+        self.qpos[i] = info["qpos"]
+        self.qvel[i] = info["qvel"]
+        self.dist_q[i] = info["disturbance_qpos"]
+        if self.arm:
+            self.error[i] = info["error"]
+            self.reference[i] = info["reference"][0]
+            self.reference_rate[i] = info["reference"][1]
+        else:
+            self.theta_v[i] = info["theta_v"]
+            self.on_stop[i] = info["on_stop"]
+
+    def step(self, action, reward, terminated, info, controller=None):
+        k = self.k
+        self.action[k] = action
+        self.torque[k] = info["torque"]
+        self.reward[k] = reward
+        self._state(k + 1, info)
+        self.diverged = self.diverged or bool(info["diverged"])
+        self.terminated = self.terminated or bool(terminated)
+        for a, v in self.attrs.items():
+            v.append(getattr(controller, a, None))
+        self.k = k + 1
+
+    def trace(self) -> dict[str, Any]:
+        n = self.k
+        out = {"time": self.time[:n + 1], "qpos": self.qpos[:n + 1], "qvel": self.qvel[:n + 1],
+               "action": self.action[:n], "torque": self.torque[:n], "reward": self.reward[:n],
+               "disturbance_qpos": self.dist_q[:n + 1], "diverged": self.diverged, "terminated": self.terminated,
+               **self.meta}
+        if self.arm:
+            out.update(error=self.error[:n + 1], reference=self.reference[:n + 1],
+                       reference_rate=self.reference_rate[:n + 1])
+        else:
+            out.update(theta_v=self.theta_v[:n + 1], on_stop=self.on_stop[:n + 1])
+        out.update(self.attrs)
+        return out
+
+
+def _lockstep(envs_: Sequence[gym.Env], seeds: Sequence[int], act: Callable, render_index: int | None,
+              render_every: int, options, attrs, controller) -> tuple[list[dict], list[np.ndarray]]:
+    """Run ``envs_`` (each reset with its seed) until all end; ``act(obs (n,d), start) -> (n, a)``."""
+    n = len(envs_)
+    obs, recs = [], []
+    for env, s in zip(envs_, seeds):
+        o, info = env.reset(seed=None if s is None else int(s), options=options)
+        obs.append(o)
+        recs.append(Recorder(env, info, attrs))
+    frames = []
+    if render_index is not None:
+        frames.append(envs_[render_index].render())
+    obs = np.stack(obs)
+    alive = np.ones(n, dtype=bool)
+    start = True
+    steps = 0
+    while alive.any():
+        a = np.asarray(act(obs, start), dtype=np.float32).reshape(n, -1)
+        start = False
+        steps += 1
+        for i in np.flatnonzero(alive):
+            o, r, term, trunc, info = envs_[i].step(a[i])
+            obs[i] = o
+            recs[i].step(np.clip(a[i], -1.0, 1.0), r, term, info, controller)
+            if term or trunc:
+                alive[i] = False
+            if i == render_index and (steps % render_every == 0 or not alive[i]):
+                frames.append(envs_[i].render())
+    return [r.trace() for r in recs], frames
+
+
+def rollout(env: gym.Env, controller, seed: int | None, render: bool = False, render_every: int = 10,
+            options: Mapping | None = None, attrs: Sequence[str] = ()):
+    """One seeded episode of ``controller`` on ``env``.
+
+    Parameters
+    ----------
+    env : gymnasium env (made with ``render_mode="rgb_array"`` if ``render``)
+    controller : anything with the shared ``predict`` interface
+    seed : int
+        ``env.reset(seed=seed, options=options)``.
+    render, render_every : bool, int
+        Also return RGB frames, one every ``render_every`` control steps.
+    options : dict, optional
+        Reset options (e.g. ``{"qpos": [...], "qvel": [...]}``).
+    attrs : names of controller attributes to record after every ``predict``.
+
+    Returns
+    -------
+    trace : dict of numpy arrays (see :mod:`envs.scoring`)
+    frames : list of (H, W, 3) uint8 arrays (empty unless ``render``)
+    """
+    state = [None]
+
+    def act(obs, start):
+        a, state[0] = controller.predict(obs[0], state=state[0], episode_start=np.array([start]),
+                                         deterministic=True)
+        return np.asarray(a)[None]
+
+    traces, frames = _lockstep([env], [seed], act, 0 if render else None, render_every, options, attrs, controller)
+    return traces[0], frames
+
+
+def rollout_batch(envs_: Sequence[gym.Env], policy, seeds: Sequence[int], render_index: int | None = None,
+                  render_every: int = 10, options: Mapping | None = None):
+    """Episodes of one batch-capable controller on ``envs_`` in lockstep (see the module docstring).
+
+    Returns a list of traces (one per env, in order) and the frames of env
+    ``render_index`` (if given).
+    """
+    if len(envs_) != len(seeds) or not envs_:
+        raise EpisodeError(f"rollout_batch needs one seed per env and at least one env, got {len(envs_)} env(s) "
+                           f"and {len(seeds)} seed(s)")
+    state = [None]
+
+    def act(obs, start):
+        a, state[0] = policy.predict(obs, state=state[0], episode_start=np.full(len(obs), start),
+                                     deterministic=True)
+        return a
+
+    return _lockstep(envs_, seeds, act, render_index, render_every, options, (), None)
+
+
+def run_episodes(make: Callable[[], gym.Env], controller, seeds: Sequence[int], options: Mapping | None = None,
+                 batch: int = 24) -> list[dict]:
+    """Traces of ``controller`` on the episodes ``seeds`` (envs from ``make()``).
+
+    A batch-capable controller (``batched = True``, or ``kind == "agent"``: a
+    trained agent's predict takes a batch and holds no state) runs ``batch`` episodes at a
+    time in lockstep, one env each; any other runs them one after another on
+    one env.  Either way each episode is ``reset(seed=s)`` and gives the same
+    trace (the controller is reset by ``episode_start``).
+    """
+    seeds = [int(s) for s in seeds]
+    out: list[dict] = []
+    if getattr(controller, "batched", False) or getattr(controller, "kind", None) == "agent":
+        for c0 in range(0, len(seeds), batch):
+            ss = seeds[c0:c0 + batch]
+            envs_ = [make() for _ in ss]
+            try:
+                out += rollout_batch(envs_, controller, ss, options=options)[0]
+            finally:
+                for e in envs_:
+                    e.close()
+        return out
+    env = make()
+    try:
+        for s in seeds:
+            out.append(rollout(env, controller, s, options=options)[0])
+    finally:
+        env.close()
+    return out
