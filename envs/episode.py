@@ -139,6 +139,26 @@ class Recorder:
         return out
 
 
+#: rows of every batched ``predict`` call: a batch is padded to a multiple of this (with copies of its last
+#: observation) and the padding's actions dropped.  A network's float32 matrix products round differently
+#: for different batch sizes (measured: a 2-row and a 4-row batch of the same observations differ by 1e-7,
+#: which the chaotic pendulum grows to 0.5 rad within an episode), so without it an episode's numbers would
+#: depend on how many episodes shared its batch.
+PAD_ROWS = 32
+
+
+def _is_batched(controller) -> bool:
+    return bool(getattr(controller, "batched", False) or getattr(controller, "kind", None) == "agent")
+
+
+def _padded_predict(policy, obs, state, start: bool):
+    n = len(obs)
+    rows = -(-n // PAD_ROWS) * PAD_ROWS
+    x = obs if rows == n else np.concatenate([obs, np.repeat(obs[-1:], rows - n, axis=0)])
+    a, state = policy.predict(x, state=state, episode_start=np.full(rows, start), deterministic=True)
+    return np.asarray(a)[:n], state
+
+
 def _lockstep(envs_: Sequence[gym.Env], seeds: Sequence[int], act: Callable, render_index: int | None,
               render_every: int, options, attrs, controller) -> tuple[list[dict], list[np.ndarray]]:
     """Run ``envs_`` (each reset with its seed) until all end; ``act(obs (n,d), start) -> (n, a)``."""
@@ -194,6 +214,9 @@ def rollout(env: gym.Env, controller, seed: int | None, render: bool = False, re
     state = [None]
 
     def act(obs, start):
+        if _is_batched(controller):  # the same padded batch as in rollout_batch: the same numbers
+            a, state[0] = _padded_predict(controller, obs, state[0], start)
+            return a
         a, state[0] = controller.predict(obs[0], state=state[0], episode_start=np.array([start]),
                                          deterministic=True)
         return np.asarray(a)[None]
@@ -215,8 +238,7 @@ def rollout_batch(envs_: Sequence[gym.Env], policy, seeds: Sequence[int], render
     state = [None]
 
     def act(obs, start):
-        a, state[0] = policy.predict(obs, state=state[0], episode_start=np.full(len(obs), start),
-                                     deterministic=True)
+        a, state[0] = _padded_predict(policy, obs, state[0], start)
         return a
 
     return _lockstep(envs_, seeds, act, render_index, render_every, options, (), None)
@@ -234,7 +256,7 @@ def run_episodes(make: Callable[[], gym.Env], controller, seeds: Sequence[int], 
     """
     seeds = [int(s) for s in seeds]
     out: list[dict] = []
-    if getattr(controller, "batched", False) or getattr(controller, "kind", None) == "agent":
+    if _is_batched(controller):
         for c0 in range(0, len(seeds), batch):
             ss = seeds[c0:c0 + batch]
             envs_ = [make() for _ in ss]

@@ -10,7 +10,7 @@ robot (task):
   that robot in the suite), each entry the mean over the evaluation episodes
   of the episode's normalized score;
 * the **interquartile mean** (IQM, rliable's ``aggregate_iqm``) with a 95 %
-  stratified-bootstrap interval (rliable's ``get_interval_estimates``,
+  stratified-bootstrap interval (as rliable's ``get_interval_estimates`` with
   ``task_bootstrap=True``: runs resampled within each task *and* the tasks
   resampled, so a baseline's single run still gets the interval of its spread
   over tasks; 2000 resamples, seeded);
@@ -18,7 +18,7 @@ robot (task):
   baseline Y (rliable's ``probability_of_improvement``: the Mann-Whitney
   statistic per task, averaged over tasks) with its stratified-bootstrap
   interval (runs resampled independently for X and Y);
-* **performance profiles** (rliable's ``create_performance_profile``): the
+* **performance profiles** (as rliable's ``create_performance_profile``): the
   fraction of (run, task) scores above τ, with bootstrap bands.
 
 Normalization (:data:`NORMALIZATION`)
@@ -33,12 +33,14 @@ Normalization (:data:`NORMALIZATION`)
 :func:`figure` draws them (one row per robot: IQM, probability of improvement,
 performance profile).  :func:`report_lines` gives the markdown section;
 :func:`figure_sources` the provenance (seeds, records) of every report figure.
-rliable's bootstrap draws from numpy's global generator; :func:`compute` seeds
-it and restores its state, so the same doc gives the same intervals.
+The bootstrap is rliable's algorithm re-implemented here (:func:`stratified_bootstrap`,
+:func:`independent_bootstrap`, :func:`performance_profile`) with a seeded
+generator: ``rliable.library`` imports ``arch``, whose 7.2 release fails to import
+under the pinned pandas 3; ``rliable.metrics`` (IQM, probability of improvement)
+is used as is.  The same doc gives the same intervals.
 """
 from __future__ import annotations
 
-import contextlib
 from typing import Any
 
 import numpy as np
@@ -59,16 +61,6 @@ __all__ = ["compute", "figure", "report_lines", "figure_sources", "write_figure"
 
 class AggregateError(ValueError):
     """A results doc without what the aggregates need (per-episode values)."""
-
-
-@contextlib.contextmanager
-def _seeded(seed: int):
-    state = np.random.get_state()
-    np.random.seed(seed)
-    try:
-        yield
-    finally:
-        np.random.set_state(state)
 
 
 def _ci(point, interval) -> dict[str, float]:
@@ -114,12 +106,65 @@ def score_matrices(doc: dict, task: str) -> tuple[dict[str, np.ndarray], list[st
     return out, [f"{sc}/{cn}" for sc, cn in cols], kind, norm
 
 
+def stratified_bootstrap(scores: np.ndarray, func, reps: int = REPS, seed: int = SEED, task_bootstrap: bool = False,
+                         confidence: float = 0.95) -> tuple[float, tuple[float, float]]:
+    """rliable's ``StratifiedBootstrap`` percentile interval of ``func(scores)``, ``scores`` runs × tasks.
+
+    Each resample draws, for every task independently, the runs with replacement
+    (the runs are the strata's members); with ``task_bootstrap`` also the tasks
+    with replacement.  The same algorithm as ``rliable.library.get_interval_estimates``
+    (which cannot be imported in this environment: its ``arch`` 7.2 dependency
+    fails to import under pandas 3), with a seeded ``numpy.random.Generator``.
+    """
+    x = np.asarray(scores, dtype=float)
+    n, m = x.shape
+    rng = np.random.default_rng(seed)
+    stats = np.empty(reps)
+    for k in range(reps):
+        tasks = rng.integers(0, m, size=m) if task_bootstrap else np.arange(m)
+        runs = rng.integers(0, n, size=(n, m))
+        stats[k] = func(x[runs, tasks[None, :]])
+    a = (1 - confidence) / 2
+    lo, hi = np.percentile(stats, [100 * a, 100 * (1 - a)])
+    return float(func(x)), (float(lo), float(hi))
+
+
+def independent_bootstrap(x: np.ndarray, y: np.ndarray, func, reps: int = REPS, seed: int = SEED,
+                          confidence: float = 0.95) -> tuple[float, tuple[float, float]]:
+    """rliable's ``StratifiedIndependentBootstrap``: runs of ``x`` and of ``y`` resampled independently per task."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    rng = np.random.default_rng(seed)
+    stats = np.empty(reps)
+    cx, cy = np.arange(x.shape[1])[None, :], np.arange(y.shape[1])[None, :]
+    for k in range(reps):
+        stats[k] = func(x[rng.integers(0, x.shape[0], size=x.shape), cx], y[rng.integers(0, y.shape[0], size=y.shape), cy])
+    a = (1 - confidence) / 2
+    lo, hi = np.percentile(stats, [100 * a, 100 * (1 - a)])
+    return float(func(x, y)), (float(lo), float(hi))
+
+
+def performance_profile(scores: np.ndarray, tau: np.ndarray, reps: int = REPS, seed: int = SEED,
+                        confidence: float = 0.95) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """rliable's score-distribution profile: fraction of (run, task) scores > τ, with stratified-bootstrap bands."""
+    x = np.asarray(scores, dtype=float)
+    n, m = x.shape
+    prof = (x.reshape(-1)[None, :] > tau[:, None]).mean(axis=1)
+    rng = np.random.default_rng(seed)
+    boots = np.empty((reps, len(tau)))
+    for k in range(reps):
+        xb = x[rng.integers(0, n, size=(n, m)), np.arange(m)[None, :]].reshape(-1)
+        boots[k] = (xb[None, :] > tau[:, None]).mean(axis=1)
+    a = (1 - confidence) / 2
+    lo, hi = np.percentile(boots, [100 * a, 100 * (1 - a)], axis=0)
+    return prof, lo, hi
+
+
 def compute(doc: dict, reps: int = REPS, seed: int = SEED) -> dict[str, Any]:
     """The aggregates of ``doc`` per robot (see the module docstring); JSON-ready."""
-    from rliable import library as rly
     from rliable import metrics as rm
 
-    out: dict[str, Any] = {"method": "rliable 1.2 (Agarwal et al. 2021); stratified bootstrap, "
+    out: dict[str, Any] = {"method": "IQM and probability of improvement from rliable 1.2 (rliable.metrics; "
+                                     "Agarwal et al. 2021); stratified bootstrap as rliable's, "
                                      f"{reps} resamples, seed {seed}, 95 %", "tasks": {}}
     for task in (PENDULUM_ID, ARM_ID):
         scores, labels, kind, norm = score_matrices(doc, task)
@@ -127,24 +172,19 @@ def compute(doc: dict, reps: int = REPS, seed: int = SEED) -> dict[str, Any]:
             continue
         res: dict[str, Any] = {"normalization": norm, "task_labels": labels,
                                "scores": {u: m.tolist() for u, m in scores.items()}, "kind": kind}
-        with _seeded(seed):
-            pts, cis = rly.get_interval_estimates(scores, rm.aggregate_iqm, task_bootstrap=True, reps=reps)
-        res["iqm"] = {u: _ci(pts[u], cis[u]) for u in scores}
+        res["iqm"] = {u: _ci(*stratified_bootstrap(m, rm.aggregate_iqm, reps, seed, task_bootstrap=True))
+                      for u, m in scores.items()}
         agents_ = [u for u in scores if kind[u] == "agent"]
         bases = [u for u in scores if kind[u] == "baseline" and u != "zero"]
-        pairs = {f"{a} > {b}": (scores[a], scores[b]) for a in agents_ for b in bases}
-        if pairs:
-            with _seeded(seed):
-                pp, pc = rly.get_interval_estimates(pairs, rm.probability_of_improvement, reps=reps)
-            res["probability_of_improvement"] = {k: _ci(pp[k], pc[k]) for k in pairs}
-        else:
-            res["probability_of_improvement"] = {}
+        res["probability_of_improvement"] = {
+            f"{a} > {b}": _ci(*independent_bootstrap(scores[a], scores[b], rm.probability_of_improvement, reps, seed))
+            for a in agents_ for b in bases}
         tau = TAU[task]
-        with _seeded(seed):
-            prof, prof_ci = rly.create_performance_profile(scores, tau, reps=reps)
-        res["performance_profile"] = {"tau": tau.tolist(), "profiles": {
-            u: {"fraction": np.asarray(prof[u]).tolist(), "ci_low": np.asarray(prof_ci[u])[0].tolist(),
-                "ci_high": np.asarray(prof_ci[u])[1].tolist()} for u in scores}}
+        profiles = {}
+        for u, m in scores.items():
+            prof, lo, hi = performance_profile(m, tau, reps, seed)
+            profiles[u] = {"fraction": prof.tolist(), "ci_low": lo.tolist(), "ci_high": hi.tolist()}
+        res["performance_profile"] = {"tau": tau.tolist(), "profiles": profiles}
         res["eval_seeds"] = sorted({s for r in doc["records"] if r["task"] == task for s in r["eval_seeds"]})
         out["tasks"][task] = res
     return out

@@ -87,8 +87,16 @@ def _episode_result(ep, env_id, trace, frames, every=1):
 
 
 def run_job(job: dict) -> tuple[int, list[dict], float]:
-    """Run one job; return (job id, per-episode results in the job's order, seconds)."""
-    t0 = time.perf_counter()
+    """Run one job; return (job id, per-episode results in the job's order, CPU seconds of the worker).
+
+    Baselines run their episodes one after another on one env; agents all the
+    job's episodes in lockstep, one env each (:func:`envs.episode.rollout_batch`;
+    its padded batches make an episode's numbers independent of the batch it ran
+    in).  Measured side by side (docs/statistics.md, Speed): rounds of 5
+    episodes on reused envs cost 6 % more CPU than one round of 10 fresh envs,
+    so envs are not reused between rounds.
+    """
+    t0 = time.process_time()
     env_id = job["env_id"]
     results = []
     if job["kind"] == "baseline":
@@ -114,4 +122,4 @@ def run_job(job: dict) -> tuple[int, list[dict], float]:
             results.append(_episode_result(ep, env_id, tr, frames if i in show else [], every))
         for env in envs_:
             env.close()
-    return job["id"], results, time.perf_counter() - t0
+    return job["id"], results, time.process_time() - t0

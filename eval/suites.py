@@ -16,10 +16,17 @@ Suites
     disturbance on) and the pendulum's recovery scenario (paper start, 20 s,
     disturbance on), one episode each.
 ``paper``
-    The papers' scenarios: the arm on both references (cosine, trapezoid),
-    the pendulum's recovery from the paper start (θ1 = 100°, θ2 = −25°, a
-    deterministic scenario: one episode) and from random starts, each with the
-    disturbance off and at its default.
+    The papers' scenarios: the arm on both references (cosine, trapezoid) from
+    the paper's start θ = (0, 0) at rest (``start_noise_deg = 0``), the
+    pendulum's recovery from the paper start (θ1 = 100°, θ2 = −25°), both
+    deterministic (one episode; an agent group's interval is then over its
+    training seeds), and the pendulum from seeded random starts
+    (:data:`PAPER_EPISODES` = 30 per condition), each with the disturbance off
+    and at its default.
+``paper-quick``
+    The quick profile of ``paper`` that ``make demo`` runs: the same scenarios
+    with :data:`QUICK_EPISODES` = 10 random starts per condition (its report's
+    description says so).
 ``robustness``
     Sweeps, in the spirit of the double-pendulum robustness benchmark
     (Wiebe et al. 2023, RealAIGym): one criterion per perturbed quantity, each
@@ -55,17 +62,14 @@ Suites
     etc. are env kwargs; the friction sweep uses ``plant_friction`` (the plant's friction only: controllers
     keep their nominal model's).
 
-Episode counts and budget (2-core machine, ``--workers 2``; measured while two RL trainings shared the
-cores, load average about 4.5, with 5 pendulum + 4 arm controller units of which 2 per task were agent
-groups of 3 untrained stand-in agents at the trained agents' control rates, 50 / 100 Hz)
-    ``paper``: 260 episodes, 95 s wall (the budget is 3 min): arm 3 episodes per condition (only the
-    ±1° start noise varies), pendulum paper start 1 (deterministic), random starts 6.
-    ``robustness``: 2457 episodes, 863 s wall (budget 20 min): 3 episodes per condition; pendulum and
-    arm sweeps use a random disturbance phase and, on the pendulum, random starts, so the episodes differ.
-    ``--episodes N`` overrides the counts (up to the 100 committed seeds).
+Episode counts (docs/statistics.md gives the reasons and the interval widths they buy)
+    ``paper``: 30 seeded episodes per stochastic condition, 1 per deterministic one;
+    ``paper-quick``: 10; ``robustness``: :data:`ROBUST_EPISODES` = 10 per condition.
+    ``--episodes N`` overrides the counts (up to the 100 committed seeds of eval/seeds.json).
+    A scenario's ``stochastic`` flag says whether its episodes differ (random start or phase).
 
 Success per episode: the pendulum's is *balanced* (SPEC section 2, see
-:mod:`eval.metrics`).  The arm's (:data:`ARM_SUCCESS`): RMS joint error at most
+:mod:`envs.scoring`: off the ankle stop and |θv| < 45° over the last 10 s).  The arm's (:data:`ARM_SUCCESS`): RMS joint error at most
 T_c = min(max(2·R_c, 1°), 5°), with R_c the same controller's mean RMS error
 in the robustness suite's nominal condition -- "no worse than twice its own
 nominal error", with a floor of 1° (so a near-perfect tracker is not failed for

@@ -129,6 +129,37 @@ def test_sane_numbers(smoke):
     assert m[(ARM_ID, "zero")]["rms_error_deg"]["mean"] > 30.0
 
 
+def test_reported_interval_recomputes_from_stored_episodes(smoke):
+    """results.json keeps every record's per-episode values and every figure's seeds; the reported
+    intervals follow from them (eval.metrics.metric_interval, the same resampling seed)."""
+    from eval.metrics import BOOT, metric_interval   # eval's resampling settings (seeded)
+    doc = smoke["a"]
+    for r in doc["records"]:
+        pe = r["per_episode"]
+        assert all(np.shape(v) == (len(r["members"]), len(r["eval_seeds"])) for v in pe.values())
+        for k, v in pe.items():
+            name = "success_rate" if k == "success" else k
+            assert metric_interval(k, v, **BOOT) == r["metrics"][name], (r["controller"], k)
+    figs = doc["figures"]
+    assert "plots/aggregates.png" in figs and "plots/arm-cosine_bars.png" in figs
+    assert all(set(f["seeds"]) <= set(doc["seeds"]) and f["seeds"] for f in figs.values())
+    agg = doc["aggregates"]["tasks"]
+    assert agg[PENDULUM_ID]["iqm"]["dip-hybrid"]["mean"] == 1.0 and agg[PENDULUM_ID]["iqm"]["zero"]["mean"] == 0.0
+    assert agg[ARM_ID]["iqm"]["arm-mvc"]["mean"] == pytest.approx(1.0)   # the arm's normalization reference
+
+
+def test_episode_counts_and_seeds():
+    """paper: >= 30 seeded episodes per stochastic condition (deterministic ones: 1); robustness >= 10."""
+    need = {"paper": 30, "robustness": 10}
+    for name, n in need.items():
+        for sc in S.get_suite(name)["scenarios"]:
+            assert sc["episodes"] >= (n if sc["stochastic"] else 1), (name, sc["name"])
+            if not sc["stochastic"]:   # deterministic: no random start, no random phase
+                kw = S.merge_kwargs(sc["base"], *[c["kwargs"] for c in sc["conditions"]])
+                assert kw.get("start") == "paper" or kw.get("start_noise_deg") == 0.0, sc["name"]
+    assert len(S.eval_seeds()) >= max(sc["episodes"] for n in S.SUITE_NAMES for sc in S.get_suite(n)["scenarios"])
+
+
 def test_deterministic_same_command_twice(smoke):
     assert _strip(smoke["a"]) == _strip(smoke["b"])
 
@@ -151,7 +182,7 @@ def test_user_condition(tmp_path):
 
 
 @pytest.mark.parametrize("args, message", [
-    (["--suite", "nope"], "unknown suite 'nope'; valid suites: ['paper', 'robustness', 'smoke']"),
+    (["--suite", "nope"], "unknown suite 'nope'; valid suites: ['paper', 'paper-quick', 'robustness', 'smoke']"),
     (["--suite", "smoke", "--controllers", "dip-hybird"], "unknown controller 'dip-hybird'"),
     (["--suite", "smoke", "--condition", "no_such_knob=1"], "no environment of suite 'smoke' accepts it"),
     (["--suite", "smoke", "--condition", "obs_noise=-1"], "obs_noise"),
