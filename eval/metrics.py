@@ -138,7 +138,9 @@ def wilson_ci(successes: float, n: int, confidence: float = 0.95) -> dict[str, f
     den = 1 + z * z / n
     centre = (p + z * z / (2 * n)) / den
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return {"mean": float(p), "ci_low": float(max(0.0, centre - half)), "ci_high": float(min(1.0, centre + half))}
+    lo = 0.0 if successes == 0 else max(0.0, centre - half)   # exact ends (no rounding residue at 0/n, n/n)
+    hi = 1.0 if successes == n else min(1.0, centre + half)
+    return {"mean": float(p), "ci_low": float(lo), "ci_high": float(hi)}
 
 
 def proportion_ci(data, stratified: bool = False, **boot) -> dict[str, float]:

@@ -129,3 +129,16 @@ def test_diagnose_tells_the_plain_agents_failure_from_dip_sfc():
     assert min(row[3] for row in ppo["before_touch"][:-1]) > 5.0
     (arm,) = diagnose(agents.load("ppo-res-arm-s0"), seeds=[900000])
     assert max(arm["rms_after_1s_deg"]) < 0.02 < max(arm["max_first_1s_deg"])
+
+
+def test_agent_episode_does_not_depend_on_its_batch():
+    """envs.episode pads every batched predict to PAD_ROWS rows: an agent's episode is the same alone, in a
+    batch of 2 and in a batch of 3 (without the padding a 2- and a 4-row batch differed by 0.5 rad: float32
+    products round differently per batch size and the pendulum is chaotic)."""
+    from envs.episode import make_env, rollout, rollout_batch
+    pol = agents.load("ppo-dip-s0")
+    mk = lambda: make_env(PEN, dict(pol.env_kwargs, episode_s=6.0))  # noqa: E731
+    alone = rollout(mk(), pol, EVAL_SEEDS[1])[0]["qpos"]
+    two = rollout_batch([mk(), mk()], pol, list(EVAL_SEEDS[:2]))[0][1]["qpos"]
+    three = rollout_batch([mk(), mk(), mk()], pol, list(EVAL_SEEDS[:3]))[0][1]["qpos"]
+    assert np.array_equal(alone, two) and np.array_equal(alone, three)
