@@ -21,7 +21,8 @@ test: $(STAMP)
 	$(PY) -m pytest -q
 
 demo: $(STAMP)
-	$(PY) -m eval --suite paper --out runs/demo
+	# the quick profile of the paper suite (3-minute budget); `python -m eval --suite paper` is the full one
+	$(PY) -m eval --suite paper-quick --out runs/demo
 
 bench: $(STAMP)
 	$(PY) -m eval.bench_envs
