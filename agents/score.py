@@ -158,14 +158,14 @@ def table_row(name: str, s: dict) -> str:
     if "paper" in s:
         p, r = s["paper"], s["random"]
         return (f"| {name} | {p['success_rate']:.2f} | {p['rms_theta1_deg_mean']:.2f} | {r['success_rate']:.2f} "
-                f"| {r['rms_theta1_deg_mean']:.2f} | {r['on_stop_fraction_mean']:.3f} |")
+                f"| {r['rms_theta1_deg_mean']:.2f} | {r['on_stop_fraction_mean']:.3f} | {r['region12_frac_mean']:.3f} |")
     j1, j2 = s["rms_joint_deg"]
     return f"| {name} | {s['rms_deg']:.4f} | {s['rms_deg_max']:.4f} | {j1:.4f} / {j2:.4f} |"
 
 
 TABLE_HEAD = {
     "DoublePendulumBalance-v0": ("| controller | paper start: success | RMS θ1−90° (deg) | random starts: success "
-                                 "| RMS θ1−90° (deg) | on-stop fraction |\n|---|---|---|---|---|---|"),
+                                 "| RMS θ1−90° (deg) | on-stop fraction | 12° region fraction |\n|---|---|---|---|---|---|---|"),
     "TwoLinkArmTracking-v0": ("| controller | RMS error (deg) | worst episode (deg) | joint 1 / joint 2 (deg) |"
                               "\n|---|---|---|---|"),
 }
