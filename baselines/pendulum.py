@@ -76,8 +76,11 @@ Findings (measured, see the report of issue 3)
   12° for 2 s) balances 46/50 random starts (48/50 with random phase) and
   20/20 phases from the paper's start; ``entry="box+predicted"`` 31/50.
 
-Run ``python -m baselines.pendulum --starts 50`` for the seeded random-start
-table of the report.
+These counts were re-measured with the one loop (:mod:`envs.episode`) and the
+2026-12 *balanced* of :mod:`envs.scoring` (off the stop, |θv| < 45°): unchanged
+(7/50, 33/50, 46/50; random phase 10/50, 27/50, 48/50).  Run ``python -m
+baselines.pendulum --starts 50`` for the seeded random-start table of the
+report; ``--first-seed`` picks other seeds (docs/statistics.md compares them).
 """
 from __future__ import annotations
 
