@@ -49,7 +49,7 @@ import sys
 import time
 from pathlib import Path
 
-from . import report
+from . import aggregates, report
 from . import suites as S
 from .aggregate import BOOT, aggregate, robustness_summary
 from .controllers import (EvalError, _agents_module, check_controllers, manifest_arg,  # noqa: F401
@@ -170,7 +170,7 @@ def list_all(manifest) -> int:
 def document(args: EvalArgs, suite, units, records, notes) -> dict:
     """results.json (before timing): the records and what produced them."""
     robust = robustness_summary(records) if suite["name"] == "robustness" or suite.get("arm_success") else []
-    return {
+    doc = {
         "suite": suite["name"],
         "description": suite["description"],
         "records": records,
@@ -188,6 +188,8 @@ def document(args: EvalArgs, suite, units, records, notes) -> dict:
         "versions": versions(),
         "git": git_info(),
     }
+    aggregates.attach(doc)  # 95 % intervals per robustness criterion and overall; rliable aggregates
+    return doc
 
 
 def run(args: EvalArgs) -> int:

@@ -1,6 +1,6 @@
 """From per-episode results to records: one per task, scenario, controller and condition.
 
-Each record holds bootstrap intervals (:func:`eval.metrics.bootstrap_ci`) of every
+Each record holds bootstrap intervals (:func:`eval.metrics.metric_interval`) of every
 metric over the unit's members (training seeds) and episodes; :func:`robustness_summary`
 folds the robustness suite's success rates per criterion.  Results are read in job
 order, so a record does not depend on the executor or on which job finished first.
@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import suites as S
-from .metrics import ARM_METRICS, PENDULUM_METRICS, bootstrap_ci
+from .metrics import ARM_METRICS, PENDULUM_METRICS, metric_interval
 from .rollout import ARM_ID
 
 __all__ = ["BOOT", "aggregate", "robustness_summary"]
@@ -20,7 +20,7 @@ BOOT = {"n_boot": 2000, "confidence": 0.95, "seed": 0}
 
 def aggregate(suite: dict, units: dict, slots: list[dict], jobs: list[dict], results: dict[int, list[dict]],
               stratified: bool = False):
-    """Records (one per task, controller, condition) and the showcase traces/frames."""
+    """Records (one per task, controller, condition) and the showcase traces."""
     by_slot: dict[tuple, list[dict]] = {}
     showcase: dict[tuple, dict] = {}
     unit_of = {}
@@ -35,8 +35,7 @@ def aggregate(suite: dict, units: dict, slots: list[dict], jobs: list[dict], res
             if "trace" in r:
                 cname = next(sc for sc in suite["scenarios"]
                              if sc["name"] == r["scenario"])["conditions"][r["condition_index"]]["name"]
-                showcase[(r["scenario"], u["key"])] = {"trace": r["trace"], "frames": r["frames"], "member": r["member"],
-                                                       "gif_fps": r["gif_fps"], "condition": cname,
+                showcase[(r["scenario"], u["key"])] = {"trace": r["trace"], "member": r["member"], "condition": cname,
                                                        "seed": r["seed"]}
     scen = {sc["name"]: sc for sc in suite["scenarios"]}
     records = []
@@ -73,9 +72,10 @@ def aggregate(suite: dict, units: dict, slots: list[dict], jobs: list[dict], res
                 r["_matrix"]["success"] = (r["_matrix"]["rms_error_deg"] <= thr).astype(float)
     for r in records:
         mat = r.pop("_matrix")
+        r["per_episode"] = {k: m.tolist() for k, m in mat.items()}  # training seeds × eval_seeds
         metrics = {}
         for k, m in mat.items():
-            ci = bootstrap_ci(m, stratified=stratified, **BOOT)
+            ci = metric_interval(k, m, stratified=stratified, **BOOT)
             metrics["success_rate" if k == "success" else k] = ci
         r["metrics"] = metrics
         if len(r["members"]) > 1:

@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from . import aggregates as AG
 from .rollout import ARM_ID, PENDULUM_ID
 
 #: metrics shown in the report's tables, per task (all of them are in results.json/csv)
@@ -190,6 +191,10 @@ def write_all(out: Path, doc: dict, showcase: dict, plots: bool = True) -> None:
         robust = doc.get("robustness") or []
         if robust:
             figs["_robustness"] = [str(p.relative_to(out)) for p in _robust_bars(out, robust, P)]
+        if (doc.get("aggregates") or {}).get("tasks"):  # eval.aggregates (rliable)
+            figs["_aggregates"] = [str(AG.write_figure(out / "plots" / "aggregates.png",
+                                                       doc["aggregates"]).relative_to(out))]
+    doc["figures"] = AG.figure_sources(doc, figs, showcase)  # provenance: seeds and records of every figure
     write_text(out / "report.md", report_text(doc, scen_order, figs, gifs, compare))
 
 
@@ -403,7 +408,7 @@ def report_text(doc: dict, scen_order: list[str], figs: dict, gifs: dict, compar
               f"{s['cap_deg']:g}°), R_c = the controller's own mean RMS error in the `{s['nominal']}` condition. "
               "Pendulum success: balanced over the last 10 s (docs/SPEC.md section 2: |θ1 − 90°| < 9.5°, "
               "never within 0.5° of the ankle stop, and not fallen, |θv| < 45°; the paper's 12° region is "
-              "a separate metric).", ""]
+              "the separate metric region12_frac).", ""]
     robust = doc.get("robustness") or []
     if not robust and recs:
         L += _summary(recs, scen_order)
@@ -428,6 +433,7 @@ def report_text(doc: dict, scen_order: list[str], figs: dict, gifs: dict, compar
         L += [_table(rows, ["controller", "task"] + crits + ["overall"]), ""]
         for f in figs.get("_robustness", []):
             L += [f"![robustness criteria]({f})", ""]
+    L += AG.report_lines(doc, (figs.get("_aggregates") or [None])[0])
     for scen in scen_order:
         srec = [r for r in recs if r["scenario"] == scen]
         env_id = srec[0]["task"]

@@ -16,10 +16,17 @@ Suites
     disturbance on) and the pendulum's recovery scenario (paper start, 20 s,
     disturbance on), one episode each.
 ``paper``
-    The papers' scenarios: the arm on both references (cosine, trapezoid),
-    the pendulum's recovery from the paper start (θ1 = 100°, θ2 = −25°, a
-    deterministic scenario: one episode) and from random starts, each with the
-    disturbance off and at its default.
+    The papers' scenarios: the arm on both references (cosine, trapezoid) from
+    the paper's start θ = (0, 0) at rest (``start_noise_deg = 0``), the
+    pendulum's recovery from the paper start (θ1 = 100°, θ2 = −25°), both
+    deterministic (one episode; an agent group's interval is then over its
+    training seeds), and the pendulum from seeded random starts
+    (:data:`PAPER_EPISODES` = 30 per condition), each with the disturbance off
+    and at its default.
+``paper-quick``
+    The quick profile of ``paper`` that ``make demo`` runs: the same scenarios
+    with :data:`QUICK_EPISODES` = 10 random starts per condition (its report's
+    description says so).
 ``robustness``
     Sweeps, in the spirit of the double-pendulum robustness benchmark
     (Wiebe et al. 2023, RealAIGym): one criterion per perturbed quantity, each
@@ -55,17 +62,14 @@ Suites
     etc. are env kwargs; the friction sweep uses ``plant_friction`` (the plant's friction only: controllers
     keep their nominal model's).
 
-Episode counts and budget (2-core machine, ``--workers 2``; measured while two RL trainings shared the
-cores, load average about 4.5, with 5 pendulum + 4 arm controller units of which 2 per task were agent
-groups of 3 untrained stand-in agents at the trained agents' control rates, 50 / 100 Hz)
-    ``paper``: 260 episodes, 95 s wall (the budget is 3 min): arm 3 episodes per condition (only the
-    ±1° start noise varies), pendulum paper start 1 (deterministic), random starts 6.
-    ``robustness``: 2457 episodes, 863 s wall (budget 20 min): 3 episodes per condition; pendulum and
-    arm sweeps use a random disturbance phase and, on the pendulum, random starts, so the episodes differ.
-    ``--episodes N`` overrides the counts (up to the 100 committed seeds).
+Episode counts (docs/statistics.md gives the reasons and the interval widths they buy)
+    ``paper``: 30 seeded episodes per stochastic condition, 1 per deterministic one;
+    ``paper-quick``: 10; ``robustness``: :data:`ROBUST_EPISODES` = 10 per condition.
+    ``--episodes N`` overrides the counts (up to the 100 committed seeds of eval/seeds.json).
+    A scenario's ``stochastic`` flag says whether its episodes differ (random start or phase).
 
 Success per episode: the pendulum's is *balanced* (SPEC section 2, see
-:mod:`eval.metrics`).  The arm's (:data:`ARM_SUCCESS`): RMS joint error at most
+:mod:`envs.scoring`: off the ankle stop and |θv| < 45° over the last 10 s).  The arm's (:data:`ARM_SUCCESS`): RMS joint error at most
 T_c = min(max(2·R_c, 1°), 5°), with R_c the same controller's mean RMS error
 in the robustness suite's nominal condition -- "no worse than twice its own
 nominal error", with a floor of 1° (so a near-perfect tracker is not failed for
@@ -280,6 +284,30 @@ def _robust_arm():
 OFF_DEFAULT = [_cond("disturbance-off", {"disturbance": None}), _cond("disturbance-default", {"disturbance": "default"})]
 
 
+#: episodes per condition of each suite's scenarios (the counts and their reasons: docs/statistics.md)
+PAPER_EPISODES = 30       # stochastic conditions of the paper suite (pendulum random starts)
+ROBUST_EPISODES = 10      # every condition of the robustness suite
+QUICK_EPISODES = 10       # the quick profile of the paper suite (make demo)
+
+
+def _paper_scenarios(random_episodes: int) -> list[dict]:
+    # the arm's paper scenarios start where the paper does, θ = (0, 0) at rest (start_noise_deg = 0) with the
+    # disturbance's fixed phase: deterministic, one episode (the arm's random starts and phases are swept in
+    # `robustness`); the pendulum's paper start likewise; its random starts are the stochastic condition
+    arm0 = {"start_noise_deg": 0.0}
+    return [
+        {"name": "arm-cosine", "env_id": ARM_ID, "base": dict(arm0, reference="cosine"), "episodes": 1,
+         "stochastic": False, "showcase": "disturbance-default", "conditions": copy.deepcopy(OFF_DEFAULT)},
+        {"name": "arm-trapezoid", "env_id": ARM_ID, "base": dict(arm0, reference="trapezoid"), "episodes": 1,
+         "stochastic": False, "showcase": None, "conditions": copy.deepcopy(OFF_DEFAULT)},
+        {"name": "pendulum-paper-start", "env_id": PENDULUM_ID, "base": {"start": "paper"}, "episodes": 1,
+         "stochastic": False, "showcase": "disturbance-default", "conditions": copy.deepcopy(OFF_DEFAULT)},
+        {"name": "pendulum-random-start", "env_id": PENDULUM_ID, "base": {"start": "random"},
+         "episodes": random_episodes, "stochastic": True, "showcase": None,
+         "conditions": copy.deepcopy(OFF_DEFAULT)},
+    ]
+
+
 def _suites() -> dict[str, dict]:
     return {
         "smoke": {
@@ -287,47 +315,46 @@ def _suites() -> dict[str, dict]:
             "description": "a few short episodes, for the tests",
             "scenarios": [
                 {"name": "arm-cosine", "env_id": ARM_ID, "base": {"reference": "cosine", "episode_s": 2.0},
-                 "episodes": 1, "showcase": "disturbance-default",
+                 "episodes": 1, "stochastic": True, "showcase": "disturbance-default",
                  "conditions": [_cond("disturbance-default", {"disturbance": "default"})]},
                 {"name": "pendulum-paper-start", "env_id": PENDULUM_ID, "base": {"start": "paper"},
-                 "episodes": 1, "showcase": "disturbance-default",
+                 "episodes": 1, "stochastic": False, "showcase": "disturbance-default",
                  "conditions": [_cond("disturbance-default", {"disturbance": "default"})]},
             ],
         },
         "paper": {
             "name": "paper",
-            "description": "the papers' scenarios: both arm references, the pendulum's recovery from the paper "
-                           "start and from random starts; disturbance off and at default",
-            "scenarios": [
-                {"name": "arm-cosine", "env_id": ARM_ID, "base": {"reference": "cosine"}, "episodes": 3,
-                 "showcase": "disturbance-default", "conditions": copy.deepcopy(OFF_DEFAULT)},
-                {"name": "arm-trapezoid", "env_id": ARM_ID, "base": {"reference": "trapezoid"}, "episodes": 3,
-                 "showcase": None, "conditions": copy.deepcopy(OFF_DEFAULT)},
-                # deterministic (fixed start, fixed disturbance phase): one episode
-                {"name": "pendulum-paper-start", "env_id": PENDULUM_ID, "base": {"start": "paper"}, "episodes": 1,
-                 "showcase": "disturbance-default", "conditions": copy.deepcopy(OFF_DEFAULT)},
-                {"name": "pendulum-random-start", "env_id": PENDULUM_ID, "base": {"start": "random"},
-                 "episodes": 6, "showcase": None, "conditions": copy.deepcopy(OFF_DEFAULT)},
-            ],
+            "description": "the papers' scenarios: both arm references and the pendulum's recovery from the paper "
+                           "start (deterministic: one episode each) and from random starts "
+                           f"({PAPER_EPISODES} seeded episodes per condition); disturbance off and at default",
+            "scenarios": _paper_scenarios(PAPER_EPISODES),
+        },
+        "paper-quick": {
+            "name": "paper-quick",
+            "description": "QUICK PROFILE of the paper suite (make demo): the same scenarios with "
+                           f"{QUICK_EPISODES} instead of {PAPER_EPISODES} random starts per condition, so its "
+                           "intervals are wider; `python -m eval --suite paper` is the full suite",
+            "scenarios": _paper_scenarios(QUICK_EPISODES),
         },
         "robustness": {
             "name": "robustness",
             "description": "sweeps of the disturbance (amplitude, frequency), plant parameters, friction, "
-                           "measurement noise, action delay, torque lag and torque pulses",
+                           f"measurement noise, action delay, torque lag and torque pulses; {ROBUST_EPISODES} "
+                           "seeded episodes per condition",
             "arm_success": dict(ARM_SUCCESS),
             "scenarios": [
                 {"name": "arm-robustness", "env_id": ARM_ID,
-                 "base": {"reference": "cosine", "disturbance": {"phase": "random"}}, "episodes": 3,
-                 "showcase": "nominal", "conditions": _robust_arm()},
+                 "base": {"reference": "cosine", "disturbance": {"phase": "random"}}, "episodes": ROBUST_EPISODES,
+                 "stochastic": True, "showcase": "nominal", "conditions": _robust_arm()},
                 {"name": "pendulum-robustness", "env_id": PENDULUM_ID,
-                 "base": {"start": "random", "disturbance": {"phase": "random"}}, "episodes": 3,
-                 "showcase": "nominal", "conditions": _robust_pendulum()},
+                 "base": {"start": "random", "disturbance": {"phase": "random"}}, "episodes": ROBUST_EPISODES,
+                 "stochastic": True, "showcase": "nominal", "conditions": _robust_pendulum()},
             ],
         },
     }
 
 
-SUITE_NAMES = ("smoke", "paper", "robustness")
+SUITE_NAMES = ("smoke", "paper", "paper-quick", "robustness")
 
 
 def get_suite(name: str) -> dict:

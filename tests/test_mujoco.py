@@ -17,7 +17,8 @@ import envs
 from envs import mjcf
 from envs.engines import EngineError
 from envs.models import arm_chain, virtual_link
-from envs.pendulum import window_balanced
+from envs.episode import rollout
+from envs.scoring import pendulum_metrics
 
 MJ = {"engine": "mujoco"}
 CASES = [
@@ -171,21 +172,10 @@ def test_dip_hybrid_balances_from_the_paper_start_in_mujoco():
     """
     env = gym.make("DoublePendulumBalance-v0", start="paper", **MJ)
     ctrl = baselines.make("dip-hybrid", env)
-    obs, _ = env.reset(seed=0)
-    d1, tv, t = [], [], []
-    start, done = True, False
-    while not done:
-        a, _ = ctrl.predict(obs, episode_start=start)
-        start = False
-        obs, _, term, trunc, info = env.step(a)
-        done = term or trunc
-        d1.append(math.degrees(info["qpos"][0] - math.pi / 2))
-        tv.append(math.degrees(info["theta_v"]))
-        t.append(info["time"])
-    t, d1, tv = np.array(t), np.array(d1), np.array(tv)
-    w = t > t[-1] - 10.0 + 1e-9
-    assert not term and window_balanced(d1[w], tv[w])
-    assert np.sqrt(np.mean(d1[w] ** 2)) < 3.5
+    trace, _ = rollout(env, ctrl, seed=0)          # the one episode loop and the one metric definition
+    m = pendulum_metrics(trace)
+    assert m["success"] == 1.0, m
+    assert m["rms_theta1_deg"] < 3.5
     env.close()
 
 
