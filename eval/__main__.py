@@ -99,7 +99,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="evaluate under these env kwargs instead of the suite's conditions")
     p.add_argument("--episodes", type=int, default=None, help="episodes per condition (default: the suite's)")
     p.add_argument("--bootstrap", choices=("two-stage", "stratified"), default="two-stage",
-                   help="interval resampling for agent groups (see eval.metrics.bootstrap_ci)")
+                   help="interval resampling for agent groups (see eval.metrics.metric_interval)")
     p.add_argument("--agents-manifest", action="append", default=None, metavar="PATH",
                    help="a user agents manifest (repeatable), passed to the agents package")
     p.add_argument("--no-plots", action="store_true", help="write results.json/csv and report.md without PNG/GIF")
@@ -179,7 +179,7 @@ def document(args: EvalArgs, suite, units, records, notes) -> dict:
         "seeds_file": "eval/seeds.json",
         "bootstrap": dict(BOOT, method=("percentile; " + (
             "stratified: training seeds resampled per episode (rliable)" if args.bootstrap == "stratified"
-            else "two-stage: training seeds, then episodes within each") + " (eval.metrics.bootstrap_ci)")),
+            else "two-stage: training seeds, then episodes within each") + " (eval.metrics.metric_interval)")),
         "arm_success": suite.get("arm_success"),
         "controllers": {e: [{k: u[k] for k in ("key", "kind", "members") if k in u} for u in us]
                         for e, us in units.items()},

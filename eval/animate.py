@@ -34,7 +34,7 @@ from PIL import Image, ImageDraw, ImageFont
 from envs.models import PlanarChain, arm_chain
 from envs.pendulum import OFF_STOP_MARGIN_DEG as STOP_MARGIN_DEG  # "on the stop": within this of the limit
 
-from .metrics import WINDOW_S as BALANCE_WINDOW_S
+from envs.scoring import WINDOW_S as BALANCE_WINDOW_S
 from .report import _publish
 from .rollout import ARM_ID, PENDULUM_ID, make_env
 

@@ -17,7 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .report import _publish  # noqa: E402  (the one atomic-publish helper)
-from .metrics import STOP_DEV_DEG, UPRIGHT_DEG, WINDOW_S  # noqa: E402  (the judged window and bands)
+from envs.scoring import REGION_DEG as UPRIGHT_DEG, STOP_DEV_DEG, WINDOW_S  # noqa: E402  (judged window, bands)
 from .rollout import ARM_ID  # noqa: E402
 
 YLIM_PENDULUM = 25.0   # deg: the pendulum panels' axis (θv beyond it is marked as off scale)
