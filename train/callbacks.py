@@ -4,7 +4,7 @@
   ``EvalCallback`` (mean reward, best model) that reseeds its env before every
   evaluation (the same episodes each time) and also computes the task's metric
   from the episodes' ``info`` (pendulum: balanced fraction and RMS θ1 − 90° over
-  the last 10 s, :func:`agents.score.pendulum_episode`; arm: RMS tracking error over
+  the last 10 s, :func:`envs.scoring.balanced`; arm: RMS tracking error over
   both joints, deg).  ``on_eval(metrics)`` is called after each evaluation (the
   sweep reports to Ray Tune there).
 * :class:`SaveBestStats` -- saves the VecNormalize statistics beside a new best model.
@@ -43,7 +43,7 @@ def task_metrics(env_id: str, episodes: list[dict], dt: float, max_steps: int) -
 
     Returns
     -------
-    pendulum: ``balanced_fraction`` (SPEC's balanced, :func:`agents.score.pendulum_episode`),
+    pendulum: ``balanced_fraction`` (SPEC's balanced, :func:`envs.scoring.balanced`),
     ``rms_theta1_deg`` (mean over episodes of RMS θ1 − 90° over the last 10 s);
     arm: ``rms_deg`` (mean over episodes of the RMS error over both joints, deg).
     Every env: ``episodes``.
@@ -52,11 +52,16 @@ def task_metrics(env_id: str, episodes: list[dict], dt: float, max_steps: int) -
     if not episodes:
         return out
     if env_id == PEN:
-        from agents.score import pendulum_episode
-        window = min(10.0, max_steps * dt)
-        eps = [pendulum_episode(t, dt, max_steps, window_s=window) for t in episodes]
-        out.update(balanced_fraction=float(np.mean([e["balanced"] for e in eps])),
-                   rms_theta1_deg=float(np.mean([e["rms_theta1_deg"] for e in eps])))
+        from envs.scoring import WINDOW_S, balanced, rms
+        n = int(round(min(WINDOW_S, max_steps * dt) / dt))      # the judged window (envs.scoring)
+        bal, rms1 = [], []
+        for t in episodes:
+            d1 = np.degrees(np.array([q[0] for q in t["qpos"]]) - math.pi / 2)[-n:]
+            tv = np.degrees(np.array(t["theta_v"]))[-n:]
+            full = t["steps"] == max_steps and not t.get("terminated", False)
+            bal.append(bool(full and balanced(d1, tv)))
+            rms1.append(rms(d1))
+        out.update(balanced_fraction=float(np.mean(bal)), rms_theta1_deg=float(np.mean(rms1)))
     elif env_id == ARM:
         per = []
         for t in episodes:
