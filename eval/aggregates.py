@@ -106,56 +106,82 @@ def score_matrices(doc: dict, task: str) -> tuple[dict[str, np.ndarray], list[st
     return out, [f"{sc}/{cn}" for sc, cn in cols], kind, norm
 
 
-def stratified_bootstrap(scores: np.ndarray, func, reps: int = REPS, seed: int = SEED, task_bootstrap: bool = False,
-                         confidence: float = 0.95) -> tuple[float, tuple[float, float]]:
-    """rliable's ``StratifiedBootstrap`` percentile interval of ``func(scores)``, ``scores`` runs × tasks.
+def iqm(scores: np.ndarray, axis=None) -> np.ndarray:
+    """Interquartile mean: rliable's ``aggregate_iqm`` (scipy's 25 % trimmed mean) over runs and tasks.
 
-    Each resample draws, for every task independently, the runs with replacement
-    (the runs are the strata's members); with ``task_bootstrap`` also the tasks
-    with replacement.  The same algorithm as ``rliable.library.get_interval_estimates``
-    (which cannot be imported in this environment: its ``arch`` 7.2 dependency
-    fails to import under pandas 3), with a seeded ``numpy.random.Generator``.
+    With ``axis`` the trailing axes are pooled per leading index (a stack of resamples at once).
     """
+    import scipy.stats
     x = np.asarray(scores, dtype=float)
-    n, m = x.shape
-    rng = np.random.default_rng(seed)
-    stats = np.empty(reps)
-    for k in range(reps):
-        tasks = rng.integers(0, m, size=m) if task_bootstrap else np.arange(m)
-        runs = rng.integers(0, n, size=(n, m))
-        stats[k] = func(x[runs, tasks[None, :]])
+    if axis is None:
+        return scipy.stats.trim_mean(x, proportiontocut=0.25, axis=None)
+    return scipy.stats.trim_mean(x.reshape(x.shape[0], -1), proportiontocut=0.25, axis=1)
+
+
+def probability_of_improvement(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """P(X > Y) averaged over tasks, rliable's ``probability_of_improvement`` in closed form, vectorized.
+
+    ``x`` (..., runs_x, tasks), ``y`` (..., runs_y, tasks): per task the Mann-Whitney U / (n_x n_y), i.e.
+    the mean over run pairs of [x > y] + ½ [x = y] (rliable calls scipy's ``mannwhitneyu`` per task and
+    returns 0.5 for identical columns, which the formula gives too).
+    """
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    d = x[..., :, None, :] - y[..., None, :, :]
+    p = (d > 0).mean(axis=(-3, -2)) + 0.5 * (d == 0).mean(axis=(-3, -2))
+    return p.mean(axis=-1)
+
+
+def _pct(stats, confidence):
     a = (1 - confidence) / 2
-    lo, hi = np.percentile(stats, [100 * a, 100 * (1 - a)])
-    return float(func(x)), (float(lo), float(hi))
+    lo, hi = np.percentile(stats, [100 * a, 100 * (1 - a)], axis=0)
+    return lo, hi
 
 
-def independent_bootstrap(x: np.ndarray, y: np.ndarray, func, reps: int = REPS, seed: int = SEED,
+def _resample_runs(rng, x: np.ndarray, reps: int) -> np.ndarray:
+    """``reps`` stratified resamples of ``x`` (runs × tasks): runs drawn with replacement within each task."""
+    n, m = x.shape
+    return x[rng.integers(0, n, size=(reps, n, m)), np.arange(m)[None, None, :]]
+
+
+def stratified_bootstrap(scores: np.ndarray, func=None, reps: int = REPS, seed: int = SEED,
+                         task_bootstrap: bool = False, confidence: float = 0.95) -> tuple[float, tuple[float, float]]:
+    """rliable's ``StratifiedBootstrap`` percentile interval of the IQM of ``scores`` (runs × tasks).
+
+    Each resample draws, for every task independently, the runs with replacement;
+    with ``task_bootstrap`` also the tasks with replacement.  The same algorithm as
+    ``rliable.library.get_interval_estimates`` (which cannot be imported in this
+    environment: its ``arch`` 7.2 dependency fails under pandas 3), vectorized, with
+    a seeded ``numpy.random.Generator``.  ``func`` (default :func:`iqm`) takes a
+    stack (reps, runs, tasks) with ``axis=0`` semantics.
+    """
+    func = func or iqm
+    x = np.asarray(scores, dtype=float)
+    rng = np.random.default_rng(seed)
+    xb = _resample_runs(rng, x, reps)
+    if task_bootstrap:
+        m = x.shape[1]
+        xb = np.take_along_axis(xb, rng.integers(0, m, size=(reps, 1, m)).repeat(x.shape[0], axis=1), axis=2)
+    stats = func(xb, axis=0)
+    return float(func(x)), tuple(float(v) for v in _pct(stats, confidence))
+
+
+def independent_bootstrap(x: np.ndarray, y: np.ndarray, reps: int = REPS, seed: int = SEED,
                           confidence: float = 0.95) -> tuple[float, tuple[float, float]]:
-    """rliable's ``StratifiedIndependentBootstrap``: runs of ``x`` and of ``y`` resampled independently per task."""
+    """rliable's ``StratifiedIndependentBootstrap`` of P(X > Y): runs of x and of y resampled independently."""
     x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
     rng = np.random.default_rng(seed)
-    stats = np.empty(reps)
-    cx, cy = np.arange(x.shape[1])[None, :], np.arange(y.shape[1])[None, :]
-    for k in range(reps):
-        stats[k] = func(x[rng.integers(0, x.shape[0], size=x.shape), cx], y[rng.integers(0, y.shape[0], size=y.shape), cy])
-    a = (1 - confidence) / 2
-    lo, hi = np.percentile(stats, [100 * a, 100 * (1 - a)])
-    return float(func(x, y)), (float(lo), float(hi))
+    stats = probability_of_improvement(_resample_runs(rng, x, reps), _resample_runs(rng, y, reps))
+    return float(probability_of_improvement(x, y)), tuple(float(v) for v in _pct(stats, confidence))
 
 
 def performance_profile(scores: np.ndarray, tau: np.ndarray, reps: int = REPS, seed: int = SEED,
                         confidence: float = 0.95) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """rliable's score-distribution profile: fraction of (run, task) scores > τ, with stratified-bootstrap bands."""
     x = np.asarray(scores, dtype=float)
-    n, m = x.shape
     prof = (x.reshape(-1)[None, :] > tau[:, None]).mean(axis=1)
-    rng = np.random.default_rng(seed)
-    boots = np.empty((reps, len(tau)))
-    for k in range(reps):
-        xb = x[rng.integers(0, n, size=(n, m)), np.arange(m)[None, :]].reshape(-1)
-        boots[k] = (xb[None, :] > tau[:, None]).mean(axis=1)
-    a = (1 - confidence) / 2
-    lo, hi = np.percentile(boots, [100 * a, 100 * (1 - a)], axis=0)
+    xb = _resample_runs(np.random.default_rng(seed), x, reps).reshape(reps, -1)
+    boots = (xb[:, None, :] > tau[None, :, None]).mean(axis=2)
+    lo, hi = _pct(boots, confidence)
     return prof, lo, hi
 
 
@@ -172,12 +198,15 @@ def compute(doc: dict, reps: int = REPS, seed: int = SEED) -> dict[str, Any]:
             continue
         res: dict[str, Any] = {"normalization": norm, "task_labels": labels,
                                "scores": {u: m.tolist() for u, m in scores.items()}, "kind": kind}
-        res["iqm"] = {u: _ci(*stratified_bootstrap(m, rm.aggregate_iqm, reps, seed, task_bootstrap=True))
+        # point estimates from rliable itself; intervals from the vectorized bootstrap (same statistic,
+        # tests/test_metrics.py checks they agree)
+        res["iqm"] = {u: _ci(rm.aggregate_iqm(m), stratified_bootstrap(m, None, reps, seed, task_bootstrap=True)[1])
                       for u, m in scores.items()}
         agents_ = [u for u in scores if kind[u] == "agent"]
         bases = [u for u in scores if kind[u] == "baseline" and u != "zero"]
         res["probability_of_improvement"] = {
-            f"{a} > {b}": _ci(*independent_bootstrap(scores[a], scores[b], rm.probability_of_improvement, reps, seed))
+            f"{a} > {b}": _ci(rm.probability_of_improvement(scores[a], scores[b]),
+                              independent_bootstrap(scores[a], scores[b], reps, seed)[1])
             for a in agents_ for b in bases}
         tau = TAU[task]
         profiles = {}

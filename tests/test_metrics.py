@@ -204,3 +204,21 @@ def test_criterion_intervals():
     assert o["ci_low"] < o["mean"] < o["ci_high"]
     assert o["ci_high"] - o["ci_low"] == pytest.approx(3.92 * math.sqrt(0.21 / 10) / 2, rel=0.2)
     assert M.criterion_intervals(conds) == out                     # seeded
+
+
+def test_aggregates_match_rliable():
+    """eval.aggregates' vectorized IQM and probability of improvement equal rliable.metrics' on the same
+    matrices (ties included); the seeded bootstrap repeats."""
+    from rliable import metrics as rm
+
+    from eval import aggregates as A
+    rng = np.random.default_rng(0)
+    x = rng.integers(0, 4, size=(3, 7)) / 3.0          # coarse values: ties between runs and methods
+    y = rng.integers(0, 4, size=(1, 7)) / 3.0
+    assert A.iqm(x) == pytest.approx(rm.aggregate_iqm(x))
+    assert A.probability_of_improvement(x, y) == pytest.approx(rm.probability_of_improvement(x, y))
+    assert A.probability_of_improvement(x, x) == pytest.approx(rm.probability_of_improvement(x, x))
+    stack = np.stack([x, x[::-1]])
+    assert np.allclose(A.iqm(stack, axis=0), [rm.aggregate_iqm(x), rm.aggregate_iqm(x[::-1])])
+    p, ci = A.stratified_bootstrap(x, task_bootstrap=True)
+    assert ci[0] <= p <= ci[1] and A.stratified_bootstrap(x, task_bootstrap=True) == (p, ci)
