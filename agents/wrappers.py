@@ -402,21 +402,46 @@ class PendulumStateFeedback(_PriorWrapper):
         return cls._sfc
 
     @classmethod
-    def transform_action(cls, action: np.ndarray, obs: np.ndarray, scale: float = 0.5,
-                         gate: float | None = None, blend: bool = False) -> np.ndarray:
-        """Env action(s) for network action(s) ``(..., 1)`` and observation(s) ``(..., 6)``."""
-        from baselines.pendulum import virtual_state
+    def prior(cls, obs: np.ndarray, gate: float | None = None) -> np.ndarray:
+        """The prior's share of the env action, ``g·sat(−k x)/τmax``, shape ``(..., 1)`` (float64).
+
+        Vectorised over the batch (the gain table by ``np.interp`` on arrays, the
+        products by stacked ``matmul``); θ2n, θ̇2n per row by the scalar
+        :func:`envs.models.virtual_angle` (numpy's ``arctan2`` rounds differently
+        from ``math.atan2``).  Equal to the per-row computation it replaced
+        (``virtual_state`` and ``StateFeedback.gain`` per row): tests/test_speed_equivalence.py.
+        """
+        return cls._prior_and_gate(obs, gate)[0]
+
+    @classmethod
+    def _prior_and_gate(cls, obs, gate):
+        from envs.models import virtual_angle
         sfc = cls.controller()
         obs = np.asarray(obs, dtype=np.float64)
         flat = obs.reshape(-1, obs.shape[-1])
-        xs = [virtual_state(sfc.params, o) for o in flat]
-        prior = np.array([-sfc.gain(o[2]) @ x for o, x in zip(flat, xs)]) / sfc.torque_limit  # dip-sfc's torque
+        C1, C2, C3 = sfc._C
+        vl = np.array([virtual_angle(C1, C2, C3, t3, w3) for t3, w3 in flat[:, [2, 5]].tolist()]).reshape(-1, 2)
+        xs = np.empty((len(flat), 4))
+        xs[:, 0] = flat[:, 0] - np.pi / 2
+        xs[:, 1] = flat[:, 3]
+        xs[:, 2] = (flat[:, 1] + vl[:, 0] + np.pi) % (2 * np.pi) - np.pi   # baselines.pendulum._wrap
+        xs[:, 3] = flat[:, 4] + vl[:, 1]
+        K = sfc.gains(flat[:, 2])                                      # (n, 4)
+        prior = -np.matmul(K[:, None, :], xs[:, :, None])[:, 0, 0] / sfc.torque_limit  # dip-sfc's torque
         prior = np.clip(prior, -1.0, 1.0)  # dip-sfc's own saturation, so the residual keeps its authority
         g = np.ones(len(flat))
         if gate is not None:
             P = pendulum_lqr_cost_matrix()
-            g = np.exp(-(np.array([x @ P @ x for x in xs]) / gate) ** 2)
-        prior = (prior * g).reshape(obs.shape[:-1] + (1,))
+            q = np.matmul(np.matmul(xs[:, None, :], P), xs[:, :, None])[:, 0, 0]   # xᵀPx per row
+            g = np.exp(-(q / gate) ** 2)
+        return (prior * g).reshape(obs.shape[:-1] + (1,)), g
+
+    @classmethod
+    def transform_action(cls, action: np.ndarray, obs: np.ndarray, scale: float = 0.5,
+                         gate: float | None = None, blend: bool = False) -> np.ndarray:
+        """Env action(s) for network action(s) ``(..., 1)`` and observation(s) ``(..., 6)``."""
+        obs = np.asarray(obs, dtype=np.float64)
+        prior, g = cls._prior_and_gate(obs, gate)
         a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
         if blend:  # hand-over: the network's share fades where the prior's grows
             a = a * (1.0 - g).reshape(obs.shape[:-1] + (1,))

@@ -85,10 +85,11 @@ report; ``--first-seed`` picks other seeds (docs/statistics.md compares them).
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 
 import numpy as np
 
-from envs.models import virtual_link
+from envs.models import virtual_angle, virtual_link, virtual_link_constants
 from envs.params import PendulumParams
 from envs.episode import make_env, rollout as _rollout
 from envs.scoring import WINDOW_S, pendulum_metrics
@@ -122,7 +123,16 @@ def virtual_state(params: PendulumParams, obs) -> np.ndarray:
     """x = (θ1 − π/2, θ̇1, θv, θ̇v) from an observation (eqs. 4, 9), rad and rad/s."""
     th1, th2, th3, w1, w2, w3 = (float(v) for v in obs)
     v = virtual_link(params, th3, w3)
-    return np.array([th1 - HALF_PI, w1, _wrap(th2 + v.theta2n), w2 + v.theta2n_dot])
+    return _state_vector(th1, th2, w1, w2, v.theta2n, v.theta2n_dot)
+
+
+def _state_vector(th1, th2, w1, w2, theta2n, theta2n_dot) -> np.ndarray:
+    return np.array([th1 - HALF_PI, w1, _wrap(th2 + theta2n), w2 + theta2n_dot])
+
+
+def _obs_floats(obs) -> list:
+    """The six observation entries as Python floats (one conversion per control step)."""
+    return obs.tolist() if isinstance(obs, np.ndarray) else [float(v) for v in obs]
 
 
 def virtual_dynamics(params: PendulumParams, obs, coriolis_form="exact"):
@@ -138,8 +148,12 @@ def virtual_dynamics(params: PendulumParams, obs, coriolis_form="exact"):
     ``"printed"``: −h θ̇v² as printed in eq. (3).
     """
     th1, th2, th3, w1, w2, w3 = (float(v) for v in obs)
-    L1 = params.links()[0]
     v = virtual_link(params, th3, w3)
+    return _virtual_dynamics(params, params.links()[0], v, th1, th2, w1, w2, coriolis_form)
+
+
+def _virtual_dynamics(params, L1, v, th1, th2, w1, w2, coriolis_form):
+    """:func:`virtual_dynamics` from an evaluated virtual link ``v`` (envs.models.VirtualLink) and link 1."""
     qv, wv = th2 + v.theta2n, w2 + v.theta2n_dot
     m2, lc, I2 = v.mass, v.l2n, v.inertia_com
     m1, lc1, I1, l1 = L1.mass, L1.com, L1.inertia_com, L1.length
@@ -190,6 +204,10 @@ class StateFeedback(Controller):
         self.K0 = pendulum_sfc_gain(params, 0.0, lam, friction)
         if gain_mode == "table":
             self.grid, self.table = pendulum_sfc_gain_table(params, lam, friction, step_deg)
+            # np.interp's own arithmetic, all four columns at once (bit-identical, tests/test_speed_equivalence.py)
+            self._grid_list = self.grid.tolist()
+            self._slopes = (self.table[1:] - self.table[:-1]) / (self.grid[1:] - self.grid[:-1])[:, None]
+        self._C = virtual_link_constants(params)
         self.last_tau = 0.0
 
     def gain(self, theta3: float) -> np.ndarray:
@@ -198,12 +216,43 @@ class StateFeedback(Controller):
             return self.K0[0]
         if self.gain_mode == "online":
             return pendulum_sfc_gain(self.params, float(theta3), self.lam, self.friction)[0]
-        a = abs(_wrap(float(theta3)))
-        return np.array([np.interp(a, self.grid, self.table[:, k]) for k in range(4)])
+        return self._table_gain(abs(_wrap(float(theta3))))
+
+    def _table_gain(self, a: float) -> np.ndarray:
+        """``np.interp(a, grid, table[:, k])`` for k = 0..3 in one go (numpy's compiled_base.c arithmetic:
+        the end values outside the grid and on a grid point, else slope·(a − x_j) + y_j)."""
+        g = self._grid_list
+        if a >= g[-1]:
+            return self.table[-1]
+        if a <= g[0]:
+            return self.table[0]
+        j = bisect_right(g, a) - 1
+        if g[j] == a:
+            return self.table[j]
+        return self._slopes[j] * (a - g[j]) + self.table[j]
+
+    def gains(self, theta3) -> np.ndarray:
+        """The gain rows k(θ3) for an array of θ3, shape (..., 4) (what :meth:`gain` gives per entry)."""
+        theta3 = np.asarray(theta3, dtype=np.float64)
+        if self.gain_mode == "fixed":
+            return np.broadcast_to(self.K0[0], theta3.shape + (4,)).copy()
+        if self.gain_mode == "online":
+            return np.array([self.gain(t) for t in theta3.reshape(-1)]).reshape(theta3.shape + (4,))
+        a = np.abs((theta3 + math.pi) % (2 * math.pi) - math.pi)   # _wrap, elementwise
+        return np.stack([np.interp(a, self.grid, self.table[:, k]) for k in range(4)], axis=-1)
+
+    def _state(self, o) -> np.ndarray:
+        """x (eqs. 4, 9) from the observation as Python floats; θ2n, θ̇2n by envs.models.virtual_angle."""
+        C1, C2, C3 = self._C
+        t2n, t2n_dot = virtual_angle(C1, C2, C3, o[2], o[5])
+        return _state_vector(o[0], o[1], o[3], o[4], t2n, t2n_dot)
 
     def torque(self, obs) -> float:
-        x = virtual_state(self.params, obs)
-        return float(-self.gain(obs[2]) @ x)
+        o = _obs_floats(obs)
+        return self._torque(o, self._state(o))
+
+    def _torque(self, o, x) -> float:
+        return float(-self.gain(o[2]) @ x)
 
     def reset(self) -> None:
         self.last_tau = 0.0
@@ -238,11 +287,19 @@ class NonlinearCompensator:
             raise ValueError(f"coriolis_form must be 'exact' or 'printed', got {coriolis_form!r}")
         self.params, self.zeta, self.omega_n = params, float(zeta), float(omega_n)
         self.dbar_form, self.coriolis_form = dbar_form, coriolis_form
+        self._L1 = params.links()[0]
 
     def torque(self, obs, theta_d, theta_d_dot=0.0, theta_d_ddot=0.0) -> float:
         """τ2 (N·m) that drives θv towards ``theta_d`` (rad)."""
-        d11, d12, d22, n1, n2 = virtual_dynamics(self.params, obs, self.coriolis_form)
-        x = virtual_state(self.params, obs)
+        o = _obs_floats(obs)
+        v = virtual_link(self.params, o[2], o[5])
+        x = _state_vector(o[0], o[1], o[3], o[4], v.theta2n, v.theta2n_dot)
+        return self._torque(o, v, x, theta_d, theta_d_dot, theta_d_ddot)
+
+    def _torque(self, o, v, x, theta_d, theta_d_dot=0.0, theta_d_ddot=0.0) -> float:
+        """:meth:`torque` from the observation as floats, its virtual link ``v`` and state ``x``."""
+        d11, d12, d22, n1, n2 = _virtual_dynamics(self.params, self._L1, v, o[0], o[1], o[3], o[4],
+                                                  self.coriolis_form)
         e, edot = theta_d - x[2], theta_d_dot - x[3]
         U = theta_d_ddot + 2 * self.zeta * self.omega_n * edot + self.omega_n ** 2 * e
         N2 = n2 - d12 / d11 * n1
@@ -330,8 +387,9 @@ class SwitchingController(Controller):
         self.switches = 0
 
     def act(self, obs):
-        x = virtual_state(self.params, obs)
-        upper = x[2] if self.switch_angles == "virtual" else _wrap(float(obs[1]))
+        o = _obs_floats(obs)
+        x = self.sfc._state(o)      # the virtual-link state, once per step
+        upper = x[2] if self.switch_angles == "virtual" else _wrap(o[1])
         dev = max(abs(x[0]), abs(upper))
         if self.entry == "box":
             inside = dev < self.enter
@@ -351,11 +409,11 @@ class SwitchingController(Controller):
         self.mode = new
         if new == "sfc":
             self.theta2d = math.nan
-            tau = self.sfc.torque(obs)
+            tau = self.sfc._torque(o, x)
         else:
-            second = _wrap(float(obs[1])) if self.fuzzy_input == "theta2" else x[2]
+            second = _wrap(o[1]) if self.fuzzy_input == "theta2" else x[2]
             self.theta2d = self.fuzzy(x[0], second)
-            tau = self.nfc.torque(obs, self.theta2d)
+            tau = self.nfc._torque(o, virtual_link(self.params, o[2], o[5]), x, self.theta2d)
         self.last_tau = tau
         return np.array([tau / self.torque_limit])
 
