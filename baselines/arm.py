@@ -60,6 +60,10 @@ def _design(reading, E, F, K):
     return (E0 if E is None else E), (F0 if F is None else F), (K0 if K is None else K)
 
 
+_ZERO2 = np.zeros(2)
+_ZERO2.flags.writeable = False
+
+
 class _ArmController(Controller):
     """Shared parts: the nominal model, design matrices, integrator and torque output."""
 
@@ -169,11 +173,25 @@ class MultivariableController(_ArmController):
         self.Q_P, self.Q_I, self.Q_D = decoupling_pid(A_I, self.E, self.F, self.K)
         self.T_p = self.chain.operating_torque(q_p, qd_p)
 
+    def _scheduled_gains_at(self, q, qd):
+        """The terms of the scheduled law at the measured state (the per-step path).
+
+        With θ = θ̇ = 0 the pole-placement terms −K_P θ − K_D θ̇ vanish, so only
+        A_I = M(q), T_p and the decoupling gains (24) are re-evaluated: the
+        products of :func:`~baselines.design.decoupling_pid` on the design matrices
+        validated at construction (bit-identical to :meth:`_gains_at`'s; B_I, C_I,
+        K_P, K_D keep their values at the last full linearization).
+        """
+        A_I = self.chain.mass_matrix(q)
+        self.A_I = A_I
+        self.Q_P, self.Q_I, self.Q_D = A_I @ self.E @ self.K, A_I @ self.F @ self.K, A_I @ self.K
+        self.T_p = self.chain.operating_torque(q, qd)
+
     def act(self, obs):
         q, qd, q_ref, qd_ref = self._split(obs)
         if self.scheduled:
-            self._gains_at(q, qd)
-            th, thd = np.zeros(2), np.zeros(2)
+            self._scheduled_gains_at(q, qd)
+            th, thd = _ZERO2, _ZERO2
         else:
             th, thd = q - self.q_p, qd - self.qd_p
         e = q_ref - q                  # θ_d − θ, both measured from P
