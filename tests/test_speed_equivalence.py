@@ -10,7 +10,7 @@ Tests (fast, no env):
   virtual-link evaluation per step, scalar math) give the actions of the
   reference formulas (``virtual_state`` / ``virtual_dynamics`` called per use)
   on random observations;
-* the arm's scheduled controller's action equals its reference path (if it has one).
+* ``arm-mvc-scheduled``'s per-step path gives the actions of the full re-linearization.
 
 Run as a script, it is the before/after comparison of the speed work
 (docs/statistics.md, Speed): ``python tests/test_speed_equivalence.py dump OUT.json``
@@ -145,6 +145,29 @@ def test_pendulum_baselines_equal_reference_formulas():
             modes.add(hyb.mode)
             assert got[0] == want[0], (o, got, want, hyb.mode)
         assert modes == {"sfc", "fuzzy"}
+
+
+def test_scheduled_mvc_equals_full_relinearization():
+    """arm-mvc-scheduled's per-step path (M(q), T_p, decoupling gains) gives the actions of the full
+    re-linearization (MultivariableController._gains_at every step), bit for bit."""
+    from baselines.arm import MultivariableController
+    from envs.models import arm_chain
+    from envs.params import ArmParams
+
+    class Full(MultivariableController):
+        def _scheduled_gains_at(self, q, qd):
+            self._gains_at(q, qd)
+
+    chain = arm_chain(ArmParams())
+    fast, full = (C(chain, 0.005, (1e6, 1e6), scheduled=True) for C in (MultivariableController, Full))  # no saturation
+    rng = np.random.default_rng(11)
+    obs = np.zeros((300, 12))
+    obs[:, :8] = rng.uniform(-1.5, 1.5, (300, 8))
+    for k, o in enumerate(obs):
+        a, _ = fast.predict(o, episode_start=k == 0)
+        b, _ = full.predict(o, episode_start=k == 0)
+        assert np.array_equal(a, b) and np.array_equal(fast.gamma, full.gamma)
+        assert np.array_equal(fast.Q_P, full.Q_P) and np.array_equal(fast.T_p, full.T_p)
 
 
 # ----------------------------------------------------------------- the before/after comparison (a script)
