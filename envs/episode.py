@@ -113,6 +113,7 @@ class Recorder:
             self.on_stop[i] = info["on_stop"]
 
     def step(self, action, reward, terminated, info, controller=None):
+        """Record one control step; ``action`` as sent to the env (the trace holds it clipped to [−1, 1])."""
         k = self.k
         self.action[k] = action
         self.torque[k] = info["torque"]
@@ -127,7 +128,7 @@ class Recorder:
     def trace(self) -> dict[str, Any]:
         n = self.k
         out = {"time": self.time[:n + 1], "qpos": self.qpos[:n + 1], "qvel": self.qvel[:n + 1],
-               "action": self.action[:n], "torque": self.torque[:n], "reward": self.reward[:n],
+               "action": np.clip(self.action[:n], -1.0, 1.0), "torque": self.torque[:n], "reward": self.reward[:n],
                "disturbance_qpos": self.dist_q[:n + 1], "diverged": self.diverged, "terminated": self.terminated,
                **self.meta}
         if self.arm:
@@ -182,7 +183,7 @@ def _lockstep(envs_: Sequence[gym.Env], seeds: Sequence[int], act: Callable, ren
         for i in np.flatnonzero(alive):
             o, r, term, trunc, info = envs_[i].step(a[i])
             obs[i] = o
-            recs[i].step(np.clip(a[i], -1.0, 1.0), r, term, info, controller)
+            recs[i].step(a[i], r, term, info, controller)   # clipped once per episode in Recorder.trace
             if term or trunc:
                 alive[i] = False
             if i == render_index and (steps % render_every == 0 or not alive[i]):
