@@ -79,12 +79,13 @@ def test_pendulum_prior_batched_equals_per_row(kw):
     # the float64 prior before the cast: to 1e-12 (float reordering at most)
     got_prior = PendulumStateFeedback.prior(obs, **{k: v for k, v in kw.items() if k == "gate"})
     assert np.max(np.abs(got_prior - want_prior)) <= 1e-12
-    assert np.array_equal(got, want)
+    # the float32 env action: equal here (measured); a 1e-16 reordering elsewhere may move one float32 ulp
+    assert np.max(np.abs(got.astype(np.float64) - want)) <= 2.0 ** -23
     # one observation (no batch axis) and a (2, 3, 6) batch keep their shapes
     one = PendulumStateFeedback.transform_action(act[0], obs[0], **kw)
-    assert one.shape == (1,) and one[0] == want[0, 0]
+    assert one.shape == (1,) and abs(float(one[0]) - float(want[0, 0])) <= 2.0 ** -23
     many = PendulumStateFeedback.transform_action(act[:6].reshape(2, 3, 1), obs[:6].reshape(2, 3, 6), **kw)
-    assert np.array_equal(many.reshape(6, 1), want[:6])
+    assert many.shape == (2, 3, 1) and np.array_equal(many.reshape(6, 1), got[:6])
 
 
 def _hybrid_reference_act(ctrl, obs):
