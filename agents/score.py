@@ -230,7 +230,10 @@ def main(argv=None) -> int:
     p.add_argument("--diagnose", action="store_true",
                    help="per-episode diagnostics instead of scores (agents.score.diagnose); with --baselines, "
                         "NAMES may be baseline names")
+    p.add_argument("--no-disturbance", action="store_true",
+                   help="score without the periodic disturbance (env kwarg disturbance=None), baselines too")
     a = p.parse_args(argv)
+    cond = {"disturbance": None} if a.no_disturbance else {}
     if not 1 <= a.n_seeds <= len(EVAL_SEEDS):
         p.error(f"--n-seeds must be in 1..{len(EVAL_SEEDS)}")
     seeds = EVAL_SEEDS[:a.n_seeds]
@@ -254,7 +257,7 @@ def main(argv=None) -> int:
             print("\n".join("  " + line for line in diagnose_lines(diagnose(ctrl, env_id, seeds=seeds))))
         return 0
     if a.run:
-        print(json.dumps(score(agents.load_run(a.run, a.which), seeds=seeds), indent=1))
+        print(json.dumps(score(agents.load_run(a.run, a.which), env_kwargs=cond, seeds=seeds), indent=1))
         return 0
     names = a.names or agents.names()
     unknown = [n for n in names if n not in agents.names()]
@@ -263,7 +266,7 @@ def main(argv=None) -> int:
     rows: dict[str, list[str]] = {}
     env_ids = []
     for name in names:
-        s = score(agents.load(name), seeds=seeds)
+        s = score(agents.load(name), env_kwargs=cond, seeds=seeds)
         env_ids.append(s["env_id"])
         if a.table:
             rows.setdefault(s["env_id"], []).append(table_row(name, s))
@@ -275,13 +278,13 @@ def main(argv=None) -> int:
         import baselines
         for env_id in dict.fromkeys(env_ids):
             for b in baselines.names(env_id):
-                s = score(baselines.make(b, gym.make(env_id)), env_id, {}, seeds=seeds)
+                s = score(baselines.make(b, gym.make(env_id, **cond)), env_id, cond, seeds=seeds)
                 if a.table:
                     rows.setdefault(env_id, []).append(table_row(b + " (baseline)", s))
                 else:
                     print(b, json.dumps(s))
     for env_id, rs in rows.items():
-        print(f"\n{env_id}, seeds {seeds[0]}-{seeds[-1]}\n{TABLE_HEAD[env_id]}")
+        print(f"\n{env_id}, seeds {seeds[0]}-{seeds[-1]}{', no disturbance' if cond else ''}\n{TABLE_HEAD[env_id]}")
         print("\n".join(rs))
     return 0
 

@@ -540,3 +540,68 @@ def raw_obs_dim(spec, model_obs_dim: int) -> int:
     """The env's observation size before the spec's observation wrappers."""
     obs_wrappers = [get_wrapper(n) for n, _ in normalize_spec(spec) if hasattr(get_wrapper(n), "transform")]
     return obs_wrappers[0].n_in if obs_wrappers else model_obs_dim
+
+
+class ArmPayloadMix(gym.Wrapper):
+    """Training-time mix of conditions for ``TwoLinkArmTracking-v0``: payload on or off, drawn per episode.
+
+    The wrapped env (payload on, as made) and a second one this wrapper owns, made
+    with the same kwargs but ``disturbance=None`` (the bare arm), are switched at each
+    reset: the bare arm with probability ``p_off``.  The draws come from the
+    wrapper's own generator, seeded by the first ``reset(seed=...)`` (which also
+    seeds the second env), so a seeded run repeats exactly.  Both envs have the
+    same observation space (without the payload, θp = θ̇p = 0) and action space.
+    Residual agents trained with the payload always on learned to compensate a
+    reaction that the bare arm does not produce; this mix is meant to make them
+    beat the baselines in both conditions.  Must be the first wrapper of the spec
+    (it needs the env as ``gym.make`` returned it).  A training-only wrapper:
+    :class:`agents.policy.Policy` has nothing to apply.
+
+    Parameters
+    ----------
+    env : gym.Env
+        A ``TwoLinkArmTracking-v0`` env made by ``gym.make`` with its payload on.
+    p_off : float
+        Probability in [0, 1] of an episode on the bare arm.
+    """
+
+    def __init__(self, env: gym.Env, p_off: float = 0.5):
+        super().__init__(env)
+        u = env.unwrapped
+        if getattr(u, "env_id", None) != "TwoLinkArmTracking-v0":
+            raise ValueError(f"ArmPayloadMix wraps TwoLinkArmTracking-v0, not {getattr(u, 'env_id', env)!r}")
+        if getattr(u, "disturbance", None) is None:
+            raise ValueError("ArmPayloadMix needs the env with its payload on (disturbance not None)")
+        if env.spec is None:
+            raise ValueError("ArmPayloadMix needs an env made by gym.make (it reads env.spec.kwargs)")
+        p_off = float(p_off)
+        if not 0.0 <= p_off <= 1.0:
+            raise ValueError(f"ArmPayloadMix p_off must be in [0, 1], got {p_off!r}")
+        self.p_off = p_off
+        kw = dict(env.spec.kwargs or {})
+        kw["disturbance"] = None
+        bare = gym.make(env.spec.id, **kw)
+        if bare.observation_space != env.observation_space or bare.action_space != env.action_space:
+            raise ValueError("ArmPayloadMix: the bare arm's spaces differ from the payload arm's")
+        if not np.isclose(bare.unwrapped.dt, u.dt):
+            raise ValueError("ArmPayloadMix: the bare arm's control period differs")
+        self._envs = (env, bare)
+        self._rng = np.random.default_rng(0)
+        self.payload_on = True
+
+    def reset(self, *, seed=None, options=None):
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        off = bool(self._rng.random() < self.p_off)
+        self.payload_on = not off
+        self.env = self._envs[1 if off else 0]
+        if seed is not None:  # seed the other env's generator too
+            self._envs[0 if off else 1].reset(seed=seed)
+        return self.env.reset(seed=seed, options=options)
+
+    def close(self):
+        for e in self._envs:
+            e.close()
+
+
+WRAPPERS["agents.wrappers.ArmPayloadMix"] = ArmPayloadMix
