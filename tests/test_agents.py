@@ -34,9 +34,9 @@ def test_manifest_entries_complete():
     assert not train_seeds & set(EVAL_SEEDS), "evaluation seeds overlap training env seeds"
     for name, e in doc["agents"].items():
         group = e.get("group", e["algo"])
-        assert group in (e["algo"], f"{e['algo']}-res"), (name, group)
+        assert group == e["algo"] or group.startswith(f"{e['algo']}-"), (name, group)  # e.g. ppo, ppo-res, ppo-res-mix
         assert name == f"{group}-{agents.ENV_SHORT[e['env_id']]}-s{e['seed']}"
-        if group.endswith("-res"):  # a residual agent: its prior is in its wrapper spec, so the Policy applies it
+        if "-res" in group:  # a residual agent: its prior is in its wrapper spec, so the Policy applies it
             spec = json.dumps(e["env_wrapper"])
             assert "ArmComputedTorque" in spec or "PendulumStateFeedback" in spec, name
         for key in ("command", "wall_time_s", "timesteps", "env_steps_per_s", "hardware", "versions", "score",
