@@ -10,7 +10,7 @@ Usage::
 (``checkpoints/rl_model_<steps>_steps.zip`` with its VecNormalize statistics,
 and the final ``model.zip``) with :func:`agents.score.score` on the first N
 (default 5) committed quick-score seeds :data:`agents.score.EVAL_SEEDS`, and
-writes ``agents/trained/logs/<NAME>/curve.csv`` (one row per checkpoint) next to
+writes ``agents/trained/curves/<NAME>/curve.csv`` (one row per checkpoint) next to
 a copy of the run's ``evaluations.npz`` (the in-training reward evaluations on
 the eval env seeded 500000 + seed) and ``run.json``.  It resumes: checkpoints
 already in the CSV are not scored again.  The in-training evaluation of
@@ -18,7 +18,7 @@ already in the CSV are not scored again.  The in-training evaluation of
 measure, hence this pass over the checkpoints (no retraining).
 
 ``baselines`` scores the classical baselines of both tasks on the same seeds
-into ``agents/trained/logs/baselines.csv``.
+into ``agents/trained/curves/baselines.csv``.
 
 ``report`` reads only those committed files and draws, per task and agent
 family (``group``), the success measure against env steps -- pendulum: the
@@ -43,7 +43,7 @@ from pathlib import Path
 
 import numpy as np
 
-LOGS_DIR = Path(__file__).resolve().parent.parent / "agents" / "trained" / "logs"
+LOGS_DIR = Path(__file__).resolve().parent.parent / "agents" / "trained" / "curves"
 BASELINES_CSV = "baselines.csv"
 PEN = "DoublePendulumBalance-v0"
 ARM = "TwoLinkArmTracking-v0"
@@ -281,7 +281,7 @@ def report(out_dir, logs_dir: Path = LOGS_DIR) -> Path:
              f"900000-{900000 + n_seeds - 1} ({n_seeds} episodes; pendulum: random starts) with the default disturbance. "
              "Line: mean over the family's training seeds; band: 95 % Student-t interval; dashed: the baselines "
              "on the same seeds. Regenerate: `python -m eval.learning_curves report --out DIR` (reads "
-             "`agents/trained/logs/` only).", ""]
+             "`agents/trained/curves/` only).", ""]
     import matplotlib.pyplot as plt
     for c in aggregate(rows):
         fig, _ = draw(c, base)
@@ -315,7 +315,7 @@ class Args:
 def parse_args(argv=None) -> Args:
     p = argparse.ArgumentParser(prog="python -m eval.learning_curves", description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="cmd", required=True)
-    lg = sub.add_parser("log", help="score a run's checkpoints into agents/trained/logs/NAME/curve.csv")
+    lg = sub.add_parser("log", help="score a run's checkpoints into agents/trained/curves/NAME/curve.csv")
     lg.add_argument("run_dir")
     lg.add_argument("--name", required=True)
     lg.add_argument("--group", default=None, help="agent family (default: the algo)")
