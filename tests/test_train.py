@@ -163,8 +163,9 @@ def test_hyperparams_follow_zoo_conventions():
             ids = [k for k in yaml.safe_load(f) if k != "env_kwargs"]
         assert ids, path
         for env_id in ids:
-            hp, env_kwargs = cfgmod.load_hyperparams(path.stem, env_id, str(path))
-            res = cfgmod.resolve(path.stem, hp, 2)
+            algo = path.stem.split("-")[0]  # ppo.yml, ppo-mix.yml (a variant of the same algo)
+            hp, env_kwargs = cfgmod.load_hyperparams(algo, env_id, str(path))
+            res = cfgmod.resolve(algo, hp, 2)
             assert res["n_timesteps"] > 0 and "control_hz" in env_kwargs
             assert "ArmComputedTorque" in str(hp["env_wrapper"]) or "PendulumStateFeedback" in str(hp["env_wrapper"])
     with pytest.raises(ValueError, match="no hyperparameters"):
