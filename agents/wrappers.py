@@ -565,3 +565,152 @@ def raw_obs_dim(spec, model_obs_dim: int) -> int:
     """The env's observation size before the spec's observation wrappers."""
     obs_wrappers = [get_wrapper(n) for n, _ in normalize_spec(spec) if hasattr(get_wrapper(n), "transform")]
     return obs_wrappers[0].n_in if obs_wrappers else model_obs_dim
+
+
+class ArmPayloadMix(gym.Wrapper):
+    """Training-time mix of conditions for ``TwoLinkArmTracking-v0``: payload on or off, drawn per episode.
+
+    The wrapped env (payload on, as made) and a second one this wrapper owns, made
+    with the same kwargs but ``disturbance=None`` (the bare arm), are switched at each
+    reset: the bare arm with probability ``p_off``.  The draws come from the
+    wrapper's own generator, seeded by the first ``reset(seed=...)`` (which also
+    seeds the second env), so a seeded run repeats exactly.  Both envs have the
+    same observation space (without the payload, θp = θ̇p = 0) and action space.
+    Residual agents trained with the payload always on learned to compensate a
+    reaction that the bare arm does not produce; this mix is meant to make them
+    beat the baselines in both conditions.  Must be the first wrapper of the spec
+    (it needs the env as ``gym.make`` returned it).  A training-only wrapper:
+    :class:`agents.policy.Policy` has nothing to apply.
+
+    Parameters
+    ----------
+    env : gym.Env
+        A ``TwoLinkArmTracking-v0`` env made by ``gym.make`` with its payload on.
+    p_off : float
+        Probability in [0, 1] of an episode on the bare arm.
+    """
+
+    def __init__(self, env: gym.Env, p_off: float = 0.5):
+        super().__init__(env)
+        u = env.unwrapped
+        if getattr(u, "env_id", None) != "TwoLinkArmTracking-v0":
+            raise ValueError(f"ArmPayloadMix wraps TwoLinkArmTracking-v0, not {getattr(u, 'env_id', env)!r}")
+        if getattr(u, "disturbance", None) is None:
+            raise ValueError("ArmPayloadMix needs the env with its payload on (disturbance not None)")
+        if env.spec is None:
+            raise ValueError("ArmPayloadMix needs an env made by gym.make (it reads env.spec.kwargs)")
+        p_off = float(p_off)
+        if not 0.0 <= p_off <= 1.0:
+            raise ValueError(f"ArmPayloadMix p_off must be in [0, 1], got {p_off!r}")
+        self.p_off = p_off
+        kw = dict(env.spec.kwargs or {})
+        kw["disturbance"] = None
+        bare = gym.make(env.spec.id, **kw)
+        if bare.observation_space != env.observation_space or bare.action_space != env.action_space:
+            raise ValueError("ArmPayloadMix: the bare arm's spaces differ from the payload arm's")
+        if not np.isclose(bare.unwrapped.dt, u.dt):
+            raise ValueError("ArmPayloadMix: the bare arm's control period differs")
+        self._envs = (env, bare)
+        self._rng = np.random.default_rng(0)
+        self.payload_on = True
+
+    def reset(self, *, seed=None, options=None):
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        off = bool(self._rng.random() < self.p_off)
+        self.payload_on = not off
+        self.env = self._envs[1 if off else 0]
+        if seed is not None:  # seed the other env's generator too
+            self._envs[0 if off else 1].reset(seed=seed)
+        return self.env.reset(seed=seed, options=options)
+
+    def close(self):
+        for e in self._envs:
+            e.close()
+
+
+WRAPPERS["agents.wrappers.ArmPayloadMix"] = ArmPayloadMix
+
+
+class PendulumFineObs(gym.ObservationWrapper):
+    """Append saturating, magnified copies of the pendulum's small deviations to its observation.
+
+    ``DoublePendulumBalance-v0``'s observation is (θ1, θ2, θ3, θ̇1, θ̇2, θ̇3) in rad, rad/s.
+    VecNormalize scales each entry by its spread over training, which random starts
+    (±10°, ±30°) and falls make wide: near upright, where the plain agents fail by a drift of
+    1-2° (agents/README.md), the network's inputs differ by a few hundredths.  This wrapper
+    appends ``tanh(Δθ1 / 2°)``, ``tanh(θ2 / 4°)``, ``tanh((Δθ1 + θ2) / 4°)`` (link 2 from the
+    vertical), ``tanh(θ̇1 / 30°/s)`` and ``tanh(θ̇2 / 60°/s)`` (Δθ1 = θ1 − 90°), giving 11
+    values: a gain near upright without a model (no virtual link, no controller).  The
+    scales are fixed (the transform is a pure function of one observation, applied by
+    :class:`agents.policy.Policy` as in training).
+
+    Parameters
+    ----------
+    env : gym.Env
+        A ``DoublePendulumBalance-v0`` env (6-dimensional observation).
+    """
+
+    n_in = 6
+    SCALES = np.radians([2.0, 4.0, 4.0, 30.0, 60.0])  # rad, rad, rad, rad/s, rad/s
+
+    def __init__(self, env: gym.Env):
+        super().__init__(env)
+        if env.observation_space.shape != (self.n_in,):
+            raise ValueError(f"PendulumFineObs needs a {self.n_in}-dim observation, got {env.observation_space.shape}")
+        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(self.n_in + 5,), dtype=np.float32)
+
+    @classmethod
+    def transform(cls, obs: np.ndarray) -> np.ndarray:
+        """The wrapped observation for raw observations of shape (..., 6)."""
+        obs = np.asarray(obs, dtype=np.float32)
+        d1 = obs[..., 0:1].astype(np.float64) - np.pi / 2
+        t2 = obs[..., 1:2].astype(np.float64)
+        dev = np.concatenate([d1, t2, d1 + t2, obs[..., 3:4], obs[..., 4:5]], axis=-1)
+        return np.concatenate([obs, np.tanh(dev / cls.SCALES).astype(np.float32)], axis=-1).astype(np.float32)
+
+    def observation(self, observation):
+        return self.transform(observation)
+
+
+WRAPPERS["agents.wrappers.PendulumFineObs"] = PendulumFineObs
+
+
+class ArmFineError(gym.ObservationWrapper):
+    """Append saturating, magnified tracking errors to the arm's observation (after :class:`ArmTrackingError`).
+
+    VecNormalize's running statistics keep the spread of the whole training, and an
+    early policy's errors of tens of degrees make it wide, so errors of 0.1° reach the
+    network as a few thousandths.  This wrapper appends ``tanh(e / 0.5°)`` and
+    ``tanh(ė / 10°/s)`` for both joints (e = θd − θ: entries 12-15 that
+    :class:`ArmTrackingError` appended), giving 20 values.  A pure function of one
+    observation with fixed scales, applied by :class:`agents.policy.Policy` as in training.
+
+    Parameters
+    ----------
+    env : gym.Env
+        A ``TwoLinkArmTracking-v0`` env wrapped by :class:`ArmTrackingError` (16 values).
+    """
+
+    n_in = 16
+    SCALES = np.radians([0.5, 0.5, 10.0, 10.0])  # rad, rad, rad/s, rad/s
+
+    def __init__(self, env: gym.Env):
+        super().__init__(env)
+        if env.observation_space.shape != (self.n_in,):
+            raise ValueError(f"ArmFineError needs the {self.n_in}-dim observation of ArmTrackingError, "
+                             f"got {env.observation_space.shape}")
+        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(self.n_in + 4,), dtype=np.float32)
+
+    @classmethod
+    def transform(cls, obs: np.ndarray) -> np.ndarray:
+        """The wrapped observation for observations of shape (..., 16)."""
+        obs = np.asarray(obs, dtype=np.float32)
+        fine = np.tanh(obs[..., 12:16].astype(np.float64) / cls.SCALES).astype(np.float32)
+        return np.concatenate([obs, fine], axis=-1).astype(np.float32)
+
+    def observation(self, observation):
+        return self.transform(observation)
+
+
+WRAPPERS["agents.wrappers.ArmFineError"] = ArmFineError
