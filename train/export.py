@@ -155,7 +155,8 @@ def export(a: ExportArgs) -> dict:
         "env_kwargs": interface_kwargs(cfg["env_kwargs"]), "train_env_kwargs": cfg["env_kwargs"],
         "env_wrapper": cfg.get("env_wrapper"), "normalize": cfg.get("normalize"),
         "files": files, "model": a.which,
-        "command": cmds[0] if len(cmds) == 1 else cmds,
+        "command": cmds[0],                      # what reproduces the run (a resumed run: its first session,
+        "command_sessions": cmds,                # continued by the --resume sessions listed here)
         "hyperparams": cfg["hyperparams"],
         "timesteps": info["num_timesteps"], "wall_time_s": info["wall_time_s"],
         "env_steps_per_s": info["env_steps_per_s"], "cpu_time_s": info.get("cpu_time_s"),
