@@ -16,12 +16,32 @@ Records are paired on (task, scenario, controller, condition kwargs without
 
 Difference interval
 -------------------
-``results.json`` stores each metric's mean and percentile-bootstrap interval, not
-the per-episode values, so the interval of the difference is built from the two
-intervals: lower = d − √((m_mj − lo_mj)² + (hi_pb − m_pb)²), upper = d +
-√((hi_mj − m_mj)² + (m_pb − lo_pb)²) with d = m_mj − m_pb (independent errors).  The
-episodes are in fact paired (same seeds in both engines), so this interval is
-conservative; with one episode per record (a deterministic scenario) it is [d, d].
+Two methods; the table says which one each row used (its ``Δ from`` column, the
+CSV's ``diff_method``):
+
+``paired`` (both records carry ``per_episode``, the matrices *training seeds ×
+eval_seeds* that ``python -m eval`` writes, on the same training seeds and
+evaluation seeds)
+    Δ = MuJoCo − PyBullet per (training seed, evaluation seed) pair: the same
+    agent from the same start and disturbance phase in both engines.  Its mean
+    and a 95 % percentile bootstrap of the paired differences with
+    :func:`eval.metrics.bootstrap_ci` (the two-stage bootstrap: training seeds,
+    then episodes within each; seeded, ``eval.metrics.BOOT``).  The pairing
+    removes the spread the two runs share (which start is hard, which training
+    run is weak), so the interval is narrower than the fallback's.  A constant
+    shift c on every pair gives [c, c]; so does a success rate whose outcomes
+    agree on every pair (Δ = 0 exactly, the bootstrap sees no disagreement: it
+    says the engines agree on these episodes, not that the success rates are
+    known to ±0).
+``intervals`` (fallback, results.json from before ``per_episode``, or records
+whose seeds differ)
+    Built from the two records' intervals: lower = d − √((m_mj − lo_mj)² +
+    (hi_pb − m_pb)²), upper = d + √((hi_mj − m_mj)² + (m_pb − lo_pb)²) with
+    d = m_mj − m_pb (independent errors).  The episodes are paired in fact, so
+    this interval is conservative.
+
+With one episode and one training seed (a deterministic scenario and a baseline)
+either interval is the point [d, d]: no uncertainty is measured, the Δ is exact.
 
 Verdicts
 --------
@@ -45,9 +65,12 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
+from .metrics import BOOT, bootstrap_ci
 from .report import write_text
 
-__all__ = ["CrossEngineError", "Args", "load", "pair", "compare", "markdown", "csv_text", "main"]
+__all__ = ["CrossEngineError", "Args", "load", "pair", "diff_interval", "paired_diff", "compare", "markdown", "csv_text", "main"]
 
 ENGINE_KEYS = ("engine", "integrator")
 SHOWN = {  # the metrics of the markdown table, per task (the CSV has all)
@@ -110,11 +133,57 @@ def pair(pb: dict, mj: dict) -> tuple[list[tuple[dict, dict]], list[str]]:
 
 
 def diff_interval(p: dict, m: dict) -> tuple[float, float, float]:
-    """MuJoCo − PyBullet and its interval from the two bootstrap intervals (module docstring)."""
+    """MuJoCo − PyBullet and its interval from the two bootstrap intervals (fallback, module docstring)."""
     d = m["mean"] - p["mean"]
     lo = d - math.hypot(m["mean"] - m["ci_low"], p["ci_high"] - p["mean"])
     hi = d + math.hypot(m["ci_high"] - m["mean"], p["mean"] - p["ci_low"])
     return d, lo, hi
+
+
+def _per_episode_key(metric: str) -> str:
+    return "success" if metric == "success_rate" else metric
+
+
+def _paired_matrix(p: dict, m: dict, metric: str):
+    """MuJoCo − PyBullet per (training seed, eval seed), or None with the reason when they cannot be paired."""
+    k = _per_episode_key(metric)
+    if "per_episode" not in p or "per_episode" not in m:
+        return None, "no per_episode values (results.json from an older eval)"
+    if k not in p["per_episode"] or k not in m["per_episode"]:
+        return None, f"no per_episode values of {k!r}"
+    idx = []
+    for rec in (p, m):
+        mem, seeds = list(rec.get("members") or []), list(rec.get("eval_seeds") or [])
+        x = np.asarray(rec["per_episode"][k], dtype=np.float64)
+        if x.shape != (len(mem), len(seeds)):
+            raise CrossEngineError(f"{rec['task']} {rec['scenario']} {rec['controller']}: per_episode[{k!r}] has "
+                                   f"shape {x.shape}, not members × eval_seeds = ({len(mem)}, {len(seeds)})")
+        idx.append((x, mem, seeds))
+    (xp, mp, sp), (xm, mm, sm) = idx
+    if sorted(map(str, mp)) != sorted(map(str, mm)) or sorted(sp) != sorted(sm):
+        return None, "different training seeds or eval seeds in the two runs"
+    # align the MuJoCo matrix on the PyBullet record's row and column order
+    rows = [list(map(str, mm)).index(str(x)) for x in mp]
+    cols = [sm.index(x) for x in sp]
+    d = xm[np.ix_(rows, cols)] - xp
+    if not np.all(np.isfinite(d)):
+        raise CrossEngineError(f"{p['task']} {p['scenario']} {p['controller']}: per_episode[{k!r}] is not finite")
+    return d, None
+
+
+def paired_diff(p: dict, m: dict, metric: str):
+    """Δ = MuJoCo − PyBullet of ``metric`` from the paired episodes.
+
+    Returns ``((d, lo, hi, n_pairs), None)``, or ``(None, reason)`` when the
+    records cannot be paired (no ``per_episode``, different seeds): then
+    :func:`compare` falls back to :func:`diff_interval`.  Raises
+    :class:`CrossEngineError` on malformed ``per_episode`` values.
+    """
+    d, why = _paired_matrix(p, m, metric)
+    if d is None:
+        return None, why
+    ci = bootstrap_ci(d, **BOOT)
+    return (ci["mean"], ci["ci_low"], ci["ci_high"], int(d.size)), None
 
 
 def _primary(rec: dict) -> float:
@@ -159,22 +228,31 @@ def compare(pb: dict, mj: dict) -> dict:
     """The side-by-side rows (one per paired record and metric), the flips and the notes."""
     pairs, notes = pair(pb, mj)
     vp, vm = _verdicts([p for p, _ in pairs]), _verdicts([m for _, m in pairs])
-    rows, flips = [], []
+    rows, flips, fallback = [], [], {}
     for p, m in pairs:
         k = _key(p)
         for metric in p["metrics"]:
             if metric not in m["metrics"]:
                 continue
-            d, lo, hi = diff_interval(p["metrics"][metric], m["metrics"][metric])
+            pd_, why = paired_diff(p, m, metric)
+            if pd_ is not None:
+                d, lo, hi, n = pd_
+                method = "paired"
+            else:
+                d, lo, hi = diff_interval(p["metrics"][metric], m["metrics"][metric])
+                n, method = None, "intervals"
+                fallback.setdefault(why, []).append(f"{k[:3]}")
+            # None: a point interval from one episode of one member (or two point intervals): no uncertainty measured
+            point = (n == 1) if method == "paired" else all(
+                x["metrics"][metric]["ci_low"] == x["metrics"][metric]["ci_high"] for x in (p, m))
             rows.append({"task": p["task"], "scenario": p["scenario"], "condition": k[3], "controller": p["controller"],
                          "kind": p["kind"], "metric": metric, "episodes": p["episodes"],
                          "pybullet": p["metrics"][metric]["mean"], "pybullet_ci_low": p["metrics"][metric]["ci_low"],
                          "pybullet_ci_high": p["metrics"][metric]["ci_high"],
                          "mujoco": m["metrics"][metric]["mean"], "mujoco_ci_low": m["metrics"][metric]["ci_low"],
                          "mujoco_ci_high": m["metrics"][metric]["ci_high"],
-                         "diff": d, "diff_ci_low": lo, "diff_ci_high": hi,
-                         # None: both intervals are points (one episode, one member): no uncertainty measured
-                         "interval_excludes_zero": None if lo == hi else bool(lo > 0 or hi < 0)})
+                         "diff": d, "diff_ci_low": lo, "diff_ci_high": hi, "diff_method": method, "pairs": n,
+                         "interval_excludes_zero": None if point else bool(lo > 0 or hi < 0)})
         a, b = vp[k], vm[k]
         what = [f"success {_yn(a['succeeds'])} → {_yn(b['succeeds'])}"] if a["succeeds"] != b["succeeds"] else []
         if a["rank"] != b["rank"]:
@@ -182,6 +260,10 @@ def compare(pb: dict, mj: dict) -> dict:
         if what:
             flips.append({"task": p["task"], "scenario": p["scenario"], "condition": k[3],
                           "controller": p["controller"], "kind": p["kind"], "flip": "; ".join(what)})
+    for why, where in fallback.items():
+        where = list(dict.fromkeys(where))
+        notes.append(f"Δ from the two intervals (not paired) for {len(where)} record(s): {why}: "
+                     + ", ".join(where[:5]) + (" …" if len(where) > 5 else ""))
     return {"suite": pb.get("suite"), "rows": rows, "flips": flips, "notes": notes,
             "verdicts": {"pybullet": vp, "mujoco": vm}, "pairs": len(pairs),
             "mujoco_integrator": _integrator(mj)}
@@ -203,11 +285,13 @@ def _num(x: float) -> str:
 def markdown(res: dict, pb_dir: Path, mj_dir: Path) -> str:
     out = [f"# Cross-engine comparison: suite `{res['suite']}`, PyBullet vs MuJoCo ({res['mujoco_integrator']})", "",
            f"Runs: `{pb_dir}` (PyBullet) and `{mj_dir}` (MuJoCo); {res['pairs']} paired records.  "
-           "Cells: mean [95 % interval]; Δ = MuJoCo − PyBullet with an interval built from the two runs' "
-           "bootstrap intervals (results.json keeps no per-episode values; the episodes are paired, so the "
-           "interval is conservative).  Agents were trained in PyBullet: their MuJoCo column is sim-to-sim "
-           "transfer.  **bold** Δ: the interval excludes 0.  A cell without an interval is one deterministic "
-           "episode (no uncertainty measured: its Δ is exact, not a sampling difference).", ""]
+           "Cells: mean [95 % interval]; Δ = MuJoCo − PyBullet.  Column *Δ from*: `paired` = mean and 95 % "
+           "two-stage percentile bootstrap (eval.metrics.bootstrap_ci, seeded) of the per-episode differences "
+           "on the same (training seed, eval seed) pairs; `intervals` = built from the two runs' bootstrap "
+           "intervals (results.json without per_episode values; conservative).  Agents were trained in "
+           "PyBullet: their MuJoCo column is sim-to-sim transfer.  **bold** Δ: the interval excludes 0.  A cell "
+           "without an interval is one deterministic episode (no uncertainty measured: its Δ is exact, not a "
+           "sampling difference), or a paired Δ that is the same on every pair.", ""]
     out += ["## Verdicts that flip between engines", ""]
     if res["flips"]:
         out += ["| task | scenario | controller | kind | flip (PyBullet → MuJoCo) |", "|---|---|---|---|---|"]
@@ -221,7 +305,7 @@ def markdown(res: dict, pb_dir: Path, mj_dir: Path) -> str:
     for (task, scen, cond), rows in groups.items():
         shown = [m for m in SHOWN.get(task, ()) if any(r["metric"] == m for r in rows)]
         out += [f"## {task} / {scen}", "", f"condition (engine aside): `{cond}`", ""]
-        head = ["controller", "kind"] + [f"{m} {e}" for m in shown for e in ("PyBullet", "MuJoCo", "Δ")] + ["verdict PyBullet → MuJoCo"]
+        head = ["controller", "kind"] + [f"{m} {e}" for m in shown for e in ("PyBullet", "MuJoCo", "Δ")] + ["Δ from", "verdict PyBullet → MuJoCo"]
         out += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         ctrls = list(dict.fromkeys(r["controller"] for r in rows))
         for c in ctrls:
@@ -237,6 +321,8 @@ def markdown(res: dict, pb_dir: Path, mj_dir: Path) -> str:
                 cells += [ci(r["pybullet"], r["pybullet_ci_low"], r["pybullet_ci_high"]),
                           ci(r["mujoco"], r["mujoco_ci_low"], r["mujoco_ci_high"]),
                           f"**{d}**" if r["interval_excludes_zero"] else d]
+            methods = sorted({x["diff_method"] for x in rows if x["controller"] == c and x["metric"] in shown})
+            cells.append(", ".join(methods))
             key = (task, scen, c, cond)
             a, b = res["verdicts"]["pybullet"][key], res["verdicts"]["mujoco"][key]
             va = f"{a['place']}/{a['of']}" + (f", success {_yn(a['succeeds'])}" if a["succeeds"] is not None else "")

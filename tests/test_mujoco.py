@@ -272,6 +272,7 @@ def test_cross_engine_pairs_differences_and_flips(tmp_path):
     assert row["diff"] == pytest.approx(0.017)
     assert row["diff_ci_low"] == pytest.approx(0.017 - math.hypot(0.002, 0.001))
     assert row["interval_excludes_zero"]
+    assert {r["diff_method"] for r in res["rows"]} == {"intervals"}   # no per_episode: the fallback
     for name, doc in (("pb", pb), ("mj", mj)):
         (tmp_path / name).mkdir()
         (tmp_path / name / "results.json").write_text(json.dumps(doc))
@@ -284,3 +285,81 @@ def test_cross_engine_pairs_differences_and_flips(tmp_path):
         ce.compare(pb, pb)
     with pytest.raises(SystemExit, match="results.json: not found"):
         ce.main([str(tmp_path), str(tmp_path / "mj"), "--out", str(tmp_path / "o2")])
+
+
+def _rec_pe(task, ctrl, kind, engine, per_episode, members, seeds, scenario="s"):
+    """A record as eval.aggregate writes it: per_episode matrices (members × eval_seeds) and their intervals."""
+    from eval.metrics import BOOT, metric_interval
+    rec = _rec(task, ctrl, kind, engine, {}, scenario)
+    rec.update(members=list(members), eval_seeds=list(seeds), episodes=len(members) * len(seeds),
+               per_episode={k: np.asarray(v).tolist() for k, v in per_episode.items()})
+    rec["metrics"] = {("success_rate" if k == "success" else k): metric_interval(k, np.asarray(v), **BOOT)
+                      for k, v in per_episode.items()}
+    return rec
+
+
+def test_cross_engine_pairs_per_episode_values(tmp_path):
+    from eval import cross_engine as ce
+    A, P = "TwoLinkArmTracking-v0", "DoublePendulumBalance-v0"
+    rng = np.random.default_rng(3)
+    members, seeds = ["s0", "s1", "s2"], list(range(100, 130))
+    base = rng.uniform(0.01, 0.05, size=(3, 30))            # wide spread between episodes and training runs
+    noise = rng.normal(0.0, 1e-4, size=(3, 30))
+    c = 0.0025
+    succ_pb = (rng.uniform(size=(1, 30)) < 0.8).astype(float)
+    succ_mj = succ_pb.copy()
+    succ_mj[0, :6] = 1.0 - succ_mj[0, :6]                  # 6 of 30 outcomes differ
+    pb = {"suite": "paper", "records": [
+        _rec_pe(A, "sac", "agent", "pybullet", {"rms_error_deg": base}, members, seeds),
+        _rec_pe(A, "ppo", "agent", "pybullet", {"rms_error_deg": base}, members, seeds),
+        _rec_pe(P, "dip-hybrid", "baseline", "pybullet", {"success": succ_pb}, ["-"], seeds),
+        # an old record (no per_episode): the fallback
+        _rec(A, "arm-ecc", "baseline", "pybullet", {"rms_error_deg": (0.020, 0.019, 0.021)})]}
+    # MuJoCo: a constant shift c for sac (its eval seeds stored in another order), shift + small noise for ppo
+    order = rng.permutation(30)
+    mj = {"suite": "paper", "records": [
+        _rec_pe(A, "sac", "agent", "mujoco", {"rms_error_deg": (base + c)[:, order]}, members,
+                [seeds[i] for i in order]),
+        _rec_pe(A, "ppo", "agent", "mujoco", {"rms_error_deg": base + c + noise}, members, seeds),
+        _rec_pe(P, "dip-hybrid", "baseline", "mujoco", {"success": succ_mj}, ["-"], seeds),
+        _rec(A, "arm-ecc", "baseline", "mujoco", {"rms_error_deg": (0.030, 0.029, 0.031)})]}
+    res = ce.compare(pb, mj)
+    row = {r["controller"]: r for r in res["rows"]}
+    # a constant per-episode shift c: the paired interval is [c, c] (the fallback's would be wide)
+    sac = row["sac"]
+    assert sac["diff_method"] == "paired" and sac["pairs"] == 90
+    assert (sac["diff"], sac["diff_ci_low"], sac["diff_ci_high"]) == pytest.approx((c, c, c), abs=1e-12)
+    assert sac["interval_excludes_zero"] is True
+    _, flo, fhi = ce.diff_interval(pb["records"][0]["metrics"]["rms_error_deg"],
+                                   mj["records"][0]["metrics"]["rms_error_deg"])
+    assert fhi - flo > 0.005                               # the conservative interval hides the shift
+    # shift + noise: the paired interval is the bootstrap of the differences, narrow, around c
+    ppo = row["ppo"]
+    d = noise + c
+    assert ppo["diff"] == pytest.approx(d.mean(), abs=1e-12)
+    assert ppo["diff_ci_low"] < c < ppo["diff_ci_high"]
+    assert ppo["diff_ci_high"] - ppo["diff_ci_low"] < 2e-4
+    # success: 6 disagreements of 30, paired differences in {-1, 0, 1}
+    dh = row["dip-hybrid"]
+    assert dh["diff_method"] == "paired"
+    assert dh["diff"] == pytest.approx(float((succ_mj - succ_pb).mean()))
+    assert dh["diff_ci_low"] < dh["diff"] < dh["diff_ci_high"]
+    # the old record still gets the fallback, and the table says which method each row used
+    ecc = row["arm-ecc"]
+    assert ecc["diff_method"] == "intervals" and ecc["pairs"] is None
+    assert (ecc["diff_ci_low"], ecc["diff_ci_high"]) == pytest.approx((0.01 - math.hypot(0.001, 0.001),
+                                                                       0.01 + math.hypot(0.001, 0.001)))
+    assert any("no per_episode values" in n for n in res["notes"])
+    md = ce.markdown(res, tmp_path / "pb", tmp_path / "mj")
+    assert "| sac | agent |" in md and "| paired |" in md and "| intervals |" in md
+    # seeded: the same inputs give the same numbers
+    assert ce.compare(pb, mj)["rows"] == res["rows"]
+    # different eval seeds: not paired, the fallback, with a note
+    mj["records"][1]["eval_seeds"] = [s + 1000 for s in seeds]
+    res2 = ce.compare(pb, mj)
+    assert next(r for r in res2["rows"] if r["controller"] == "ppo")["diff_method"] == "intervals"
+    assert any("different training seeds or eval seeds" in n for n in res2["notes"])
+    # a malformed matrix is refused by name
+    mj["records"][0]["per_episode"]["rms_error_deg"] = [[0.0]]
+    with pytest.raises(ce.CrossEngineError, match=r"sac: per_episode\['rms_error_deg'\] has shape \(1, 1\)"):
+        ce.compare(pb, mj)
