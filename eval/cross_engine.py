@@ -28,7 +28,9 @@ evaluation seeds)
     :func:`eval.metrics.bootstrap_ci` (the two-stage bootstrap: training seeds,
     then episodes within each; seeded, ``eval.metrics.BOOT``).  The pairing
     removes the spread the two runs share (which start is hard, which training
-    run is weak), so the interval is narrower than the fallback's.  A constant
+    run is weak), so the interval is usually much narrower than the fallback's
+    (about as wide where outcomes swap between engines, e.g. a chaotic
+    recovery that succeeds from different starts in each).  A constant
     shift c on every pair gives [c, c]; so does a success rate whose outcomes
     agree on every pair (Δ = 0 exactly, the bootstrap sees no disagreement: it
     says the engines agree on these episodes, not that the success rates are
