@@ -199,6 +199,7 @@ class Curve:
     hi: np.ndarray
     members: list
     per_seed: np.ndarray  # (n members, n steps)
+    raw: dict             # member -> (its own checkpoint steps, its measure there): every logged point
 
 
 def load_logs(logs_dir: Path = LOGS_DIR) -> tuple[list[dict], list[dict]]:
@@ -212,7 +213,7 @@ def load_logs(logs_dir: Path = LOGS_DIR) -> tuple[list[dict], list[dict]]:
 
 
 def aggregate(rows: list[dict]) -> list[Curve]:
-    """Per (task, family): the measure at the checkpoint steps every member logged; mean and t interval."""
+    """Per (task, family): the measure at the checkpoint steps every member logged; mean and t interval (and each member's own points)."""
     by = {}
     for r in rows:
         by.setdefault((r["env_id"], r["group"]), {}).setdefault(r["name"], {})[r["steps"]] = r
@@ -230,7 +231,9 @@ def aggregate(rows: list[dict]) -> list[Curve]:
             lo, hi = mean - half, mean + half
         else:
             lo = hi = np.full_like(mean, np.nan)
-        curves.append(Curve(env_id, group, np.array(common, dtype=float), mean, lo, hi, names, y))
+        raw = {n: (np.array(sorted(members[n]), dtype=float),
+                   np.array([members[n][s][col] for s in sorted(members[n])], dtype=float)) for n in names}
+        curves.append(Curve(env_id, group, np.array(common, dtype=float), mean, lo, hi, names, y, raw))
     return curves
 
 
@@ -244,6 +247,10 @@ def draw(curve: Curve, base_rows: list[dict]):
     fig, ax = plt.subplots(figsize=(6.0, 3.6), dpi=110)
     (line,) = ax.plot(curve.steps, curve.mean, "o-", color="C0", label=f"{curve.group}, mean of {len(curve.members)}")
     drawn = {"mean": line}
+    if len(curve.members) > 1:  # each seed at its own checkpoints (the mean needs steps every seed logged)
+        for n, (xs, ys) in curve.raw.items():
+            (drawn[f"seed:{n}"],) = ax.plot(xs, ys, "-", color="0.6", lw=0.8, alpha=0.8,
+                                             label="each training seed" if n == curve.members[0] else None)
     if np.all(np.isfinite(curve.lo)):
         lo = np.maximum(curve.lo, 1e-6) if logy else curve.lo
         ax.fill_between(curve.steps, lo, curve.hi, color="C0", alpha=0.25, label="95 % interval (t)")

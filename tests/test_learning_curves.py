@@ -51,6 +51,11 @@ def _check_drawn(logs_dir):
             np.testing.assert_allclose(data["hi"][1], y.mean(axis=0) + half, rtol=1e-9, atol=1e-12)
         else:
             assert "lo" not in data
+        if len(names) > 1:  # every logged point of every seed is drawn, at its own steps
+            for n in names:
+                pts = sorted((int(r["steps"]), float(r[col])) for r in mine if r["name"] == n)
+                np.testing.assert_array_equal(data[f"seed:{n}"][0], [p[0] for p in pts])
+                np.testing.assert_allclose(data[f"seed:{n}"][1], [p[1] for p in pts], rtol=1e-12)
         for b in raw_base:
             if b["env_id"] == c.env_id:
                 assert data[b["name"]][1][0] == pytest.approx(float(b[col]), rel=1e-12)
