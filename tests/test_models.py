@@ -74,10 +74,14 @@ def test_pybullet_mass_matrix_and_inverse_dynamics_match_model(env_id, kw):
     env.close()
 
 
-def _pybullet_vs_rk4(physics_hz, torques, q0, friction=(0.0, 0.0)):
-    """Max angle error after the torque sequence (one torque per 10 ms control step)."""
+def engine_vs_rk4(physics_hz, torques, q0, friction=(0.0, 0.0), **engine_kw):
+    """Max angle error after the torque sequence (one torque per 10 ms control step) against RK4 of the model.
+
+    ``engine_kw`` selects the engine (default PyBullet; ``engine="mujoco", integrator=...`` for
+    tests/test_mujoco.py).
+    """
     env = gym.make("TwoLinkArmTracking-v0", disturbance=None, control_hz=100.0, physics_hz=physics_hz,
-                   friction=friction, torque_limit=(250.0, 120.0)).unwrapped
+                   friction=friction, torque_limit=(250.0, 120.0), **engine_kw).unwrapped
     env.reset(seed=0, options={"qpos": q0, "qvel": [0.0, 0.0]})
     chain = arm_chain(env.plant_params)
     q, qd = np.array(q0, float), np.zeros(2)
@@ -99,9 +103,9 @@ def test_pybullet_converges_to_the_analytic_model_at_first_order(kind):
     else:
         torques = [rng.uniform(-60, 60, 2) for _ in range(steps)]
     friction = (2.0, 1.0) if kind == "friction" else (0.0, 0.0)
-    e1 = _pybullet_vs_rk4(1000.0, torques, q0, friction)
-    e2 = _pybullet_vs_rk4(2000.0, torques, q0, friction)
-    e4 = _pybullet_vs_rk4(4000.0, torques, q0, friction)
+    e1 = engine_vs_rk4(1000.0, torques, q0, friction)
+    e2 = engine_vs_rk4(2000.0, torques, q0, friction)
+    e4 = engine_vs_rk4(4000.0, torques, q0, friction)
     # SPEC: about 1e-3 rad after 0.1 s at 1 kHz for the free arm (measured 1.26e-3 here)
     assert 2e-4 < e1 < 5e-3, e1
     # first order: the error halves when the physics rate doubles (measured ratios 2.00)

@@ -16,9 +16,11 @@ import baselines
 import envs
 from envs import mjcf
 from envs.engines import EngineError
-from envs.models import arm_chain, virtual_link
+from envs.models import virtual_link
 from envs.episode import rollout
 from envs.scoring import pendulum_metrics
+from tests.test_envs import _rollout as _pybullet_or_mujoco_rollout
+from tests.test_models import engine_vs_rk4
 
 MJ = {"engine": "mujoco"}
 CASES = [
@@ -71,17 +73,7 @@ def test_virtual_link_equals_mujocos_subtree_centre_of_mass():
 
 
 def _mujoco_vs_rk4(integrator, physics_hz, torques, q0, friction):
-    env = gym.make("TwoLinkArmTracking-v0", disturbance=None, control_hz=100.0, physics_hz=physics_hz,
-                   friction=friction, engine="mujoco", integrator=integrator).unwrapped
-    env.reset(seed=0, options={"qpos": q0, "qvel": [0.0, 0.0]})
-    chain = arm_chain(env.plant_params)
-    q, qd = np.array(q0, float), np.zeros(2)
-    for tau in torques:
-        env.step(np.asarray(tau) / env.torque_limit)
-        q, qd = chain.rk4(q, qd, tau, dt=1e-4, steps=100)  # "exact": RK4 at 10 kHz
-    err = np.max(np.abs(env.q - q))
-    env.close()
-    return err
+    return engine_vs_rk4(physics_hz, torques, q0, friction, engine="mujoco", integrator=integrator)
 
 
 # Measured (max angle error after 0.1 s from (0.5, −0.3) rad; 1 / 2 / 4 kHz):
@@ -112,15 +104,7 @@ def test_gymnasium_and_sb3_checkers_pass(env_id, kw):
 
 
 def _rollout(env_id, seed, n=100, **kw):
-    env = gym.make(env_id, **MJ, **kw)
-    obs, _ = env.reset(seed=seed)
-    rng = np.random.default_rng(seed)
-    out = [obs]
-    for _ in range(n):
-        obs, r, term, trunc, info = env.step(rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
-        out.append(np.r_[obs, r, info["qpos"]])
-    env.close()
-    return np.concatenate(out)
+    return _pybullet_or_mujoco_rollout(env_id, seed, n=n, **MJ, **kw)
 
 
 @pytest.mark.parametrize("env_id", envs.ENV_IDS)
