@@ -32,7 +32,7 @@ from .wrappers import action_transforms, normalize_spec, obs_transforms, raw_obs
 #: termination) are training-time curricula only.
 INTERFACE_KEYS = ("control_hz", "physics_hz", "torque_limit")
 
-ALGO_CLASSES = ("ppo", "sac", "td3")
+from .algos import ALGOS as ALGO_CLASSES, algo_class  # noqa: F401  (ALGO_CLASSES: old name)
 
 
 def sha256_of(path: str | Path) -> str:
@@ -50,10 +50,7 @@ def interface_kwargs(env_kwargs: dict | None) -> dict:
 
 
 def _algo_class(algo: str):
-    import stable_baselines3 as sb3
-    if algo not in ALGO_CLASSES:
-        raise ValueError(f"unknown algo {algo!r}; valid: {list(ALGO_CLASSES)}")
-    return getattr(sb3, algo.upper())
+    return algo_class(algo)
 
 
 class Policy:

@@ -164,7 +164,7 @@ def test_tiny_sweep_interrupted_resumes_and_exports(tmp_path):
         assert 0.0 <= float(r["balanced_fraction"]) <= 1.0 and float(r["rms_theta1_deg"]) > 0
         assert float(r["metric"]) == pytest.approx(float(r["balanced_fraction"]) - float(r["rms_theta1_deg"]) / 100)
         assert int(r["timesteps"]) >= 1024 and float(r["wall_time_s"]) > 0
-        assert json.loads(r["policy_kwargs.net_arch"]) in ([64, 64], [256, 256])  # a labelled choice, mapped
+        assert json.loads(r["policy_kwargs.net_arch"]) in ([64, 64], [128, 128], [256, 256])  # a labelled choice, mapped
     # the trial that finished before the interruption was not retrained
     info = json.loads((first / "run.json").read_text())
     assert len(info["sessions"]) == 1 and len((first / "command.txt").read_text().splitlines()) == 1

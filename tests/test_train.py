@@ -26,7 +26,9 @@ FAST = ["--eval-freq", "200", "--save-freq", "200", "--eval-episodes", "1", "--n
         "--env-kwargs", "episode_s:2.0"]
 SMALL = {"ppo": ["n_envs:2", "n_steps:64", "batch_size:64", "n_epochs:2"],
          "sac": ["learning_starts:100", "buffer_size:5000", "gradient_steps:2"],
-         "td3": ["learning_starts:100", "buffer_size:5000", "gradient_steps:2"]}
+         "td3": ["learning_starts:100", "buffer_size:5000", "gradient_steps:2"],
+         "tqc": ["learning_starts:100", "buffer_size:5000", "gradient_steps:2"],
+         "crossq": ["learning_starts:100", "buffer_size:5000", "gradient_steps:2"]}
 
 
 def run_train(*args, check=True):
@@ -152,13 +154,22 @@ def test_same_seed_same_run(tmp_path):
 
 
 def test_hyperparams_follow_zoo_conventions():
-    for algo in cfgmod.ALGOS:
+    from agents.algos import algo_class
+    defaults = sorted(p.stem for p in (ROOT / "agents" / "hyperparams").glob("*.yml"))
+    assert defaults == ["ppo", "sac", "td3"]
+    pure = sorted((ROOT / "agents" / "hyperparams" / "pure").glob("*.yml"))
+    assert {p.stem for p in pure} >= {"ppo", "sac", "td3", "tqc", "crossq"}
+    for algo, path in [(a, None) for a in defaults] + [(p.stem, str(p)) for p in pure]:
         for env_id in (PEN, ARM):
-            hp, env_kwargs = cfgmod.load_hyperparams(algo, env_id)
+            hp, env_kwargs = cfgmod.load_hyperparams(algo, env_id, path)
             res = cfgmod.resolve(algo, hp, 2)
             assert res["n_timesteps"] > 0 and res["n_envs"] >= 1 and res["normalize"] is not None
             assert isinstance(res["algo_kwargs"]["policy_kwargs"], dict)
             assert "control_hz" in env_kwargs
+            # every key is a constructor argument of the algorithm (nothing silently dropped)
+            import inspect
+            params = set(inspect.signature(algo_class(algo).__init__).parameters)
+            assert set(res["algo_kwargs"]) <= params, (algo, path, set(res["algo_kwargs"]) - params)
     for path in sorted((ROOT / "agents" / "hyperparams" / "residual").glob("*.yml")):
         with open(path) as f:
             ids = [k for k in yaml.safe_load(f) if k != "env_kwargs"]
@@ -318,3 +329,21 @@ def test_train_refuses_seeds_that_touch_evaluation_seeds(tmp_path):
     with pytest.raises(TrainError, match="overlap eval/seeds.json"):
         train(TrainArgs(algo="ppo", env=PEN, seed=63, out=str(tmp_path / "r")))
     assert not (tmp_path / "r").exists()
+
+
+@pytest.mark.parametrize("algo", ["tqc", "crossq"])
+def test_sb3_contrib_algos_train_and_load(tmp_path, algo):
+    """TQC and CrossQ (sb3-contrib) go through the same run, export-free load and predict as sb3's."""
+    from train.__main__ import main
+    from agents.algos import AlgoError, algo_class
+    out = tmp_path / algo
+    conf = ROOT / "agents" / "hyperparams" / "pure" / f"{algo}.yml"
+    assert main(["--algo", algo, "--env", ARM, "--seed", "4", "--timesteps", "300", "--out", str(out),
+                 "--conf-file", str(conf), *FAST, "--hyperparams", *SMALL[algo]]) == 0
+    pol = agents.load_run(out)
+    assert pol.algo == algo and type(pol.model) is algo_class(algo)
+    assert 300 <= pol.model.num_timesteps < 300 + 8  # whole train_freq rounds (tqc: 8)
+    act = pol.predict(np.zeros((3, 12), dtype=np.float32))[0]
+    assert act.shape == (3, 2) and np.all(np.isfinite(act)) and np.all(np.abs(act) <= 1.0)
+    with pytest.raises(AlgoError, match="unknown algo 'dqn'"):
+        algo_class("dqn")

@@ -24,8 +24,7 @@ import numpy as np
 import yaml
 
 HYPERPARAMS_DIR = Path(__file__).resolve().parent.parent / "agents" / "hyperparams"
-ALGOS = ("ppo", "sac", "td3")
-OFF_POLICY = ("sac", "td3")
+from agents.algos import ALGOS, OFF_POLICY  # noqa: E402,F401  (one registry)
 # zoo keys consumed here, not by the algorithm's constructor
 ZOO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "env_wrapper", "noise_type", "noise_std")
 UNSUPPORTED_ZOO_KEYS = ("frame_stack", "callback", "vec_env_wrapper", "normalize_kwargs")

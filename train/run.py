@@ -314,9 +314,9 @@ def make_envs(args: TrainArgs, cfg: dict, res: dict, run_dir: Path):
 
 # ----------------------------------------------------------------------------------------------- step 3: model
 def make_model(args: TrainArgs, res: dict, venv, ck, run_dir: Path):
-    import stable_baselines3 as sb3
     from stable_baselines3.common.logger import configure
-    algo_cls = getattr(sb3, args.algo.upper())
+    from agents.algos import algo_class
+    algo_cls = algo_class(args.algo)
     off_policy = args.algo in cfgmod.OFF_POLICY
     if ck is not None:
         model = algo_cls.load(str(ck[1]), env=venv, device="cpu")

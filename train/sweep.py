@@ -57,7 +57,7 @@ PEN, ARM = "DoublePendulumBalance-v0", "TwoLinkArmTracking-v0"
 #: every key a sweep file may hold, with its meaning (docs/sweeps.md repeats this)
 SWEEP_KEYS = {
     "name": "sweep name (default: the file's stem)",
-    "algo": "ppo | sac | td3, or a list (grid sweeps)",
+    "algo": "ppo | sac | td3 | tqc | crossq, or a list (grid sweeps)",
     "env_id": "env id, or a list (grid sweeps)",
     "seeds": "training seeds (list; a search sweep takes one)",
     "timesteps": "env steps per trial",
@@ -234,8 +234,8 @@ def apply_overrides(algo: str, env_id: str, conf_file: str | None, overrides: di
 
 def _valid_policy_kwargs(algo: str, policy: str) -> set[str]:
     import inspect
-    import stable_baselines3 as sb3
-    cls = getattr(sb3, algo.upper()).policy_aliases.get(policy)
+    from agents.algos import algo_class
+    cls = algo_class(algo).policy_aliases.get(policy)
     if cls is None:
         raise SweepError(f"{algo}: unknown policy {policy!r}")
     return set(inspect.signature(cls.__init__).parameters) - {"self", "observation_space", "action_space",
@@ -244,8 +244,8 @@ def _valid_policy_kwargs(algo: str, policy: str) -> set[str]:
 
 def _valid_hyperparams(algo: str) -> set[str]:
     import inspect
-    import stable_baselines3 as sb3
-    params = set(inspect.signature(getattr(sb3, algo.upper()).__init__).parameters)
+    from agents.algos import algo_class
+    params = set(inspect.signature(algo_class(algo).__init__).parameters)
     params -= {"self", "env", "policy", "seed", "device", "verbose", "tensorboard_log", "_init_setup_model"}
     return params | set(cfgmod.ZOO_KEYS) - {"n_timesteps"}
 
