@@ -185,19 +185,33 @@ class ArmTrackingReward(gym.Wrapper):
     env's Gaussian exp(−(‖e‖/σ)²) is flat at zero error (no incentive to go from
     0.5° to 0.1°) and flat far away; a Laplace kernel has a slope at zero, and
     the coarse one keeps a gradient at tens of degrees.  This wrapper replaces
-    the env's reward and applies its own ``torque_cost``.  Reward-only: nothing to apply at evaluation time.
+    the env's reward and applies its own ``torque_cost``.
+
+    With ``terminate_deg`` (off by default), a training episode ends as soon as
+    ‖e‖ exceeds it: an untrained policy drops the arm and swings it round (errors of
+    hundreds of degrees, RMS in the thousands after the angles wind up), and every
+    step spent there teaches nothing about tracking.  Every surviving step is
+    worth ≥ 0 (less the small torque cost), so leaving the band costs all the
+    remaining reward, as touching the stop does in :class:`PendulumAliveBonus`.
+    Training-only: nothing to apply at evaluation time, where the env never
+    terminates on the error.
     """
 
     def __init__(self, env: gym.Env, sigma_fine_deg: float = 0.5, sigma_coarse_deg: float = 10.0,
-                 torque_cost: float = 0.001):
+                 torque_cost: float = 0.001, terminate_deg: float | None = None):
         super().__init__(env)
         self.sf, self.sc, self.tc = float(sigma_fine_deg), float(sigma_coarse_deg), float(torque_cost)
+        if terminate_deg is not None and not float(terminate_deg) > 0:
+            raise ValueError(f"ArmTrackingReward terminate_deg must be > 0 deg or None, got {terminate_deg!r}")
+        self.terminate_deg = None if terminate_deg is None else float(terminate_deg)
 
     def step(self, action):
         obs, r, term, trunc, info = self.env.step(action)
         e = float(np.degrees(np.linalg.norm(info["error"])))
         a = np.clip(np.asarray(action, dtype=np.float64).reshape(-1), -1, 1)
         r = 0.5 * np.exp(-e / self.sf) + 0.5 * np.exp(-e / self.sc) - self.tc * float(a @ a)
+        if self.terminate_deg is not None and e > self.terminate_deg:
+            term, trunc = True, False
         return obs, float(r), term, trunc, info
 
 

@@ -2,7 +2,8 @@
 # Results committed next to this file: agents/sweeps/results/ppo-arm/ (results.md, results.csv, best.yml).
 # Space in the spirit of rl-baselines3-zoo's sample_ppo_params around agents/hyperparams/pure/ppo.yml
 # (started from the zoo's ReacherBulletEnv-v0 entry; ArmFineError observation), plus observation/action/
-# reward design: the control rate, the initial action noise and agents.wrappers.ArmTrackingReward's terms.
+# reward design: the control rate, the initial action noise, agents.wrappers.ArmTrackingReward's terms and
+# whether a training episode ends when the error leaves a band (terminate_deg: off, 5 or 20 deg).
 # Budget sized for 2 cores: 12 trials of at most 400k env steps, ASHA at 100k and 300k.
 # Tuning seed 20 (training envs 320-327, periodic evaluation env 500020): apart from every
 # evaluation suite's and agents.score's seeds; the shipped agents are retrained on seeds 0-2.
@@ -35,3 +36,4 @@ search:
   env_wrapper.ArmTrackingReward.sigma_fine_deg: {loguniform: [0.05, 1.0]}
   env_wrapper.ArmTrackingReward.sigma_coarse_deg: {uniform: [5.0, 40.0]}
   env_wrapper.ArmTrackingReward.torque_cost: {loguniform: [1.0e-5, 1.0e-2]}
+  env_wrapper.ArmTrackingReward.terminate_deg: {choice: [null, 5.0, 20.0]}   # training episode ends outside the band

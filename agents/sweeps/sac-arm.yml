@@ -31,3 +31,4 @@ search:
   env_wrapper.ArmTrackingReward.sigma_fine_deg: {loguniform: [0.05, 1.0]}
   env_wrapper.ArmTrackingReward.sigma_coarse_deg: {uniform: [5.0, 40.0]}
   env_wrapper.ArmTrackingReward.torque_cost: {loguniform: [1.0e-5, 1.0e-2]}
+  env_wrapper.ArmTrackingReward.terminate_deg: {choice: [null, 5.0, 20.0]}   # training episode ends outside the band
