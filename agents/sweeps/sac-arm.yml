@@ -2,14 +2,14 @@
 # Results committed next to this file: agents/sweeps/results/sac-arm/.
 # Space in the spirit of rl-baselines3-zoo's sample_sac_params around agents/hyperparams/pure/sac.yml
 # (ArmFineError observation), plus the control rate and agents.wrappers.ArmTrackingReward's terms.
-# Budget sized for 2 cores: 8 trials of at most 120k env steps, ASHA at 40k.  Tuning seed 20.
+# Budget sized for 2 cores: 6 trials of at most 120k env steps, ASHA at 40k.  Tuning seed 20.
 name: sac-arm-optuna
 algo: sac
 env_id: TwoLinkArmTracking-v0
 conf_file: agents/hyperparams/pure/sac.yml
 seeds: [20]
 timesteps: 120000
-num_samples: 8
+num_samples: 6
 max_concurrent: 2
 metric: score
 mode: max

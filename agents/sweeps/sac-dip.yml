@@ -2,7 +2,7 @@
 # Results committed next to this file: agents/sweeps/results/sac-dip/.
 # Space in the spirit of rl-baselines3-zoo's sample_sac_params around agents/hyperparams/pure/sac.yml (the
 # training episode design of pure/td3.yml), plus control rate, action scale and the shaping weights.
-# Budget sized for 2 cores: 8 trials of at most 150k env steps (SAC ~400 steps/s with batched updates),
+# Budget sized for 2 cores: 6 trials of at most 150k env steps (SAC ~400 steps/s with batched updates),
 # ASHA at 50k.  Tuning seed 20; the shipped agents are retrained on seeds 0-2.
 name: sac-dip-optuna
 algo: sac
@@ -10,7 +10,7 @@ env_id: DoublePendulumBalance-v0
 conf_file: agents/hyperparams/pure/sac.yml
 seeds: [20]
 timesteps: 150000
-num_samples: 8
+num_samples: 6
 max_concurrent: 2
 metric: score
 mode: max
