@@ -121,6 +121,8 @@ class PendulumAliveBonus(gym.Wrapper):
     evaluation time, where the env's own reward and SPEC's success are used.
     """
 
+    EVAL_OFF = {"terminate_on_touch": False}   # apply_wrappers(evaluation=True)
+
     def __init__(self, env: gym.Env, alive_bonus: float = 2.0, w1: float = 0.5, wv: float = 0.5,
                  w_rate: float = 0.0, fall_penalty: float = 0.0, terminate_on_touch: bool = False,
                  touch_grace_s: float = 0.0, touch_from_step: int = 0, w_wall: float = 0.0,
@@ -196,6 +198,8 @@ class ArmTrackingReward(gym.Wrapper):
     Training-only: nothing to apply at evaluation time, where the env never
     terminates on the error.
     """
+
+    EVAL_OFF = {"terminate_deg": None}   # apply_wrappers(evaluation=True)
 
     def __init__(self, env: gym.Env, sigma_fine_deg: float = 0.5, sigma_coarse_deg: float = 10.0,
                  torque_cost: float = 0.001, terminate_deg: float | None = None):
@@ -545,10 +549,21 @@ def normalize_spec(spec) -> list[tuple[str, dict]]:
     return out
 
 
-def apply_wrappers(env: gym.Env, spec) -> gym.Env:
-    """Wrap ``env`` as the hyperparameter file's ``env_wrapper`` says (in order)."""
+def apply_wrappers(env: gym.Env, spec, evaluation: bool = False) -> gym.Env:
+    """Wrap ``env`` as the hyperparameter file's ``env_wrapper`` says (in order).
+
+    With ``evaluation=True`` (the periodic evaluation env of a training run), each
+    wrapper's training-only episode rules are switched off (its ``EVAL_OFF`` kwargs:
+    no termination on a touch of the stop or on a tracking error, no payload-off
+    episodes), so the evaluation scores whole episodes of the task itself, as
+    :mod:`agents.score` and the evaluation suites do; the reward shaping stays (it
+    only feeds the logged mean reward).
+    """
     for name, kw in normalize_spec(spec):
-        env = get_wrapper(name)(env, **kw)
+        cls = get_wrapper(name)
+        if evaluation:
+            kw = {**kw, **getattr(cls, "EVAL_OFF", {})}
+        env = cls(env, **kw)
     return env
 
 
@@ -603,6 +618,8 @@ class ArmPayloadMix(gym.Wrapper):
     p_off : float
         Probability in [0, 1] of an episode on the bare arm.
     """
+
+    EVAL_OFF = {"p_off": 0.0}   # apply_wrappers(evaluation=True): the task's own payload, always on
 
     def __init__(self, env: gym.Env, p_off: float = 0.5):
         super().__init__(env)

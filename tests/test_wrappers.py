@@ -34,3 +34,18 @@ def test_arm_tracking_reward_terminates_only_outside_the_band():
     assert np.allclose(errs2, errs[:len(errs2)])       # the rule ends the episode, it changes nothing else
     with pytest.raises(ValueError, match="terminate_deg"):
         ArmTrackingReward(gym.make("TwoLinkArmTracking-v0").unwrapped, terminate_deg=0.0)
+
+
+def test_evaluation_env_switches_training_only_episode_rules_off():
+    """The periodic evaluation of a training run scores whole episodes (train.run builds it with evaluation=True)."""
+    from agents.wrappers import apply_wrappers
+    spec = ["agents.wrappers.ArmTrackingError",
+            {"agents.wrappers.ArmTrackingReward": {"sigma_fine_deg": 0.3, "terminate_deg": 10.0}}]
+    train_env = apply_wrappers(gym.make("TwoLinkArmTracking-v0", control_hz=100.0).unwrapped, spec)
+    eval_env = apply_wrappers(gym.make("TwoLinkArmTracking-v0", control_hz=100.0).unwrapped, spec, evaluation=True)
+    assert train_env.terminate_deg == 10.0 and eval_env.terminate_deg is None and eval_env.sf == 0.3
+    errs, ends = _fall(eval_env, 200)
+    assert not any(ends) and len(errs) == 200 and errs.max() > 30.0
+    pen = [{"agents.wrappers.PendulumAliveBonus": {"terminate_on_touch": True, "alive_bonus": 3.0}}]
+    env = apply_wrappers(gym.make("DoublePendulumBalance-v0").unwrapped, pen, evaluation=True)
+    assert env.terminate_on_touch is False and env.alive_bonus == 3.0

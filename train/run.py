@@ -163,20 +163,20 @@ def hardware(threads: int = 1) -> dict:
     return {"cpu": cpu, "cores": os.cpu_count(), "threads_used": int(threads), "platform": platform.platform()}
 
 
-def make_env_fn(env_id, env_kwargs, wrapper_name):
-    """A picklable factory for make_vec_env."""
+def make_env_fn(env_id, env_kwargs, wrapper_name, evaluation=False):
+    """A picklable factory for make_vec_env (``evaluation``: the wrappers' training-only episode rules off)."""
     def factory(**kw):
         import gymnasium as gym
         import envs  # noqa: F401  (registers the ids)
         from agents.wrappers import apply_wrappers
-        return apply_wrappers(gym.make(env_id, **kw), wrapper_name)
+        return apply_wrappers(gym.make(env_id, **kw), wrapper_name, evaluation=evaluation)
     return factory
 
 
 def build_vec_env(env_id, env_kwargs, wrapper, n_envs, seed, normalize, gamma, training=True, stats=None):
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
-    venv = make_vec_env(make_env_fn(env_id, env_kwargs, wrapper), n_envs=n_envs, seed=seed,
+    venv = make_vec_env(make_env_fn(env_id, env_kwargs, wrapper, evaluation=not training), n_envs=n_envs, seed=seed,
                         env_kwargs=env_kwargs, vec_env_cls=DummyVecEnv)
     if normalize is not None:
         if stats is not None:
