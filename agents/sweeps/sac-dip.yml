@@ -2,20 +2,20 @@
 # Results committed next to this file: agents/sweeps/results/sac-dip/.
 # Space in the spirit of rl-baselines3-zoo's sample_sac_params around agents/hyperparams/pure/sac.yml (the
 # training episode design of pure/td3.yml), plus control rate, action scale and the shaping weights.
-# Budget sized for 2 cores: 6 trials of at most 150k env steps (SAC ~400 steps/s with batched updates),
-# ASHA at 50k.  Tuning seed 20; the shipped agents are retrained on seeds 0-2.
+# Budget sized for 2 cores: 6 trials of at most 120k env steps (SAC ~200-400 steps/s with batched updates),
+# ASHA at 40k.  Tuning seed 20; the shipped agents are retrained on seeds 0-2.
 name: sac-dip-optuna
 algo: sac
 env_id: DoublePendulumBalance-v0
 conf_file: agents/hyperparams/pure/sac.yml
 seeds: [20]
-timesteps: 150000
+timesteps: 120000
 num_samples: 6
 max_concurrent: 2
 metric: score
 mode: max
-scheduler: {type: asha, grace_period: 50000, reduction_factor: 3}
-eval_freq: 25000
+scheduler: {type: asha, grace_period: 40000, reduction_factor: 3}
+eval_freq: 20000
 eval_episodes: 3
 optuna_seed: 0
 search:
