@@ -214,3 +214,17 @@ def test_manifest_lists_refuse_a_name_defined_twice(tmp_path):
     assert agents.names(manifest=dup) == [name]
     with pytest.raises(ValueError, match="missing"):
         agents.verify(name, manifest=dup)
+
+
+def test_saved_state_decides_unfinished_vs_pruned(tmp_path):
+    """After Ctrl-C Tune's in-memory trials read TERMINATED; the saved state (what --resume continues) decides."""
+    from train.sweep import _saved_trial_status
+    tune_dir = tmp_path / "tune"
+    tune_dir.mkdir()
+    assert _saved_trial_status(tune_dir) == {}
+    trials = [[json.dumps({"trial_id": "a", "status": "RUNNING"}), "{}"],
+              [json.dumps({"trial_id": "b", "status": "TERMINATED"}), "{}"]]
+    (tune_dir / "experiment_state-2026-01-01_00-00-00.json").write_text(json.dumps({"trial_data": trials}))
+    assert _saved_trial_status(tune_dir) == {"a": "RUNNING", "b": "TERMINATED"}
+    (tune_dir / "experiment_state-2026-01-01_00-00-01.json").write_text("{not json")
+    assert _saved_trial_status(tune_dir) == {}   # unreadable newest state: fall back to Tune's own statuses

@@ -98,6 +98,7 @@ class SweepArgs:
     ray_address: str | None = None
     num_cpus: int | None = None
     ray_timeout_s: float = 5.0
+    report: bool = False       # rewrite the result tables from the saved state, train nothing
 
 
 @dataclass
@@ -680,7 +681,7 @@ def run_sweep(args: SweepArgs) -> tuple[Path, list[dict]]:
     address = args.ray_address or os.environ.get("RAY_ADDRESS") or None
     if address:
         check_ray_address(address, args.ray_timeout_s)  # before anything is written
-    prepare_folder(sw, out, args.resume)
+    prepare_folder(sw, out, args.resume or args.report)
     os.environ.setdefault("RAY_CHDIR_TO_TRIAL_DIR", "0")
     started = init_ray(args.ray_address, args.num_cpus, args.ray_timeout_s, sw.threads)
     import ray
@@ -690,7 +691,7 @@ def run_sweep(args: SweepArgs) -> tuple[Path, list[dict]]:
                      "eval_freq": sw.eval_freq, "eval_episodes": sw.eval_episodes, "threads": sw.threads}
         trainable = tune.with_resources(tune.with_parameters(run_trial, sweep=sweep_ctx), {"cpu": sw.threads})
         state = out / "tune"
-        if args.resume:
+        if args.resume or args.report:
             tuner = tune.Tuner.restore(str(state), trainable=trainable, resume_unfinished=True,
                                        resume_errored=True)
         else:
@@ -716,7 +717,7 @@ def run_sweep(args: SweepArgs) -> tuple[Path, list[dict]]:
                                      checkpoint_config=tune.CheckpointConfig(num_to_keep=1),
                                      failure_config=tune.FailureConfig(max_failures=0))
             tuner = tune.Tuner(trainable, param_space=space, tune_config=tune_cfg, run_config=run_cfg)
-        grid = tuner.fit()
+        grid = tuner.get_results() if args.report else tuner.fit()
         rows = write_results(sw, out, grid)
     finally:
         if started:
@@ -729,21 +730,42 @@ def run_sweep(args: SweepArgs) -> tuple[Path, list[dict]]:
     return out, rows
 
 
+def _saved_trial_status(tune_dir: Path) -> dict:
+    """{trial_id: status} from Tune's newest saved experiment state (empty if none can be read)."""
+    files = sorted(Path(tune_dir).glob("experiment_state-*.json"), key=lambda p: p.stat().st_mtime)
+    if not files:
+        return {}
+    try:
+        doc = json.loads(files[-1].read_text())
+        out = {}
+        for item in doc.get("trial_data", []):
+            meta = json.loads(item[0]) if isinstance(item, list) else item
+            if isinstance(meta, dict) and "trial_id" in meta:
+                out[meta["trial_id"]] = meta.get("status")
+        return out
+    except (OSError, ValueError, TypeError, IndexError):
+        return {}
+
+
 def write_results(sw: Sweep, out: Path, grid) -> list[dict]:
     """results.csv, results.md and best.yml from Tune's ResultGrid and the trials' run folders."""
     rows = []
     params = sorted(set(sw.grid) | set(sw.search) | set(sw.fixed))
+    saved = _saved_trial_status(out / "tune")
     for t in grid._experiment_analysis.trials:  # Trial objects: id, config, status, last result
         cfg = t.config or {}
         run_dir = out / "trials" / t.trial_id
         info = json.loads((run_dir / "run.json").read_text()) if (run_dir / "run.json").is_file() else {}
         ov = trial_overrides(cfg) if cfg else {}
         m = t.last_result or {}
-        if t.status == "ERROR":
+        # after Ctrl-C the in-memory trials read TERMINATED; the saved experiment state keeps the ones that were
+        # running as RUNNING, and those are what --resume continues
+        t_status = saved.get(t.trial_id, t.status)
+        if t_status == "ERROR":
             status = "error"
         elif info.get("status") == "finished" and info.get("num_timesteps", 0) >= sw.timesteps:
             status = "finished"
-        elif t.status == "TERMINATED" and m.get("timesteps"):
+        elif t_status == "TERMINATED" and m.get("timesteps"):
             status = "pruned"  # stopped by the scheduler after reporting
         else:
             status = "unfinished"
@@ -823,10 +845,16 @@ def main(argv=None) -> int:
                    help="Ray cluster address as for ray.init(address=...) (default: $RAY_ADDRESS, else a local Ray)")
     p.add_argument("--num-cpus", type=int, default=None, help="logical CPUs of a local Ray (default: all)")
     p.add_argument("--ray-timeout", type=float, default=5.0, help="seconds to wait for --ray-address (default 5)")
+    p.add_argument("--report", action="store_true",
+                   help="rewrite results.csv / results.md / best.yml of the sweep in --out from its saved state, "
+                        "without training (e.g. of an interrupted sweep)")
     a = p.parse_args(argv)
+    if a.report and a.resume:
+        p.error("--report and --resume exclude each other")
     try:
         _, rows = run_sweep(SweepArgs(sweep_file=a.sweep_file, out=a.out, resume=a.resume,
-                                      ray_address=a.ray_address, num_cpus=a.num_cpus, ray_timeout_s=a.ray_timeout))
+                                      ray_address=a.ray_address, num_cpus=a.num_cpus, ray_timeout_s=a.ray_timeout,
+                                      report=a.report))
     except SweepError as e:
         raise SystemExit(f"python -m train.sweep: {e}") from None
     return 130 if any(r["status"] == "unfinished" for r in rows) else 0
