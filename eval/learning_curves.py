@@ -261,6 +261,14 @@ def draw(curve: Curve, base_rows: list[dict]):
         drawn[b["name"]] = ax.axhline(b[col], color=f"C{i + 1}", ls="--", lw=1.0, label=f"{b['name']} (baseline)")
     if logy:
         ax.set_yscale("log")
+        # a t interval of a positive error can reach below zero; the axis shows the data, the band is cut
+        # at its bottom (arrow-free: the dotted lower bound leaves the axes there)
+        vals = [curve.mean, curve.hi] + [ys for _, ys in curve.raw.values()]
+        vals += [np.array([b[col]]) for b in base_rows if b["env_id"] == curve.env_id]
+        pos = np.concatenate([np.asarray(v, float).ravel() for v in vals])
+        pos = pos[np.isfinite(pos) & (pos > 0)]
+        if pos.size:
+            ax.set_ylim(pos.min() / 3.0, pos.max() * 3.0)
     ax.set_xlabel("env steps")
     ax.set_ylabel(label)
     ax.set_title(f"{curve.env_id}: {curve.group}")
