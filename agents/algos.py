@@ -8,15 +8,15 @@ agree on what a name means.
 
 Examples
 --------
->>> from agents.algos import algo_class, is_off_policy
->>> algo_class("tqc").__name__, is_off_policy("tqc")
+>>> from agents.algos import OFF_POLICY, algo_class
+>>> algo_class("tqc").__name__, "tqc" in OFF_POLICY
 ('TQC', True)
 """
 from __future__ import annotations
 
 import importlib
 
-__all__ = ["ALGOS", "OFF_POLICY", "AlgoError", "algo_class", "is_off_policy"]
+__all__ = ["ALGOS", "OFF_POLICY", "AlgoError", "algo_class"]
 
 #: short name -> (module, class name)
 _REGISTRY = {
@@ -48,9 +48,3 @@ def algo_class(algo: str):
     module, name = _REGISTRY[algo]
     return getattr(importlib.import_module(module), name)
 
-
-def is_off_policy(algo: str) -> bool:
-    """True for algorithms with a replay buffer."""
-    if algo not in _REGISTRY:
-        raise AlgoError(f"unknown algo {algo!r}; valid: {list(ALGOS)}")
-    return algo in OFF_POLICY

@@ -19,11 +19,11 @@ from __future__ import annotations
 import hashlib
 import pickle
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import yaml
 
+from .algos import algo_class
 from .wrappers import action_transforms, normalize_spec, obs_transforms, raw_obs_dim
 
 #: env kwargs that change what an observation/action means or when it is taken:
@@ -31,8 +31,6 @@ from .wrappers import action_transforms, normalize_spec, obs_transforms, raw_obs
 #: training kwargs (reward shaping, episode length, start distribution,
 #: termination) are training-time curricula only.
 INTERFACE_KEYS = ("control_hz", "physics_hz", "torque_limit")
-
-from .algos import ALGOS as ALGO_CLASSES, algo_class  # noqa: F401  (ALGO_CLASSES: old name)
 
 
 def sha256_of(path: str | Path) -> str:
@@ -47,10 +45,6 @@ def sha256_of(path: str | Path) -> str:
 def interface_kwargs(env_kwargs: dict | None) -> dict:
     """The subset of training env kwargs the evaluation must reuse (:data:`INTERFACE_KEYS`)."""
     return {k: v for k, v in dict(env_kwargs or {}).items() if k in INTERFACE_KEYS}
-
-
-def _algo_class(algo: str):
-    return algo_class(algo)
 
 
 class Policy:
@@ -172,7 +166,7 @@ def _custom_objects():
 def build_policy(model_path: Path, stats_path: Path | None, *, name: str, algo: str, seed: int, env_id: str,
                  env_kwargs: dict, train_env_kwargs: dict, wrapper: str | None, meta: dict | None = None) -> Policy:
     """Load the model zip (and stats pickle) and wrap them; errors become ValueError naming the file."""
-    cls = _algo_class(algo)
+    cls = algo_class(algo)
     try:
         model = cls.load(str(model_path), device="cpu", custom_objects=_custom_objects())
     except Exception as e:  # a zip that passed its check but still fails: say which

@@ -23,8 +23,9 @@ from typing import Any
 import numpy as np
 import yaml
 
+from agents.algos import ALGOS, OFF_POLICY  # noqa: F401  (the one registry; re-exported)
+
 HYPERPARAMS_DIR = Path(__file__).resolve().parent.parent / "agents" / "hyperparams"
-from agents.algos import ALGOS, OFF_POLICY  # noqa: E402,F401  (one registry)
 # zoo keys consumed here, not by the algorithm's constructor
 ZOO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "env_wrapper", "noise_type", "noise_std")
 UNSUPPORTED_ZOO_KEYS = ("frame_stack", "callback", "vec_env_wrapper", "normalize_kwargs")

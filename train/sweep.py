@@ -621,8 +621,11 @@ def check_ray_address(address: str, timeout_s: float) -> None:
                          f"(docs/cluster.md)?") from None
 
 
-def prepare_folder(sw: Sweep, out: Path, resume: bool) -> None:
-    """Check the sweep folder belongs to this sweep (sha256 of the sweep file), then record it."""
+def prepare_folder(sw: Sweep, out: Path, resume: bool, flag: str = "--resume") -> None:
+    """Check the sweep folder belongs to this sweep (sha256 of the sweep file), then record it.
+
+    ``resume``: the folder must already hold this sweep's Tune state (``flag`` names the option in errors).
+    """
     meta_path = out / "sweep.json"
     state = out / "tune"
     if meta_path.is_file():
@@ -636,9 +639,9 @@ def prepare_folder(sw: Sweep, out: Path, resume: bool) -> None:
     elif out.exists() and any(out.iterdir()):
         raise SweepError(f"{out} exists and is not a sweep folder (no sweep.json): choose another --out")
     elif resume:
-        raise SweepError(f"--resume: {out} holds no sweep")
+        raise SweepError(f"{flag}: {out} holds no sweep")
     if resume and not state.is_dir():
-        raise SweepError(f"--resume: {out} has no Tune state ({state}); nothing to resume")
+        raise SweepError(f"{flag}: {out} has no Tune state ({state}); nothing to read")
     out.mkdir(parents=True, exist_ok=True)
     if not meta_path.is_file():
         meta = {"sha256": sw.sha256, "sweep_file": str(sw.path), "name": sw.name, "kind": sw.kind,
@@ -681,7 +684,7 @@ def run_sweep(args: SweepArgs) -> tuple[Path, list[dict]]:
     address = args.ray_address or os.environ.get("RAY_ADDRESS") or None
     if address:
         check_ray_address(address, args.ray_timeout_s)  # before anything is written
-    prepare_folder(sw, out, args.resume or args.report)
+    prepare_folder(sw, out, args.resume or args.report, "--report" if args.report else "--resume")
     os.environ.setdefault("RAY_CHDIR_TO_TRIAL_DIR", "0")
     started = init_ray(args.ray_address, args.num_cpus, args.ray_timeout_s, sw.threads)
     import ray
