@@ -56,14 +56,25 @@ if the simulation diverges (``info["diverged"]``).
 
 Arguments
 ---------
-``reference`` ("cosine" | "trapezoid"), ``reference_kwargs`` (see
-:mod:`envs.references`), ``disturbance`` (None, "default" or a dict of mode,
-amplitude [deg or N·m], frequency_hz, phase [rad or "random"], servo_omega,
-mass [kg], length [m]), ``start_noise_deg``, ``reward_sigma_deg``,
-``torque_cost``, and the common ones of :mod:`envs.base` (friction [shape (2,)
-N·m·s/rad, or one number], torque_limit, control_hz, physics_hz, episode_s,
-params, plant_error, plant_friction, obs_noise, action_delay_s, torque_lag_s,
-torque_pulse, render_mode, render_size, engine, integrator).  Unknown keys raise a TypeError listing the valid ones.
+Of this env (``ARM_DEFAULTS``), then the common ones listed at the end:
+
+======================  ==========================================================
+``reference``           ``"cosine"`` (default, eq. 45) or ``"trapezoid"``
+``reference_kwargs``    None or a dict of the reference's fields (:mod:`envs.references`):
+                        cosine ``amplitude_deg`` ((2,) deg), ``frequency_hz`` (Hz > 0);
+                        trapezoid ``amplitude_deg``, ``move_s`` (s > 0),
+                        ``accel_fraction``, ``decel_fraction``
+``start_noise_deg``     float >= 0, deg: half-range of the random start about (0, 0) (1)
+``reward_sigma_deg``    float > 0, deg: the reward's σ (2)
+``torque_cost``         float >= 0: the reward's c_τ (0.001)
+======================  ==========================================================
+
+``disturbance`` as a dict: ``mode`` ("position" | "torque"), ``amplitude`` (deg in
+position mode, 45; N·m in torque mode, 1.0), ``frequency_hz`` (Hz >= 0, 0.5),
+``phase`` (rad, or "random"), ``servo_omega`` (rad/s > 0, 80), ``mass`` (kg > 0,
+2.0), ``length`` (m > 0, 0.2).  Joints here: ``friction``, ``plant_friction``,
+``torque_limit`` and a ``torque_pulse`` torque are (joint 1, joint 2).  Unknown
+keys raise a TypeError listing the valid ones.
 
 Info
 ----
@@ -79,16 +90,17 @@ Version history
 from __future__ import annotations
 
 import math
+from typing import Mapping
 
 import numpy as np
 from gymnasium import spaces
 
-from .base import COMMON_DEFAULTS, OBS_LIMITS, PlanarRobotEnv, check_kwargs
+from .base import COMMON_ARGUMENTS_DOC, COMMON_DEFAULTS, OBS_LIMITS, PlanarRobotEnv, check_kwargs
 from .disturbance import parse_disturbance
 from .models import arm_chain, arm_payload_chain
 from .params import ArmParams, PayloadParams
 from .engines import arm_spec, fov_distance
-from .references import make_reference
+from .references import REFERENCES, make_reference
 
 ARM_DEFAULTS = dict(COMMON_DEFAULTS, **{
     "reference": "cosine",
@@ -108,7 +120,7 @@ ARM_DISTURBANCE_KEYS = ("mode", "amplitude", "frequency_hz", "phase", "servo_ome
 
 
 class TwoLinkArmTrackingEnv(PlanarRobotEnv):
-    __doc__ = __doc__
+    __doc__ = __doc__ + COMMON_ARGUMENTS_DOC
     env_id = "TwoLinkArmTracking-v0"
     default_episode_s = 8.0
     n_robot_joints = 2
@@ -117,7 +129,7 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
         opts = check_kwargs(kwargs, ARM_DEFAULTS, self.env_id)
         self.plant_params, self.nominal_params = self._apply_params(ArmParams(), opts)
         self.disturbance = parse_disturbance(opts["disturbance"], ARM_DISTURBANCE_DEFAULTS, ARM_DISTURBANCE_KEYS)
-        self.reference = make_reference(opts["reference"], **dict(opts["reference_kwargs"] or {}))
+        self.reference = self._parse_reference(opts["reference"], opts["reference_kwargs"])
         self._setup_common(opts)
         noise, sigma, self.torque_cost = self._floats(opts, ("start_noise_deg", "reward_sigma_deg", "torque_cost"),
                                                       positive=("reward_sigma_deg",))
@@ -145,6 +157,20 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
         self._action_shape = self.action_space.shape
         self._noise_free = self.obs_noise == (0.0, 0.0)
         self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, dtype=np.float32)
+
+    @staticmethod
+    def _parse_reference(kind, kwargs):
+        """The reference from the ``reference`` and ``reference_kwargs`` kwargs, or an error naming them."""
+        if not isinstance(kind, str) or kind not in REFERENCES:
+            err = TypeError if not isinstance(kind, str) else ValueError
+            raise err(f"reference must be one of {sorted(REFERENCES)}, got {kind!r} ({type(kind).__name__})")
+        if kwargs is not None and not isinstance(kwargs, Mapping):
+            raise TypeError(f"reference_kwargs must be None or a dict of the {kind} reference's fields "
+                            f"(see envs.references), got {kwargs!r} ({type(kwargs).__name__})")
+        try:
+            return make_reference(kind, **dict(kwargs or {}))
+        except (TypeError, ValueError) as exc:
+            raise type(exc)(f"reference_kwargs: {exc}") from None
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)

@@ -2,21 +2,12 @@
 
 An env subclass supplies its parameters, URDF, observation and reward; this class
 validates keyword arguments (unknown keys raise a TypeError that lists the valid
-ones), maps actions in [−1, 1] to torques (action 0 is zero torque), runs the
-physics sub-steps with the disturbance servo evaluated at every sub-step, and
-applies the robustness conditions the evaluation suites sweep:
-
-=================  ==========================================================
-``obs_noise``      (angle std rad, rate std rad/s) Gaussian measurement noise
-``action_delay_s`` s, transport delay of the torque command (whole control steps)
-``torque_lag_s``   s, first-order lag of the actuator torque (per sub-step)
-``torque_pulse``   {"time_s", "duration_s", "torque"}: an external torque pulse
-                   (N·m per robot joint, passive joints included) -- a push
-``plant_error``    {param: factor}: the simulated plant's parameters scaled while
-                   the model that controllers read (``nominal_params``) is not
-``plant_friction`` viscous friction (N·m·s/rad per joint) of the plant only
-                   (``friction`` changes the plant and the nominal model alike)
-=================  ==========================================================
+ones; a wrong type is a TypeError, a wrong value a ValueError, each naming the kwarg
+and its form), maps actions in [−1, 1] to torques (action 0 is zero torque), runs
+the physics sub-steps with the disturbance servo evaluated at every sub-step, and
+applies the robustness conditions the evaluation suites sweep.  The common keyword
+arguments (:data:`COMMON_DEFAULTS`) are listed in :data:`COMMON_ARGUMENTS_DOC`, which
+each env's docstring ends with.
 
 Engine: ``engine="pybullet"`` (default) or ``"mujoco"`` (with ``integrator=``
 "RK4" (default), "Euler" or "implicitfast"), behind :mod:`envs.engines`: the
@@ -66,6 +57,48 @@ COMMON_DEFAULTS: dict[str, Any] = {
     "integrator": None,        # MuJoCo only: "RK4" (None: the default) | "Euler" | "implicitfast"
 }
 
+COMMON_ARGUMENTS_DOC = """
+Common arguments
+----------------
+Of both envs (:mod:`envs.base`); n is the env's number of robot joints or actuated
+joints as given.  ``None`` keeps the default named.
+
+======================  ==========================================================
+``disturbance``         None (the top link held at 0), ``"default"``, or a dict of
+                        the env's disturbance fields (see the env's arguments above)
+``friction``            float or (2,) floats >= 0, N·m·s/rad: viscous friction per
+                        joint of the plant *and* the nominal model (None: the params')
+``torque_limit``        float or (n actuated,) floats > 0, N·m: action ±1 maps to ±limit
+``control_hz``          float > 0, Hz: control rate (200); ``step()`` is 1/control_hz s
+``physics_hz``          float > 0, Hz: physics rate (1000), a whole multiple of control_hz
+``episode_s``           float > 0, s: episode length (None: the env's default)
+``params``              dict {parameter: value} of the robot's parameter dataclass
+                        (:mod:`envs.params`): plant and nominal model alike
+``plant_error``         dict {parameter: factor > 0}: the plant's numeric parameters
+                        scaled while ``nominal_params`` (what controllers read) is not,
+                        e.g. ``{"m2": 1.2}``
+``plant_friction``      float or (2,) floats >= 0, N·m·s/rad: viscous friction of the
+                        plant only
+``obs_noise``           (angle std rad, rate std rad/s), floats >= 0: Gaussian
+                        measurement noise from the env's seeded generator ((0, 0))
+``action_delay_s``      float >= 0, s: transport delay of the torque command, rounded
+                        to whole control steps (0)
+``torque_lag_s``        float >= 0, s: time constant of a first-order actuator lag,
+                        applied per physics sub-step (0)
+``torque_pulse``        None or dict {"time_s": s >= 0, "duration_s": s > 0,
+                        "torque": N·m, one number or one per robot joint (passive
+                        joints included)}: an external torque pulse -- a push
+``render_mode``         None or ``"rgb_array"``
+``render_size``         (width px, height px), whole numbers >= 16 ((320, 240))
+``engine``              ``"pybullet"`` (default) or ``"mujoco"``
+``integrator``          MuJoCo only: None (``"RK4"``), ``"RK4"``, ``"Euler"`` or
+                        ``"implicitfast"``
+======================  ==========================================================
+"""
+
+__all__ = ["COMMON_ARGUMENTS_DOC", "COMMON_DEFAULTS", "DIVERGED_RATE", "OBS_LIMITS", "PlanarRobotEnv",
+           "check_kwargs", "check_number", "check_numbers"]
+
 DIVERGED_RATE = 200.0  # rad/s: a joint faster than this means the simulation blew up
 OBS_LIMITS = {"angle": 100.0, "rate": DIVERGED_RATE, "accel": 1000.0}  # observation-space bounds
 
@@ -79,10 +112,38 @@ def check_kwargs(kwargs: Mapping[str, Any], defaults: Mapping[str, Any], env_id:
     return out
 
 
-def _finite_pair(value, name):
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+
+
+def check_number(value, name: str, *, positive: bool = False, unit: str = "") -> float:
+    """``value`` as a finite float >= 0 (> 0 when ``positive``); a wrong type is a TypeError.
+
+    The messages name the kwarg and give its form, e.g. "torque_lag_s must be a finite
+    number >= 0 (s), got 'x' (str)".
+    """
+    form = f"a finite number {'> 0' if positive else '>= 0'}" + (f" ({unit})" if unit else "")
+    if not _is_number(value):
+        raise TypeError(f"{name} must be {form}, got {value!r} ({type(value).__name__})")
+    v = float(value)
+    if not math.isfinite(v) or v < 0 or (positive and v == 0):
+        raise ValueError(f"{name} must be {form}, got {value!r}")
+    return v
+
+
+def check_numbers(value, name: str, n: int, form: str, *, positive: bool = False) -> tuple[float, ...]:
+    """``value`` as ``n`` finite floats >= 0 (> 0 when ``positive``) from a sequence.
+
+    ``form`` is the kwarg's shape in words, e.g. "(angle std rad, rate std rad/s)"; a scalar,
+    a string or a mapping is a TypeError, a wrong length or range a ValueError.
+    """
+    if isinstance(value, (str, bytes, Mapping)) or not hasattr(value, "__len__") \
+            or not all(_is_number(x) for x in value):
+        raise TypeError(f"{name} must be {form}, got {value!r} ({type(value).__name__})")
     v = tuple(float(x) for x in value)
-    if len(v) != 2 or any(not math.isfinite(x) or x < 0 for x in v):
-        raise ValueError(f"{name} must be two finite numbers >= 0, got {value!r}")
+    if len(v) != n or any(not math.isfinite(x) or x < 0 or (positive and x == 0) for x in v):
+        raise ValueError(f"{name} must be {form}: {n} finite numbers {'> 0' if positive else '>= 0'}, "
+                         f"got {value!r}")
     return v
 
 
@@ -98,49 +159,46 @@ class PlanarRobotEnv(gym.Env):
     # self.n_robot_joints, self.torque_limit (np.array)
     def _setup_common(self, opts: dict[str, Any]) -> None:
         self.opts = opts
+        for key in ("engine", "integrator"):
+            if opts[key] is not None and not isinstance(opts[key], str):
+                raise TypeError(f"{key} must be a string (see the envs.base docstring), got {opts[key]!r} "
+                                f"({type(opts[key]).__name__})")
         self.engine = opts["engine"]
         self._engine_opts = check_engine(opts["engine"], opts["integrator"])
+        if opts["render_mode"] is not None and not isinstance(opts["render_mode"], str):
+            raise TypeError(f"render_mode must be None or 'rgb_array', got {opts['render_mode']!r} "
+                            f"({type(opts['render_mode']).__name__})")
         if opts["render_mode"] not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {opts['render_mode']!r}")
         self.render_mode = opts["render_mode"]
-        control_hz, physics_hz = float(opts["control_hz"]), float(opts["physics_hz"])
-        if not (math.isfinite(control_hz) and control_hz > 0 and math.isfinite(physics_hz) and physics_hz > 0):
-            raise ValueError(f"control_hz and physics_hz must be > 0, got {control_hz}, {physics_hz}")
+        control_hz = check_number(opts["control_hz"], "control_hz", positive=True, unit="Hz")
+        physics_hz = check_number(opts["physics_hz"], "physics_hz", positive=True, unit="Hz")
         n_sub = physics_hz / control_hz
         if abs(n_sub - round(n_sub)) > 1e-9 or round(n_sub) < 1:
             raise ValueError(f"physics_hz ({physics_hz}) must be a whole multiple of control_hz ({control_hz})")
         self.n_sub = int(round(n_sub))
         self.physics_dt = 1.0 / physics_hz
         self.dt = self.n_sub * self.physics_dt           # control period, s
-        episode_s = self.default_episode_s if opts["episode_s"] is None else float(opts["episode_s"])
-        if not (math.isfinite(episode_s) and episode_s > 0):
-            raise ValueError(f"episode_s must be > 0, got {episode_s}")
+        episode_s = (self.default_episode_s if opts["episode_s"] is None
+                     else check_number(opts["episode_s"], "episode_s", positive=True, unit="s"))
         self.episode_s = episode_s
         self.max_steps = int(round(episode_s / self.dt))
-        self.obs_noise = _finite_pair(opts["obs_noise"], "obs_noise")
+        self.obs_noise = check_numbers(opts["obs_noise"], "obs_noise", 2, "(angle std rad, rate std rad/s)")
         for key in ("action_delay_s", "torque_lag_s"):
-            v = float(opts[key])
-            if not (math.isfinite(v) and v >= 0):
-                raise ValueError(f"{key} must be a finite number >= 0, got {opts[key]!r}")
+            check_number(opts[key], key, unit="s")
         self.delay_steps = int(round(float(opts["action_delay_s"]) / self.dt))
         self.torque_lag_s = float(opts["torque_lag_s"])
         self.pulse = self._parse_pulse(opts["torque_pulse"])
-        rs = tuple(int(x) for x in opts["render_size"])
-        if len(rs) != 2 or min(rs) < 16:
-            raise ValueError(f"render_size must be (width, height) >= 16, got {opts['render_size']!r}")
-        self.render_size = rs
+        rs = check_numbers(opts["render_size"], "render_size", 2, "(width px, height px), whole numbers >= 16")
+        if min(rs) < 16 or any(x != int(x) for x in rs):
+            raise ValueError(f"render_size must be (width px, height px), whole numbers >= 16, "
+                             f"got {opts['render_size']!r}")
+        self.render_size = tuple(int(x) for x in rs)
 
     @staticmethod
     def _floats(opts, keys, positive=()) -> list[float]:
         """opts[key] as finite floats >= 0 (> 0 for the keys in ``positive``), or a ValueError."""
-        out = []
-        for key in keys:
-            v = float(opts[key])
-            if not math.isfinite(v) or v < 0 or (key in positive and v == 0):
-                raise ValueError(f"{key} must be a finite number {'> 0' if key in positive else '>= 0'}, "
-                                 f"got {opts[key]!r}")
-            out.append(v)
-        return out
+        return [check_number(opts[key], key, positive=key in positive) for key in keys]
 
     def _check_reset_options(self, options) -> dict:
         options = dict(options or {})
@@ -154,55 +212,73 @@ class PlanarRobotEnv(gym.Env):
         return make_world(self.engine, spec, self.physics_dt, **self._engine_opts)
 
     @staticmethod
-    def _per_joint(value, n: int, name: str) -> tuple:
+    def _per_joint(value, n: int, name: str, unit: str, positive: bool = False) -> tuple:
         """A per-joint tuple from a sequence, or one number broadcast to every joint."""
-        if isinstance(value, (int, float, np.number)) and not isinstance(value, bool):
-            return (float(value),) * n
-        try:
-            return tuple(float(x) for x in value)
-        except (TypeError, ValueError):
-            raise ValueError(f"{name} must be a number or {n} numbers (one per joint), got {value!r}") from None
+        form = f"a number or {n} numbers (one per joint, {unit}) {'> 0' if positive else '>= 0'}"
+        if _is_number(value):
+            return (check_number(value, name, positive=positive, unit=unit),) * n
+        return check_numbers(value, name, n, form, positive=positive)
 
     def _apply_params(self, base, opts):
         """(plant, nominal) parameters from the defaults, ``params``, friction/torque_limit, ``plant_error``."""
+        fields = [f.name for f in dataclasses.fields(base)]
+        if opts["params"] is not None and not isinstance(opts["params"], Mapping):
+            raise TypeError(f"params must be a dict {{parameter: value}}, got {opts['params']!r} "
+                            f"({type(opts['params']).__name__}); valid parameters: {fields}")
         overrides = dict(opts["params"] or {})
         if opts["friction"] is not None:
-            overrides["friction"] = self._per_joint(opts["friction"], len(base.friction), "friction")
+            overrides["friction"] = self._per_joint(opts["friction"], len(base.friction), "friction",
+                                                    "N·m·s/rad")
         if opts["torque_limit"] is not None:
-            overrides["torque_limit"] = self._per_joint(opts["torque_limit"], len(base.torque_limit), "torque_limit")
-        nominal = base.replace(**overrides)
-        err = dict(opts["plant_error"] or {})
+            overrides["torque_limit"] = self._per_joint(opts["torque_limit"], len(base.torque_limit),
+                                                        "torque_limit", "N·m", positive=True)
+        try:
+            nominal = base.replace(**overrides)
+        except (TypeError, ValueError) as exc:
+            raise type(exc)(f"params: {exc}") from None
         valid = [f.name for f in dataclasses.fields(nominal)
                  if isinstance(getattr(nominal, f.name), (int, float)) and not isinstance(getattr(nominal, f.name), bool)]
+        if opts["plant_error"] is not None and not isinstance(opts["plant_error"], Mapping):
+            raise TypeError(f"plant_error must be a dict {{parameter: factor > 0}}, got {opts['plant_error']!r} "
+                            f"({type(opts['plant_error']).__name__}); valid parameters: {valid}")
+        err = dict(opts["plant_error"] or {})
         unknown = sorted(set(err) - set(valid))
         if unknown:
             raise TypeError(f"{self.env_id}: unknown plant_error parameter(s) {unknown}; valid: {valid}")
         for k, f in err.items():
-            if not (isinstance(f, (int, float)) and math.isfinite(f) and f > 0):
-                raise ValueError(f"plant_error[{k!r}] must be a factor > 0, got {f!r}")
-        plant = nominal.replace(**{k: getattr(nominal, k) * f for k, f in err.items()})
+            check_number(f, f"plant_error[{k!r}] (a factor)", positive=True)
+        try:
+            plant = nominal.replace(**{k: getattr(nominal, k) * f for k, f in err.items()})
+        except (TypeError, ValueError) as exc:
+            raise type(exc)(f"plant_error: {exc}") from None
         if opts["plant_friction"] is not None:
             plant = plant.replace(friction=self._per_joint(opts["plant_friction"], len(base.friction),
-                                                           "plant_friction"))
+                                                           "plant_friction", "N·m·s/rad"))
         return plant, nominal
 
     def _parse_pulse(self, pulse):
         if pulse is None:
             return None
         if not isinstance(pulse, Mapping):
-            raise TypeError(f"torque_pulse must be a dict with time_s, duration_s, torque; got {pulse!r}")
+            raise TypeError(f"torque_pulse must be a dict {{'time_s': s, 'duration_s': s, 'torque': N·m}}, "
+                            f"got {pulse!r} ({type(pulse).__name__})")
         keys = {"time_s", "duration_s", "torque"}
         unknown = sorted(set(pulse) - keys)
         if unknown or not keys <= set(pulse):
             raise TypeError(f"torque_pulse needs exactly the keys {sorted(keys)}, got {sorted(pulse)}")
-        torque = np.atleast_1d(np.asarray(pulse["torque"], float))
+        raw = pulse["torque"]
+        n = self.n_robot_joints
+        form = f"one number or {n} numbers (N·m, one per robot joint)"
+        if isinstance(raw, (str, bytes, Mapping)) or not (_is_number(raw) or hasattr(raw, "__len__")) \
+                or (not _is_number(raw) and not all(_is_number(x) for x in raw)):
+            raise TypeError(f"torque_pulse['torque'] must be {form}, got {raw!r} ({type(raw).__name__})")
+        torque = np.atleast_1d(np.asarray(raw, float))
         if torque.shape == (1,):
-            torque = np.repeat(torque, self.n_robot_joints)
-        if torque.shape != (self.n_robot_joints,) or not np.all(np.isfinite(torque)):
-            raise ValueError(f"torque_pulse torque must be {self.n_robot_joints} finite values (N·m), got {pulse['torque']!r}")
-        t0, dur = float(pulse["time_s"]), float(pulse["duration_s"])
-        if not (math.isfinite(t0) and t0 >= 0 and math.isfinite(dur) and dur > 0):
-            raise ValueError(f"torque_pulse needs time_s >= 0 and duration_s > 0, got {t0}, {dur}")
+            torque = np.repeat(torque, n)
+        if torque.shape != (n,) or not np.all(np.isfinite(torque)):
+            raise ValueError(f"torque_pulse['torque'] must be {form}, finite, got {raw!r}")
+        t0 = check_number(pulse["time_s"], "torque_pulse['time_s']", unit="s")
+        dur = check_number(pulse["duration_s"], "torque_pulse['duration_s']", positive=True, unit="s")
         return t0, t0 + dur, torque
 
     # -- the loop -----------------------------------------------------------------

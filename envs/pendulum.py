@@ -58,12 +58,24 @@ when ``terminate_fall_deg`` is set, once |θv| exceeds it (off by default).
 
 Arguments
 ---------
-``start``, ``start_range_deg`` (Δθ1, θ2 half-ranges), ``disturbance`` (None
-holds link 3 at 0; "default"; or a dict of mode, amplitude [deg or N·m],
-frequency_hz, phase [rad or "random"], servo_omega), ``stop_penalty``,
-``torque_cost``, ``terminate_fall_deg``, and the common ones of
-:mod:`envs.base` (``friction`` has shape (2,): f1, f2 in N·m·s/rad, or one
-number for both; ``engine`` "pybullet" | "mujoco", ``integrator``).  Unknown keys raise a TypeError listing the valid ones.
+Of this env (``PENDULUM_DEFAULTS``), then the common ones listed at the end:
+
+======================  ==========================================================
+``start``               ``"random"`` (default) or ``"paper"``: see Starting state
+``start_range_deg``     (Δθ1 half-range deg, θ2 half-range deg), floats >= 0
+                        ((10, 30)): the random start's ranges
+``stop_penalty``        float >= 0: the reward's stop penalty p (1.0)
+``torque_cost``         float >= 0: the reward's c_τ (0.01)
+``terminate_fall_deg``  None (default: never) or float > 0, deg: terminate once
+                        |θv| exceeds it
+======================  ==========================================================
+
+``disturbance`` as a dict: ``mode`` ("position" | "torque"), ``amplitude`` (deg in
+position mode, 24; N·m in torque mode, 0.02), ``frequency_hz`` (Hz >= 0, 0.5),
+``phase`` (rad, or "random": drawn per episode), ``servo_omega`` (rad/s > 0, 80).
+Joints here: ``friction`` and ``plant_friction`` are (f1, f2) at joints 1 and 2;
+``torque_limit`` is (1,) (motor M1); a ``torque_pulse`` torque is (τ1, τ2).
+Unknown keys raise a TypeError listing the valid ones.
 
 Info
 ----
@@ -83,7 +95,7 @@ import math
 import numpy as np
 from gymnasium import spaces
 
-from .base import COMMON_DEFAULTS, OBS_LIMITS, PlanarRobotEnv, check_kwargs
+from .base import COMMON_ARGUMENTS_DOC, COMMON_DEFAULTS, OBS_LIMITS, PlanarRobotEnv, check_kwargs, check_number, check_numbers
 from .disturbance import parse_disturbance
 from .models import pendulum_chain, virtual_angle, virtual_link_constants
 from .params import PendulumParams
@@ -112,7 +124,7 @@ PENDULUM_DISTURBANCE_KEYS = ("mode", "amplitude", "frequency_hz", "phase", "serv
 
 
 class DoublePendulumBalanceEnv(PlanarRobotEnv):
-    __doc__ = __doc__
+    __doc__ = __doc__ + COMMON_ARGUMENTS_DOC
     env_id = "DoublePendulumBalance-v0"
     default_episode_s = 20.0
     n_robot_joints = 2
@@ -126,15 +138,13 @@ class DoublePendulumBalanceEnv(PlanarRobotEnv):
         if opts["start"] not in ("random", "paper"):
             raise ValueError(f"start must be 'random' or 'paper', got {opts['start']!r}")
         self.start = opts["start"]
-        sr = tuple(float(x) for x in opts["start_range_deg"])
-        if len(sr) != 2 or any(not math.isfinite(x) or x < 0 for x in sr):
-            raise ValueError(f"start_range_deg must be two finite numbers >= 0, got {opts['start_range_deg']!r}")
+        sr = check_numbers(opts["start_range_deg"], "start_range_deg", 2,
+                           "(Δθ1 half-range deg, θ2 half-range deg)")
         self.start_range = np.radians(sr)
         self.stop_penalty, self.torque_cost = self._floats(opts, ("stop_penalty", "torque_cost"))
         tf = opts["terminate_fall_deg"]
-        if tf is not None and not (math.isfinite(float(tf)) and float(tf) > 0):
-            raise ValueError(f"terminate_fall_deg must be None or > 0, got {tf!r}")
-        self.terminate_fall = None if tf is None else math.radians(float(tf))
+        self.terminate_fall = (None if tf is None else
+                               math.radians(check_number(tf, "terminate_fall_deg", positive=True, unit="deg, or None")))
 
         p = self.plant_params
         self.plant_chain = pendulum_chain(p)

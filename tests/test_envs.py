@@ -265,9 +265,9 @@ def test_per_joint_scalars_are_broadcast_or_refused_by_name():
     assert env.nominal_params.friction == (0.0, 0.0) and env.plant_params.friction == (0.01, 0.01)
     env = gym.make("TwoLinkArmTracking-v0", friction=1.5, torque_limit=100).unwrapped
     assert env.plant_params.friction == (1.5, 1.5) and env.plant_params.torque_limit == (100.0, 100.0)
-    with pytest.raises(ValueError, match="friction must be a number or 2 numbers"):
+    with pytest.raises(TypeError, match="friction must be a number or 2 numbers"):
         gym.make("TwoLinkArmTracking-v0", friction="high")
-    with pytest.raises(ValueError, match="friction must be 2 finite values"):
+    with pytest.raises(ValueError, match="friction must be a number or 2 numbers .*: 2 finite numbers >= 0"):
         gym.make("TwoLinkArmTracking-v0", friction=(1.0, 2.0, 3.0))
 
 
