@@ -347,3 +347,26 @@ def test_cross_engine_pairs_per_episode_values(tmp_path):
     mj["records"][0]["per_episode"]["rms_error_deg"] = [[0.0]]
     with pytest.raises(ce.CrossEngineError, match=r"sac: per_episode\['rms_error_deg'\] has shape \(1, 1\)"):
         ce.compare(pb, mj)
+
+
+@pytest.mark.parametrize("env_id", envs.ENV_IDS)
+def test_diverging_episode_is_flagged_and_writes_no_log_file(env_id, tmp_path, monkeypatch, caplog):
+    """A 1e12 N·m push makes MuJoCo warn of a huge QACC.  Its auto-reset would put the model back at
+    its reference pose and let the episode run on (the arm's did, unflagged, before the MJCF
+    disabled it); the episode must end flagged ``diverged``, and MuJoCo's warning go to the
+    ``envs.engines.mujoco`` logger, not to stdout or a MUJOCO_LOG.TXT in the working directory."""
+    import mujoco
+    monkeypatch.chdir(tmp_path)
+    env = gym.make(env_id, engine="mujoco",
+                   torque_pulse={"time_s": 0.1, "duration_s": 0.05, "torque": 1e12}).unwrapped
+    env.reset(seed=0)
+    with caplog.at_level("INFO", logger="envs.engines.mujoco"):
+        for _ in range(100):
+            *_, terminated, truncated, info = env.step(np.zeros(env.action_space.shape, np.float32))
+            if terminated or truncated:
+                break
+    assert env.world.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number >= 1  # MuJoCo did warn
+    assert info["diverged"] and terminated and abs(info["time"] - 0.105) < 1e-9  # the step of the push
+    assert any("simulation is unstable" in r.getMessage() for r in caplog.records)
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
+    env.close()

@@ -10,6 +10,15 @@ Integrators: ``"RK4"`` (default: 4th order, the analytic model to ~1e-11 rad),
 ``"implicitfast"``.  MuJoCo runs single-threaded and is deterministic: the same
 calls give the same numbers, bit for bit.
 
+A diverging simulation is the env's to flag (``info["diverged"]``): the MJCF disables
+MuJoCo's auto-reset (``<flag autoreset="disable"/>``), which would otherwise put the
+model back at its reference pose on a NaN, infinite or huge acceleration and let the
+episode run on as if nothing had happened; the bad state stays in ``qpos``/``qvel``
+where the env's check sees it.  MuJoCo's warnings ("Nan, Inf or huge value in QACC ...
+The simulation is unstable") go to the Python logger ``envs.engines.mujoco`` at INFO
+level instead of to stdout and a ``MUJOCO_LOG.TXT`` in the working directory
+(:func:`install_warning_handler`, at import, unless a handler is already installed).
+
 Rendering needs an OpenGL context: when ``MUJOCO_GL`` is unset and there is no
 display, :func:`envs.engines.headless_gl_default` sets it to ``egl`` before MuJoCo is
 first imported (headless GPU or Mesa EGL; it must precede any ``import mujoco``); the
@@ -19,6 +28,7 @@ renderer (measured, llvmpipe).  If no GL can be had, :meth:`MuJoCoWorld.render` 
 """
 from __future__ import annotations
 
+import logging
 import os
 from typing import Callable, Sequence
 
@@ -35,7 +45,27 @@ try:
 except ImportError as exc:  # pragma: no cover - depends on the install
     raise EngineError(f"engine='mujoco' needs the mujoco package (pip install mujoco; see requirements.txt): {exc}") from exc
 
-__all__ = ["MuJoCoWorld"]
+__all__ = ["MuJoCoWorld", "install_warning_handler"]
+
+log = logging.getLogger(__name__)
+
+
+def _log_warning(msg: str) -> None:
+    log.info("MuJoCo: %s", msg)
+
+
+def install_warning_handler() -> None:
+    """Send MuJoCo's warnings (``mju_warning``) to the ``envs.engines.mujoco`` logger.
+
+    Without a handler MuJoCo prints each warning and appends it to ``MUJOCO_LOG.TXT`` in
+    the working directory.  A handler the user installed (``mujoco.set_mju_user_warning``)
+    is kept.  The handler is process-wide, as MuJoCo's callbacks are.
+    """
+    if mujoco.get_mju_user_warning() is None:
+        mujoco.set_mju_user_warning(_log_warning)
+
+
+install_warning_handler()
 
 
 class MuJoCoWorld(World):
