@@ -80,7 +80,9 @@ def test_train_resume_reload(tmp_path, algo, env_id, interrupt):
         assert not (out / "model.zip").exists()
     else:
         p = run_train(*base_args(algo, env_id, out, 300))
-        assert f"python -m eval --suite paper --controllers {out} --out runs/eval-run" in p.stdout, p.stdout
+        import baselines
+        cmd = f"python -m eval --suite paper --controllers {out} {' '.join(baselines.names(env_id))} --out runs/eval-run"
+        assert cmd in p.stdout, p.stdout
         n = json.loads((out / "run.json").read_text())["num_timesteps"]
         for f in ("model.zip", "vecnormalize.pkl", "evaluations.npz"):
             assert (out / f).is_file(), f"run folder lacks {f}: {sorted(p.name for p in out.iterdir())}"
@@ -347,3 +349,53 @@ def test_sb3_contrib_algos_train_and_load(tmp_path, algo):
     assert act.shape == (3, 2) and np.all(np.isfinite(act)) and np.all(np.abs(act) <= 1.0)
     with pytest.raises(AlgoError, match="unknown algo 'dqn'"):
         algo_class("dqn")
+
+
+def test_rounded_steps_said_and_eval_command_names_the_baselines(tmp_path):
+    """PPO with n_steps 64 × n_envs 2 collects 128 steps a rollout: 200 asked run as 256, said at the start
+    and in config.yml; the printed eval command resolves (with eval's own parser and resolver) to the
+    run and the task's baselines."""
+    import shlex
+    import baselines
+    from eval.__main__ import build_parser
+    from eval.controllers import resolve_controllers
+    out = tmp_path / "run"
+    p = run_train(*base_args("ppo", PEN, out, 200))
+    note = [l for l in p.stdout.splitlines() if l.startswith("note:")]
+    assert note == [note[0]] and "--timesteps 200 is run as 256 env steps" in note[0] and "64 × 2 = 128" in note[0]
+    assert p.stdout.index("note:") < p.stdout.index("finished:")
+    cfg = yaml.safe_load((out / "config.yml").read_text())
+    assert cfg["n_timesteps"] == 200 and cfg["n_timesteps_run"] == 256 and "256" in cfg["n_timesteps_note"]
+    assert json.loads((out / "run.json").read_text())["num_timesteps"] == 256   # the prediction held
+    line = [l for l in p.stdout.splitlines() if "python -m eval" in l][0]
+    argv = shlex.split(line[line.index("python -m eval"):])[3:]
+    ns = build_parser().parse_args(argv)
+    assert ns.suite == "paper" and ns.controllers[0] == str(out)
+    notes = []
+    units = resolve_controllers(ns.controllers, [PEN, ARM], ns.suite, None, notes)
+    keys = [u["key"] for u in units[PEN]]
+    assert units[ARM] == [] and sorted(keys[1:]) == sorted(baselines.names(PEN)) and len(keys) == 4
+    assert units[PEN][0]["kind"] == "agent" and units[PEN][0]["run"]
+
+
+def test_no_rounding_note_when_the_count_is_whole(tmp_path):
+    out = tmp_path / "run"
+    p = run_train(*base_args("ppo", PEN, out, 256))
+    assert "note:" not in p.stdout
+    assert yaml.safe_load((out / "config.yml").read_text())["n_timesteps_note"] is None
+
+
+def test_progress_bar_only_on_a_terminal(monkeypatch):
+    """No bar when stdout or stderr is not a terminal (pytest captures both); one when both are."""
+    import io
+    from train.callbacks import on_terminal
+    assert not on_terminal()
+
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+    monkeypatch.setattr(sys, "stdout", Tty())
+    monkeypatch.setattr(sys, "stderr", Tty())
+    assert on_terminal()
+    monkeypatch.setattr(sys, "stdout", io.StringIO())
+    assert not on_terminal()

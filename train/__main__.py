@@ -24,11 +24,15 @@ The periodic evaluation (5 seeded episodes every T/20 steps for long runs) is sc
 down for short runs so that it costs at most ~15 % of the run's env steps
 (:func:`train.run.default_eval_schedule`); it logs the task metric too
 (``eval/balanced_fraction``, ``eval/rms_theta1_deg``, ``eval/rms_deg``).  A finished run
-prints the command that evaluates its folder with the evaluation pipeline.
+prints the command that evaluates its folder with the evaluation pipeline beside the
+task's baselines.
 
 ``--resume`` continues from the newest checkpoint (its VecNormalize stats and
 replay buffer included) up to the run's total timesteps; Ctrl-C (or SIGTERM)
-saves a checkpoint before exiting.  Each run uses one core
+saves a checkpoint before exiting.  A step count the algorithm rounds up (PPO collects
+``n_steps × n_envs`` steps a rollout: 2,000 asked may run 4,096) is said in a ``note:``
+line at the start and in ``config.yml`` (``n_timesteps_run``, ``n_timesteps_note``).
+On a terminal a one-line progress bar shows the time left (``--quiet``: none).  Each run uses one core
 (``torch.set_num_threads(1)``, ``--threads`` for more, DummyVecEnv: on 2 shared cores subprocess envs
 cost more in IPC than they gain).  Same seed -> same run (an uninterrupted run;
 a resumed run continues with fresh env episodes, so it is not bit-identical).
@@ -65,7 +69,8 @@ def parse_args(argv=None) -> TrainArgs:
                    "for short runs)")
     p.add_argument("--save-freq", type=int, default=None, help="env steps between checkpoints (default T/10)")
     p.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
-    p.add_argument("--no-progress-bar", action="store_true", help="no progress bar (for logs of background runs)")
+    p.add_argument("--quiet", "--no-progress-bar", dest="quiet", action="store_true",
+                   help="no progress bar (there is none either when stdout or stderr is not a terminal)")
     p.add_argument("--verbose", type=int, default=0)
     a = p.parse_args(argv)
     argv_list = list(sys.argv[1:] if argv is None else argv)
@@ -77,7 +82,7 @@ def parse_args(argv=None) -> TrainArgs:
     return TrainArgs(algo=a.algo, env=a.env, seed=a.seed, timesteps=None if a.timesteps is None else int(a.timesteps),
                      env_kwargs=env_kwargs, hyperparams=hyperparams, conf_file=a.conf_file, out=a.out,
                      resume=a.resume, eval_freq=a.eval_freq, eval_episodes=a.eval_episodes, save_freq=a.save_freq,
-                     progress_bar=not a.no_progress_bar, verbose=a.verbose, threads=a.threads,
+                     progress_bar=not a.quiet, verbose=a.verbose, threads=a.threads,
                      command="python -m train " + " ".join(shlex.quote(x) for x in argv_list))
 
 

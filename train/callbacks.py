@@ -10,10 +10,12 @@
 * :class:`SaveBestStats` -- saves the VecNormalize statistics beside a new best model.
 * :class:`PrunedCheckpoint` -- periodic checkpoints keeping only the newest replay buffer.
 * :class:`StopOnFlag` -- a clean stop at the next env step once a flag is set (Ctrl-C / SIGTERM).
+* :class:`Progress` -- a one-line tqdm bar of env steps with the time left, on a terminal only.
 """
 from __future__ import annotations
 
 import math
+import sys
 import time
 from pathlib import Path
 from typing import Callable
@@ -21,7 +23,7 @@ from typing import Callable
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
 
-__all__ = ["TaskEval", "SaveBestStats", "PrunedCheckpoint", "StopOnFlag", "prune_replay_buffers", "task_metrics"]
+__all__ = ["TaskEval", "SaveBestStats", "PrunedCheckpoint", "StopOnFlag", "Progress", "on_terminal", "prune_replay_buffers", "task_metrics"]
 
 PEN, ARM = "DoublePendulumBalance-v0", "TwoLinkArmTracking-v0"
 
@@ -168,3 +170,34 @@ class StopOnFlag(BaseCallback):
 
     def _on_step(self) -> bool:
         return self.flag.get("signal") is None
+
+
+def on_terminal() -> bool:
+    """True when both stdout and stderr are terminals (a bar would not land in a log file)."""
+    return all(getattr(f, "isatty", lambda: False)() for f in (sys.stdout, sys.stderr))
+
+
+class Progress(BaseCallback):
+    """A tqdm bar of env steps up to ``total`` (one line on stderr: rate and time left).
+
+    Shown only on a terminal (:func:`on_terminal`); a resumed run starts the bar at its
+    step count.  The periodic evaluation's time counts in the estimate.
+    """
+
+    def __init__(self, total: int):
+        super().__init__()
+        self.total = int(total)
+        self.bar = None
+
+    def _on_training_start(self) -> None:
+        from tqdm import tqdm
+        self.bar = tqdm(total=self.total, initial=int(self.num_timesteps), unit="step", unit_scale=True,
+                        desc="train", file=sys.stderr, disable=not on_terminal(), smoothing=0.05, leave=False)
+
+    def _on_step(self) -> bool:
+        self.bar.update(int(self.num_timesteps) - self.bar.n)
+        return True
+
+    def _on_training_end(self) -> None:
+        if self.bar is not None:
+            self.bar.close()

@@ -35,7 +35,7 @@ import yaml
 from . import config as cfgmod
 
 __all__ = ["TrainArgs", "TrainError", "RunResult", "train", "make_config", "make_envs", "make_model",
-           "make_callbacks", "learn", "save", "default_eval_schedule", "eval_command", "check_seed",
+           "make_callbacks", "learn", "save", "default_eval_schedule", "eval_command", "check_seed", "steps_run",
            "latest_checkpoint", "save_checkpoint", "ENV_SHORT", "TRAIN_SEED_STRIDE", "EVAL_ENV_SEED_OFFSET"]
 
 ENV_SHORT = {"DoublePendulumBalance-v0": "dip", "TwoLinkArmTracking-v0": "arm"}
@@ -133,10 +133,43 @@ def default_eval_schedule(total_timesteps: int, episode_steps: int) -> tuple[int
     return max(total_timesteps // n_evals, 1), episodes
 
 
-def eval_command(run_dir: Path) -> str:
-    """The command that evaluates a finished run folder with the evaluation pipeline."""
+def eval_command(run_dir: Path, env_id: str) -> str:
+    """The command that evaluates a finished run folder beside its task's baselines (the paper suite).
+
+    The baselines (:func:`baselines.names` of ``env_id``) are what the report compares the
+    run with: without them its "best" column has nothing to mark.
+    """
+    import shlex
+    import baselines
     name = Path(run_dir).name
-    return f"python -m eval --suite paper --controllers {run_dir} --out runs/eval-{name}"
+    ctrls = " ".join(shlex.quote(c) for c in [str(run_dir), *baselines.names(env_id)])
+    return f"python -m eval --suite paper --controllers {ctrls} --out {shlex.quote(f'runs/eval-{name}')}"
+
+
+def steps_run(model, total: int) -> tuple[int, str | None]:
+    """The env steps ``model.learn`` runs to reach ``total`` from ``model.num_timesteps``, and why.
+
+    stable-baselines3 stops at the first whole collection at or past ``total``: an
+    on-policy algorithm collects ``n_steps × n_envs`` steps a rollout, an off-policy one
+    ``train_freq × n_envs`` (``train_freq`` in steps).  Returns (the step count at the end,
+    the reason when that differs from ``total``, else None).  With ``train_freq`` in
+    episodes the count is not known in advance: (total, None).
+    """
+    from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
+    start, n_envs = int(model.num_timesteps), int(model.n_envs)
+    if total <= start:
+        return start, None
+    if isinstance(model, OnPolicyAlgorithm):
+        chunk = int(model.n_steps) * n_envs
+        why = f"n_steps × n_envs = {model.n_steps} × {n_envs} = {chunk} env steps a rollout"
+    else:
+        tf = getattr(model, "train_freq", None)
+        if tf is None or getattr(tf.unit, "value", tf.unit) != "step":
+            return total, None
+        chunk = int(tf.frequency) * n_envs
+        why = f"train_freq × n_envs = {tf.frequency} × {n_envs} = {chunk} env steps a collection"
+    end = start + math.ceil((total - start) / chunk) * chunk
+    return end, (None if end == total else why)
 
 
 def versions() -> dict:
@@ -337,7 +370,7 @@ def make_model(args: TrainArgs, res: dict, venv, ck, run_dir: Path):
 def make_callbacks(args: TrainArgs, cfg: dict, res: dict, eval_env, run_dir: Path, stop: dict):
     """(CallbackList, the TaskEval callback, eval_freq, eval_episodes, save_freq)."""
     from stable_baselines3.common.callbacks import CallbackList
-    from .callbacks import PrunedCheckpoint, SaveBestStats, StopOnFlag, TaskEval
+    from .callbacks import PrunedCheckpoint, Progress, SaveBestStats, StopOnFlag, TaskEval
     total, n_envs = cfg["n_timesteps"], res["n_envs"]
     d_freq, d_eps = default_eval_schedule(total, res["episode_steps"])
     eval_freq = args.eval_freq or d_freq
@@ -351,7 +384,10 @@ def make_callbacks(args: TrainArgs, cfg: dict, res: dict, eval_env, run_dir: Pat
                              name_prefix="rl_model", save_replay_buffer=args.algo in cfgmod.OFF_POLICY,
                              save_vecnormalize=True, run_dir=run_dir, off_policy=args.algo in cfgmod.OFF_POLICY)
     # checkpoint before evaluation: a reported evaluation always has a checkpoint at its step
-    return CallbackList([StopOnFlag(stop), ck_cb, eval_cb]), eval_cb, eval_freq, eval_episodes, save_freq
+    cbs = [StopOnFlag(stop), ck_cb, eval_cb]
+    if args.progress_bar:
+        cbs.append(Progress(cfg.get("n_timesteps_run", total)))
+    return CallbackList(cbs), eval_cb, eval_freq, eval_episodes, save_freq
 
 
 # ----------------------------------------------------------------------------------------------- step 5: learn
@@ -361,8 +397,7 @@ def learn(args: TrainArgs, model, callback, cfg: dict, run_dir: Path, stop: dict
     off_policy = args.algo in cfgmod.OFF_POLICY
     try:
         if remaining > 0:
-            model.learn(remaining, callback=callback, reset_num_timesteps=not resumed,
-                        progress_bar=args.progress_bar, tb_log_name="tb")
+            model.learn(remaining, callback=callback, reset_num_timesteps=not resumed, tb_log_name="tb")
         if stop["signal"] is not None:
             raise KeyboardInterrupt
     except KeyboardInterrupt:
@@ -436,6 +471,15 @@ def train(args: TrainArgs) -> RunResult:
 
     venv, eval_env, ck = make_envs(args, cfg, res, run_dir)
     model = make_model(args, res, venv, ck, run_dir)
+    end, why = steps_run(model, cfg["n_timesteps"])
+    cfg["n_timesteps_run"] = end
+    cfg["n_timesteps_note"] = None
+    if why is not None:
+        asked = "--timesteps" if args.timesteps is not None else "n_timesteps"
+        cfg["n_timesteps_note"] = (f"{asked} {cfg['n_timesteps']} is run as {end} env steps: {args.algo} stops at the "
+                                   f"first whole collection at or past it ({why})")
+        print(f"note: {cfg['n_timesteps_note']}", flush=True)
+    _write_atomic(run_dir / "config.yml", yaml.safe_dump(cfg, sort_keys=False))
 
     # Ctrl-C / SIGTERM: set a flag that a callback turns into a clean stop at the next env step.  An
     # exception raised asynchronously inside the handler could land in a logger's or writer's critical
@@ -468,6 +512,6 @@ def train(args: TrainArgs) -> RunResult:
     print(f"{status}: {run_dir} {int(model.num_timesteps)} steps, {wall:.1f} s this session "
           f"({frac:.0%} in periodic evaluation), {steps / max(wall, 1e-9):.0f} env steps/s", flush=True)
     if status == "finished":
-        print(f"evaluate it: {eval_command(run_dir)}", flush=True)
+        print(f"evaluate it beside the {args.env} baselines: {eval_command(run_dir, args.env)}", flush=True)
     return RunResult(run_dir=run_dir, status=status, num_timesteps=int(model.num_timesteps),
                      last_eval=eval_cb.last_metrics, info=info)
