@@ -1,5 +1,5 @@
 # Pure (no model prior) CrossQ (sb3-contrib; Bhatt et al. 2024: batch-renormalised critics, no target
-# networks, one gradient step per env step), round 3: pure/sac.yml's training episode design, observations
+# networks, one gradient step per env step), 14 Dec 2026: pure/sac.yml's training episode design, observations
 # and rewards with CrossQ's own update scheme (train_freq 1, gradient_steps 1, policy_delay 3) and its
 # wider critics narrowed for one CPU core (qf [512, 512] instead of [1024, 1024]).
 # `python -m train --algo crossq --conf-file agents/hyperparams/pure/crossq.yml ...`.

@@ -1,4 +1,4 @@
-# Pure (no model prior) PPO, second round (agents/EXPERIMENTS.md, "pure agents, round 2").
+# Pure (no model prior) PPO, of 13 Dec 2026 (agents/EXPERIMENTS.md, "Payload mix, pure observation design, TD3").
 # Conventions as in ../ppo.yml; `python -m train --algo ppo --conf-file agents/hyperparams/pure/ppo.yml ...`.
 # New against ../ppo.yml: observation wrappers that magnify small deviations (PendulumFineObs,
 # ArmFineError: VecNormalize's spread over training makes them tiny otherwise), a smaller

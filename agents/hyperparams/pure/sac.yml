@@ -1,4 +1,4 @@
-# Pure (no model prior) SAC, round 3: the searches' base file (agents/sweeps/sac-*.yml) and the
+# Pure (no model prior) SAC of 14 Dec 2026: the searches' base file (agents/sweeps/sac-*.yml) and the
 # shipped pure SAC agents.  Conventions as in ../sac.yml (rl-baselines3-zoo's, batched updates:
 # train_freq 8 / gradient_steps 4, so SAC runs ~400 env steps/s on one core here).
 # Pendulum: the training episode design of pure/td3.yml (a touch of the stop after having left it

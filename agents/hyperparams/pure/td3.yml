@@ -1,4 +1,4 @@
-# Pure (no model prior) TD3, second round (agents/EXPERIMENTS.md, "pure agents, round 2").
+# Pure (no model prior) TD3, of 13 Dec 2026 (agents/EXPERIMENTS.md, "Payload mix, pure observation design, TD3").
 # Conventions as in ../td3.yml (rl-baselines3-zoo's, its PyBullet entries scaled down for one
 # shared core); `python -m train --algo td3 --conf-file agents/hyperparams/pure/td3.yml ...`.
 # Pendulum: touching the stop again after having left it ends the episode (after a 3 s grace

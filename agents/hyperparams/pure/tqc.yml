@@ -1,4 +1,4 @@
-# Pure (no model prior) TQC (sb3-contrib: truncated quantile critics), round 3: pure/sac.yml's
+# Pure (no model prior) TQC (sb3-contrib: truncated quantile critics), 14 Dec 2026: pure/sac.yml's
 # configuration (training episode design, observations, rewards, batched updates) with TQC's
 # distributional critics (2 critics x 25 quantiles, the top 2 per critic dropped: TQC's defaults).
 # `python -m train --algo tqc --conf-file agents/hyperparams/pure/tqc.yml ...`.

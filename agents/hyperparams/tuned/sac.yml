@@ -3,7 +3,7 @@
 # longer (150k env steps instead of the trial's 120k) on the shipped training seeds 0-2.
 # Pendulum: trial 093e70bc of agents/sweeps/sac-dip.yml (agents/sweeps/results/sac-dip/results.md), the one
 # trial balanced in its periodic evaluation (3 of 3 episodes, RMS 1.52 deg after 40k env steps) when the
-# search was stopped at the session's budget (the trial was still running, so the table lists it as
+# search was stopped at its time budget (the trial was still running, so the table lists it as
 # unfinished and best.yml holds the best finished trial instead); trained for 60k env steps on seeds 0-2.
 # `python -m train --algo sac --env ENV --conf-file agents/hyperparams/tuned/sac.yml --seed S`
 TwoLinkArmTracking-v0:
