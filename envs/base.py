@@ -18,8 +18,9 @@ applies the robustness conditions the evaluation suites sweep:
                    (``friction`` changes the plant and the nominal model alike)
 =================  ==========================================================
 
-Engine: ``engine="pybullet"`` (default) or ``"mujoco"`` (with ``integrator=``
-"RK4" (default), "Euler" or "implicitfast"), behind :mod:`envs.engines`: the
+Engine: ``engine="pybullet"`` (default), ``"mujoco"`` (with ``integrator=``
+"RK4" (default), "Euler" or "implicitfast") or ``"analytic"`` (the compiled chain
+model, :mod:`envs.engines.analytic`), behind :mod:`envs.engines`: the
 same parameters, observation, action, reward, info, start states, servo and
 knobs.  An unknown engine or integrator is a ValueError naming the valid ones;
 MuJoCo not installed is an :class:`envs.engines.EngineError`.
@@ -62,7 +63,7 @@ COMMON_DEFAULTS: dict[str, Any] = {
     "torque_pulse": None,
     "render_mode": None,
     "render_size": (320, 240),
-    "engine": "pybullet",      # "pybullet" | "mujoco"
+    "engine": "pybullet",      # "pybullet" | "mujoco" | "analytic"
     "integrator": None,        # MuJoCo only: "RK4" (None: the default) | "Euler" | "implicitfast"
 }
 
@@ -230,6 +231,13 @@ class PlanarRobotEnv(gym.Env):
         self._pad = (([0.0] * act[0], [0.0] * (self.world.n - act[-1] - 1))
                      if act == list(range(act[0], act[0] + n)) else None)
         self._fast = self.torque_lag_s <= 0 and self.pulse is None
+        # an engine that runs whole control steps itself (servo, lag and pulse included: the analytic one)
+        self._world_steps = getattr(self.world, "control_steps", False)
+        if self._world_steps:
+            dj = self.disturbance_joint
+            row = None if dj is None else self.servo.servo_row(phase, self.servo_inertia, self.servo_limit)
+            self.world.configure(self.actuated, dj, row if row is not None else (0.0,) * 7,
+                                 self.torque_lag_s, self.pulse, self.n_sub)
         self.q_list, self.qd_list = self.world.state_lists()
         self._applied = [0.0] * n
         self.diverged = False
@@ -281,7 +289,9 @@ class PlanarRobotEnv(gym.Env):
             tau_cmd = self._queue.popleft()
         world = self.world
         t0 = self.t
-        if self._fast and self._pad is not None:  # the common case: constant torque over the period
+        if self._world_steps:
+            self._applied = world.control_step(tau_cmd, t0)
+        elif self._fast and self._pad is not None:  # the common case: constant torque over the period
             pre, post = self._pad
             world.run(pre + tau_cmd + post, self.n_sub, self._servo_fn, self.disturbance_joint, t0)
             self._applied = tau_cmd

@@ -71,6 +71,17 @@ class Disturbance:
             return A * s, A * w * c, 0.0
         return 0.0, 0.0, self.amplitude * s
 
+    def servo_row(self, phase: float, inertia: float, limit: float) -> tuple:
+        """The servo law's numbers: (mode 0 position / 1 torque, amplitude rad or N·m, ω = 2πf rad/s,
+        phase rad, kp = I·ω_s² N·m/rad, kd = 2·I·ω_s N·m·s/rad, limit N·m) -- what :meth:`servo_law`
+        evaluates and the analytic engine's kernel reads (``envs.engines.analytic.SERVO_FIELDS``)."""
+        w = 2 * math.pi * self.frequency_hz
+        kp = inertia * self.servo_omega**2
+        kd = 2.0 * inertia * self.servo_omega
+        if self.mode == "position":
+            return 0, math.radians(self.amplitude), w, float(phase), kp, kd, float(limit)
+        return 1, float(self.amplitude), w, float(phase), kp, kd, float(limit)
+
     def servo_law(self, phase: float, inertia: float, limit: float):
         """The servo torque law as a closure ``f(t, q, q̇) -> τ`` (N·m), for one episode.
 
@@ -78,19 +89,17 @@ class Disturbance:
         for the link's inertia I about its joint), clipped to ±limit; in torque mode the
         PD holds 0 and the drive a·sin(2πft + φ) is added on top (not clipped).
         """
-        w = 2 * math.pi * self.frequency_hz
-        kp = inertia * self.servo_omega**2
-        kd = 2.0 * inertia * self.servo_omega
+        _, amp, w, _, kp, kd, _ = self.servo_row(phase, inertia, limit)
         sin, cos = math.sin, math.cos
         if self.mode == "position":
-            A = math.radians(self.amplitude)
+            A = amp
 
             def law(t, q, qd):
                 x = w * t + phase
                 tau = kp * (A * sin(x) - q) + kd * (A * w * cos(x) - qd)
                 return -limit if tau < -limit else (limit if tau > limit else tau)
         else:
-            a = self.amplitude
+            a = amp
 
             def law(t, q, qd):
                 tau = -kp * q - kd * qd

@@ -1,8 +1,9 @@
 """Physics engines behind one interface (:mod:`envs.engines.base`).
 
 ``make_world(engine, spec, physics_dt, **engine_opts)`` returns a world of the
-named engine: ``"pybullet"`` (default) or ``"mujoco"`` (``integrator=`` "RK4",
-"Euler" or "implicitfast").  The env classes call only this and the interface.
+named engine: ``"pybullet"`` (default), ``"mujoco"`` (``integrator=`` "RK4",
+"Euler" or "implicitfast") or ``"analytic"`` (the chain model of :mod:`envs.models`, RK4,
+compiled: :mod:`envs.engines.analytic`, the vector envs' engine).  The env classes call only this and the interface.
 """
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ from .base import ChainSpec, EngineError, World, arm_spec, fov_distance, pendulu
 __all__ = ["headless_gl_default", "ENGINES", "ENGINE_OPTIONS", "make_world", "check_engine", "ChainSpec", "EngineError", "World",
            "arm_spec", "pendulum_spec", "fov_distance"]
 
-ENGINES = ("pybullet", "mujoco")
+ENGINES = ("pybullet", "mujoco", "analytic")
 
 
 def headless_gl_default() -> None:
@@ -23,7 +24,7 @@ def headless_gl_default() -> None:
 
 
 headless_gl_default()
-ENGINE_OPTIONS = {"pybullet": {}, "mujoco": {"integrator": ("RK4", "Euler", "implicitfast")}}
+ENGINE_OPTIONS = {"pybullet": {}, "mujoco": {"integrator": ("RK4", "Euler", "implicitfast")}, "analytic": {}}
 DEFAULT_INTEGRATOR = "RK4"
 
 
@@ -31,10 +32,10 @@ def check_engine(engine, integrator) -> dict:
     """Validate ``engine`` and its options; return the options to pass to the world."""
     if engine not in ENGINES:
         raise ValueError(f"unknown engine {engine!r}; valid: {list(ENGINES)}")
-    if engine == "pybullet":
+    if engine in ("pybullet", "analytic"):
         if integrator is not None:
-            raise ValueError(f"integrator= is a MuJoCo option (PyBullet has one integrator); "
-                             f"got integrator={integrator!r} with engine='pybullet'")
+            raise ValueError(f"integrator= is a MuJoCo option ({engine} has one integrator); "
+                             f"got integrator={integrator!r} with engine={engine!r}")
         return {}
     integrator = DEFAULT_INTEGRATOR if integrator is None else integrator
     valid = ENGINE_OPTIONS["mujoco"]["integrator"]
@@ -49,6 +50,12 @@ def make_world(engine: str, spec: ChainSpec, physics_dt: float, integrator: str 
     if engine == "pybullet":
         from .pybullet import PyBulletWorld
         return PyBulletWorld(spec, physics_dt)
+    if engine == "analytic":
+        try:
+            from .analytic import AnalyticWorld
+        except ImportError as exc:  # pragma: no cover - depends on the install
+            raise EngineError(f"engine='analytic' needs numba (see requirements.txt): {exc}") from exc
+        return AnalyticWorld(spec, physics_dt)
     try:
         from .mujoco import MuJoCoWorld
     except ImportError as exc:  # pragma: no cover - depends on the install

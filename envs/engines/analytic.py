@@ -1,0 +1,475 @@
+"""The analytic engine: the chain model of :mod:`envs.models` integrated by classical RK4, compiled.
+
+One numba kernel (:func:`control_step`) advances a *batch* of N planar chains (n = 2 or
+3 links) by one control step: ``n_sub`` physics sub-steps of RK4 at ``physics_dt``, each
+with the disturbance servo evaluated once from the state at the sub-step's start and
+held over the four RK4 stages (what the MuJoCo engine does: ``qfrc_applied`` set before
+every ``mj_step``), the first-order torque lag per sub-step and the torque pulse
+(as :meth:`envs.base.PlanarRobotEnv._physics_general`).  The dynamics are
+``M(q) q̈ + N(q, q̇) + G(q) + F q̇ = τ + τ_stop`` (Han & Hong eq. 2, Nam & Yi eq. 1):
+M from the links' CoM Jacobians, N + G by the recursive Newton–Euler pass of
+:func:`envs.models.rnea` written out in scalar code.
+
+The kernel is a loop over envs of scalar code: each env's numbers depend on its own
+inputs only, bit for bit the same whatever N and however episodes are split into
+batches.  Every physical parameter is an array over the batch (:class:`ChainBatch`):
+link masses, lengths, CoMs, inertias, friction, g, the stop, the servo's law and
+limit, the lag and the pulse can differ per env.
+
+The ankle stop (joint 1 of the pendulum) is MuJoCo's soft joint limit in acceleration
+form, evaluated at every RK4 stage and unilateral: when joint 1 is past a limit by
+``r`` (< 0) with velocity ``v`` (along the constraint), the constraint force is
+``f = max(0, (a_ref − a0) / (A + R))`` with ``a_ref = −b v − k·d(r)·r``,
+``b = 2 / (d_max τ_s)``, ``k = 1 / (d_max² τ_s² ζ²)``, ``A = (M⁻¹)₁₁``,
+``R = (1 − d) / d · (M⁻¹(0))₁₁`` (MuJoCo's ``dof_invweight0``: M⁻¹ at q = 0), ``d(r)``
+MuJoCo's impedance of ``solimp`` = (d0, d_max, width, mid, power), τ_s = 2·physics_dt,
+ζ = 1 (:data:`envs.mjcf.STOP_SOLIMP` etc.); a0 is the unconstrained acceleration.  It is
+MuJoCo's own model of the same limit (its Newton solver is exact for one constraint).
+
+:class:`AnalyticWorld` is the N = 1 case behind :class:`envs.engines.base.World`.  It
+does not render: :meth:`AnalyticWorld.render` raises :class:`EngineError`.
+"""
+from __future__ import annotations
+
+import math
+from typing import Sequence
+
+import numpy as np
+from numba import njit
+
+from .base import ChainSpec, EngineError, World
+
+__all__ = ["AnalyticWorld", "ChainBatch", "control_step", "SERVO_POSITION", "SERVO_TORQUE", "SERVO_FIELDS",
+           "stop_constants", "invweight0"]
+
+SERVO_POSITION, SERVO_TORQUE = 0, 1
+# the servo array's columns (ChainBatch.servo): mode (SERVO_*), amplitude (rad, or N·m in torque mode),
+# ω = 2πf (rad/s), phase (rad), kp (N·m/rad), kd (N·m·s/rad), torque limit (N·m)
+SERVO_FIELDS = ("mode", "amplitude", "omega", "phase", "kp", "kd", "limit")
+_MINVAL = 1e-15  # MuJoCo's mjMINVAL: the floor of the constraint's regularizer R
+
+
+def stop_constants(physics_dt: float) -> np.ndarray:
+    """The stop's softness as the kernel reads it: (τ_s s, ζ, d0, d_max, width rad, mid, power).
+
+    From :mod:`envs.mjcf` (the MuJoCo engine's values): τ_s = STOP_TIMECONST_STEPS · physics_dt.
+    """
+    from ..mjcf import STOP_DAMPRATIO, STOP_SOLIMP, STOP_TIMECONST_STEPS
+    return np.array((STOP_TIMECONST_STEPS * physics_dt, STOP_DAMPRATIO) + tuple(STOP_SOLIMP), float)
+
+
+@njit(cache=True)
+def _impedance(r, d0, dmax, width, mid, power):
+    """MuJoCo's solimp impedance d(r) in (0, 1) of the violation |r| (getimpedance)."""
+    x = abs(r) / width
+    if x >= 1.0 or width <= 1e-15:
+        return dmax
+    if power == 1.0:
+        y = x
+    elif x <= mid:
+        y = x ** power / mid ** (power - 1.0)
+    else:
+        y = 1.0 - (1.0 - x) ** power / (1.0 - mid) ** (power - 1.0)
+    return d0 + y * (dmax - d0)
+
+
+@njit(cache=True)
+def _accel(n, q, qd, tau, lk, fr, g, has_lim, lim, stop, out, ws):
+    """q̈ of one chain into ``out`` (n,): M⁻¹(τ − N − G − F q̇), plus the soft stop on joint 0.
+
+    ``lk`` (n, 4): mass kg, length m, com m, inertia about the CoM kg·m² per link; ``fr`` (n,)
+    viscous friction; ``lim`` (lo rad, hi rad, invweight0); ``stop`` see :func:`stop_constants`;
+    ``ws`` a workspace of >= 40 floats.
+    """
+    # ws layout: c 0-2, s 3-5, joint x 6-8, joint z 9-11, com x 12-14, com z 15-17, M 18-26, Minv 27-35,
+    # rhs 36-38
+    phi = 0.0
+    w = 0.0
+    jx = 0.0
+    jz = 0.0
+    ax = 0.0
+    az = g
+    for i in range(n):
+        phi += q[i]
+        c = math.cos(phi)
+        s = math.sin(phi)
+        ws[i] = c
+        ws[3 + i] = s
+        ws[6 + i] = jx
+        ws[9 + i] = jz
+        L = lk[i, 1]
+        cm = lk[i, 2]
+        ws[12 + i] = jx + cm * c
+        ws[15 + i] = jz + cm * s
+        jx += L * c
+        jz += L * s
+    # M_ij = Σ_{k ≥ max(i, j)} m_k (C_k − J_i)·(C_k − J_j) + I_k
+    for i in range(n):
+        for j in range(i, n):
+            acc = 0.0
+            for k in range(j, n):
+                m = lk[k, 0]
+                acc += m * ((ws[12 + k] - ws[6 + i]) * (ws[12 + k] - ws[6 + j])
+                            + (ws[15 + k] - ws[9 + i]) * (ws[15 + k] - ws[9 + j])) + lk[k, 3]
+            ws[18 + 3 * i + j] = acc
+            ws[18 + 3 * j + i] = acc
+    # N + G: Newton-Euler with q̈ = 0, the base accelerating up by g (envs.models.rnea)
+    acx = ws[27:30]  # scratch (Minv is written later)
+    acz = ws[30:33]
+    for i in range(n):
+        w += qd[i]
+        c = ws[i]
+        s = ws[3 + i]
+        cm = lk[i, 2]
+        L = lk[i, 1]
+        acx[i] = ax + cm * (-w * w * c)
+        acz[i] = az + cm * (-w * w * s)
+        ax = ax + L * (-w * w * c)
+        az = az + L * (-w * w * s)
+    fx = 0.0
+    fz = 0.0
+    nz = 0.0
+    for i in range(n - 1, -1, -1):
+        c = ws[i]
+        s = ws[3 + i]
+        cm = lk[i, 2]
+        L = lk[i, 1]
+        mx = lk[i, 0] * acx[i]
+        mz = lk[i, 0] * acz[i]
+        nz = nz + (cm * c * mz - cm * s * mx) + (L * c * fz - L * s * fx)
+        fx = fx + mx
+        fz = fz + mz
+        ws[36 + i] = tau[i] - nz - fr[i] * qd[i]
+    # M⁻¹ (symmetric, adjugate)
+    if n == 2:
+        a = ws[18]
+        b = ws[19]
+        d = ws[22]
+        inv = 1.0 / (a * d - b * b)
+        ws[27] = d * inv
+        ws[28] = -b * inv
+        ws[30] = -b * inv
+        ws[31] = a * inv
+    else:
+        m00 = ws[18]
+        m01 = ws[19]
+        m02 = ws[20]
+        m11 = ws[22]
+        m12 = ws[23]
+        m22 = ws[26]
+        c00 = m11 * m22 - m12 * m12
+        c01 = m02 * m12 - m01 * m22
+        c02 = m01 * m12 - m02 * m11
+        c11 = m00 * m22 - m02 * m02
+        c12 = m01 * m02 - m00 * m12
+        c22 = m00 * m11 - m01 * m01
+        inv = 1.0 / (m00 * c00 + m01 * c01 + m02 * c02)
+        ws[27] = c00 * inv
+        ws[28] = c01 * inv
+        ws[29] = c02 * inv
+        ws[30] = c01 * inv
+        ws[31] = c11 * inv
+        ws[32] = c12 * inv
+        ws[33] = c02 * inv
+        ws[34] = c12 * inv
+        ws[35] = c22 * inv
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += ws[27 + 3 * i + j] * ws[36 + j]
+        out[i] = acc
+    if has_lim:
+        # the soft joint limit on joint 0 (MuJoCo's, see the module docstring)
+        r = q[0] - lim[0]
+        sign = 1.0
+        if r >= 0.0:
+            r = lim[1] - q[0]
+            sign = -1.0
+        if r < 0.0:
+            dimp = _impedance(r, stop[2], stop[3], stop[4], stop[5], stop[6])
+            tc = stop[0]
+            dmax = stop[3]
+            zeta = stop[1]
+            kk = 1.0 / (dmax * dmax * tc * tc * zeta * zeta)
+            bb = 2.0 / (dmax * tc)
+            v = sign * qd[0]
+            aref = -bb * v - kk * dimp * r
+            A = ws[27]
+            R = (1.0 - dimp) / dimp * lim[2]
+            if R < _MINVAL:
+                R = _MINVAL
+            f = (aref - sign * out[0]) / (A + R)
+            if f > 0.0:
+                for i in range(n):
+                    out[i] += ws[27 + 3 * i] * sign * f
+
+
+@njit(cache=True)
+def _rk4(n, q, qd, tau, lk, fr, g, has_lim, lim, stop, dt, ws, x0, k, xs):
+    """One RK4 step of one chain under constant torque, in place on q, qd."""
+    for i in range(n):
+        x0[i] = q[i]
+        x0[n + i] = qd[i]
+    half = 0.5 * dt
+    for st in range(4):
+        if st == 0:
+            for i in range(2 * n):
+                xs[i] = x0[i]
+        else:
+            h = dt if st == 3 else half
+            for i in range(2 * n):
+                xs[i] = x0[i] + h * k[st - 1, i]
+        for i in range(n):
+            k[st, i] = xs[n + i]
+        _accel(n, xs[:n], xs[n:2 * n], tau, lk, fr, g, has_lim, lim, stop, k[st, n:2 * n], ws)
+    sixth = dt / 6.0
+    for i in range(2 * n):
+        x0[i] = x0[i] + sixth * (k[0, i] + 2.0 * k[1, i] + 2.0 * k[2, i] + k[3, i])
+    for i in range(n):
+        q[i] = x0[i]
+        qd[i] = x0[n + i]
+
+
+@njit(cache=True)
+def control_step(q, qd, tau_act, t, tau_cmd, mask, links, fric, g, has_lim, lim, stop,
+                 dj, servo, lag_alpha, general, pulse, act, n_sub, dt, applied):
+    """One control step of every env ``e`` with ``mask[e]``: ``n_sub`` RK4 sub-steps of ``dt``.
+
+    Parameters (N envs, n joints; arrays are modified in place where said)
+    ----------
+    q, qd : (N, n)         joint angles rad, rates rad/s (in place)
+    tau_act : (N, n)       the lagged actuator torques N·m (in place; general envs only)
+    t : (N,)               time at the step's start, s (the servo's clock; not advanced here)
+    tau_cmd : (N, n)       commanded torques N·m (0 on joints not in ``act``)
+    mask : (N,) bool       the envs to step
+    links : (N, n, 4)      mass kg, length m, com m, inertia_com kg·m²
+    fric : (N, n), g : (N,)
+    has_lim : bool, lim : (N, 3)   the stop on joint 0: lo rad, hi rad, invweight0
+    stop : (7,)            :func:`stop_constants`
+    dj : int               the servo joint, −1 for none; servo (N, 7): :data:`SERVO_FIELDS`
+    lag_alpha : (N,)       1 − exp(−dt / lag) (1: no lag)
+    general : (N,) bool    lag or pulse on: sub-step torques from the lag and the pulse
+    pulse : (N, 2 + n)     t_on s, t_off s, torque per joint N·m
+    act : (n,) bool        the actuated joints
+    applied : (N, n)       out: the mean applied actuator torque over the step, N·m
+    """
+    N = q.shape[0]
+    n = q.shape[1]
+    ws = np.empty(40)
+    x0 = np.empty(6)
+    k = np.empty((4, 6))
+    xs = np.empty(6)
+    tau = np.empty(3)
+    acc = np.empty(3)
+    for e in range(N):
+        if not mask[e]:
+            continue
+        qe = q[e]
+        qde = qd[e]
+        lk = links[e]
+        fr = fric[e]
+        ge = g[e]
+        le = lim[e]
+        gen = general[e]
+        for j in range(n):
+            tau[j] = tau_cmd[e, j]
+            acc[j] = 0.0
+        for sub in range(n_sub):
+            ts = t[e] + sub * dt
+            if gen:
+                al = lag_alpha[e]
+                for j in range(n):
+                    tau[j] = 0.0
+                for j in range(n):
+                    if act[j]:
+                        ta = tau_act[e, j] + al * (tau_cmd[e, j] - tau_act[e, j])
+                        tau_act[e, j] = ta
+                        tau[j] = ta
+                        acc[j] += ta
+                if pulse[e, 0] <= ts < pulse[e, 1]:
+                    for j in range(n):
+                        tau[j] += pulse[e, 2 + j]
+            if dj >= 0:
+                sv = servo[e]
+                qj = qe[dj]
+                qdj = qde[dj]
+                if sv[0] == SERVO_POSITION:
+                    x = sv[2] * ts + sv[3]
+                    ts_ = sv[4] * (sv[1] * math.sin(x) - qj) + sv[5] * (sv[1] * sv[2] * math.cos(x) - qdj)
+                    lm = sv[6]
+                    tau[dj] = -lm if ts_ < -lm else (lm if ts_ > lm else ts_)
+                else:
+                    ts_ = -sv[4] * qj - sv[5] * qdj
+                    lm = sv[6]
+                    ts_ = -lm if ts_ < -lm else (lm if ts_ > lm else ts_)
+                    tau[dj] = ts_ + sv[1] * math.sin(sv[2] * ts + sv[3])
+            _rk4(n, qe, qde, tau, lk, fr, ge, has_lim, le, stop, dt, ws, x0, k, xs)
+        for j in range(n):
+            if gen:
+                applied[e, j] = acc[j] / n_sub if act[j] else 0.0
+            else:
+                applied[e, j] = tau_cmd[e, j] if act[j] else 0.0
+
+
+def invweight0(links: np.ndarray) -> float:
+    """(M⁻¹)₁₁ at q = 0 of one chain ``links`` (n, 4): MuJoCo's ``dof_invweight0`` of joint 1."""
+    from ..models import PlanarChain
+    from ..params import Link
+    chain = PlanarChain([Link(mass=L[0], length=L[1], com=L[2], inertia_com=L[3]) for L in links], 0.0)
+    return float(np.linalg.inv(chain.mass_matrix(np.zeros(len(links))))[0, 0])
+
+
+class ChainBatch:
+    """N chains of one layout (n joints, the same stop joint and servo joint), parameters per env.
+
+    Parameters
+    ----------
+    num : int                 N
+    n : int                   joints per chain (2 or 3)
+    physics_dt : float        s
+    has_limit : bool          joint 0 has the stop
+    servo_joint : int or None the disturbance servo's joint
+    actuated : sequence of int
+
+    Every parameter array (``links``, ``fric``, ``g``, ``lim``, ``servo``, ``lag_alpha``,
+    ``general``, ``pulse``) has the batch as its first axis; :meth:`set_env` fills one
+    env's row from a :class:`ChainSpec` (at that env's reset).
+    """
+
+    def __init__(self, num: int, n: int, physics_dt: float, has_limit: bool, servo_joint, actuated):
+        if n not in (2, 3):
+            raise ValueError(f"the analytic engine takes chains of 2 or 3 links, got {n}")
+        self.num, self.n, self.physics_dt = int(num), int(n), float(physics_dt)
+        self.has_limit = bool(has_limit)
+        self.dj = -1 if servo_joint is None else int(servo_joint)
+        self.act = np.zeros(n, bool)
+        self.act[list(actuated)] = True
+        N = self.num
+        self.q, self.qd = np.zeros((N, n)), np.zeros((N, n))
+        self.tau_act, self.t = np.zeros((N, n)), np.zeros(N)
+        self.links, self.fric, self.g = np.zeros((N, n, 4)), np.zeros((N, n)), np.zeros(N)
+        self.lim = np.zeros((N, 3))
+        self.servo = np.zeros((N, len(SERVO_FIELDS)))
+        self.lag_alpha, self.general = np.ones(N), np.zeros(N, bool)
+        self.pulse = np.zeros((N, 2 + n))
+        self.applied = np.zeros((N, n))
+        self.stop = stop_constants(physics_dt)
+        self._spec_cache: tuple | None = None
+
+    def set_spec(self, i, spec: ChainSpec) -> None:
+        """Env ``i``'s (an int, or an index array) plant from a spec: links, friction, g, the stop."""
+        if self._spec_cache is None or self._spec_cache[0] is not spec:
+            links = np.array([[L.mass, L.length, L.com, L.inertia_com] for L in spec.links], float)
+            lim = (0.0, 0.0, 0.0)
+            if self.has_limit:
+                lo, hi = spec.limits[0]
+                lim = (lo, hi, invweight0(links))
+            self._spec_cache = (spec, links, np.asarray(spec.friction, float), float(spec.g), np.array(lim))
+        _, links, fric, g, lim = self._spec_cache
+        self.links[i], self.fric[i], self.g[i], self.lim[i] = links, fric, g, lim
+
+    def set_episode(self, i, servo_row, lag_s: float, pulse) -> None:
+        """Env ``i``'s servo law (a :data:`SERVO_FIELDS` row), torque lag (s) and pulse (or None)."""
+        self.servo[i] = servo_row
+        self.lag_alpha[i] = 1.0 - math.exp(-self.physics_dt / lag_s) if lag_s > 0 else 1.0
+        self.general[i] = lag_s > 0 or pulse is not None
+        if pulse is None:
+            self.pulse[i] = 0.0
+            self.pulse[i, 0], self.pulse[i, 1] = 1.0, 0.0  # never on
+        else:
+            t_on, t_off, torque = pulse
+            row = np.zeros(2 + self.n)
+            row[0], row[1] = t_on, t_off
+            row[2:2 + len(torque)] = torque
+            self.pulse[i] = row
+
+    def reset_state(self, i, q, qd) -> None:
+        self.q[i], self.qd[i] = q, qd
+        self.tau_act[i] = 0.0
+        self.t[i] = 0.0
+
+    def step(self, tau_cmd: np.ndarray, mask: np.ndarray, n_sub: int) -> None:
+        """One control step of the masked envs (``t`` is the caller's: it is not advanced here)."""
+        control_step(self.q, self.qd, self.tau_act, self.t, tau_cmd, mask, self.links, self.fric, self.g,
+                     self.has_limit, self.lim, self.stop, self.dj, self.servo, self.lag_alpha, self.general,
+                     self.pulse, self.act, int(n_sub), self.physics_dt, self.applied)
+
+
+class AnalyticWorld(World):
+    """One chain on the analytic engine (a :class:`ChainBatch` of one, the same kernel).
+
+    Besides the interface (``set_torques``/``step``: one sub-step under the given torques),
+    :meth:`configure` and :meth:`control_step` let the env run whole control steps
+    (servo, lag, pulse) in the kernel, as the vector env does (``control_steps = True``).
+    """
+
+    engine = "analytic"
+    control_steps = True
+
+    def __init__(self, spec: ChainSpec, physics_dt: float):
+        super().__init__(spec, physics_dt)
+        if any(lim is not None for lim in spec.limits[1:]):
+            raise EngineError("the analytic engine models a joint limit on the first joint only")
+        self._b = ChainBatch(1, self.n, physics_dt, spec.limits[0] is not None, None, range(self.n))
+        self._b.set_spec(0, spec)
+        self._tau = np.zeros((1, self.n))
+        self._mask = np.ones(1, bool)
+        self._all = np.ones(self.n, bool)
+        self._plain = np.zeros(1, bool)
+        self._n_sub = 1
+        self._act_idx = list(range(self.n))
+
+    def load(self) -> None:
+        self._b.reset_state(0, 0.0, 0.0)
+        self._tau[:] = 0.0
+
+    def reset_state(self, q: Sequence[float], qd: Sequence[float]) -> None:
+        self._b.reset_state(0, [float(x) for x in q[: self.n]], [float(x) for x in qd[: self.n]])
+        self._tau[:] = 0.0
+
+    def set_torques(self, tau: Sequence[float]) -> None:
+        self._tau[0] = tau
+
+    def step(self) -> None:
+        b = self._b
+        control_step(b.q, b.qd, b.tau_act, b.t, self._tau, self._mask, b.links, b.fric, b.g, b.has_limit,
+                     b.lim, b.stop, -1, b.servo, b.lag_alpha, self._plain, b.pulse, self._all, 1,
+                     b.physics_dt, b.applied)
+
+    def configure(self, actuated, servo_joint, servo_row, lag_s: float, pulse, n_sub: int) -> None:
+        """The episode's control-step setup: actuated joints, the servo (joint or None, a
+        :data:`SERVO_FIELDS` row), lag s, pulse (t_on, t_off, torques) or None, sub-steps per step."""
+        b = self._b
+        b.dj = -1 if servo_joint is None else int(servo_joint)
+        b.act[:] = False
+        b.act[list(actuated)] = True
+        b.set_episode(0, servo_row, lag_s, pulse)
+        b.tau_act[0] = 0.0
+        self._act_idx = list(actuated)
+        self._n_sub = int(n_sub)
+
+    def control_step(self, tau_cmd: list, t0: float) -> list:
+        """One control step under the commanded actuator torques (N·m); returns the mean applied ones."""
+        b = self._b
+        self._tau[0] = 0.0
+        self._tau[0, self._act_idx] = tau_cmd
+        b.t[0] = t0
+        b.step(self._tau, self._mask, self._n_sub)
+        return b.applied[0, self._act_idx].tolist()
+
+    def joint_state(self, j: int) -> tuple[float, float]:
+        return self._b.q.item(0, j), self._b.qd.item(0, j)
+
+    def state_lists(self) -> tuple[list[float], list[float]]:
+        return self._b.q[0].tolist(), self._b.qd[0].tolist()
+
+    def com(self, link: int) -> np.ndarray:
+        from ..models import PlanarChain
+        return PlanarChain(self.spec.links, self.spec.g).com_positions(self._b.q[0])[link]
+
+    def render(self, width: int, height: int, target: Sequence[float], distance: float) -> np.ndarray:
+        raise EngineError("engine='analytic' does not render; use engine='pybullet' or 'mujoco' "
+                          "(the same physics, to ~1e-9 rad for MuJoCo RK4) for images")
+
+    def close(self) -> None:
+        pass
