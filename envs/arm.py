@@ -83,7 +83,7 @@ import math
 import numpy as np
 from gymnasium import spaces
 
-from .base import COMMON_DEFAULTS, OBS_LIMITS, PlanarRobotEnv, check_kwargs
+from .base import COMMON_DEFAULTS, OBS_LIMITS, PlanarRobotEnv, check_kwargs, square
 from .disturbance import parse_disturbance
 from .models import arm_chain, arm_payload_chain
 from .params import ArmParams, PayloadParams
@@ -105,6 +105,14 @@ OBS_BOUND = np.array([OBS_LIMITS["angle"]] * 2 + [OBS_LIMITS["rate"]] * 2 + [OBS
                      dtype=np.float32)
 _ANGLE_BOUND = float(OBS_LIMITS["angle"])  # rad, as a Python float (cheaper than a numpy scalar)
 ARM_DISTURBANCE_KEYS = ("mode", "amplitude", "frequency_hz", "phase", "servo_omega", "mass", "length")
+
+
+def step_terms(q0, q1, r0, r1, a0, a1, sigma, torque_cost):
+    """The tracking error θd − θ (rad) and the reward of one step: the one definition (the single env
+    calls it, :mod:`envs.vector` compiles it).  θ, θd in rad, the action in [−1, 1], σ in rad."""
+    e0, e1 = r0 - q0, r1 - q1
+    reward = math.exp(-(e0 * e0 + e1 * e1) / square(sigma)) - torque_cost * (a0 * a0 + a1 * a1)
+    return e0, e1, reward
 
 
 class TwoLinkArmTrackingEnv(PlanarRobotEnv):
@@ -148,7 +156,14 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
-        options = self._check_reset_options(options)
+        q, qd, phase = self._draw_start(self._check_reset_options(options))
+        self._reset_common(q, qd, phase)
+        self._update_ref()
+        return self._obs(), self._info(*self._error())
+
+    def _draw_start(self, options):
+        """The episode's start (q, q̇, the payload's included) and disturbance phase, drawn from
+        ``np_random`` in this order: θ1, θ2, the phase (``phase="random"``)."""
         if "qpos" in options:
             q = np.asarray(options["qpos"], float).reshape(-1)[:2]
         else:
@@ -160,9 +175,7 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
         if self.disturbance is not None:  # the payload starts on its servo target
             pt, pdt, _ = self.disturbance.target(0.0, phase)
             q, qd = np.append(q, pt), np.append(qd, pdt)
-        self._reset_common(q, qd, phase)
-        self._update_ref()
-        return self._obs(), self._info(*self._error())
+        return q, qd, phase
 
     def _update_ref(self):
         self._ref_t = self.reference(self.t)  # ((θd1, θd2), (θ̇d1, θ̇d2), (θ̈d1, θ̈d2)) at the current time
@@ -203,8 +216,7 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
         self._ref_t = self.reference(self.t)
         q = self.q_list
         (r0, r1), _, _ = self._ref_t
-        e0, e1 = r0 - q[0], r1 - q[1]
-        reward = math.exp(-(e0 * e0 + e1 * e1) / self.sigma**2) - self.torque_cost * (a[0] * a[0] + a[1] * a[1])
+        e0, e1, reward = step_terms(q[0], q[1], r0, r1, a[0], a[1], self.sigma, self.torque_cost)
         terminated = self.diverged
         truncated = (not terminated) and self.steps >= self.max_steps
         return self._obs(), float(reward), terminated, truncated, self._info(e0, e1)

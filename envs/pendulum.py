@@ -83,7 +83,7 @@ import math
 import numpy as np
 from gymnasium import spaces
 
-from .base import COMMON_DEFAULTS, OBS_LIMITS, PlanarRobotEnv, check_kwargs
+from .base import COMMON_DEFAULTS, OBS_LIMITS, PlanarRobotEnv, check_kwargs, square
 from .disturbance import parse_disturbance
 from .models import pendulum_chain, virtual_angle, virtual_link_constants
 from .params import PendulumParams
@@ -109,6 +109,26 @@ PENDULUM_DISTURBANCE_DEFAULTS = {"mode": "position", "amplitude": 24.0, "frequen
                                  "servo_omega": 80.0, "torque_amplitude": 0.02}
 OBS_BOUND = np.array([OBS_LIMITS["angle"]] * 3 + [OBS_LIMITS["rate"]] * 3, dtype=np.float32)
 PENDULUM_DISTURBANCE_KEYS = ("mode", "amplitude", "frequency_hz", "phase", "servo_omega")
+
+
+def step_terms(q0, q1, q2, qd1, qd2, a0, C1, C2, C3, stop_dev, upright_dev, stop_penalty, torque_cost):
+    """One step's flags and reward from the true state: the one definition (the single env calls it,
+    :mod:`envs.vector` compiles it).
+
+    Parameters: θ1, θ2, θ3 (rad), θ̇2, θ̇3 (rad/s), the action a0 in [−1, 1], the virtual-link
+    constants C1..C3 (:func:`envs.models.virtual_link_constants`), the "on the stop" and "upright"
+    deviations (rad), the stop penalty and the torque cost.
+
+    Returns (Δθ1 rad, θv rad, θ̇v rad/s, on_stop, upright, reward) -- the reward of the module docstring.
+    """
+    dev1 = q0 - _HALF_PI
+    th2n, th2n_dot = virtual_angle(C1, C2, C3, q2, qd2)
+    tv, tvd = q1 + th2n, qd1 + th2n_dot
+    on_stop = abs(dev1) >= stop_dev
+    upright = abs(dev1) < upright_dev and abs(tv) < upright_dev
+    reward = (math.exp(-square(dev1 * _INV_SIGMA1) - square(tv * _INV_SIGMAV))
+              - stop_penalty * (1.0 if on_stop else 0.0) - torque_cost * a0 * a0)
+    return dev1, tv, tvd, on_stop, upright, reward
 
 
 class DoublePendulumBalanceEnv(PlanarRobotEnv):
@@ -158,7 +178,13 @@ class DoublePendulumBalanceEnv(PlanarRobotEnv):
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
-        options = self._check_reset_options(options)
+        q, qd, phase = self._draw_start(self._check_reset_options(options))
+        self._reset_common(q, qd, phase)
+        return self._obs(), self._info()
+
+    def _draw_start(self, options):
+        """The episode's start (q, q̇ of all three joints) and disturbance phase, drawn from ``np_random``
+        in this order: θ1, θ2 (``start="random"``), the phase (``phase="random"``)."""
         lim = self.plant_params.ankle_limit
         if "qpos" in options:
             q = np.asarray(options["qpos"], float).reshape(-1)
@@ -178,8 +204,7 @@ class DoublePendulumBalanceEnv(PlanarRobotEnv):
         if q.shape == (2,):
             q3, qd3, _ = self.servo.target(0.0, phase)  # link 3 starts on its servo target
             q, qd = np.append(q, q3), np.append(qd, qd3)
-        self._reset_common(q, qd, phase)
-        return self._obs(), self._info()
+        return q, qd, phase
 
     def theta_v(self, q, qd):
         """The plant's true virtual-link angle and rate (eqs. 4, 9), rad and rad/s."""
@@ -196,17 +221,15 @@ class DoublePendulumBalanceEnv(PlanarRobotEnv):
             obs = np.clip(obs, -OBS_BOUND, OBS_BOUND)
         return obs
 
-    def _flags(self):
+    def _flags(self, a0=0.0):
+        """(Δθ1, θv, θ̇v, on_stop, upright, reward) of the current state under the action ``a0``."""
         q, qd = self.q_list, self.qd_list
-        dev1 = q[0] - _HALF_PI
-        th2n, th2n_dot = virtual_angle(*self._vl_constants, q[2], qd[2])
-        tv, tvd = q[1] + th2n, qd[1] + th2n_dot
-        on_stop = abs(dev1) >= self.stop_dev
-        upright = abs(dev1) < self.upright_dev and abs(tv) < self.upright_dev
-        return dev1, tv, tvd, on_stop, upright
+        C1, C2, C3 = self._vl_constants
+        return step_terms(q[0], q[1], q[2], qd[1], qd[2], a0, C1, C2, C3, self.stop_dev, self.upright_dev,
+                          self.stop_penalty, self.torque_cost)
 
     def _info(self, flags=None):
-        dev1, tv, tvd, on_stop, upright = self._flags() if flags is None else flags
+        dev1, tv, tvd, on_stop, upright, _ = self._flags() if flags is None else flags
         q, qd = self.q_list, self.qd_list
         buf = np.array(q + qd + self._applied)  # one array per step, the entries views of it
         return {
@@ -219,10 +242,8 @@ class DoublePendulumBalanceEnv(PlanarRobotEnv):
     def step(self, action):
         a = self._check_action(action)
         self._physics([a[0] * self.torque_limit_list[0]])
-        flags = self._flags()
-        dev1, tv, _, on_stop, _ = flags
-        reward = (math.exp(-(dev1 * _INV_SIGMA1) ** 2 - (tv * _INV_SIGMAV) ** 2)
-                  - self.stop_penalty * float(on_stop) - self.torque_cost * a[0] * a[0])
+        flags = self._flags(a[0])
+        tv, reward = flags[1], flags[5]
         fell = self.terminate_fall is not None and abs(tv) > self.terminate_fall
         terminated = self.diverged or fell
         truncated = (not terminated) and self.steps >= self.max_steps

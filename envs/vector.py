@@ -1,0 +1,445 @@
+"""Both tasks as Gymnasium vector envs on the analytic engine: N episodes stepped as arrays.
+
+``gym.make_vec("DoublePendulumBalance-v0", num_envs=N, vectorization_mode="vector_entry_point",
+**kwargs)`` (and ``"TwoLinkArmTracking-v0"``) builds :class:`DoublePendulumBalanceVectorEnv`
+(:class:`TwoLinkArmTrackingVectorEnv`): observations ``(N, obs_dim)`` float32, actions
+``(N, act_dim)``, rewards, ``terminated``, ``truncated`` arrays and the single env's ``info``
+keys as arrays ``(N, ...)`` with Gymnasium's ``_key`` masks.
+
+Every keyword argument of ``gym.make`` for the task is taken and validated by the single
+env's own code (a template env is built from them); ``engine`` must be ``"analytic"`` (the
+default here), and ``render_mode`` None: anything else is an error naming it, raised when the
+vector env is made.  ``autoreset_mode`` is ``"next_step"`` (Gymnasium's default: an env that
+ended is reset by the next ``step``, which returns its first observation with reward 0) or
+``"same_step"`` (it is reset in the step that ends it; that step's observation and info are in
+``info["final_obs"]``, ``info["final_info"]``, masked by ``info["_final_obs"]``).
+
+Determinism: env i behaves bit for bit as ``gym.make(id, engine="analytic", **kwargs)``
+reset with env i's seed and stepped with env i's actions -- its own generator
+(``gymnasium.utils.seeding.np_random``), drawing the start, the disturbance phase and the
+observation noise in the same order, and the same compiled kernel (scalar code per env), so
+whatever N and however episodes are split into batches.  ``reset(seed=s)`` seeds env i with
+``s + i`` (Gymnasium's convention); ``reset(seed=[s0, s1, ...])`` each with its own.
+
+A diverging episode (a non-finite state or a rate beyond ``envs.base.DIVERGED_RATE``) ends
+that env alone: terminated, ``info["diverged"]`` True.
+
+Every physical parameter lives per env in a :class:`envs.engines.analytic.ChainBatch`,
+filled at each env's reset by :meth:`PlanarRobotVectorEnv._episode_setup`, the place where
+per-episode parameter draws plug in.
+"""
+from __future__ import annotations
+
+import math
+import types
+from typing import Any
+
+import numpy as np
+from gymnasium.spaces import Box
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from .arm import TwoLinkArmTrackingEnv
+from .arm import step_terms as arm_step_terms
+from .base import DIVERGED_RATE
+from .engines import EngineError
+from .models import virtual_angle
+from .pendulum import DoublePendulumBalanceEnv
+from .pendulum import step_terms as pendulum_step_terms
+
+__all__ = ["PlanarRobotVectorEnv", "DoublePendulumBalanceVectorEnv", "TwoLinkArmTrackingVectorEnv",
+           "AUTORESET_MODES"]
+
+AUTORESET_MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
+
+
+def _jit_scalar(fn, **deps):
+    """``fn`` compiled by numba with its global helpers ``deps`` replaced by compiled ones (one source)."""
+    from numba import njit
+    g = dict(fn.__globals__)
+    g.update(deps)
+    clone = types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__, fn.__closure__)
+    return njit(clone)
+
+
+_LOOPS: dict[str, Any] = {}
+
+
+def _square():
+    """:func:`envs.base.square` compiled: the C library's ``pow(x, 2.0)`` called as Python calls it
+    (numba would turn ``x ** 2`` into ``x * x``, and LLVM ``pow(x, 2.0)`` too)."""
+    if "square" not in _LOOPS:
+        import ctypes
+        import ctypes.util
+        from numba import njit
+        libm = ctypes.CDLL(ctypes.util.find_library("m"))
+        c_pow = libm.pow
+        c_pow.argtypes, c_pow.restype = (ctypes.c_double, ctypes.c_double), ctypes.c_double
+
+        @njit
+        def square(x):
+            return c_pow(x, 2.0)
+        _LOOPS["square"] = square
+    return _LOOPS["square"]
+
+
+def _pendulum_loop():
+    """The compiled per-env loop over :func:`envs.pendulum.step_terms`."""
+    if "pendulum" not in _LOOPS:
+        from numba import njit
+        terms = _jit_scalar(pendulum_step_terms, virtual_angle=_jit_scalar(virtual_angle), square=_square())
+
+        @njit
+        def loop(q, qd, a, C, stop_dev, upright_dev, stop_penalty, torque_cost, out_f, out_b):
+            for e in range(q.shape[0]):
+                d1, tv, tvd, on, up, r = terms(q[e, 0], q[e, 1], q[e, 2], qd[e, 1], qd[e, 2], a[e],
+                                               C[e, 0], C[e, 1], C[e, 2], stop_dev[e], upright_dev,
+                                               stop_penalty, torque_cost)
+                out_f[e, 0] = d1
+                out_f[e, 1] = tv
+                out_f[e, 2] = tvd
+                out_f[e, 3] = r
+                out_b[e, 0] = on
+                out_b[e, 1] = up
+        _LOOPS["pendulum"] = loop
+    return _LOOPS["pendulum"]
+
+
+def _arm_loop():
+    """The compiled per-env loop over :func:`envs.arm.step_terms`."""
+    if "arm" not in _LOOPS:
+        from numba import njit
+        terms = _jit_scalar(arm_step_terms, square=_square())
+
+        @njit
+        def loop(q, ref, a, sigma, torque_cost, out):
+            for e in range(q.shape[0]):
+                e0, e1, r = terms(q[e, 0], q[e, 1], ref[e, 0], ref[e, 1], a[e, 0], a[e, 1], sigma, torque_cost)
+                out[e, 0] = e0
+                out[e, 1] = e1
+                out[e, 2] = r
+        _LOOPS["arm"] = loop
+    return _LOOPS["arm"]
+
+
+class PlanarRobotVectorEnv(VectorEnv):
+    """N episodes of one task on the analytic engine (see the module docstring).  Not registered itself."""
+
+    env_class: type = None  # the single env whose kwargs, validation, starts and terms are shared
+    metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(self, num_envs: int = 1, autoreset_mode=AutoresetMode.NEXT_STEP, **kwargs):
+        name = self.env_class.env_id
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+            raise ValueError(f"{name}: num_envs must be an int >= 1, got {num_envs!r}")
+        try:
+            autoreset_mode = (AutoresetMode[autoreset_mode.upper()] if isinstance(autoreset_mode, str)
+                              and autoreset_mode.upper() in AutoresetMode.__members__
+                              else AutoresetMode(autoreset_mode))
+        except ValueError:
+            raise ValueError(f"{name}: autoreset_mode must be one of {[m.value for m in AUTORESET_MODES]} "
+                             f"(or 'next_step', 'same_step'), got {autoreset_mode!r}") from None
+        if autoreset_mode not in AUTORESET_MODES:
+            raise ValueError(f"{name}: autoreset_mode {autoreset_mode.value!r} is not supported; "
+                             f"valid: {[m.value for m in AUTORESET_MODES]}")
+        engine = kwargs.pop("engine", "analytic")
+        if engine != "analytic":
+            raise EngineError(f"{name} vector env: engine={engine!r} is not supported; the vector envs run on "
+                              f"engine='analytic' (use gym.make_vec(..., vectorization_mode='sync') for "
+                              f"another engine)")
+        if kwargs.get("render_mode") is not None:
+            raise ValueError(f"{name} vector env: render_mode={kwargs['render_mode']!r} is not supported "
+                             f"(the analytic engine does not render)")
+        self.num_envs = int(num_envs)
+        self.autoreset_mode = autoreset_mode
+        self.metadata = dict(self.metadata, autoreset_mode=autoreset_mode)
+        self.render_mode = None
+        self.kwargs = dict(kwargs)
+        self.proto = proto = self.env_class(engine="analytic", **kwargs)  # validates every kwarg
+        self.single_observation_space = proto.observation_space
+        self.single_action_space = proto.action_space
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.dt, self.n_sub, self.max_steps = proto.dt, proto.n_sub, proto.max_steps
+        N, spec = self.num_envs, proto.world.spec
+        self.n = spec.n
+        self.actuated = list(proto.actuated)
+        self.act_dim = len(self.actuated)
+        from .engines.analytic import ChainBatch
+        self.batch = ChainBatch(N, spec.n, proto.physics_dt, spec.limits[0] is not None,
+                                proto.disturbance_joint, self.actuated)
+        # the clock after k steps, kept as the single env keeps it (the running sum t + dt)
+        times = [0.0]
+        for _ in range(self.max_steps + 1):
+            times.append(times[-1] + self.dt)
+        self._times = np.array(times)
+        self.torque_limit = np.tile(np.asarray(proto.torque_limit_list, float), (N, 1))  # N·m, per env
+        self._gens: list = [None] * N
+        self._seeds: list = [None] * N
+        self.steps = np.zeros(N, np.int64)
+        self.diverged = np.zeros(N, bool)
+        self.clipped = np.zeros(N, bool)
+        self.phase = np.zeros(N)
+        self._done = np.zeros(N, bool)
+        self._delay = np.zeros((N, proto.delay_steps, self.act_dim))
+        self._cmd = np.zeros((N, self.n))
+        self._noise_free = proto.obs_noise == (0.0, 0.0)
+        self._ones = np.ones(N, bool)
+        self._started = False
+
+    # -- per-env episodes ------------------------------------------------------------
+    def _episode_setup(self, i: int, phase: float) -> None:
+        """Env ``i``'s physical parameters for its new episode (the template env's: per-episode draws
+        of plant or disturbance parameters replace this)."""
+        p = self.proto
+        self.batch.set_spec(i, p.world.spec)
+        dj = p.disturbance_joint
+        row = (0.0,) * 7 if dj is None else p.servo.servo_row(phase, p.servo_inertia, p.servo_limit)
+        self.batch.set_episode(i, row, p.torque_lag_s, p.pulse)
+
+    def _reset_env(self, i: int, seed) -> None:
+        if seed is not None:
+            self._gens[i], self._seeds[i] = seeding.np_random(int(seed))
+        elif self._gens[i] is None:
+            self._gens[i], self._seeds[i] = seeding.np_random()
+        self.proto._np_random = self._gens[i]
+        q, qd, phase = self.proto._draw_start({})
+        self._episode_setup(i, phase)
+        self.batch.reset_state(i, q, qd)
+        self.phase[i] = phase
+        self.steps[i] = 0
+        self.diverged[i] = False
+        self.clipped[i] = False
+        self.batch.applied[i] = 0.0
+        self._delay[i] = 0.0
+
+    def _seed_list(self, seed):
+        N = self.num_envs
+        if seed is None:
+            return [None] * N
+        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            return [int(seed) + i for i in range(N)]
+        seeds = list(seed)
+        if len(seeds) != N or not all(s is None or (isinstance(s, (int, np.integer)) and not isinstance(s, bool))
+                                      for s in seeds):
+            raise ValueError(f"{self.env_class.env_id}: seed must be None, an int or {N} ints (or None), "
+                             f"got {seed!r}")
+        return seeds
+
+    def reset(self, *, seed=None, options=None):
+        """Reset every env; ``seed``: None, an int (env i gets seed + i) or one per env."""
+        if options:
+            raise TypeError(f"{self.env_class.env_id} vector env: reset options are not supported, got "
+                            f"{sorted(options)}")
+        for i, s in enumerate(self._seed_list(seed)):
+            self._reset_env(i, s)
+        self._done[:] = False
+        self._started = True
+        all_ = self._ones
+        q, qd = self._clean_state(all_)
+        terms = self._terms(q, qd, np.zeros((self.num_envs, self.act_dim)))
+        return self._obs(q, qd, all_), self._info(q, qd, terms)
+
+    # -- the step ---------------------------------------------------------------------
+    def _check_actions(self, actions) -> np.ndarray:
+        name = self.env_class.env_id
+        try:
+            a = np.asarray(actions, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"{name} vector env: actions must be numeric, got {actions!r}") from None
+        if a.size != self.num_envs * self.act_dim:
+            raise ValueError(f"{name} vector env: actions must have shape {(self.num_envs, self.act_dim)}, "
+                             f"got {np.shape(actions)}")
+        a = a.reshape(self.num_envs, self.act_dim)
+        bad = ~np.isfinite(a).all(axis=1)
+        if bad.any():
+            raise ValueError(f"{name} vector env: actions of env(s) {np.flatnonzero(bad).tolist()} contain "
+                             f"NaN or infinity")
+        self._clip_now = (a > 1.0).any(axis=1) | (a < -1.0).any(axis=1)
+        return np.clip(a, -1.0, 1.0)
+
+    def _clean_state(self, mask):
+        """(q, q̇) of every env, with a diverged env's replaced as the single env replaces them."""
+        q, qd = self.batch.q, self.batch.qd
+        bad = ~(np.isfinite(q).all(axis=1) & np.isfinite(qd).all(axis=1)) | (np.abs(qd) > DIVERGED_RATE).any(axis=1)
+        bad &= mask
+        if bad.any():
+            self.diverged |= bad
+        if self.diverged.any():
+            q, qd = q.copy(), qd.copy()
+            d = self.diverged
+            q[d] = np.nan_to_num(q[d], nan=0.0, posinf=0.0, neginf=0.0)
+            qd[d] = np.clip(np.nan_to_num(qd[d], nan=0.0), -DIVERGED_RATE, DIVERGED_RATE)
+        return q, qd
+
+    def step(self, actions):
+        if not self._started:
+            raise RuntimeError(f"{self.env_class.env_id} vector env: call reset() before step()")
+        a = self._check_actions(actions)
+        N = self.num_envs
+        next_step = self.autoreset_mode == AutoresetMode.NEXT_STEP
+        resetting = self._done.copy() if next_step else np.zeros(N, bool)
+        run = ~resetting
+        self.clipped = np.where(run, self._clip_now, False)
+        tau = a * self.torque_limit
+        if self._delay.shape[1]:
+            out = self._delay[:, 0].copy()
+            self._delay[run, :-1] = self._delay[run, 1:]
+            self._delay[run, -1] = tau[run]
+            tau = out
+        self._cmd[:, self.actuated] = tau
+        self.batch.t[:] = self._times[self.steps]
+        self.batch.step(self._cmd, run, self.n_sub)
+        self.steps[run] += 1
+        q, qd = self._clean_state(run)
+        terms = self._terms(q, qd, a)
+        reward, terminated = terms["reward"].copy(), self.diverged | terms["fell"]
+        terminated &= run
+        truncated = run & ~terminated & (self.steps >= self.max_steps)
+        obs = self._obs(q, qd, run)
+        info = self._info(q, qd, terms)
+        done = terminated | truncated
+        if next_step:
+            if resetting.any():
+                for i in np.flatnonzero(resetting):
+                    self._reset_env(i, None)
+                self._fill_reset_rows(resetting, obs, info)
+                reward[resetting] = 0.0
+            self._done = done
+        elif done.any():
+            info["final_obs"] = np.full(N, None, dtype=object)
+            for i in np.flatnonzero(done):
+                info["final_obs"][i] = obs[i].copy()
+            info["_final_obs"] = done.copy()
+            final = {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in info.items()
+                     if not k.startswith("_") and k != "final_obs"}
+            for k in list(final):
+                final["_" + k] = done.copy()
+            info["final_info"] = final
+            info["_final_info"] = done.copy()
+            for i in np.flatnonzero(done):
+                self._reset_env(i, None)
+            self._fill_reset_rows(done, obs, info)
+        return obs, reward, terminated, truncated, info
+
+    def _fill_reset_rows(self, rows, obs, info) -> None:
+        """Overwrite the rows of the envs just reset with their first observation and info."""
+        q, qd = self._clean_state(rows)
+        zeros = np.zeros((self.num_envs, self.act_dim))
+        terms = self._terms(q, qd, zeros)
+        obs_r = self._obs(q, qd, rows)
+        info_r = self._info(q, qd, terms)
+        obs[rows] = obs_r[rows]
+        for k, v in info_r.items():
+            if not k.startswith("_"):
+                info[k][rows] = v[rows]
+
+    def _noisy(self, ang, rate, mask):
+        """Angles and rates with the observation noise of the masked envs, each from its own generator."""
+        if self._noise_free:
+            return ang, rate
+        ang, rate = ang.copy(), rate.copy()
+        p = self.proto
+        for i in np.flatnonzero(mask):
+            p._np_random = self._gens[i]
+            ang[i], rate[i] = p._noisy(ang[i].tolist(), rate[i].tolist())
+        return ang, rate
+
+    def _masks(self, info) -> dict:
+        for k in list(info):
+            info["_" + k] = self._ones.copy()
+        return info
+
+    def close_extras(self, **kwargs):
+        if self.proto is not None:
+            self.proto.close()
+            self.proto = None
+
+
+class DoublePendulumBalanceVectorEnv(PlanarRobotVectorEnv):
+    """``DoublePendulumBalance-v0`` as a vector env (:mod:`envs.vector`; the task: :mod:`envs.pendulum`)."""
+
+    env_class = DoublePendulumBalanceEnv
+
+    def __init__(self, num_envs: int = 1, autoreset_mode=AutoresetMode.NEXT_STEP, **kwargs):
+        super().__init__(num_envs, autoreset_mode, **kwargs)
+        p, N = self.proto, self.num_envs
+        self._loop = _pendulum_loop()
+        self.vl_constants = np.tile(np.asarray(p._vl_constants, float), (N, 1))   # C1..C3 per env
+        self.stop_dev = np.full(N, p.stop_dev)                                      # rad, per env
+        from .pendulum import OBS_BOUND, _ANGLE_BOUND
+        self._bound, self._angle_bound = OBS_BOUND, _ANGLE_BOUND
+        self._tf = p.terminate_fall
+
+    def _terms(self, q, qd, a):
+        N, p = self.num_envs, self.proto
+        f, b = np.empty((N, 4)), np.empty((N, 2), bool)
+        self._loop(q, qd, np.ascontiguousarray(a[:, 0]), self.vl_constants, self.stop_dev, p.upright_dev,
+                   p.stop_penalty, p.torque_cost, f, b)
+        fell = np.zeros(N, bool) if self._tf is None else np.abs(f[:, 1]) > self._tf
+        return {"dev1": f[:, 0], "theta_v": f[:, 1], "theta_v_dot": f[:, 2], "reward": f[:, 3],
+                "on_stop": b[:, 0], "upright": b[:, 1], "fell": fell}
+
+    def _obs(self, q, qd, mask):
+        ang, rate = self._noisy(q, qd, mask)
+        obs = np.concatenate([ang, rate], axis=1).astype(np.float32)
+        clip = self.diverged | (np.abs(ang[:, 1]) > self._angle_bound) | (np.abs(ang[:, 2]) > self._angle_bound)
+        if clip.any():
+            obs[clip] = np.clip(obs[clip], -self._bound, self._bound)
+        return obs
+
+    def _info(self, q, qd, terms):
+        on, up = terms["on_stop"], terms["upright"]
+        info = {
+            "qpos": q.copy(), "qvel": qd.copy(), "theta_v": terms["theta_v"], "theta_v_dot": terms["theta_v_dot"],
+            "on_stop": on, "upright": up, "balanced_now": up & ~on,
+            "torque": self.batch.applied[:, self.actuated], "disturbance_qpos": q[:, 2].copy(),
+            "disturbance_qvel": qd[:, 2].copy(), "time": self.steps * self.dt, "diverged": self.diverged.copy(),
+            "action_clipped": self.clipped.copy(),
+        }
+        return self._masks(info)
+
+
+class TwoLinkArmTrackingVectorEnv(PlanarRobotVectorEnv):
+    """``TwoLinkArmTracking-v0`` as a vector env (:mod:`envs.vector`; the task: :mod:`envs.arm`)."""
+
+    env_class = TwoLinkArmTrackingEnv
+
+    def __init__(self, num_envs: int = 1, autoreset_mode=AutoresetMode.NEXT_STEP, **kwargs):
+        super().__init__(num_envs, autoreset_mode, **kwargs)
+        p = self.proto
+        self._loop = _arm_loop()
+        # the reference at every step's clock, as the single env evaluates it: (steps + 1, 6)
+        self._ref_table = np.array([[x for pair in p.reference(t) for x in pair] for t in self._times])
+        from .arm import OBS_BOUND, _ANGLE_BOUND
+        self._bound, self._angle_bound = OBS_BOUND, _ANGLE_BOUND
+        self._payload = p.payload is not None
+
+    def _terms(self, q, qd, a):
+        out = np.empty((self.num_envs, 3))
+        ref = self._ref_table[self.steps]
+        self._loop(q, ref, a, self.proto.sigma, self.proto.torque_cost, out)
+        return {"error": out[:, 0:2], "reward": out[:, 2], "ref": ref, "fell": np.zeros(self.num_envs, bool)}
+
+    def _obs(self, q, qd, mask):
+        ang, rate = self._noisy(q, qd, mask)
+        ref = self._ref_table[self.steps]
+        N = self.num_envs
+        pay = (np.stack([ang[:, 2], rate[:, 2]], axis=1) if self._payload else np.zeros((N, 2)))
+        obs = np.concatenate([ang[:, :2], rate[:, :2], ref, pay], axis=1).astype(np.float32)
+        clip = self.diverged | (np.abs(ang[:, 0]) > self._angle_bound) | (np.abs(ang[:, 1]) > self._angle_bound)
+        if clip.any():
+            obs[clip] = np.clip(obs[clip], -self._bound, self._bound)
+        return obs
+
+    def _info(self, q, qd, terms):
+        N = self.num_envs
+        info = {
+            "qpos": q[:, :2].copy(), "qvel": qd[:, :2].copy(), "reference": terms["ref"].reshape(N, 3, 2),
+            "error": terms["error"], "torque": self.batch.applied[:, self.actuated],
+            "disturbance_qpos": q[:, 2].copy() if self._payload else np.zeros(N),
+            "disturbance_qvel": qd[:, 2].copy() if self._payload else np.zeros(N),
+            "time": self.steps * self.dt, "diverged": self.diverged.copy(), "action_clipped": self.clipped.copy(),
+        }
+        return self._masks(info)
