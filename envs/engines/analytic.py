@@ -74,160 +74,136 @@ def _impedance(r, d0, dmax, width, mid, power):
 
 
 @njit(cache=True)
-def _accel(n, q, qd, tau, lk, fr, g, has_lim, lim, stop, out, ws):
-    """q̈ of one chain into ``out`` (n,): M⁻¹(τ − N − G − F q̇), plus the soft stop on joint 0.
+def _accel(n, q0, q1, q2, v0, v1, v2, u0, u1, u2, lk, fr, g, has_lim, lim, stop):
+    """(q̈0, q̈1, q̈2) of one chain: M⁻¹(τ − N − G − F q̇) plus the soft stop on joint 0 (q̈2 = 0 if n = 2).
 
     ``lk`` (n, 4): mass kg, length m, com m, inertia about the CoM kg·m² per link; ``fr`` (n,)
-    viscous friction; ``lim`` (lo rad, hi rad, invweight0); ``stop`` see :func:`stop_constants`;
-    ``ws`` a workspace of >= 40 floats.
+    viscous friction N·m·s/rad; ``lim`` (lo rad, hi rad, invweight0); ``stop`` see
+    :func:`stop_constants`.  Scalar code (no arrays made): M from the CoM Jacobians,
+    M_ij = Σ_{k ≥ max(i, j)} m_k (C_k − J_i)·(C_k − J_j) + I_k, and N + G from the Newton–Euler
+    pass of :func:`envs.models.rnea` with q̈ = 0.
     """
-    # ws layout: c 0-2, s 3-5, joint x 6-8, joint z 9-11, com x 12-14, com z 15-17, M 18-26, Minv 27-35,
-    # rhs 36-38
-    phi = 0.0
-    w = 0.0
-    jx = 0.0
-    jz = 0.0
-    ax = 0.0
-    az = g
-    for i in range(n):
-        phi += q[i]
-        c = math.cos(phi)
-        s = math.sin(phi)
-        ws[i] = c
-        ws[3 + i] = s
-        ws[6 + i] = jx
-        ws[9 + i] = jz
-        L = lk[i, 1]
-        cm = lk[i, 2]
-        ws[12 + i] = jx + cm * c
-        ws[15 + i] = jz + cm * s
-        jx += L * c
-        jz += L * s
-    # M_ij = Σ_{k ≥ max(i, j)} m_k (C_k − J_i)·(C_k − J_j) + I_k
-    for i in range(n):
-        for j in range(i, n):
-            acc = 0.0
-            for k in range(j, n):
-                m = lk[k, 0]
-                acc += m * ((ws[12 + k] - ws[6 + i]) * (ws[12 + k] - ws[6 + j])
-                            + (ws[15 + k] - ws[9 + i]) * (ws[15 + k] - ws[9 + j])) + lk[k, 3]
-            ws[18 + 3 * i + j] = acc
-            ws[18 + 3 * j + i] = acc
-    # N + G: Newton-Euler with q̈ = 0, the base accelerating up by g (envs.models.rnea)
-    acx = ws[27:30]  # scratch (Minv is written later)
-    acz = ws[30:33]
-    for i in range(n):
-        w += qd[i]
-        c = ws[i]
-        s = ws[3 + i]
-        cm = lk[i, 2]
-        L = lk[i, 1]
-        acx[i] = ax + cm * (-w * w * c)
-        acz[i] = az + cm * (-w * w * s)
-        ax = ax + L * (-w * w * c)
-        az = az + L * (-w * w * s)
+    m0, L0, cm0, I0 = lk[0, 0], lk[0, 1], lk[0, 2], lk[0, 3]
+    m1, L1, cm1, I1 = lk[1, 0], lk[1, 1], lk[1, 2], lk[1, 3]
+    p1 = q0 + q1
+    c0, s0 = math.cos(q0), math.sin(q0)
+    c1, s1 = math.cos(p1), math.sin(p1)
+    j1x, j1z = L0 * c0, L0 * s0
+    r00x, r00z = cm0 * c0, cm0 * s0              # C0 − J0
+    r10x, r10z = j1x + cm1 * c1, j1z + cm1 * s1  # C1 − J0
+    r11x, r11z = cm1 * c1, cm1 * s1              # C1 − J1
+    W0 = v0
+    W1 = v0 + v1
+    # Newton-Euler forward pass (base accelerating up by g)
+    e0x, e0z = -W0 * W0 * c0, -W0 * W0 * s0
+    e1x, e1z = -W1 * W1 * c1, -W1 * W1 * s1
+    acx0, acz0 = cm0 * e0x, g + cm0 * e0z
+    ax1, az1 = L0 * e0x, g + L0 * e0z
+    acx1, acz1 = ax1 + cm1 * e1x, az1 + cm1 * e1z
+    M00 = m0 * (r00x * r00x + r00z * r00z) + I0 + m1 * (r10x * r10x + r10z * r10z) + I1
+    M01 = m1 * (r10x * r11x + r10z * r11z) + I1
+    M11 = m1 * (r11x * r11x + r11z * r11z) + I1
     fx = 0.0
     fz = 0.0
     nz = 0.0
-    for i in range(n - 1, -1, -1):
-        c = ws[i]
-        s = ws[3 + i]
-        cm = lk[i, 2]
-        L = lk[i, 1]
-        mx = lk[i, 0] * acx[i]
-        mz = lk[i, 0] * acz[i]
-        nz = nz + (cm * c * mz - cm * s * mx) + (L * c * fz - L * s * fx)
-        fx = fx + mx
-        fz = fz + mz
-        ws[36 + i] = tau[i] - nz - fr[i] * qd[i]
-    # M⁻¹ (symmetric, adjugate)
-    if n == 2:
-        a = ws[18]
-        b = ws[19]
-        d = ws[22]
-        inv = 1.0 / (a * d - b * b)
-        ws[27] = d * inv
-        ws[28] = -b * inv
-        ws[30] = -b * inv
-        ws[31] = a * inv
+    if n == 3:
+        m2, cm2, I2 = lk[2, 0], lk[2, 2], lk[2, 3]
+        p2 = p1 + q2
+        c2, s2 = math.cos(p2), math.sin(p2)
+        j2x, j2z = j1x + L1 * c1, j1z + L1 * s1
+        r20x, r20z = j2x + cm2 * c2, j2z + cm2 * s2   # C2 − J0
+        r21x, r21z = L1 * c1 + cm2 * c2, L1 * s1 + cm2 * s2  # C2 − J1
+        r22x, r22z = cm2 * c2, cm2 * s2              # C2 − J2
+        M00 += m2 * (r20x * r20x + r20z * r20z) + I2
+        M01 += m2 * (r20x * r21x + r20z * r21z) + I2
+        M11 += m2 * (r21x * r21x + r21z * r21z) + I2
+        M02 = m2 * (r20x * r22x + r20z * r22z) + I2
+        M12 = m2 * (r21x * r22x + r21z * r22z) + I2
+        M22 = m2 * (r22x * r22x + r22z * r22z) + I2
+        W2 = W1 + v2
+        ax2, az2 = ax1 + L1 * e1x, az1 + L1 * e1z
+        acx2, acz2 = ax2 + cm2 * (-W2 * W2 * c2), az2 + cm2 * (-W2 * W2 * s2)
+        mx, mz = m2 * acx2, m2 * acz2
+        nz = cm2 * c2 * mz - cm2 * s2 * mx
+        fx, fz = mx, mz
+        b2 = nz
+    mx, mz = m1 * acx1, m1 * acz1
+    nz = nz + (cm1 * c1 * mz - cm1 * s1 * mx) + (L1 * c1 * fz - L1 * s1 * fx)
+    fx, fz = fx + mx, fz + mz
+    b1 = nz
+    mx, mz = m0 * acx0, m0 * acz0
+    nz = nz + (cm0 * c0 * mz - cm0 * s0 * mx) + (L0 * c0 * fz - L0 * s0 * fx)
+    b0 = nz
+    h0 = u0 - b0 - fr[0] * v0
+    h1 = u1 - b1 - fr[1] * v1
+    if n == 3:
+        h2 = u2 - b2 - fr[2] * v2
+        k00 = M11 * M22 - M12 * M12
+        k01 = M02 * M12 - M01 * M22
+        k02 = M01 * M12 - M02 * M11
+        k11 = M00 * M22 - M02 * M02
+        k12 = M01 * M02 - M00 * M12
+        k22 = M00 * M11 - M01 * M01
+        inv = 1.0 / (M00 * k00 + M01 * k01 + M02 * k02)
+        i00, i01, i02 = k00 * inv, k01 * inv, k02 * inv
+        i11, i12, i22 = k11 * inv, k12 * inv, k22 * inv
+        a0 = i00 * h0 + i01 * h1 + i02 * h2
+        a1 = i01 * h0 + i11 * h1 + i12 * h2
+        a2 = i02 * h0 + i12 * h1 + i22 * h2
     else:
-        m00 = ws[18]
-        m01 = ws[19]
-        m02 = ws[20]
-        m11 = ws[22]
-        m12 = ws[23]
-        m22 = ws[26]
-        c00 = m11 * m22 - m12 * m12
-        c01 = m02 * m12 - m01 * m22
-        c02 = m01 * m12 - m02 * m11
-        c11 = m00 * m22 - m02 * m02
-        c12 = m01 * m02 - m00 * m12
-        c22 = m00 * m11 - m01 * m01
-        inv = 1.0 / (m00 * c00 + m01 * c01 + m02 * c02)
-        ws[27] = c00 * inv
-        ws[28] = c01 * inv
-        ws[29] = c02 * inv
-        ws[30] = c01 * inv
-        ws[31] = c11 * inv
-        ws[32] = c12 * inv
-        ws[33] = c02 * inv
-        ws[34] = c12 * inv
-        ws[35] = c22 * inv
-    for i in range(n):
-        acc = 0.0
-        for j in range(n):
-            acc += ws[27 + 3 * i + j] * ws[36 + j]
-        out[i] = acc
+        inv = 1.0 / (M00 * M11 - M01 * M01)
+        i00, i01, i02 = M11 * inv, -M01 * inv, 0.0
+        a0 = i00 * h0 + i01 * h1
+        a1 = i01 * h0 + M00 * inv * h1
+        a2 = 0.0
     if has_lim:
         # the soft joint limit on joint 0 (MuJoCo's, see the module docstring)
-        r = q[0] - lim[0]
+        r = q0 - lim[0]
         sign = 1.0
         if r >= 0.0:
-            r = lim[1] - q[0]
+            r = lim[1] - q0
             sign = -1.0
         if r < 0.0:
             dimp = _impedance(r, stop[2], stop[3], stop[4], stop[5], stop[6])
-            tc = stop[0]
-            dmax = stop[3]
-            zeta = stop[1]
+            tc, zeta, dmax = stop[0], stop[1], stop[3]
             kk = 1.0 / (dmax * dmax * tc * tc * zeta * zeta)
             bb = 2.0 / (dmax * tc)
-            v = sign * qd[0]
-            aref = -bb * v - kk * dimp * r
-            A = ws[27]
+            aref = -bb * (sign * v0) - kk * dimp * r
             R = (1.0 - dimp) / dimp * lim[2]
             if R < _MINVAL:
                 R = _MINVAL
-            f = (aref - sign * out[0]) / (A + R)
+            f = (aref - sign * a0) / (i00 + R)
             if f > 0.0:
-                for i in range(n):
-                    out[i] += ws[27 + 3 * i] * sign * f
+                a0 += i00 * sign * f
+                a1 += i01 * sign * f
+                a2 += i02 * sign * f
+    return a0, a1, a2
 
 
 @njit(cache=True)
-def _rk4(n, q, qd, tau, lk, fr, g, has_lim, lim, stop, dt, ws, x0, k, xs):
-    """One RK4 step of one chain under constant torque, in place on q, qd."""
-    for i in range(n):
-        x0[i] = q[i]
-        x0[n + i] = qd[i]
-    half = 0.5 * dt
-    for st in range(4):
-        if st == 0:
-            for i in range(2 * n):
-                xs[i] = x0[i]
-        else:
-            h = dt if st == 3 else half
-            for i in range(2 * n):
-                xs[i] = x0[i] + h * k[st - 1, i]
-        for i in range(n):
-            k[st, i] = xs[n + i]
-        _accel(n, xs[:n], xs[n:2 * n], tau, lk, fr, g, has_lim, lim, stop, k[st, n:2 * n], ws)
-    sixth = dt / 6.0
-    for i in range(2 * n):
-        x0[i] = x0[i] + sixth * (k[0, i] + 2.0 * k[1, i] + 2.0 * k[2, i] + k[3, i])
-    for i in range(n):
-        q[i] = x0[i]
-        qd[i] = x0[n + i]
+def _rk4(n, q, qd, u0, u1, u2, lk, fr, g, has_lim, lim, stop, dt):
+    """One RK4 step of one chain under constant torques (u0, u1, u2), in place on the rows q, qd."""
+    x0, x1, x2 = q[0], q[1], (q[2] if n == 3 else 0.0)
+    y0, y1, y2 = qd[0], qd[1], (qd[2] if n == 3 else 0.0)
+    h = 0.5 * dt
+    k1a0, k1a1, k1a2 = _accel(n, x0, x1, x2, y0, y1, y2, u0, u1, u2, lk, fr, g, has_lim, lim, stop)
+    k2a0, k2a1, k2a2 = _accel(n, x0 + h * y0, x1 + h * y1, x2 + h * y2,
+                              y0 + h * k1a0, y1 + h * k1a1, y2 + h * k1a2, u0, u1, u2, lk, fr, g, has_lim, lim, stop)
+    k2v0, k2v1, k2v2 = y0 + h * k1a0, y1 + h * k1a1, y2 + h * k1a2
+    k3v0, k3v1, k3v2 = y0 + h * k2a0, y1 + h * k2a1, y2 + h * k2a2
+    k3a0, k3a1, k3a2 = _accel(n, x0 + h * k2v0, x1 + h * k2v1, x2 + h * k2v2,
+                              k3v0, k3v1, k3v2, u0, u1, u2, lk, fr, g, has_lim, lim, stop)
+    k4v0, k4v1, k4v2 = y0 + dt * k3a0, y1 + dt * k3a1, y2 + dt * k3a2
+    k4a0, k4a1, k4a2 = _accel(n, x0 + dt * k3v0, x1 + dt * k3v1, x2 + dt * k3v2,
+                              k4v0, k4v1, k4v2, u0, u1, u2, lk, fr, g, has_lim, lim, stop)
+    s = dt / 6.0
+    q[0] = x0 + s * (y0 + 2.0 * k2v0 + 2.0 * k3v0 + k4v0)
+    q[1] = x1 + s * (y1 + 2.0 * k2v1 + 2.0 * k3v1 + k4v1)
+    qd[0] = y0 + s * (k1a0 + 2.0 * k2a0 + 2.0 * k3a0 + k4a0)
+    qd[1] = y1 + s * (k1a1 + 2.0 * k2a1 + 2.0 * k3a1 + k4a1)
+    if n == 3:
+        q[2] = x2 + s * (y2 + 2.0 * k2v2 + 2.0 * k3v2 + k4v2)
+        qd[2] = y2 + s * (k1a2 + 2.0 * k2a2 + 2.0 * k3a2 + k4a2)
 
 
 @njit(cache=True)
@@ -255,12 +231,8 @@ def control_step(q, qd, tau_act, t, tau_cmd, mask, links, fric, g, has_lim, lim,
     """
     N = q.shape[0]
     n = q.shape[1]
-    ws = np.empty(40)
-    x0 = np.empty(6)
-    k = np.empty((4, 6))
-    xs = np.empty(6)
-    tau = np.empty(3)
-    acc = np.empty(3)
+    tau = np.zeros(3)
+    acc = np.zeros(3)
     for e in range(N):
         if not mask[e]:
             continue
@@ -303,7 +275,7 @@ def control_step(q, qd, tau_act, t, tau_cmd, mask, links, fric, g, has_lim, lim,
                     lm = sv[6]
                     ts_ = -lm if ts_ < -lm else (lm if ts_ > lm else ts_)
                     tau[dj] = ts_ + sv[1] * math.sin(sv[2] * ts + sv[3])
-            _rk4(n, qe, qde, tau, lk, fr, ge, has_lim, le, stop, dt, ws, x0, k, xs)
+            _rk4(n, qe, qde, tau[0], tau[1], tau[2], lk, fr, ge, has_lim, le, stop, dt)
         for j in range(n):
             if gen:
                 applied[e, j] = acc[j] / n_sub if act[j] else 0.0
