@@ -1,0 +1,159 @@
+"""The vector envs (envs/vector.py) against the single env on the analytic engine, bit for bit."""
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import envs
+from envs.base import DIVERGED_RATE
+from envs.engines import EngineError
+
+KNOBS = {"obs_noise": (0.01, 0.05), "action_delay_s": 0.01, "torque_lag_s": 0.01,
+         "torque_pulse": {"time_s": 0.1, "duration_s": 0.05, "torque": 0.3},
+         "disturbance": {"phase": "random"}, "plant_error": {"g": 1.05}, "episode_s": 0.25}
+
+
+def _vec(env_id, n, **kw):
+    return gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kw)
+
+
+def _same(a, b):
+    return np.array_equal(np.asarray(a), np.asarray(b))
+
+
+@pytest.mark.parametrize("env_id", envs.ENV_IDS)
+@pytest.mark.parametrize("mode", ["next_step", "same_step"])
+def test_vector_env_equals_single_envs_bit_for_bit(env_id, mode):
+    """Every knob on, episodes of 50 steps, random actions beyond ±1 (clipped): env i of the vector env
+    gives the single analytic env's observations, rewards, flags and info, resets included."""
+    N, steps = 3, 130
+    v = _vec(env_id, N, autoreset_mode=mode, **KNOBS)
+    singles = [gym.make(env_id, engine="analytic", **KNOBS).unwrapped for _ in range(N)]
+    obs, info = v.reset(seed=10)
+    for i, s in enumerate(singles):
+        o, inf = s.reset(seed=10 + i)
+        assert _same(obs[i], o) and all(_same(info[k][i], x) for k, x in inf.items())
+    rng = np.random.default_rng(0)
+    done, resets = [False] * N, 0
+    for k in range(steps):
+        act = rng.uniform(-1.3, 1.3, (N,) + v.single_action_space.shape).astype(np.float32)
+        o, r, te, tr, inf = v.step(act)
+        assert o.dtype == np.float32 and o.shape == (N,) + v.single_observation_space.shape
+        for i, s in enumerate(singles):
+            if done[i] and mode == "next_step":
+                oi, ii = s.reset()
+                ri, tei, tri = 0.0, False, False
+                resets += 1
+            else:
+                oi, ri, tei, tri, ii = s.step(act[i])
+                if (tei or tri) and mode == "same_step":
+                    assert inf["_final_obs"][i] and _same(inf["final_obs"][i], oi)
+                    assert all(_same(inf["final_info"][key][i], x) for key, x in ii.items())
+                    oi, ii = s.reset()
+                    resets += 1
+            assert _same(o[i], oi), (k, i)
+            assert r[i] == ri and te[i] == tei and tr[i] == tri, (k, i)
+            assert set(ii) <= set(inf) and all(_same(inf[key][i], x) for key, x in ii.items()), (k, i)
+            assert all(inf["_" + key][i] for key in ii)
+            done[i] = tei or tri
+    assert resets == 2 * N  # every env ran 2 full episodes and began a third
+    v.close()
+
+
+@pytest.mark.parametrize("env_id", envs.ENV_IDS)
+def test_results_do_not_depend_on_n_or_the_seed_split(env_id):
+    """Six episodes as one batch of 6 (seed=100: env i gets 100 + i) or two batches of 3 (seed lists)."""
+    kw = dict(KNOBS, episode_s=0.1)
+    one = _vec(env_id, 6, **kw)
+    two = [_vec(env_id, 3, **kw), _vec(env_id, 3, **kw)]
+    o1, _ = one.reset(seed=100)
+    o2 = np.concatenate([two[0].reset(seed=[100, 101, 102])[0], two[1].reset(seed=[103, 104, 105])[0]])
+    assert _same(o1, o2)
+    rng = np.random.default_rng(1)
+    for _ in range(45):
+        act = rng.uniform(-1, 1, (6,) + one.single_action_space.shape)
+        a1 = one.step(act)
+        b = [two[0].step(act[:3]), two[1].step(act[3:])]
+        for j in range(4):
+            assert _same(a1[j], np.concatenate([b[0][j], b[1][j]]))
+        for key in ("qpos", "torque", "time", "diverged"):
+            assert _same(a1[4][key], np.concatenate([b[0][4][key], b[1][4][key]]))
+    assert len({tuple(x) for x in a1[0]}) == 6  # six different episodes
+
+
+def test_next_step_autoreset():
+    v = _vec("TwoLinkArmTracking-v0", 2, episode_s=0.05)  # 10 steps
+    v.reset(seed=0)
+    act = np.zeros((2, 2))
+    for k in range(10):
+        o, r, te, tr, info = v.step(act)
+    assert tr.all() and not te.any() and np.allclose(info["time"], 0.05)
+    o, r, te, tr, info = v.step(act)  # the reset step: first observation, reward 0, no flags
+    assert (r == 0).all() and not (te | tr).any() and (info["time"] == 0).all()
+    fresh = gym.make("TwoLinkArmTracking-v0", engine="analytic", episode_s=0.05)
+    fresh.reset(seed=0)
+    for _ in range(10):
+        fresh.step(act[0])
+    assert _same(o[0], fresh.reset()[0])  # the generator continues, as a single env's does
+
+
+def test_same_step_autoreset():
+    v = _vec("DoublePendulumBalance-v0", 3, episode_s=0.05, autoreset_mode="same_step")
+    v.reset(seed=0)
+    for k in range(10):
+        o, r, te, tr, info = v.step(np.zeros((3, 1)))
+        if k < 9:
+            assert "final_obs" not in info
+    assert tr.all() and info["_final_obs"].all() and (info["time"] == 0).all()
+    assert np.allclose(info["final_info"]["time"], 0.05) and info["final_info"]["_time"].all()
+    assert not _same(np.stack(info["final_obs"]), o)  # the final observation, not the new first one
+
+
+@pytest.mark.parametrize("how", ["fast", "nan"])
+def test_a_diverging_env_ends_alone(how):
+    v = _vec("DoublePendulumBalance-v0", 3)
+    v.reset(seed=0)
+    b = v.unwrapped.batch
+    if how == "fast":
+        b.qd[1, 1] = 2 * DIVERGED_RATE
+    else:
+        b.q[1, 2] = math.nan
+    o, r, te, tr, info = v.step(np.zeros((3, 1)))
+    assert te.tolist() == [False, True, False] and info["diverged"].tolist() == [False, True, False]
+    assert np.all(np.isfinite(o)) and np.all(np.abs(o) <= v.single_observation_space.high)
+    o, r, te, tr, info = v.step(np.zeros((3, 1)))  # env 1 restarts, the others go on
+    assert not te.any() and not info["diverged"].any() and info["time"].tolist() == [0.01, 0.0, 0.01]
+
+
+def test_bad_input_is_refused_by_name():
+    P = "DoublePendulumBalance-v0"
+    for n in (0, -1, 2.5, True, "4"):
+        with pytest.raises(ValueError, match="num_envs"):
+            _vec(P, n)
+    with pytest.raises(EngineError, match="engine='pybullet'"):
+        _vec(P, 2, engine="pybullet")
+    with pytest.raises(ValueError, match="render_mode"):
+        _vec(P, 2, render_mode="rgb_array")
+    with pytest.raises(ValueError, match="integrator"):
+        _vec(P, 2, integrator="RK4")
+    with pytest.raises(TypeError, match="unknown keyword argument.*'bogus'"):
+        _vec(P, 2, bogus=1)
+    with pytest.raises(ValueError, match="autoreset_mode"):
+        _vec(P, 2, autoreset_mode="sometimes")
+    with pytest.raises(ValueError, match="autoreset_mode"):
+        _vec(P, 2, autoreset_mode="disabled")
+    v = _vec(P, 2)
+    with pytest.raises(RuntimeError, match="reset"):
+        v.step(np.zeros((2, 1)))
+    with pytest.raises(ValueError, match="seed"):
+        v.reset(seed=[1, 2, 3])
+    with pytest.raises(TypeError, match="options"):
+        v.reset(seed=0, options={"qpos": [1.5, 0.0]})
+    v.reset(seed=0)
+    with pytest.raises(ValueError, match=r"shape \(2, 1\)"):
+        v.step(np.zeros(3))
+    with pytest.raises(ValueError, match=r"env\(s\) \[1\]"):
+        v.step(np.array([[0.0], [np.nan]]))
+    _, _, _, _, info = v.step(np.array([[2.0], [0.5]]))
+    assert info["action_clipped"].tolist() == [True, False]
