@@ -104,6 +104,7 @@ OBS_BOUND = np.array([OBS_LIMITS["angle"]] * 2 + [OBS_LIMITS["rate"]] * 2 + [OBS
                      + [OBS_LIMITS["rate"]] * 2 + [OBS_LIMITS["accel"]] * 2 + [OBS_LIMITS["angle"], OBS_LIMITS["rate"]],
                      dtype=np.float32)
 _ANGLE_BOUND = float(OBS_LIMITS["angle"])  # rad, as a Python float (cheaper than a numpy scalar)
+PAYLOAD_SERVO_LIMIT = 50.0  # N·m, the payload servo's torque limit
 ARM_DISTURBANCE_KEYS = ("mode", "amplitude", "frequency_hz", "phase", "servo_omega", "mass", "length")
 
 
@@ -140,12 +141,12 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
             self.plant_chain = arm_payload_chain(p, self.payload)
         self.actuated = [0, 1]
         self.disturbance_joint = None if self.payload is None else 2
+        terms = self.plant_terms(p, self.payload)
         if self.payload is not None:
-            self.servo_inertia = self.payload.link().inertia_joint
-            self.servo_limit = 50.0  # N·m
+            self.servo_inertia, self.servo_limit = terms["servo_inertia"], terms["servo_limit"]
         self.torque_limit = np.array(p.torque_limit)
-        self.torque_limit_list = [float(x) for x in p.torque_limit]
-        self.world = self._make_world(arm_spec(p, self.payload))
+        self.torque_limit_list = list(terms["torque_limit"])
+        self.world = self._make_world(terms["spec"])
         self.camera_target = (0.35, 0.0, 0.1)
         self.camera_distance = fov_distance(2.4)
         self.metadata = dict(self.metadata, render_fps=int(round(1 / self.dt)))
@@ -153,6 +154,15 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
         self._action_shape = self.action_space.shape
         self._noise_free = self.obs_noise == (0.0, 0.0)
         self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, dtype=np.float32)
+
+    @staticmethod
+    def plant_terms(p: ArmParams, payload: PayloadParams | None) -> dict:
+        """What the physics reads from the plant's parameters: the chain ``spec``, ``servo_inertia``
+        (the payload about its joint, kg·m²; None without payload), ``servo_limit`` (N·m) and
+        ``torque_limit`` (N·m per joint).  :mod:`envs.vector` fills each env's arrays from it."""
+        return {"spec": arm_spec(p, payload),
+                "servo_inertia": None if payload is None else payload.link().inertia_joint,
+                "servo_limit": PAYLOAD_SERVO_LIMIT, "torque_limit": tuple(float(x) for x in p.torque_limit)}
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)

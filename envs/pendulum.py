@@ -160,12 +160,12 @@ class DoublePendulumBalanceEnv(PlanarRobotEnv):
         self.plant_chain = pendulum_chain(p)
         self.actuated = [1]
         self.disturbance_joint = 2
-        self.servo_inertia = p.links()[2].inertia_joint
-        self.servo_limit = p.servo_torque_limit
+        terms = self.plant_terms(p)
+        self.servo_inertia, self.servo_limit = terms["servo_inertia"], terms["servo_limit"]
         self.torque_limit = np.array(p.torque_limit)
-        self.torque_limit_list = [float(x) for x in p.torque_limit]
-        self._vl_constants = virtual_link_constants(p)
-        self.world = self._make_world(pendulum_spec(p))
+        self.torque_limit_list = list(terms["torque_limit"])
+        self._vl_constants = terms["vl_constants"]
+        self.world = self._make_world(terms["spec"])
         self.camera_target = (0.0, 0.0, 0.22)
         self.camera_distance = fov_distance(0.85)
         self.metadata = dict(self.metadata, render_fps=int(round(1 / self.dt)))
@@ -173,8 +173,19 @@ class DoublePendulumBalanceEnv(PlanarRobotEnv):
         self._action_shape = self.action_space.shape
         self._noise_free = self.obs_noise == (0.0, 0.0)
         self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, dtype=np.float32)
-        self.stop_dev = p.ankle_limit - math.radians(OFF_STOP_MARGIN_DEG)
+        self.stop_dev = terms["stop_dev"]
         self.upright_dev = math.radians(UPRIGHT_DEG)
+
+    @staticmethod
+    def plant_terms(p: PendulumParams) -> dict:
+        """What the physics and the step terms read from the plant's parameters: the chain ``spec``,
+        ``servo_inertia`` (link 3 about its joint, kg·m²), ``servo_limit`` (N·m), ``torque_limit``
+        (N·m per actuated joint), ``vl_constants`` (C1..C3 of eq. 4) and ``stop_dev`` (rad: "on the
+        stop" beyond it).  :mod:`envs.vector` fills each env's arrays from it."""
+        return {"spec": pendulum_spec(p), "servo_inertia": p.links()[2].inertia_joint,
+                "servo_limit": p.servo_torque_limit, "torque_limit": tuple(float(x) for x in p.torque_limit),
+                "vl_constants": virtual_link_constants(p),
+                "stop_dev": p.ankle_limit - math.radians(OFF_STOP_MARGIN_DEG)}
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)

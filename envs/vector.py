@@ -24,9 +24,10 @@ whatever N and however episodes are split into batches.  ``reset(seed=s)`` seeds
 A diverging episode (a non-finite state or a rate beyond ``envs.base.DIVERGED_RATE``) ends
 that env alone: terminated, ``info["diverged"]`` True.
 
-Every physical parameter lives per env in a :class:`envs.engines.analytic.ChainBatch`,
-filled at each env's reset by :meth:`PlanarRobotVectorEnv._episode_setup`, the place where
-per-episode parameter draws plug in.
+Every physical parameter lives per env in a :class:`envs.engines.analytic.ChainBatch` and
+the task's per-env arrays, filled at each env's reset from the plant and disturbance that
+:meth:`PlanarRobotVectorEnv._episode_params` returns for it (the template env's by default):
+the place where per-episode parameter draws plug in.
 """
 from __future__ import annotations
 
@@ -189,23 +190,48 @@ class PlanarRobotVectorEnv(VectorEnv):
         self._started = False
 
     # -- per-env episodes ------------------------------------------------------------
-    def _episode_setup(self, i: int, phase: float) -> None:
-        """Env ``i``'s physical parameters for its new episode (the template env's: per-episode draws
-        of plant or disturbance parameters replace this)."""
+    def _episode_params(self, i: int) -> tuple:
+        """(plant, disturbance) of env ``i``'s new episode: an ``envs.params`` object and a
+        :class:`envs.disturbance.Disturbance`, None for the template env's.  Per-episode draws of
+        plant or disturbance parameters override this (drawing from ``self._gens[i]``); the start
+        is then drawn for them and every per-env array set from them (:meth:`_episode_setup`)."""
+        return None, None
+
+    def _episode_setup(self, i: int, phase: float, plant=None, disturbance=None) -> None:
+        """Env ``i``'s physical parameters for its new episode, from ``plant`` and ``disturbance``
+        (see :meth:`_episode_params`)."""
         p = self.proto
-        self.batch.set_spec(i, p.world.spec)
+        terms = self._plant_terms(plant)
+        self.batch.set_spec(i, terms["spec"])
         dj = p.disturbance_joint
-        row = (0.0,) * 7 if dj is None else p.servo.servo_row(phase, p.servo_inertia, p.servo_limit)
+        servo = p.servo if disturbance is None else disturbance
+        row = (0.0,) * 7 if dj is None else servo.servo_row(phase, terms["servo_inertia"], terms["servo_limit"])
         self.batch.set_episode(i, row, p.torque_lag_s, p.pulse)
+        self.torque_limit[i] = terms["torque_limit"]
+        self._set_terms(i, terms)
+
+    def _set_terms(self, i: int, terms: dict) -> None:
+        """The task's per-env constants from :meth:`plant_terms` (none in the base class)."""
+
+    def _plant_terms(self, plant) -> dict:
+        raise NotImplementedError
 
     def _reset_env(self, i: int, seed) -> None:
         if seed is not None:
             self._gens[i], self._seeds[i] = seeding.np_random(int(seed))
         elif self._gens[i] is None:
             self._gens[i], self._seeds[i] = seeding.np_random()
-        self.proto._np_random = self._gens[i]
-        q, qd, phase = self.proto._draw_start({})
-        self._episode_setup(i, phase)
+        p = self.proto
+        p._np_random = self._gens[i]
+        plant, disturbance = self._episode_params(i)
+        saved = p.plant_params, p.disturbance
+        p.plant_params = saved[0] if plant is None else plant  # the start may depend on both (the stop,
+        p.disturbance = saved[1] if disturbance is None else disturbance  # the servo's target)
+        try:
+            q, qd, phase = p._draw_start({})
+        finally:
+            p.plant_params, p.disturbance = saved
+        self._episode_setup(i, phase, plant, disturbance)
         self.batch.reset_state(i, q, qd)
         self.phase[i] = phase
         self.steps[i] = 0
@@ -371,6 +397,14 @@ class DoublePendulumBalanceVectorEnv(PlanarRobotVectorEnv):
         from .pendulum import OBS_BOUND, _ANGLE_BOUND
         self._bound, self._angle_bound = OBS_BOUND, _ANGLE_BOUND
         self._tf = p.terminate_fall
+        self._proto_terms = p.plant_terms(p.plant_params)
+
+    def _plant_terms(self, plant) -> dict:
+        return self._proto_terms if plant is None else self.proto.plant_terms(plant)
+
+    def _set_terms(self, i: int, terms: dict) -> None:
+        self.vl_constants[i] = terms["vl_constants"]
+        self.stop_dev[i] = terms["stop_dev"]
 
     def _terms(self, q, qd, a):
         N, p = self.num_envs, self.proto
@@ -415,6 +449,11 @@ class TwoLinkArmTrackingVectorEnv(PlanarRobotVectorEnv):
         from .arm import OBS_BOUND, _ANGLE_BOUND
         self._bound, self._angle_bound = OBS_BOUND, _ANGLE_BOUND
         self._payload = p.payload is not None
+        self._proto_terms = p.plant_terms(p.plant_params, p.payload)
+
+    def _plant_terms(self, plant) -> dict:
+        return (self._proto_terms if plant is None
+                else self.proto.plant_terms(plant, self.proto.payload))
 
     def _terms(self, q, qd, a):
         out = np.empty((self.num_envs, 3))

@@ -157,3 +157,36 @@ def test_bad_input_is_refused_by_name():
         v.step(np.array([[0.0], [np.nan]]))
     _, _, _, _, info = v.step(np.array([[2.0], [0.5]]))
     assert info["action_clipped"].tolist() == [True, False]
+
+
+def test_per_env_plant_parameters_plug_in_at_reset():
+    """The parameter arrays are per env: env 1 given another plant (m3, l2, friction, g, ankle limit and
+    torque limit changed) and another disturbance at each reset equals the single env built with them."""
+    from envs.disturbance import Disturbance
+    from envs.vector import DoublePendulumBalanceVectorEnv
+    err = {"m3": 1.3, "l2": 0.9, "g": 1.02, "ankle_limit_deg": 0.8}
+    kw = {"episode_s": 0.2, "plant_error": err, "plant_friction": (0.01, 0.02), "torque_limit": 1.5,
+          "disturbance": {"amplitude": 30.0, "frequency_hz": 1.5, "phase": "random"}}
+    other = gym.make("DoublePendulumBalance-v0", engine="analytic", **kw).unwrapped
+
+    class Mixed(DoublePendulumBalanceVectorEnv):
+        def _episode_params(self, i):
+            return (other.plant_params, other.disturbance) if i == 1 else (None, None)
+
+    v = Mixed(num_envs=3, episode_s=0.2, torque_limit=1.5, disturbance={"phase": "random"})
+    base = gym.make("DoublePendulumBalance-v0", engine="analytic", episode_s=0.2, torque_limit=1.5,
+                    disturbance={"phase": "random"}).unwrapped
+    o, _ = v.reset(seed=5)
+    assert _same(o[1], other.reset(seed=6)[0]) and _same(o[0], base.reset(seed=5)[0])
+    assert isinstance(other.disturbance, Disturbance)
+    rng = np.random.default_rng(2)
+    for _ in range(60):  # 40 steps an episode: a reset included
+        act = rng.uniform(-1, 1, (3, 1)).astype(np.float32)
+        ov, rv, tv, trv, iv = v.step(act)
+        for env, i in ((other, 1), (base, 0)):
+            if iv["time"][i] == 0:
+                oi, ri = env.reset()[0], 0.0
+            else:
+                oi, ri = env.step(act[i])[:2]
+            assert _same(ov[i], oi) and rv[i] == ri
+    assert not _same(v.unwrapped.batch.links[0], v.unwrapped.batch.links[1])
