@@ -25,7 +25,11 @@ The interface
 =====================================  =========================================================
 
 ``run`` is the hot path (one call per control step); an engine may override it
-with a faster loop that makes exactly the same calls in the same order.
+with a faster loop that makes exactly the same calls in the same order.  An engine
+whose world says ``control_steps = True`` (the analytic one) also takes whole control
+steps, servo, lag and pulse included: ``configure(actuated, servo_joint, servo_row,
+lag_s, pulse, n_sub)`` at each reset, then ``control_step(tau_cmd, t0)`` returning the
+mean applied torques (:mod:`envs.engines.analytic`).
 """
 from __future__ import annotations
 
