@@ -7,7 +7,9 @@ Importing this package registers:
 
 Both take ``engine="pybullet"`` (default), ``"mujoco"`` or ``"analytic"`` (:mod:`envs.engines`,
 docs/engines.md), and both have a vector entry point (:mod:`envs.vector`, the analytic engine):
-``gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point", **kwargs)``.
+``gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point", **kwargs)`` (also what
+``gym.make_vec`` picks with no mode, Gymnasium's rule; ``vectorization_mode="sync"`` gives a
+``SyncVectorEnv`` of single envs on any engine).
 This package imports nothing else of the project.
 """
 from gymnasium.envs.registration import register, registry

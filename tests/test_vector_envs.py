@@ -190,3 +190,13 @@ def test_per_env_plant_parameters_plug_in_at_reset():
                 oi, ri = env.step(act[i])[:2]
             assert _same(ov[i], oi) and rv[i] == ri
     assert not _same(v.unwrapped.batch.links[0], v.unwrapped.batch.links[1])
+
+
+def test_make_vec_modes():
+    from envs.vector import TwoLinkArmTrackingVectorEnv
+    v = gym.make_vec("TwoLinkArmTracking-v0", num_envs=2)  # no mode: the vector entry point
+    assert isinstance(v.unwrapped, TwoLinkArmTrackingVectorEnv) and v.metadata["autoreset_mode"].value == "NextStep"
+    s = gym.make_vec("TwoLinkArmTracking-v0", num_envs=2, vectorization_mode="sync", engine="pybullet")
+    assert isinstance(s, gym.vector.SyncVectorEnv)
+    assert s.reset(seed=0)[0].shape == v.reset(seed=0)[0].shape == (2, 12)
+    s.close()
