@@ -193,7 +193,7 @@ def test_arm_ecc_tracking_error_in_mujoco():
 
 
 def test_engine_choice_errors_are_clear(monkeypatch):
-    with pytest.raises(ValueError, match=r"unknown engine 'bullet'; valid: \['pybullet', 'mujoco'\]"):
+    with pytest.raises(ValueError, match=r"unknown engine 'bullet'; valid: \['pybullet', 'mujoco', 'analytic'\]"):
         gym.make("DoublePendulumBalance-v0", engine="bullet")
     with pytest.raises(ValueError, match=r"unknown MuJoCo integrator 'rk45'; valid: \['RK4', 'Euler', 'implicitfast'\]"):
         gym.make("TwoLinkArmTracking-v0", engine="mujoco", integrator="rk45")
