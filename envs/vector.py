@@ -46,6 +46,7 @@ from .arm import step_terms as arm_step_terms
 from .base import DIVERGED_RATE
 from .engines import EngineError
 from .models import virtual_angle
+from .params import PayloadParams
 from .pendulum import DoublePendulumBalanceEnv
 from .pendulum import step_terms as pendulum_step_terms
 
@@ -201,7 +202,7 @@ class PlanarRobotVectorEnv(VectorEnv):
         """Env ``i``'s physical parameters for its new episode, from ``plant`` and ``disturbance``
         (see :meth:`_episode_params`)."""
         p = self.proto
-        terms = self._plant_terms(plant)
+        terms = self._plant_terms(plant, disturbance)
         self.batch.set_spec(i, terms["spec"])
         dj = p.disturbance_joint
         servo = p.servo if disturbance is None else disturbance
@@ -213,7 +214,8 @@ class PlanarRobotVectorEnv(VectorEnv):
     def _set_terms(self, i: int, terms: dict) -> None:
         """The task's per-env constants from :meth:`plant_terms` (none in the base class)."""
 
-    def _plant_terms(self, plant) -> dict:
+    def _plant_terms(self, plant, disturbance) -> dict:
+        """The task's ``plant_terms`` for this plant and disturbance (None, None: the template's)."""
         raise NotImplementedError
 
     def _reset_env(self, i: int, seed) -> None:
@@ -399,7 +401,7 @@ class DoublePendulumBalanceVectorEnv(PlanarRobotVectorEnv):
         self._tf = p.terminate_fall
         self._proto_terms = p.plant_terms(p.plant_params)
 
-    def _plant_terms(self, plant) -> dict:
+    def _plant_terms(self, plant, disturbance) -> dict:
         return self._proto_terms if plant is None else self.proto.plant_terms(plant)
 
     def _set_terms(self, i: int, terms: dict) -> None:
@@ -451,9 +453,14 @@ class TwoLinkArmTrackingVectorEnv(PlanarRobotVectorEnv):
         self._payload = p.payload is not None
         self._proto_terms = p.plant_terms(p.plant_params, p.payload)
 
-    def _plant_terms(self, plant) -> dict:
-        return (self._proto_terms if plant is None
-                else self.proto.plant_terms(plant, self.proto.payload))
+    def _plant_terms(self, plant, disturbance) -> dict:
+        if plant is None and disturbance is None:
+            return self._proto_terms
+        p = self.proto
+        payload = p.payload
+        if disturbance is not None and payload is not None:  # the payload link is the disturbance's
+            payload = PayloadParams(mass=disturbance.mass, length=disturbance.length)
+        return p.plant_terms(p.plant_params if plant is None else plant, payload)
 
     def _terms(self, q, qd, a):
         out = np.empty((self.num_envs, 3))

@@ -200,3 +200,25 @@ def test_make_vec_modes():
     assert isinstance(s, gym.vector.SyncVectorEnv)
     assert s.reset(seed=0)[0].shape == v.reset(seed=0)[0].shape == (2, 12)
     s.close()
+
+
+def test_per_env_arm_plant_and_payload():
+    """The arm's env 0 given another plant (m2, l1) and another payload (mass, length, amplitude) at reset
+    equals the single env built with them."""
+    from envs.vector import TwoLinkArmTrackingVectorEnv
+    kw = {"episode_s": 0.1, "plant_error": {"m2": 1.2, "l1": 1.05},
+          "disturbance": {"mass": 3.0, "length": 0.3, "amplitude": 30.0}}
+    other = gym.make("TwoLinkArmTracking-v0", engine="analytic", **kw).unwrapped
+
+    class Mixed(TwoLinkArmTrackingVectorEnv):
+        def _episode_params(self, i):
+            return (other.plant_params, other.disturbance) if i == 0 else (None, None)
+
+    v = Mixed(num_envs=2, episode_s=0.1)
+    assert _same(v.reset(seed=3)[0][0], other.reset(seed=3)[0])
+    rng = np.random.default_rng(3)
+    for _ in range(30):
+        act = rng.uniform(-1, 1, (2, 2)).astype(np.float32)
+        o, r, _, _, info = v.step(act)
+        oi, ri = (other.reset()[0], 0.0) if info["time"][0] == 0 else other.step(act[0])[:2]
+        assert _same(o[0], oi) and r[0] == ri
