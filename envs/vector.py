@@ -19,7 +19,9 @@ reset with env i's seed and stepped with env i's actions -- its own generator
 (``gymnasium.utils.seeding.np_random``), drawing the start, the disturbance phase and the
 observation noise in the same order, and the same compiled kernel (scalar code per env), so
 whatever N and however episodes are split into batches.  ``reset(seed=s)`` seeds env i with
-``s + i`` (Gymnasium's convention); ``reset(seed=[s0, s1, ...])`` each with its own.
+``s + i`` (Gymnasium's convention); ``reset(seed=[s0, s1, ...])`` each with its own;
+``reset(options={"qpos": ..., "qvel": ...})`` takes one env's values (for every env) or one row
+per env.  Autoresets draw random starts (no options), as Gymnasium's own vector envs do.
 
 A diverging episode (a non-finite state or a rate beyond ``envs.base.DIVERGED_RATE``) ends
 that env alone: terminated, ``info["diverged"]`` True.
@@ -218,7 +220,7 @@ class PlanarRobotVectorEnv(VectorEnv):
         """The task's ``plant_terms`` for this plant and disturbance (None, None: the template's)."""
         raise NotImplementedError
 
-    def _reset_env(self, i: int, seed) -> None:
+    def _reset_env(self, i: int, seed, options=None) -> None:
         if seed is not None:
             self._gens[i], self._seeds[i] = seeding.np_random(int(seed))
         elif self._gens[i] is None:
@@ -230,7 +232,7 @@ class PlanarRobotVectorEnv(VectorEnv):
         p.plant_params = saved[0] if plant is None else plant  # the start may depend on both (the stop,
         p.disturbance = saved[1] if disturbance is None else disturbance  # the servo's target)
         try:
-            q, qd, phase = p._draw_start({})
+            q, qd, phase = p._draw_start(options or {})
         finally:
             p.plant_params, p.disturbance = saved
         self._episode_setup(i, phase, plant, disturbance)
@@ -255,13 +257,34 @@ class PlanarRobotVectorEnv(VectorEnv):
                              f"got {seed!r}")
         return seeds
 
+    def _options_list(self, options) -> list:
+        """Per-env reset options from ``{"qpos": ..., "qvel": ...}``: one env's values (for every env)
+        or one row per env, shape (N, k)."""
+        N, name = self.num_envs, self.env_class.env_id
+        options = dict(options or {})
+        unknown = sorted(set(options) - {"qpos", "qvel"})
+        if unknown:
+            raise TypeError(f"{name} vector env: unknown reset option(s) {unknown}; valid: ['qpos', 'qvel']")
+        out = [{} for _ in range(N)]
+        for key, value in options.items():
+            a = np.asarray(value, float)
+            if a.ndim == 2 and a.shape[0] == N:
+                rows = list(a)
+            elif a.ndim == 1:
+                rows = [a] * N
+            else:
+                raise ValueError(f"{name} vector env: reset option {key!r} must be one env's values or "
+                                 f"{N} rows of them, got shape {a.shape}")
+            for i in range(N):
+                out[i][key] = rows[i]
+        return out
+
     def reset(self, *, seed=None, options=None):
-        """Reset every env; ``seed``: None, an int (env i gets seed + i) or one per env."""
-        if options:
-            raise TypeError(f"{self.env_class.env_id} vector env: reset options are not supported, got "
-                            f"{sorted(options)}")
+        """Reset every env; ``seed``: None, an int (env i gets seed + i) or one per env; ``options``:
+        ``qpos``/``qvel`` as the single env takes them, for every env or one row per env."""
+        opts = self._options_list(options)
         for i, s in enumerate(self._seed_list(seed)):
-            self._reset_env(i, s)
+            self._reset_env(i, s, opts[i])
         self._done[:] = False
         self._started = True
         all_ = self._ones

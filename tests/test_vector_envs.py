@@ -148,8 +148,18 @@ def test_bad_input_is_refused_by_name():
         v.step(np.zeros((2, 1)))
     with pytest.raises(ValueError, match="seed"):
         v.reset(seed=[1, 2, 3])
-    with pytest.raises(TypeError, match="options"):
-        v.reset(seed=0, options={"qpos": [1.5, 0.0]})
+    with pytest.raises(TypeError, match="unknown reset option.*'start'"):
+        v.reset(seed=0, options={"start": [1.5, 0.0]})
+    with pytest.raises(ValueError, match="outside the ankle stop"):
+        v.reset(seed=0, options={"qpos": [[1.5, 0.0], [2.0, 0.0]]})
+    with pytest.raises(ValueError, match="'qvel'.*shape"):
+        v.reset(seed=0, options={"qpos": [1.5, 0.0], "qvel": np.zeros((3, 2))})
+    # qpos/qvel for every env or one row each, as the single env takes them
+    o, _ = v.reset(seed=0, options={"qpos": [[1.5, 0.1], [1.6, -0.1]]})
+    single = gym.make(P, engine="analytic")
+    assert _same(o[1], single.reset(seed=1, options={"qpos": [1.6, -0.1]})[0])
+    o, _ = v.reset(seed=0, options={"qpos": [1.5, 0.1]})
+    assert _same(o[0, :2], o[1, :2])
     v.reset(seed=0)
     with pytest.raises(ValueError, match=r"shape \(2, 1\)"):
         v.step(np.zeros(3))
