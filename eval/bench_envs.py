@@ -123,7 +123,7 @@ def _bare_stepper(env_id: str, kwargs):
 
 # flops of one physics sub-step of the kernel by chain length, counted from envs/engines/analytic.py (a
 # sin/cos pair counted as 20, the cost of its polynomial).  3 links, per q̈ evaluation (_accel):
-# kinematics and Newton-Euler 110, M 50, M⁻¹ 30, M⁻¹h 15, torques 9, 3 sin/cos pairs 60 -> 275; RK4:
+# kinematics, M and the Newton-Euler pass 157, torques 9, M⁻¹ 30, M⁻¹h 15, 3 sin/cos pairs 60 -> ~275; RK4:
 # 4 evaluations + 90 for the stage states and the update; the servo law 12 + a pair 20 -> 1222.
 # 2 links (the arm without payload, no servo): ~150 an evaluation, 4 x 150 + 60 -> 660.
 FLOPS_PER_SUBSTEP = {3: 4 * 275 + 90 + 32, 2: 4 * 150 + 60}
