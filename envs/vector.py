@@ -303,20 +303,20 @@ class PlanarRobotVectorEnv(VectorEnv):
             raise ValueError(f"{name} vector env: actions must have shape {(self.num_envs, self.act_dim)}, "
                              f"got {np.shape(actions)}")
         a = a.reshape(self.num_envs, self.act_dim)
-        bad = ~np.isfinite(a).all(axis=1)
-        if bad.any():
+        if not math.isfinite(a.sum()):
+            bad = ~np.isfinite(a).all(axis=1)
             raise ValueError(f"{name} vector env: actions of env(s) {np.flatnonzero(bad).tolist()} contain "
                              f"NaN or infinity")
-        self._clip_now = (a > 1.0).any(axis=1) | (a < -1.0).any(axis=1)
+        self._clip_now = (np.abs(a) > 1.0).any(axis=1)
         return np.clip(a, -1.0, 1.0)
 
     def _clean_state(self, mask):
         """(q, q̇) of every env, with a diverged env's replaced as the single env replaces them."""
         q, qd = self.batch.q, self.batch.qd
-        bad = ~(np.isfinite(q).all(axis=1) & np.isfinite(qd).all(axis=1)) | (np.abs(qd) > DIVERGED_RATE).any(axis=1)
-        bad &= mask
-        if bad.any():
-            self.diverged |= bad
+        # a NaN or infinity anywhere makes the sum non-finite (the common case: one test for the batch)
+        if not (math.isfinite(q.sum() + qd.sum()) and np.abs(qd).max() <= DIVERGED_RATE):
+            bad = ~(np.isfinite(q).all(axis=1) & np.isfinite(qd).all(axis=1)) | (np.abs(qd) > DIVERGED_RATE).any(axis=1)
+            self.diverged |= bad & mask
         if self.diverged.any():
             q, qd = q.copy(), qd.copy()
             d = self.diverged
@@ -332,7 +332,7 @@ class PlanarRobotVectorEnv(VectorEnv):
         next_step = self.autoreset_mode == AutoresetMode.NEXT_STEP
         resetting = self._done.copy() if next_step else np.zeros(N, bool)
         run = ~resetting
-        self.clipped = np.where(run, self._clip_now, False)
+        self.clipped = self._clip_now & run
         tau = a * self.torque_limit
         if self._delay.shape[1]:
             out = self._delay[:, 0].copy()
@@ -342,7 +342,7 @@ class PlanarRobotVectorEnv(VectorEnv):
         self._cmd[:, self.actuated] = tau
         self.batch.t[:] = self._times[self.steps]
         self.batch.step(self._cmd, run, self.n_sub)
-        self.steps[run] += 1
+        self.steps += run
         q, qd = self._clean_state(run)
         terms = self._terms(q, qd, a)
         reward, terminated = terms["reward"].copy(), self.diverged | terms["fell"]
@@ -398,8 +398,11 @@ class PlanarRobotVectorEnv(VectorEnv):
         return ang, rate
 
     def _masks(self, info) -> dict:
-        for k in list(info):
-            info["_" + k] = self._ones.copy()
+        """Gymnasium's ``_key`` masks: every key is every env's (rows of one fresh array)."""
+        keys = list(info)
+        masks = np.ones((len(keys), self.num_envs), bool)
+        for k, m in zip(keys, masks):
+            info["_" + k] = m
         return info
 
     def close_extras(self, **kwargs):
@@ -443,8 +446,8 @@ class DoublePendulumBalanceVectorEnv(PlanarRobotVectorEnv):
     def _obs(self, q, qd, mask):
         ang, rate = self._noisy(q, qd, mask)
         obs = np.concatenate([ang, rate], axis=1).astype(np.float32)
-        clip = self.diverged | (np.abs(ang[:, 1]) > self._angle_bound) | (np.abs(ang[:, 2]) > self._angle_bound)
-        if clip.any():
+        if self.diverged.any() or np.abs(ang[:, 1:3]).max() > self._angle_bound:
+            clip = self.diverged | (np.abs(ang[:, 1]) > self._angle_bound) | (np.abs(ang[:, 2]) > self._angle_bound)
             obs[clip] = np.clip(obs[clip], -self._bound, self._bound)
         return obs
 
@@ -497,8 +500,8 @@ class TwoLinkArmTrackingVectorEnv(PlanarRobotVectorEnv):
         N = self.num_envs
         pay = (np.stack([ang[:, 2], rate[:, 2]], axis=1) if self._payload else np.zeros((N, 2)))
         obs = np.concatenate([ang[:, :2], rate[:, :2], ref, pay], axis=1).astype(np.float32)
-        clip = self.diverged | (np.abs(ang[:, 0]) > self._angle_bound) | (np.abs(ang[:, 1]) > self._angle_bound)
-        if clip.any():
+        if self.diverged.any() or np.abs(ang[:, 0:2]).max() > self._angle_bound:
+            clip = self.diverged | (np.abs(ang[:, 0]) > self._angle_bound) | (np.abs(ang[:, 1]) > self._angle_bound)
             obs[clip] = np.clip(obs[clip], -self._bound, self._bound)
         return obs
 
