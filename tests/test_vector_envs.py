@@ -27,9 +27,27 @@ def _same(a, b):
 def test_vector_env_equals_single_envs_bit_for_bit(env_id, mode):
     """Every knob on, episodes of 50 steps, random actions beyond ±1 (clipped): env i of the vector env
     gives the single analytic env's observations, rewards, flags and info, resets included."""
-    N, steps = 3, 130
-    v = _vec(env_id, N, autoreset_mode=mode, **KNOBS)
-    singles = [gym.make(env_id, engine="analytic", **KNOBS).unwrapped for _ in range(N)]
+    assert _check_equal(env_id, mode, KNOBS, 3, 130) == 6  # every env ran 2 episodes and began a third
+
+
+# the other kwargs: the task's own, the rates, friction, limits, the torque-mode disturbance, falls
+OTHER = {"DoublePendulumBalance-v0": {"terminate_fall_deg": 5.0, "stop_penalty": 2.0, "torque_cost": 0.1,
+                                      "control_hz": 100.0, "start_range_deg": (5.0, 20.0), "episode_s": 0.3,
+                                      "disturbance": {"mode": "torque", "phase": "random"}, "params": {"m2": 0.2}},
+         "TwoLinkArmTracking-v0": {"reference": "trapezoid", "physics_hz": 2000.0, "reward_sigma_deg": 3.0,
+                                   "start_noise_deg": 2.0, "friction": 1.0, "plant_friction": (0.5, 0.2),
+                                   "torque_limit": 100.0, "episode_s": 0.3}}
+
+
+@pytest.mark.parametrize("env_id", envs.ENV_IDS)
+def test_vector_env_equals_single_envs_with_the_other_kwargs(env_id):
+    assert _check_equal(env_id, "next_step", OTHER[env_id], 2, 70) >= 2
+
+
+def _check_equal(env_id, mode, kw, N, steps):
+    """Step the vector env and N single analytic envs side by side; assert bit-identity; return the resets."""
+    v = _vec(env_id, N, autoreset_mode=mode, **kw)
+    singles = [gym.make(env_id, engine="analytic", **kw).unwrapped for _ in range(N)]
     obs, info = v.reset(seed=10)
     for i, s in enumerate(singles):
         o, inf = s.reset(seed=10 + i)
@@ -57,8 +75,8 @@ def test_vector_env_equals_single_envs_bit_for_bit(env_id, mode):
             assert set(ii) <= set(inf) and all(_same(inf[key][i], x) for key, x in ii.items()), (k, i)
             assert all(inf["_" + key][i] for key in ii)
             done[i] = tei or tri
-    assert resets == 2 * N  # every env ran 2 full episodes and began a third
     v.close()
+    return resets
 
 
 @pytest.mark.parametrize("env_id", envs.ENV_IDS)
