@@ -404,6 +404,10 @@ class PlanarRobotVectorEnv(VectorEnv):
             info["_" + k] = m
         return info
 
+    def render(self):
+        raise EngineError(f"{self.env_class.env_id} vector env: the analytic engine does not render; use "
+                          f"gym.make(id, engine='pybullet' or 'mujoco', render_mode='rgb_array') for images")
+
     def close_extras(self, **kwargs):
         if self.proto is not None:
             self.proto.close()

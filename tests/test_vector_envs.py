@@ -185,6 +185,8 @@ def test_bad_input_is_refused_by_name():
         v.step(np.array([[0.0], [np.nan]]))
     _, _, _, _, info = v.step(np.array([[2.0], [0.5]]))
     assert info["action_clipped"].tolist() == [True, False]
+    with pytest.raises(EngineError, match="does not render"):
+        v.render()
 
 
 def test_per_env_plant_parameters_plug_in_at_reset():
