@@ -306,8 +306,9 @@ class PlanarRobotVectorEnv(VectorEnv):
             bad = ~np.isfinite(a).all(axis=1)
             raise ValueError(f"{name} vector env: actions of env(s) {np.flatnonzero(bad).tolist()} contain "
                              f"NaN or infinity")
-        self._clip_now = (np.abs(a) > 1.0).any(axis=1)
-        return np.clip(a, -1.0, 1.0)
+        c = np.minimum(np.maximum(a, -1.0), 1.0)  # np.clip's values, without its Python overhead
+        self._clip_now = (c != a).any(axis=1)
+        return c
 
     def _clean_state(self, mask):
         """(q, q̇) of every env, with a diverged env's replaced as the single env replaces them."""
@@ -398,10 +399,8 @@ class PlanarRobotVectorEnv(VectorEnv):
 
     def _masks(self, info) -> dict:
         """Gymnasium's ``_key`` masks: every key is every env's (rows of one fresh array)."""
-        keys = list(info)
-        masks = np.ones((len(keys), self.num_envs), bool)
-        for k, m in zip(keys, masks):
-            info["_" + k] = m
+        masks = np.ones((len(info), self.num_envs), bool)
+        info.update(zip(["_" + k for k in info], masks))
         return info
 
     def render(self):
