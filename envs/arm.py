@@ -95,7 +95,7 @@ from typing import Mapping
 import numpy as np
 from gymnasium import spaces
 
-from .base import COMMON_ARGUMENTS_DOC, COMMON_DEFAULTS, OBS_LIMITS, PlanarRobotEnv, check_kwargs
+from .base import COMMON_ARGUMENTS_DOC, COMMON_DEFAULTS, OBS_LIMITS, PlanarRobotEnv, check_kwargs, square
 from .disturbance import parse_disturbance
 from .models import arm_chain, arm_payload_chain
 from .params import ArmParams, PayloadParams
@@ -116,7 +116,16 @@ OBS_BOUND = np.array([OBS_LIMITS["angle"]] * 2 + [OBS_LIMITS["rate"]] * 2 + [OBS
                      + [OBS_LIMITS["rate"]] * 2 + [OBS_LIMITS["accel"]] * 2 + [OBS_LIMITS["angle"], OBS_LIMITS["rate"]],
                      dtype=np.float32)
 _ANGLE_BOUND = float(OBS_LIMITS["angle"])  # rad, as a Python float (cheaper than a numpy scalar)
+PAYLOAD_SERVO_LIMIT = 50.0  # N·m, the payload servo's torque limit
 ARM_DISTURBANCE_KEYS = ("mode", "amplitude", "frequency_hz", "phase", "servo_omega", "mass", "length")
+
+
+def step_terms(q0, q1, r0, r1, a0, a1, sigma, torque_cost):
+    """The tracking error θd − θ (rad) and the reward of one step: the one definition (the single env
+    calls it, :mod:`envs.vector` compiles it).  θ, θd in rad, the action in [−1, 1], σ in rad."""
+    e0, e1 = r0 - q0, r1 - q1
+    reward = math.exp(-(e0 * e0 + e1 * e1) / square(sigma)) - torque_cost * (a0 * a0 + a1 * a1)
+    return e0, e1, reward
 
 
 class TwoLinkArmTrackingEnv(PlanarRobotEnv):
@@ -144,12 +153,12 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
             self.plant_chain = arm_payload_chain(p, self.payload)
         self.actuated = [0, 1]
         self.disturbance_joint = None if self.payload is None else 2
+        terms = self.plant_terms(p, self.payload)
         if self.payload is not None:
-            self.servo_inertia = self.payload.link().inertia_joint
-            self.servo_limit = 50.0  # N·m
+            self.servo_inertia, self.servo_limit = terms["servo_inertia"], terms["servo_limit"]
         self.torque_limit = np.array(p.torque_limit)
-        self.torque_limit_list = [float(x) for x in p.torque_limit]
-        self.world = self._make_world(arm_spec(p, self.payload))
+        self.torque_limit_list = list(terms["torque_limit"])
+        self.world = self._make_world(terms["spec"])
         self.camera_target = (0.35, 0.0, 0.1)
         self.camera_distance = fov_distance(2.4)
         self.metadata = dict(self.metadata, render_fps=int(round(1 / self.dt)))
@@ -172,9 +181,25 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
         except (TypeError, ValueError) as exc:
             raise type(exc)(f"reference_kwargs: {exc}") from None
 
+    @staticmethod
+    def plant_terms(p: ArmParams, payload: PayloadParams | None) -> dict:
+        """What the physics reads from the plant's parameters: the chain ``spec``, ``servo_inertia``
+        (the payload about its joint, kg·m²; None without payload), ``servo_limit`` (N·m) and
+        ``torque_limit`` (N·m per joint).  :mod:`envs.vector` fills each env's arrays from it."""
+        return {"spec": arm_spec(p, payload),
+                "servo_inertia": None if payload is None else payload.link().inertia_joint,
+                "servo_limit": PAYLOAD_SERVO_LIMIT, "torque_limit": tuple(float(x) for x in p.torque_limit)}
+
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
-        options = self._check_reset_options(options)
+        q, qd, phase = self._draw_start(self._check_reset_options(options))
+        self._reset_common(q, qd, phase)
+        self._update_ref()
+        return self._obs(), self._info(*self._error())
+
+    def _draw_start(self, options):
+        """The episode's start (q, q̇, the payload's included) and disturbance phase, drawn from
+        ``np_random`` in this order: θ1, θ2, the phase (``phase="random"``)."""
         if "qpos" in options:
             q = np.asarray(options["qpos"], float).reshape(-1)[:2]
         else:
@@ -186,9 +211,7 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
         if self.disturbance is not None:  # the payload starts on its servo target
             pt, pdt, _ = self.disturbance.target(0.0, phase)
             q, qd = np.append(q, pt), np.append(qd, pdt)
-        self._reset_common(q, qd, phase)
-        self._update_ref()
-        return self._obs(), self._info(*self._error())
+        return q, qd, phase
 
     def _update_ref(self):
         self._ref_t = self.reference(self.t)  # ((θd1, θd2), (θ̇d1, θ̇d2), (θ̈d1, θ̈d2)) at the current time
@@ -229,8 +252,7 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
         self._ref_t = self.reference(self.t)
         q = self.q_list
         (r0, r1), _, _ = self._ref_t
-        e0, e1 = r0 - q[0], r1 - q[1]
-        reward = math.exp(-(e0 * e0 + e1 * e1) / self.sigma**2) - self.torque_cost * (a[0] * a[0] + a[1] * a[1])
+        e0, e1, reward = step_terms(q[0], q[1], r0, r1, a[0], a[1], self.sigma, self.torque_cost)
         terminated = self.diverged
         truncated = (not terminated) and self.steps >= self.max_steps
         return self._obs(), float(reward), terminated, truncated, self._info(e0, e1)
