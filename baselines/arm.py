@@ -41,11 +41,23 @@ from scipy.linalg import expm
 
 from envs.models import arm_chain
 
-from .base import Controller
+from .base import Controller, fresh
 from .design import _diag_param, arm_design_params, decoupling_pid, pole_placement_pd
+
+__all__ = ["MultivariableController", "ErrorCompensationController", "make_mvc", "make_mvc_scheduled", "make_ecc",
+           "OBS_DIM", "ACT_DIM", "ANTI_WINDUP"]
 
 OBS_DIM, ACT_DIM = 12, 2
 ANTI_WINDUP = ("none", "freeze")
+
+
+def _mv(M, v):
+    """M v for one vector (2,) or a batch of rows (n, 2), M (2, 2) or per row (n, 2, 2).
+
+    Rows go through numpy's stacked matmul, whose per-row products equal the one-vector ``M @ v``
+    bit for bit (tests/test_baselines_batched.py), so the scalar and batch forms read the same law.
+    """
+    return M @ v if v.ndim == 1 else (M @ v[..., None])[..., 0]
 
 
 def _point(name, value):
@@ -94,11 +106,15 @@ class _ArmController(Controller):
 
     @staticmethod
     def _split(obs):
-        return obs[0:2], obs[2:4], obs[4:6], obs[6:8]
+        return obs[..., 0:2], obs[..., 2:4], obs[..., 4:6], obs[..., 6:8]
 
     def reset(self) -> None:
         self.gamma = np.zeros(2)
         self.last_torque = np.zeros(2)
+
+    def reset_rows(self, rows, n) -> None:
+        self.gamma = fresh(self.gamma, rows, n, shape=(2,))
+        self.last_torque = fresh(self.last_torque, rows, n, shape=(2,))
 
     def _integrate(self, e):
         """The candidate integral γ_k = γ_{k−1} + dt·e_k (committed by :meth:`_output`)."""
@@ -106,7 +122,13 @@ class _ArmController(Controller):
 
     def _output(self, T, T_without_integral, gamma_new, Q_I):
         """Clip, apply anti-windup, commit the integrator; return (action, applied torque)."""
-        if self.anti_windup == "freeze" and np.any(np.abs(T) > self.torque_limit):
+        if T.ndim == 2:                                     # a batch: the same, row by row
+            if self.anti_windup == "freeze":
+                held = np.any(np.abs(T) > self.torque_limit, axis=1)
+                T = np.where(held[:, None], T_without_integral + _mv(Q_I, self.gamma), T)
+                gamma_new = np.where(held[:, None], self.gamma, gamma_new)
+            self.gamma = gamma_new
+        elif self.anti_windup == "freeze" and np.any(np.abs(T) > self.torque_limit):
             T = T_without_integral + Q_I @ self.gamma       # integrator held at its old value
         else:
             self.gamma = gamma_new
@@ -182,23 +204,32 @@ class MultivariableController(_ArmController):
         validated at construction (bit-identical to :meth:`_gains_at`'s; B_I, C_I,
         K_P, K_D keep their values at the last full linearization).
         """
-        A_I = self.chain.mass_matrix(q)
+        A_I = self.chain.mass_matrix(q)          # (2, 2), or (n, 2, 2) for a batch of rows
         self.A_I = A_I
         self.Q_P, self.Q_I, self.Q_D = A_I @ self.E @ self.K, A_I @ self.F @ self.K, A_I @ self.K
         self.T_p = self.chain.operating_torque(q, qd)
 
     def act(self, obs):
+        return self._law(obs)
+
+    def act_rows(self, obs):
+        """:meth:`act` on a batch (n, 12): the same law (34) row by row; with ``scheduled`` the gains
+        (``A_I``, ``Q_P``, ``Q_I``, ``Q_D``, ``T_p``) become per-row arrays (n, 2, 2), (n, 2)."""
+        return self._law(obs)
+
+    def _law(self, obs):
+        """Eq. (34) for one observation (12,) or a batch (n, 12)."""
         q, qd, q_ref, qd_ref = self._split(obs)
         if self.scheduled:
             self._scheduled_gains_at(q, qd)
-            th, thd = _ZERO2, _ZERO2
+            th, thd = (_ZERO2, _ZERO2) if q.ndim == 1 else (np.zeros_like(q), np.zeros_like(q))
         else:
             th, thd = q - self.q_p, qd - self.qd_p
         e = q_ref - q                  # θ_d − θ, both measured from P
         ed = qd_ref - qd               # θ̇_d − θ̇
         gamma_new = self._integrate(e)
-        T0 = self.T_p - self.K_P @ th - self.K_D @ thd + self.Q_P @ e + self.Q_D @ ed
-        a, _ = self._output(T0 + self.Q_I @ gamma_new, T0, gamma_new, self.Q_I)
+        T0 = self.T_p - _mv(self.K_P, th) - _mv(self.K_D, thd) + _mv(self.Q_P, e) + _mv(self.Q_D, ed)
+        a, _ = self._output(T0 + _mv(self.Q_I, gamma_new), T0, gamma_new, self.Q_I)
         return a
 
 
@@ -299,6 +330,16 @@ class ErrorCompensationController(_ArmController):
         self.acc_er = np.zeros(2)        # filtered θ̈_er
         self.tau_er = np.zeros(2)
 
+    def reset_rows(self, rows, n) -> None:
+        """Per-row state: ``x_m`` (n, 4), ``prev_thd_er``, ``acc_er``, ``tau_er`` (n, 2); a starting row's
+        model is set from its next observation (``model_set`` (n,) false) and its θ̈_er is 0 there."""
+        super().reset_rows(rows, n)
+        self.x_m = fresh(self.x_m, rows, n, shape=(4,))
+        self.prev_thd_er = fresh(self.prev_thd_er, rows, n, shape=(2,))
+        self.acc_er = fresh(self.acc_er, rows, n, shape=(2,))
+        self.tau_er = fresh(self.tau_er, rows, n, shape=(2,))
+        self.model_set = fresh(getattr(self, "model_set", None), rows, n, value=False, dtype=bool)
+
     def act(self, obs):
         q, qd, q_ref, qd_ref = self._split(obs)
         th, thd = q - self.q_p, qd - self.qd_p
@@ -306,15 +347,35 @@ class ErrorCompensationController(_ArmController):
             self.x_m = np.concatenate([th, thd])
         th_er, thd_er = th - self.x_m[:2], thd - self.x_m[2:]
         if self.prev_thd_er is not None:
-            raw = (thd_er - self.prev_thd_er) / self.dt
-            self.acc_er = self.acc_er + self.alpha * (raw - self.acc_er)
+            self.acc_er = self._filtered_acc(thd_er, self.prev_thd_er, self.acc_er)
         self.prev_thd_er = thd_er
-        self.tau_er = self.A_I @ self.acc_er + self.B_I @ thd_er + self.C_I @ th_er   # eq. (35)
+        return self._compensated(th, thd, th_er, thd_er, q, qd, q_ref, qd_ref)
+
+    def act_rows(self, obs):
+        """:meth:`act` on a batch (n, 12), the state per row (see :meth:`reset_rows`)."""
+        q, qd, q_ref, qd_ref = self._split(obs)
+        th, thd = q - self.q_p, qd - self.qd_p
+        new = ~self.model_set
+        self.x_m = np.where(new[:, None], np.concatenate([th, thd], axis=1), self.x_m)
+        th_er, thd_er = th - self.x_m[:, :2], thd - self.x_m[:, 2:]
+        self.acc_er = np.where(new[:, None], self.acc_er, self._filtered_acc(thd_er, self.prev_thd_er, self.acc_er))
+        self.prev_thd_er = thd_er
+        self.model_set = np.ones_like(new)
+        return self._compensated(th, thd, th_er, thd_er, q, qd, q_ref, qd_ref)
+
+    def _filtered_acc(self, thd_er, prev_thd_er, acc_er):
+        """The low-passed backward difference θ̈_er (see the class docstring)."""
+        raw = (thd_er - prev_thd_er) / self.dt
+        return acc_er + self.alpha * (raw - acc_er)
+
+    def _compensated(self, th, thd, th_er, thd_er, q, qd, q_ref, qd_ref):
+        """Eqs. (35), (36) and the model update, for one observation's terms or a batch's rows."""
+        self.tau_er = _mv(self.A_I, self.acc_er) + _mv(self.B_I, thd_er) + _mv(self.C_I, th_er)   # eq. (35)
         e, ed = q_ref - q, qd_ref - qd
         gamma_new = self._integrate(e)
-        T0 = (self.T_p - self.K_P @ th - self.K_D @ thd + self.Q_P @ e + self.Q_D @ ed - self.tau_er)
-        a, T_applied = self._output(T0 + self.Q_I @ gamma_new, T0, gamma_new, self.Q_I)
-        self.x_m = self.Phi @ self.x_m + self.Gam @ (T_applied - self.T_p)   # same torque as the arm
+        T0 = (self.T_p - _mv(self.K_P, th) - _mv(self.K_D, thd) + _mv(self.Q_P, e) + _mv(self.Q_D, ed) - self.tau_er)
+        a, T_applied = self._output(T0 + _mv(self.Q_I, gamma_new), T0, gamma_new, self.Q_I)
+        self.x_m = _mv(self.Phi, self.x_m) + _mv(self.Gam, T_applied - self.T_p)   # same torque as the arm
         return a
 
 

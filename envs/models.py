@@ -40,38 +40,39 @@ def rnea(links: Sequence[Link], g: float, q, qd, qdd, gravity: bool = True):
     ----------
     links : sequence of Link
     g : float            gravitational acceleration, m/s²
-    q, qd, qdd : (n,)    relative joint angles (rad), rates, accelerations
+    q, qd, qdd : (..., n) relative joint angles (rad), rates, accelerations; leading
+                         (batch) axes broadcast, row by row the same arithmetic as one call
     gravity : bool       include gravity
 
     Returns
     -------
-    tau : (n,) joint torques, N·m.  Works for real or complex inputs.
+    tau : (..., n) joint torques, N·m.  Works for real or complex inputs.
     """
     n = len(links)
     dtype = np.result_type(np.asarray(q), np.asarray(qd), np.asarray(qdd), float)
-    phi = np.cumsum(np.asarray(q, dtype=dtype))
-    w = np.cumsum(np.asarray(qd, dtype=dtype))
-    a = np.cumsum(np.asarray(qdd, dtype=dtype))
+    phi = np.cumsum(np.asarray(q, dtype=dtype), axis=-1)
+    w = np.cumsum(np.asarray(qd, dtype=dtype), axis=-1)
+    a = np.cumsum(np.asarray(qdd, dtype=dtype), axis=-1)
     c, s = np.cos(phi), np.sin(phi)
     # forward pass: joint and CoM accelerations (base accelerating up by g = gravity)
     ax, az = dtype.type(0), dtype.type(g if gravity else 0.0)
     acx, acz = [None] * n, [None] * n
     for i, L in enumerate(links):
-        acx[i] = ax + L.com * (-a[i] * s[i] - w[i] ** 2 * c[i])
-        acz[i] = az + L.com * (a[i] * c[i] - w[i] ** 2 * s[i])
-        ax = ax + L.length * (-a[i] * s[i] - w[i] ** 2 * c[i])
-        az = az + L.length * (a[i] * c[i] - w[i] ** 2 * s[i])
+        acx[i] = ax + L.com * (-a[..., i] * s[..., i] - w[..., i] ** 2 * c[..., i])
+        acz[i] = az + L.com * (a[..., i] * c[..., i] - w[..., i] ** 2 * s[..., i])
+        ax = ax + L.length * (-a[..., i] * s[..., i] - w[..., i] ** 2 * c[..., i])
+        az = az + L.length * (a[..., i] * c[..., i] - w[..., i] ** 2 * s[..., i])
     # backward pass: forces and moments about each joint
-    tau = np.zeros(n, dtype=dtype)
+    tau = np.zeros(np.broadcast_shapes(phi.shape, w.shape, a.shape), dtype=dtype)
     fx, fz, nz = dtype.type(0), dtype.type(0), dtype.type(0)
     for i in range(n - 1, -1, -1):
         L = links[i]
         mx, mz = L.mass * acx[i], L.mass * acz[i]
-        nz = (L.inertia_com * a[i] + nz
-              + _cross(L.com * c[i], L.com * s[i], mx, mz)
-              + _cross(L.length * c[i], L.length * s[i], fx, fz))
+        nz = (L.inertia_com * a[..., i] + nz
+              + _cross(L.com * c[..., i], L.com * s[..., i], mx, mz)
+              + _cross(L.length * c[..., i], L.length * s[..., i], fx, fz))
         fx, fz = fx + mx, fz + mz
-        tau[i] = nz
+        tau[..., i] = nz
     return tau
 
 
@@ -98,10 +99,10 @@ class PlanarChain:
 
     # -- the three terms of eq. (2) --------------------------------------------
     def mass_matrix(self, q) -> np.ndarray:
-        """M(q), (n, n), kg·m²."""
+        """M(q), (n, n), kg·m²; for a batch q of shape (..., n), (..., n, n)."""
         z = np.zeros(self.n)
         cols = [rnea(self.links, self.g, q, z, np.eye(self.n)[k], gravity=False) for k in range(self.n)]
-        return np.stack(cols, axis=1)
+        return np.stack(cols, axis=-1)
 
     def coriolis(self, q, qd) -> np.ndarray:
         """N(q, q̇): centrifugal and Coriolis torques, (n,), N·m."""
@@ -148,7 +149,7 @@ class PlanarChain:
         return A, B, C
 
     def operating_torque(self, q_p, qd_p=None, qdd_p=None) -> np.ndarray:
-        """T_p of Han & Hong eq. (3): the torque that holds the operating point."""
+        """T_p of Han & Hong eq. (3): the torque that holds the operating point (q_p may be a (..., n) batch)."""
         z = np.zeros(self.n)
         qd_p = z if qd_p is None else qd_p
         qdd_p = z if qdd_p is None else qdd_p
@@ -271,12 +272,41 @@ def virtual_link(p: PendulumParams, theta3: float, theta3_dot: float = 0.0) -> V
     """
     C1, C2, C3 = virtual_link_constants(p)
     theta2n, theta2n_dot = virtual_angle(C1, C2, C3, theta3, theta3_dot)
+    l2n, m, inertia_com = _virtual_link_body(p, C1, C2, C3, np.cos(theta3), np.sin(theta3))
+    return VirtualLink(theta2n, theta2n_dot, float(l2n), m, float(inertia_com))
+
+
+def virtual_links(p: PendulumParams, theta3, theta3_dot) -> VirtualLink:
+    """:func:`virtual_link` for arrays θ3, θ̇3 (a batch of rows): a VirtualLink whose fields are arrays.
+
+    The same formulas and the same operations in the same order, so each row equals the scalar
+    call bit for bit (θ2n through ``math.atan2`` per entry: numpy's ``arctan2`` differs from it by
+    an ulp on about 7 % of arguments).
+    """
+    theta3 = np.asarray(theta3, dtype=np.float64)
+    C1, C2, C3 = virtual_link_constants(p)
+    c, s = np.cos(theta3), np.sin(theta3)
+    theta2n, theta2n_dot = _virtual_angle(C1, C2, C3, c, s, _atan2_rows, np.asarray(theta3_dot, np.float64))
+    l2n, m, inertia_com = _virtual_link_body(p, C1, C2, C3, c, s)
+    return VirtualLink(theta2n, theta2n_dot, l2n, m, inertia_com)
+
+
+def _virtual_link_body(p, C1, C2, C3, c, s):
+    """l2n (eq. 5), m2 + m3 and the combined inertia about the combined CoM, from c = cos θ3, s = sin θ3."""
     L1, L2, L3 = p.links()
     m = L2.mass + L3.mass
-    l2n = float(np.hypot(C2 + C3 * np.cos(theta3), C1 * np.sin(theta3)) / m)
-    r3_sq = L2.length**2 + L3.com**2 + 2 * L2.length * L3.com * np.cos(theta3)
+    l2n = np.hypot(C2 + C3 * c, C1 * s) / m
+    r3_sq = L2.length**2 + L3.com**2 + 2 * L2.length * L3.com * c
     inertia_joint = L2.inertia_joint + L3.inertia_com + L3.mass * r3_sq
-    return VirtualLink(theta2n, theta2n_dot, l2n, m, float(inertia_joint - m * l2n**2))
+    return l2n, m, inertia_joint - m * l2n**2
+
+
+def _atan2_rows(y, x):
+    """``math.atan2`` entry by entry (float64 array out): the scalar path's arctangent, bit for bit."""
+    return _ATAN2(y, x).astype(np.float64)
+
+
+_ATAN2 = np.frompyfunc(math.atan2, 2, 1)
 
 
 def virtual_link_constants(p: PendulumParams) -> tuple[float, float, float]:
@@ -287,9 +317,13 @@ def virtual_link_constants(p: PendulumParams) -> tuple[float, float, float]:
 
 def virtual_angle(C1: float, C2: float, C3: float, theta3: float, theta3_dot: float = 0.0):
     """θ2n (eq. 4) and θ̇2n (eq. 9) from the constants C1..C3; rad, rad/s (scalar, fast)."""
-    c, s = math.cos(theta3), math.sin(theta3)
+    return _virtual_angle(C1, C2, C3, math.cos(theta3), math.sin(theta3), math.atan2, theta3_dot)
+
+
+def _virtual_angle(C1, C2, C3, c, s, atan2, theta3_dot):
+    """Eqs. (4), (9) from c = cos θ3, s = sin θ3 (floats or arrays; ``atan2`` of the matching kind)."""
     x, y = C2 + C3 * c, C1 * s
-    return math.atan2(y, x), theta3_dot * (C1 * C3 + C1 * C2 * c) / (x * x + y * y)
+    return atan2(y, x), theta3_dot * (C1 * C3 + C1 * C2 * c) / (x * x + y * y)
 
 
 def virtual_chain(p: PendulumParams, theta3: float) -> PlanarChain:
