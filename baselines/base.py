@@ -80,7 +80,7 @@ class Controller:
     def predict(self, obs, state=None, episode_start=None, deterministic=True):
         obs = np.asarray(obs, dtype=np.float64)
         if obs.ndim == 2:
-            return self._predict_rows(obs, episode_start), state
+            return self._predict_batch(obs, episode_start), state
         self._check_obs(obs, (self.obs_dim,))
         start = bool(np.any(episode_start)) if episode_start is not None else False
         if start or not self._started:
@@ -90,7 +90,7 @@ class Controller:
         a = np.clip(np.asarray(self.act(obs), dtype=np.float64).reshape(self.act_dim), -1.0, 1.0)
         return a.astype(np.float32), state
 
-    def _predict_rows(self, obs, episode_start):
+    def _predict_batch(self, obs, episode_start):
         n = obs.shape[0]
         if n < 1:
             raise ValueError(f"{self.name}: a batch needs at least one row, got shape {obs.shape}")

@@ -7,6 +7,10 @@ from __future__ import annotations
 
 import numpy as np
 
+__all__ = ["ARM_READINGS", "PENDULUM_LAMBDA", "arm_design_params", "damping_and_frequency", "arm_target_poles",
+           "pole_placement_pd", "decoupling_pid", "closed_loop_system", "closed_loop_matrix", "ecc_closed_loop_matrix",
+           "pendulum_linearization", "pendulum_sfc_gain", "pendulum_sfc_gain_table", "nfc_dbar", "nfc_dbar_rows"]
+
 # ===================================================================== manipulator
 # (Han & Hong: eqs. 17, 18, 24, 30)
 
@@ -480,6 +484,29 @@ def nfc_dbar(d11, d12, d22, form="spec"):
         raise ValueError(f"form must be 'spec' or 'printed', got {form!r}")
     if not d11 > 0:
         raise ValueError(f"d11 must be > 0 (a mass-matrix diagonal), got {d11!r}")
+    return float(_dbar(d11, d12, d22, form))
+
+
+def nfc_dbar_rows(d11, d12, d22, form="spec"):
+    """:func:`nfc_dbar` for (n,) arrays of the entries (a batch of rows): the same expression, an (n,) array.
+
+    Raises
+    ------
+    ValueError
+        On an unknown ``form`` or some d11 <= 0 (naming the rows).
+    """
+    if form not in ("spec", "printed"):
+        raise ValueError(f"form must be 'spec' or 'printed', got {form!r}")
+    d11 = np.asarray(d11, dtype=np.float64)
+    bad = np.flatnonzero(~(d11 > 0))
+    if bad.size:
+        raise ValueError(f"d11 must be > 0 (a mass-matrix diagonal), got {d11[bad[:4]].tolist()} in rows "
+                         f"{bad[:4].tolist()}")
+    return _dbar(d11, np.asarray(d12, np.float64), np.asarray(d22, np.float64), form)
+
+
+def _dbar(d11, d12, d22, form):
+    """The two readings of d̄ (eqs. 12, 13), on floats or arrays."""
     if form == "spec":
-        return float(d22 - d12 * d12 / d11)
-    return float((d22 - d12 / d11) ** 2)
+        return d22 - d12 * d12 / d11
+    return (d22 - d12 / d11) ** 2

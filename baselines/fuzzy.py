@@ -102,6 +102,10 @@ class TriangularSets:
         """Membership of one input value clamped to the universe, shape (7,)."""
         return self.membership(min(max(float(x), self.centres[0]), self.centres[-1]))
 
+    def fuzzify_rows(self, x) -> np.ndarray:
+        """:meth:`fuzzify` for an (n,) array of input values, shape (n, 7)."""
+        return self.membership(np.minimum(np.maximum(np.asarray(x, float), self.centres[0]), self.centres[-1]))
+
 
 class FuzzyReference:
     """Table 2's fuzzy controller: (θ1 − 90°, θ2) in rad → θ2d in rad.
@@ -160,3 +164,27 @@ class FuzzyReference:
             return float(w @ self.out.centres[k] / w.sum())
         agg = np.max(np.minimum(self.grid_mu[:, k], w[None, :]), axis=1)
         return float(agg @ self.grid / agg.sum())
+
+    def rows(self, dtheta1, theta2) -> np.ndarray:
+        """:meth:`__call__` for (n,) arrays of inputs: θ2d (n,), rad, each entry equal to the scalar call.
+
+        At most two adjacent sets of each input fire, so each row has four rule slots (the lower fired set
+        of each input and its upper neighbour, in the scalar call's order); a slot whose set did not fire
+        has strength 0 and adds exact zeros to the sums (the stacked products equal the scalar ones bit for
+        bit, tests/test_baselines_batched.py).
+        """
+        m1, m2 = self.in1.fuzzify_rows(dtheta1), self.in2.fuzzify_rows(theta2)
+        n = len(m1)
+        r = np.arange(n)[:, None]
+        i1, i2 = (np.argmax(m > 0, axis=1)[:, None] + np.arange(2)[None, :] for m in (m1, m2))   # (n, 2)
+        w1, w2 = (np.where(i < 7, m[r, np.minimum(i, 6)], 0.0) for m, i in ((m1, i1), (m2, i2)))
+        i1, i2 = np.minimum(i1, 6), np.minimum(i2, 6)
+        w = np.minimum(w1[:, :, None], w2[:, None, :]).reshape(n, 4)
+        k = self.consequent[i1[:, :, None], i2[:, None, :]].reshape(n, 4)
+        if self.defuzz == "weighted":
+            return (w[:, None, :] @ self.out.centres[k][:, :, None])[:, 0, 0] / w.sum(axis=1)
+        mu = self.grid_mu.T                                     # (7, n_grid)
+        agg = np.minimum(mu[k[:, 0]], w[:, 0, None])
+        for j in range(1, 4):
+            agg = np.maximum(agg, np.minimum(mu[k[:, j]], w[:, j, None]))
+        return (agg[:, None, :] @ self.grid[:, None])[:, 0, 0] / agg.sum(axis=1)

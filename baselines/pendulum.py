@@ -89,21 +89,29 @@ from bisect import bisect_right
 
 import numpy as np
 
-from envs.models import virtual_angle, virtual_link, virtual_link_constants
+from envs.models import virtual_angle, virtual_angles, virtual_link, virtual_link_constants, virtual_links
 from envs.params import PendulumParams
 from envs.episode import make_env, rollout as _rollout
 from envs.scoring import WINDOW_S, pendulum_metrics
 
-from .base import Controller
-from .design import (PENDULUM_LAMBDA, nfc_dbar, pendulum_linearization, pendulum_sfc_gain,
+from .base import Controller, fresh
+from .design import (PENDULUM_LAMBDA, nfc_dbar, nfc_dbar_rows, pendulum_linearization, pendulum_sfc_gain,
                      pendulum_sfc_gain_table)
 from .fuzzy import (DEFAULT_HALF_CENTRES, DEFAULT_OUTPUT_RANGE_DEG, DEFAULT_THETA1_RANGE_DEG,
                     DEFAULT_THETA2_RANGE_DEG, FuzzyReference)
 
+__all__ = ["StateFeedback", "NonlinearCompensator", "SwitchingController", "make_sfc", "make_hybrid",
+           "virtual_state", "virtual_dynamics", "rollout", "balance_metrics", "survey_starts", "summarize_survey",
+           "SURVEY", "MODES"]
+
 HALF_PI = math.pi / 2
 
+#: the switching controller's modes; in batch form ``mode`` is an (n,) array of these strings
+MODES = ("fuzzy", "sfc")
 
-def _wrap(a: float) -> float:
+
+def _wrap(a):
+    """Angle (float or array) wrapped to [−π, π), rad."""
     return (a + math.pi) % (2 * math.pi) - math.pi
 
 
@@ -127,7 +135,15 @@ def virtual_state(params: PendulumParams, obs) -> np.ndarray:
 
 
 def _state_vector(th1, th2, w1, w2, theta2n, theta2n_dot) -> np.ndarray:
+    """x = (θ1 − π/2, θ̇1, θv, θ̇v) from floats, (4,); from (n,) arrays, (n, 4)."""
+    if isinstance(th1, np.ndarray):
+        return np.stack([th1 - HALF_PI, w1, _wrap(th2 + theta2n), w2 + theta2n_dot], axis=-1)
     return np.array([th1 - HALF_PI, w1, _wrap(th2 + theta2n), w2 + theta2n_dot])
+
+
+def _columns(obs) -> list:
+    """The six observation columns of a batch (n, 6) as (n,) arrays (the rows' ``_obs_floats``)."""
+    return list(np.ascontiguousarray(obs.T))
 
 
 def _obs_floats(obs) -> list:
@@ -153,18 +169,23 @@ def virtual_dynamics(params: PendulumParams, obs, coriolis_form="exact"):
 
 
 def _virtual_dynamics(params, L1, v, th1, th2, w1, w2, coriolis_form):
-    """:func:`virtual_dynamics` from an evaluated virtual link ``v`` (envs.models.VirtualLink) and link 1."""
+    """:func:`virtual_dynamics` from an evaluated virtual link ``v`` (envs.models.VirtualLink) and link 1.
+
+    Floats, or (n,) arrays for a batch of rows (``v`` from :func:`envs.models.virtual_links`): the same
+    operations in the same order either way.
+    """
+    cos, sin = (np.cos, np.sin) if isinstance(th1, np.ndarray) else (math.cos, math.sin)
     qv, wv = th2 + v.theta2n, w2 + v.theta2n_dot
     m2, lc, I2 = v.mass, v.l2n, v.inertia_com
     m1, lc1, I1, l1 = L1.mass, L1.com, L1.inertia_com, L1.length
     g = params.g
-    c2 = math.cos(qv)
+    c2 = cos(qv)
     d22 = m2 * lc * lc + I2
     d12 = m2 * (lc * lc + l1 * lc * c2) + I2
     d11 = m1 * lc1 * lc1 + I1 + m2 * (l1 * l1 + lc * lc + 2 * l1 * lc * c2) + I2
-    h = -m2 * l1 * lc * math.sin(qv)
-    g2 = m2 * lc * g * math.cos(th1 + qv)
-    g1 = (m1 * lc1 + m2 * l1) * g * math.cos(th1) + g2
+    h = -m2 * l1 * lc * sin(qv)
+    g2 = m2 * lc * g * cos(th1 + qv)
+    g1 = (m1 * lc1 + m2 * l1) * g * cos(th1) + g2
     f1, f2 = params.friction
     n1 = 2 * h * w1 * wv + h * wv * wv + f1 * w1 + g1
     cent = w1 * w1 if coriolis_form == "exact" else wv * wv
@@ -232,19 +253,34 @@ class StateFeedback(Controller):
         return self._slopes[j] * (a - g[j]) + self.table[j]
 
     def gains(self, theta3) -> np.ndarray:
-        """The gain rows k(θ3) for an array of θ3, shape (..., 4) (what :meth:`gain` gives per entry)."""
+        """The gain rows k(θ3) for an array of θ3, shape (..., 4) (what :meth:`gain` gives per entry, bit
+        for bit; ``gain_mode="online"`` runs the design, one Ackermann per entry)."""
         theta3 = np.asarray(theta3, dtype=np.float64)
         if self.gain_mode == "fixed":
             return np.broadcast_to(self.K0[0], theta3.shape + (4,)).copy()
         if self.gain_mode == "online":
             return np.array([self.gain(t) for t in theta3.reshape(-1)]).reshape(theta3.shape + (4,))
-        a = np.abs((theta3 + math.pi) % (2 * math.pi) - math.pi)   # _wrap, elementwise
-        return np.stack([np.interp(a, self.grid, self.table[:, k]) for k in range(4)], axis=-1)
+        return self._table_gains(np.abs(_wrap(theta3)).reshape(-1)).reshape(theta3.shape + (4,))
+
+    def _table_gains(self, a: np.ndarray) -> np.ndarray:
+        """:meth:`_table_gain` for an (n,) array of |θ3|: the same cases and arithmetic per entry, (n, 4)."""
+        g = self.grid
+        j = np.clip(np.searchsorted(g, a, side="right") - 1, 0, len(g) - 2)   # bisect_right − 1, inside
+        k = np.where((a >= g[-1]), len(g) - 1, np.where(a <= g[0], 0, j))
+        exact = (a >= g[-1]) | (a <= g[0]) | (g[j] == a)
+        between = self._slopes[j] * (a - g[j])[:, None] + self.table[j]
+        return np.where(exact[:, None], self.table[k], between)
 
     def _state(self, o) -> np.ndarray:
         """x (eqs. 4, 9) from the observation as Python floats; θ2n, θ̇2n by envs.models.virtual_angle."""
         C1, C2, C3 = self._C
         t2n, t2n_dot = virtual_angle(C1, C2, C3, o[2], o[5])
+        return _state_vector(o[0], o[1], o[3], o[4], t2n, t2n_dot)
+
+    def _states(self, o) -> np.ndarray:
+        """:meth:`_state` for a batch's observation columns ``o`` (six (n,) arrays): x, (n, 4)."""
+        C1, C2, C3 = self._C
+        t2n, t2n_dot = virtual_angles(C1, C2, C3, o[2], o[5])
         return _state_vector(o[0], o[1], o[3], o[4], t2n, t2n_dot)
 
     def torque(self, obs) -> float:
@@ -254,12 +290,24 @@ class StateFeedback(Controller):
     def _torque(self, o, x) -> float:
         return float(-self.gain(o[2]) @ x)
 
+    def _torques(self, o, x) -> np.ndarray:
+        """:meth:`_torque` for a batch: τ2 = −k(θ3) x per row, (n,) N·m (stacked products, bit-identical)."""
+        return (-self.gains(o[2])[:, None, :] @ x[:, :, None])[:, 0, 0]
+
     def reset(self) -> None:
         self.last_tau = 0.0
+
+    def reset_rows(self, rows, n) -> None:
+        self.last_tau = fresh(self.last_tau, rows, n)
 
     def act(self, obs):
         self.last_tau = self.torque(obs)
         return np.array([self.last_tau / self.torque_limit])
+
+    def act_rows(self, obs):
+        o = _columns(obs)
+        self.last_tau = self._torques(o, self._states(o))
+        return (self.last_tau / self.torque_limit)[:, None]
 
 
 class NonlinearCompensator:
@@ -297,13 +345,19 @@ class NonlinearCompensator:
         return self._torque(o, v, x, theta_d, theta_d_dot, theta_d_ddot)
 
     def _torque(self, o, v, x, theta_d, theta_d_dot=0.0, theta_d_ddot=0.0) -> float:
-        """:meth:`torque` from the observation as floats, its virtual link ``v`` and state ``x``."""
+        """:meth:`torque` from the observation as floats, its virtual link ``v`` and state ``x``; for a
+        batch, the observation columns (n,) arrays, ``v`` from :func:`envs.models.virtual_links`, x (n, 4),
+        ``theta_d`` (n,): τ2 (n,)."""
         d11, d12, d22, n1, n2 = _virtual_dynamics(self.params, self._L1, v, o[0], o[1], o[3], o[4],
                                                   self.coriolis_form)
-        e, edot = theta_d - x[2], theta_d_dot - x[3]
+        e, edot = theta_d - x[..., 2], theta_d_dot - x[..., 3]
         U = theta_d_ddot + 2 * self.zeta * self.omega_n * edot + self.omega_n ** 2 * e
         N2 = n2 - d12 / d11 * n1
-        return nfc_dbar(d11, d12, d22, self.dbar_form) * U + N2
+        dbar = nfc_dbar_rows if x.ndim == 2 else nfc_dbar
+        return dbar(d11, d12, d22, self.dbar_form) * U + N2
+
+
+_UNSET, _FUZZY, _SFC = -1, 0, 1     # per-row mode codes (indices into MODES)
 
 
 class SwitchingController(Controller):
@@ -380,11 +434,57 @@ class SwitchingController(Controller):
         peaks = np.max(np.abs(self._predict_rows @ x), axis=0)
         return bool(np.all(peaks < self._predict_lim))
 
+    def predicted_captures(self, x) -> np.ndarray:
+        """:meth:`predicted_capture` for a batch x (n, 4): (n,) bool."""
+        peaks = np.max(np.abs((self._predict_rows[None] @ x[:, None, :, None])[..., 0]), axis=1)
+        return np.all(peaks < self._predict_lim, axis=1)
+
     def reset(self) -> None:
         self.mode = None
         self.theta2d = math.nan
         self.last_tau = 0.0
         self.switches = 0
+
+    def reset_rows(self, rows, n) -> None:
+        """Per-row state: the mode (unset on a starting row), switch count, θ2d and τ2 of each row."""
+        self._mode_rows = fresh(getattr(self, "_mode_rows", None), rows, n, value=_UNSET, dtype=np.int8)
+        self.switches = fresh(self.switches, rows, n, value=0, dtype=np.int64)
+        self.theta2d = fresh(self.theta2d, rows, n, value=math.nan)
+        self.last_tau = fresh(self.last_tau, rows, n)
+        self.mode = None
+
+    def act_rows(self, obs):
+        """:meth:`act` on a batch (n, 6); afterwards ``mode`` is an (n,) array of ``MODES`` strings,
+        ``theta2d``, ``last_tau`` (n,) floats and ``switches`` (n,) ints."""
+        o = _columns(obs)
+        x = self.sfc._states(o)
+        upper = x[:, 2] if self.switch_angles == "virtual" else _wrap(o[1])
+        dev = np.maximum(np.abs(x[:, 0]), np.abs(upper))
+        old = self._mode_rows
+        if self.entry == "box":
+            inside = dev < self.enter
+        elif self.entry == "predicted":
+            inside = (old != _SFC) & self.predicted_captures(x)
+        else:
+            inside = (dev < self.enter) & self.predicted_captures(x)
+        new = np.where(old == _UNSET, np.where(inside, _SFC, _FUZZY), old)
+        new = np.where((old == _FUZZY) & inside, _SFC, new)
+        new = np.where((old == _SFC) & (dev > self.exit), _FUZZY, new).astype(np.int8)
+        self.switches = self.switches + ((old != _UNSET) & (new != old))
+        self._mode_rows = new
+        tau, theta2d = np.empty(len(new)), np.full(len(new), math.nan)
+        s = np.flatnonzero(new == _SFC)
+        if s.size:
+            tau[s] = self.sfc._torques([c[s] for c in o], x[s])
+        f = np.flatnonzero(new == _FUZZY)
+        if f.size:
+            of, xf = [c[f] for c in o], x[f]
+            second = _wrap(of[1]) if self.fuzzy_input == "theta2" else xf[:, 2]
+            theta2d[f] = self.fuzzy.rows(xf[:, 0], second)
+            tau[f] = self.nfc._torque(of, virtual_links(self.params, of[2], of[5]), xf, theta2d[f])
+        self.mode = np.asarray(MODES)[new]
+        self.theta2d, self.last_tau = theta2d, tau
+        return (tau / self.torque_limit)[:, None]
 
     def act(self, obs):
         o = _obs_floats(obs)

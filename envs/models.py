@@ -285,9 +285,8 @@ def virtual_links(p: PendulumParams, theta3, theta3_dot) -> VirtualLink:
     """
     theta3 = np.asarray(theta3, dtype=np.float64)
     C1, C2, C3 = virtual_link_constants(p)
-    c, s = np.cos(theta3), np.sin(theta3)
-    theta2n, theta2n_dot = _virtual_angle(C1, C2, C3, c, s, _atan2_rows, np.asarray(theta3_dot, np.float64))
-    l2n, m, inertia_com = _virtual_link_body(p, C1, C2, C3, c, s)
+    theta2n, theta2n_dot = virtual_angles(C1, C2, C3, theta3, theta3_dot)
+    l2n, m, inertia_com = _virtual_link_body(p, C1, C2, C3, np.cos(theta3), np.sin(theta3))
     return VirtualLink(theta2n, theta2n_dot, l2n, m, inertia_com)
 
 
@@ -318,6 +317,13 @@ def virtual_link_constants(p: PendulumParams) -> tuple[float, float, float]:
 def virtual_angle(C1: float, C2: float, C3: float, theta3: float, theta3_dot: float = 0.0):
     """θ2n (eq. 4) and θ̇2n (eq. 9) from the constants C1..C3; rad, rad/s (scalar, fast)."""
     return _virtual_angle(C1, C2, C3, math.cos(theta3), math.sin(theta3), math.atan2, theta3_dot)
+
+
+def virtual_angles(C1: float, C2: float, C3: float, theta3, theta3_dot):
+    """:func:`virtual_angle` for arrays θ3, θ̇3 (rows of a batch); each entry equals the scalar call bit for bit."""
+    theta3 = np.asarray(theta3, dtype=np.float64)
+    return _virtual_angle(C1, C2, C3, np.cos(theta3), np.sin(theta3), _atan2_rows,
+                          np.asarray(theta3_dot, dtype=np.float64))
 
 
 def _virtual_angle(C1, C2, C3, c, s, atan2, theta3_dot):
