@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["Controller", "fresh"]
+__all__ = ["Controller", "OneEnv", "fresh"]
 
 
 class Controller:
@@ -117,3 +117,35 @@ def fresh(x: np.ndarray, rows: np.ndarray, n: int, value=0.0, shape=(), dtype=np
     x = x.copy()
     x[rows] = value
     return x
+
+
+class OneEnv:
+    """A baseline driven one env at a time on its scalar form (``batched = False``).
+
+    :mod:`envs.episode` runs a ``batched`` controller's single episode as a
+    padded batch (``PAD_ROWS`` copies of the observation) and records its
+    attributes as they are after ``predict`` (per-row arrays in batch form).
+    Wrapping the controller runs its scalar form instead: the same actions (the
+    two forms are bit-identical, tests/test_baselines_batched.py), today's cost
+    per step, and ``mode`` etc. recorded as the scalar values.  Every other
+    attribute is the wrapped controller's.
+    """
+
+    batched = False
+
+    def __init__(self, controller: Controller):
+        if not isinstance(controller, Controller):
+            raise TypeError(f"OneEnv wraps a baselines.base.Controller, got {type(controller).__name__}")
+        self.controller = controller
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        obs = np.asarray(obs, dtype=np.float64)
+        if obs.ndim != 1:
+            raise ValueError(f"{self.controller.name}: OneEnv takes one observation ({self.controller.obs_dim},), "
+                             f"got shape {obs.shape}")
+        return self.controller.predict(obs, state, episode_start, deterministic)
+
+    def __getattr__(self, attr):
+        if attr == "controller":
+            raise AttributeError(attr)
+        return getattr(self.controller, attr)

@@ -506,7 +506,8 @@ def nfc_dbar_rows(d11, d12, d22, form="spec"):
 
 
 def _dbar(d11, d12, d22, form):
-    """The two readings of d̄ (eqs. 12, 13), on floats or arrays."""
+    """The two readings of d̄ (eqs. 12, 13), on floats or arrays (the square as libm ``pow`` for both, which
+    is what a float's ``** 2`` is; numpy's array ``** 2`` multiplies and differs by an ulp at times)."""
     if form == "spec":
         return d22 - d12 * d12 / d11
-    return (d22 - d12 / d11) ** 2
+    return np.float_power(d22 - d12 / d11, 2)

@@ -94,7 +94,7 @@ from envs.params import PendulumParams
 from envs.episode import make_env, rollout as _rollout
 from envs.scoring import WINDOW_S, pendulum_metrics
 
-from .base import Controller, fresh
+from .base import Controller, OneEnv, fresh
 from .design import (PENDULUM_LAMBDA, nfc_dbar, nfc_dbar_rows, pendulum_linearization, pendulum_sfc_gain,
                      pendulum_sfc_gain_table)
 from .fuzzy import (DEFAULT_HALF_CENTRES, DEFAULT_OUTPUT_RANGE_DEG, DEFAULT_THETA1_RANGE_DEG,
@@ -563,6 +563,8 @@ def rollout(env, controller, seed=None, options=None) -> dict:
     steps, ``None`` entries for other controllers), ``t`` = ``time[1:]`` and
     ``tau`` = the applied τ2 per step (N·m), the per-step views the figures use.
     """
+    if isinstance(controller, Controller):   # the scalar form: one env, ``mode`` per step as a str
+        controller = OneEnv(controller)
     tr, _ = _rollout(env, controller, seed, options=options, attrs=("mode",))
     tr["t"] = tr["time"][1:]
     tr["tau"] = tr["torque"][:, 0]

@@ -54,14 +54,16 @@ def rnea(links: Sequence[Link], g: float, q, qd, qdd, gravity: bool = True):
     w = np.cumsum(np.asarray(qd, dtype=dtype), axis=-1)
     a = np.cumsum(np.asarray(qdd, dtype=dtype), axis=-1)
     c, s = np.cos(phi), np.sin(phi)
+    # w²: libm pow for real rows, as a scalar's ** 2 is (numpy's array ** 2 is w·w, an ulp off at times)
+    sq = (lambda v: np.float_power(v, 2)) if dtype == np.float64 else (lambda v: v ** 2)
     # forward pass: joint and CoM accelerations (base accelerating up by g = gravity)
     ax, az = dtype.type(0), dtype.type(g if gravity else 0.0)
     acx, acz = [None] * n, [None] * n
     for i, L in enumerate(links):
-        acx[i] = ax + L.com * (-a[..., i] * s[..., i] - w[..., i] ** 2 * c[..., i])
-        acz[i] = az + L.com * (a[..., i] * c[..., i] - w[..., i] ** 2 * s[..., i])
-        ax = ax + L.length * (-a[..., i] * s[..., i] - w[..., i] ** 2 * c[..., i])
-        az = az + L.length * (a[..., i] * c[..., i] - w[..., i] ** 2 * s[..., i])
+        acx[i] = ax + L.com * (-a[..., i] * s[..., i] - sq(w[..., i]) * c[..., i])
+        acz[i] = az + L.com * (a[..., i] * c[..., i] - sq(w[..., i]) * s[..., i])
+        ax = ax + L.length * (-a[..., i] * s[..., i] - sq(w[..., i]) * c[..., i])
+        az = az + L.length * (a[..., i] * c[..., i] - sq(w[..., i]) * s[..., i])
     # backward pass: forces and moments about each joint
     tau = np.zeros(np.broadcast_shapes(phi.shape, w.shape, a.shape), dtype=dtype)
     fx, fz, nz = dtype.type(0), dtype.type(0), dtype.type(0)
@@ -272,8 +274,8 @@ def virtual_link(p: PendulumParams, theta3: float, theta3_dot: float = 0.0) -> V
     """
     C1, C2, C3 = virtual_link_constants(p)
     theta2n, theta2n_dot = virtual_angle(C1, C2, C3, theta3, theta3_dot)
-    l2n, m, inertia_com = _virtual_link_body(p, C1, C2, C3, np.cos(theta3), np.sin(theta3))
-    return VirtualLink(theta2n, theta2n_dot, float(l2n), m, float(inertia_com))
+    l2n, m, inertia_com = _virtual_link_body(p, C1, C2, C3, np.cos(theta3), np.sin(theta3), float)
+    return VirtualLink(theta2n, theta2n_dot, l2n, m, float(inertia_com))
 
 
 def virtual_links(p: PendulumParams, theta3, theta3_dot) -> VirtualLink:
@@ -286,18 +288,20 @@ def virtual_links(p: PendulumParams, theta3, theta3_dot) -> VirtualLink:
     theta3 = np.asarray(theta3, dtype=np.float64)
     C1, C2, C3 = virtual_link_constants(p)
     theta2n, theta2n_dot = virtual_angles(C1, C2, C3, theta3, theta3_dot)
-    l2n, m, inertia_com = _virtual_link_body(p, C1, C2, C3, np.cos(theta3), np.sin(theta3))
+    l2n, m, inertia_com = _virtual_link_body(p, C1, C2, C3, np.cos(theta3), np.sin(theta3), np.asarray)
     return VirtualLink(theta2n, theta2n_dot, l2n, m, inertia_com)
 
 
-def _virtual_link_body(p, C1, C2, C3, c, s):
-    """l2n (eq. 5), m2 + m3 and the combined inertia about the combined CoM, from c = cos θ3, s = sin θ3."""
+def _virtual_link_body(p, C1, C2, C3, c, s, kind):
+    """l2n (eq. 5), m2 + m3 and the combined inertia about the combined CoM, from c = cos θ3, s = sin θ3
+    (``kind`` float or np.asarray).  l2n² is ``pow(l2n, 2)`` for both (numpy's array ``** 2`` is l2n·l2n,
+    which differs from ``pow`` by an ulp on about 0.1 % of arguments)."""
     L1, L2, L3 = p.links()
     m = L2.mass + L3.mass
-    l2n = np.hypot(C2 + C3 * c, C1 * s) / m
+    l2n = kind(np.hypot(C2 + C3 * c, C1 * s) / m)
     r3_sq = L2.length**2 + L3.com**2 + 2 * L2.length * L3.com * c
     inertia_joint = L2.inertia_joint + L3.inertia_com + L3.mass * r3_sq
-    return l2n, m, inertia_joint - m * l2n**2
+    return l2n, m, inertia_joint - m * np.float_power(l2n, 2)
 
 
 def _atan2_rows(y, x):

@@ -60,11 +60,12 @@ def paper_run(seed: int = 0, disturbance="default"):
     ``theta2d`` (the controller's mode and fuzzy reference after each step).
     """
     import baselines
+    from baselines.base import OneEnv
     from envs.episode import make_env, rollout
 
     env = make_env("DoublePendulumBalance-v0", {"start": "paper", "disturbance": disturbance})
     ctrl = baselines.make("dip-hybrid", env)
-    tr, _ = rollout(env, ctrl, seed, attrs=("mode", "theta2d"))
+    tr, _ = rollout(env, OneEnv(ctrl), seed, attrs=("mode", "theta2d"))   # scalar form: str modes per step
     tr.update(t=tr["time"][1:], q=tr["qpos"][1:], tv=tr["theta_v"][1:], tau=tr["torque"][:, 0],
               theta2d=np.asarray(tr["theta2d"], dtype=float))
     return tr, ctrl, env

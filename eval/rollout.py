@@ -12,6 +12,7 @@ import time
 
 import numpy as np
 
+from baselines.base import Controller, OneEnv
 import envs  # noqa: F401  (registers the env ids)
 from envs.episode import ARM_ID, PENDULUM_ID, disturbance_frequency, make_env, rollout, rollout_batch  # noqa: F401
 from envs.scoring import episode_metrics
@@ -97,6 +98,8 @@ def run_job(job: dict) -> tuple[int, list[dict], float]:
     if job["kind"] == "baseline":
         env = make_env(env_id, job["episodes"][0]["kwargs"])
         ctrl = _make_controller(job["controller"], env)
+        if isinstance(ctrl, Controller):      # a paper baseline: its scalar form, one env (baselines.base.OneEnv)
+            ctrl = OneEnv(ctrl)
         for ep in job["episodes"]:
             trace, _ = rollout(env, ctrl, ep["seed"])
             results.append(_episode_result(ep, env_id, trace))

@@ -35,7 +35,7 @@ def test_every_controller_implements_the_protocol():
         env = make_env(env_id)
         for name in baselines.names(env_id):
             c = baselines.make(name, env)
-            assert isinstance(c, Controller) and c.batched is False, name
+            assert isinstance(c, Controller) and c.batched is True, name   # batch form (tests/test_baselines_batched.py)
         z = ZeroController(env)
         assert isinstance(z, Controller) and z.name == "zero" and z.batched is True
         env.close()
