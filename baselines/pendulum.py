@@ -463,10 +463,12 @@ class SwitchingController(Controller):
         old = self._mode_rows
         if self.entry == "box":
             inside = dev < self.enter
-        elif self.entry == "predicted":
-            inside = (old != _SFC) & self.predicted_captures(x)
-        else:
-            inside = (dev < self.enter) & self.predicted_captures(x)
+        else:   # the 2 s prediction only on the rows whose other condition holds (as the scalar `and`)
+            need = (old != _SFC) if self.entry == "predicted" else (dev < self.enter)
+            inside = np.zeros(len(dev), dtype=bool)
+            rows = np.flatnonzero(need)
+            if rows.size:
+                inside[rows] = self.predicted_captures(x[rows])
         new = np.where(old == _UNSET, np.where(inside, _SFC, _FUZZY), old)
         new = np.where((old == _FUZZY) & inside, _SFC, new)
         new = np.where((old == _SFC) & (dev > self.exit), _FUZZY, new).astype(np.int8)
