@@ -144,6 +144,7 @@ class FuzzyReference:
             self.consequent[idx[l1], idx[l2]] = idx[lo]
         self.grid = np.linspace(self.out.left[0], self.out.right[-1], n_grid)
         self.grid_mu = self.out.membership(self.grid)  # (n_grid, 7)
+        self._grid_mu_t = np.ascontiguousarray(self.grid_mu.T)   # (7, n_grid): one output set per row
 
     def fired(self, dtheta1: float, theta2: float):
         """The fired rules: list of (θ1 label, θ2 label, output label, strength > 0)."""
@@ -183,8 +184,11 @@ class FuzzyReference:
         k = self.consequent[i1[:, :, None], i2[:, None, :]].reshape(n, 4)
         if self.defuzz == "weighted":
             return (w[:, None, :] @ self.out.centres[k][:, :, None])[:, 0, 0] / w.sum(axis=1)
-        mu = self.grid_mu.T                                     # (7, n_grid)
+        mu = self._grid_mu_t                                    # (7, n_grid)
         agg = np.minimum(mu[k[:, 0]], w[:, 0, None])
+        clipped = np.empty_like(agg)
         for j in range(1, 4):
-            agg = np.maximum(agg, np.minimum(mu[k[:, j]], w[:, j, None]))
+            np.take(mu, k[:, j], axis=0, out=clipped)
+            np.minimum(clipped, w[:, j, None], out=clipped)
+            np.maximum(agg, clipped, out=agg)
         return (agg[:, None, :] @ self.grid[:, None])[:, 0, 0] / agg.sum(axis=1)
