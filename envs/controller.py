@@ -15,7 +15,9 @@ stable-baselines3's ``PolicyPredictor`` signature, so one episode loop (and
   batch shape of ``obs``, and the recurrent state (``None`` for most).
 
 A controller that can act on several episodes at once sets the class attribute
-``batched = True`` (trained agents do); the others are run one env at a time.
+``batched = True`` (trained agents and the papers' baselines do: a baseline holds
+its state per batch row and resets the rows whose ``episode_start`` is true); the
+others are run one env at a time.
 ``kind`` is ``"baseline"`` or ``"agent"`` (how reports group it), ``name`` its
 display name.
 

@@ -172,9 +172,8 @@ def test_arm_ecc_row_reset_restarts_only_that_rows_model():
         ctrl.predict(obs + 0.01 * k, episode_start=np.full(3, k == 0))
     x_m = ctrl.x_m.copy()
     ctrl.predict(obs, episode_start=np.array([False, True, False]))
-    q, qd = obs[1, 0:2], obs[1, 2:4]
+    q = obs[1, 0:2]            # θ − q_p with q_p = 0
     # row 1's model was set from its observation (then advanced one step); rows 0, 2 continued
     assert not np.allclose(ctrl.x_m[1], x_m[1]) and np.allclose(ctrl.x_m[1, :2], q, atol=1e-3)
     assert np.array_equal(ctrl.acc_er[1], np.zeros(2)) and not np.array_equal(ctrl.acc_er[0], np.zeros(2))
-    _ = qd
     env.close()
