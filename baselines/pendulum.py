@@ -350,7 +350,8 @@ class NonlinearCompensator:
         ``theta_d`` (n,): τ2 (n,)."""
         d11, d12, d22, n1, n2 = _virtual_dynamics(self.params, self._L1, v, o[0], o[1], o[3], o[4],
                                                   self.coriolis_form)
-        e, edot = theta_d - x[..., 2], theta_d_dot - x[..., 3]
+        xv, xvd = (x[2], x[3]) if x.ndim == 1 else (x[:, 2], x[:, 3])    # θv, θ̇v
+        e, edot = theta_d - xv, theta_d_dot - xvd
         U = theta_d_ddot + 2 * self.zeta * self.omega_n * edot + self.omega_n ** 2 * e
         N2 = n2 - d12 / d11 * n1
         dbar = nfc_dbar_rows if x.ndim == 2 else nfc_dbar

@@ -54,25 +54,31 @@ def rnea(links: Sequence[Link], g: float, q, qd, qdd, gravity: bool = True):
     w = np.cumsum(np.asarray(qd, dtype=dtype), axis=-1)
     a = np.cumsum(np.asarray(qdd, dtype=dtype), axis=-1)
     c, s = np.cos(phi), np.sin(phi)
-    # w²: libm pow for real rows, as a scalar's ** 2 is (numpy's array ** 2 is w·w, an ulp off at times)
-    sq = (lambda v: np.float_power(v, 2)) if dtype == np.float64 else (lambda v: v ** 2)
+    if phi.ndim == w.ndim == a.ndim == 1:
+        shape = (n,)            # one call: x[i] below is a numpy scalar, as it always was
+    else:                       # a batch: x[i] is the column (...,) of joint i
+        shape = np.broadcast_shapes(phi.shape, w.shape, a.shape)
+        a, c, s, w = (x if x.ndim == 1 else np.moveaxis(x, -1, 0) for x in (a, c, s, w))
+    # w²: a numpy scalar's ** 2 is libm pow; a column's ** 2 would be w·w (an ulp off at times), so real
+    # batch columns take pow explicitly and every row keeps the one-call arithmetic
+    w2 = [np.float_power(w[i], 2) for i in range(n)] if w.ndim > 1 and dtype == np.float64 else [w[i] ** 2 for i in range(n)]
     # forward pass: joint and CoM accelerations (base accelerating up by g = gravity)
     ax, az = dtype.type(0), dtype.type(g if gravity else 0.0)
     acx, acz = [None] * n, [None] * n
     for i, L in enumerate(links):
-        acx[i] = ax + L.com * (-a[..., i] * s[..., i] - sq(w[..., i]) * c[..., i])
-        acz[i] = az + L.com * (a[..., i] * c[..., i] - sq(w[..., i]) * s[..., i])
-        ax = ax + L.length * (-a[..., i] * s[..., i] - sq(w[..., i]) * c[..., i])
-        az = az + L.length * (a[..., i] * c[..., i] - sq(w[..., i]) * s[..., i])
+        acx[i] = ax + L.com * (-a[i] * s[i] - w2[i] * c[i])
+        acz[i] = az + L.com * (a[i] * c[i] - w2[i] * s[i])
+        ax = ax + L.length * (-a[i] * s[i] - w2[i] * c[i])
+        az = az + L.length * (a[i] * c[i] - w2[i] * s[i])
     # backward pass: forces and moments about each joint
-    tau = np.zeros(np.broadcast_shapes(phi.shape, w.shape, a.shape), dtype=dtype)
+    tau = np.zeros(shape, dtype=dtype)
     fx, fz, nz = dtype.type(0), dtype.type(0), dtype.type(0)
     for i in range(n - 1, -1, -1):
         L = links[i]
         mx, mz = L.mass * acx[i], L.mass * acz[i]
-        nz = (L.inertia_com * a[..., i] + nz
-              + _cross(L.com * c[..., i], L.com * s[..., i], mx, mz)
-              + _cross(L.length * c[..., i], L.length * s[..., i], fx, fz))
+        nz = (L.inertia_com * a[i] + nz
+              + _cross(L.com * c[i], L.com * s[i], mx, mz)
+              + _cross(L.length * c[i], L.length * s[i], fx, fz))
         fx, fz = fx + mx, fz + mz
         tau[..., i] = nz
     return tau
@@ -301,7 +307,7 @@ def _virtual_link_body(p, C1, C2, C3, c, s, kind):
     l2n = kind(np.hypot(C2 + C3 * c, C1 * s) / m)
     r3_sq = L2.length**2 + L3.com**2 + 2 * L2.length * L3.com * c
     inertia_joint = L2.inertia_joint + L3.inertia_com + L3.mass * r3_sq
-    return l2n, m, inertia_joint - m * np.float_power(l2n, 2)
+    return l2n, m, inertia_joint - m * (l2n ** 2 if kind is float else np.float_power(l2n, 2))
 
 
 def _atan2_rows(y, x):
