@@ -325,8 +325,13 @@ def virtual_link_constants(p: PendulumParams) -> tuple[float, float, float]:
 
 
 def virtual_angle(C1: float, C2: float, C3: float, theta3: float, theta3_dot: float = 0.0):
-    """θ2n (eq. 4) and θ̇2n (eq. 9) from the constants C1..C3; rad, rad/s (scalar, fast)."""
-    return _virtual_angle(C1, C2, C3, math.cos(theta3), math.sin(theta3), math.atan2, theta3_dot)
+    """θ2n (eq. 4) and θ̇2n (eq. 9) from the constants C1..C3; rad, rad/s (scalar, fast).
+
+    Plain scalar code on purpose: :mod:`envs.vector` compiles this very source with numba (which cannot
+    take ``math.atan2`` as an argument), and :func:`virtual_angles` is the same formula for rows."""
+    c, s = math.cos(theta3), math.sin(theta3)
+    x, y = C2 + C3 * c, C1 * s
+    return math.atan2(y, x), theta3_dot * (C1 * C3 + C1 * C2 * c) / (x * x + y * y)
 
 
 def virtual_angles(C1: float, C2: float, C3: float, theta3, theta3_dot):
