@@ -30,13 +30,13 @@ demo: $(STAMP)
 	$(PY) -m eval --suite paper-quick --out runs/demo
 
 bench: $(STAMP)
-	$(PY) -m eval.bench_envs
+	$(PY) -m eval.tools.bench_envs
 
 bench-executors: $(STAMP)
-	$(PY) -m eval.bench_executors $(ARGS)
+	$(PY) -m eval.tools.bench_executors $(ARGS)
 
 figures: $(STAMP)
-	$(PY) -m eval.paper_figures --out runs/figures
+	$(PY) -m eval.tools.paper_figures --out runs/figures
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache

@@ -71,7 +71,7 @@ from the first step)
     pooled); ``energy_j``: ∫ Σ|τ_j q̇_j| dt; ``smoothness``: std of Δτ between
     steps; ``saturation_frac``: fraction of (step, joint) commands with |a| ≥ 1.
     The arm's *success* is relative to the controller's own nominal error and
-    is set by the suite (``eval.suites.ARM_SUCCESS``).
+    is set by the suite (``eval.run.suites.ARM_SUCCESS``).
 
 Angle errors are wrapped into [−180°, 180°) (:func:`wrap_deg`).
 """

@@ -21,7 +21,7 @@ dropped with a note.
 Everything is checked before the first episode runs: the suite name, the
 controller names, every agent's files (sha256 against the manifest, then
 loaded), every env's kwargs.  Episodes run on an executor
-(:mod:`eval.executors`): ``local`` (default: ``--workers`` processes, 'spawn'
+(:mod:`eval.run.executors`): ``local`` (default: ``--workers`` processes, 'spawn'
 context, default the number of CPUs) or ``ray`` (Ray tasks on the cluster at
 ``--ray-address`` / ``RAY_ADDRESS``, else on a local Ray with ``--workers``
 CPUs; docs/cluster.md).  Each job is self-contained (its own envs, seeds and
@@ -29,9 +29,11 @@ controller), and results are ordered by job, so the numbers do not depend on
 the executor or ``--workers``.  Jobs whose worker died are run again
 (``--retries``); if any still fails, nothing is written.
 
-Modules: :mod:`eval.controllers` (what ``--controllers`` means, checked here),
-:mod:`eval.plan` (jobs), :mod:`eval.executors`, :mod:`eval.aggregate`
-(records), :mod:`eval.provenance`, :mod:`eval.report` (files).
+Modules (docs/layout.md): :mod:`eval.run.prepare` (the checks, then
+:mod:`eval.run.controllers`: what ``--controllers`` means, and
+:mod:`eval.run.plan`: the jobs), :mod:`eval.run.executors`,
+:mod:`eval.stats.records` (records from episodes), :mod:`eval.stats.aggregates`,
+:mod:`eval.run.provenance`, :mod:`eval.report.report_md` (files).
 
 Exit status: 0 done; 2 bad input or an unreachable cluster (nothing ran); 3 jobs
 failed even after their retries (nothing written).
@@ -42,46 +44,21 @@ Output in DIR (each file written atomically): ``results.json``,
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import datetime as _dt
 import os
 import sys
 import time
 from pathlib import Path
 
-from . import aggregates, report
-from . import suites as S
-from .aggregate import BOOT, aggregate, robustness_summary
-from .controllers import (EvalError, _agents_module, check_controllers, manifest_arg,  # noqa: F401
-                          resolve_controllers)
-from .executors import EXECUTORS, make_executor
-from .plan import AGENT_CHUNK, apply_user_condition, check_env_kwargs, plan  # noqa: F401
-from .provenance import git_info, host_info, versions
-
-
-@dataclasses.dataclass
-class EvalArgs:
-    """The arguments of ``python -m eval`` (see the module docstring)."""
-
-    suite: str | None = None
-    out: str | None = None
-    show_list: bool = False        # --list
-    controllers: list[str] | None = None
-    workers: int = dataclasses.field(default_factory=lambda: os.cpu_count() or 1)
-    condition: list[str] | None = None
-    episodes: int | None = None
-    bootstrap: str = "two-stage"
-    agents_manifest: list[str] | None = None
-    no_plots: bool = False
-    quiet: bool = False
-    executor: str = "local"
-    ray_address: str | None = None
-    retries: int = 3
-
-    @classmethod
-    def from_namespace(cls, ns: argparse.Namespace) -> "EvalArgs":
-        names = {"show_list": "list"}
-        return cls(**{f.name: getattr(ns, names.get(f.name, f.name)) for f in dataclasses.fields(cls)})
+from .report import report_md as report
+from .report.files import write_json
+from .run import suites as S
+from .run.controllers import EvalError, agents_module, manifest_arg
+from .run.executors import EXECUTORS, make_executor
+from .run.prepare import EvalArgs, prepare
+from .run.provenance import git_info, host_info, versions
+from .stats import aggregates
+from .stats.records import BOOT, aggregate, robustness_summary
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -99,7 +76,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="evaluate under these env kwargs instead of the suite's conditions")
     p.add_argument("--episodes", type=int, default=None, help="episodes per condition (default: the suite's)")
     p.add_argument("--bootstrap", choices=("two-stage", "stratified"), default="two-stage",
-                   help="interval resampling for agent groups (see eval.metrics.metric_interval)")
+                   help="interval resampling for agent groups (see eval.stats.metrics.metric_interval)")
     p.add_argument("--agents-manifest", action="append", default=None, metavar="PATH",
                    help="a user agents manifest (repeatable), passed to the agents package")
     p.add_argument("--no-plots", action="store_true", help="write results.json/csv and report.md without PNG/GIF")
@@ -112,38 +89,6 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def prepare(args: EvalArgs, notes: list[str]):
-    """Everything that can fail, before anything runs."""
-    try:
-        suite = S.get_suite(args.suite)
-    except ValueError as e:
-        raise EvalError(str(e)) from e
-    if args.workers < 1:
-        raise EvalError(f"--workers must be >= 1, got {args.workers}")
-    if args.retries < 0:
-        raise EvalError(f"--retries must be >= 0, got {args.retries}")
-    if args.ray_address and args.executor != "ray":
-        raise EvalError("--ray-address needs --executor ray")
-    if args.episodes is not None and not 1 <= args.episodes <= len(S.eval_seeds()):
-        raise EvalError(f"--episodes must be in 1..{len(S.eval_seeds())} (the committed seeds), got {args.episodes}")
-    if args.condition:
-        try:
-            user_kw = S.parse_conditions(args.condition)
-        except ValueError as e:
-            raise EvalError(str(e)) from e
-        apply_user_condition(suite, user_kw, notes)
-    manifest = manifest_arg(args.agents_manifest)
-    env_ids = sorted({sc["env_id"] for sc in suite["scenarios"]})
-    units = resolve_controllers(args.controllers, env_ids, suite["name"], manifest, notes)
-    agent_kwargs = check_controllers(units, manifest, notes)
-    if not any(units.values()):
-        raise EvalError("no controller to evaluate (" + "; ".join(notes) + ")")
-    check_env_kwargs(suite, agent_kwargs, units)
-    seeds = S.eval_seeds()
-    jobs, slots = plan(suite, units, agent_kwargs, seeds, args.episodes, manifest)
-    return suite, units, jobs, slots
-
-
 def list_all(manifest) -> int:
     """Print the suites (scenarios, conditions, episodes) and the controllers one could ask for."""
     import baselines
@@ -154,7 +99,7 @@ def list_all(manifest) -> int:
             print(f"  {sc['name']:<24} {sc['env_id']:<26} {len(sc['conditions']):>3} condition(s) x "
                   f"{sc['episodes']} episode(s)")
     print("baselines: " + ", ".join(baselines.names()) + "; reference: zero")
-    agents = _agents_module()
+    agents = agents_module()
     groups = {}
     if agents is not None:
         try:
@@ -179,7 +124,7 @@ def document(args: EvalArgs, suite, units, records, notes) -> dict:
         "seeds_file": "eval/seeds.json",
         "bootstrap": dict(BOOT, method=("percentile; " + (
             "stratified: training seeds resampled per episode (rliable)" if args.bootstrap == "stratified"
-            else "two-stage: training seeds, then episodes within each") + " (eval.metrics.metric_interval)")),
+            else "two-stage: training seeds, then episodes within each") + " (eval.stats.metrics.metric_interval)")),
         "arm_success": suite.get("arm_success"),
         "controllers": {e: [{k: u[k] for k in ("key", "kind", "members") if k in u} for u in us]
                         for e, us in units.items()},
@@ -217,7 +162,7 @@ def run(args: EvalArgs) -> int:
     try:
         done = executor.map(jobs, progress=not args.quiet)
         exec_info = executor.describe()
-    except EvalError as e:  # jobs that failed (eval.executors.JobsFailed): nothing is written
+    except EvalError as e:  # jobs that failed (eval.run.executors.JobsFailed): nothing is written
         print(f"python -m eval: error: {e}", file=sys.stderr)
         return 3
     finally:
@@ -234,11 +179,11 @@ def run(args: EvalArgs) -> int:
                      "cpu_s_in_jobs": round(float(sum(s for _, s in done)), 2)}
     if getattr(executor, "startup_s", None) is not None:
         doc["timing"]["executor_startup_s"] = round(executor.startup_s, 2)
-    report.write_json(out / "results.json", doc)  # first: the numbers survive a failing plot
+    write_json(out / "results.json", doc)  # first: the numbers survive a failing plot
     report.write_all(out, doc, showcase, plots=not args.no_plots)
     doc["timing"]["report_s"] = round(time.time() - t_rep, 2)
     doc["timing"]["wall_s"] = round(time.time() - t_start, 2)
-    report.write_json(out / "results.json", doc)
+    write_json(out / "results.json", doc)
     print(f"wrote {out / 'report.md'} ({doc['timing']['wall_s']:.1f} s)", file=sys.stderr)
     return 0
 

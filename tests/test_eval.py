@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from eval import suites as S
-from eval.rollout import ARM_ID, PENDULUM_ID, make_env
+from eval.run import suites as S
+from eval.run.rollout import ARM_ID, PENDULUM_ID, make_env
 
 ROOT = Path(__file__).resolve().parent.parent
 CONTROLLERS = ["dip-hybrid", "zero", "arm-mvc", "fake-ppo"]
@@ -132,8 +132,8 @@ def test_sane_numbers(smoke):
 
 def test_reported_interval_recomputes_from_stored_episodes(smoke):
     """results.json keeps every record's per-episode values and every figure's seeds; the reported
-    intervals follow from them (eval.metrics.metric_interval, the same resampling seed)."""
-    from eval.metrics import BOOT, metric_interval   # eval's resampling settings (seeded)
+    intervals follow from them (eval.stats.metrics.metric_interval, the same resampling seed)."""
+    from eval.stats.metrics import BOOT, metric_interval   # eval's resampling settings (seeded)
     doc = smoke["a"]
     for r in doc["records"]:
         pe = r["per_episode"]
@@ -193,8 +193,8 @@ def test_user_condition(tmp_path):
      "--agents-manifest /nonexistent/manifest.json: no such file"),
     (["--suite", "smoke", "--controllers", "nocolon.py"], "unknown controller 'nocolon.py'"),
     (["--suite", "smoke", "--controllers", "no_such_module_xyz:make"], "module 'no_such_module_xyz' not found"),
-    (["--suite", "smoke", "--controllers", "eval.rollout:nothing_here"], "has no attribute 'nothing_here'"),
-    (["--suite", "smoke", "--controllers", "eval.rollout:ARM_ID"], "is a str, not callable"),
+    (["--suite", "smoke", "--controllers", "eval.run.rollout:nothing_here"], "has no attribute 'nothing_here'"),
+    (["--suite", "smoke", "--controllers", "eval.run.rollout:ARM_ID"], "is a str, not callable"),
     (["--suite", "smoke", "--controllers", "os.path:join"], "join(env) raised TypeError"),
     (["--suite", "smoke", "--controllers", "builtins:repr"], "str has no predict("),
     (["--suite", "smoke", "--controllers", "/nonexistent/ctrl.py:make"], "no such file '/nonexistent/ctrl.py'"),

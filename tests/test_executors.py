@@ -1,4 +1,4 @@
-"""The executors (eval.executors) through the real command: the same numbers on the local pool and on a
+"""The executors (eval.run.executors) through the real command: the same numbers on the local pool and on a
 two-node Ray cluster, lost workers retried, jobs that keep dying reported with nothing written, and an
 unreachable cluster refused before any job starts.
 

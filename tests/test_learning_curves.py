@@ -1,4 +1,4 @@
-"""eval.learning_curves: the plotted points are the logged evaluations (committed logs and a synthetic set)."""
+"""eval.tools.learning_curves: the plotted points are the logged evaluations (committed logs and a synthetic set)."""
 from __future__ import annotations
 
 import csv
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.stats import t as student_t
 
-from eval import learning_curves as lc
+from eval.tools import learning_curves as lc
 
 FIELDS = lc.CURVE_FIELDS
 

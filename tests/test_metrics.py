@@ -1,10 +1,10 @@
-"""envs.scoring (via eval.metrics's re-export) on synthetic traces with known answers, and the intervals."""
+"""envs.scoring (via eval.stats.metrics's re-export) on synthetic traces with known answers, and the intervals."""
 import math
 
 import numpy as np
 import pytest
 
-from eval import metrics as M
+from eval.stats import metrics as M
 
 
 def _arm_trace(T=4.0, dt=0.005, err=None, tau=(3.0, 4.0), qd=(1.0, 2.0), act=(1.0, 0.5), f=0.5):
@@ -207,11 +207,11 @@ def test_criterion_intervals():
 
 
 def test_aggregates_match_rliable():
-    """eval.aggregates' vectorized IQM and probability of improvement equal rliable.metrics' on the same
+    """eval.stats.aggregates' vectorized IQM and probability of improvement equal rliable.metrics' on the same
     matrices (ties included); the seeded bootstrap repeats."""
     from rliable import metrics as rm
 
-    from eval import aggregates as A
+    from eval.stats import aggregates as A
     rng = np.random.default_rng(0)
     x = rng.integers(0, 4, size=(3, 7)) / 3.0          # coarse values: ties between runs and methods
     y = rng.integers(0, 4, size=(1, 7)) / 3.0

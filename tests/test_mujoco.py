@@ -224,7 +224,7 @@ def test_committed_mjcf_files_are_what_the_generator_writes():
         assert (mjcf.ASSETS / name).read_text() == text, f"regenerate with python -m envs.mjcf ({name})"
 
 
-# ------------------------------------------------------------ eval.cross_engine
+# ------------------------------------------------------------ eval.tools.cross_engine
 def _rec(task, ctrl, kind, engine, metrics, scenario="s"):
     return {"task": task, "scenario": scenario, "controller": ctrl, "kind": kind, "episodes": 3,
             "condition": {"name": f"custom:engine={engine}", "kwargs": {"engine": engine, "start": "paper"}},
@@ -234,7 +234,7 @@ def _rec(task, ctrl, kind, engine, metrics, scenario="s"):
 def test_cross_engine_pairs_differences_and_flips(tmp_path):
     import json
 
-    from eval import cross_engine as ce
+    from eval.tools import cross_engine as ce
     P, A = "DoublePendulumBalance-v0", "TwoLinkArmTracking-v0"
     pb = {"suite": "paper", "records": [
         _rec(P, "dip-hybrid", "baseline", "pybullet", {"success_rate": (1.0, 1.0, 1.0), "rms_theta1_deg": (2.7, 2.7, 2.7)}),
@@ -272,8 +272,8 @@ def test_cross_engine_pairs_differences_and_flips(tmp_path):
 
 
 def _rec_pe(task, ctrl, kind, engine, per_episode, members, seeds, scenario="s"):
-    """A record as eval.aggregate writes it: per_episode matrices (members × eval_seeds) and their intervals."""
-    from eval.metrics import BOOT, metric_interval
+    """A record as eval.stats.records writes it: per_episode matrices (members × eval_seeds) and their intervals."""
+    from eval.stats.metrics import BOOT, metric_interval
     rec = _rec(task, ctrl, kind, engine, {}, scenario)
     rec.update(members=list(members), eval_seeds=list(seeds), episodes=len(members) * len(seeds),
                per_episode={k: np.asarray(v).tolist() for k, v in per_episode.items()})
@@ -283,7 +283,7 @@ def _rec_pe(task, ctrl, kind, engine, per_episode, members, seeds, scenario="s")
 
 
 def test_cross_engine_pairs_per_episode_values(tmp_path):
-    from eval import cross_engine as ce
+    from eval.tools import cross_engine as ce
     A, P = "TwoLinkArmTracking-v0", "DoublePendulumBalance-v0"
     rng = np.random.default_rng(3)
     members, seeds = ["s0", "s1", "s2"], list(range(100, 130))

@@ -14,10 +14,10 @@ from PIL import Image
 
 matplotlib.use("Agg")
 
-from eval import animate as A  # noqa: E402
-from eval import plots as P  # noqa: E402
-from eval import report as R  # noqa: E402
-from eval.rollout import ARM_ID, PENDULUM_ID, ZeroController, _make_controller, make_env, rollout  # noqa: E402
+from eval.report import animate as A  # noqa: E402
+from eval.report import plots as P  # noqa: E402
+from eval.report import report_md as R  # noqa: E402
+from eval.run.rollout import ARM_ID, PENDULUM_ID, ZeroController, _make_controller, make_env, rollout  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -17,8 +17,8 @@ import pytest
 import yaml
 
 from envs.controller import Controller
-from eval.metrics import episode_metrics
-from eval.rollout import ARM_ID, PENDULUM_ID, ZeroController, make_env, rollout
+from eval.stats.metrics import episode_metrics
+from eval.run.rollout import ARM_ID, PENDULUM_ID, ZeroController, make_env, rollout
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -175,7 +175,7 @@ def test_scheduled_mvc_equals_full_relinearization():
 def dump(out_path: str, episodes_per_key: int = 2, suite: str = "robustness") -> None:
     """Per-episode metrics of ``episodes_per_key`` episodes of every (scenario, kind, controller) of ``suite``."""
     from eval import __main__ as M
-    from eval.rollout import run_job
+    from eval.run.rollout import run_job
     args = M.build_parser().parse_args(["--suite", suite, "--out", "/nonexistent", "--quiet"])
     _, _, jobs, _ = M.prepare(args, [])
     first: dict = {}

@@ -26,7 +26,7 @@ def versions() -> dict[str, str]:
 
 def git_info() -> dict[str, Any]:
     """The repository's HEAD commit and whether tracked files differ from it."""
-    root = Path(__file__).resolve().parent.parent
+    root = Path(__file__).resolve().parents[2]
     try:
         commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True,
                                 timeout=10).stdout.strip()

@@ -89,7 +89,7 @@ from envs.params import PendulumParams
 
 from .rollout import ARM_ID, PENDULUM_ID
 
-SEEDS_FILE = Path(__file__).with_name("seeds.json")
+SEEDS_FILE = Path(__file__).resolve().parent.parent / "seeds.json"   # eval/seeds.json: results.json names it
 
 #: keys of env kwargs whose dict values are merged key by key
 DICT_KEYS = ("disturbance", "plant_error", "params", "reference_kwargs")

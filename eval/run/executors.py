@@ -1,6 +1,6 @@
 """The one executor interface of the evaluation: ``map(jobs) -> results in job order``.
 
-An executor runs :func:`eval.rollout.run_job` on every job of a plan and returns
+An executor runs :func:`eval.run.rollout.run_job` on every job of a plan and returns
 ``[(episode results, seconds), ...]`` in the order of ``jobs``, with a progress
 bar over episodes.  A job is self-contained (its own envs, seeds and
 controller, which a worker builds from the job's strings), so the numbers do
@@ -45,7 +45,7 @@ __all__ = ["Executor", "LocalExecutor", "RayExecutor", "JobsFailed", "make_execu
 
 EXECUTORS = ("local", "ray")
 KILL_ENV = "EVAL_TEST_KILL_JOB"
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]      # the checkout
 PACKAGES = ("envs", "baselines", "agents", "eval")       # what a Ray worker on another node needs
 THREAD_VARS = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
 

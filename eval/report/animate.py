@@ -35,8 +35,8 @@ from envs.models import PlanarChain, arm_chain
 from envs.pendulum import OFF_STOP_MARGIN_DEG as STOP_MARGIN_DEG  # "on the stop": within this of the limit
 
 from envs.scoring import WINDOW_S as BALANCE_WINDOW_S
-from .report import _publish
-from .rollout import ARM_ID, PENDULUM_ID, make_env
+from .files import publish
+from ..run.rollout import ARM_ID, PENDULUM_ID, make_env
 
 __all__ = ["PANEL_W", "PANEL_H", "FRAME_S", "AnimationError", "Scene", "scene_for", "frame_indices", "poses",
            "episode_gif", "side_by_side_gif"]
@@ -360,7 +360,7 @@ def _write_gif(path, frames: Sequence[Image.Image], frame_ms: int) -> Path:
     try:
         frames[0].save(tmp, format="GIF", save_all=True, append_images=list(frames[1:]), duration=frame_ms,
                        loop=0, optimize=False, disposal=1)
-        _publish(tmp, path)
+        publish(tmp, path)
     finally:
         if os.path.exists(tmp):
             os.remove(tmp)

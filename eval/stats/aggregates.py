@@ -30,9 +30,8 @@ Normalization (:data:`NORMALIZATION`)
     paper's controller, 2 = half its error, 0.01 = a hundred times its error.
     The two robots are aggregated separately (their scores are not on one scale).
 
-:func:`figure` draws them (one row per robot: IQM, probability of improvement,
-performance profile).  :func:`report_lines` gives the markdown section;
-:func:`figure_sources` the provenance (seeds, records) of every report figure.
+:mod:`eval.report.aggregates_section` draws them (one row per robot: IQM,
+probability of improvement, performance profile) and writes their report section.
 The bootstrap is rliable's algorithm re-implemented here (:func:`stratified_bootstrap`,
 :func:`independent_bootstrap`, :func:`performance_profile`) with a seeded
 generator: ``rliable.library`` imports ``arch``, whose 7.2 release fails to import
@@ -45,6 +44,8 @@ from typing import Any
 
 import numpy as np
 
+from .metrics import criterion_intervals
+
 ARM_ID = "TwoLinkArmTracking-v0"
 PENDULUM_ID = "DoublePendulumBalance-v0"
 ARM_REFERENCE = "arm-mvc"
@@ -56,7 +57,8 @@ REPS = 2000
 SEED = 0
 TAU = {PENDULUM_ID: np.linspace(0.0, 1.0, 41), ARM_ID: np.logspace(-2, 2, 41)}
 
-__all__ = ["compute", "figure", "report_lines", "figure_sources", "write_figure", "AggregateError"]
+__all__ = ["compute", "attach", "robustness_intervals", "iqm", "probability_of_improvement", "stratified_bootstrap",
+           "independent_bootstrap", "performance_profile", "score_matrices", "AggregateError"]
 
 
 class AggregateError(ValueError):
@@ -219,155 +221,9 @@ def compute(doc: dict, reps: int = REPS, seed: int = SEED) -> dict[str, Any]:
     return out
 
 
-def figure(agg: dict):
-    """A matplotlib figure of ``compute``'s output: per robot IQM, P(improvement), performance profile."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    tasks = list(agg["tasks"])
-    fig, axes = plt.subplots(max(len(tasks), 1), 3, figsize=(15, 3.8 * max(len(tasks), 1)), squeeze=False,
-                             constrained_layout=True)
-    for row, task in zip(axes, tasks):
-        res = agg["tasks"][task]
-        short = "pendulum" if task == PENDULUM_ID else "arm"
-        units = list(res["iqm"])
-        y = np.arange(len(units))
-        m = np.array([res["iqm"][u]["mean"] for u in units])
-        lo = np.array([res["iqm"][u]["ci_low"] for u in units])
-        hi = np.array([res["iqm"][u]["ci_high"] for u in units])
-        colors = ["C0" if res["kind"][u] == "agent" else "C3" for u in units]
-        row[0].barh(y, hi - lo, left=lo, color=colors, alpha=0.35)
-        row[0].plot(m, y, "k|", ms=14, mew=2)
-        row[0].set_yticks(y, units)
-        row[0].set_xlabel("IQM of the normalized score")
-        if task == ARM_ID:
-            row[0].set_xscale("log")
-        row[0].set_title(f"{short}: IQM, 95 % stratified-bootstrap CI\n({res['normalization']})", fontsize=9)
-        poi = res["probability_of_improvement"]
-        keys = list(poi)
-        yk = np.arange(len(keys))
-        if keys:
-            pm = np.array([poi[k]["mean"] for k in keys])
-            pl = np.array([poi[k]["ci_low"] for k in keys])
-            ph = np.array([poi[k]["ci_high"] for k in keys])
-            row[1].barh(yk, ph - pl, left=pl, color="C2", alpha=0.35)
-            row[1].plot(pm, yk, "k|", ms=14, mew=2)
-            row[1].set_yticks(yk, keys, fontsize=7)
-        row[1].axvline(0.5, color="0.4", ls=":")
-        row[1].set_xlim(0, 1)
-        row[1].set_xlabel("P(agent group > baseline)")
-        row[1].set_title(f"{short}: probability of improvement", fontsize=9)
-        pp = res["performance_profile"]
-        tau = np.asarray(pp["tau"])
-        for i, u in enumerate(units):
-            p = pp["profiles"][u]
-            row[2].plot(tau, p["fraction"], label=u, color=f"C{i % 10}")
-            row[2].fill_between(tau, p["ci_low"], p["ci_high"], color=f"C{i % 10}", alpha=0.15)
-        if task == ARM_ID:
-            row[2].set_xscale("log")
-        row[2].set_xlabel("normalized score τ")
-        row[2].set_ylabel("fraction of runs × tasks with score > τ")
-        row[2].set_title(f"{short}: performance profile", fontsize=9)
-        row[2].legend(fontsize=7)
-        for ax in row:
-            ax.grid(alpha=0.3)
-    return fig
-
-
-def write_figure(path, agg: dict):
-    """Draw :func:`figure` to ``path`` (PNG, atomically); return the path."""
-    import os
-    import tempfile
-    from pathlib import Path
-
-    import matplotlib.pyplot as plt
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig = figure(agg)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=".png")
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=100)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    finally:
-        plt.close(fig)
-        if os.path.exists(tmp):
-            os.remove(tmp)
-    return path
-
-
-def report_lines(doc: dict, fig_path: str | None = None) -> list[str]:
-    """The report's aggregate section (markdown lines)."""
-    L = []
-    robust = [r for r in doc.get("robustness") or [] if "criteria_ci" in r]
-    if robust:
-        crits = list(dict.fromkeys(c for r in robust for c in r["criteria_ci"]))
-        L += ["## Robustness: 95 % intervals", "",
-              "Success fraction per criterion (episodes of its conditions pooled; Wilson score interval, for an "
-              "agent group its hull with the two-stage bootstrap) and overall (mean over criteria; bootstrap over "
-              "training seeds and the episodes of every condition), eval.metrics.criterion_intervals.", "",
-              "| controller | task | " + " | ".join(crits) + " | overall |", "|---" * (len(crits) + 3) + "|"]
-        for r in robust:
-            cells = [(f"{v['mean']:.2f} [{v['ci_low']:.2f}, {v['ci_high']:.2f}] (n={v['episodes']})"
-                      if (v := r["criteria_ci"].get(c)) else "–") for c in crits]
-            o = r["overall_ci"]
-            L.append(f"| {r['controller']} | {'arm' if r['task'] == ARM_ID else 'pendulum'} | " + " | ".join(cells)
-                     + f" | **{o['mean']:.2f}** [{o['ci_low']:.2f}, {o['ci_high']:.2f}] |")
-        L.append("")
-    agg = doc.get("aggregates")
-    if not agg or not agg.get("tasks"):
-        return L
-    L += ["## Aggregates (Agarwal et al. 2021, rliable)", "",
-         f"{agg['method']}. Runs = training seeds (one for a baseline), tasks = scenario × condition; "
-         "IQM intervals resample runs and tasks, probability-of-improvement intervals resample runs.", ""]
-    for task, res in agg["tasks"].items():
-        L += [f"**{'pendulum' if task == PENDULUM_ID else 'arm'}**: {len(res['task_labels'])} tasks, "
-              f"normalized score = {res['normalization']}.", ""]
-        L += ["| controller | IQM [95 % CI] |", "|---|---|"]
-        L += [f"| {u} | {v['mean']:.3g} [{v['ci_low']:.3g}, {v['ci_high']:.3g}] |" for u, v in res["iqm"].items()]
-        if res["probability_of_improvement"]:
-            L += ["", "| agent group > baseline | P(improvement) [95 % CI] |", "|---|---|"]
-            L += [f"| {k} | {v['mean']:.2f} [{v['ci_low']:.2f}, {v['ci_high']:.2f}] |"
-                  for k, v in res["probability_of_improvement"].items()]
-        L.append("")
-    if fig_path:
-        L += [f"![aggregates]({fig_path})", ""]
-    return L
-
-
-def figure_sources(doc: dict, figs: dict, showcase: dict | None = None) -> dict[str, dict]:
-    """For every report figure: the evaluation seeds it came from and the records holding its per-episode values.
-
-    ``figs`` is the report's ``{scenario or "_robustness"/"_aggregates": [paths]}``;
-    a trajectory figure comes from one showcase episode per controller (its seed).
-    """
-    out = {}
-    recs = doc["records"]
-    for key, paths in figs.items():
-        if key == "_aggregates":
-            idx = list(range(len(recs)))
-        elif key == "_robustness":
-            idx = [i for i, r in enumerate(recs) if r["condition"]["criteria"]]
-        else:
-            idx = [i for i, r in enumerate(recs) if r["scenario"] == key]
-        seeds = sorted({s for i in idx for s in recs[i]["eval_seeds"]})
-        for p in paths:
-            entry = {"seeds": seeds, "records": idx,
-                     "values": "records[i].per_episode (training seeds × eval_seeds)"}
-            if p.endswith("_trajectories.png") and showcase:
-                entry["seeds"] = sorted({v["seed"] for (sc, _), v in showcase.items() if sc == key})
-                entry["values"] = "one showcase episode per controller (first seed, first training seed)"
-            out[p] = entry
-    return out
-
-
 def robustness_intervals(doc: dict) -> None:
-    """Add ``criteria_ci`` and ``overall_ci`` (95 %, :func:`eval.metrics.criterion_intervals`) to every
+    """Add ``criteria_ci`` and ``overall_ci`` (95 %, :func:`eval.stats.metrics.criterion_intervals`) to every
     robustness row of ``doc`` (in place), from the records' per-episode success values."""
-    from .metrics import criterion_intervals
-
     for row in doc.get("robustness") or []:
         conds = [{"criteria": r["condition"]["criteria"], "success": r["per_episode"]["success"]}
                  for r in doc["records"]

@@ -1,4 +1,4 @@
-"""Figures of an evaluation run (matplotlib, Agg backend); the animations are in :mod:`eval.animate`.
+"""Figures of an evaluation run (matplotlib, Agg backend); the animations are in :mod:`eval.report.animate`.
 
 Every function writes one file atomically (a temporary file in the same
 folder, then ``os.replace``) and returns its path.
@@ -16,9 +16,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .report import _publish  # noqa: E402  (the one atomic-publish helper)
+from .files import publish  # noqa: E402  (the one atomic-publish helper)
 from envs.scoring import REGION_DEG as UPRIGHT_DEG, STOP_DEV_DEG, WINDOW_S  # noqa: E402  (judged window, bands)
-from .rollout import ARM_ID  # noqa: E402
+from ..run.rollout import ARM_ID  # noqa: E402
 
 YLIM_PENDULUM = 25.0   # deg: the pendulum panels' axis (θv beyond it is marked as off scale)
 
@@ -36,7 +36,7 @@ def _save(fig, path: Path) -> Path:
     os.close(fd)
     try:
         fig.savefig(tmp, dpi=110, bbox_inches="tight")
-        _publish(tmp, path)
+        publish(tmp, path)
     finally:
         plt.close(fig)
         if os.path.exists(tmp):
@@ -73,7 +73,7 @@ def trajectories(path, env_id: str, title: str, traces: dict[str, dict],
     if env_id == ARM_ID:
         for ax, n in zip(flat, names):
             tr = traces[n]
-            err = (np.degrees(np.asarray(tr["error"])) + 180.0) % 360.0 - 180.0   # wrapped, as in eval.metrics
+            err = (np.degrees(np.asarray(tr["error"])) + 180.0) % 360.0 - 180.0   # wrapped, as in eval.stats.metrics
             for j, c in ((0, _color(0)), (1, _color(1))):
                 ax.plot(tr["time"], err[:, j], color=c, lw=1.0, label=f"joint {j + 1}")
             ax.axhline(0.0, color="k", lw=0.6)

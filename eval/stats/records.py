@@ -1,6 +1,6 @@
 """From per-episode results to records: one per task, scenario, controller and condition.
 
-Each record holds bootstrap intervals (:func:`eval.metrics.metric_interval`) of every
+Each record holds bootstrap intervals (:func:`eval.stats.metrics.metric_interval`) of every
 metric over the unit's members (training seeds) and episodes; :func:`robustness_summary`
 folds the robustness suite's success rates per criterion.  Results are read in job
 order, so a record does not depend on the executor or on which job finished first.
@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import suites as S
+from ..run import suites as S
 from .metrics import ARM_METRICS, PENDULUM_METRICS, metric_interval
-from .rollout import ARM_ID
+from ..run.rollout import ARM_ID
 
 __all__ = ["BOOT", "aggregate", "robustness_summary"]
 

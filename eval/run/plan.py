@@ -1,6 +1,6 @@
 """Planning an evaluation: jobs (what a worker runs) and record slots (what results.json reports).
 
-A job is self-contained (``eval.rollout.run_job``'s dict: ``id``, ``kind``,
+A job is self-contained (``eval.run.rollout.run_job``'s dict: ``id``, ``kind``,
 ``controller``, ``env_id``, ``manifest``, ``episodes``), so any executor, any
 worker count and any node gives the same numbers.  Which episodes share a job
 is fixed here by the suite (``AGENT_CHUNK``), never by the executor.

@@ -28,6 +28,7 @@ from typing import Any, Callable
 import numpy as np
 
 from envs.controller import ControllerError, check_controller
+from envs.episode import make_env
 
 __all__ = ["EvalError", "resolve_controllers", "check_controllers", "is_plugin_spec", "absolute_spec",
            "load_factory", "build_plugin", "check_plugin", "is_run_folder", "manifest_arg"]
@@ -134,7 +135,6 @@ def check_plugin(spec: str, env_ids: list[str], notes: list[str]) -> dict[str, s
     not raise.  Each built controller must also act: one ``predict`` on a reset
     observation must give a finite action of the env's action shape.
     """
-    from .rollout import make_env
     factory = load_factory(spec)
     declared = getattr(factory, "env_ids", None)
     if declared is not None:
@@ -186,7 +186,7 @@ def is_run_folder(token: str) -> bool:
 
 
 # ------------------------------------------------------------------ agents
-def _agents_module():
+def agents_module():
     try:
         return importlib.import_module("agents")
     except ModuleNotFoundError as e:
@@ -225,7 +225,7 @@ def resolve_controllers(tokens: list[str] | None, env_ids: list[str], suite_name
     asked for; unavailable ones in the defaults are skipped with a note.
     """
     import baselines
-    agents = _agents_module()
+    agents = agents_module()
     groups = {}
     if agents is not None:
         try:
@@ -309,7 +309,7 @@ def _check_key_free(units, env_id, key, tok):
 
 
 def _add_run(tok, env_ids, units, add, notes):
-    agents = _agents_module()
+    agents = agents_module()
     if agents is None:
         raise EvalError(f"run folder {tok!r}: the agents package is missing")
     path = str(Path(tok).resolve())
@@ -338,9 +338,8 @@ def check_controllers(units: dict[str, list[dict]], manifest, notes: list[str]) 
     """
     import baselines
 
-    from .rollout import make_env
     agent_kwargs: dict[str, Any] = {}
-    agents = _agents_module()
+    agents = agents_module()
     for us in units.values():  # every agent file's sha256 first, before anything is unpickled
         for u in us:
             for name in (u["members"] if u["kind"] == "agent" and "run" not in u else []):

@@ -1,18 +1,15 @@
-"""Writing an evaluation run: results.json, results.csv, report.md, plots and GIFs (all atomic)."""
+"""An evaluation run's report: results.csv, report.md, plots and GIFs (all atomic, :mod:`eval.report.files`)."""
 from __future__ import annotations
 
-import csv
-import io
 import json
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from . import aggregates as AG
-from .rollout import ARM_ID, PENDULUM_ID
+from ..run.rollout import ARM_ID, PENDULUM_ID
+from . import aggregates_section as AG
+from .files import csv_text, json_default, write_text
 
 #: metrics shown in the report's tables, per task (all of them are in results.json/csv)
 TABLE_METRICS = {
@@ -24,75 +21,9 @@ TABLE_METRICS = {
 UNITS = {"rms_error_deg": "deg", "max_error_deg": "deg", "rms_error_at_dist_freq_deg": "deg", "torque_rms": "N·m",
          "energy_j": "J", "smoothness": "N·m", "time_to_upright_s": "s", "settle_time_s": "s", "rms_theta1_deg": "deg",
          "rms_theta_v_deg": "deg"}
-#: reference controllers that are never marked best (eval.rollout.ZeroController: all-zero torque)
+#: reference controllers that are never marked best (eval.run.rollout.ZeroController: all-zero torque)
 REFERENCE_CONTROLLERS = ("zero",)
 TASK_TITLE = {ARM_ID: "two-link arm (Han & Hong)", PENDULUM_ID: "double inverted pendulum (Nam & Yi)"}
-
-
-# ------------------------------------------------------------------ atomic writes
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-def _publish(tmp: str, path) -> None:
-    """chmod the temporary file to what a plain open() would have made (mkstemp makes 0600), then os.replace."""
-    os.chmod(tmp, 0o666 & ~_umask())
-    os.replace(tmp, path)
-
-def write_text(path, text: str) -> Path:
-    """Write ``text`` to ``path`` atomically (temporary file in the same folder, then os.replace)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix="." + path.name, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
-            f.write(text)
-        _publish(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-    return path
-
-
-def _json_default(o):
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, tuple):
-        return list(o)
-    raise TypeError(f"not JSON serializable: {type(o).__name__}")
-
-
-def write_json(path, doc: Any) -> Path:
-    return write_text(path, json.dumps(doc, indent=1, default=_json_default, allow_nan=False) + "\n")
-
-
-# ------------------------------------------------------------------ CSV
-def csv_text(records: list[dict]) -> str:
-    """One row per record; per metric three columns (mean, ci_low, ci_high)."""
-    metric_names: list[str] = []
-    for r in records:
-        for k in r["metrics"]:
-            if k not in metric_names:
-                metric_names.append(k)
-    head = ["task", "scenario", "controller", "kind", "condition", "condition_kwargs", "episodes", "members"]
-    cols = head + [f"{m}_{s}" for m in metric_names for s in ("mean", "ci_low", "ci_high")]
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(cols)
-    for r in records:
-        row = [r["task"], r["scenario"], r["controller"], r["kind"], r["condition"]["name"],
-               json.dumps(r["condition"]["kwargs"], sort_keys=True, default=_json_default), r["episodes"],
-               " ".join(r["members"])]
-        for m in metric_names:
-            v = r["metrics"].get(m)
-            row += ["" if v is None else repr(float(v[s])) for s in ("mean", "ci_low", "ci_high")]
-        w.writerow(row)
-    return buf.getvalue()
 
 
 # ------------------------------------------------------------------ report
@@ -191,7 +122,7 @@ def write_all(out: Path, doc: dict, showcase: dict, plots: bool = True) -> None:
         robust = doc.get("robustness") or []
         if robust:
             figs["_robustness"] = [str(p.relative_to(out)) for p in _robust_bars(out, robust, P)]
-        if (doc.get("aggregates") or {}).get("tasks"):  # eval.aggregates (rliable)
+        if (doc.get("aggregates") or {}).get("tasks"):  # eval.stats.aggregates (rliable)
             figs["_aggregates"] = [str(AG.write_figure(out / "plots" / "aggregates.png",
                                                        doc["aggregates"]).relative_to(out))]
     doc["figures"] = AG.figure_sources(doc, figs, showcase)  # provenance: seeds and records of every figure
@@ -470,7 +401,7 @@ def report_text(doc: dict, scen_order: list[str], figs: dict, gifs: dict, compar
                     rows.append(row)
                 L += [_table(rows, ["condition"] + ctrls), ""]
         L.append("Condition kwargs (on top of the env defaults): " + "; ".join(
-            f"`{c}`: `{json.dumps(next(r for r in srec if r['condition']['name'] == c)['condition']['kwargs'], default=_json_default)}`"
+            f"`{c}`: `{json.dumps(next(r for r in srec if r['condition']['name'] == c)['condition']['kwargs'], default=json_default)}`"
             for c in conds[:12]) + (" …" if len(conds) > 12 else ""))
         L.append("")
         for f in figs.get(scen, []):

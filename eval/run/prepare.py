@@ -1,0 +1,71 @@
+"""What ``python -m eval`` checks before anything runs: its arguments (:class:`EvalArgs`) and
+:func:`prepare` (the suite, the controllers, every env's kwargs, then the jobs)."""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+
+from . import suites as S
+from .controllers import EvalError, check_controllers, manifest_arg, resolve_controllers
+from .plan import apply_user_condition, check_env_kwargs, plan
+
+__all__ = ["EvalArgs", "prepare"]
+
+
+@dataclasses.dataclass
+class EvalArgs:
+    """The arguments of ``python -m eval`` (see the module docstring)."""
+
+    suite: str | None = None
+    out: str | None = None
+    show_list: bool = False        # --list
+    controllers: list[str] | None = None
+    workers: int = dataclasses.field(default_factory=lambda: os.cpu_count() or 1)
+    condition: list[str] | None = None
+    episodes: int | None = None
+    bootstrap: str = "two-stage"
+    agents_manifest: list[str] | None = None
+    no_plots: bool = False
+    quiet: bool = False
+    executor: str = "local"
+    ray_address: str | None = None
+    retries: int = 3
+
+    @classmethod
+    def from_namespace(cls, ns: argparse.Namespace) -> "EvalArgs":
+        names = {"show_list": "list"}
+        return cls(**{f.name: getattr(ns, names.get(f.name, f.name)) for f in dataclasses.fields(cls)})
+
+
+def prepare(args: EvalArgs, notes: list[str]):
+    """Everything that can fail, before anything runs: returns ``(suite, units, jobs, slots)``; raises
+    :class:`~eval.run.controllers.EvalError` naming the bad argument."""
+    try:
+        suite = S.get_suite(args.suite)
+    except ValueError as e:
+        raise EvalError(str(e)) from e
+    if args.workers < 1:
+        raise EvalError(f"--workers must be >= 1, got {args.workers}")
+    if args.retries < 0:
+        raise EvalError(f"--retries must be >= 0, got {args.retries}")
+    if args.ray_address and args.executor != "ray":
+        raise EvalError("--ray-address needs --executor ray")
+    if args.episodes is not None and not 1 <= args.episodes <= len(S.eval_seeds()):
+        raise EvalError(f"--episodes must be in 1..{len(S.eval_seeds())} (the committed seeds), got {args.episodes}")
+    if args.condition:
+        try:
+            user_kw = S.parse_conditions(args.condition)
+        except ValueError as e:
+            raise EvalError(str(e)) from e
+        apply_user_condition(suite, user_kw, notes)
+    manifest = manifest_arg(args.agents_manifest)
+    env_ids = sorted({sc["env_id"] for sc in suite["scenarios"]})
+    units = resolve_controllers(args.controllers, env_ids, suite["name"], manifest, notes)
+    agent_kwargs = check_controllers(units, manifest, notes)
+    if not any(units.values()):
+        raise EvalError("no controller to evaluate (" + "; ".join(notes) + ")")
+    check_env_kwargs(suite, agent_kwargs, units)
+    seeds = S.eval_seeds()
+    jobs, slots = plan(suite, units, agent_kwargs, seeds, args.episodes, manifest)
+    return suite, units, jobs, slots
