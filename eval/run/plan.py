@@ -97,7 +97,7 @@ def apply_user_condition(suite: dict, user_kw: dict, notes: list[str]) -> None:
             continue
         except Exception as e:
             raise EvalError(f"--condition {user_kw}: {sc['env_id']} rejects it: {type(e).__name__}: {e}") from e
-        sc["conditions"] = [S._cond(name, user_kw, ["custom"])]
+        sc["conditions"] = [S.condition(name, user_kw, ["custom"])]
         sc["showcase"] = name if sc.get("showcase") else None
         kept.append(sc)
     if not kept:

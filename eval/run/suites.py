@@ -197,7 +197,9 @@ def _short(v):
 
 
 # ------------------------------------------------------------------ helpers
-def _cond(name, kwargs=None, criteria=(), grid=()):
+def condition(name: str, kwargs: Mapping[str, Any] | None = None, criteria=(), grid=()) -> dict:
+    """A suite condition: its name, env kwargs, the robustness criteria it counts for, its (amplitude, frequency)
+    grid cells."""
     return {"name": name, "kwargs": dict(kwargs or {}), "criteria": list(criteria), "grid": [list(g) for g in grid]}
 
 
@@ -210,11 +212,11 @@ def _pendulum_plant_errors():
         i_com = I - m * lc**2
         for f in PLANT_FACTORS:
             tag = f"x{f:g}"
-            out.append(_cond(f"mass{i}-{tag}", {"plant_error": {f"m{i}": f, f"I{i}": f}}, ["masses"]))
-            out.append(_cond(f"length{i}-{tag}", {"plant_error": {f"l{i}": f, f"lc{i}": f, f"I{i}": f * f}},
+            out.append(condition(f"mass{i}-{tag}", {"plant_error": {f"m{i}": f, f"I{i}": f}}, ["masses"]))
+            out.append(condition(f"length{i}-{tag}", {"plant_error": {f"l{i}": f, f"lc{i}": f, f"I{i}": f * f}},
                              ["lengths"]))
             fi = (m * lc**2 + f * i_com) / I
-            out.append(_cond(f"inertia{i}-{tag}", {"plant_error": {f"I{i}": round(fi, 12)}}, ["inertias"]))
+            out.append(condition(f"inertia{i}-{tag}", {"plant_error": {f"I{i}": round(fi, 12)}}, ["inertias"]))
     return out
 
 
@@ -223,23 +225,23 @@ def _arm_plant_errors():
     for i in (1, 2):
         for f in PLANT_FACTORS:
             tag = f"x{f:g}"
-            out.append(_cond(f"mass{i}-{tag}", {"plant_error": {f"m{i}": f}}, ["masses"]))
-            out.append(_cond(f"length{i}-{tag}", {"plant_error": {f"l{i}": f}}, ["lengths"]))
+            out.append(condition(f"mass{i}-{tag}", {"plant_error": {f"m{i}": f}}, ["masses"]))
+            out.append(condition(f"length{i}-{tag}", {"plant_error": {f"l{i}": f}}, ["lengths"]))
     return out
 
 
 def _common_sweeps(friction, pulses):
     out = []
     for fr in friction:
-        out.append(_cond(f"friction-{fr[0]:g}", {"plant_friction": list(fr)}, ["friction"]))
+        out.append(condition(f"friction-{fr[0]:g}", {"plant_friction": list(fr)}, ["friction"]))
     for sa, sr in NOISE:
-        out.append(_cond(f"noise-{sa:g}-{sr:g}", {"obs_noise": [sa, sr]}, ["measurement noise"]))
+        out.append(condition(f"noise-{sa:g}-{sr:g}", {"obs_noise": [sa, sr]}, ["measurement noise"]))
     for d in DELAYS:
-        out.append(_cond(f"delay-{1000 * d:g}ms", {"action_delay_s": d}, ["action delay"]))
+        out.append(condition(f"delay-{1000 * d:g}ms", {"action_delay_s": d}, ["action delay"]))
     for lag in LAGS:
-        out.append(_cond(f"lag-{1000 * lag:g}ms", {"torque_lag_s": lag}, ["torque lag"]))
+        out.append(condition(f"lag-{1000 * lag:g}ms", {"torque_lag_s": lag}, ["torque lag"]))
     for name, pulse in pulses:
-        out.append(_cond(name, {"torque_pulse": pulse}, ["torque pulse"]))
+        out.append(condition(name, {"torque_pulse": pulse}, ["torque pulse"]))
     return out
 
 
@@ -248,8 +250,8 @@ NOMINAL_CRITERIA = ["disturbance amplitude", "disturbance frequency", "masses", 
 
 
 def _robust_pendulum():
-    conds = [_cond("nominal", {}, NOMINAL_CRITERIA + ["inertias"], [(1.0, DEFAULT_FREQ)])]
-    conds.append(_cond("amp-0", {"disturbance": {"amplitude": 0.0}}, ["disturbance amplitude"],
+    conds = [condition("nominal", {}, NOMINAL_CRITERIA + ["inertias"], [(1.0, DEFAULT_FREQ)])]
+    conds.append(condition("amp-0", {"disturbance": {"amplitude": 0.0}}, ["disturbance amplitude"],
                        [(0.0, f) for f in FREQS]))
     for a in AMP_SCALES[1:]:
         for f in FREQS:
@@ -257,7 +259,7 @@ def _robust_pendulum():
                 continue
             crit = (["disturbance amplitude"] if f == DEFAULT_FREQ else []) + \
                    (["disturbance frequency"] if a == 1.0 else [])
-            conds.append(_cond(f"amp-{a:g}x-freq-{f:g}Hz",
+            conds.append(condition(f"amp-{a:g}x-freq-{f:g}Hz",
                                {"disturbance": {"amplitude": a * PEND_AMP, "frequency_hz": f}}, crit, [(a, f)]))
     conds += _pendulum_plant_errors()
     conds += _common_sweeps([(0.0, 0.0), (0.01, 0.01), (0.02, 0.02)],
@@ -267,13 +269,13 @@ def _robust_pendulum():
 
 
 def _robust_arm():
-    conds = [_cond("nominal", {}, NOMINAL_CRITERIA)]
+    conds = [condition("nominal", {}, NOMINAL_CRITERIA)]
     for a in AMP_SCALES:
         if a != 1.0:
-            conds.append(_cond(f"amp-{a:g}x", {"disturbance": {"amplitude": a * ARM_AMP}}, ["disturbance amplitude"]))
+            conds.append(condition(f"amp-{a:g}x", {"disturbance": {"amplitude": a * ARM_AMP}}, ["disturbance amplitude"]))
     for f in FREQS:
         if f != DEFAULT_FREQ:
-            conds.append(_cond(f"freq-{f:g}Hz", {"disturbance": {"frequency_hz": f}}, ["disturbance frequency"]))
+            conds.append(condition(f"freq-{f:g}Hz", {"disturbance": {"frequency_hz": f}}, ["disturbance frequency"]))
     conds += _arm_plant_errors()
     conds += _common_sweeps([(2.0, 2.0), (10.0, 10.0), (20.0, 20.0)],
                             [(f"pulse-{t[0]:g}-{t[1]:g}Nm", {"time_s": 3.0, "duration_s": 0.1, "torque": list(t)})
@@ -281,7 +283,7 @@ def _robust_arm():
     return conds
 
 
-OFF_DEFAULT = [_cond("disturbance-off", {"disturbance": None}), _cond("disturbance-default", {"disturbance": "default"})]
+OFF_DEFAULT = [condition("disturbance-off", {"disturbance": None}), condition("disturbance-default", {"disturbance": "default"})]
 
 
 #: episodes per condition of each suite's scenarios (the counts and their reasons: docs/statistics.md)
@@ -316,10 +318,10 @@ def _suites() -> dict[str, dict]:
             "scenarios": [
                 {"name": "arm-cosine", "env_id": ARM_ID, "base": {"reference": "cosine", "episode_s": 2.0},
                  "episodes": 1, "stochastic": True, "showcase": "disturbance-default",
-                 "conditions": [_cond("disturbance-default", {"disturbance": "default"})]},
+                 "conditions": [condition("disturbance-default", {"disturbance": "default"})]},
                 {"name": "pendulum-paper-start", "env_id": PENDULUM_ID, "base": {"start": "paper"},
                  "episodes": 1, "stochastic": False, "showcase": "disturbance-default",
-                 "conditions": [_cond("disturbance-default", {"disturbance": "default"})]},
+                 "conditions": [condition("disturbance-default", {"disturbance": "default"})]},
             ],
         },
         "paper": {

@@ -104,7 +104,7 @@ def _bare_stepper(env_id: str, kwargs):
 
 
 def main(argv=None) -> dict:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m eval.tools.bench_envs", description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=1.5, help="measuring time per contender per repeat")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--control-hz", type=float, default=200.0,
