@@ -21,7 +21,10 @@ import yaml
 
 import agents
 from train import config as cfgmod
-from train.sweep import SWEEP_KEYS, SweepArgs, SweepError, apply_overrides, load_sweep, run_sweep
+from train.sweeps.load import load_sweep
+from train.sweeps.overrides import apply_overrides
+from train.sweeps.spec import SWEEP_KEYS, SweepArgs, SweepError
+from train.sweeps.tune import run_sweep
 
 ROOT = Path(__file__).resolve().parent.parent
 PEN, ARM = "DoublePendulumBalance-v0", "TwoLinkArmTracking-v0"
@@ -109,11 +112,12 @@ def test_overrides_reach_policy_env_and_wrapper_kwargs():
 
 
 def test_grid_space_crosses_algos_envs_seeds_and_labels_structured_values(tmp_path):
-    from train.sweep import _param_space, trial_overrides
+    from train.sweeps.overrides import trial_overrides
+    from train.sweeps.tune import param_space
     sw = load_sweep(write(tmp_path, {**BASE, "algo": ["ppo"], "seeds": [0, 1], "fixed": {"n_envs": 2},
                                      "grid": {"gamma": [0.98, 0.99],
                                               "policy_kwargs.net_arch": [[64, 64], [32, 32]]}}))
-    space, labels = _param_space(sw)
+    space, labels = param_space(sw)
     assert space["seed"] == {"grid_search": [0, 1]} and space["gamma"] == {"grid_search": [0.98, 0.99]}
     assert space["policy_kwargs.net_arch"] == {"grid_search": ["v0", "v1"]}
     trial = {"algo": "ppo", "env_id": PEN, "seed": 1, "gamma": 0.99, "policy_kwargs.net_arch": "v1",
@@ -219,13 +223,13 @@ def test_manifest_lists_refuse_a_name_defined_twice(tmp_path):
 
 def test_saved_state_decides_unfinished_vs_pruned(tmp_path):
     """After Ctrl-C Tune's in-memory trials read TERMINATED; the saved state (what --resume continues) decides."""
-    from train.sweep import _saved_trial_status
+    from train.sweeps.tables import saved_trial_status
     tune_dir = tmp_path / "tune"
     tune_dir.mkdir()
-    assert _saved_trial_status(tune_dir) == {}
+    assert saved_trial_status(tune_dir) == {}
     trials = [[json.dumps({"trial_id": "a", "status": "RUNNING"}), "{}"],
               [json.dumps({"trial_id": "b", "status": "TERMINATED"}), "{}"]]
     (tune_dir / "experiment_state-2026-01-01_00-00-00.json").write_text(json.dumps({"trial_data": trials}))
-    assert _saved_trial_status(tune_dir) == {"a": "RUNNING", "b": "TERMINATED"}
+    assert saved_trial_status(tune_dir) == {"a": "RUNNING", "b": "TERMINATED"}
     (tune_dir / "experiment_state-2026-01-01_00-00-01.json").write_text("{not json")
-    assert _saved_trial_status(tune_dir) == {}   # unreadable newest state: fall back to Tune's own statuses
+    assert saved_trial_status(tune_dir) == {}   # unreadable newest state: fall back to Tune's own statuses

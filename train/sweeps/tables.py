@@ -1,0 +1,116 @@
+"""A sweep's tables: ``results.csv``, ``results.md`` (one row per trial) and ``best.yml``, from Tune's saved state."""
+from __future__ import annotations
+
+import csv
+import json
+import os
+from pathlib import Path
+
+import yaml
+
+from .overrides import apply_overrides, trial_overrides
+from .spec import Sweep
+
+__all__ = ["saved_trial_status", "write_results", "write_best_yml"]
+
+
+def saved_trial_status(tune_dir: Path) -> dict:
+    """{trial_id: status} from Tune's newest saved experiment state (empty if none can be read)."""
+    files = sorted(Path(tune_dir).glob("experiment_state-*.json"), key=lambda p: p.stat().st_mtime)
+    if not files:
+        return {}
+    try:
+        doc = json.loads(files[-1].read_text())
+        out = {}
+        for item in doc.get("trial_data", []):
+            meta = json.loads(item[0]) if isinstance(item, list) else item
+            if isinstance(meta, dict) and "trial_id" in meta:
+                out[meta["trial_id"]] = meta.get("status")
+        return out
+    except (OSError, ValueError, TypeError, IndexError):
+        return {}
+
+def write_results(sw: Sweep, out: Path, grid) -> list[dict]:
+    """results.csv, results.md and best.yml from Tune's ResultGrid and the trials' run folders."""
+    rows = []
+    params = sorted(set(sw.grid) | set(sw.search) | set(sw.fixed))
+    saved = saved_trial_status(out / "tune")
+    for t in grid._experiment_analysis.trials:  # Trial objects: id, config, status, last result
+        cfg = t.config or {}
+        run_dir = out / "trials" / t.trial_id
+        info = json.loads((run_dir / "run.json").read_text()) if (run_dir / "run.json").is_file() else {}
+        ov = trial_overrides(cfg) if cfg else {}
+        m = t.last_result or {}
+        # after Ctrl-C the in-memory trials read TERMINATED; the saved experiment state keeps the ones that were
+        # running as RUNNING, and those are what --resume continues
+        t_status = saved.get(t.trial_id, t.status)
+        if t_status == "ERROR":
+            status = "error"
+        elif info.get("status") == "finished" and info.get("num_timesteps", 0) >= sw.timesteps:
+            status = "finished"
+        elif t_status == "TERMINATED" and m.get("timesteps"):
+            status = "pruned"  # stopped by the scheduler after reporting
+        else:
+            status = "unfinished"
+        best = None
+        ma = (getattr(t, "metric_analysis", None) or {}).get(sw.metric)
+        if ma:
+            best = ma.get(sw.mode)
+        row = {"trial_id": t.trial_id, "status": status, "algo": cfg.get("algo"), "env_id": cfg.get("env_id"),
+               "seed": cfg.get("seed"), **{p: _cell(ov.get(p)) for p in params},
+               "metric": m.get(sw.metric), "best_metric": best,
+               "balanced_fraction": m.get("balanced_fraction"), "rms_theta1_deg": m.get("rms_theta1_deg"),
+               "rms_deg": m.get("rms_deg"), "mean_reward": m.get("mean_reward"),
+               "timesteps": info.get("num_timesteps", m.get("timesteps")), "wall_time_s": info.get("wall_time_s"),
+               "run_dir": str(run_dir), "overrides": json.dumps(ov, sort_keys=True)}
+        rows.append(row)
+    scored = [r for r in rows if isinstance(r["metric"], (int, float)) and r["status"] == "finished"]
+    scored.sort(key=lambda r: r["metric"], reverse=sw.mode == "max")
+    for i, r in enumerate(scored):
+        r["rank"] = i + 1
+    rows.sort(key=lambda r: (r.get("rank") or 10 ** 9, str(r["trial_id"])))
+    cols = ["rank", "trial_id", "status", "algo", "env_id", "seed", *params, "metric", "best_metric",
+            "balanced_fraction", "rms_theta1_deg", "rms_deg", "mean_reward", "timesteps", "wall_time_s", "run_dir",
+            "overrides"]
+    tmp = out / "results.csv.tmp"
+    with open(tmp, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=cols)
+        w.writeheader()
+        for r in rows:
+            w.writerow({c: r.get(c, "") if r.get(c) is not None else "" for c in cols})
+    os.replace(tmp, out / "results.csv")
+    md_cols = [c for c in cols if c not in ("run_dir", "overrides")]
+    lines = [f"# Sweep {sw.name}", "", f"sweep file `{sw.path.name}` (sha256 {sw.sha256[:12]}), metric `{sw.metric}` "
+             f"({sw.mode}), {len(rows)} trials, {len(scored)} finished with a metric.", "",
+             "| " + " | ".join(md_cols) + " |", "|" + "---|" * len(md_cols)]
+    for r in rows:
+        lines.append("| " + " | ".join(_md(r.get(c)) for c in md_cols) + " |")
+    tmp = out / "results.md.tmp"
+    tmp.write_text("\n".join(lines) + "\n")
+    os.replace(tmp, out / "results.md")
+    if scored:
+        write_best_yml(sw, out, scored[0])
+    return rows
+
+def write_best_yml(sw: Sweep, out: Path, row: dict) -> None:
+    """best.yml: the best trial's configuration keyed by env id, as in agents/hyperparams/*.yml."""
+    ov = json.loads(row["overrides"])
+    hp, env_kwargs = apply_overrides(row["algo"], row["env_id"], sw.conf_file, ov)
+    hp["n_timesteps"] = float(sw.timesteps)
+    section = dict(hp, env_kwargs=env_kwargs)
+    header = (f"# {row['algo']} hyperparameters from sweep {sw.name} (sweep file sha256 {sw.sha256[:12]}), "
+              f"best trial {row['trial_id']}: {sw.metric} = {row['metric']:.4g}\n"
+              f"# train with: python -m train --algo {row['algo']} --env {row['env_id']} --conf-file best.yml\n")
+    tmp = out / "best.yml.tmp"
+    tmp.write_text(header + yaml.safe_dump({row["env_id"]: section}, sort_keys=False))
+    os.replace(tmp, out / "best.yml")
+
+def _cell(v):
+    return json.dumps(v) if isinstance(v, (list, dict)) else v
+
+def _md(v) -> str:
+    if v is None or v == "":
+        return "–"
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    return str(v).replace("|", "\\|")

@@ -1,0 +1,240 @@
+"""Running a sweep on Ray Tune (+ Optuna): the trial (:func:`run_trial`), its search space, the sweep folder, Ray,
+and :func:`run_sweep`."""
+from __future__ import annotations
+
+import json
+import math
+import os
+import socket
+import time
+from pathlib import Path
+from typing import Any
+
+from ..run import TrainArgs, train
+from .load import load_sweep
+from .overrides import apply_overrides, ekw_diff, hp_diff, train_command, trial_overrides
+from .spec import ARM, PEN, PROJECT_ROOT, Sweep, SweepArgs, SweepError
+from .tables import write_results
+
+__all__ = ["objective", "run_trial", "param_space", "check_ray_address", "prepare_folder", "init_ray", "run_sweep"]
+
+
+def objective(env_id: str, m: dict) -> float:
+    """The default ``score`` (higher is better): pendulum ``balanced_fraction − rms_theta1_deg / 100``
+    (balanced first, then lower RMS); arm ``−rms_deg``."""
+    if env_id == PEN and "balanced_fraction" in m:
+        return float(m["balanced_fraction"] - m["rms_theta1_deg"] / 100.0)
+    if env_id == ARM and "rms_deg" in m:
+        return float(-m["rms_deg"])
+    return float(m.get("mean_reward", -math.inf))
+
+def run_trial(config: dict, sweep: dict) -> None:
+    """One Tune trial: :func:`train.run.train` in ``<out>/trials/<trial_id>``, reporting every evaluation."""
+    import tempfile
+    from ray import tune
+    trial_id = tune.get_context().get_trial_id()
+    run_dir = Path(sweep["out"]) / "trials" / trial_id
+    algo, env_id, seed = config["algo"], config["env_id"], int(config["seed"])
+    overrides = trial_overrides(config)
+    hp, env_kwargs = apply_overrides(algo, env_id, sweep["conf_file"], overrides)
+    hp_diff = hp_diff(algo, env_id, sweep["conf_file"], hp)
+    ekw_diff = ekw_diff(algo, env_id, sweep["conf_file"], env_kwargs)
+    ck = tune.get_checkpoint()
+    resume = (run_dir / "config.yml").is_file()
+    info_path = run_dir / "run.json"
+    if resume and info_path.is_file():
+        info = json.loads(info_path.read_text())
+        if info.get("status") == "finished" and info.get("num_timesteps", 0) >= sweep["timesteps"]:
+            # finished before the sweep was interrupted, its final report lost: report it, never retrain
+            m = dict(info.get("last_eval") or {"timesteps": info["num_timesteps"]})
+            metrics = {k: v for k, v in m.items() if isinstance(v, (int, float))}
+            metrics["score"] = objective(env_id, m)
+            tune.report(metrics)
+            return
+    if ck is not None and not resume:  # pragma: no cover - a checkpoint without its run folder
+        raise RuntimeError(f"trial {trial_id}: Tune restored a checkpoint but {run_dir} holds no run")
+
+    held = {}
+
+    def report(m: dict, final: bool = False) -> None:
+        if m["timesteps"] >= sweep["timesteps"] and not final:
+            held["last"] = m  # reported once the run folder is complete (Tune stops a trial at max_t at once)
+            return
+        metrics = {k: v for k, v in m.items() if isinstance(v, (int, float))}
+        metrics["score"] = objective(env_id, m)
+        with tempfile.TemporaryDirectory() as d:
+            (Path(d) / "trial.json").write_text(json.dumps({"run_dir": str(run_dir), "timesteps": m["timesteps"]}))
+            tune.report(metrics, checkpoint=tune.Checkpoint.from_directory(d))
+
+    args = TrainArgs(algo=algo, env=env_id, seed=seed, timesteps=sweep["timesteps"], env_kwargs=ekw_diff,
+                     hyperparams=hp_diff, conf_file=sweep["conf_file"], out=str(run_dir), resume=resume,
+                     eval_freq=sweep["eval_freq"], eval_episodes=sweep["eval_episodes"],
+                     save_freq=sweep["eval_freq"], progress_bar=False, threads=sweep["threads"],
+                     command=train_command(algo, env_id, seed, sweep["timesteps"], sweep["conf_file"], hp_diff,
+                                           ekw_diff, sweep["eval_freq"], sweep["eval_episodes"], run_dir),
+                     handle_signals=False, on_eval=report)
+    res = train(args)
+    last = held.get("last") or (res.info.get("last_eval") if res.last_eval is None else None)
+    if res.status == "finished" and last is not None:  # the final evaluation, after model and run.json are saved
+        report(last, final=True)
+
+def param_space(sw: Sweep) -> tuple[dict, dict]:
+    from ray import tune
+    space: dict[str, Any] = {"__fixed__": dict(sw.fixed)}
+    labels: dict[str, dict] = {}
+    if sw.search:
+        space.update(algo=sw.algos[0], env_id=sw.env_ids[0], seed=sw.seeds[0])
+        for k, spec in sw.search.items():
+            (dist, args), = spec.items()
+            if dist == "choice":
+                if isinstance(args, dict):
+                    labels[k] = dict(args)
+                    space[k] = tune.choice(list(args))
+                else:
+                    space[k] = tune.choice(list(args))
+            elif dist == "uniform":
+                space[k] = tune.uniform(float(args[0]), float(args[1]))
+            elif dist == "loguniform":
+                space[k] = tune.loguniform(float(args[0]), float(args[1]))
+            elif dist == "quniform":
+                space[k] = tune.quniform(float(args[0]), float(args[1]), float(args[2]))
+            elif dist == "randint":
+                space[k] = tune.randint(int(args[0]), int(args[1]) + 1)
+    else:
+        space.update(algo=tune.grid_search(sw.algos), env_id=tune.grid_search(sw.env_ids),
+                     seed=tune.grid_search(sw.seeds))
+        for k, vals in sw.grid.items():
+            if all(v is None or isinstance(v, (str, int, float, bool)) for v in vals):
+                space[k] = tune.grid_search(list(vals))
+            else:  # lists / dicts as values: grid over labels
+                labels[k] = {f"v{i}": v for i, v in enumerate(vals)}
+                space[k] = tune.grid_search(list(labels[k]))
+    space["__labels__"] = labels
+    return space, labels
+
+def _trial_dirname(trial) -> str:
+    return f"trial_{trial.trial_id}"
+
+def check_ray_address(address: str, timeout_s: float) -> None:
+    """Refuse an unreachable Ray address within ``timeout_s`` (``auto`` / ``local`` are left to Ray)."""
+    if address in ("auto", "local"):
+        return
+    hostport = address.split("://", 1)[-1].rstrip("/")
+    host, _, port = hostport.rpartition(":")
+    if not host or not port.isdigit():
+        raise SweepError(f"--ray-address {address!r}: expected HOST:PORT, ray://HOST:PORT or auto")
+    try:
+        with socket.create_connection((host, int(port)), timeout=timeout_s):
+            pass
+    except OSError as e:
+        raise SweepError(f"cannot reach Ray at {address} within {timeout_s:g} s ({e}); is the cluster up "
+                         f"(docs/cluster.md)?") from None
+
+def prepare_folder(sw: Sweep, out: Path, resume: bool, flag: str = "--resume") -> None:
+    """Check the sweep folder belongs to this sweep (sha256 of the sweep file), then record it.
+
+    ``resume``: the folder must already hold this sweep's Tune state (``flag`` names the option in errors).
+    """
+    meta_path = out / "sweep.json"
+    state = out / "tune"
+    if meta_path.is_file():
+        meta = json.loads(meta_path.read_text())
+        if meta.get("sha256") != sw.sha256:
+            raise SweepError(f"{out} belongs to another sweep (its sweep file {meta.get('sweep_file')} has sha256 "
+                             f"{str(meta.get('sha256'))[:12]}..., {sw.path.name} has {sw.sha256[:12]}...): "
+                             f"choose another --out")
+        if not resume and state.is_dir():
+            raise SweepError(f"{out} already holds this sweep: pass --resume to continue it")
+    elif out.exists() and any(out.iterdir()):
+        raise SweepError(f"{out} exists and is not a sweep folder (no sweep.json): choose another --out")
+    elif resume:
+        raise SweepError(f"{flag}: {out} holds no sweep")
+    if resume and not state.is_dir():
+        raise SweepError(f"{flag}: {out} has no Tune state ({state}); nothing to read")
+    out.mkdir(parents=True, exist_ok=True)
+    if not meta_path.is_file():
+        meta = {"sha256": sw.sha256, "sweep_file": str(sw.path), "name": sw.name, "kind": sw.kind,
+                "metric": sw.metric, "mode": sw.mode,
+                "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+        tmp = meta_path.with_name("sweep.json.tmp")
+        tmp.write_text(json.dumps(meta, indent=1) + "\n")
+        os.replace(tmp, meta_path)
+        (out / "sweep.yml").write_bytes(sw.path.read_bytes())
+
+def init_ray(address: str | None, num_cpus: int | None, timeout_s: float, threads: int):
+    """``ray.init`` as ``ray.init(address=...)`` would: ``--ray-address``, else ``RAY_ADDRESS``, else a local Ray."""
+    import ray
+    address = address or os.environ.get("RAY_ADDRESS") or None
+    if address:
+        check_ray_address(address, timeout_s)
+    env_vars = {"PYTHONPATH": os.pathsep.join([str(PROJECT_ROOT)] + [p for p in os.environ.get(
+        "PYTHONPATH", "").split(os.pathsep) if p]), "OMP_NUM_THREADS": str(threads), "MKL_NUM_THREADS": str(threads),
+        "RAY_CHDIR_TO_TRIAL_DIR": "0"}
+    if ray.is_initialized():
+        return False
+    kw: dict[str, Any] = {"runtime_env": {"env_vars": env_vars}, "include_dashboard": False,
+                          "logging_level": "WARNING", "log_to_driver": True}
+    if address:
+        try:
+            ray.init(address=address, **kw)
+        except (ConnectionError, RuntimeError, ValueError) as e:
+            raise SweepError(f"cannot connect to Ray at {address}: {e} (docs/cluster.md)") from None
+    else:
+        ray.init(address="local", num_cpus=num_cpus, **kw)  # a new local Ray, never another user's cluster
+    return True
+
+def run_sweep(args: SweepArgs) -> tuple[Path, list[dict]]:
+    """Validate, run (or resume) the sweep, write the results; returns the sweep folder and the table's rows."""
+    sw = load_sweep(args.sweep_file)
+    out = Path(args.out) if args.out else Path("runs") / "sweeps" / sw.name
+    out = out.resolve()
+    address = args.ray_address or os.environ.get("RAY_ADDRESS") or None
+    if address:
+        check_ray_address(address, args.ray_timeout_s)  # before anything is written
+    prepare_folder(sw, out, args.resume or args.report, "--report" if args.report else "--resume")
+    os.environ.setdefault("RAY_CHDIR_TO_TRIAL_DIR", "0")
+    started = init_ray(args.ray_address, args.num_cpus, args.ray_timeout_s, sw.threads)
+    import ray
+    from ray import tune
+    try:
+        sweep_ctx = {"out": str(out), "conf_file": sw.conf_file, "timesteps": sw.timesteps,
+                     "eval_freq": sw.eval_freq, "eval_episodes": sw.eval_episodes, "threads": sw.threads}
+        trainable = tune.with_resources(tune.with_parameters(run_trial, sweep=sweep_ctx), {"cpu": sw.threads})
+        state = out / "tune"
+        if args.resume or args.report:
+            tuner = tune.Tuner.restore(str(state), trainable=trainable, resume_unfinished=True,
+                                       resume_errored=True)
+        else:
+            space, _ = param_space(sw)
+            scheduler = None
+            if sw.scheduler["type"] == "asha":
+                from ray.tune.schedulers import ASHAScheduler
+                scheduler = ASHAScheduler(time_attr="timesteps", max_t=sw.timesteps,
+                                          grace_period=sw.scheduler["grace_period"],
+                                          reduction_factor=sw.scheduler["reduction_factor"])
+            if sw.search:
+                from ray.tune.search import ConcurrencyLimiter
+                from ray.tune.search.optuna import OptunaSearch
+                search_alg = ConcurrencyLimiter(OptunaSearch(seed=sw.optuna_seed), max_concurrent=sw.max_concurrent)
+                tune_cfg = tune.TuneConfig(metric=sw.metric, mode=sw.mode, search_alg=search_alg,
+                                           scheduler=scheduler, num_samples=sw.num_samples,
+                                           trial_dirname_creator=_trial_dirname)
+            else:
+                tune_cfg = tune.TuneConfig(metric=sw.metric, mode=sw.mode, scheduler=scheduler,
+                                           num_samples=sw.num_samples, max_concurrent_trials=sw.max_concurrent,
+                                           trial_dirname_creator=_trial_dirname)
+            run_cfg = tune.RunConfig(name="tune", storage_path=str(out), verbose=1,
+                                     checkpoint_config=tune.CheckpointConfig(num_to_keep=1),
+                                     failure_config=tune.FailureConfig(max_failures=0))
+            tuner = tune.Tuner(trainable, param_space=space, tune_config=tune_cfg, run_config=run_cfg)
+        grid = tuner.get_results() if args.report else tuner.fit()
+        rows = write_results(sw, out, grid)
+    finally:
+        if started:
+            ray.shutdown()
+    done = sum(r["status"] == "finished" for r in rows)
+    print(f"sweep {sw.name}: {done}/{len(rows)} trials finished; results in {out / 'results.md'}", flush=True)
+    if any(r["status"] == "unfinished" for r in rows):
+        print(f"unfinished trials: continue with python -m train.sweep {args.sweep_file} --out {out} --resume",
+              flush=True)
+    return out, rows
