@@ -1,0 +1,246 @@
+"""What the agent's action becomes: a scale (:class:`ActionScale`) and the model priors the network adds a
+residual to (:class:`ArmComputedTorque`, :class:`PendulumStateFeedback`); :class:`agents.policy.Policy` applies the
+same ``transform_action`` at evaluation time."""
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+
+from .nominal import nominal_arm, pendulum_lqr_cost_matrix
+
+__all__ = ["ActionScale", "PriorWrapper", "ArmComputedTorque", "PendulumStateFeedback"]
+
+
+class ActionScale(gym.ActionWrapper):
+    """The agent's own output range: env action = ``scale`` × agent action (both in [−1, 1]).
+
+    ``DoublePendulumBalance-v0`` allows ±2 N·m, but balancing needs about 0.1 N·m
+    (the paper's state feedback: RMS 0.07 N·m once upright, peak 0.82 N·m from
+    the paper's start, measured at 50 Hz).  With the full range, early policies
+    learn bang-bang torques whose reaction kicks the passive link 1 from −2° to
+    the stop within 40 ms and bounce on it.  Scaling the output (0.5: ±1 N·m) is
+    part of the agent, so :class:`agents.policy.Policy` applies it too
+    (:meth:`transform_action`).
+    """
+
+    def __init__(self, env: gym.Env, scale: float = 0.5):
+        super().__init__(env)
+        if not 0 < float(scale) <= 1:
+            raise ValueError(f"ActionScale scale must be in (0, 1], got {scale!r}")
+        self.scale = float(scale)
+
+    @staticmethod
+    def transform_action(action: np.ndarray, scale: float = 0.5) -> np.ndarray:
+        return (np.clip(np.asarray(action, dtype=np.float32), -1.0, 1.0) * np.float32(scale)).astype(np.float32)
+
+    def action(self, action):
+        return self.transform_action(action, self.scale)
+
+
+class PriorWrapper(gym.Wrapper):
+    """Common part of the agents' priors: remember the last observation, send the prior plus the action.
+
+    Subclasses define ``transform_action(action, obs, **kw)`` and set ``self.kw``;
+    :class:`agents.policy.Policy` calls the same ``transform_action`` at evaluation time.
+    """
+
+    needs_obs = True
+
+    def __init__(self, env: gym.Env):
+        super().__init__(env)
+        self._obs = None
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self._obs = obs
+        return obs, info
+
+    def step(self, action):
+        if self._obs is None:
+            raise RuntimeError(f"{type(self).__name__}: step() before reset()")
+        obs, r, term, trunc, info = self.env.step(self.transform_action(action, self._obs, **self.kw))
+        self._obs = obs
+        return obs, r, term, trunc, info
+
+
+class ArmComputedTorque(PriorWrapper):
+    """A computed-torque prior inside the agent for ``TwoLinkArmTracking-v0``; the network adds a residual.
+
+    ``τ = M(θ)(θ̈d + 2ζω ė + ω² e) + N(θ, θ̇) + G(θ) + F θ̇ + scale · a · τmax`` with
+    ``e = θd − θ`` from the observation, M, N, G of Han & Hong eq. (40) on the
+    *nominal* arm (no payload: :func:`envs.models.arm_eq40`), F the nominal
+    viscous friction, τmax the torque limit and ``a`` the network's action in
+    [−1, 1]; the env receives ``clip(τ / τmax, −1, 1)``.  This is residual
+    reinforcement learning (Johannink et al. 2019; Silver et al. 2018): the
+    prior is a fixed, model-based PD (natural frequency ``omega`` rad/s, damping
+    ``zeta``; ``omega=0`` leaves the pure feed-forward ``M θ̈d + N + G + F θ̇``),
+    the network learns what it misses -- chiefly the payload's reaction, which
+    the nominal model does not know but the observation (θp, θ̇p) shows.
+
+    It is part of the agent, not of the env: :class:`agents.policy.Policy` applies
+    :meth:`transform_action` to the network's action with the observation it
+    acted on, so an evaluation feeds the agent the env's raw observation and
+    action space like any controller.  It uses the first 12 entries of the
+    observation it sees (:class:`ArmTrackingError` only appends).
+    Measured without a network (``a = 0``), payload on, 100 Hz, ω = 80 rad/s:
+    RMS error 0.03° / 0.17° (joints 1 / 2).
+
+    Parameters
+    ----------
+    env : gym.Env
+        A ``TwoLinkArmTracking-v0`` env (or one wrapped by observation appenders).
+    omega, zeta : float
+        The prior's PD natural frequency (rad/s, ≥ 0) and damping ratio (> 0).
+    scale : float
+        The residual's range as a fraction of the torque limit, in (0, 1].
+    """
+
+
+    def __init__(self, env: gym.Env, omega: float = 80.0, zeta: float = 0.9, scale: float = 0.1):
+        super().__init__(env)
+        self.kw = self.check_kwargs(omega=omega, zeta=zeta, scale=scale)
+        u = env.unwrapped
+        if getattr(u, "env_id", None) != "TwoLinkArmTracking-v0":
+            raise ValueError(f"ArmComputedTorque wraps TwoLinkArmTracking-v0, not {getattr(u, 'env_id', env)!r}")
+        nominal = nominal_arm()
+        if not np.allclose(u.torque_limit, nominal.torque_limit):
+            raise ValueError(f"ArmComputedTorque assumes the nominal torque limits {nominal.torque_limit}, "
+                             f"the env has {tuple(u.torque_limit)}")
+
+    @staticmethod
+    def check_kwargs(omega: float = 80.0, zeta: float = 0.9, scale: float = 0.1) -> dict:
+        omega, zeta, scale = float(omega), float(zeta), float(scale)
+        if not (np.isfinite(omega) and omega >= 0):
+            raise ValueError(f"ArmComputedTorque omega must be >= 0 rad/s, got {omega!r}")
+        if not (np.isfinite(zeta) and zeta > 0):
+            raise ValueError(f"ArmComputedTorque zeta must be > 0, got {zeta!r}")
+        if not 0 < scale <= 1:
+            raise ValueError(f"ArmComputedTorque scale must be in (0, 1], got {scale!r}")
+        return {"omega": omega, "zeta": zeta, "scale": scale}
+
+    @staticmethod
+    def transform_action(action: np.ndarray, obs: np.ndarray, omega: float = 80.0, zeta: float = 0.9,
+                         scale: float = 0.1) -> np.ndarray:
+        """Env action(s) for network action(s) ``(..., 2)`` and observation(s) ``(..., ≥12)``."""
+        from envs.models import arm_eq40
+        p = nominal_arm()
+        lim = np.asarray(p.torque_limit, dtype=np.float64)
+        obs = np.asarray(obs, dtype=np.float64)
+        q, qd, qr, qdr, qddr = obs[..., 0:2], obs[..., 2:4], obs[..., 4:6], obs[..., 6:8], obs[..., 8:10]
+        M, N, G = arm_eq40(p, q, qd)
+        v = qddr + 2.0 * zeta * omega * (qdr - qd) + omega**2 * (qr - q)
+        tau = np.einsum("...ij,...j->...i", M, v) + N + G + np.asarray(p.friction, dtype=np.float64) * qd
+        a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
+        return np.clip(tau / lim + scale * a, -1.0, 1.0).astype(np.float32)
+
+
+class PendulumStateFeedback(PriorWrapper):
+    """Nam & Yi's state feedback inside the agent for ``DoublePendulumBalance-v0``; the network adds a residual.
+
+    ``τ2 = sat(−k(θ3)·x) + scale · a · τmax`` with x = (θ1 − 90°, θ̇1, θv, θ̇v), sat the
+    torque limit (dip-sfc's own saturation, so a residual of ``scale`` = 1 can
+    cancel a saturated prior), and k the
+    paper's pole-placement gain (eqs. 8, 10, 11; all poles at −7.5, the gain
+    table of :class:`baselines.pendulum.StateFeedback`, i.e. ``dip-sfc``) on the
+    nominal model; the env receives ``clip(τ2 / τmax, −1, 1)``.  With ``gate`` = V0
+    the prior is faded by ``exp(−(xᵀPx / V0)²)`` (P: :func:`pendulum_lqr_cost_matrix`),
+    so it acts inside its basin near upright and leaves the network alone far
+    from it, where dip-sfc's saturated first kick (at 50 Hz) loses link 2 from
+    most random starts.  With ``blend`` the network's share is faded by ``1 − gate``
+    too: ``τ2 = g·sat(−k x) + (1 − g)·scale·a·τmax`` -- a smooth hand-over, the
+    structure of the paper's switching controller with the network in the place of
+    its fuzzy recovery stage.  Residual
+    reinforcement learning: the paper's switching controller puts a fuzzy
+    reference in front of the same state feedback to recover from starts the
+    state feedback alone does not (7/50 random starts); here a network learns
+    that part instead.  Part of the agent: :class:`agents.policy.Policy` applies
+    :meth:`transform_action`.
+
+    Parameters
+    ----------
+    env : gym.Env
+        A ``DoublePendulumBalance-v0`` env with the nominal torque limit (2 N·m).
+    scale : float
+        The residual's range as a fraction of the torque limit, in (0, 2]: with 2
+        the network can turn a saturated prior into any torque.
+    """
+
+    _sfc = None
+
+    def __init__(self, env: gym.Env, scale: float = 0.5, gate: float | None = None, blend: bool = False):
+        super().__init__(env)
+        self.kw = self.check_kwargs(scale=scale, gate=gate, blend=blend)
+        u = env.unwrapped
+        if getattr(u, "env_id", None) != "DoublePendulumBalance-v0":
+            raise ValueError(f"PendulumStateFeedback wraps DoublePendulumBalance-v0, not {getattr(u, 'env_id', env)!r}")
+        from envs.params import PendulumParams
+        if not np.allclose(u.torque_limit, PendulumParams().torque_limit):
+            raise ValueError(f"PendulumStateFeedback assumes the nominal torque limit {PendulumParams().torque_limit}, "
+                             f"the env has {tuple(u.torque_limit)}")
+
+    @staticmethod
+    def check_kwargs(scale: float = 0.5, gate: float | None = None, blend: bool = False) -> dict:
+        scale = float(scale)
+        if not 0 < scale <= 2:
+            raise ValueError(f"PendulumStateFeedback scale must be in (0, 2], got {scale!r}")
+        if gate is not None and not (np.isfinite(float(gate)) and float(gate) > 0):
+            raise ValueError(f"PendulumStateFeedback gate must be None or > 0, got {gate!r}")
+        if blend and gate is None:
+            raise ValueError("PendulumStateFeedback blend=True needs a gate")
+        return {"scale": scale, "gate": None if gate is None else float(gate), "blend": bool(blend)}
+
+    @classmethod
+    def controller(cls):
+        """The (stateless) nominal ``dip-sfc`` controller, built once."""
+        if cls._sfc is None:
+            from baselines.pendulum import StateFeedback
+            from envs.params import PendulumParams
+            p = PendulumParams()
+            cls._sfc = StateFeedback(p, p.torque_limit[0])
+        return cls._sfc
+
+    @classmethod
+    def prior(cls, obs: np.ndarray, gate: float | None = None) -> np.ndarray:
+        """The prior's share of the env action, ``g·sat(−k x)/τmax``, shape ``(..., 1)`` (float64).
+
+        Vectorised over the batch (the gain table by ``np.interp`` on arrays, the
+        products by stacked ``matmul``); θ2n, θ̇2n per row by the scalar
+        :func:`envs.models.virtual_angle` (numpy's ``arctan2`` rounds differently
+        from ``math.atan2``).  Equal to the per-row computation it replaced
+        (``virtual_state`` and ``StateFeedback.gain`` per row): tests/test_speed_equivalence.py.
+        """
+        return cls._prior_and_gate(obs, gate)[0]
+
+    @classmethod
+    def _prior_and_gate(cls, obs, gate):
+        from envs.models import virtual_angle
+        sfc = cls.controller()
+        obs = np.asarray(obs, dtype=np.float64)
+        flat = obs.reshape(-1, obs.shape[-1])
+        C1, C2, C3 = sfc._C
+        vl = np.array([virtual_angle(C1, C2, C3, t3, w3) for t3, w3 in flat[:, [2, 5]].tolist()]).reshape(-1, 2)
+        xs = np.empty((len(flat), 4))
+        xs[:, 0] = flat[:, 0] - np.pi / 2
+        xs[:, 1] = flat[:, 3]
+        xs[:, 2] = (flat[:, 1] + vl[:, 0] + np.pi) % (2 * np.pi) - np.pi   # baselines.pendulum._wrap
+        xs[:, 3] = flat[:, 4] + vl[:, 1]
+        K = sfc.gains(flat[:, 2])                                      # (n, 4)
+        prior = -np.matmul(K[:, None, :], xs[:, :, None])[:, 0, 0] / sfc.torque_limit  # dip-sfc's torque
+        prior = np.clip(prior, -1.0, 1.0)  # dip-sfc's own saturation, so the residual keeps its authority
+        g = np.ones(len(flat))
+        if gate is not None:
+            P = pendulum_lqr_cost_matrix()
+            q = np.matmul(np.matmul(xs[:, None, :], P), xs[:, :, None])[:, 0, 0]   # xᵀPx per row
+            g = np.exp(-(q / gate) ** 2)
+        return (prior * g).reshape(obs.shape[:-1] + (1,)), g
+
+    @classmethod
+    def transform_action(cls, action: np.ndarray, obs: np.ndarray, scale: float = 0.5,
+                         gate: float | None = None, blend: bool = False) -> np.ndarray:
+        """Env action(s) for network action(s) ``(..., 1)`` and observation(s) ``(..., 6)``."""
+        obs = np.asarray(obs, dtype=np.float64)
+        prior, g = cls._prior_and_gate(obs, gate)
+        a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
+        if blend:  # hand-over: the network's share fades where the prior's grows
+            a = a * (1.0 - g).reshape(obs.shape[:-1] + (1,))
+        return np.clip(prior + scale * a, -1.0, 1.0).astype(np.float32)
