@@ -271,3 +271,14 @@ def test_kwargs_merge_and_parse():
     assert S.parse_conditions(["disturbance=None"]) == {"disturbance": None}
     assert S.arm_threshold(0.1) == 1.0 and S.arm_threshold(1.5) == 3.0 and S.arm_threshold(4.0) == 5.0
     assert np.isfinite(S.arm_threshold(float("nan")))
+
+
+def test_baseline_records_equal_the_committed_smoke_records(smoke):
+    """The baselines' records of the smoke suite equal, number for number, those of the committed run
+    (tests/data/smoke_baseline_records.json, made before eval/ was laid out by job; docs/layout.md): a
+    refactoring of eval/ leaves the results bit-identical.  A deliberate change of a baseline, an env or a
+    metric changes them: then regenerate the file with the command it names."""
+    want = json.loads((ROOT / "tests" / "data" / "smoke_baseline_records.json").read_text())["records"]
+    got = [r for r in smoke["a"]["records"] if r["controller"] in ("dip-hybrid", "zero", "arm-mvc")]
+    assert [(r["scenario"], r["controller"]) for r in got] == [(r["scenario"], r["controller"]) for r in want]
+    assert got == want
