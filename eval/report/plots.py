@@ -16,9 +16,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .files import publish  # noqa: E402  (the one atomic-publish helper)
 from envs.scoring import REGION_DEG as UPRIGHT_DEG, STOP_DEV_DEG, WINDOW_S  # noqa: E402  (judged window, bands)
+
 from ..run.rollout import ARM_ID  # noqa: E402
+from .files import publish  # noqa: E402  (the one atomic-publish helper)
+
+__all__ = ["YLIM_PENDULUM", "COLORS", "trajectories", "LOG_DECADES", "use_log_scale", "bars", "heatmaps"]
 
 YLIM_PENDULUM = 25.0   # deg: the pendulum panels' axis (θv beyond it is marked as off scale)
 

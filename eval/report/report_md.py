@@ -11,6 +11,9 @@ from ..run.rollout import ARM_ID, PENDULUM_ID
 from . import aggregates_section as AG
 from .files import csv_text, json_default, write_text
 
+__all__ = ["TABLE_METRICS", "UNITS", "REFERENCE_CONTROLLERS", "TASK_TITLE", "write_all", "best_of", "winners",
+           "report_text"]
+
 #: metrics shown in the report's tables, per task (all of them are in results.json/csv)
 TABLE_METRICS = {
     ARM_ID: ["rms_error_deg", "max_error_deg", "rms_error_at_dist_freq_deg", "torque_rms", "energy_j",

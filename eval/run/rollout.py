@@ -16,6 +16,9 @@ import envs  # noqa: F401  (registers the env ids)
 from envs.episode import ARM_ID, PENDULUM_ID, disturbance_frequency, make_env, rollout, rollout_batch  # noqa: F401
 from envs.scoring import episode_metrics
 
+__all__ = ["ZeroController", "set_threads", "run_job", "ARM_ID", "PENDULUM_ID", "make_env", "rollout", "rollout_batch",
+           "disturbance_frequency"]
+
 
 class ZeroController:
     """An eval-local reference controller: all-zero actions (zero torque) on any env.

@@ -55,6 +55,10 @@ import numpy as np
 from envs.scoring import (ARM_METRICS, PENDULUM_METRICS, WINDOW_S, arm_metrics,  # noqa: F401
                           episode_metrics, pendulum_metrics, rms, sinusoid_amplitude, wrap_deg)
 
+__all__ = ["ARM_METRICS", "PENDULUM_METRICS", "WINDOW_S", "arm_metrics", "pendulum_metrics", "episode_metrics",
+           "PROPORTIONS", "BOOT", "bootstrap_ci", "wilson_ci", "proportion_ci", "metric_interval",
+           "criterion_intervals"]
+
 #: metrics that are proportions of binary per-episode outcomes (Wilson-based intervals)
 PROPORTIONS = ("success",)
 BOOT = {"n_boot": 2000, "confidence": 0.95, "seed": 0}

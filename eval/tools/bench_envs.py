@@ -31,6 +31,8 @@ import numpy as np
 import envs
 from envs.engines import ENGINES
 
+__all__ = ["main"]
+
 
 def _rate(fn, seconds: float) -> float:
     n, t0 = 0, time.process_time()

@@ -43,6 +43,10 @@ from pathlib import Path
 
 import numpy as np
 
+__all__ = ["LOGS_DIR", "BASELINES_CSV", "PEN", "ARM", "MEASURE", "CURVE_FIELDS", "CurveError", "score_row",
+           "read_csv", "write_csv", "run_checkpoints", "log_run", "log_baselines", "t_quantile_975", "Curve",
+           "load_logs", "aggregate", "draw", "report", "Args", "parse_args", "main"]
+
 LOGS_DIR = Path(__file__).resolve().parents[2] / "agents" / "trained" / "curves"
 BASELINES_CSV = "baselines.csv"
 PEN = "DoublePendulumBalance-v0"

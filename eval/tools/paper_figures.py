@@ -30,6 +30,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+__all__ = ["CONTROLLERS", "REFERENCES", "PAPER_FIGURES", "JOINT_COLORS", "simulate_arm", "draw_arm",
+           "draw_pendulum", "main"]
+
 CONTROLLERS = {
     "arm-mvc": "multivariable controller (arm-mvc)",
     "arm-ecc": "error-compensation controller (arm-ecc)",

@@ -33,6 +33,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+__all__ = ["SFC_COLOR", "FUZZY_COLOR", "paper_run", "recovery_figure", "snapshot_times", "snapshots_figure",
+           "survey_figure", "draw", "main"]
+
 SFC_COLOR, FUZZY_COLOR = "#cfe8cf", "#f6dcc0"
 
 
