@@ -175,7 +175,7 @@ def load_sweep(path: str | Path, validate_trials: bool = True) -> Sweep:
         for overrides, algo, env_id, seed in _representative_trials(sw):
             try:
                 hp, env_kwargs = apply_overrides(algo, env_id, sw.conf_file, overrides)
-                from .run import make_config
+                from ..run import make_config
                 import tempfile
                 with tempfile.TemporaryDirectory() as d:
                     make_config(TrainArgs(algo=algo, env=env_id, seed=seed, timesteps=sw.timesteps,
