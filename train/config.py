@@ -82,7 +82,7 @@ def _linear(initial: float):
     return schedule
 
 
-def _eval_policy_kwargs(text: str) -> dict:
+def parse_policy_kwargs(text: str) -> dict:
     """Evaluate a zoo ``policy_kwargs`` string with only ``dict`` and ``nn`` in scope."""
     import torch.nn as nn
     tree = ast.parse(text, mode="eval")
@@ -139,7 +139,7 @@ def resolve(algo: str, hyperparams: dict, n_actions: int) -> dict:
     if isinstance(hp.get("train_freq"), list):
         hp["train_freq"] = tuple(hp["train_freq"])
     if isinstance(hp.get("policy_kwargs"), str):
-        hp["policy_kwargs"] = _eval_policy_kwargs(hp["policy_kwargs"])
+        hp["policy_kwargs"] = parse_policy_kwargs(hp["policy_kwargs"])
     if algo not in OFF_POLICY:
         for key in ("buffer_size", "learning_starts", "train_freq", "gradient_steps", "tau", "action_noise"):
             if key in hp:

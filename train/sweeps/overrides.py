@@ -35,7 +35,7 @@ def _policy_kwargs_dict(text: str | dict | None) -> dict:
     if isinstance(text, dict):
         return dict(text)
     import ast
-    cfgmod._eval_policy_kwargs(text)  # the same safety check as training
+    cfgmod.parse_policy_kwargs(text)  # the same safety check as training
     tree = ast.parse(text, mode="eval")
     return eval(compile(tree, "<policy_kwargs>", "eval"), {"__builtins__": {}, "dict": dict, "nn": _NN()})
 
