@@ -174,10 +174,9 @@ def test_scheduled_mvc_equals_full_relinearization():
 # ----------------------------------------------------------------- the before/after comparison (a script)
 def dump(out_path: str, episodes_per_key: int = 2, suite: str = "robustness") -> None:
     """Per-episode metrics of ``episodes_per_key`` episodes of every (scenario, kind, controller) of ``suite``."""
-    from eval import __main__ as M
+    from eval.run.prepare import EvalArgs, prepare
     from eval.run.rollout import run_job
-    args = M.build_parser().parse_args(["--suite", suite, "--out", "/nonexistent", "--quiet"])
-    _, _, jobs, _ = M.prepare(args, [])
+    _, _, jobs, _ = prepare(EvalArgs(suite=suite, out="/nonexistent", quiet=True), [])
     first: dict = {}
     for j in jobs:
         for ep in j["episodes"]:
