@@ -279,6 +279,11 @@ def test_baseline_records_equal_the_committed_smoke_records(smoke):
     refactoring of eval/ leaves the results bit-identical.  A deliberate change of a baseline, an env or a
     metric changes them: then regenerate the file with the command it names."""
     want = json.loads((ROOT / "tests" / "data" / "smoke_baseline_records.json").read_text())["records"]
-    got = [r for r in smoke["a"]["records"] if r["controller"] in ("dip-hybrid", "zero", "arm-mvc")]
-    assert [(r["scenario"], r["controller"]) for r in got] == [(r["scenario"], r["controller"]) for r in want]
-    assert got == want
+    def key(r):
+        return r["scenario"], r["controller"], r["condition"]["name"]
+
+    got = {key(r): r for r in smoke["a"]["records"] if r["controller"] in ("dip-hybrid", "zero", "arm-mvc")}
+    want = {key(r): r for r in want}
+    assert sorted(got) == sorted(want)
+    for k in want:
+        assert got[k] == want[k], k

@@ -9,7 +9,7 @@ import yaml
 
 from .. import config as cfgmod
 from ..run import TRAIN_SEED_STRIDE, TrainArgs, TrainError, check_seed
-from .overrides import apply_overrides, hp_diff
+from .overrides import apply_overrides, hyperparams_diff
 from .spec import DISTRIBUTIONS, PROJECT_ROOT, REPORTED, SCHEDULER_KEYS, SWEEP_KEYS, Sweep, SweepError
 
 __all__ = ["load_sweep"]
@@ -20,6 +20,7 @@ def _as_list(v, what: str, typ) -> list:
     if not items or not all(isinstance(x, typ) and not isinstance(x, bool) for x in items):
         raise SweepError(f"{what}: expected {typ.__name__} or a non-empty list of them, got {v!r}")
     return items
+
 
 def _check_distribution(key: str, spec) -> None:
     if not isinstance(spec, dict) or len(spec) != 1:
@@ -51,6 +52,7 @@ def _check_distribution(key: str, spec) -> None:
     if dist == "quniform" and not args[2] > 0:
         raise SweepError(f"search.{key}: quniform needs q > 0, got {args!r}")
 
+
 def _first_value(spec: dict):
     """A representative value of a distribution (for validating a trial config before Ray starts)."""
     (dist, args), = spec.items()
@@ -60,9 +62,11 @@ def _first_value(spec: dict):
         return int(args[0])
     return float(args[0])
 
+
 def _choice_values(spec: dict) -> list:
     (dist, args), = spec.items()
     return list(args.values()) if isinstance(args, dict) else list(args)
+
 
 def load_sweep(path: str | Path, validate_trials: bool = True) -> Sweep:
     """Read and validate a sweep file; raises :class:`SweepError` naming the problem.
@@ -179,11 +183,12 @@ def load_sweep(path: str | Path, validate_trials: bool = True) -> Sweep:
                 import tempfile
                 with tempfile.TemporaryDirectory() as d:
                     make_config(TrainArgs(algo=algo, env=env_id, seed=seed, timesteps=sw.timesteps,
-                                          hyperparams=hp_diff(algo, env_id, sw.conf_file, hp),
+                                          hyperparams=hyperparams_diff(algo, env_id, sw.conf_file, hp),
                                           env_kwargs=env_kwargs, conf_file=sw.conf_file, out=str(Path(d) / "r")))
             except (SweepError, TrainError) as e:
                 raise SweepError(f"{path}: trial {overrides} of {algo} on {env_id}: {e}") from None
     return sw
+
 
 def _representative_trials(sw: Sweep):
     """Two trial configurations per task (every override at its first / its last value or bound):
@@ -202,6 +207,7 @@ def _representative_trials(sw: Sweep):
         ends = [{}]
     return [({**base, **e}, algo, env_id, seed)
             for algo, env_id, seed in itertools.product(sw.algos, sw.env_ids, sw.seeds[:1]) for e in ends]
+
 
 def _all_values(sw: Sweep) -> dict:
     """{override: [every value a trial can get]} (bounds for continuous distributions)."""

@@ -8,7 +8,8 @@ import yaml
 from .. import config as cfgmod
 from .spec import SweepError
 
-__all__ = ["apply_overrides", "trial_overrides", "hp_diff", "ekw_diff", "train_command", "ACTIVATIONS"]
+__all__ = ["apply_overrides", "trial_overrides", "hyperparams_diff", "env_kwargs_diff", "train_command",
+           "ACTIVATIONS"]
 
 
 class _Sym:
@@ -20,6 +21,7 @@ class _Sym:
     def __repr__(self) -> str:
         return self.text
 
+
 class _NN:
     def __getattr__(self, k: str) -> _Sym:
         if k.startswith("_"):
@@ -27,6 +29,7 @@ class _NN:
         return _Sym(f"nn.{k}")
 
 ACTIVATIONS = {"tanh": "nn.Tanh", "relu": "nn.ReLU", "elu": "nn.ELU", "leaky_relu": "nn.LeakyReLU"}
+
 
 def _policy_kwargs_dict(text: str | dict | None) -> dict:
     """A zoo policy_kwargs string -> dict with nn.<X> kept as symbols (validated like train.config does)."""
@@ -39,6 +42,7 @@ def _policy_kwargs_dict(text: str | dict | None) -> dict:
     tree = ast.parse(text, mode="eval")
     return eval(compile(tree, "<policy_kwargs>", "eval"), {"__builtins__": {}, "dict": dict, "nn": _NN()})
 
+
 def _policy_kwargs_str(d: dict) -> str:
     def fmt(v):
         if isinstance(v, str) and v in ACTIVATIONS:
@@ -46,8 +50,10 @@ def _policy_kwargs_str(d: dict) -> str:
         return repr(v)
     return "dict(" + ", ".join(f"{k}={fmt(v)}" for k, v in d.items()) + ")"
 
+
 def _short(name: str) -> str:
     return name.rsplit(".", 1)[-1]
+
 
 def apply_overrides(algo: str, env_id: str, conf_file: str | None, overrides: dict) -> tuple[dict, dict]:
     """(hyperparams, env_kwargs) of the base yml with a trial's overrides applied.
@@ -104,6 +110,7 @@ def apply_overrides(algo: str, env_id: str, conf_file: str | None, overrides: di
         hp["env_wrapper"] = [{n: kw} if kw else n for n, kw in spec]
     return hp, env_kwargs
 
+
 def _valid_policy_kwargs(algo: str, policy: str) -> set[str]:
     import inspect
     from agents.algos import algo_class
@@ -113,12 +120,14 @@ def _valid_policy_kwargs(algo: str, policy: str) -> set[str]:
     return set(inspect.signature(cls.__init__).parameters) - {"self", "observation_space", "action_space",
                                                                "lr_schedule"}
 
+
 def _valid_hyperparams(algo: str) -> set[str]:
     import inspect
     from agents.algos import algo_class
     params = set(inspect.signature(algo_class(algo).__init__).parameters)
     params -= {"self", "env", "policy", "seed", "device", "verbose", "tensorboard_log", "_init_setup_model"}
     return params | set(cfgmod.ZOO_KEYS) - {"n_timesteps"}
+
 
 def trial_overrides(config: dict) -> dict:
     """A Tune trial config -> its overrides (choice labels mapped to their values)."""
@@ -130,14 +139,18 @@ def trial_overrides(config: dict) -> dict:
         out[k] = labels[k][v] if k in labels else v
     return out
 
-def hp_diff(algo, env_id, conf_file, hp: dict) -> dict:
+
+def hyperparams_diff(algo, env_id, conf_file, hp: dict) -> dict:
     """The hyperparameters of ``hp`` that differ from the base yml's (the trial's --hyperparams)."""
     base, _ = cfgmod.load_hyperparams(algo, env_id, conf_file)
     return {k: v for k, v in hp.items() if base.get(k, object()) != v}
 
-def ekw_diff(algo, env_id, conf_file, env_kwargs: dict) -> dict:
+
+def env_kwargs_diff(algo, env_id, conf_file, env_kwargs: dict) -> dict:
+    """The env kwargs of ``env_kwargs`` that differ from the base yml's (the trial's --env-kwargs)."""
     _, base = cfgmod.load_hyperparams(algo, env_id, conf_file)
     return {k: v for k, v in env_kwargs.items() if base.get(k, object()) != v}
+
 
 def _cli_value(v) -> str:
     if isinstance(v, str):
@@ -145,6 +158,7 @@ def _cli_value(v) -> str:
     else:
         text = yaml.safe_dump(v, default_flow_style=True, width=10 ** 9).strip()
     return text[:-4].strip() if text.endswith("\n...") else text
+
 
 def train_command(algo, env_id, seed, timesteps, conf_file, hp_diff, ekw_diff, eval_freq, eval_episodes,
                   out) -> str:

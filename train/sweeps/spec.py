@@ -44,6 +44,7 @@ REPORTED = ("score", "mean_reward", "balanced_fraction", "rms_theta1_deg", "rms_
 class SweepError(ValueError):
     """A sweep that cannot start (bad file, unreachable Ray, a folder of another sweep); nothing was written."""
 
+
 @dataclass
 class SweepArgs:
     """Arguments of ``python -m train.sweep``."""
@@ -55,6 +56,7 @@ class SweepArgs:
     num_cpus: int | None = None
     ray_timeout_s: float = 5.0
     report: bool = False       # rewrite the result tables from the saved state, train nothing
+
 
 @dataclass
 class Sweep:

@@ -30,6 +30,7 @@ def saved_trial_status(tune_dir: Path) -> dict:
     except (OSError, ValueError, TypeError, IndexError):
         return {}
 
+
 def write_results(sw: Sweep, out: Path, grid) -> list[dict]:
     """results.csv, results.md and best.yml from Tune's ResultGrid and the trials' run folders."""
     rows = []
@@ -92,6 +93,7 @@ def write_results(sw: Sweep, out: Path, grid) -> list[dict]:
         write_best_yml(sw, out, scored[0])
     return rows
 
+
 def write_best_yml(sw: Sweep, out: Path, row: dict) -> None:
     """best.yml: the best trial's configuration keyed by env id, as in agents/hyperparams/*.yml."""
     ov = json.loads(row["overrides"])
@@ -105,8 +107,10 @@ def write_best_yml(sw: Sweep, out: Path, row: dict) -> None:
     tmp.write_text(header + yaml.safe_dump({row["env_id"]: section}, sort_keys=False))
     os.replace(tmp, out / "best.yml")
 
+
 def _cell(v):
     return json.dumps(v) if isinstance(v, (list, dict)) else v
+
 
 def _md(v) -> str:
     if v is None or v == "":

@@ -12,7 +12,7 @@ from typing import Any
 
 from ..run import TrainArgs, train
 from .load import load_sweep
-from .overrides import apply_overrides, ekw_diff, hp_diff, train_command, trial_overrides
+from .overrides import apply_overrides, env_kwargs_diff, hyperparams_diff, train_command, trial_overrides
 from .spec import ARM, PEN, PROJECT_ROOT, Sweep, SweepArgs, SweepError
 from .tables import write_results
 
@@ -28,6 +28,7 @@ def objective(env_id: str, m: dict) -> float:
         return float(-m["rms_deg"])
     return float(m.get("mean_reward", -math.inf))
 
+
 def run_trial(config: dict, sweep: dict) -> None:
     """One Tune trial: :func:`train.run.train` in ``<out>/trials/<trial_id>``, reporting every evaluation."""
     import tempfile
@@ -37,8 +38,8 @@ def run_trial(config: dict, sweep: dict) -> None:
     algo, env_id, seed = config["algo"], config["env_id"], int(config["seed"])
     overrides = trial_overrides(config)
     hp, env_kwargs = apply_overrides(algo, env_id, sweep["conf_file"], overrides)
-    hp_diff = hp_diff(algo, env_id, sweep["conf_file"], hp)
-    ekw_diff = ekw_diff(algo, env_id, sweep["conf_file"], env_kwargs)
+    hp_diff = hyperparams_diff(algo, env_id, sweep["conf_file"], hp)
+    ekw_diff = env_kwargs_diff(algo, env_id, sweep["conf_file"], env_kwargs)
     ck = tune.get_checkpoint()
     resume = (run_dir / "config.yml").is_file()
     info_path = run_dir / "run.json"
@@ -78,6 +79,7 @@ def run_trial(config: dict, sweep: dict) -> None:
     if res.status == "finished" and last is not None:  # the final evaluation, after model and run.json are saved
         report(last, final=True)
 
+
 def param_space(sw: Sweep) -> tuple[dict, dict]:
     from ray import tune
     space: dict[str, Any] = {"__fixed__": dict(sw.fixed)}
@@ -112,8 +114,10 @@ def param_space(sw: Sweep) -> tuple[dict, dict]:
     space["__labels__"] = labels
     return space, labels
 
+
 def _trial_dirname(trial) -> str:
     return f"trial_{trial.trial_id}"
+
 
 def check_ray_address(address: str, timeout_s: float) -> None:
     """Refuse an unreachable Ray address within ``timeout_s`` (``auto`` / ``local`` are left to Ray)."""
@@ -129,6 +133,7 @@ def check_ray_address(address: str, timeout_s: float) -> None:
     except OSError as e:
         raise SweepError(f"cannot reach Ray at {address} within {timeout_s:g} s ({e}); is the cluster up "
                          f"(docs/cluster.md)?") from None
+
 
 def prepare_folder(sw: Sweep, out: Path, resume: bool, flag: str = "--resume") -> None:
     """Check the sweep folder belongs to this sweep (sha256 of the sweep file), then record it.
@@ -161,6 +166,7 @@ def prepare_folder(sw: Sweep, out: Path, resume: bool, flag: str = "--resume") -
         os.replace(tmp, meta_path)
         (out / "sweep.yml").write_bytes(sw.path.read_bytes())
 
+
 def init_ray(address: str | None, num_cpus: int | None, timeout_s: float, threads: int):
     """``ray.init`` as ``ray.init(address=...)`` would: ``--ray-address``, else ``RAY_ADDRESS``, else a local Ray."""
     import ray
@@ -182,6 +188,7 @@ def init_ray(address: str | None, num_cpus: int | None, timeout_s: float, thread
     else:
         ray.init(address="local", num_cpus=num_cpus, **kw)  # a new local Ray, never another user's cluster
     return True
+
 
 def run_sweep(args: SweepArgs) -> tuple[Path, list[dict]]:
     """Validate, run (or resume) the sweep, write the results; returns the sweep folder and the table's rows."""
