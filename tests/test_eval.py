@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from eval import suites as S
-from eval.rollout import ARM_ID, PENDULUM_ID, make_env
+from eval.run import suites as S
+from eval.run.rollout import ARM_ID, PENDULUM_ID, make_env
 
 ROOT = Path(__file__).resolve().parent.parent
 CONTROLLERS = ["dip-hybrid", "zero", "arm-mvc", "fake-ppo"]
@@ -132,8 +132,8 @@ def test_sane_numbers(smoke):
 
 def test_reported_interval_recomputes_from_stored_episodes(smoke):
     """results.json keeps every record's per-episode values and every figure's seeds; the reported
-    intervals follow from them (eval.metrics.metric_interval, the same resampling seed)."""
-    from eval.metrics import BOOT, metric_interval   # eval's resampling settings (seeded)
+    intervals follow from them (eval.stats.metrics.metric_interval, the same resampling seed)."""
+    from eval.stats.metrics import BOOT, metric_interval   # eval's resampling settings (seeded)
     doc = smoke["a"]
     for r in doc["records"]:
         pe = r["per_episode"]
@@ -193,8 +193,8 @@ def test_user_condition(tmp_path):
      "--agents-manifest /nonexistent/manifest.json: no such file"),
     (["--suite", "smoke", "--controllers", "nocolon.py"], "unknown controller 'nocolon.py'"),
     (["--suite", "smoke", "--controllers", "no_such_module_xyz:make"], "module 'no_such_module_xyz' not found"),
-    (["--suite", "smoke", "--controllers", "eval.rollout:nothing_here"], "has no attribute 'nothing_here'"),
-    (["--suite", "smoke", "--controllers", "eval.rollout:ARM_ID"], "is a str, not callable"),
+    (["--suite", "smoke", "--controllers", "eval.run.rollout:nothing_here"], "has no attribute 'nothing_here'"),
+    (["--suite", "smoke", "--controllers", "eval.run.rollout:ARM_ID"], "is a str, not callable"),
     (["--suite", "smoke", "--controllers", "os.path:join"], "join(env) raised TypeError"),
     (["--suite", "smoke", "--controllers", "builtins:repr"], "str has no predict("),
     (["--suite", "smoke", "--controllers", "/nonexistent/ctrl.py:make"], "no such file '/nonexistent/ctrl.py'"),
@@ -271,3 +271,19 @@ def test_kwargs_merge_and_parse():
     assert S.parse_conditions(["disturbance=None"]) == {"disturbance": None}
     assert S.arm_threshold(0.1) == 1.0 and S.arm_threshold(1.5) == 3.0 and S.arm_threshold(4.0) == 5.0
     assert np.isfinite(S.arm_threshold(float("nan")))
+
+
+def test_baseline_records_equal_the_committed_smoke_records(smoke):
+    """The baselines' records of the smoke suite equal, number for number, those of the committed run
+    (tests/data/smoke_baseline_records.json, made before eval/ was laid out by job; docs/layout.md): a
+    refactoring of eval/ leaves the results bit-identical.  A deliberate change of a baseline, an env or a
+    metric changes them: then regenerate the file with the command it names."""
+    want = json.loads((ROOT / "tests" / "data" / "smoke_baseline_records.json").read_text())["records"]
+    def key(r):
+        return r["scenario"], r["controller"], r["condition"]["name"]
+
+    got = {key(r): r for r in smoke["a"]["records"] if r["controller"] in ("dip-hybrid", "zero", "arm-mvc")}
+    want = {key(r): r for r in want}
+    assert sorted(got) == sorted(want)
+    for k in want:
+        assert got[k] == want[k], k

@@ -358,7 +358,7 @@ def test_rounded_steps_said_and_eval_command_names_the_baselines(tmp_path):
     import shlex
     import baselines
     from eval.__main__ import build_parser
-    from eval.controllers import resolve_controllers
+    from eval.run.controllers import resolve_controllers
     out = tmp_path / "run"
     p = run_train(*base_args("ppo", PEN, out, 200))
     note = [l for l in p.stdout.splitlines() if l.startswith("note:")]

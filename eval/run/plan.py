@@ -1,6 +1,6 @@
 """Planning an evaluation: jobs (what a worker runs) and record slots (what results.json reports).
 
-A job is self-contained (``eval.rollout.run_job``'s dict: ``id``, ``kind``,
+A job is self-contained (``eval.run.rollout.run_job``'s dict: ``id``, ``kind``,
 ``controller``, ``env_id``, ``manifest``, ``episodes``), so any executor, any
 worker count and any node gives the same numbers.  Which episodes share a job
 is fixed here by the suite (``AGENT_CHUNK``), never by the executor.
@@ -97,7 +97,7 @@ def apply_user_condition(suite: dict, user_kw: dict, notes: list[str]) -> None:
             continue
         except Exception as e:
             raise EvalError(f"--condition {user_kw}: {sc['env_id']} rejects it: {type(e).__name__}: {e}") from e
-        sc["conditions"] = [S._cond(name, user_kw, ["custom"])]
+        sc["conditions"] = [S.condition(name, user_kw, ["custom"])]
         sc["showcase"] = name if sc.get("showcase") else None
         kept.append(sc)
     if not kept:
