@@ -63,14 +63,14 @@ mass [kg], length [m]), ``start_noise_deg``, ``reward_sigma_deg``,
 ``torque_cost``, and the common ones of :mod:`envs.base` (friction [shape (2,)
 N·m·s/rad, or one number], torque_limit, control_hz, physics_hz, episode_s,
 params, plant_error, plant_friction, obs_noise, action_delay_s, torque_lag_s,
-torque_pulse, render_mode, render_size, engine, integrator).  Unknown keys raise a TypeError listing the valid ones.
+torque_pulse, randomize, render_mode, render_size, engine, integrator).  Unknown keys raise a TypeError listing the valid ones.
 
 Info
 ----
 ``qpos``, ``qvel`` (true θ, θ̇), ``reference`` (θd, θ̇d, θ̈d as a (3, 2) array),
 ``error`` (θd − θ, rad), ``torque`` (mean applied torque over the step, N·m),
 ``disturbance_qpos``, ``disturbance_qvel``, ``time`` (s, steps × dt), ``diverged``,
-``action_clipped``.
+``action_clipped``; with ``randomize``, ``randomization`` (the episode's draws).
 
 Version history
 ---------------
@@ -124,12 +124,8 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
         self.start_noise, self.sigma = math.radians(noise), math.radians(sigma)
 
         p = self.plant_params
-        if self.disturbance is None:
-            self.payload = None
-            self.plant_chain = arm_chain(p)
-        else:
-            self.payload = PayloadParams(mass=self.disturbance.mass, length=self.disturbance.length)
-            self.plant_chain = arm_payload_chain(p, self.payload)
+        self.payload = (None if self.disturbance is None else
+                        PayloadParams(mass=self.disturbance.mass, length=self.disturbance.length))
         self.actuated = [0, 1]
         self.disturbance_joint = None if self.payload is None else 2
         if self.payload is not None:
@@ -137,7 +133,7 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
             self.servo_limit = 50.0  # N·m
         self.torque_limit = np.array(p.torque_limit)
         self.torque_limit_list = [float(x) for x in p.torque_limit]
-        self.world = self._make_world(arm_spec(p, self.payload))
+        self.world = self._make_world(self._build_plant(p))
         self.camera_target = (0.35, 0.0, 0.1)
         self.camera_distance = fov_distance(2.4)
         self.metadata = dict(self.metadata, render_fps=int(round(1 / self.dt)))
@@ -146,9 +142,16 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
         self._noise_free = self.obs_noise == (0.0, 0.0)
         self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, dtype=np.float32)
 
+    def _build_plant(self, p: ArmParams):
+        """Make ``p`` the simulated plant (its chain, with the payload); return its ChainSpec."""
+        self.plant_params = p
+        self.plant_chain = arm_chain(p) if self.payload is None else arm_payload_chain(p, self.payload)
+        return arm_spec(p, self.payload)
+
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
         options = self._check_reset_options(options)
+        self._randomize_episode()
         if "qpos" in options:
             q = np.asarray(options["qpos"], float).reshape(-1)[:2]
         else:
@@ -185,12 +188,15 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
         # one array per step, the entries views of it (fewer allocations on the hot path)
         buf = np.array([q[0], q[1], qd[0], qd[1], r0, r1, v0, v1, c0, c1, e0, e1, T[0], T[1]])
         pay = self.payload is not None
-        return {
+        info = {
             "qpos": buf[0:2], "qvel": buf[2:4], "reference": buf[4:10].reshape(3, 2), "error": buf[10:12],
             "torque": buf[12:14],
             "disturbance_qpos": q[2] if pay else 0.0, "disturbance_qvel": qd[2] if pay else 0.0,
             "time": self.steps * self.dt, "diverged": self.diverged, "action_clipped": self.action_clipped,
         }
+        if self.randomization is not None:
+            info["randomization"] = dict(self.randomization)
+        return info
 
     def _error(self):
         (r0, r1), _, _ = self._ref_t

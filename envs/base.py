@@ -16,6 +16,9 @@ applies the robustness conditions the evaluation suites sweep:
                    the model that controllers read (``nominal_params``) is not
 ``plant_friction`` viscous friction (N·m·s/rad per joint) of the plant only
                    (``friction`` changes the plant and the nominal model alike)
+``randomize``      None, or ranges drawn at every reset (plant, disturbance, noise,
+                   delay, lag, pulse): :mod:`envs.randomization`; the episode's
+                   draws in ``info["randomization"]``
 =================  ==========================================================
 
 Engine: ``engine="pybullet"`` (default) or ``"mujoco"`` (with ``integrator=``
@@ -45,6 +48,7 @@ import numpy as np
 
 from .disturbance import Disturbance
 from .engines import ChainSpec, World, check_engine, make_world
+from . import randomization as _rand
 
 COMMON_DEFAULTS: dict[str, Any] = {
     "disturbance": "default",
@@ -60,6 +64,7 @@ COMMON_DEFAULTS: dict[str, Any] = {
     "action_delay_s": 0.0,
     "torque_lag_s": 0.0,
     "torque_pulse": None,
+    "randomize": None,         # None | ranges drawn per episode (envs.randomization)
     "render_mode": None,
     "render_size": (320, 240),
     "engine": "pybullet",      # "pybullet" | "mujoco"
@@ -125,6 +130,7 @@ class PlanarRobotEnv(gym.Env):
         self.delay_steps = int(round(float(opts["action_delay_s"]) / self.dt))
         self.torque_lag_s = float(opts["torque_lag_s"])
         self.pulse = self._parse_pulse(opts["torque_pulse"])
+        self._setup_randomize(opts)
         rs = tuple(int(x) for x in opts["render_size"])
         if len(rs) != 2 or min(rs) < 16:
             raise ValueError(f"render_size must be (width, height) >= 16, got {opts['render_size']!r}")
@@ -204,6 +210,53 @@ class PlanarRobotEnv(gym.Env):
         if not (math.isfinite(t0) and t0 >= 0 and math.isfinite(dur) and dur > 0):
             raise ValueError(f"torque_pulse needs time_s >= 0 and duration_s > 0, got {t0}, {dur}")
         return t0, t0 + dur, torque
+
+    # -- randomization (envs.randomization) ------------------------------------------
+    def _setup_randomize(self, opts) -> None:
+        """Check ``randomize`` and keep the fixed (kwarg) values the episode's draws replace."""
+        self._randomize = _rand.check_spec(opts["randomize"], self.env_id)
+        self.randomization = None  # the episode's draws (a flat dict), or None without ``randomize``
+        if self._randomize is None:
+            return
+        if "disturbance" in self._randomize and self.disturbance is None:
+            raise _rand.RandomizationError(f"{self.env_id}: randomize['disturbance'] needs the disturbance on "
+                                           f"(the env has disturbance=None)")
+        self._fixed = {"plant": self.plant_params, "disturbance": self.disturbance, "obs_noise": self.obs_noise,
+                       "delay_steps": self.delay_steps, "torque_lag_s": self.torque_lag_s, "pulse": self.pulse}
+
+    def _randomize_episode(self) -> None:
+        """Draw this episode's values (``self.np_random``) and apply them; called first in ``reset``."""
+        spec = self._randomize
+        if spec is None:
+            return
+        fixed = self._fixed
+        n_fr = len(fixed["plant"].friction)
+        draws = _rand.draw(self.np_random, spec, n_friction=n_fr)
+        kw = _rand.episode_kwargs(spec, draws, n_friction=n_fr)
+        plant = fixed["plant"]
+        factors = _rand.plant_factors(plant, draws, self.env_id)
+        if factors:
+            plant = plant.replace(**{k: getattr(plant, k) * f for k, f in factors.items()})
+        if "plant_friction" in kw:
+            plant = plant.replace(friction=kw["plant_friction"])
+        if plant != self.plant_params:
+            chain = self._build_plant(plant)
+            if not self.world.rebuild(chain):
+                self.world.close()
+                self.world = self._make_world(chain)
+        if "disturbance" in kw:
+            self.disturbance = dataclasses.replace(fixed["disturbance"], **kw["disturbance"])
+        if "obs_noise" in kw:
+            sa, sr = fixed["obs_noise"]
+            self.obs_noise = (kw["obs_noise"].get("angle", sa), kw["obs_noise"].get("rate", sr))
+            self._noise_free = self.obs_noise == (0.0, 0.0)
+        if "action_delay_s" in kw:
+            self.delay_steps = int(round(kw["action_delay_s"] / self.dt))
+        if "torque_lag_s" in kw:
+            self.torque_lag_s = kw["torque_lag_s"]
+        if "torque_pulse" in kw:
+            self.pulse = self._parse_pulse(kw["torque_pulse"])
+        self.randomization = draws
 
     # -- the loop -----------------------------------------------------------------
     def _draw_phase(self) -> float:

@@ -70,7 +70,7 @@ Info
 ``qpos``, ``qvel`` (θ1, θ2, θ3 and rates, true), ``theta_v``, ``theta_v_dot``,
 ``on_stop``, ``upright``, ``balanced_now``, ``torque`` (N·m, mean over the step),
 ``disturbance_qpos``, ``disturbance_qvel``, ``time`` (s, steps × dt), ``diverged``,
-``action_clipped``.
+``action_clipped``; with ``randomize``, ``randomization`` (the episode's draws).
 
 Version history
 ---------------
@@ -137,15 +137,11 @@ class DoublePendulumBalanceEnv(PlanarRobotEnv):
         self.terminate_fall = None if tf is None else math.radians(float(tf))
 
         p = self.plant_params
-        self.plant_chain = pendulum_chain(p)
         self.actuated = [1]
         self.disturbance_joint = 2
-        self.servo_inertia = p.links()[2].inertia_joint
-        self.servo_limit = p.servo_torque_limit
         self.torque_limit = np.array(p.torque_limit)
         self.torque_limit_list = [float(x) for x in p.torque_limit]
-        self._vl_constants = virtual_link_constants(p)
-        self.world = self._make_world(pendulum_spec(p))
+        self.world = self._make_world(self._build_plant(p))
         self.camera_target = (0.0, 0.0, 0.22)
         self.camera_distance = fov_distance(0.85)
         self.metadata = dict(self.metadata, render_fps=int(round(1 / self.dt)))
@@ -156,9 +152,19 @@ class DoublePendulumBalanceEnv(PlanarRobotEnv):
         self.stop_dev = p.ankle_limit - math.radians(OFF_STOP_MARGIN_DEG)
         self.upright_dev = math.radians(UPRIGHT_DEG)
 
+    def _build_plant(self, p: PendulumParams):
+        """Make ``p`` the simulated plant (its chain, servo inertia, virtual link); return its ChainSpec."""
+        self.plant_params = p
+        self.plant_chain = pendulum_chain(p)
+        self.servo_inertia = p.links()[2].inertia_joint
+        self.servo_limit = p.servo_torque_limit
+        self._vl_constants = virtual_link_constants(p)
+        return pendulum_spec(p)
+
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
         options = self._check_reset_options(options)
+        self._randomize_episode()
         lim = self.plant_params.ankle_limit
         if "qpos" in options:
             q = np.asarray(options["qpos"], float).reshape(-1)
@@ -209,12 +215,15 @@ class DoublePendulumBalanceEnv(PlanarRobotEnv):
         dev1, tv, tvd, on_stop, upright = self._flags() if flags is None else flags
         q, qd = self.q_list, self.qd_list
         buf = np.array(q + qd + self._applied)  # one array per step, the entries views of it
-        return {
+        info = {
             "qpos": buf[0:3], "qvel": buf[3:6], "theta_v": tv, "theta_v_dot": tvd,
             "on_stop": on_stop, "upright": upright, "balanced_now": upright and not on_stop,
             "torque": buf[6:7], "disturbance_qpos": q[2], "disturbance_qvel": qd[2],
             "time": self.steps * self.dt, "diverged": self.diverged, "action_clipped": self.action_clipped,
         }
+        if self.randomization is not None:
+            info["randomization"] = dict(self.randomization)
+        return info
 
     def step(self, action):
         a = self._check_action(action)

@@ -22,6 +22,7 @@ The interface
 ``com(link)``                          world (x, z) of a link's centre of mass, m
 ``render(w, h, target, distance)``     an RGB image (h, w, 3) seen from −y
 ``close()``                            free the engine's resources
+``rebuild(spec)``                      optional: the same world for another chain (True if done)
 =====================================  =========================================================
 
 ``run`` is the hot path (one call per control step); an engine may override it
@@ -125,6 +126,14 @@ class World:
 
     def close(self) -> None:  # pragma: no cover
         raise NotImplementedError
+
+    def rebuild(self, spec: ChainSpec) -> bool:
+        """Rebuild this world in place for another chain (a randomized plant); False if the engine cannot.
+
+        The caller then closes it and makes a new world.  After a rebuild the world is as a new
+        world of ``spec`` would be, bit for bit (tests/test_randomization.py).
+        """
+        return False
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
         """Joint angles (rad) and rates (rad/s) of every joint, as arrays."""

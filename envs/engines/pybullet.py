@@ -158,6 +158,19 @@ class PyBulletWorld(World):
         rgba = np.reshape(np.asarray(img[2], dtype=np.uint8), (height, width, 4))
         return rgba[:, :, :3].copy()
 
+    def rebuild(self, spec: ChainSpec) -> bool:
+        """Load another chain into the same physics client (a new client costs ~13 ms, this ~4 ms)."""
+        from ..urdf import spec_urdf, write_cached
+        World.__init__(self, spec, self.physics_dt)
+        self.path = write_cached(spec_urdf(spec))
+        self.g = float(spec.g)
+        self.friction = tuple(float(f) for f in spec.friction)
+        if self._saved is not None:
+            self.client.removeState(self._saved)
+        self._saved = None
+        self.load()
+        return True
+
     def close(self) -> None:
         try:
             self.client.disconnect()
