@@ -153,6 +153,7 @@ def export(a: ExportArgs) -> dict:
     entry = {
         "algo": cfg["algo"], "group": group, "env_id": cfg["env_id"], "seed": cfg["seed"],
         "env_kwargs": interface_kwargs(cfg["env_kwargs"]), "train_env_kwargs": cfg["env_kwargs"],
+        "randomize": cfg["env_kwargs"].get("randomize"),  # the training ranges (None: the nominal task only)
         "env_wrapper": cfg.get("env_wrapper"), "normalize": cfg.get("normalize"),
         "files": files, "model": a.which,
         "command": cmds[0],                      # what reproduces the run (a resumed run: its first session,

@@ -1,0 +1,289 @@
+"""Per-episode randomization (envs.randomization) and the generalization protocol's inside / held-out split."""
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import yaml
+from gymnasium.utils import seeding
+
+import envs  # noqa: F401  (registers the ids)
+from envs.models import arm_chain
+from envs.params import ArmParams, PendulumParams
+from envs.randomization import RandomizationError, check_spec, covers, draw, plant_factors, plant_scales
+from eval.suites import get_suite, merge_kwargs
+
+ARM, PEND = "TwoLinkArmTracking-v0", "DoublePendulumBalance-v0"
+RECIPES = Path(__file__).resolve().parent.parent / "agents" / "hyperparams" / "randomized"
+
+
+def _recipes():
+    """{env id: [(file name, env kwargs)]} of the shipped randomized recipes."""
+    out = {}
+    for path in sorted(RECIPES.glob("*.yml")):
+        for env_id, section in yaml.safe_load(path.read_text()).items():
+            out.setdefault(env_id, []).append((path.name, section["env_kwargs"]))
+    return out
+
+
+def _shipped(env_id):
+    return _recipes()[env_id][0][1]
+
+
+FULL = {ARM: _shipped(ARM)["randomize"], PEND: _shipped(PEND)["randomize"]}
+
+
+def _rollout(env_id, seed, n_episodes=3, steps=40, **kw):
+    env = gym.make(env_id, **kw)
+    rng = np.random.default_rng(seed)
+    draws, trace = [], []
+    obs, info = env.reset(seed=seed)
+    for _ in range(n_episodes):
+        draws.append(info["randomization"])
+        for _ in range(steps):
+            obs, r, term, trunc, info = env.step(rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
+            trace.append(np.r_[obs, r])
+            assert info["randomization"] == draws[-1]  # every step's info carries the episode's draws
+        obs, info = env.reset()
+    env.close()
+    return draws, np.concatenate(trace)
+
+
+# ------------------------------------------------------------------------------------------ reproducibility
+@pytest.mark.parametrize("env_id", [ARM, PEND])
+def test_same_seed_same_draws_and_trace_bit_identical(env_id):
+    d1, t1 = _rollout(env_id, 3, randomize=FULL[env_id])
+    d2, t2 = _rollout(env_id, 3, randomize=FULL[env_id])
+    assert d1 == d2 and np.array_equal(t1, t2)
+    d3, _ = _rollout(env_id, 4, randomize=FULL[env_id])
+    assert d3 != d1
+    assert d1[0] != d1[1]  # a new draw at every reset
+
+
+@pytest.mark.parametrize("env_id", [ARM, PEND])
+def test_draws_within_ranges_and_pulse_probability(env_id):
+    spec = check_spec(FULL[env_id], env_id)
+    rng = np.random.default_rng(0)
+    n = 400
+    rows = [draw(rng, spec) for _ in range(n)]
+    assert list(rows[0]) == list(rows[1])  # fixed keys, fixed order
+    for key in rows[0]:
+        x = np.array([r[key] for r in rows])
+        if key.startswith("plant_friction"):
+            lo, hi = spec["plant_friction"]
+        elif key in spec.get("plant", {}):
+            lo, hi = spec["plant"][key]
+        elif key == "disturbance.phase":
+            lo, hi = 0.0, 2 * np.pi
+        elif key.startswith(("disturbance.", "obs_noise.")):
+            head, sub = key.split(".")
+            lo, hi = spec[head][sub]
+        elif key.startswith("torque_pulse.torque"):
+            lo, hi = spec["torque_pulse"]["torque"][int(key[-1])]
+        elif key == "torque_pulse.on":
+            lo, hi = 0.0, 1.0
+            assert set(np.unique(x)) <= {0.0, 1.0}
+            # binomial(400, 0.5): 4 standard deviations are +-0.1
+            assert abs(x.mean() - spec["torque_pulse"]["probability"]) < 0.1
+        elif key.startswith("torque_pulse."):
+            lo, hi = spec["torque_pulse"][key.split(".")[1]]
+        else:
+            lo, hi = spec[key]
+        assert lo <= x.min() and x.max() <= hi, key
+        if hi > lo and key != "torque_pulse.on":
+            # uniform draws fill their range: 400 draws leave the ends empty by < 3 % with prob. > 1 - 1e-5
+            assert x.min() < lo + 0.03 * (hi - lo) and x.max() > hi - 0.03 * (hi - lo), key
+
+
+def test_randomize_none_leaves_the_generator_and_info_untouched():
+    # without randomize the reset's first draw is still the start state: nothing is drawn before it
+    env = gym.make(ARM)
+    obs, info = env.reset(seed=11)
+    rng, _ = seeding.np_random(11)
+    q0 = rng.uniform(-np.radians(1.0), np.radians(1.0), size=2)
+    assert np.array_equal(info["qpos"], q0)
+    assert "randomization" not in info and env.unwrapped.randomization is None
+    env.close()
+    a = _rollout_plain(PEND, 5)
+    b = _rollout_plain(PEND, 5, randomize=None)
+    assert np.array_equal(a, b)
+
+
+def _rollout_plain(env_id, seed, **kw):
+    env = gym.make(env_id, **kw)
+    obs, info = env.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    out = [obs]
+    for _ in range(60):
+        obs, r, *_ = env.step(rng.uniform(-1, 1, env.action_space.shape).astype(np.float32))
+        out.append(np.r_[obs, r])
+    env.close()
+    return np.concatenate(out)
+
+
+# ---------------------------------------------------------------------------------------------- the plant
+def test_randomized_plant_equals_the_plant_error_env_bit_for_bit():
+    """A drawn plant is the env with the equivalent plant_error (a rebuilt world is a new world)."""
+    spec = {"plant": FULL[PEND]["plant"], "plant_friction": FULL[PEND]["plant_friction"]}
+    env = gym.make(PEND, randomize=spec)
+    q0 = {"qpos": [np.radians(93.0), np.radians(-5.0)]}
+    env.reset(seed=2)
+    obs, info = env.reset(options=q0)  # a second episode: the world was rebuilt in place once already
+    d = info["randomization"]
+    u = env.unwrapped
+    factors = plant_factors(PendulumParams(), d, PEND)
+    assert u.nominal_params == PendulumParams()  # the controllers' model never changes
+    assert u.plant_params != u.nominal_params
+    ref = gym.make(PEND, plant_error=factors, plant_friction=[d["plant_friction0"], d["plant_friction1"]])
+    obs_r, _ = ref.reset(seed=0, options=q0)
+    assert np.array_equal(obs, obs_r)
+    rng = np.random.default_rng(0)
+    for _ in range(100):
+        a = rng.uniform(-1, 1, 1).astype(np.float32)
+        assert np.array_equal(env.step(a)[0], ref.step(a)[0])
+    env.close()
+    ref.close()
+
+
+def test_longer_arm_falls_as_the_model_says():
+    """Zero torque from the horizontal, at rest: θ follows θ̈0, the drawn plant's forward dynamics.
+
+    Links × 1.2 (a degenerate range: the draw is exactly 1.2) fall slower than the nominal arm,
+    by the factor the model gives (about 1/1.2 for uniform rods).
+    """
+    out = {}
+    for name, kw in (("nominal", {}), ("long", {"randomize": {"plant": {"length1": [1.2, 1.2],
+                                                                        "length2": [1.2, 1.2]}}})):
+        env = gym.make(ARM, disturbance=None, **kw)
+        env.reset(seed=0, options={"qpos": [0.0, 0.0]})
+        for _ in range(4):  # 20 ms
+            obs, *_ = env.step(np.zeros(2, np.float32))
+        p = env.unwrapped.plant_params
+        acc = arm_chain(p).forward_dynamics(np.zeros(2), np.zeros(2), np.zeros(2))
+        # PyBullet's semi-implicit Euler at dt = 1 ms: θ_n = θ̈0·dt²·n(n+1)/2 after n = 20 steps, plus
+        # O(t³) terms from the changing configuration (measured 3e-5 relative at 20 ms)
+        np.testing.assert_allclose(obs[:2], acc * 1e-3**2 * 20 * 21 / 2, rtol=3e-4)
+        out[name] = (obs[:2], p)
+        env.close()
+    assert out["long"][1].l1 == pytest.approx(1.2 * ArmParams().l1) and out["long"][1].m1 == ArmParams().m1
+    ratio = out["long"][0][0] / out["nominal"][0][0]
+    assert 0.75 < ratio < 0.9  # a longer link falls slower (1/1.2 = 0.83 for one rod)
+
+
+@pytest.mark.parametrize("env_id", [ARM, PEND])
+def test_plant_scales_are_the_robustness_suites_plant_conditions(env_id):
+    """Each plant scale at the suite's factor gives that condition's plant_error exactly."""
+    nominal = PendulumParams() if env_id == PEND else ArmParams()
+    sc = next(s for s in get_suite("robustness")["scenarios"] if s["env_id"] == env_id)
+    seen = 0
+    for cond in sc["conditions"]:
+        pe = cond["kwargs"].get("plant_error")
+        if not pe:
+            continue
+        scale, tag = cond["name"].split("-x")
+        got = plant_factors(nominal, {scale: float(tag)}, env_id)
+        assert set(got) == set(pe), cond["name"]
+        for k in pe:
+            assert got[k] == pytest.approx(pe[k], rel=1e-11), (cond["name"], k)
+        seen += 1
+    assert seen == len(plant_scales(env_id)) * 2
+
+
+def test_per_episode_actuator_and_disturbance_values_are_applied():
+    spec = {"disturbance": {"amplitude": [10.0, 20.0], "frequency_hz": [0.2, 0.8], "phase": "random"},
+            "obs_noise": {"angle": [0.01, 0.02]}, "action_delay_s": [0.012, 0.018], "torque_lag_s": [0.01, 0.02],
+            "torque_pulse": {"probability": 1.0, "time_s": [1.0, 2.0], "duration_s": [0.1, 0.2],
+                             "torque": [[5.0, 6.0], [1.0, 2.0]]}}
+    env = gym.make(ARM, randomize=spec)
+    _, info = env.reset(seed=1)
+    u, d = env.unwrapped, info["randomization"]
+    assert u.disturbance.amplitude == d["disturbance.amplitude"] and u.dist_phase == d["disturbance.phase"]
+    assert u.obs_noise == (d["obs_noise.angle"], 0.0)
+    assert u.delay_steps == 3  # 12-18 ms at 200 Hz
+    assert u.torque_lag_s == d["torque_lag_s"]
+    assert u.pulse[0] == d["torque_pulse.time_s"] and u.pulse[2][1] == d["torque_pulse.torque1"]
+    env.close()
+
+
+# ---------------------------------------------------------------------------------------------- bad input
+@pytest.mark.parametrize("spec,words", [
+    ({"plants": {}}, ["plants", "valid"]),
+    ({"plant": {"inertia1": [0.9, 1.1]}}, ["inertia1", "valid"]),          # the arm's rods have no inertia scale
+    ({"plant": {"mass1": [1.2, 0.8]}}, ["plant.mass1", "low <= high"]),
+    ({"plant": {"mass1": [0.0, 1.1]}}, ["plant.mass1", "> 0"]),
+    ({"obs_noise": {"angle": [-0.1, 0.1]}}, ["obs_noise.angle", ">= 0"]),
+    ({"obs_noise": [0.0, 0.1]}, ["obs_noise", "dict"]),
+    ({"action_delay_s": 0.02}, ["action_delay_s", "range"]),
+    ({"disturbance": {"phase": 1.0}}, ["disturbance.phase", "random"]),
+    ({"torque_pulse": {"probability": 1.5, "time_s": [1, 2], "duration_s": [0.1, 0.2], "torque": [[0, 1], [0, 1]]}},
+     ["torque_pulse.probability"]),
+    ({"torque_pulse": {"probability": 0.5, "time_s": [1, 2], "duration_s": [0.1, 0.2], "torque": [[0, 1]]}},
+     ["torque_pulse.torque", "2 ranges"]),
+    ({"torque_pulse": {"probability": 0.5}}, ["torque_pulse", "missing"]),
+])
+def test_bad_specs_refused_by_name(spec, words):
+    with pytest.raises(RandomizationError) as e:
+        gym.make(ARM, randomize=spec)
+    for w in words:
+        assert w in str(e.value)
+
+
+def test_disturbance_randomized_without_disturbance_refused():
+    with pytest.raises(RandomizationError, match="disturbance=None"):
+        gym.make(PEND, disturbance=None, randomize={"disturbance": {"amplitude": [0.0, 10.0]}})
+
+
+# ------------------------------------------------------------------------------- the generalization protocol
+def test_randomized_recipes_of_a_task_share_its_ranges():
+    """One training distribution per task (the protocol's inside / held-out split depends on it)."""
+    for env_id, rows in _recipes().items():
+        specs = {yaml.safe_dump(kw["randomize"]) for _, kw in rows}
+        assert len(specs) == 1, (env_id, [name for name, _ in rows])
+
+
+# The split chosen before training (docs/statistics.md, "Generalization: inside and held-out conditions"):
+# inside = the lower half of every sweep (amplitude <= 1.25x, 0.1-1 Hz, plant x0.75, the two smaller
+# friction, noise, delay, lag and pulse levels), held out = beyond every range.
+HELD_OUT = {
+    ARM: {"amp-1.5x", "amp-2x", "freq-2Hz", "freq-4Hz", "mass1-x1.25", "length1-x1.25", "mass2-x1.25",
+          "length2-x1.25", "friction-20", "noise-0.01-0.1", "delay-40ms", "lag-40ms", "pulse-50-25Nm",
+          "pulse-100-50Nm"},
+    PEND: {f"amp-{a}x-freq-{f}Hz" for a in ("0.5", "1") for f in ("2", "4")}
+    | {f"amp-{a}x-freq-{f}Hz" for a in ("1.5", "2") for f in ("0.1", "0.25", "0.5", "1", "2", "4")}
+    | {f"{k}{i}-x1.25" for k in ("mass", "length", "inertia") for i in (1, 2, 3)}
+    | {"friction-0.02", "noise-0.01-0.1", "delay-40ms", "lag-40ms", "pulse-0.2Nm"},
+}
+
+
+@pytest.mark.parametrize("env_id", [ARM, PEND])
+def test_shipped_ranges_split_the_robustness_conditions(env_id):
+    train = _shipped(env_id)
+    sc = next(s for s in get_suite("robustness")["scenarios"] if s["env_id"] == env_id)
+    inside, held, per_criterion = set(), set(), {}
+    for cond in sc["conditions"]:
+        kw = merge_kwargs(sc["base"], cond["kwargs"])
+        ok = covers(train["randomize"], kw, env_id, train_kwargs=train)
+        (inside if ok else held).add(cond["name"])
+        for c in cond["criteria"]:
+            per_criterion.setdefault(c, [0, 0])[0 if ok else 1] += 1
+    assert held == HELD_OUT[env_id]
+    assert "nominal" in inside
+    assert 0.4 <= len(inside) / (len(inside) + len(held)) <= 0.6  # roughly half inside (arm 19/33, pendulum 28/58)
+    for c, (n_in, n_out) in per_criterion.items():
+        assert n_out >= 1 and n_in >= 2, c  # every criterion: held-out conditions, and more than the nominal inside
+    # without the ranges only the nominal point is inside
+    bare = {k: v for k, v in train.items() if k != "randomize"}
+    none_inside = {c["name"] for c in sc["conditions"]
+                   if covers(None, merge_kwargs(sc["base"], c["kwargs"]), env_id, train_kwargs=bare)}
+    assert none_inside == set()  # the suite's random phase is outside a fixed-phase training
+
+
+def test_covers_edges():
+    r = {"action_delay_s": [0.0, 0.025], "disturbance": {"amplitude": [0.0, 30.0], "phase": "random"}}
+    assert covers(r, {"action_delay_s": 0.025}, PEND)
+    assert not covers(r, {"action_delay_s": 0.0251}, PEND)
+    assert covers(r, {"disturbance": None}, PEND)               # a held link: amplitude 0
+    assert not covers(r, {"disturbance": {"frequency_hz": 1.0}}, PEND)  # frequency not randomized: 0.5 Hz only
+    assert not covers(r, {"torque_lag_s": 0.01}, PEND)
+    assert not covers(r, {"params": {"m1": 0.5}}, PEND)          # a changed nominal model is never inside
+    assert not covers(r, {"plant_error": {"lc1": 1.1}}, PEND)    # lc apart from l: no scale reaches it
