@@ -122,10 +122,11 @@ def _rollout_plain(env_id, seed, **kw):
 
 
 # ---------------------------------------------------------------------------------------------- the plant
-def test_randomized_plant_equals_the_plant_error_env_bit_for_bit():
+@pytest.mark.parametrize("engine", ["pybullet", "mujoco"])
+def test_randomized_plant_equals_the_plant_error_env_bit_for_bit(engine):
     """A drawn plant is the env with the equivalent plant_error (a rebuilt world is a new world)."""
     spec = {"plant": FULL[PEND]["plant"], "plant_friction": FULL[PEND]["plant_friction"]}
-    env = gym.make(PEND, randomize=spec)
+    env = gym.make(PEND, randomize=spec, engine=engine)
     q0 = {"qpos": [np.radians(93.0), np.radians(-5.0)]}
     env.reset(seed=2)
     obs, info = env.reset(options=q0)  # a second episode: the world was rebuilt in place once already
@@ -134,7 +135,8 @@ def test_randomized_plant_equals_the_plant_error_env_bit_for_bit():
     factors = plant_factors(PendulumParams(), d, PEND)
     assert u.nominal_params == PendulumParams()  # the controllers' model never changes
     assert u.plant_params != u.nominal_params
-    ref = gym.make(PEND, plant_error=factors, plant_friction=[d["plant_friction0"], d["plant_friction1"]])
+    ref = gym.make(PEND, plant_error=factors, plant_friction=[d["plant_friction0"], d["plant_friction1"]],
+                   engine=engine)
     obs_r, _ = ref.reset(seed=0, options=q0)
     assert np.array_equal(obs, obs_r)
     rng = np.random.default_rng(0)
