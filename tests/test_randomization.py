@@ -289,3 +289,23 @@ def test_covers_edges():
     assert not covers(r, {"torque_lag_s": 0.01}, PEND)
     assert not covers(r, {"params": {"m1": 0.5}}, PEND)          # a changed nominal model is never inside
     assert not covers(r, {"plant_error": {"lc1": 1.1}}, PEND)    # lc apart from l: no scale reaches it
+
+
+def test_train_and_sweep_read_the_randomized_recipes(tmp_path):
+    """python -m train and train.sweep pass the randomize block through as an env kwarg; the periodic
+    evaluation stays on the nominal task."""
+    from train.run import TrainArgs, make_config
+    from train.sweep import apply_overrides, load_sweep
+    conf = str(RECIPES / "sac.yml")
+    cfg, _ = make_config(TrainArgs(algo="sac", env=PEND, seed=0, conf_file=conf, out=str(tmp_path / "run")))
+    assert cfg["env_kwargs"]["randomize"] == FULL[PEND]
+    assert "randomize" not in cfg["eval_env_kwargs"] and "randomize" not in cfg["policy_env_kwargs"]
+    assert not (tmp_path / "run").exists()  # make_config writes nothing
+    _, ekw = apply_overrides("sac", PEND, conf, {"learning_rate": 1e-3, "env_kwargs.control_hz": 50.0})
+    assert ekw["randomize"] == FULL[PEND]
+    sweep = tmp_path / "s.yml"
+    sweep.write_text(yaml.safe_dump({"name": "rand", "algo": "sac", "env_id": PEND, "conf_file": conf, "seeds": [20],
+                                     "timesteps": 4000, "num_samples": 1, "metric": "score", "mode": "max",
+                                     "search": {"learning_rate": {"loguniform": [2e-4, 2e-3]}}}))
+    sw = load_sweep(sweep)
+    assert sw.conf_file == str(Path(conf).resolve())
