@@ -383,15 +383,15 @@ def covers(ranges: Mapping[str, Any] | None, env_kwargs: Mapping[str, Any], env_
         d = kw.get("disturbance", "default")
         if d is None:
             return {"mode": "position", "amplitude": 0.0, "frequency_hz": 0.0, "phase": 0.0}, True
-        out = {k: defaults[k] for k in ("mode", "amplitude", "frequency_hz", "phase", "servo_omega")}
+        out = {k: v for k, v in defaults.items() if k != "torque_amplitude"}
         out.update({} if d == "default" else dict(d))
         return out, False
     dc, off_c = disturbance(cond)
     dt_, off_t = disturbance(train)
     sd = spec.get("disturbance", {})
-    if not (off_c or off_t) and (dc["mode"] != dt_["mode"]
-                                 or not _same(float(dc["servo_omega"]), float(dt_["servo_omega"]))):
-        return False
+    if not (off_c or off_t) and (dc["mode"] != dt_["mode"] or any(
+            not _same(float(dc[k]), float(dt_[k])) for k in ("servo_omega", "mass", "length") if k in dc)):
+        return False  # another servo or payload (mass, length) is another task, not a drawn perturbation
     for k in ("amplitude", "frequency_hz"):
         if off_c and k == "frequency_hz":
             continue  # a held link has no frequency

@@ -289,6 +289,8 @@ def test_covers_edges():
     assert not covers(r, {"torque_lag_s": 0.01}, PEND)
     assert not covers(r, {"params": {"m1": 0.5}}, PEND)          # a changed nominal model is never inside
     assert not covers(r, {"plant_error": {"lc1": 1.1}}, PEND)    # lc apart from l: no scale reaches it
+    assert not covers(r, {"disturbance": {"mass": 3.0}}, ARM)    # another payload
+    assert covers(r, {"disturbance": {"amplitude": 20.0}}, ARM)
 
 
 def test_train_and_sweep_read_the_randomized_recipes(tmp_path):
