@@ -311,3 +311,22 @@ def test_train_and_sweep_read_the_randomized_recipes(tmp_path):
                                      "search": {"learning_rate": {"loguniform": [2e-4, 2e-3]}}}))
     sw = load_sweep(sweep)
     assert sw.conf_file == str(Path(conf).resolve())
+
+
+def test_generalization_summary_splits_a_robustness_run(tmp_path):
+    """eval.generalization scores each side on its own conditions (a synthetic results.csv)."""
+    from eval.generalization import markdown, summarize
+    sc = next(s for s in get_suite("robustness")["scenarios"] if s["env_id"] == ARM)
+    fields = ["task", "scenario", "controller", "kind", "condition", "episodes", "success_rate_mean",
+              "rms_error_deg_mean"]
+    with open(tmp_path / "results.csv", "w") as f:
+        f.write(",".join(fields) + "\n")
+        for c in sc["conditions"]:
+            held = c["name"] in HELD_OUT[ARM]
+            f.write(f"{ARM},{sc['name']},x,agent,{c['name']},{3 if held else 2},{0.0 if held else 1.0},"
+                    f"{0.3 if held else 0.1}\n")
+    (row,) = summarize(tmp_path)[ARM]
+    assert (row["inside_conditions"], row["held_out_conditions"]) == (19, 14)
+    assert row["inside_overall"] == 1.0 and row["held_out_overall"] == 0.0 and row["gap"] == 1.0
+    assert row["inside_error_ratio_median"] == 1.0 and row["held_out_error_ratio_median"] == pytest.approx(3.0)
+    assert "| x | agent | 1 | 0 | 1 |" in markdown({ARM: [row]})
