@@ -221,8 +221,8 @@ class PlanarRobotEnv(gym.Env):
         if "disturbance" in self._randomize and self.disturbance is None:
             raise _rand.RandomizationError(f"{self.env_id}: randomize['disturbance'] needs the disturbance on "
                                            f"(the env has disturbance=None)")
-        self._fixed = {"plant": self.plant_params, "disturbance": self.disturbance, "obs_noise": self.obs_noise,
-                       "delay_steps": self.delay_steps, "torque_lag_s": self.torque_lag_s, "pulse": self.pulse}
+        # what a draw is applied to (a delay, lag or pulse the spec randomizes is replaced outright)
+        self._fixed = {"plant": self.plant_params, "disturbance": self.disturbance, "obs_noise": self.obs_noise}
 
     def _randomize_episode(self) -> None:
         """Draw this episode's values (``self.np_random``) and apply them; called first in ``reset``."""
