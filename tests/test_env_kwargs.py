@@ -28,6 +28,7 @@ COMMON_CASES = {
     "action_delay_s": ("x", -0.01),
     "torque_lag_s": ([0.1], float("nan")),
     "torque_pulse": (1.0, {"time_s": 1.0, "duration_s": -0.1, "torque": 1.0}),
+    "randomize": (3.0, {"torque_lag_s": [0.02, 0.01]}),   # not a dict; a range with low > high
     "render_mode": (3, "human"),
     "render_size": (320, (8, 8)),
     "engine": (3, "ode"),
