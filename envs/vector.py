@@ -151,6 +151,11 @@ class PlanarRobotVectorEnv(VectorEnv):
             raise EngineError(f"{name} vector env: engine={engine!r} is not supported; the vector envs run on "
                               f"engine='analytic' (use gym.make_vec(..., vectorization_mode='sync') for "
                               f"another engine)")
+        if kwargs.get("randomize") is not None:
+            # per-episode draws change a row's delay queue and noise, which this vector env keeps
+            # batch-wide: refused rather than silently ignored (the single envs take randomize=)
+            raise ValueError(f"{name} vector env: randomize= is not supported by the vector env; train or "
+                             f"evaluate randomized episodes on the single envs (gym.make(id, randomize=...))")
         if kwargs.get("render_mode") is not None:
             raise ValueError(f"{name} vector env: render_mode={kwargs['render_mode']!r} is not supported "
                              f"(the analytic engine does not render)")

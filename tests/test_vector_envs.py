@@ -155,6 +155,8 @@ def test_bad_input_is_refused_by_name():
         _vec(P, 2, render_mode="rgb_array")
     with pytest.raises(ValueError, match="integrator"):
         _vec(P, 2, integrator="RK4")
+    with pytest.raises(ValueError, match="randomize= is not supported by the vector env"):
+        _vec(P, 2, randomize={"torque_lag_s": [0.0, 0.02]})
     with pytest.raises(TypeError, match="unknown keyword argument.*'bogus'"):
         _vec(P, 2, bogus=1)
     with pytest.raises(ValueError, match="autoreset_mode"):
