@@ -12,7 +12,11 @@ default here), and ``render_mode`` None: anything else is an error naming it, ra
 vector env is made.  ``autoreset_mode`` is ``"next_step"`` (Gymnasium's default: an env that
 ended is reset by the next ``step``, which returns its first observation with reward 0) or
 ``"same_step"`` (it is reset in the step that ends it; that step's observation and info are in
-``info["final_obs"]``, ``info["final_info"]``, masked by ``info["_final_obs"]``).
+``info["final_obs"]``, ``info["final_info"]``, masked by ``info["_final_obs"]``) or ``"disabled"`` (no
+env is reset by ``step``: the caller resets the envs it wants ended with ``reset(options={"reset_mask":
+mask})``, Gymnasium's partial reset, which every autoreset mode takes; stepping an env that ended and was
+not reset is an error).  A partial reset returns every env's observation (the others' unchanged, no new
+draws for them) and the reset envs' info (``_key`` masks = ``reset_mask``).
 
 Determinism: env i behaves bit for bit as ``gym.make(id, engine="analytic", **kwargs)``
 reset with env i's seed and stepped with env i's actions -- its own generator
@@ -54,7 +58,7 @@ from .pendulum import step_terms as pendulum_step_terms
 __all__ = ["PlanarRobotVectorEnv", "DoublePendulumBalanceVectorEnv", "TwoLinkArmTrackingVectorEnv",
            "AUTORESET_MODES"]
 
-AUTORESET_MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
+AUTORESET_MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP, AutoresetMode.DISABLED)
 
 
 def _jit_scalar(fn, **deps):
@@ -142,7 +146,7 @@ class PlanarRobotVectorEnv(VectorEnv):
                               else AutoresetMode(autoreset_mode))
         except ValueError:
             raise ValueError(f"{name}: autoreset_mode must be one of {[m.value for m in AUTORESET_MODES]} "
-                             f"(or 'next_step', 'same_step'), got {autoreset_mode!r}") from None
+                             f"(or 'next_step', 'same_step', 'disabled'), got {autoreset_mode!r}") from None
         if autoreset_mode not in AUTORESET_MODES:
             raise ValueError(f"{name}: autoreset_mode {autoreset_mode.value!r} is not supported; "
                              f"valid: {[m.value for m in AUTORESET_MODES]}")
@@ -190,6 +194,7 @@ class PlanarRobotVectorEnv(VectorEnv):
         self._noise_free = proto.obs_noise == (0.0, 0.0)
         self._ones = np.ones(N, bool)
         self._started = False
+        self._last_obs = None  # the observation last returned (a partial reset keeps the other envs' rows)
 
     # -- per-env episodes ------------------------------------------------------------
     def _episode_params(self, i: int) -> tuple:
@@ -261,9 +266,11 @@ class PlanarRobotVectorEnv(VectorEnv):
         or one row per env, shape (N, k)."""
         N, name = self.num_envs, self.env_class.env_id
         options = dict(options or {})
+        options.pop("reset_mask", None)
         unknown = sorted(set(options) - {"qpos", "qvel"})
         if unknown:
-            raise TypeError(f"{name} vector env: unknown reset option(s) {unknown}; valid: ['qpos', 'qvel']")
+            raise TypeError(f"{name} vector env: unknown reset option(s) {unknown}; valid: ['qpos', 'qvel', "
+                            f"'reset_mask']")
         out = [{} for _ in range(N)]
         for key, value in options.items():
             a = np.asarray(value, float)
@@ -278,18 +285,44 @@ class PlanarRobotVectorEnv(VectorEnv):
                 out[i][key] = rows[i]
         return out
 
+    def _reset_mask(self, options) -> np.ndarray | None:
+        """``options["reset_mask"]`` checked (Gymnasium's form: a bool array of shape (N,), some True), or None."""
+        if not options or "reset_mask" not in options:
+            return None
+        m, name = options["reset_mask"], self.env_class.env_id
+        if not isinstance(m, np.ndarray) or m.dtype != np.bool_ or m.shape != (self.num_envs,):
+            raise ValueError(f"{name} vector env: reset option 'reset_mask' must be a numpy bool array of shape "
+                             f"({self.num_envs},), got {m!r}")
+        if not m.any():
+            raise ValueError(f"{name} vector env: reset option 'reset_mask' has no True entry")
+        if not self._started and not m.all():
+            raise RuntimeError(f"{name} vector env: the first reset() must reset every env (no reset_mask)")
+        return m
+
     def reset(self, *, seed=None, options=None):
-        """Reset every env; ``seed``: None, an int (env i gets seed + i) or one per env; ``options``:
-        ``qpos``/``qvel`` as the single env takes them, for every env or one row per env."""
+        """Reset every env, or those of ``options["reset_mask"]``; ``seed``: None, an int (env i gets seed + i)
+        or one per env (only the reset envs' are used); ``options``: ``qpos``/``qvel`` as the single env
+        takes them, for every env or one row per env, and ``reset_mask``."""
+        mask = self._reset_mask(options)
+        rows = self._ones if mask is None else mask
         opts = self._options_list(options)
         for i, s in enumerate(self._seed_list(seed)):
-            self._reset_env(i, s, opts[i])
-        self._done[:] = False
+            if rows[i]:
+                self._reset_env(i, s, opts[i])
+        self._done[rows] = False
         self._started = True
-        all_ = self._ones
-        q, qd = self._clean_state(all_)
+        q, qd = self._clean_state(rows)
         terms = self._terms(q, qd, np.zeros((self.num_envs, self.act_dim)))
-        return self._obs(q, qd, all_), self._info(q, qd, terms)
+        obs = self._obs(q, qd, rows)
+        info = self._info(q, qd, terms)
+        if mask is not None:
+            obs_all = self._last_obs.copy()
+            obs_all[mask] = obs[mask]
+            obs = obs_all
+            for k in [k for k in info if k.startswith("_")]:
+                info[k] = mask.copy()
+        self._last_obs = obs
+        return obs, info
 
     # -- the step ---------------------------------------------------------------------
     def _check_actions(self, actions) -> np.ndarray:
@@ -329,6 +362,10 @@ class PlanarRobotVectorEnv(VectorEnv):
             raise RuntimeError(f"{self.env_class.env_id} vector env: call reset() before step()")
         a = self._check_actions(actions)
         N = self.num_envs
+        if self.autoreset_mode == AutoresetMode.DISABLED and self._done.any():
+            raise RuntimeError(f"{self.env_class.env_id} vector env: env(s) {np.flatnonzero(self._done).tolist()} "
+                               f"ended and were not reset (autoreset_mode 'disabled': reset them with "
+                               f"reset(options={{'reset_mask': mask}}))")
         next_step = self.autoreset_mode == AutoresetMode.NEXT_STEP
         resetting = self._done.copy() if next_step else np.zeros(N, bool)
         run = ~resetting
@@ -358,6 +395,8 @@ class PlanarRobotVectorEnv(VectorEnv):
                 self._fill_reset_rows(resetting, obs, info)
                 reward[resetting] = 0.0
             self._done = done
+        elif self.autoreset_mode == AutoresetMode.DISABLED:
+            self._done = done
         elif done.any():
             info["final_obs"] = np.full(N, None, dtype=object)
             for i in np.flatnonzero(done):
@@ -372,6 +411,7 @@ class PlanarRobotVectorEnv(VectorEnv):
             for i in np.flatnonzero(done):
                 self._reset_env(i, None)
             self._fill_reset_rows(done, obs, info)
+        self._last_obs = obs
         return obs, reward, terminated, truncated, info
 
     def _fill_reset_rows(self, rows, obs, info) -> None:

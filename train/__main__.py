@@ -4,6 +4,7 @@ Usage::
 
     python -m train --algo {ppo,sac,td3} --env <id> --seed N [--timesteps T]
         [--env-kwargs key:value ...] [--hyperparams key:value ...] [--out DIR] [--resume]
+        [--engine {pybullet,mujoco,analytic}] [--vec {batched,single}]
 
 Hyperparameters come from ``agents/hyperparams/<algo>.yml`` (rl-baselines3-zoo's
 conventions, see :mod:`train.config`), the env kwargs from the ``env_kwargs`` key of the
@@ -26,6 +27,15 @@ down for short runs so that it costs at most ~15 % of the run's env steps
 (``eval/balanced_fraction``, ``eval/rms_theta1_deg``, ``eval/rms_deg``).  A finished run
 prints the command that evaluates its folder with the evaluation pipeline beside the
 task's baselines.
+
+``--engine`` sets the env kwarg ``engine`` of training and of the periodic evaluation (an agent is trained and
+evaluated on the same physics).  ``--vec`` (else the recipe's ``vec_env``) chooses the training VecEnv:
+``single`` -- ``n_envs`` single envs in a ``DummyVecEnv``; ``batched`` -- one vector env of ``n_envs`` on the
+analytic engine (:mod:`envs.vector`, the recipe's wrappers in batched form, :mod:`train.vec_env`), the same
+episodes for the same seeds and actions, several times cheaper per step (``python -m train.bench``).  Neither
+given: batched on ``--engine analytic``, single otherwise (:data:`train.run.DEFAULT_VEC`); ``batched`` on no
+engine runs on the analytic engine; a recipe whose wrappers cannot be batched trains on single envs, with a
+``note:`` line saying why.  Both are recorded in ``config.yml`` (``vec_env``, ``engine``, ``vec_env_note``).
 
 ``--resume`` continues from the newest checkpoint (its VecNormalize stats and
 replay buffer included) up to the run's total timesteps; Ctrl-C (or SIGTERM)
@@ -69,6 +79,11 @@ def parse_args(argv=None) -> TrainArgs:
                    "for short runs)")
     p.add_argument("--save-freq", type=int, default=None, help="env steps between checkpoints (default T/10)")
     p.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
+    p.add_argument("--engine", default=None, choices=("pybullet", "mujoco", "analytic"),
+                   help="physics engine of training and periodic evaluation (default: the recipe's, else pybullet)")
+    p.add_argument("--vec", default=None, choices=cfgmod.VEC_ENVS,
+                   help="training VecEnv: batched (envs.vector, engine analytic) or single envs (default: the "
+                        "recipe's vec_env, else batched on engine analytic and single otherwise)")
     p.add_argument("--quiet", "--no-progress-bar", dest="quiet", action="store_true",
                    help="no progress bar (there is none either when stdout or stderr is not a terminal)")
     p.add_argument("--verbose", type=int, default=0)
@@ -83,6 +98,7 @@ def parse_args(argv=None) -> TrainArgs:
                      env_kwargs=env_kwargs, hyperparams=hyperparams, conf_file=a.conf_file, out=a.out,
                      resume=a.resume, eval_freq=a.eval_freq, eval_episodes=a.eval_episodes, save_freq=a.save_freq,
                      progress_bar=not a.quiet, verbose=a.verbose, threads=a.threads,
+                     vec=a.vec, engine=a.engine,
                      command="python -m train " + " ".join(shlex.quote(x) for x in argv_list))
 
 

@@ -27,7 +27,9 @@ from agents.algos import ALGOS, OFF_POLICY  # noqa: F401  (the one registry; re-
 
 HYPERPARAMS_DIR = Path(__file__).resolve().parent.parent / "agents" / "hyperparams"
 # zoo keys consumed here, not by the algorithm's constructor
-ZOO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "env_wrapper", "noise_type", "noise_std")
+ZOO_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "env_wrapper", "noise_type", "noise_std", "vec_env")
+#: values of a recipe's ``vec_env`` (and of ``python -m train --vec``): the training VecEnv (train.vec_env)
+VEC_ENVS = ("batched", "single")
 UNSUPPORTED_ZOO_KEYS = ("frame_stack", "callback", "vec_env_wrapper", "normalize_kwargs")
 
 
@@ -102,7 +104,9 @@ def resolve(algo: str, hyperparams: dict, n_actions: int) -> dict:
     Returns
     -------
     dict with ``n_envs``, ``n_timesteps``, ``policy``, ``normalize`` (dict of
-    VecNormalize kwargs or None), ``env_wrapper`` (name or None) and
+    VecNormalize kwargs or None), ``env_wrapper`` (name or None), ``vec_env`` (``"batched"``,
+    ``"single"`` or None: :data:`VEC_ENVS`, the training VecEnv; None lets :func:`train.run.make_config`
+    choose) and
     ``algo_kwargs`` (for the algorithm's constructor, schedules and noise built).
     """
     hp = dict(hyperparams)
@@ -124,6 +128,10 @@ def resolve(algo: str, hyperparams: dict, n_actions: int) -> dict:
     from agents.wrappers import normalize_spec
     normalize_spec(wrapper)  # validates names and form
     out["env_wrapper"] = wrapper
+    vec = hp.pop("vec_env", None)
+    if vec is not None and vec not in VEC_ENVS:
+        raise ValueError(f"vec_env {vec!r} is not one of {list(VEC_ENVS)}")
+    out["vec_env"] = vec
     noise_type, noise_std = hp.pop("noise_type", None), hp.pop("noise_std", None)
     if noise_type is not None:
         from stable_baselines3.common.noise import NormalActionNoise

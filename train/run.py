@@ -6,8 +6,10 @@ path.  The steps follow rl-baselines3-zoo's ``exp_manager.py``:
 
 1. :func:`make_config` -- the resolved configuration (yml + overrides, or the
    run folder's ``config.yml`` on ``resume``), validated before anything is written;
-2. :func:`make_envs` -- the training VecEnv (seeds ``16·seed + i``) and the
-   evaluation VecEnv (seed ``500000 + seed``), VecNormalize restored on resume;
+2. :func:`make_envs` -- the training VecEnv (seeds ``16·seed + i``: ``n_envs`` single envs in a
+   ``DummyVecEnv``, or one batched env of :mod:`envs.vector` in a :class:`train.vec_env.BatchedVecEnv`,
+   :func:`choose_vec`) and the evaluation VecEnv (seed ``500000 + seed``, single envs), VecNormalize
+   restored on resume;
 3. :func:`make_model` -- a new model, or the newest checkpoint's (with its replay buffer);
 4. :func:`make_callbacks` -- seeded periodic evaluation with the task metric
    (:class:`train.callbacks.TaskEval`), checkpoints, stop flag;
@@ -36,7 +38,8 @@ from . import config as cfgmod
 
 __all__ = ["TrainArgs", "TrainError", "RunResult", "train", "make_config", "make_envs", "make_model",
            "make_callbacks", "learn", "save", "default_eval_schedule", "eval_command", "check_seed", "steps_run",
-           "latest_checkpoint", "save_checkpoint", "ENV_SHORT", "TRAIN_SEED_STRIDE", "EVAL_ENV_SEED_OFFSET"]
+           "latest_checkpoint", "save_checkpoint", "choose_vec", "build_vec_env", "ENV_SHORT", "TRAIN_SEED_STRIDE",
+           "EVAL_ENV_SEED_OFFSET", "DEFAULT_VEC"]
 
 ENV_SHORT = {"DoublePendulumBalance-v0": "dip", "TwoLinkArmTracking-v0": "arm"}
 TRAIN_SEED_STRIDE = 16          # training env i (< 16) of seed s is seeded 16·s + i: seeds 0-61 stay below 1000,
@@ -45,6 +48,9 @@ EVAL_ENV_SEED_OFFSET = 500_000  # the in-training eval env: 500000 + s (never a 
 RESERVED_SEEDS = ((1000, 1099, "eval/seeds.json"), (900_000, 900_019, "agents.score"))
 EVAL_BUDGET = 0.15              # default periodic evaluation: at most this fraction of the run's env steps
 MAX_EVALS, MAX_EVAL_EPISODES = 20, 5
+#: the training VecEnv of a new run that names none (neither ``--vec`` nor the recipe's ``vec_env``), by engine:
+#: the batched env on the analytic engine (the only engine it runs on), single envs on the others
+DEFAULT_VEC = {"analytic": "batched"}
 
 
 class TrainError(ValueError):
@@ -58,6 +64,8 @@ class TrainArgs:
     ``hyperparams`` and ``env_kwargs`` go on top of the yml's; ``timesteps``
     overrides its ``n_timesteps``; ``eval_freq`` / ``eval_episodes`` / ``save_freq``
     default to :func:`default_eval_schedule` and ``timesteps / 10``.
+    ``vec`` (``"batched"`` / ``"single"``) and ``engine`` go on top of the recipe's ``vec_env`` and
+    ``env_kwargs["engine"]`` (:func:`choose_vec`).
     ``on_eval`` is called with each periodic evaluation's metrics (the sweep's
     report to Ray Tune); ``handle_signals`` installs the Ctrl-C / SIGTERM handler
     (main thread only); ``command`` is recorded in ``command.txt`` / ``run.json``.
@@ -78,6 +86,8 @@ class TrainArgs:
     progress_bar: bool = True
     verbose: int = 0
     threads: int = 1
+    vec: str | None = None
+    engine: str | None = None
     command: str | None = None
     handle_signals: bool = True
     on_eval: Callable[[dict], None] | None = None
@@ -206,11 +216,21 @@ def make_env_fn(env_id, env_kwargs, wrapper_name, evaluation=False):
     return factory
 
 
-def build_vec_env(env_id, env_kwargs, wrapper, n_envs, seed, normalize, gamma, training=True, stats=None):
-    from stable_baselines3.common.env_util import make_vec_env
+def build_vec_env(env_id, env_kwargs, wrapper, n_envs, seed, normalize, gamma, training=True, stats=None,
+                  vec="single"):
+    """The VecEnv of a run: ``n_envs`` single envs in a DummyVecEnv (``vec="single"``) or one batched env
+    (``"batched"``, :func:`train.vec_env.make_batched_vec_env`), env i seeded ``seed + i``, under VecNormalize
+    (new, or ``stats`` loaded) when ``normalize`` is not None."""
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
-    venv = make_vec_env(make_env_fn(env_id, env_kwargs, wrapper, evaluation=not training), n_envs=n_envs, seed=seed,
-                        env_kwargs=env_kwargs, vec_env_cls=DummyVecEnv)
+    if vec == "batched":
+        from .vec_env import make_batched_vec_env
+        venv = make_batched_vec_env(env_id, env_kwargs, wrapper, n_envs, seed, evaluation=not training)
+    elif vec == "single":
+        from stable_baselines3.common.env_util import make_vec_env
+        venv = make_vec_env(make_env_fn(env_id, env_kwargs, wrapper, evaluation=not training), n_envs=n_envs,
+                            seed=seed, env_kwargs=env_kwargs, vec_env_cls=DummyVecEnv)
+    else:
+        raise TrainError(f"vec {vec!r} is not one of {list(cfgmod.VEC_ENVS)}")
     if normalize is not None:
         if stats is not None:
             venv = VecNormalize.load(str(stats), venv)
@@ -222,6 +242,45 @@ def build_vec_env(env_id, env_kwargs, wrapper, n_envs, seed, normalize, gamma, t
                 kw.update(training=False, norm_reward=False)
             venv = VecNormalize(venv, **kw)
     return venv
+
+
+def choose_vec(env_id: str, env_kwargs: dict, wrapper, requested: str | None) -> tuple[str, dict, str | None]:
+    """(the training VecEnv, the env kwargs it runs with, a note or None) for a new run.
+
+    ``requested`` (``--vec``, else the recipe's ``vec_env``) None takes :data:`DEFAULT_VEC` of the run's engine
+    (``env_kwargs["engine"]``, PyBullet when unset).  ``"batched"`` on no named engine runs on the analytic
+    engine (said in the note); on another named engine it is a :class:`TrainError`.  When the recipe's wrappers
+    or env kwargs cannot be batched, the run falls back to single envs on the same engine, the note saying why.
+    """
+    kw = dict(env_kwargs)
+    engine = kw.get("engine")
+    vec = requested if requested is not None else DEFAULT_VEC.get(engine or "pybullet", "single")
+    if vec not in cfgmod.VEC_ENVS:
+        raise TrainError(f"--vec {vec!r} is not one of {list(cfgmod.VEC_ENVS)}")
+    if vec == "single":
+        return vec, kw, None
+    note = None
+    if engine is None:
+        kw["engine"] = "analytic"
+        note = "the batched env runs on engine 'analytic' (the run's env kwargs name no engine)"
+    elif engine != "analytic":
+        raise TrainError(f"--vec batched runs on engine 'analytic' only; this run asks engine={engine!r} "
+                         f"(use --engine analytic, or --vec single)")
+    from agents.wrappers.vector import unbatchable
+    why = unbatchable(wrapper)
+    if why is None:
+        import gymnasium as gym
+        import envs  # noqa: F401
+        from envs.engines import EngineError
+        try:
+            gym.make_vec(env_id, num_envs=1, vectorization_mode="vector_entry_point", autoreset_mode="disabled",
+                         **kw).close()
+        except (EngineError, TypeError, ValueError, gym.error.Error) as e:
+            why = f"the vector env refuses these env kwargs ({e})"
+    if why is not None:
+        return "single", kw, (f"training on single envs (DummyVecEnv, engine 'analytic'), not the batched env: "
+                              f"{why}")
+    return vec, kw, note
 
 
 def latest_checkpoint(run_dir: Path):
@@ -287,6 +346,10 @@ def make_config(args: TrainArgs) -> tuple[dict, dict]:
                              f"not {args.algo} on {args.env} seed {args.seed}")
         if args.timesteps is not None:
             cfg["n_timesteps"] = int(args.timesteps)
+        for what, asked, had in (("--vec", args.vec, cfg.get("vec_env", "single")),
+                                 ("--engine", args.engine, cfg["env_kwargs"].get("engine", "pybullet"))):
+            if asked is not None and asked != had:
+                raise TrainError(f"--resume: {run_dir} was trained with {what} {had}, not {asked}")
     else:
         if (run_dir / "config.yml").exists():
             raise TrainError(f"{run_dir} already holds a run: use --resume to continue it or another --out")
@@ -296,6 +359,8 @@ def make_config(args: TrainArgs) -> tuple[dict, dict]:
             raise TrainError(str(e)) from None
         hp.update(args.hyperparams or {})
         env_kwargs.update(args.env_kwargs or {})
+        if args.engine is not None:
+            env_kwargs["engine"] = args.engine
         if args.timesteps is not None:
             hp["n_timesteps"] = int(args.timesteps)
         cfg = {"name": run_dir.name, "algo": args.algo, "env_id": args.env, "seed": args.seed,
@@ -317,8 +382,18 @@ def make_config(args: TrainArgs) -> tuple[dict, dict]:
         raise TrainError(f"{args.algo} on {args.env}: {e}") from None
     total = int(cfg.get("n_timesteps") or res["n_timesteps"])
     check_seed(args.seed, res["n_envs"])
-    cfg.update(n_timesteps=total, n_envs=res["n_envs"], normalize=res["normalize"], env_wrapper=res["env_wrapper"],
-               policy=res["policy"], policy_env_kwargs=eval_kwargs, eval_env_kwargs=eval_kwargs,
+    if args.resume:
+        vec, note = cfg.get("vec_env", "single"), cfg.get("vec_env_note")
+    else:
+        vec, env_kwargs, note = choose_vec(args.env, env_kwargs, res["env_wrapper"], args.vec or res["vec_env"])
+        cfg["env_kwargs"] = env_kwargs
+    if note is not None:
+        print(f"note: {note}", flush=True)
+    engine = env_kwargs.get("engine")
+    eval_env_kwargs = dict(eval_kwargs, **({} if engine is None else {"engine": engine}))  # trained = evaluated physics
+    cfg.update(n_timesteps=total, n_envs=res["n_envs"], vec_env=vec, vec_env_note=note, engine=engine or "pybullet",
+               normalize=res["normalize"], env_wrapper=res["env_wrapper"],
+               policy=res["policy"], policy_env_kwargs=eval_kwargs, eval_env_kwargs=eval_env_kwargs,
                train_env_seeds=[TRAIN_SEED_STRIDE * args.seed + i for i in range(res["n_envs"])],
                eval_env_seed=EVAL_ENV_SEED_OFFSET + args.seed)
     res["episode_steps"] = episode_steps
@@ -339,7 +414,8 @@ def make_envs(args: TrainArgs, cfg: dict, res: dict, run_dir: Path):
         if not stats.is_file():
             raise TrainError(f"--resume: normalization stats {stats} missing")
     venv = build_vec_env(args.env, cfg["env_kwargs"], res["env_wrapper"], res["n_envs"],
-                         TRAIN_SEED_STRIDE * args.seed, res["normalize"], gamma, training=True, stats=stats)
+                         TRAIN_SEED_STRIDE * args.seed, res["normalize"], gamma, training=True, stats=stats,
+                         vec=cfg.get("vec_env", "single"))
     eval_env = build_vec_env(args.env, cfg["eval_env_kwargs"], res["env_wrapper"], 1, cfg["eval_env_seed"],
                              res["normalize"], gamma, training=False)
     return venv, eval_env, ck

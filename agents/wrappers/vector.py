@@ -1,0 +1,317 @@
+"""The agents' wrappers in batched form: Gymnasium vector wrappers over the vector envs of :mod:`envs.vector`.
+
+Each class is the array form of one wrapper of this package (:data:`BATCHED` maps the single-env class to it),
+built from the same parts: the observation wrappers' ``transform`` and the action wrappers' ``transform_action``
+(already written for arrays ``(..., d)``) are called as they are; the reward shaping and the training-only episode
+rules are the single wrappers' formulas over the batch, with the per-env state (the stop touches, the last
+torque, a curriculum's generator) kept per row.  Env i of a batched stack gives the same observations, rewards
+and ends as the single-env stack on ``gym.make(id, engine="analytic")`` with env i's seed and actions, to
+round-off (``tests/test_train_vec.py``).
+
+The stacks run on a vector env made with ``autoreset_mode="disabled"``: a wrapper may end an episode that the
+env itself would go on with (:class:`VectorArmTrackingReward`'s ``terminate_deg``), so the caller resets the
+envs that ended (``reset(options={"reset_mask": mask})``, Gymnasium's partial reset), which every wrapper here
+passes through and honours per row.  :func:`apply_vector_wrappers` builds a stack from a hyperparameter file's
+``env_wrapper`` spec; :func:`unbatchable` says why a spec cannot be batched (today: :class:`ArmPayloadMix`),
+before anything is built.
+"""
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode, VectorActionWrapper, VectorEnv, VectorObservationWrapper, VectorWrapper
+from gymnasium.vector.utils import batch_space
+
+from .curricula import ArmPayloadMix, PendulumStartCurriculum
+from .nominal import pendulum_lqr_cost_matrix
+from .observations import ArmFineError, ArmTrackingError, PendulumFineObs
+from .priors import ActionScale, ArmComputedTorque, PendulumStateFeedback
+from .registry import get_wrapper, normalize_spec
+from .rewards import ArmTrackingReward, PendulumAliveBonus
+
+__all__ = ["BATCHED", "NOT_BATCHED", "VectorObsTransform", "VectorActionScale", "VectorPrior",
+           "VectorArmTrackingReward", "VectorPendulumAliveBonus", "VectorPendulumStartCurriculum",
+           "unbatchable", "apply_vector_wrappers", "reset_rows"]
+
+#: single-env wrappers that have no batched form, and why (the run falls back to single envs)
+NOT_BATCHED = {
+    ArmPayloadMix: "ArmPayloadMix switches each episode between two envs of different chains (the payload link "
+                   "or none), and a vector env steps one chain shape",
+}
+
+
+def reset_rows(env: VectorEnv, options) -> np.ndarray:
+    """The envs a ``reset`` call resets: ``options["reset_mask"]``, or every env."""
+    if options and "reset_mask" in options:
+        return np.asarray(options["reset_mask"], bool)
+    return np.ones(env.num_envs, bool)
+
+
+def _seed_rows(seed, n: int) -> list:
+    """Per-env seeds of a vector ``reset(seed=...)``: None, an int (env i: seed + i) or one per env."""
+    if seed is None:
+        return [None] * n
+    if isinstance(seed, (int, np.integer)):
+        return [int(seed) + i for i in range(n)]
+    return list(seed)
+
+
+def _task(env: VectorEnv) -> str:
+    base = env.unwrapped
+    return getattr(getattr(base, "env_class", None), "env_id", None)
+
+
+def _need_disabled(env: VectorEnv, name: str) -> None:
+    if env.metadata.get("autoreset_mode") != AutoresetMode.DISABLED:
+        raise ValueError(f"{name} (batched) needs a vector env made with autoreset_mode='disabled' (the stack may "
+                         f"end episodes the env goes on with), got {env.metadata.get('autoreset_mode')!r}")
+
+
+class VectorObsTransform(VectorObservationWrapper):
+    """An observation wrapper's ``transform`` over the batch (:class:`ArmTrackingError`, :class:`ArmFineError`,
+    :class:`PendulumFineObs`)."""
+
+    def __init__(self, env: VectorEnv, single_cls):
+        super().__init__(env)
+        self.single_cls = single_cls
+        n_in = single_cls.n_in
+        if env.single_observation_space.shape != (n_in,):
+            raise ValueError(f"{single_cls.__name__} needs a {n_in}-dim observation, got "
+                             f"{env.single_observation_space.shape}")
+        n_out = single_cls.transform(np.zeros(n_in, np.float32)).shape[-1]
+        self.single_observation_space = spaces.Box(-np.inf, np.inf, shape=(n_out,), dtype=np.float32)
+        self.observation_space = batch_space(self.single_observation_space, env.num_envs)
+
+    def observations(self, observations):
+        return self.single_cls.transform(observations)
+
+
+class VectorActionScale(VectorActionWrapper):
+    """:class:`ActionScale` over the batch."""
+
+    single_cls = ActionScale
+
+    def __init__(self, env: VectorEnv, scale: float = 0.5):
+        super().__init__(env)
+        if not 0 < float(scale) <= 1:
+            raise ValueError(f"ActionScale scale must be in (0, 1], got {scale!r}")
+        self.scale = float(scale)
+
+    def actions(self, actions):
+        return ActionScale.transform_action(actions, self.scale)
+
+
+class VectorPrior(VectorWrapper):
+    """A model prior (:class:`ArmComputedTorque`, :class:`PendulumStateFeedback`) over the batch: the env gets
+    ``transform_action(action, obs)`` with each env's last observation."""
+
+    def __init__(self, env: VectorEnv, single_cls, **kw):
+        super().__init__(env)
+        self.single_cls = single_cls
+        self.kw = single_cls.check_kwargs(**kw)
+        task = {ArmComputedTorque: "TwoLinkArmTracking-v0", PendulumStateFeedback: "DoublePendulumBalance-v0"}
+        if _task(env) != task[single_cls]:
+            raise ValueError(f"{single_cls.__name__} wraps {task[single_cls]}, not {_task(env)!r}")
+        lim = np.asarray(env.unwrapped.proto.torque_limit, float)
+        if single_cls is ArmComputedTorque:
+            from .nominal import nominal_arm
+            nominal = nominal_arm().torque_limit
+        else:
+            from envs.params import PendulumParams
+            nominal = PendulumParams().torque_limit
+        if not np.allclose(lim, nominal):
+            raise ValueError(f"{single_cls.__name__} assumes the nominal torque limits {nominal}, the env has "
+                             f"{tuple(lim)}")
+        self._obs = None
+
+    def reset(self, *, seed=None, options=None):
+        obs, info = self.env.reset(seed=seed, options=options)
+        self._obs = obs   # a partial reset returns every env's observation (the others unchanged)
+        return obs, info
+
+    def step(self, actions):
+        if self._obs is None:
+            raise RuntimeError(f"{self.single_cls.__name__} (batched): step() before reset()")
+        obs, r, term, trunc, info = self.env.step(self.single_cls.transform_action(actions, self._obs, **self.kw))
+        self._obs = obs
+        return obs, r, term, trunc, info
+
+
+class VectorArmTrackingReward(VectorWrapper):
+    """:class:`ArmTrackingReward` over the batch: the same two Laplace kernels and torque cost per env, and the
+    training-only end of an episode past ``terminate_deg``."""
+
+    single_cls = ArmTrackingReward
+    EVAL_OFF = ArmTrackingReward.EVAL_OFF
+
+    def __init__(self, env: VectorEnv, sigma_fine_deg: float = 0.5, sigma_coarse_deg: float = 10.0,
+                 torque_cost: float = 0.001, terminate_deg: float | None = None):
+        super().__init__(env)
+        self.sf, self.sc, self.tc = float(sigma_fine_deg), float(sigma_coarse_deg), float(torque_cost)
+        if terminate_deg is not None and not float(terminate_deg) > 0:
+            raise ValueError(f"ArmTrackingReward terminate_deg must be > 0 deg or None, got {terminate_deg!r}")
+        self.terminate_deg = None if terminate_deg is None else float(terminate_deg)
+        if self.terminate_deg is not None:
+            _need_disabled(env, "ArmTrackingReward with terminate_deg")
+
+    def step(self, actions):
+        obs, r, term, trunc, info = self.env.step(actions)
+        err = np.asarray(info["error"], dtype=np.float64)
+        e = np.degrees(np.sqrt(err[:, 0] * err[:, 0] + err[:, 1] * err[:, 1]))   # deg, ‖θd − θ‖ per env
+        a = np.clip(np.asarray(actions, dtype=np.float64).reshape(self.num_envs, -1), -1, 1)
+        r = 0.5 * np.exp(-e / self.sf) + 0.5 * np.exp(-e / self.sc) - self.tc * np.einsum("ij,ij->i", a, a)
+        if self.terminate_deg is not None:
+            out = e > self.terminate_deg
+            if out.any():
+                term, trunc = term | out, trunc & ~out
+        return obs, r, term, trunc, info
+
+
+class VectorPendulumAliveBonus(VectorWrapper):
+    """:class:`PendulumAliveBonus` over the batch (every term; the touch rule and the torque-change term keep
+    their state per env; the step count of ``touch_from_step`` is the batch's, which is each env's)."""
+
+    single_cls = PendulumAliveBonus
+    EVAL_OFF = PendulumAliveBonus.EVAL_OFF
+
+    def __init__(self, env: VectorEnv, **kw):
+        super().__init__(env)
+        p = PendulumAliveBonus.__new__(PendulumAliveBonus)   # the single wrapper's own checks and defaults
+        PendulumAliveBonus.__init__(p, _KwargsOnly(), **kw)
+        self.p = p
+        if p.terminate_on_touch:
+            _need_disabled(env, "PendulumAliveBonus with terminate_on_touch")
+        n = env.num_envs
+        self._left_stop = np.zeros(n, bool)
+        self._tau_prev = np.zeros(n)
+        self._total_steps = 0
+
+    def reset(self, *, seed=None, options=None):
+        obs, info = self.env.reset(seed=seed, options=options)
+        rows = reset_rows(self, options)
+        self._left_stop[rows] = ~np.asarray(info["on_stop"], bool)[rows]
+        self._tau_prev[rows] = 0.0
+        return obs, info
+
+    def step(self, actions):
+        p = self.p
+        obs, r, term, trunc, info = self.env.step(actions)
+        self._total_steps += 1
+        r = np.asarray(r, dtype=np.float64).copy()
+        if p.w_action:
+            a = np.clip(np.asarray(actions, dtype=np.float64).reshape(self.num_envs, -1), -1.0, 1.0)
+            r -= p.w_action * np.einsum("ij,ij->i", a, a)
+        on = np.asarray(info["on_stop"], bool)
+        if p.terminate_on_touch and self._total_steps > p.touch_from_step:
+            live = np.asarray(info["time"]) > p.touch_grace_s
+            touch = live & on & self._left_stop
+            term, trunc = term | touch, trunc & ~touch
+            self._left_stop |= live & ~on
+        qpos, qvel = np.asarray(info["qpos"]), np.asarray(info["qvel"])
+        d1 = qpos[:, 0] - np.pi / 2
+        tv = np.asarray(info["theta_v"], dtype=np.float64)
+        rate = qvel[:, 0]
+        r = (r + p.alive_bonus - p.w1 * (d1 / np.radians(10.0)) ** 2
+             - p.wv * (1.0 - np.cos(tv)) / (1.0 - np.cos(np.radians(30.0)))
+             - p.w_rate * (rate / np.radians(60.0)) ** 2
+             - p.w_wall * (np.maximum(0.0, np.abs(d1) - p.wall) / (np.radians(10.0) - p.wall)) ** 2)
+        if p.w_lqr:
+            from baselines.pendulum import virtual_state
+            P, nominal = pendulum_lqr_cost_matrix(), self.env.unwrapped.proto.nominal_params
+            for i in range(self.num_envs):   # the scalar virtual link per env (numpy's arctan2 rounds otherwise)
+                x = virtual_state(nominal, np.concatenate([qpos[i], qvel[i]]))
+                r[i] -= p.w_lqr * min(float(x @ P @ x), p.lqr_cap)
+        if p.w_dtau:
+            tau = np.asarray(info["torque"], dtype=np.float64).reshape(self.num_envs, -1)[:, 0]
+            lim = self.env.unwrapped.torque_limit[:, 0]
+            r -= p.w_dtau * ((tau - self._tau_prev) / lim) ** 2
+            self._tau_prev = tau.copy()
+        if p.fall_penalty:
+            r -= p.fall_penalty * term
+        return obs, r, term, trunc, info
+
+
+class _KwargsOnly(gym.Env):
+    """Stands in for the env while a single wrapper's ``__init__`` checks its kwargs and sets its constants (the
+    ones used here read nothing from the env)."""
+
+
+class VectorPendulumStartCurriculum(VectorWrapper):
+    """:class:`PendulumStartCurriculum` over the batch: each env's start drawn from its own generator (seeded by
+    its first seeded reset, as the single wrapper's), the ranges grown with the batch's step count."""
+
+    single_cls = PendulumStartCurriculum
+
+    def __init__(self, env: VectorEnv, start_deg=(2.0, 5.0), full_deg=(10.0, 30.0), ramp_steps: int = 100_000):
+        super().__init__(env)
+        self.c = PendulumStartCurriculum.__new__(PendulumStartCurriculum)
+        PendulumStartCurriculum.__init__(self.c, _KwargsOnly(), start_deg, full_deg, ramp_steps)
+        self._rngs = [np.random.default_rng(0) for _ in range(env.num_envs)]
+
+    def reset(self, *, seed=None, options=None):
+        options = dict(options or {})
+        if "qpos" in options or "qvel" in options:
+            return self.env.reset(seed=seed, options=options)
+        rows = reset_rows(self, options)
+        seeds = _seed_rows(seed, self.num_envs)
+        r1, r2 = np.radians(self.c.current_range_deg())
+        lim = self.env.unwrapped.proto.plant_params.ankle_limit
+        m1 = min(r1, lim)
+        q = np.zeros((self.num_envs, 2))
+        for i in np.flatnonzero(rows):
+            if seeds[i] is not None:
+                self._rngs[i] = np.random.default_rng(seeds[i])
+            g = self._rngs[i]
+            q[i] = (np.pi / 2 + g.uniform(-m1, m1), g.uniform(-r2, r2))
+        options.update(qpos=q, qvel=np.zeros((self.num_envs, 2)))
+        return self.env.reset(seed=seed, options=options)
+
+    def step(self, actions):
+        self.c._steps += 1
+        return self.env.step(actions)
+
+
+#: single-env wrapper class -> a function (vector env, **kwargs) -> its batched form
+BATCHED = {
+    ArmTrackingError: lambda env: VectorObsTransform(env, ArmTrackingError),
+    ArmFineError: lambda env: VectorObsTransform(env, ArmFineError),
+    PendulumFineObs: lambda env: VectorObsTransform(env, PendulumFineObs),
+    ActionScale: VectorActionScale,
+    ArmComputedTorque: lambda env, **kw: VectorPrior(env, ArmComputedTorque, **kw),
+    PendulumStateFeedback: lambda env, **kw: VectorPrior(env, PendulumStateFeedback, **kw),
+    ArmTrackingReward: VectorArmTrackingReward,
+    PendulumAliveBonus: VectorPendulumAliveBonus,
+    PendulumStartCurriculum: VectorPendulumStartCurriculum,
+}
+
+
+def unbatchable(spec) -> str | None:
+    """Why the ``env_wrapper`` spec cannot run on a vector env (a sentence), or None when every wrapper can."""
+    for name, _ in normalize_spec(spec):
+        cls = get_wrapper(name)
+        if cls in NOT_BATCHED:
+            return NOT_BATCHED[cls]
+        if cls not in BATCHED:  # pragma: no cover  (a new wrapper registered without a batched form)
+            return f"{name} has no batched form in agents.wrappers.vector"
+    return None
+
+
+def apply_vector_wrappers(env: VectorEnv, spec, evaluation: bool = False) -> VectorEnv:
+    """Wrap the vector env as :func:`agents.wrappers.apply_wrappers` wraps a single env (same order, same
+    ``EVAL_OFF`` rules with ``evaluation=True``).
+
+    Raises
+    ------
+    ValueError
+        A wrapper of the spec has no batched form (:func:`unbatchable` says which and why).
+    """
+    why = unbatchable(spec)
+    if why is not None:
+        raise ValueError(f"this env_wrapper spec cannot be batched: {why}")
+    for name, kw in normalize_spec(spec):
+        cls = get_wrapper(name)
+        if evaluation:
+            kw = {**kw, **getattr(cls, "EVAL_OFF", {})}
+        env = BATCHED[cls](env, **kw)
+    return env
