@@ -1,0 +1,222 @@
+"""Training on the batched env: train.vec_env.BatchedVecEnv and the wrappers' batched forms (agents.wrappers.vector).
+
+The reference is what ``python -m train --vec single`` runs: SB3's ``DummyVecEnv`` over ``Monitor``-wrapped single
+envs (``make_vec_env``) on the same engine (analytic), with the single-env wrappers.  The batched stack must give
+the same observations, rewards, dones, terminal observations, time-limit flags and episode statistics for the
+same seeds and actions; measured: bit for bit on every shipped recipe below (the bounds allow float32 round-off,
+1e-5 on values of order 1-100, since the batched formulas are array code: numpy's SIMD exp/cos may round a
+last bit differently from the scalar ones).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import yaml
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+import envs  # noqa: F401
+from agents.wrappers import apply_wrappers
+from agents.wrappers.vector import unbatchable
+from train.vec_env import BatchedVecEnv, VecEnvError, make_batched_vec_env
+
+ROOT = Path(__file__).resolve().parent.parent
+PEN, ARM = "DoublePendulumBalance-v0", "TwoLinkArmTracking-v0"
+TOL = 1e-5  # float32 observations and rewards of order 1-100: a few ulps
+
+
+def shipped_stacks():
+    """(recipe file, env id, env_wrapper spec, env kwargs) of every shipped recipe, one per distinct stack."""
+    out, seen = [], set()
+    for path in sorted((ROOT / "agents" / "hyperparams").rglob("*.yml")):
+        doc = yaml.safe_load(path.read_text()) or {}
+        for env_id in (PEN, ARM):
+            if env_id not in doc:
+                continue
+            spec = doc[env_id].get("env_wrapper")
+            kw = dict(doc[env_id].get("env_kwargs") or (doc.get("env_kwargs") or {}).get(env_id) or {})
+            kw.pop("randomize", None)  # per-episode draws: the vector env refuses them by name (a fallback)
+            key = (env_id, yaml.safe_dump(spec), yaml.safe_dump(kw))
+            if key not in seen:
+                seen.add(key)
+                out.append((str(path.relative_to(ROOT)), env_id, spec, kw))
+    return out
+
+
+STACKS = shipped_stacks()
+BATCHABLE = [s for s in STACKS if unbatchable(s[2]) is None]
+
+
+def dummy(env_id, kw, spec, n, seed):
+    def factory(**k):
+        return apply_wrappers(gym.make(env_id, engine="analytic", **k), spec)
+    return make_vec_env(factory, n_envs=n, seed=seed, env_kwargs=kw, vec_env_cls=DummyVecEnv)
+
+
+def compare(env_id, kw, spec, n=3, steps=250, seed=48, scale=1.0):
+    """Step both VecEnvs with the same random actions; return (episodes ended, truncations)."""
+    d = dummy(env_id, kw, spec, n, seed)
+    b = make_batched_vec_env(env_id, kw, spec, n, seed)
+    o1, o2 = d.reset(), b.reset()
+    assert o1.shape == o2.shape and o1.dtype == o2.dtype and np.abs(o1 - o2).max() <= TOL
+    rng = np.random.default_rng(seed)
+    ended = truncs = 0
+    for t in range(steps):
+        a = (scale * rng.uniform(-1, 1, (n,) + d.action_space.shape)).astype(np.float32)
+        d.step_async(a)
+        b.step_async(a)
+        (o1, r1, d1, i1), (o2, r2, d2, i2) = d.step_wait(), b.step_wait()
+        assert r1.dtype == r2.dtype == np.float32 and d2.dtype == bool
+        assert np.array_equal(d1, d2), f"step {t}: dones {d1} vs {d2}"
+        assert np.abs(o1 - o2).max() <= TOL, f"step {t}: obs differ by {np.abs(o1 - o2).max()}"
+        assert np.abs(r1 - r2).max() <= TOL * max(1.0, np.abs(r1).max()), f"step {t}: rewards {r1} vs {r2}"
+        for i in np.flatnonzero(d1):
+            ended += 1
+            truncs += i1[i]["TimeLimit.truncated"]
+            assert np.abs(i1[i]["terminal_observation"] - i2[i]["terminal_observation"]).max() <= TOL
+            assert i1[i]["TimeLimit.truncated"] == i2[i]["TimeLimit.truncated"]
+            e1, e2 = i1[i]["episode"], i2[i]["episode"]
+            assert e1["l"] == e2["l"] and abs(e1["r"] - e2["r"]) <= TOL * max(1.0, abs(e1["r"]))
+    d.close()
+    b.close()
+    return ended, truncs
+
+
+def test_every_tuned_pure_and_randomized_stack_batches():
+    """The brief's set: every wrapper of the tuned, pure and randomized recipes has a batched form."""
+    for path, env_id, spec, _ in STACKS:
+        if "/residual/" not in path:
+            assert unbatchable(spec) is None, (path, env_id)
+    assert any(unbatchable(s[2]) for s in STACKS)  # ppo-mix's ArmPayloadMix: the fallback exists for a reason
+
+
+@pytest.mark.parametrize("path,env_id,spec,kw", BATCHABLE, ids=[f"{p}:{e[:3]}" for p, e, _, _ in BATCHABLE])
+def test_batched_stack_equals_dummy_vec_env(path, env_id, spec, kw):
+    """Same seeds, same actions: the batched stack is DummyVecEnv over the single wrappers, episode ends included."""
+    kw = dict(kw, episode_s=0.15)  # short episodes: time-limit ends within the test
+    ended, truncs = compare(env_id, kw, spec)
+    assert ended >= 3 and truncs >= 1, (ended, truncs)
+
+
+def test_training_only_terminations_and_stats():
+    """ArmTrackingReward's terminate_deg ends episodes the env goes on with; a tight band ends many early."""
+    spec = ["agents.wrappers.ArmTrackingError",
+            {"agents.wrappers.ArmTrackingReward": {"terminate_deg": 2.0, "sigma_fine_deg": 0.5}}]
+    ended, truncs = compare(ARM, {"control_hz": 200.0}, spec, n=4, steps=300)
+    assert ended >= 8 and truncs == 0  # 1.5 s into an 8 s episode: every end is the band's
+    spec = [{"agents.wrappers.PendulumAliveBonus": {"terminate_on_touch": True, "touch_grace_s": 0.0,
+                                                    "fall_penalty": 5.0, "w_dtau": 1.0, "w_action": 0.1}},
+            {"agents.wrappers.ActionScale": {"scale": 0.8}}]
+    ended, _ = compare(PEN, {"terminate_fall_deg": 30.0}, spec, n=4, steps=300)
+    assert ended >= 4
+
+
+def test_autoreset_contract():
+    """SB3's contract: a done env's returned obs is its new episode's first, the last one in terminal_observation;
+    episode statistics are the episode's summed reward and length; TimeLimit.truncated on the time limit."""
+    spec = ["agents.wrappers.ArmTrackingError", "agents.wrappers.ArmTrackingReward"]
+    b = make_batched_vec_env(ARM, {"control_hz": 100.0, "episode_s": 0.3}, spec, 2, 5)
+    ref = gym.make(ARM, engine="analytic", control_hz=100.0, episode_s=0.3)
+    obs = b.reset()
+    first, _ = ref.reset(seed=6)  # env 1 of seed 5
+    assert np.array_equal(obs[1, :12], first)
+    ret, n = 0.0, 0
+    for _ in range(30):
+        b.step_async(np.zeros((2, 2), np.float32))
+        obs, rew, done, infos = b.step_wait()
+        ret, n = ret + float(rew[1]), n + 1
+        if done[1]:
+            break
+    assert done.all() and n == 30  # 0.3 s at 100 Hz
+    info = infos[1]
+    assert info["TimeLimit.truncated"] is True and info["episode"]["l"] == 30
+    assert abs(info["episode"]["r"] - ret) < 1e-4 * n  # summed in float64, the float32 rewards summed here
+    for _ in range(30):
+        o_last, *_ = ref.step(np.zeros(2, np.float32))
+    assert np.array_equal(info["terminal_observation"][:12], o_last)
+    second, _ = ref.reset()  # the next episode from the same generator
+    assert np.array_equal(obs[1, :12], second) and not np.array_equal(second, first)
+    b.close()
+
+
+def test_short_ppo_learn_is_the_single_env_run():
+    """A few hundred PPO steps on the batched env train the same network as on DummyVecEnv (same seeds)."""
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import VecNormalize
+    torch.set_num_threads(1)
+    spec = ["agents.wrappers.ArmTrackingError", "agents.wrappers.ArmFineError",
+            {"agents.wrappers.ArmTrackingReward": {"terminate_deg": 5.0}}]
+    kw = {"control_hz": 200.0}
+    params = []
+    for venv in (dummy(ARM, kw, spec, 4, 16), make_batched_vec_env(ARM, kw, spec, 4, 16)):
+        venv = VecNormalize(venv, gamma=0.98)
+        m = PPO("MlpPolicy", venv, n_steps=64, batch_size=64, n_epochs=2, seed=1, device="cpu")
+        m.learn(512)
+        assert m.num_timesteps == 512 and len(m.ep_info_buffer) > 0
+        params.append(torch.cat([p.detach().flatten() for p in m.policy.parameters()]))
+        venv.close()
+    assert torch.equal(params[0], params[1])
+
+
+def test_fallback_and_refusals(capsys):
+    from train.run import TrainError, choose_vec
+    mix = [{"agents.wrappers.ArmPayloadMix": {"p_off": 0.5}}, "agents.wrappers.ArmTrackingError"]
+    vec, kw, note = choose_vec(ARM, {}, mix, "batched")
+    assert vec == "single" and kw["engine"] == "analytic" and "ArmPayloadMix" in note
+    vec, kw, note = choose_vec(ARM, {"engine": "analytic"}, ["agents.wrappers.ArmTrackingError"], None)
+    assert (vec, note) == ("batched", None)
+    assert choose_vec(ARM, {}, None, None) == ("single", {}, None)   # no engine named: today's single envs
+    assert choose_vec(ARM, {"engine": "mujoco"}, None, None)[0] == "single"
+    with pytest.raises(TrainError, match="engine='pybullet'"):
+        choose_vec(ARM, {"engine": "pybullet"}, None, "batched")
+    with pytest.raises(TrainError, match="'vectorised'"):
+        choose_vec(ARM, {}, None, "vectorised")
+    vec, _, note = choose_vec(PEN, {"engine": "analytic", "integrator": "Euler"}, None, "batched")
+    assert vec == "single" and "integrator" in note
+    from stable_baselines3.common.monitor import Monitor
+    from agents.wrappers import ArmPayloadMix, ArmTrackingError
+    b = make_batched_vec_env(ARM, {}, ["agents.wrappers.ArmTrackingError"], 2, 0)
+    with pytest.raises(VecEnvError, match="every env"):
+        b.set_attr("sigma", 1.0, indices=[0])
+    steps = gym.make(ARM).unwrapped.max_steps
+    assert b.get_attr("max_steps") == [steps, steps]
+    assert b.env_is_wrapped(Monitor) == b.env_is_wrapped(ArmTrackingError) == [True, True]
+    assert b.env_is_wrapped(ArmPayloadMix) == [False, False]
+    with pytest.raises(VecEnvError, match="render"):
+        b.get_images()
+    b.close()
+    v = gym.make_vec(ARM, num_envs=2, vectorization_mode="vector_entry_point")
+    with pytest.raises(VecEnvError, match="disabled"):
+        BatchedVecEnv(v)
+    v.close()
+
+
+def test_disabled_autoreset_and_partial_reset():
+    """envs.vector's 'disabled' mode: no env is reset by step; reset_mask resets only its envs, with no draws
+    for the others; an env that ended must be reset before it is stepped again."""
+    v = gym.make_vec(ARM, num_envs=3, vectorization_mode="vector_entry_point", autoreset_mode="disabled",
+                     episode_s=0.05, obs_noise=(0.01, 0.1))
+    obs0, _ = v.reset(seed=7)
+    for _ in range(10):
+        obs, _, term, trunc, _ = v.step(np.zeros((3, 2)))
+    assert trunc.all()
+    with pytest.raises(RuntimeError, match=r"env\(s\) \[0, 1, 2\] ended"):
+        v.step(np.zeros((3, 2)))
+    mask = np.array([True, False, True])
+    new, info = v.reset(options={"reset_mask": mask})
+    assert np.array_equal(new[1], obs[1]) and info["_qpos"].tolist() == mask.tolist()
+    ref = gym.make(ARM, engine="analytic", episode_s=0.05, obs_noise=(0.01, 0.1))
+    ref.reset(seed=9)
+    for _ in range(10):
+        ref.step(np.zeros(2))
+    assert np.array_equal(new[2], ref.reset()[0])
+    with pytest.raises(RuntimeError, match=r"env\(s\) \[1\]"):
+        v.step(np.zeros((3, 2)))
+    for bad in (np.array([1, 0, 1]), np.zeros(3, bool), np.ones(2, bool)):
+        with pytest.raises(ValueError, match="reset_mask"):
+            v.reset(options={"reset_mask": bad})
+    v.close()
