@@ -97,3 +97,26 @@ def test_mixed_seed_counts_refused(tmp_path):
                                               rms_deg=1.0)])
     with pytest.raises(lc.CurveError, match="different numbers of seeds"):
         lc.report(tmp_path / "out", tmp_path)
+
+
+def test_compare_two_families(tmp_path):
+    """compare: both families drawn, every shared checkpoint tabled, each run's final value, Welch's test as
+    scipy's ttest_ind(equal_var=False) gives it."""
+    from scipy.stats import ttest_ind
+    ys = {"a": {"a-s0": [3.0, 1.0], "a-s1": [2.0, 2.0], "a-s2": [4.0, 3.0]},
+          "b": {"b-s0": [3.5, 2.0], "b-s1": [2.5, 3.0], "b-s2": [3.0, 4.0]}}
+    for g, members in ys.items():
+        for i, (n, y) in enumerate(members.items()):
+            _write(tmp_path / n / "curve.csv", [dict(name=n, group=g, env_id=lc.ARM, seed=i, steps=s, n_seeds=2,
+                                                     rms_deg=v) for s, v in zip((100, 200), y)])
+    md = lc.compare(["a", "b"], tmp_path / "out", logs_dir=tmp_path).read_text()
+    import re
+    assert re.search(r"\| 200 \| 2 \[[^]]+\] \| 3 \[[^]]+\] \|", md) and "| b | b-s2 | 200 | 4 |" in md
+    ref = ttest_ind([2.0, 3.0, 4.0], [1.0, 2.0, 3.0], equal_var=False)
+    w = lc.welch([1.0, 2.0, 3.0], [2.0, 3.0, 4.0])
+    assert w["diff"] == pytest.approx(1.0) and w["p"] == pytest.approx(ref.pvalue, rel=1e-9)
+    assert w["dof"] == pytest.approx(4.0) and w["lo"] < 0 < w["hi"]
+    assert f"p = {w['p']:.2g}" in md
+    assert (tmp_path / "out" / "TwoLinkArmTracking_a_vs_b.png").stat().st_size > 1000
+    with pytest.raises(lc.CurveError, match=r"no logged family \['c'\]"):
+        lc.compare(["a", "c"], tmp_path / "out", logs_dir=tmp_path)

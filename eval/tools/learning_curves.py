@@ -5,6 +5,7 @@ Usage::
     python -m eval.tools.learning_curves log RUN_DIR --name NAME [--group G] [--n-seeds N]
     python -m eval.tools.learning_curves baselines [--n-seeds N]
     python -m eval.tools.learning_curves report --out DIR
+    python -m eval.tools.learning_curves compare GROUP_A GROUP_B --out DIR [--env ID]
 
 ``log`` scores every checkpoint of a training run of ``python -m train``
 (``checkpoints/rl_model_<steps>_steps.zip`` with its VecNormalize statistics,
@@ -26,6 +27,10 @@ balanced fraction of the random starts; arm: RMS tracking error (deg, log
 scale) -- as the mean over training seeds with a 95 % Student-t interval
 (mean ± t₀.₉₇₅,ₙ₋₁·s/√n, n training seeds; no band for one seed), the
 baselines as horizontal lines; PNGs and ``learning_curves.md`` in DIR.
+``compare`` draws two families of one task on one figure (means, 95 % bands, each seed) and writes
+``DIR/<task>_<A>_vs_<B>.md``: both families at every checkpoint they share, each run's final measure,
+and the difference of the final means with a 95 % Welch interval and the Welch t-test's p-value (e.g. one
+recipe trained on single envs and on the batched env).
 All writes are atomic (:func:`eval.report.files.write_text`).
 """
 from __future__ import annotations
@@ -45,7 +50,7 @@ import numpy as np
 
 __all__ = ["LOGS_DIR", "BASELINES_CSV", "PEN", "ARM", "MEASURE", "CURVE_FIELDS", "CurveError", "score_row",
            "read_csv", "write_csv", "run_checkpoints", "log_run", "log_baselines", "t_quantile_975", "Curve",
-           "load_logs", "aggregate", "draw", "report", "Args", "parse_args", "main"]
+           "load_logs", "aggregate", "draw", "report", "welch", "compare", "Args", "parse_args", "main"]
 
 LOGS_DIR = Path(__file__).resolve().parents[2] / "agents" / "trained" / "curves"
 BASELINES_CSV = "baselines.csv"
@@ -321,6 +326,108 @@ def report(out_dir, logs_dir: Path = LOGS_DIR) -> Path:
     return write_text(out_dir / "learning_curves.md", "\n".join(lines) + "\n")
 
 
+def welch(a, b) -> dict:
+    """Difference of means ``mean(b) − mean(a)``, its 95 % Welch interval and the two-sided Welch t-test p-value."""
+    from scipy.stats import t as student_t
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    if len(a) < 2 or len(b) < 2:
+        raise CurveError(f"a Welch comparison needs >= 2 runs a side, got {len(a)} and {len(b)}")
+    va, vb = a.var(ddof=1) / len(a), b.var(ddof=1) / len(b)
+    diff, se = float(b.mean() - a.mean()), math.sqrt(va + vb)
+    if se == 0.0:
+        return {"diff": diff, "lo": diff, "hi": diff, "p": 1.0 if diff == 0 else 0.0, "dof": math.inf}
+    dof = (va + vb) ** 2 / (va ** 2 / (len(a) - 1) + vb ** 2 / (len(b) - 1))
+    half = float(student_t.ppf(0.975, dof)) * se
+    p = float(2.0 * student_t.sf(abs(diff) / se, dof))
+    return {"diff": diff, "lo": diff - half, "hi": diff + half, "p": p, "dof": float(dof)}
+
+
+def compare(groups, out_dir, env_id: str | None = None, logs_dir: Path = LOGS_DIR) -> Path:
+    """Two families of one task on one figure, and ``<task>_<A>_vs_<B>.md`` (see the module docstring)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..report.files import write_text
+    if len(groups) != 2 or groups[0] == groups[1]:
+        raise CurveError(f"compare takes two different families, got {list(groups)}")
+    rows, base = load_logs(logs_dir)
+    curves = {}
+    for c in aggregate(rows):
+        if c.group in groups and (env_id is None or c.env_id == env_id):
+            if c.group in curves:
+                raise CurveError(f"family {c.group} has curves on two tasks: name one with --env")
+            curves[c.group] = c
+    missing = [g for g in groups if g not in curves]
+    if missing:
+        known = sorted({r["group"] for r in rows})
+        raise CurveError(f"no logged family {missing} (of {known}) under {logs_dir}")
+    a, b = (curves[g] for g in groups)
+    if a.env_id != b.env_id:
+        raise CurveError(f"{a.group} is on {a.env_id}, {b.group} on {b.env_id}: compare one task")
+    col, label, logy, higher = MEASURE[a.env_id]
+    fig, ax = plt.subplots(figsize=(6.4, 3.8), dpi=110)
+    for i, c in enumerate((a, b)):
+        color = f"C{i}"
+        ax.plot(c.steps, c.mean, "o-", color=color, label=f"{c.group}, mean of {len(c.members)}")
+        for n, (xs, ys) in c.raw.items():
+            ax.plot(xs, ys, "-", color=color, lw=0.7, alpha=0.45)
+        if np.all(np.isfinite(c.lo)):
+            lo = np.maximum(c.lo, 1e-6) if logy else c.lo
+            ax.fill_between(c.steps, lo, c.hi, color=color, alpha=0.18, label=f"{c.group} 95 % interval (t)")
+    for i, r in enumerate(r for r in base if r["env_id"] == a.env_id):
+        ax.axhline(r[col], color=f"C{i + 2}", ls="--", lw=1.0, label=f"{r['name']} (baseline)")
+    if logy:
+        ax.set_yscale("log")
+    ax.set_xlabel("env steps")
+    ax.set_ylabel(label)
+    ax.set_title(f"{a.env_id}: {a.group} vs {b.group}", fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    stem = f"{a.env_id.split('-')[0]}_{a.group}_vs_{b.group}"
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png")
+    plt.close(fig)
+    tmp = out_dir / f".{stem}.png.tmp"
+    tmp.write_bytes(buf.getvalue())
+    tmp.replace(out_dir / f"{stem}.png")
+
+    def cell(c, k):
+        if not np.isfinite(c.lo[k]):
+            return f"{c.mean[k]:.4g}"
+        return f"{c.mean[k]:.4g} [{c.lo[k]:.4g}, {c.hi[k]:.4g}]"
+    common = sorted(set(a.steps.tolist()) & set(b.steps.tolist()))
+    lines = [f"# {a.env_id}: {a.group} vs {b.group}", "",
+             f"{label} on the quick-score seeds, scored at each checkpoint (`python -m eval.tools.learning_curves "
+             f"compare {a.group} {b.group} --out DIR`, from `agents/trained/curves/`).  Mean over training seeds "
+             f"[95 % Student-t interval]; {'higher' if higher else 'lower'} is better.", "",
+             f"![{a.group} vs {b.group}]({stem}.png)", "",
+             f"| env steps | {a.group} | {b.group} |", "|---|---|---|"]
+    for s_ in common:
+        lines.append(f"| {int(s_)} | {cell(a, int(np.flatnonzero(a.steps == s_)[0]))} | "
+                     f"{cell(b, int(np.flatnonzero(b.steps == s_)[0]))} |")
+    lines += ["", f"Each run's last checkpoint ({col}):", "", "| family | run | env steps | " + col + " |",
+              "|---|---|---|---|"]
+    finals = {}
+    for c in (a, b):
+        finals[c.group] = []
+        for n in c.members:
+            xs, ys = c.raw[n]
+            finals[c.group].append(float(ys[-1]))
+            lines.append(f"| {c.group} | {n} | {int(xs[-1])} | {ys[-1]:.4g} |")
+    fa, fb = finals[a.group], finals[b.group]
+    lines += ["", f"Final means: {a.group} {np.mean(fa):.4g}, {b.group} {np.mean(fb):.4g}."]
+    if len(fa) > 1 and len(fb) > 1:
+        w = welch(fa, fb)
+        lines += [f"Difference {b.group} − {a.group}: {w['diff']:.4g}, 95 % Welch interval "
+                  f"[{w['lo']:.4g}, {w['hi']:.4g}] ({w['dof']:.1f} degrees of freedom), Welch t-test p = "
+                  f"{w['p']:.2g}."]
+    return write_text(out_dir / f"{stem}.md", "\n".join(lines) + "\n")
+
+
 @dataclass
 class Args:
     cmd: str
@@ -329,6 +436,8 @@ class Args:
     group: str | None = None
     n_seeds: int = 5
     out: str | None = None
+    groups: list | None = None
+    env: str | None = None
 
 
 def parse_args(argv=None) -> Args:
@@ -343,6 +452,10 @@ def parse_args(argv=None) -> Args:
     bl.add_argument("--n-seeds", type=int, default=5)
     rp = sub.add_parser("report", help="PNGs and learning_curves.md from the committed logs")
     rp.add_argument("--out", required=True)
+    cp = sub.add_parser("compare", help="two families of one task on one figure, with their final runs compared")
+    cp.add_argument("groups", nargs=2, metavar="GROUP")
+    cp.add_argument("--out", required=True)
+    cp.add_argument("--env", default=None, help="the task, when a family has curves on both")
     return Args(**vars(p.parse_args(argv)))
 
 
@@ -353,6 +466,8 @@ def main(argv=None) -> int:
             print(log_run(a.run_dir, a.name, a.group, a.n_seeds))
         elif a.cmd == "baselines":
             print(log_baselines(a.n_seeds))
+        elif a.cmd == "compare":
+            print(compare(a.groups, a.out, a.env))
         else:
             print(report(a.out))
     except CurveError as e:
