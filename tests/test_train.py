@@ -399,3 +399,22 @@ def test_progress_bar_only_on_a_terminal(monkeypatch):
     assert on_terminal()
     monkeypatch.setattr(sys, "stdout", io.StringIO())
     assert not on_terminal()
+
+
+@pytest.mark.slow
+def test_batched_run_records_its_vec_env_and_resumes(tmp_path):
+    """python -m train --vec batched: config.yml says batched on the analytic engine (the periodic evaluation on
+    the same physics), the run resumes on it, and a resume that asks for other envs is refused."""
+    out = tmp_path / "run"
+    args = base_args("ppo", ARM, out, 256)
+    p = run_train(*args, "--vec", "batched")
+    assert "note: the batched env runs on engine 'analytic'" in p.stdout
+    cfg = yaml.safe_load((out / "config.yml").read_text())
+    assert (cfg["vec_env"], cfg["engine"], cfg["env_kwargs"]["engine"]) == ("batched", "analytic", "analytic")
+    assert cfg["eval_env_kwargs"]["engine"] == "analytic" and "engine" not in cfg["policy_env_kwargs"]
+    n = json.loads((out / "run.json").read_text())["num_timesteps"]
+    p = run_train(*base_args("ppo", ARM, out, n + 256), "--resume")
+    info = json.loads((out / "run.json").read_text())
+    assert "resuming" in p.stdout and info["num_timesteps"] >= n + 256 and len(info["sessions"]) == 2
+    p = run_train(*base_args("ppo", ARM, out, n + 512), "--resume", "--vec", "single", check=False)
+    assert p.returncode != 0 and "trained with --vec batched, not single" in p.stderr

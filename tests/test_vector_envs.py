@@ -159,8 +159,7 @@ def test_bad_input_is_refused_by_name():
         _vec(P, 2, bogus=1)
     with pytest.raises(ValueError, match="autoreset_mode"):
         _vec(P, 2, autoreset_mode="sometimes")
-    with pytest.raises(ValueError, match="autoreset_mode"):
-        _vec(P, 2, autoreset_mode="disabled")
+    assert _vec(P, 2, autoreset_mode="disabled").metadata["autoreset_mode"].value == "Disabled"  # tests/test_train_vec.py
     v = _vec(P, 2)
     with pytest.raises(RuntimeError, match="reset"):
         v.step(np.zeros((2, 1)))
