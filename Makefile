@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.installed-$(shell sha1sum requirements.txt | cut -c1-12)
 # stays as it is: the top-level packages are not a wheel, see pyproject.toml). Rewritten by every `make setup`.
 PTH    := $(PY) -c 'import os, pathlib, sysconfig; p = pathlib.Path(sysconfig.get_paths()["purelib"], "dip_arm_testbed.pth"); t = p.with_suffix(".tmp"); t.write_text(os.getcwd() + "\n"); os.replace(t, p); print("importable from any directory:", p, "->", os.getcwd())'
 
-.PHONY: setup test demo bench bench-executors figures clean
+.PHONY: setup test demo bench bench-executors bench-train figures clean
 
 $(STAMP): requirements.txt
 	python3 -m venv $(VENV)
@@ -34,6 +34,9 @@ bench: $(STAMP)
 
 bench-executors: $(STAMP)
 	$(PY) -m eval.tools.bench_executors $(ARGS)
+
+bench-train: $(STAMP)
+	$(PY) -m train.bench $(ARGS)
 
 figures: $(STAMP)
 	$(PY) -m eval.tools.paper_figures --out runs/figures
