@@ -220,3 +220,20 @@ def test_disabled_autoreset_and_partial_reset():
         with pytest.raises(ValueError, match="reset_mask"):
             v.reset(options={"reset_mask": bad})
     v.close()
+
+
+def test_sweep_trials_take_the_batched_env(tmp_path):
+    """A sweep's fixed overrides choose the batched env for every trial (validated like any override)."""
+    from train.sweeps.load import load_sweep
+    from train.sweeps.overrides import apply_overrides
+    from train.sweeps.spec import SweepError
+    doc = {"algo": "ppo", "env_id": ARM, "seeds": [0], "timesteps": 2000,
+           "fixed": {"vec_env": "batched", "env_kwargs.engine": "analytic"}, "grid": {"gamma": [0.98, 0.99]}}
+    path = tmp_path / "s.yml"
+    path.write_text(yaml.safe_dump(doc))
+    load_sweep(path)
+    hp, kw = apply_overrides("ppo", ARM, None, doc["fixed"])
+    assert hp["vec_env"] == "batched" and kw["engine"] == "analytic"
+    path.write_text(yaml.safe_dump(dict(doc, fixed={"vec_env": "batched", "env_kwargs.engine": "pybullet"})))
+    with pytest.raises(SweepError, match="engine 'analytic' only"):
+        load_sweep(path)
