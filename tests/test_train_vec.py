@@ -108,7 +108,8 @@ def test_training_only_terminations_and_stats():
     ended, truncs = compare(ARM, {"control_hz": 200.0}, spec, n=4, steps=300)
     assert ended >= 8 and truncs == 0  # 1.5 s into an 8 s episode: every end is the band's
     spec = [{"agents.wrappers.PendulumAliveBonus": {"terminate_on_touch": True, "touch_grace_s": 0.0,
-                                                    "fall_penalty": 5.0, "w_dtau": 1.0, "w_action": 0.1}},
+                                                    "fall_penalty": 5.0, "w_dtau": 1.0, "w_action": 0.1,
+                                                    "w_lqr": 0.2, "w_wall": 1.0, "w_rate": 0.1}},
             {"agents.wrappers.ActionScale": {"scale": 0.8}}]
     ended, _ = compare(PEN, {"terminate_fall_deg": 30.0}, spec, n=4, steps=300)
     assert ended >= 4
