@@ -377,8 +377,14 @@ def compare(groups, out_dir, env_id: str | None = None, logs_dir: Path = LOGS_DI
             ax.fill_between(c.steps, lo, c.hi, color=color, alpha=0.18, label=f"{c.group} 95 % interval (t)")
     for i, r in enumerate(r for r in base if r["env_id"] == a.env_id):
         ax.axhline(r[col], color=f"C{i + 2}", ls="--", lw=1.0, label=f"{r['name']} (baseline)")
-    if logy:
+    if logy:  # as draw(): the axis shows the data, a band reaching below zero is cut at the bottom
         ax.set_yscale("log")
+        vals = [c.mean for c in (a, b)] + [c.hi for c in (a, b)] + [ys for c in (a, b) for _, ys in c.raw.values()]
+        vals += [np.array([r[col]]) for r in base if r["env_id"] == a.env_id]
+        pos = np.concatenate([np.asarray(v, float).ravel() for v in vals])
+        pos = pos[np.isfinite(pos) & (pos > 0)]
+        if pos.size:
+            ax.set_ylim(pos.min() / 3.0, pos.max() * 3.0)
     ax.set_xlabel("env steps")
     ax.set_ylabel(label)
     ax.set_title(f"{a.env_id}: {a.group} vs {b.group}", fontsize=9)
