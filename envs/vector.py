@@ -321,7 +321,7 @@ class PlanarRobotVectorEnv(VectorEnv):
             obs = obs_all
             for k in [k for k in info if k.startswith("_")]:
                 info[k] = mask.copy()
-        self._last_obs = obs
+        self._last_obs = obs.copy()  # a caller may write into the returned array
         return obs, info
 
     # -- the step ---------------------------------------------------------------------
@@ -411,7 +411,7 @@ class PlanarRobotVectorEnv(VectorEnv):
             for i in np.flatnonzero(done):
                 self._reset_env(i, None)
             self._fill_reset_rows(done, obs, info)
-        self._last_obs = obs
+        self._last_obs = obs.copy()  # a caller may write into the returned array
         return obs, reward, terminated, truncated, info
 
     def _fill_reset_rows(self, rows, obs, info) -> None:
