@@ -6,13 +6,27 @@
 ``(N, act_dim)``, rewards, ``terminated``, ``truncated`` arrays and the single env's ``info``
 keys as arrays ``(N, ...)`` with Gymnasium's ``_key`` masks.
 
+Heterogeneous batches: ``per_env_kwargs=[{...}, ...]`` (one dict per env) are merged onto the
+common kwargs (a key of env i's dict replaces the common one), so one batch can span a suite's
+conditions.  Only the keys of :data:`PER_ENV_KEYS` (the plant errors, the disturbance, noise,
+delay, lag, pulses, starts) may differ within a batch; any other key is refused by name (the
+rates, the episode length, the engine, and every key that changes the controllers' nominal
+model or the reward must be the batch's own).  Each env's kwargs are validated by the single
+env's own code (an env of them is made, shared by the envs of equal kwargs).  On the arm, the
+disturbance on or off changes the chain (the payload link), so it must be the same for every env
+of a batch too.  :func:`batch_key` is what a batch must share (the evaluation groups its
+episodes by it).
+
 Every keyword argument of ``gym.make`` for the task is taken and validated by the single
 env's own code (a template env is built from them); ``engine`` must be ``"analytic"`` (the
 default here), and ``render_mode`` None: anything else is an error naming it, raised when the
 vector env is made.  ``autoreset_mode`` is ``"next_step"`` (Gymnasium's default: an env that
 ended is reset by the next ``step``, which returns its first observation with reward 0) or
 ``"same_step"`` (it is reset in the step that ends it; that step's observation and info are in
-``info["final_obs"]``, ``info["final_info"]``, masked by ``info["_final_obs"]``).
+``info["final_obs"]``, ``info["final_info"]``, masked by ``info["_final_obs"]``) or
+``"disabled"`` (an env that ended is not stepped again until ``reset``: its observation and
+state stay, its reward is 0 and its flags false; the evaluation runs its batches so, one
+episode per env).
 
 Determinism: env i behaves bit for bit as ``gym.make(id, engine="analytic", **kwargs)``
 reset with env i's seed and stepped with env i's actions -- its own generator
@@ -33,6 +47,7 @@ the place where per-episode parameter draws plug in.
 """
 from __future__ import annotations
 
+import json
 import math
 import types
 from typing import Any
@@ -52,9 +67,28 @@ from .pendulum import DoublePendulumBalanceEnv
 from .pendulum import step_terms as pendulum_step_terms
 
 __all__ = ["PlanarRobotVectorEnv", "DoublePendulumBalanceVectorEnv", "TwoLinkArmTrackingVectorEnv",
-           "AUTORESET_MODES"]
+           "AUTORESET_MODES", "PER_ENV_KEYS", "VectorKwargsError", "batch_key"]
 
-AUTORESET_MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP)
+AUTORESET_MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP, AutoresetMode.DISABLED)
+
+#: env kwargs that may differ between the envs of one batch (``per_env_kwargs``): what the plant, the
+#: disturbance, the sensors, the actuators and the start of an episode are; none of them changes the
+#: controllers' nominal model (``params``, ``friction``, ``torque_limit``), the rates or the reward
+PER_ENV_KEYS = ("plant_error", "plant_friction", "disturbance", "obs_noise", "action_delay_s", "torque_lag_s",
+                "torque_pulse", "start", "start_range_deg", "start_noise_deg")
+
+
+class VectorKwargsError(TypeError):
+    """A ``per_env_kwargs`` entry the vector env cannot honour (a key that must be the batch's own)."""
+
+
+def batch_key(env_id: str, kwargs: dict) -> str:
+    """What the episodes of one vector-env batch must share, as a string (equal strings: one batch can
+    hold both): ``kwargs`` without :data:`PER_ENV_KEYS`, and on the arm whether the disturbance is on."""
+    shared = {k: v for k, v in kwargs.items() if k not in PER_ENV_KEYS}
+    if env_id == TwoLinkArmTrackingEnv.env_id:
+        shared["_payload"] = kwargs.get("disturbance", "default") is not None
+    return json.dumps(shared, sort_keys=True, default=repr)
 
 
 def _jit_scalar(fn, **deps):
@@ -132,7 +166,8 @@ class PlanarRobotVectorEnv(VectorEnv):
     env_class: type = None  # the single env whose kwargs, validation, starts and terms are shared
     metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
 
-    def __init__(self, num_envs: int = 1, autoreset_mode=AutoresetMode.NEXT_STEP, **kwargs):
+    def __init__(self, num_envs: int = 1, autoreset_mode=AutoresetMode.NEXT_STEP, per_env_kwargs=None,
+                 **kwargs):
         name = self.env_class.env_id
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"{name}: num_envs must be an int >= 1, got {num_envs!r}")
@@ -159,7 +194,8 @@ class PlanarRobotVectorEnv(VectorEnv):
         self.metadata = dict(self.metadata, autoreset_mode=autoreset_mode)
         self.render_mode = None
         self.kwargs = dict(kwargs)
-        self.proto = proto = self.env_class(engine="analytic", **kwargs)  # validates every kwarg
+        self.protos = self._make_protos(per_env_kwargs)   # env i's single env (validates its kwargs)
+        self.proto = proto = self.protos[0]               # the template: rates, spaces, layout, reward
         self.single_observation_space = proto.observation_space
         self.single_action_space = proto.action_space
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
@@ -185,16 +221,53 @@ class PlanarRobotVectorEnv(VectorEnv):
         self.clipped = np.zeros(N, bool)
         self.phase = np.zeros(N)
         self._done = np.zeros(N, bool)
-        self._delay = np.zeros((N, proto.delay_steps, self.act_dim))
+        self._delay_steps = np.array([pi.delay_steps for pi in self.protos], np.int64)   # control steps, per env
+        self._delay = np.zeros((N, int(self._delay_steps.max()), self.act_dim))
+        self._uniform_delay = bool((self._delay_steps == self._delay.shape[1]).all())
         self._cmd = np.zeros((N, self.n))
-        self._noise_free = proto.obs_noise == (0.0, 0.0)
+        self._noise_free = all(pi.obs_noise == (0.0, 0.0) for pi in self.protos)
         self._ones = np.ones(N, bool)
         self._started = False
+
+    # -- per-env kwargs --------------------------------------------------------------
+    def _make_protos(self, per_env_kwargs) -> list:
+        """One single analytic env per env (one object per distinct kwargs), from the common kwargs and
+        ``per_env_kwargs``; a key outside :data:`PER_ENV_KEYS` or a layout that differs is refused by name."""
+        name, N = self.env_class.env_id, self.num_envs
+        if per_env_kwargs is None:
+            return [self.env_class(engine="analytic", **self.kwargs)] * N   # validates every kwarg
+        if isinstance(per_env_kwargs, (str, bytes, dict)) or not hasattr(per_env_kwargs, "__len__") \
+                or len(per_env_kwargs) != N or not all(isinstance(d, dict) for d in per_env_kwargs):
+            raise VectorKwargsError(f"{name} vector env: per_env_kwargs must be a list of {N} dicts (one per env), "
+                                    f"got {per_env_kwargs!r}"[:400])
+        protos, made = [], {}
+        for i, extra in enumerate(per_env_kwargs):
+            fixed = sorted(set(extra) - set(PER_ENV_KEYS))
+            if fixed:
+                raise VectorKwargsError(f"{name} vector env: per_env_kwargs[{i}] sets {fixed}, which cannot differ "
+                                        f"within a batch (pass them with the common kwargs); keys that can: "
+                                        f"{list(PER_ENV_KEYS)}")
+            merged = dict(self.kwargs, **extra)
+            key = json.dumps(merged, sort_keys=True, default=repr)
+            if key not in made:
+                try:
+                    made[key] = self.env_class(engine="analytic", **merged)
+                except (TypeError, ValueError) as e:
+                    raise type(e)(f"{name} vector env: per_env_kwargs[{i}]: {e}") from None
+            protos.append(made[key])
+        p0 = protos[0]
+        for i, pi in enumerate(protos):
+            if pi.world.spec.n != p0.world.spec.n or pi.disturbance_joint != p0.disturbance_joint:
+                raise VectorKwargsError(f"{name} vector env: per_env_kwargs[{i}]: disturbance "
+                                        f"{per_env_kwargs[i].get('disturbance', self.kwargs.get('disturbance'))!r} "
+                                        f"changes the chain (the payload link) of env 0's; the disturbance must be "
+                                        f"on for every env of a batch or off for every env")
+        return protos
 
     # -- per-env episodes ------------------------------------------------------------
     def _episode_params(self, i: int) -> tuple:
         """(plant, disturbance) of env ``i``'s new episode: an ``envs.params`` object and a
-        :class:`envs.disturbance.Disturbance`, None for the template env's.  Per-episode draws of
+        :class:`envs.disturbance.Disturbance`, None for env i's own kwargs'.  Per-episode draws of
         plant or disturbance parameters override this (drawing from ``self._gens[i]``); the start
         is then drawn for them and every per-env array set from them (:meth:`_episode_setup`)."""
         return None, None
@@ -202,8 +275,8 @@ class PlanarRobotVectorEnv(VectorEnv):
     def _episode_setup(self, i: int, phase: float, plant=None, disturbance=None) -> None:
         """Env ``i``'s physical parameters for its new episode, from ``plant`` and ``disturbance``
         (see :meth:`_episode_params`)."""
-        p = self.proto
-        terms = self._plant_terms(plant, disturbance)
+        p = self.protos[i]
+        terms = self._plant_terms(i, plant, disturbance)
         self.batch.set_spec(i, terms["spec"])
         dj = p.disturbance_joint
         servo = p.servo if disturbance is None else disturbance
@@ -215,16 +288,25 @@ class PlanarRobotVectorEnv(VectorEnv):
     def _set_terms(self, i: int, terms: dict) -> None:
         """The task's per-env constants from :meth:`plant_terms` (none in the base class)."""
 
-    def _plant_terms(self, plant, disturbance) -> dict:
-        """The task's ``plant_terms`` for this plant and disturbance (None, None: the template's)."""
+    def _plant_terms(self, i: int, plant, disturbance) -> dict:
+        """The task's ``plant_terms`` of env ``i`` for this plant and disturbance (None, None: env i's
+        kwargs')."""
         raise NotImplementedError
+
+    def _proto_terms(self, i: int) -> dict:
+        """``plant_terms`` of env ``i``'s own kwargs (computed once per distinct kwargs)."""
+        p = self.protos[i]
+        cache = self.__dict__.setdefault("_terms_cache", {})
+        if id(p) not in cache:
+            cache[id(p)] = self._own_terms(p)
+        return cache[id(p)]
 
     def _reset_env(self, i: int, seed, options=None) -> None:
         if seed is not None:
             self._gens[i], self._seeds[i] = seeding.np_random(int(seed))
         elif self._gens[i] is None:
             self._gens[i], self._seeds[i] = seeding.np_random()
-        p = self.proto
+        p = self.protos[i]
         p._np_random = self._gens[i]
         plant, disturbance = self._episode_params(i)
         saved = p.plant_params, p.disturbance
@@ -330,12 +412,17 @@ class PlanarRobotVectorEnv(VectorEnv):
         a = self._check_actions(actions)
         N = self.num_envs
         next_step = self.autoreset_mode == AutoresetMode.NEXT_STEP
+        disabled = self.autoreset_mode == AutoresetMode.DISABLED
         resetting = self._done.copy() if next_step else np.zeros(N, bool)
-        run = ~resetting
+        run = ~(self._done if disabled else resetting)
         self.clipped = self._clip_now & run
         tau = a * self.torque_limit
-        if self._delay.shape[1]:
-            out = self._delay[:, 0].copy()
+        D = self._delay.shape[1]
+        if D:
+            # env i's command of delay_steps[i] steps ago (the newest command is the buffer's last row)
+            out = (self._delay[:, 0].copy() if self._uniform_delay else
+                   np.where(self._delay_steps[:, None] > 0,
+                            self._delay[np.arange(N), np.minimum(D - self._delay_steps, D - 1)], tau))
             self._delay[run, :-1] = self._delay[run, 1:]
             self._delay[run, -1] = tau[run]
             tau = out
@@ -351,7 +438,10 @@ class PlanarRobotVectorEnv(VectorEnv):
         obs = self._obs(q, qd, run)
         info = self._info(q, qd, terms)
         done = terminated | truncated
-        if next_step:
+        if disabled:
+            reward[~run] = 0.0
+            self._done = self._done | done
+        elif next_step:
             if resetting.any():
                 for i in np.flatnonzero(resetting):
                     self._reset_env(i, None)
@@ -391,8 +481,10 @@ class PlanarRobotVectorEnv(VectorEnv):
         if self._noise_free:
             return ang, rate
         ang, rate = ang.copy(), rate.copy()
-        p = self.proto
         for i in np.flatnonzero(mask):
+            p = self.protos[i]
+            if p.obs_noise == (0.0, 0.0):
+                continue
             p._np_random = self._gens[i]
             ang[i], rate[i] = p._noisy(ang[i].tolist(), rate[i].tolist())
         return ang, rate
@@ -409,8 +501,9 @@ class PlanarRobotVectorEnv(VectorEnv):
 
     def close_extras(self, **kwargs):
         if self.proto is not None:
-            self.proto.close()
-            self.proto = None
+            for p in {id(p): p for p in self.protos}.values():
+                p.close()
+            self.proto, self.protos = None, []
 
 
 class DoublePendulumBalanceVectorEnv(PlanarRobotVectorEnv):
@@ -418,8 +511,9 @@ class DoublePendulumBalanceVectorEnv(PlanarRobotVectorEnv):
 
     env_class = DoublePendulumBalanceEnv
 
-    def __init__(self, num_envs: int = 1, autoreset_mode=AutoresetMode.NEXT_STEP, **kwargs):
-        super().__init__(num_envs, autoreset_mode, **kwargs)
+    def __init__(self, num_envs: int = 1, autoreset_mode=AutoresetMode.NEXT_STEP, per_env_kwargs=None,
+                 **kwargs):
+        super().__init__(num_envs, autoreset_mode, per_env_kwargs, **kwargs)
         p, N = self.proto, self.num_envs
         self._loop = _pendulum_loop()
         self.vl_constants = np.tile(np.asarray(p._vl_constants, float), (N, 1))   # C1..C3 per env
@@ -427,10 +521,13 @@ class DoublePendulumBalanceVectorEnv(PlanarRobotVectorEnv):
         from .pendulum import OBS_BOUND, _ANGLE_BOUND
         self._bound, self._angle_bound = OBS_BOUND, _ANGLE_BOUND
         self._tf = p.terminate_fall
-        self._proto_terms = p.plant_terms(p.plant_params)
 
-    def _plant_terms(self, plant, disturbance) -> dict:
-        return self._proto_terms if plant is None else self.proto.plant_terms(plant)
+    @staticmethod
+    def _own_terms(p) -> dict:
+        return p.plant_terms(p.plant_params)
+
+    def _plant_terms(self, i: int, plant, disturbance) -> dict:
+        return self._proto_terms(i) if plant is None else self.protos[i].plant_terms(plant)
 
     def _set_terms(self, i: int, terms: dict) -> None:
         self.vl_constants[i] = terms["vl_constants"]
@@ -470,8 +567,9 @@ class TwoLinkArmTrackingVectorEnv(PlanarRobotVectorEnv):
 
     env_class = TwoLinkArmTrackingEnv
 
-    def __init__(self, num_envs: int = 1, autoreset_mode=AutoresetMode.NEXT_STEP, **kwargs):
-        super().__init__(num_envs, autoreset_mode, **kwargs)
+    def __init__(self, num_envs: int = 1, autoreset_mode=AutoresetMode.NEXT_STEP, per_env_kwargs=None,
+                 **kwargs):
+        super().__init__(num_envs, autoreset_mode, per_env_kwargs, **kwargs)
         p = self.proto
         self._loop = _arm_loop()
         # the reference at every step's clock, as the single env evaluates it: (steps + 1, 6)
@@ -479,12 +577,15 @@ class TwoLinkArmTrackingVectorEnv(PlanarRobotVectorEnv):
         from .arm import OBS_BOUND, _ANGLE_BOUND
         self._bound, self._angle_bound = OBS_BOUND, _ANGLE_BOUND
         self._payload = p.payload is not None
-        self._proto_terms = p.plant_terms(p.plant_params, p.payload)
 
-    def _plant_terms(self, plant, disturbance) -> dict:
+    @staticmethod
+    def _own_terms(p) -> dict:
+        return p.plant_terms(p.plant_params, p.payload)
+
+    def _plant_terms(self, i: int, plant, disturbance) -> dict:
         if plant is None and disturbance is None:
-            return self._proto_terms
-        p = self.proto
+            return self._proto_terms(i)
+        p = self.protos[i]
         payload = p.payload
         if disturbance is not None and payload is not None:  # the payload link is the disturbance's
             payload = PayloadParams(mass=disturbance.mass, length=disturbance.length)

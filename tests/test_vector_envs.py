@@ -159,8 +159,6 @@ def test_bad_input_is_refused_by_name():
         _vec(P, 2, bogus=1)
     with pytest.raises(ValueError, match="autoreset_mode"):
         _vec(P, 2, autoreset_mode="sometimes")
-    with pytest.raises(ValueError, match="autoreset_mode"):
-        _vec(P, 2, autoreset_mode="disabled")
     v = _vec(P, 2)
     with pytest.raises(RuntimeError, match="reset"):
         v.step(np.zeros((2, 1)))
@@ -252,3 +250,70 @@ def test_per_env_arm_plant_and_payload():
         o, r, _, _, info = v.step(act)
         oi, ri = (other.reset()[0], 0.0) if info["time"][0] == 0 else other.step(act[0])[:2]
         assert _same(o[0], oi) and r[0] == ri
+
+
+# one batch across conditions: env i takes its own plant, disturbance, noise, delay, lag, pulse and start
+HETERO = {"DoublePendulumBalance-v0": [
+    {}, {"plant_error": {"m2": 1.25, "I2": 1.25}}, {"disturbance": None}, {"obs_noise": (0.01, 0.1)},
+    {"action_delay_s": 0.02}, {"torque_lag_s": 0.02, "action_delay_s": 0.01}, {"plant_friction": 0.02},
+    {"torque_pulse": {"time_s": 0.05, "duration_s": 0.05, "torque": [0.2, 0.0]}, "start": "paper"},
+    {"disturbance": {"amplitude": 48.0, "frequency_hz": 4.0, "phase": "random"}},
+    {"disturbance": {"mode": "torque"}}],
+    "TwoLinkArmTracking-v0": [
+    {}, {"plant_error": {"l1": 0.75}}, {"disturbance": {"mass": 3.0, "frequency_hz": 2.0}},
+    {"obs_noise": (0.003, 0.03)}, {"action_delay_s": 0.04}, {"torque_lag_s": 0.01},
+    {"plant_friction": [20.0, 20.0], "start_noise_deg": 0.0},
+    {"torque_pulse": {"time_s": 0.05, "duration_s": 0.1, "torque": [100.0, 50.0]}},
+    {"disturbance": {"amplitude": 0.0, "phase": "random"}}]}
+
+
+@pytest.mark.parametrize("env_id", envs.ENV_IDS)
+def test_heterogeneous_batch_equals_single_envs_bit_for_bit(env_id):
+    """Env i of a batch with per_env_kwargs is the single analytic env made with the common kwargs merged
+    with its own, bit for bit (observations, rewards, flags, info), over whole episodes (no autoreset)."""
+    common = {"episode_s": 0.3, "disturbance": {"phase": "random"}}
+    per = HETERO[env_id]
+    N = len(per)
+    v = _vec(env_id, N, autoreset_mode="disabled", per_env_kwargs=per, **common)
+    singles = [gym.make(env_id, engine="analytic", **dict(common, **kw)).unwrapped for kw in per]
+    seeds = [7 * i + 3 for i in range(N)]
+    obs, info = v.reset(seed=seeds)
+    for i, s in enumerate(singles):
+        o, inf = s.reset(seed=seeds[i])
+        assert _same(obs[i], o) and all(_same(info[k][i], x) for k, x in inf.items())
+    rng = np.random.default_rng(2)
+    for k in range(v.unwrapped.max_steps):
+        act = rng.uniform(-1.0, 1.0, (N,) + v.single_action_space.shape).astype(np.float32)
+        o, r, te, tr, inf = v.step(act)
+        for i, s in enumerate(singles):
+            oi, ri, tei, tri, ii = s.step(act[i])
+            assert _same(o[i], oi) and r[i] == ri and te[i] == tei and tr[i] == tri, (k, i)
+            assert all(_same(inf[key][i], x) for key, x in ii.items()), (k, i)
+    assert tr.all()
+    assert len({tuple(x) for x in o}) == N  # every condition gave its own episode
+
+
+def test_per_env_kwargs_refused_by_name():
+    pid, aid = "DoublePendulumBalance-v0", "TwoLinkArmTracking-v0"
+    for key, val in (("control_hz", 100.0), ("episode_s", 1.0), ("engine", "pybullet"), ("params", {"m2": 0.2}),
+                     ("friction", 0.1), ("torque_limit", 1.0), ("physics_hz", 2000.0)):
+        with pytest.raises(TypeError, match=f"'{key}'.*cannot differ within a batch"):
+            _vec(pid, 2, per_env_kwargs=[{}, {key: val}])
+    with pytest.raises(TypeError, match="a list of 2 dicts"):
+        _vec(pid, 2, per_env_kwargs=[{}])
+    with pytest.raises(ValueError, match=r"per_env_kwargs\[1\].*obs_noise"):
+        _vec(pid, 2, per_env_kwargs=[{}, {"obs_noise": (-1.0, 0.0)}])
+    with pytest.raises(TypeError, match=r"per_env_kwargs\[1\].*payload link"):
+        _vec(aid, 2, per_env_kwargs=[{}, {"disturbance": None}])
+
+
+def test_disabled_autoreset_holds_an_ended_env():
+    """autoreset_mode='disabled': an env that ended is not stepped again (state, time held; reward 0)."""
+    v = _vec("DoublePendulumBalance-v0", 2, autoreset_mode="disabled", per_env_kwargs=[{}, {}], episode_s=0.05)
+    v.reset(seed=[1, 2])
+    for _ in range(v.unwrapped.max_steps):
+        o, r, te, tr, inf = v.step(np.zeros((2, 1)))
+    assert tr.all()
+    o2, r2, te2, tr2, inf2 = v.step(np.ones((2, 1)))
+    assert _same(o2, o) and _same(inf2["qpos"], inf["qpos"]) and _same(inf2["time"], inf["time"])
+    assert not (r2.any() or te2.any() or tr2.any())
