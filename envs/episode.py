@@ -10,7 +10,13 @@ Every controller is driven through the shared interface
   ``(n, obs_dim)`` batch) in lockstep, one ``predict`` call per control step for
   all of them, which amortizes a network's per-call overhead.  Each episode
   still has its own env, reset with its own seed, and its own recorder;
-* :func:`run_episodes` picks one of the two for a list of seeds.
+* :func:`rollout_vector` runs a batch of episodes of one batch-capable controller
+  on one vector env (:mod:`envs.vector`, the analytic engine; :func:`make_vector_env`
+  builds it from each episode's kwargs): one ``env.step`` and one ``predict`` per
+  control step for the whole batch, per-step arrays ``(T, N, ...)`` recorded and
+  split into one trace per episode (an episode that ends stops being recorded; no
+  autoreset inside the batch);
+* :func:`run_episodes` picks one of the two single-env loops for a list of seeds.
 
 Which episodes share a batch is the caller's decision (fixed by the suite, never
 by the number of worker processes), so results do not depend on ``--workers``.
@@ -30,8 +36,8 @@ from .arm import ARM_DISTURBANCE_DEFAULTS
 from .pendulum import PENDULUM_DISTURBANCE_DEFAULTS
 from .scoring import FALL_DEG
 
-__all__ = ["ARM_ID", "PENDULUM_ID", "EpisodeError", "make_env", "disturbance_frequency", "Recorder", "rollout",
-           "rollout_batch", "run_episodes"]
+__all__ = ["ARM_ID", "PENDULUM_ID", "EpisodeError", "make_env", "make_vector_env", "disturbance_frequency",
+           "Recorder", "rollout", "rollout_batch", "rollout_vector", "run_episodes"]
 
 ARM_ID = "TwoLinkArmTracking-v0"
 PENDULUM_ID = "DoublePendulumBalance-v0"
@@ -48,6 +54,25 @@ def make_env(env_id: str, kwargs: Mapping[str, Any] | None = None, render: bool 
     if render:
         kw.update(render_mode="rgb_array", render_size=tuple(render_size))
     return gym.make(env_id, disable_env_checker=True, **kw)
+
+
+def make_vector_env(env_id: str, kwargs_list: Sequence[Mapping[str, Any]]):
+    """One vector env (:mod:`envs.vector`, ``autoreset_mode="disabled"``) whose env i has the kwargs
+    ``kwargs_list[i]``: the keys of :data:`envs.vector.PER_ENV_KEYS` go per env, the others must be equal
+    in every entry (the batch's common kwargs; :func:`envs.vector.batch_key` groups episodes so)."""
+    from .vector import PER_ENV_KEYS, batch_key
+    kwargs_list = [dict(k or {}) for k in kwargs_list]
+    if not kwargs_list:
+        raise EpisodeError("make_vector_env needs the kwargs of at least one episode")
+    keys = {batch_key(env_id, k) for k in kwargs_list}
+    if len(keys) > 1:
+        raise EpisodeError(f"{env_id}: these episodes cannot share a vector env (their kwargs outside "
+                           f"{list(PER_ENV_KEYS)} differ): {sorted(keys)}"[:600])
+    common = {k: v for k, v in kwargs_list[0].items() if k not in PER_ENV_KEYS}
+    common.pop("engine", None)
+    per_env = [{k: v for k, v in kw.items() if k in PER_ENV_KEYS} for kw in kwargs_list]
+    return gym.make_vec(env_id, num_envs=len(kwargs_list), vectorization_mode="vector_entry_point",
+                        autoreset_mode="disabled", per_env_kwargs=per_env, **common)
 
 
 def disturbance_frequency(env) -> float:
@@ -243,6 +268,103 @@ def rollout_batch(envs_: Sequence[gym.Env], policy, seeds: Sequence[int], render
         return a
 
     return _lockstep(envs_, seeds, act, render_index, render_every, options, (), None)
+
+
+def rollout_vector(vec_env, controller, seeds: Sequence[int], options: Mapping | None = None,
+                   attrs: Sequence[str] = ()) -> list[dict]:
+    """A batch of seeded episodes of one batch-capable controller on one vector env.
+
+    Parameters
+    ----------
+    vec_env : an :mod:`envs.vector` env made with ``autoreset_mode="disabled"`` and ``num_envs ==
+        len(seeds)`` (:func:`make_vector_env`); env i runs the episode of ``seeds[i]``
+    controller : ``batched = True`` (a paper baseline, a trained agent): one ``predict`` per control
+        step for the batch, padded to :data:`PAD_ROWS` rows (as :func:`rollout` pads), with one
+        ``episode_start`` per row (all true at the first step)
+    seeds : one per env
+    options : reset options, for every env or one row per env (``qpos``/``qvel``)
+    attrs : controller attributes read after every ``predict`` (e.g. the switching ``mode``), one
+        entry per row (an array) or one for the batch; recorded per episode as :class:`Recorder` does
+
+    Returns
+    -------
+    traces : one dict per episode, in the order of ``seeds``, the same keys and values as
+        :func:`rollout` gives on the single env of that episode's kwargs (:mod:`envs.scoring`)
+    """
+    from gymnasium.vector import AutoresetMode
+    u = vec_env.unwrapped
+    N = u.num_envs
+    if len(seeds) != N:
+        raise EpisodeError(f"rollout_vector needs one seed per env: {N} env(s), {len(seeds)} seed(s)")
+    if u.autoreset_mode != AutoresetMode.DISABLED:
+        raise EpisodeError(f"rollout_vector needs a vector env made with autoreset_mode='disabled' (one episode "
+                           f"per env), got {u.autoreset_mode.value!r}")
+    if not _is_batched(controller):
+        raise EpisodeError(f"rollout_vector needs a batch-capable controller (batched = True); "
+                           f"{getattr(controller, 'name', controller)!r} is not: run it with rollout()")
+    obs, info = vec_env.reset(seed=[None if s is None else int(s) for s in seeds], options=options)
+    T, arm = u.max_steps, u.env_class.env_id == ARM_ID
+    nq = info["qpos"].shape[1]
+    act_dim = u.act_dim
+    time_ = np.zeros((T + 1, N))
+    qpos, qvel = np.zeros((T + 1, N, nq)), np.zeros((T + 1, N, nq))
+    action, torque, reward = np.zeros((T, N, act_dim)), np.zeros((T, N, act_dim)), np.zeros((T, N))
+    dist_q = np.zeros((T + 1, N))
+    if arm:
+        error, ref, ref_rate = np.zeros((T + 1, N, 2)), np.zeros((T + 1, N, 2)), np.zeros((T + 1, N, 2))
+    else:
+        theta_v, on_stop = np.zeros((T + 1, N)), np.zeros((T + 1, N), bool)
+
+    def record(k, info):
+        time_[k], qpos[k], qvel[k], dist_q[k] = info["time"], info["qpos"], info["qvel"], info["disturbance_qpos"]
+        if arm:
+            error[k], ref[k], ref_rate[k] = info["error"], info["reference"][:, 0], info["reference"][:, 1]
+        else:
+            theta_v[k], on_stop[k] = info["theta_v"], info["on_stop"]
+
+    record(0, info)
+    length = np.full(N, T)                  # control steps of each episode
+    alive = np.ones(N, bool)
+    diverged, terminated = np.zeros(N, bool), np.zeros(N, bool)
+    seen = {a: [] for a in attrs}
+    state, k = None, 0
+    while alive.any() and k < T:
+        a, state = _padded_predict(controller, obs, state, k == 0)
+        a = np.asarray(a, dtype=np.float32).reshape(N, act_dim)
+        for name, v in seen.items():
+            x = getattr(controller, name, None)
+            v.append(np.asarray(x)[:N].copy() if isinstance(x, np.ndarray) and x.ndim >= 1 else x)
+        obs, r, te, tr, info = vec_env.step(a)
+        action[k], reward[k] = a, r
+        torque[k] = info["torque"]
+        record(k + 1, info)
+        diverged |= info["diverged"] & alive
+        terminated |= te
+        ended = alive & (te | tr)
+        length[ended] = k + 1
+        alive &= ~ended
+        k += 1
+    meta_common = {"dt": float(u.dt), "episode_s": float(u.proto.episode_s)}
+    np.clip(action, -1.0, 1.0, out=action)
+    traces = []
+    for i in range(N):
+        n = int(length[i])
+        p = u.protos[i]
+        tr = {"time": time_[:n + 1, i], "qpos": qpos[:n + 1, i], "qvel": qvel[:n + 1, i], "action": action[:n, i],
+              "torque": torque[:n, i], "reward": reward[:n, i], "disturbance_qpos": dist_q[:n + 1, i],
+              "diverged": bool(diverged[i]), "terminated": bool(terminated[i]),
+              **meta_common, "dist_freq_hz": disturbance_frequency(p)}
+        if arm:
+            tr.update(error=error[:n + 1, i], reference=ref[:n + 1, i], reference_rate=ref_rate[:n + 1, i])
+        else:
+            tf = p.terminate_fall
+            tr.update(theta_v=theta_v[:n + 1, i], on_stop=on_stop[:n + 1, i],
+                      stop_dev_deg=math.degrees(float(u.stop_dev[i])),
+                      fall_deg=FALL_DEG if tf is None else math.degrees(float(tf)))
+        for name, v in seen.items():
+            tr[name] = [x[i] if isinstance(x, np.ndarray) and x.ndim >= 1 else x for x in v[:n]]
+        traces.append(tr)
+    return traces
 
 
 def run_episodes(make: Callable[[], gym.Env], controller, seeds: Sequence[int], options: Mapping | None = None,

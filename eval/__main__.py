@@ -5,6 +5,7 @@ Usage::
     python -m eval --suite {smoke,paper,robustness} --out DIR [--controllers NAME ...]
                    [--workers N] [--condition KEY=VALUE ...] [--episodes N]
                    [--executor {local,ray}] [--ray-address HOST:PORT] [--retries N]
+                   [--engine {analytic,pybullet,mujoco}]
 
 ``--controllers`` takes baseline names (``baselines.names()``), ``zero`` (the
 all-zero reference), agent groups (``ppo``, ``sac``: all training seeds of that
@@ -56,6 +57,7 @@ from .run import suites as S
 from .run.controllers import EvalError, agents_module, manifest_arg
 from .run.executors import EXECUTORS, make_executor
 from .run.prepare import EvalArgs, prepare
+from .run.rollout import DEFAULT_ENGINE, ENGINES
 from .run.provenance import git_info, host_info, versions
 from .stats import aggregates
 from .stats.records import BOOT, aggregate, robustness_summary
@@ -86,6 +88,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--ray-address", default=None, metavar="HOST:PORT",
                    help="the Ray cluster to attach to (default: RAY_ADDRESS; none: start a local Ray)")
     p.add_argument("--retries", type=int, default=3, help="re-runs of a job whose worker died (default 3)")
+    p.add_argument("--engine", choices=ENGINES, default=None,
+                   help=f"the physics of every episode (default {DEFAULT_ENGINE}; analytic runs each job as one "
+                        "batch of a vector env, the others one env per episode; docs/engines.md)")
     return p
 
 

@@ -3,22 +3,61 @@
 A job is self-contained (``eval.run.rollout.run_job``'s dict: ``id``, ``kind``,
 ``controller``, ``env_id``, ``manifest``, ``episodes``), so any executor, any
 worker count and any node gives the same numbers.  Which episodes share a job
-is fixed here by the suite (``AGENT_CHUNK``), never by the executor.
+is fixed here by the suite (``AGENT_CHUNK``, ``VECTOR_BATCH``), never by the executor.
+
+On the analytic engine a job is one batch of a vector env (:func:`envs.episode.rollout_vector`): a
+controller's episodes of one scenario, across its conditions and seeds, grouped by what a batch must
+share (:func:`envs.vector.batch_key`: the env kwargs outside the per-env keys, which include the
+agent's interface kwargs and the nominal model) and cut into batches of at most ``VECTOR_BATCH``
+in plan order.  An episode's numbers do not depend on its batch (each env of a vector env is the
+single env bit for bit; predictions are padded to ``envs.episode.PAD_ROWS`` rows), so neither
+``--workers`` nor the batch size changes a result.  On PyBullet and MuJoCo the jobs run the single
+envs: a baseline's episodes of one condition per job, an agent's in chunks of ``AGENT_CHUNK``.
 """
 from __future__ import annotations
 
+from envs.vector import batch_key
+
 from . import suites as S
 from .controllers import EvalError
-from .rollout import make_env
+from .rollout import BATCHED_ENGINES, make_env
 
-__all__ = ["AGENT_CHUNK", "plan", "check_env_kwargs", "apply_user_condition", "describe_job"]
+__all__ = ["AGENT_CHUNK", "VECTOR_BATCH", "plan", "check_env_kwargs", "apply_user_condition", "describe_job",
+           "apply_engine", "engine_of"]
 
-AGENT_CHUNK = 24        # episodes of one agent run in lockstep (fixed by the suite, not by --workers)
+AGENT_CHUNK = 24        # episodes of one agent run in lockstep on single envs (fixed by the suite, not by --workers)
+#: episodes of one vector-env job (a multiple of envs.episode.PAD_ROWS, so no prediction is padded beyond it):
+#: large enough that a network's per-call cost is shared by many episodes, small enough that two workers get
+#: a dozen jobs or more from the paper suite
+VECTOR_BATCH = 128
+
+
+def engine_of(kwargs: dict) -> str:
+    """The engine of an episode's env kwargs (``gym.make``'s default, PyBullet, when it names none)."""
+    return kwargs.get("engine") or "pybullet"
+
+
+def apply_engine(suite: dict, engine: str) -> None:
+    """Every scenario's base kwargs run on ``engine`` (a condition's own ``engine`` still wins)."""
+    for sc in suite["scenarios"]:
+        sc["base"] = dict(sc["base"], engine=engine)
+
+
+def _batches(eps: list[dict], env_id: str, size: int) -> list[list[dict]]:
+    """``eps`` grouped by :func:`envs.vector.batch_key` (groups in order of first appearance), each group cut
+    into runs of at most ``size``."""
+    groups: dict[str, list[dict]] = {}
+    for ep in eps:
+        groups.setdefault(batch_key(env_id, ep["kwargs"]), []).append(ep)
+    return [g[c0:c0 + size] for g in groups.values() for c0 in range(0, len(g), size)]
 
 
 def plan(suite: dict, units: dict[str, list[dict]], agent_kwargs: dict, seeds: list[int],
-         episodes: int | None, manifest) -> tuple[list[dict], list[dict]]:
-    """Jobs (what a worker runs) and record slots (what results.json reports)."""
+         episodes: int | None, manifest, batch: int = VECTOR_BATCH) -> tuple[list[dict], list[dict]]:
+    """Jobs (what a worker runs) and record slots (what results.json reports); ``batch``: episodes per
+    vector-env job (results do not depend on it: the tests run two sizes)."""
+    if batch < 1:
+        raise EvalError(f"batch must be >= 1, got {batch}")
     jobs, slots = [], []
     for sc in suite["scenarios"]:
         env_id = sc["env_id"]
@@ -31,13 +70,18 @@ def plan(suite: dict, units: dict[str, list[dict]], agent_kwargs: dict, seeds: l
             if u["kind"] in ("baseline", "plugin"):
                 # a plug-in runs like a baseline, built in the worker from its spec string
                 ctrl = u.get("spec", u["key"])
+                vector = []
                 for ci, cond in enumerate(sc["conditions"]):
                     kw = S.merge_kwargs(sc["base"], cond["kwargs"])
-                    jobs.append({"kind": "baseline", "controller": ctrl, "env_id": env_id, "manifest": None,
-                                 "episodes": [{"scenario": sc["name"], "condition_index": ci, "member": u["key"],
-                                               "seed": s, "kwargs": kw,
-                                               "showcase": cond["name"] == show and k == 0}
-                                              for k, s in enumerate(ep_seeds)]})
+                    eps = [{"scenario": sc["name"], "condition_index": ci, "member": u["key"], "seed": s,
+                            "kwargs": kw, "showcase": cond["name"] == show and k == 0} for k, s in enumerate(ep_seeds)]
+                    if engine_of(kw) in BATCHED_ENGINES:
+                        vector += eps
+                    else:
+                        jobs.append({"kind": "baseline", "controller": ctrl, "env_id": env_id, "manifest": None,
+                                     "episodes": eps})
+                jobs += [{"kind": "baseline", "controller": ctrl, "env_id": env_id, "manifest": None, "episodes": b}
+                         for b in _batches(vector, env_id, batch)]
             else:
                 for mi, member in enumerate(u["members"]):
                     eps = []
@@ -48,10 +92,12 @@ def plan(suite: dict, units: dict[str, list[dict]], agent_kwargs: dict, seeds: l
                                 for k, s in enumerate(ep_seeds)]
                     # a run folder's agent is loaded in the worker by its absolute path
                     ctrl = u.get("run", {}).get(member, member)
-                    for c0 in range(0, len(eps), AGENT_CHUNK):
-                        jobs.append({"kind": "agent", "controller": ctrl, "env_id": env_id,
-                                     "manifest": None if "run" in u else manifest,
-                                     "episodes": eps[c0:c0 + AGENT_CHUNK]})
+                    vector = [ep for ep in eps if engine_of(ep["kwargs"]) in BATCHED_ENGINES]
+                    single = [ep for ep in eps if engine_of(ep["kwargs"]) not in BATCHED_ENGINES]
+                    chunks = (_batches(vector, env_id, batch)
+                              + [single[c0:c0 + AGENT_CHUNK] for c0 in range(0, len(single), AGENT_CHUNK)])
+                    jobs += [{"kind": "agent", "controller": ctrl, "env_id": env_id,
+                              "manifest": None if "run" in u else manifest, "episodes": c} for c in chunks]
     for i, j in enumerate(jobs):
         j["id"] = i
     return jobs, slots

@@ -8,7 +8,8 @@ import os
 
 from . import suites as S
 from .controllers import EvalError, check_controllers, manifest_arg, resolve_controllers
-from .plan import apply_user_condition, check_env_kwargs, plan
+from .plan import apply_engine, apply_user_condition, check_env_kwargs, plan
+from .rollout import DEFAULT_ENGINE, ENGINES
 
 __all__ = ["EvalArgs", "prepare"]
 
@@ -31,6 +32,7 @@ class EvalArgs:
     executor: str = "local"
     ray_address: str | None = None
     retries: int = 3
+    engine: str | None = None      # None: eval.run.rollout.DEFAULT_ENGINE
 
     @classmethod
     def from_namespace(cls, ns: argparse.Namespace) -> "EvalArgs":
@@ -53,11 +55,18 @@ def prepare(args: EvalArgs, notes: list[str]):
         raise EvalError("--ray-address needs --executor ray")
     if args.episodes is not None and not 1 <= args.episodes <= len(S.eval_seeds()):
         raise EvalError(f"--episodes must be in 1..{len(S.eval_seeds())} (the committed seeds), got {args.episodes}")
+    engine = DEFAULT_ENGINE if args.engine is None else args.engine
+    if engine not in ENGINES:
+        raise EvalError(f"--engine {engine!r}: valid engines are {list(ENGINES)}")
+    apply_engine(suite, engine)
     if args.condition:
         try:
             user_kw = S.parse_conditions(args.condition)
         except ValueError as e:
             raise EvalError(str(e)) from e
+        if args.engine is not None and user_kw.get("engine", args.engine) != args.engine:
+            raise EvalError(f"--engine {args.engine} and --condition engine={user_kw['engine']} disagree: "
+                            "give one of them")
         apply_user_condition(suite, user_kw, notes)
     manifest = manifest_arg(args.agents_manifest)
     env_ids = sorted({sc["env_id"] for sc in suite["scenarios"]})

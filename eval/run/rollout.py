@@ -4,6 +4,10 @@ The episode loop itself is :mod:`envs.episode` (the one loop of the testbed,
 also used by ``agents.score``, ``baselines.pendulum``'s survey and the figure
 scripts) and the per-episode metrics are :mod:`envs.scoring`; this module runs
 the jobs that ``python -m eval`` plans (:func:`run_job`) in worker processes.
+
+A job on the analytic engine (:data:`BATCHED_ENGINES`) is one vector env of all its episodes
+(:func:`envs.episode.make_vector_env`, :func:`envs.episode.rollout_vector`), the controller's batch
+form driving them; on PyBullet and MuJoCo each episode has its own single env.
 """
 from __future__ import annotations
 
@@ -14,11 +18,18 @@ import numpy as np
 
 from baselines.base import Controller, OneEnv
 import envs  # noqa: F401  (registers the env ids)
-from envs.episode import ARM_ID, PENDULUM_ID, disturbance_frequency, make_env, rollout, rollout_batch  # noqa: F401
+from envs.episode import (ARM_ID, PENDULUM_ID, disturbance_frequency, make_env, make_vector_env,  # noqa: F401
+                          rollout, rollout_batch, rollout_vector)
 from envs.scoring import episode_metrics
 
 __all__ = ["ZeroController", "set_threads", "run_job", "ARM_ID", "PENDULUM_ID", "make_env", "rollout", "rollout_batch",
-           "disturbance_frequency"]
+           "disturbance_frequency", "BATCHED_ENGINES", "ENGINES", "DEFAULT_ENGINE"]
+
+#: the engines a job can run on; those with a vector env (envs.vector) run a job as one batch
+ENGINES = ("analytic", "pybullet", "mujoco")
+BATCHED_ENGINES = ("analytic",)
+#: the evaluation's (and training's) physics when none is asked for (docs/engines.md: the decision and its data)
+DEFAULT_ENGINE = "analytic"
 
 
 class ZeroController:
@@ -88,7 +99,11 @@ def _episode_result(ep, env_id, trace):
 def run_job(job: dict) -> tuple[int, list[dict], float]:
     """Run one job; return (job id, per-episode results in the job's order, CPU seconds of the worker).
 
-    Baselines run their episodes one after another on one env; agents all the
+    On the analytic engine all the job's episodes are one vector env, stepped with
+    the controller's batch form (:func:`envs.episode.rollout_vector`), unless the
+    job says ``"vector": False`` (``eval.tools.vector_check`` compares the two).  On the other
+    engines baselines run their episodes one after another on one env (their
+    scalar form, :class:`baselines.base.OneEnv`); agents all the
     job's episodes in lockstep, one env each (:func:`envs.episode.rollout_batch`;
     its padded batches make an episode's numbers independent of the batch it ran
     in).  Measured side by side (docs/statistics.md, Speed): rounds of 5
@@ -98,12 +113,37 @@ def run_job(job: dict) -> tuple[int, list[dict], float]:
     t0 = time.process_time()
     env_id = job["env_id"]
     results = []
-    if job["kind"] == "baseline":
-        env = make_env(env_id, job["episodes"][0]["kwargs"])
-        ctrl = _make_controller(job["controller"], env)
-        if isinstance(ctrl, Controller):      # a paper baseline: its scalar form, one env (baselines.base.OneEnv)
-            ctrl = OneEnv(ctrl)
+    kws = [ep["kwargs"] for ep in job["episodes"]]
+    if kws[0].get("engine") in BATCHED_ENGINES and job.get("vector", True):
+        vec = make_vector_env(env_id, kws)
+        try:
+            one = vec.unwrapped.proto   # env 0's single env: its rates and nominal model are the batch's
+            if job["kind"] == "baseline":
+                ctrl = _make_controller(job["controller"], one)
+            else:
+                ctrl = _policy(job["controller"], job["manifest"])
+                ctrl.check_env(one)
+            if getattr(ctrl, "batched", False) or getattr(ctrl, "kind", None) == "agent":
+                traces = rollout_vector(vec, ctrl, [ep["seed"] for ep in job["episodes"]])
+            else:                         # a plug-in without a batch form: one single env per episode
+                traces = []
+                for ep in job["episodes"]:
+                    env = make_env(env_id, ep["kwargs"])
+                    traces.append(rollout(env, ctrl, ep["seed"])[0])
+                    env.close()
+        finally:
+            vec.close()
+        results = [_episode_result(ep, env_id, tr) for ep, tr in zip(job["episodes"], traces)]
+    elif job["kind"] == "baseline":
+        env, made_for = None, None
         for ep in job["episodes"]:
+            if ep["kwargs"] != made_for:     # one env per run of equal kwargs (a job's conditions may differ)
+                if env is not None:
+                    env.close()
+                env, made_for = make_env(env_id, ep["kwargs"]), ep["kwargs"]
+                ctrl = _make_controller(job["controller"], env)
+                if isinstance(ctrl, Controller):  # a paper baseline: its scalar form, one env (baselines.base.OneEnv)
+                    ctrl = OneEnv(ctrl)
             trace, _ = rollout(env, ctrl, ep["seed"])
             results.append(_episode_result(ep, env_id, trace))
         env.close()
