@@ -95,6 +95,12 @@ class Policy:
         else:
             self._mean = None
 
+    @property
+    def training_engine(self) -> str:
+        """The physics engine the agent was trained on: its training env kwargs' ``engine`` (an agent
+        recorded without one was trained on ``gym.make``'s default, PyBullet)."""
+        return str(self.train_env_kwargs.get("engine") or "pybullet")
+
     def __repr__(self):
         return f"Policy({self.name!r}, algo={self.algo!r}, env_id={self.env_id!r}, env_kwargs={self.env_kwargs})"
 

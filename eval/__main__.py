@@ -133,6 +133,9 @@ def document(args: EvalArgs, suite, units, records, notes) -> dict:
         "arm_success": suite.get("arm_success"),
         "controllers": {e: [{k: u[k] for k in ("key", "kind", "members") if k in u} for u in us]
                         for e, us in units.items()},
+        "engine": sorted({r["engine"] for r in records}),
+        "training_engines": {e: {u["key"]: u["training_engine"] for u in us if "training_engine" in u}
+                             for e, us in units.items()},
         "condition_override": args.condition,
         "notes": notes,
         "versions": versions(),

@@ -66,7 +66,8 @@ def csv_text(records: list[dict]) -> str:
         for k in r["metrics"]:
             if k not in metric_names:
                 metric_names.append(k)
-    head = ["task", "scenario", "controller", "kind", "condition", "condition_kwargs", "episodes", "members"]
+    head = ["task", "scenario", "controller", "kind", "condition", "condition_kwargs", "episodes", "members", "engine",
+            "training_engine"]
     cols = head + [f"{m}_{s}" for m in metric_names for s in ("mean", "ci_low", "ci_high")]
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
@@ -74,7 +75,7 @@ def csv_text(records: list[dict]) -> str:
     for r in records:
         row = [r["task"], r["scenario"], r["controller"], r["kind"], r["condition"]["name"],
                json.dumps(r["condition"]["kwargs"], sort_keys=True, default=json_default), r["episodes"],
-               " ".join(r["members"])]
+               " ".join(r["members"]), r.get("engine", "pybullet"), " ".join(r.get("training_engine", []))]
         for m in metric_names:
             v = r["metrics"].get(m)
             row += ["" if v is None else repr(float(v[s])) for s in ("mean", "ci_low", "ci_high")]

@@ -11,7 +11,7 @@ from ..run.rollout import ARM_ID, PENDULUM_ID
 from . import aggregates_section as AG
 from .files import csv_text, json_default, write_text
 
-__all__ = ["TABLE_METRICS", "UNITS", "REFERENCE_CONTROLLERS", "TASK_TITLE", "write_all", "best_of", "winners",
+__all__ = ["TABLE_METRICS", "UNITS", "REFERENCE_CONTROLLERS", "TASK_TITLE", "write_all", "best_of", "winners", "engine_lines",
            "report_text"]
 
 #: metrics shown in the report's tables, per task (all of them are in results.json/csv)
@@ -251,7 +251,8 @@ def _robust_bars(out, robust, P):
 
 def _summary(recs, scen_order) -> list[str]:
     """Who wins where: the main metric of every controller per scenario and condition, the best in bold."""
-    L = ["## Summary", "",
+    engines = ", ".join(sorted({r.get("engine", "pybullet") for r in recs}))
+    L = [f"## Summary (engine: {engines})", "",
          "Pendulum: success rate (balanced over the last 10 s); arm: RMS joint error (deg). Mean [95 % interval]. "
          "**Bold**: the best mean of the row, and every mean equal to it at the printed precision (a tie; the "
          "*best* column then lists all of them joined by \"=\"). The all-zero reference (`zero`) is never "
@@ -316,6 +317,23 @@ def _summary_task(recs, scen_order) -> list[str]:
     return [_table(rows, ["scenario", "condition", "metric"] + ctrls + ["best", "not separated"]), ""]
 
 
+def engine_lines(recs: list[dict]) -> list[str]:
+    """The physics of the run, and every agent group scored on another engine than it was trained on."""
+    engines = sorted({r.get("engine", "pybullet") for r in recs})
+    L = [f"- physics: engine `{'`, `'.join(engines)}` for every episode of every table below (docs/engines.md)"]
+    moved: dict[tuple, list[str]] = {}
+    for r in recs:
+        trained = [e for e in r.get("training_engine", []) if e != r.get("engine", "pybullet")]
+        if r["kind"] == "agent" and trained:
+            names = moved.setdefault((r.get("engine", "pybullet"), ", ".join(trained)), [])
+            if r["controller"] not in names:
+                names.append(r["controller"])
+    for (scored, trained), names in moved.items():
+        L.append(f"- **scored on {scored}, trained on {trained}**: {', '.join(names)} (a transfer between "
+                 "simulators: `python -m eval --engine pybullet` scores them on their training physics)")
+    return L
+
+
 def report_text(doc: dict, scen_order: list[str], figs: dict, gifs: dict, compare: dict | None = None) -> str:
     recs = doc["records"]
     L = [f"# Evaluation report: suite `{doc['suite']}`", "",
@@ -331,6 +349,7 @@ def report_text(doc: dict, scen_order: list[str], figs: dict, gifs: dict, compar
           f"- intervals: mean and 95 % bootstrap interval, {doc['bootstrap']['n_boot']} resamples, seeded; "
           f"{doc['bootstrap']['method']}",
           "- versions: " + ", ".join(f"{k} {v}" for k, v in doc["versions"].items())]
+    L += engine_lines(recs)
     if doc.get("condition_override"):
         L.append(f"- conditions replaced by `--condition {' '.join(doc['condition_override'])}`")
     for n in doc.get("notes") or []:
@@ -350,7 +369,8 @@ def report_text(doc: dict, scen_order: list[str], figs: dict, gifs: dict, compar
         crits = []
         for row in robust:
             crits += [c for c in row["criteria"] if c not in crits]
-        L += ["## Robustness: success fraction per criterion", "",
+        L += [f"## Robustness: success fraction per criterion (engine: "
+              f"{', '.join(sorted({r.get('engine', 'pybullet') for r in recs}))})", "",
               "Each criterion is a sweep through the nominal point; its success fraction is the mean success "
               "over its conditions and episodes; overall is the mean over criteria (in the spirit of the "
               "double-pendulum robustness benchmark). **Bold**: the best overall of each task (ties at the "
@@ -373,7 +393,8 @@ def report_text(doc: dict, scen_order: list[str], figs: dict, gifs: dict, compar
         env_id = srec[0]["task"]
         L += [f"## {scen}: {TASK_TITLE.get(env_id, env_id)}", ""]
         base = srec[0]["condition"]["kwargs"]
-        L += [f"`{env_id}`; {srec[0]['episodes'] // max(len(srec[0]['members']), 1)} episode(s) per condition "
+        L += [f"`{env_id}` on the `{srec[0].get('engine', 'pybullet')}` engine; "
+              f"{srec[0]['episodes'] // max(len(srec[0]['members']), 1)} episode(s) per condition "
               "and training seed.", ""]
         conds = []
         for r in srec:

@@ -364,7 +364,7 @@ def check_controllers(units: dict[str, list[dict]], manifest, notes: list[str]) 
                 except Exception as e:  # a broken baseline is an error, not a skip
                     raise EvalError(f"baseline {u['key']!r} cannot be built: {type(e).__name__}: {e}") from e
             elif u["kind"] == "agent":
-                seeds = []
+                seeds, engines = [], []
                 for name in u["members"]:
                     try:
                         pol = (agents.load_run(u["run"][name]) if "run" in u
@@ -373,7 +373,9 @@ def check_controllers(units: dict[str, list[dict]], manifest, notes: list[str]) 
                         raise EvalError(f"agent {name!r} cannot be loaded: {type(e).__name__}: {e}") from e
                     agent_kwargs[name] = dict(pol.env_kwargs)
                     seeds.append(int(pol.seed))
+                    engines.append(pol.training_engine)
                 u["train_seeds"] = seeds
+                u["training_engine"] = sorted(set(engines))   # the engines its members were trained on
             keep.append(u)
         if env is not None:
             env.close()

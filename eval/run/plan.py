@@ -53,9 +53,10 @@ def _batches(eps: list[dict], env_id: str, size: int) -> list[list[dict]]:
 
 
 def plan(suite: dict, units: dict[str, list[dict]], agent_kwargs: dict, seeds: list[int],
-         episodes: int | None, manifest, batch: int = VECTOR_BATCH) -> tuple[list[dict], list[dict]]:
+         episodes: int | None, manifest, batch: int | None = None) -> tuple[list[dict], list[dict]]:
     """Jobs (what a worker runs) and record slots (what results.json reports); ``batch``: episodes per
-    vector-env job (results do not depend on it: the tests run two sizes)."""
+    vector-env job (default :data:`VECTOR_BATCH`; results do not depend on it: the tests run two sizes)."""
+    batch = VECTOR_BATCH if batch is None else int(batch)
     if batch < 1:
         raise EvalError(f"batch must be >= 1, got {batch}")
     jobs, slots = [], []

@@ -11,6 +11,7 @@ import numpy as np
 
 from ..run import suites as S
 from .metrics import ARM_METRICS, PENDULUM_METRICS, metric_interval
+from ..run.plan import engine_of
 from ..run.rollout import ARM_ID
 
 __all__ = ["BOOT", "aggregate", "robustness_summary"]
@@ -54,11 +55,13 @@ def aggregate(suite: dict, units: dict, slots: list[dict], jobs: list[dict], res
             "condition": {"name": cond["name"], "kwargs": S.merge_kwargs(sc["base"], cond["kwargs"]),
                           "criteria": cond["criteria"], "grid": cond["grid"]},
             "episodes": len(eps), "members": members, "eval_seeds": ep_seeds,
+            "engine": engine_of(S.merge_kwargs(sc["base"], cond["kwargs"])),
             "_matrix": mat,
         }
         if u["kind"] == "agent":
             rec["algo"] = u.get("algo")
             rec["train_seeds"] = u.get("train_seeds", [])
+            rec["training_engine"] = u.get("training_engine", ["pybullet"])
         records.append(rec)
     # arm success (robustness): relative to the same controller's nominal error
     spec = suite.get("arm_success")

@@ -1,9 +1,10 @@
-"""``python -m eval.tools.cross_engine PYBULLET_DIR MUJOCO_DIR --out DIR``: does a result survive a change of simulator?
+"""``python -m eval.tools.cross_engine PYBULLET_DIR OTHER_DIR --out DIR``: does a result survive a change of simulator?
 
-Reads the ``results.json`` of two evaluation runs of the same suite, one per engine::
+Reads the ``results.json`` of two evaluation runs of the same suite, one on PyBullet and one on
+another engine (MuJoCo or the analytic engine; the tables name it, "MuJoCo" below stands for it)::
 
-    python -m eval --suite paper --condition engine=pybullet --out runs/paper-pybullet
-    python -m eval --suite paper --condition engine=mujoco   --out runs/paper-mujoco
+    python -m eval --suite paper --engine pybullet --out runs/paper-pybullet
+    python -m eval --suite paper --engine mujoco   --out runs/paper-mujoco     # or --engine analytic
     python -m eval.tools.cross_engine runs/paper-pybullet runs/paper-mujoco --out runs/cross-engine
 
 and writes ``cross_engine.md`` and ``cross_engine.csv`` (atomically) to DIR: every
@@ -72,9 +73,10 @@ import numpy as np
 from ..stats.metrics import BOOT, bootstrap_ci
 from ..report.files import write_text
 
-__all__ = ["CrossEngineError", "Args", "load", "pair", "diff_interval", "paired_diff", "compare", "markdown", "csv_text", "main"]
+__all__ = ["CrossEngineError", "Args", "OTHER_ENGINES", "other_engine", "load", "pair", "diff_interval", "paired_diff", "compare", "markdown", "csv_text", "main"]
 
 ENGINE_KEYS = ("engine", "integrator")
+OTHER_ENGINES = {"mujoco": "MuJoCo", "analytic": "analytic"}   # engines the PyBullet run is compared with, as shown
 SHOWN = {  # the metrics of the markdown table, per task (the CSV has all)
     "DoublePendulumBalance-v0": ("success_rate", "rms_theta1_deg", "stop_contacts", "torque_rms"),
     "TwoLinkArmTracking-v0": ("rms_error_deg", "max_error_deg", "torque_rms"),
@@ -106,7 +108,16 @@ def load(folder: Path) -> dict:
 
 
 def _engine_of(rec: dict) -> str:
-    return rec["condition"]["kwargs"].get("engine", "pybullet")
+    return rec.get("engine") or rec["condition"]["kwargs"].get("engine") or "pybullet"
+
+
+def other_engine(doc: dict) -> str:
+    """The one engine of the second run's records (one of :data:`OTHER_ENGINES`), or CrossEngineError."""
+    engines = sorted({_engine_of(r) for r in doc["records"]})
+    if len(engines) != 1 or engines[0] not in OTHER_ENGINES:
+        raise CrossEngineError(f"expected only engine {' or '.join(map(repr, OTHER_ENGINES))} in the second run, "
+                               f"found {engines} (run `python -m eval ... --engine mujoco` or `--engine analytic`)")
+    return engines[0]
 
 
 def _key(rec: dict) -> tuple:
@@ -118,16 +129,16 @@ def pair(pb: dict, mj: dict) -> tuple[list[tuple[dict, dict]], list[str]]:
     """Records paired across the runs, and notes on what could not be paired."""
     if pb.get("suite") != mj.get("suite"):
         raise CrossEngineError(f"the runs are of different suites: {pb.get('suite')!r} and {mj.get('suite')!r}")
-    for doc, want in ((pb, "pybullet"), (mj, "mujoco")):
-        engines = {_engine_of(r) for r in doc["records"]}
-        if engines != {want}:
-            raise CrossEngineError(f"expected only engine {want!r} in that run, found {sorted(engines)} "
-                                   f"(run `python -m eval ... --condition engine={want}`)")
+    engines = {_engine_of(r) for r in pb["records"]}
+    if engines != {"pybullet"}:
+        raise CrossEngineError(f"expected only engine 'pybullet' in the first run, found {sorted(engines)} "
+                               f"(run `python -m eval ... --engine pybullet`)")
+    eng = OTHER_ENGINES[other_engine(mj)]
     a = {_key(r): r for r in pb["records"]}
     b = {_key(r): r for r in mj["records"]}
     pairs = [(a[k], b[k]) for k in a if k in b]
     notes = [f"only in the PyBullet run: {k[:3]} {k[3]}" for k in a if k not in b]
-    notes += [f"only in the MuJoCo run: {k[:3]} {k[3]}" for k in b if k not in a]
+    notes += [f"only in the {eng} run: {k[:3]} {k[3]}" for k in b if k not in a]
     if not pairs:
         raise CrossEngineError("no record of one run matches one of the other (same task, scenario, controller "
                                "and condition kwargs apart from engine): were they run with the same conditions?")
@@ -229,6 +240,7 @@ def _verdicts(records: list[dict]) -> dict[tuple, dict]:
 def compare(pb: dict, mj: dict) -> dict:
     """The side-by-side rows (one per paired record and metric), the flips and the notes."""
     pairs, notes = pair(pb, mj)
+    oe = other_engine(mj)
     vp, vm = _verdicts([p for p, _ in pairs]), _verdicts([m for _, m in pairs])
     rows, flips, fallback = [], [], {}
     for p, m in pairs:
@@ -251,8 +263,8 @@ def compare(pb: dict, mj: dict) -> dict:
                          "kind": p["kind"], "metric": metric, "episodes": p["episodes"],
                          "pybullet": p["metrics"][metric]["mean"], "pybullet_ci_low": p["metrics"][metric]["ci_low"],
                          "pybullet_ci_high": p["metrics"][metric]["ci_high"],
-                         "mujoco": m["metrics"][metric]["mean"], "mujoco_ci_low": m["metrics"][metric]["ci_low"],
-                         "mujoco_ci_high": m["metrics"][metric]["ci_high"],
+                         oe: m["metrics"][metric]["mean"], f"{oe}_ci_low": m["metrics"][metric]["ci_low"],
+                         f"{oe}_ci_high": m["metrics"][metric]["ci_high"],
                          "diff": d, "diff_ci_low": lo, "diff_ci_high": hi, "diff_method": method, "pairs": n,
                          "interval_excludes_zero": None if point else bool(lo > 0 or hi < 0)})
         a, b = vp[k], vm[k]
@@ -267,8 +279,8 @@ def compare(pb: dict, mj: dict) -> dict:
         notes.append(f"Δ from the two intervals (not paired) for {len(where)} record(s): {why}: "
                      + ", ".join(where[:5]) + (" …" if len(where) > 5 else ""))
     return {"suite": pb.get("suite"), "rows": rows, "flips": flips, "notes": notes,
-            "verdicts": {"pybullet": vp, "mujoco": vm}, "pairs": len(pairs),
-            "mujoco_integrator": _integrator(mj)}
+            "verdicts": {"pybullet": vp, oe: vm}, "pairs": len(pairs), "other_engine": oe,
+            "mujoco_integrator": _integrator(mj) if oe == "mujoco" else None}
 
 
 def _integrator(mj: dict) -> str:
@@ -285,18 +297,21 @@ def _num(x: float) -> str:
 
 
 def markdown(res: dict, pb_dir: Path, mj_dir: Path) -> str:
-    out = [f"# Cross-engine comparison: suite `{res['suite']}`, PyBullet vs MuJoCo ({res['mujoco_integrator']})", "",
-           f"Runs: `{pb_dir}` (PyBullet) and `{mj_dir}` (MuJoCo); {res['pairs']} paired records.  "
-           "Cells: mean [95 % interval]; Δ = MuJoCo − PyBullet.  Column *Δ from*: `paired` = mean and 95 % "
+    oe = res.get("other_engine", "mujoco")
+    E = OTHER_ENGINES[oe]
+    title = E + (f" ({res['mujoco_integrator']})" if res.get("mujoco_integrator") else "")
+    out = [f"# Cross-engine comparison: suite `{res['suite']}`, PyBullet vs {title}", "",
+           f"Runs: `{pb_dir}` (PyBullet) and `{mj_dir}` ({E}); {res['pairs']} paired records.  "
+           f"Cells: mean [95 % interval]; Δ = {E} − PyBullet.  Column *Δ from*: `paired` = mean and 95 % "
            "two-stage percentile bootstrap (eval.stats.metrics.bootstrap_ci, seeded) of the per-episode differences "
            "on the same (training seed, eval seed) pairs; `intervals` = built from the two runs' bootstrap "
            "intervals (results.json without per_episode values; conservative).  Agents were trained in "
-           "PyBullet: their MuJoCo column is sim-to-sim transfer.  **bold** Δ: the interval excludes 0.  A cell "
+           f"PyBullet: their {E} column is sim-to-sim transfer.  **bold** Δ: the interval excludes 0.  A cell "
            "without an interval is one deterministic episode (no uncertainty measured: its Δ is exact, not a "
            "sampling difference), or a paired Δ that is the same on every pair.", ""]
     out += ["## Verdicts that flip between engines", ""]
     if res["flips"]:
-        out += ["| task | scenario | controller | kind | flip (PyBullet → MuJoCo) |", "|---|---|---|---|---|"]
+        out += [f"| task | scenario | controller | kind | flip (PyBullet → {E}) |", "|---|---|---|---|---|"]
         out += [f"| {f['task']} | {f['scenario']} | {f['controller']} | {f['kind']} | {f['flip']} |" for f in res["flips"]]
     else:
         out.append("None: every controller's success and rank verdict is the same in both engines.")
@@ -307,7 +322,8 @@ def markdown(res: dict, pb_dir: Path, mj_dir: Path) -> str:
     for (task, scen, cond), rows in groups.items():
         shown = [m for m in SHOWN.get(task, ()) if any(r["metric"] == m for r in rows)]
         out += [f"## {task} / {scen}", "", f"condition (engine aside): `{cond}`", ""]
-        head = ["controller", "kind"] + [f"{m} {e}" for m in shown for e in ("PyBullet", "MuJoCo", "Δ")] + ["Δ from", "verdict PyBullet → MuJoCo"]
+        head = (["controller", "kind"] + [f"{m} {e}" for m in shown for e in ("PyBullet", E, "Δ")]
+                + ["Δ from", f"verdict PyBullet → {E}"])
         out += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         ctrls = list(dict.fromkeys(r["controller"] for r in rows))
         for c in ctrls:
@@ -321,12 +337,12 @@ def markdown(res: dict, pb_dir: Path, mj_dir: Path) -> str:
                     return _num(v) if lo == hi else f"{_num(v)} [{_num(lo)}, {_num(hi)}]"
                 d = ci(r["diff"], r["diff_ci_low"], r["diff_ci_high"])
                 cells += [ci(r["pybullet"], r["pybullet_ci_low"], r["pybullet_ci_high"]),
-                          ci(r["mujoco"], r["mujoco_ci_low"], r["mujoco_ci_high"]),
+                          ci(r[oe], r[f"{oe}_ci_low"], r[f"{oe}_ci_high"]),
                           f"**{d}**" if r["interval_excludes_zero"] else d]
             methods = sorted({x["diff_method"] for x in rows if x["controller"] == c and x["metric"] in shown})
             cells.append(", ".join(methods))
             key = (task, scen, c, cond)
-            a, b = res["verdicts"]["pybullet"][key], res["verdicts"]["mujoco"][key]
+            a, b = res["verdicts"]["pybullet"][key], res["verdicts"][oe][key]
             va = f"{a['place']}/{a['of']}" + (f", success {_yn(a['succeeds'])}" if a["succeeds"] is not None else "")
             vb = f"{b['place']}/{b['of']}" + (f", success {_yn(b['succeeds'])}" if b["succeeds"] is not None else "")
             cells.append(f"{va} → {vb}")
@@ -349,7 +365,7 @@ def csv_text(res: dict) -> str:
 def parse_args(argv=None) -> Args:
     ap = argparse.ArgumentParser(prog="python -m eval.tools.cross_engine", description=__doc__.splitlines()[0])
     ap.add_argument("pybullet_dir", type=Path, help="--out folder of the PyBullet run")
-    ap.add_argument("mujoco_dir", type=Path, help="--out folder of the MuJoCo run")
+    ap.add_argument("mujoco_dir", type=Path, help="--out folder of the other engine's run (MuJoCo or analytic)")
     ap.add_argument("--out", type=Path, required=True, help="folder for cross_engine.md and cross_engine.csv")
     a = ap.parse_args(argv)
     return Args(a.pybullet_dir, a.mujoco_dir, a.out)
