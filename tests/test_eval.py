@@ -63,6 +63,11 @@ def smoke(tmp_path_factory, fake_agents):
                      "--agents-manifest", man, "--quiet", *extra)
         assert p.returncode == 0, p.stderr[-3000:]
         runs[key] = json.loads((out / key / "results.json").read_text())
+    # the single-env path on PyBullet (gym.make's default engine), the baselines only
+    p = run_eval("--suite", "smoke", "--out", out / "pybullet", "--workers", 1, "--controllers", "dip-hybrid", "zero",
+                 "arm-mvc", "--engine", "pybullet", "--no-plots", "--quiet")
+    assert p.returncode == 0, p.stderr[-3000:]
+    runs["pybullet"] = json.loads((out / "pybullet" / "results.json").read_text())
     runs["dir"] = out
     return runs
 
@@ -274,15 +279,20 @@ def test_kwargs_merge_and_parse():
 
 
 def test_baseline_records_equal_the_committed_smoke_records(smoke):
-    """The baselines' records of the smoke suite equal, number for number, those of the committed run
-    (tests/data/smoke_baseline_records.json, made before eval/ was laid out by job; docs/layout.md): a
-    refactoring of eval/ leaves the results bit-identical.  A deliberate change of a baseline, an env or a
-    metric changes them: then regenerate the file with the command it names."""
+    """The baselines' records of the smoke suite on PyBullet equal, number for number, those of the committed
+    run (tests/data/smoke_baseline_records.json, made before eval/ was laid out by job and before the engine
+    was named in every record; docs/layout.md): a refactoring of eval/ leaves the results bit-identical.  A
+    deliberate change of a baseline, an env or a metric changes them: then regenerate the file with the
+    command it names."""
     want = json.loads((ROOT / "tests" / "data" / "smoke_baseline_records.json").read_text())["records"]
     def key(r):
         return r["scenario"], r["controller"], r["condition"]["name"]
 
-    got = {key(r): r for r in smoke["a"]["records"] if r["controller"] in ("dip-hybrid", "zero", "arm-mvc")}
+    def unnamed(r):   # the record without the engine it names (pybullet: the committed run's, unnamed)
+        assert r.pop("engine") == "pybullet" and r["condition"]["kwargs"].pop("engine") == "pybullet"
+        return r
+
+    got = {key(r): unnamed(r) for r in smoke["pybullet"]["records"]}
     want = {key(r): r for r in want}
     assert sorted(got) == sorted(want)
     for k in want:

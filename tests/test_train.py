@@ -399,3 +399,20 @@ def test_progress_bar_only_on_a_terminal(monkeypatch):
     assert on_terminal()
     monkeypatch.setattr(sys, "stdout", io.StringIO())
     assert not on_terminal()
+
+
+def test_engine_is_recorded_and_checked(tmp_path):
+    """--engine goes into the run's env kwargs (config.yml), the in-training evaluation's too; the default is
+    envs.engines.RUN_ENGINE; an engine given twice and differently is refused by name."""
+    from envs.engines import RUN_ENGINE
+    from train.run import TrainArgs, TrainError, make_config, run_engine
+    cfg, _ = make_config(TrainArgs(algo="ppo", env="TwoLinkArmTracking-v0", out=str(tmp_path / "a")))
+    assert cfg["env_kwargs"]["engine"] == RUN_ENGINE == cfg["eval_env_kwargs"]["engine"]
+    assert "engine" not in cfg["policy_env_kwargs"]
+    cfg, _ = make_config(TrainArgs(algo="ppo", env="TwoLinkArmTracking-v0", engine="pybullet",
+                                   out=str(tmp_path / "b")))
+    assert cfg["env_kwargs"]["engine"] == "pybullet" == cfg["eval_env_kwargs"]["engine"]
+    with pytest.raises(TrainError, match="--engine mujoco and the env kwargs' engine 'pybullet' disagree"):
+        run_engine("mujoco", "pybullet")
+    with pytest.raises(TrainError, match="valid engines"):
+        run_engine("bullet", None)

@@ -43,6 +43,8 @@ import argparse
 import shlex
 import sys
 
+from envs.engines import ENGINES, RUN_ENGINE
+
 from . import config as cfgmod
 from .run import TrainArgs, TrainError, train
 
@@ -69,6 +71,8 @@ def parse_args(argv=None) -> TrainArgs:
                    "for short runs)")
     p.add_argument("--save-freq", type=int, default=None, help="env steps between checkpoints (default T/10)")
     p.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
+    p.add_argument("--engine", default=None, choices=ENGINES,
+                   help=f"the physics (default {RUN_ENGINE}; recorded in the run's config.yml env_kwargs)")
     p.add_argument("--quiet", "--no-progress-bar", dest="quiet", action="store_true",
                    help="no progress bar (there is none either when stdout or stderr is not a terminal)")
     p.add_argument("--verbose", type=int, default=0)
@@ -82,7 +86,7 @@ def parse_args(argv=None) -> TrainArgs:
     return TrainArgs(algo=a.algo, env=a.env, seed=a.seed, timesteps=None if a.timesteps is None else int(a.timesteps),
                      env_kwargs=env_kwargs, hyperparams=hyperparams, conf_file=a.conf_file, out=a.out,
                      resume=a.resume, eval_freq=a.eval_freq, eval_episodes=a.eval_episodes, save_freq=a.save_freq,
-                     progress_bar=not a.quiet, verbose=a.verbose, threads=a.threads,
+                     progress_bar=not a.quiet, verbose=a.verbose, threads=a.threads, engine=a.engine,
                      command="python -m train " + " ".join(shlex.quote(x) for x in argv_list))
 
 

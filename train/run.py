@@ -34,7 +34,7 @@ import yaml
 
 from . import config as cfgmod
 
-__all__ = ["TrainArgs", "TrainError", "RunResult", "train", "make_config", "make_envs", "make_model",
+__all__ = ["TrainArgs", "TrainError", "RunResult", "run_engine", "train", "make_config", "make_envs", "make_model",
            "make_callbacks", "learn", "save", "default_eval_schedule", "eval_command", "check_seed", "steps_run",
            "latest_checkpoint", "save_checkpoint", "ENV_SHORT", "TRAIN_SEED_STRIDE", "EVAL_ENV_SEED_OFFSET"]
 
@@ -49,6 +49,18 @@ MAX_EVALS, MAX_EVAL_EPISODES = 20, 5
 
 class TrainError(ValueError):
     """A training run that cannot start (bad arguments, a run folder in the way); nothing was written."""
+
+
+def run_engine(flag: str | None, in_kwargs: str | None) -> str:
+    """The training physics: ``--engine`` (``flag``), else the env kwargs' ``engine``, else
+    :data:`envs.engines.RUN_ENGINE`; a TrainError when the two are given and differ."""
+    from envs.engines import ENGINES, RUN_ENGINE
+    if flag is not None and in_kwargs is not None and flag != in_kwargs:
+        raise TrainError(f"--engine {flag} and the env kwargs' engine {in_kwargs!r} disagree: give one of them")
+    engine = flag or in_kwargs or RUN_ENGINE
+    if engine not in ENGINES:
+        raise TrainError(f"--engine {engine!r}: valid engines are {list(ENGINES)}")
+    return engine
 
 
 @dataclass
@@ -79,6 +91,7 @@ class TrainArgs:
     verbose: int = 0
     threads: int = 1
     command: str | None = None
+    engine: str | None = None     # the physics (None: envs.engines.RUN_ENGINE, unless env_kwargs name one)
     handle_signals: bool = True
     on_eval: Callable[[dict], None] | None = None
 
@@ -296,6 +309,7 @@ def make_config(args: TrainArgs) -> tuple[dict, dict]:
             raise TrainError(str(e)) from None
         hp.update(args.hyperparams or {})
         env_kwargs.update(args.env_kwargs or {})
+        env_kwargs["engine"] = run_engine(args.engine, env_kwargs.get("engine"))
         if args.timesteps is not None:
             hp["n_timesteps"] = int(args.timesteps)
         cfg = {"name": run_dir.name, "algo": args.algo, "env_id": args.env, "seed": args.seed,
@@ -317,8 +331,10 @@ def make_config(args: TrainArgs) -> tuple[dict, dict]:
         raise TrainError(f"{args.algo} on {args.env}: {e}") from None
     total = int(cfg.get("n_timesteps") or res["n_timesteps"])
     check_seed(args.seed, res["n_envs"])
+    # the in-training evaluation runs on the training physics; the policy's interface kwargs name no engine
     cfg.update(n_timesteps=total, n_envs=res["n_envs"], normalize=res["normalize"], env_wrapper=res["env_wrapper"],
-               policy=res["policy"], policy_env_kwargs=eval_kwargs, eval_env_kwargs=eval_kwargs,
+               policy=res["policy"], policy_env_kwargs=eval_kwargs,
+               eval_env_kwargs=dict(eval_kwargs, engine=env_kwargs.get("engine") or "pybullet"),
                train_env_seeds=[TRAIN_SEED_STRIDE * args.seed + i for i in range(res["n_envs"])],
                eval_env_seed=EVAL_ENV_SEED_OFFSET + args.seed)
     res["episode_steps"] = episode_steps

@@ -11,10 +11,14 @@ import os
 
 from .base import ChainSpec, EngineError, World, arm_spec, fov_distance, pendulum_spec
 
-__all__ = ["headless_gl_default", "ENGINES", "ENGINE_OPTIONS", "make_world", "check_engine", "ChainSpec", "EngineError", "World",
+__all__ = ["headless_gl_default", "ENGINES", "RUN_ENGINE", "ENGINE_OPTIONS", "make_world", "check_engine", "ChainSpec", "EngineError", "World",
            "arm_spec", "pendulum_spec", "fov_distance"]
 
 ENGINES = ("pybullet", "mujoco", "analytic")
+#: the physics of ``python -m eval`` and ``python -m train`` when none is asked for (``--engine``): the
+#: analytic engine, whose vector envs run a batch of episodes as arrays (docs/engines.md: the decision and
+#: its data).  ``gym.make``'s own default stays ``"pybullet"`` (:data:`envs.base.COMMON_DEFAULTS`).
+RUN_ENGINE = "analytic"
 
 
 def headless_gl_default() -> None:

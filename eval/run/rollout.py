@@ -18,6 +18,7 @@ import numpy as np
 
 from baselines.base import Controller, OneEnv
 import envs  # noqa: F401  (registers the env ids)
+from envs.engines import RUN_ENGINE
 from envs.episode import (ARM_ID, PENDULUM_ID, disturbance_frequency, make_env, make_vector_env,  # noqa: F401
                           rollout, rollout_batch, rollout_vector)
 from envs.scoring import episode_metrics
@@ -28,8 +29,7 @@ __all__ = ["ZeroController", "set_threads", "run_job", "ARM_ID", "PENDULUM_ID", 
 #: the engines a job can run on; those with a vector env (envs.vector) run a job as one batch
 ENGINES = ("analytic", "pybullet", "mujoco")
 BATCHED_ENGINES = ("analytic",)
-#: the evaluation's (and training's) physics when none is asked for (docs/engines.md: the decision and its data)
-DEFAULT_ENGINE = "analytic"
+DEFAULT_ENGINE = RUN_ENGINE     # the evaluation's physics when none is asked for (envs.engines.RUN_ENGINE)
 
 
 class ZeroController:
