@@ -19,6 +19,13 @@ kwargs (values are JSON or Python literals; ``disturbance.frequency_hz=1.5``
 sets one key of a dict kwarg); scenarios whose env does not take the keys are
 dropped with a note.
 
+``--engine`` chooses the physics of every episode: ``analytic`` (the default,
+``envs.engines.RUN_ENGINE``: each job is one batch of a vector env,
+:mod:`envs.vector`), ``pybullet`` or ``mujoco`` (one single env per episode);
+``--condition engine=...`` still works (the two must agree when both are given).
+results.json, results.csv and report.md name the engine, and the report flags
+agents scored on another engine than they were trained on (docs/engines.md).
+
 Everything is checked before the first episode runs: the suite name, the
 controller names, every agent's files (sha256 against the manifest, then
 loaded), every env's kwargs.  Episodes run on an executor

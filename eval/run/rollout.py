@@ -112,8 +112,8 @@ def run_job(job: dict) -> tuple[int, list[dict], float]:
     """
     t0 = time.process_time()
     env_id = job["env_id"]
-    results = []
     kws = [ep["kwargs"] for ep in job["episodes"]]
+    traces = None
     if kws[0].get("engine") in BATCHED_ENGINES and job.get("vector", True):
         vec = make_vector_env(env_id, kws)
         try:
@@ -123,19 +123,13 @@ def run_job(job: dict) -> tuple[int, list[dict], float]:
             else:
                 ctrl = _policy(job["controller"], job["manifest"])
                 ctrl.check_env(one)
+            # a plug-in without a batch form runs on single envs below, built per condition like a baseline's
             if getattr(ctrl, "batched", False) or getattr(ctrl, "kind", None) == "agent":
                 traces = rollout_vector(vec, ctrl, [ep["seed"] for ep in job["episodes"]])
-            else:                         # a plug-in without a batch form: one single env per episode
-                traces = []
-                for ep in job["episodes"]:
-                    env = make_env(env_id, ep["kwargs"])
-                    traces.append(rollout(env, ctrl, ep["seed"])[0])
-                    env.close()
         finally:
             vec.close()
-        results = [_episode_result(ep, env_id, tr) for ep, tr in zip(job["episodes"], traces)]
-    elif job["kind"] == "baseline":
-        env, made_for = None, None
+    if traces is None and job["kind"] == "baseline":
+        traces, env, made_for = [], None, None
         for ep in job["episodes"]:
             if ep["kwargs"] != made_for:     # one env per run of equal kwargs (a job's conditions may differ)
                 if env is not None:
@@ -144,17 +138,15 @@ def run_job(job: dict) -> tuple[int, list[dict], float]:
                 ctrl = _make_controller(job["controller"], env)
                 if isinstance(ctrl, Controller):  # a paper baseline: its scalar form, one env (baselines.base.OneEnv)
                     ctrl = OneEnv(ctrl)
-            trace, _ = rollout(env, ctrl, ep["seed"])
-            results.append(_episode_result(ep, env_id, trace))
+            traces.append(rollout(env, ctrl, ep["seed"])[0])
         env.close()
-    else:
+    elif traces is None:
         pol = _policy(job["controller"], job["manifest"])
         envs_ = [make_env(env_id, ep["kwargs"]) for ep in job["episodes"]]
         for env in envs_:
             pol.check_env(env)
         traces, _ = rollout_batch(envs_, pol, [ep["seed"] for ep in job["episodes"]])
-        for ep, tr in zip(job["episodes"], traces):
-            results.append(_episode_result(ep, env_id, tr))
         for env in envs_:
             env.close()
+    results = [_episode_result(ep, env_id, tr) for ep, tr in zip(job["episodes"], traces)]
     return job["id"], results, time.process_time() - t0
