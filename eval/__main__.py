@@ -5,6 +5,7 @@ Usage::
     python -m eval --suite {smoke,paper,robustness} --out DIR [--controllers NAME ...]
                    [--workers N] [--condition KEY=VALUE ...] [--episodes N]
                    [--executor {local,ray}] [--ray-address HOST:PORT] [--retries N]
+                   [--engine {analytic,pybullet,mujoco}]
 
 ``--controllers`` takes baseline names (``baselines.names()``), ``zero`` (the
 all-zero reference), agent groups (``ppo``, ``sac``: all training seeds of that
@@ -17,6 +18,13 @@ scenario's conditions by one of your own, merged on top of the scenario's base
 kwargs (values are JSON or Python literals; ``disturbance.frequency_hz=1.5``
 sets one key of a dict kwarg); scenarios whose env does not take the keys are
 dropped with a note.
+
+``--engine`` chooses the physics of every episode: ``analytic`` (the default,
+``envs.engines.RUN_ENGINE``: each job is one batch of a vector env,
+:mod:`envs.vector`), ``pybullet`` or ``mujoco`` (one single env per episode);
+``--condition engine=...`` still works (the two must agree when both are given).
+results.json, results.csv and report.md name the engine, and the report flags
+agents scored on another engine than they were trained on (docs/engines.md).
 
 Everything is checked before the first episode runs: the suite name, the
 controller names, every agent's files (sha256 against the manifest, then
@@ -56,6 +64,7 @@ from .run import suites as S
 from .run.controllers import EvalError, agents_module, manifest_arg
 from .run.executors import EXECUTORS, make_executor
 from .run.prepare import EvalArgs, prepare
+from .run.rollout import DEFAULT_ENGINE, ENGINES
 from .run.provenance import git_info, host_info, versions
 from .stats import aggregates
 from .stats.records import BOOT, aggregate, robustness_summary
@@ -86,6 +95,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--ray-address", default=None, metavar="HOST:PORT",
                    help="the Ray cluster to attach to (default: RAY_ADDRESS; none: start a local Ray)")
     p.add_argument("--retries", type=int, default=3, help="re-runs of a job whose worker died (default 3)")
+    p.add_argument("--engine", choices=ENGINES, default=None,
+                   help=f"the physics of every episode (default {DEFAULT_ENGINE}; analytic runs each job as one "
+                        "batch of a vector env, the others one env per episode; docs/engines.md)")
     return p
 
 
@@ -128,6 +140,9 @@ def document(args: EvalArgs, suite, units, records, notes) -> dict:
         "arm_success": suite.get("arm_success"),
         "controllers": {e: [{k: u[k] for k in ("key", "kind", "members") if k in u} for u in us]
                         for e, us in units.items()},
+        "engine": sorted({r["engine"] for r in records}),
+        "training_engines": {e: {u["key"]: u["training_engine"] for u in us if "training_engine" in u}
+                             for e, us in units.items()},
         "condition_override": args.condition,
         "notes": notes,
         "versions": versions(),

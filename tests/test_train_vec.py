@@ -198,15 +198,16 @@ def test_fallback_and_refusals(capsys):
 
 def test_disabled_autoreset_and_partial_reset():
     """envs.vector's 'disabled' mode: no env is reset by step; reset_mask resets only its envs, with no draws
-    for the others; an env that ended must be reset before it is stepped again."""
+    for the others; an env that ended is held (not stepped) until it is reset."""
     v = gym.make_vec(ARM, num_envs=3, vectorization_mode="vector_entry_point", autoreset_mode="disabled",
                      episode_s=0.05, obs_noise=(0.01, 0.1))
     obs0, _ = v.reset(seed=7)
     for _ in range(10):
         obs, _, term, trunc, _ = v.step(np.zeros((3, 2)))
     assert trunc.all()
-    with pytest.raises(RuntimeError, match=r"env\(s\) \[0, 1, 2\] ended"):
-        v.step(np.zeros((3, 2)))
+    q_end = v.unwrapped.batch.q.copy()
+    obs, r, term, trunc, _ = v.step(np.ones((3, 2)))        # ended envs are held: not stepped, reward 0
+    assert np.array_equal(v.unwrapped.batch.q, q_end) and not r.any() and not (term | trunc).any()
     mask = np.array([True, False, True])
     new, info = v.reset(options={"reset_mask": mask})
     assert np.array_equal(new[1], obs[1]) and info["_qpos"].tolist() == mask.tolist()
@@ -215,8 +216,6 @@ def test_disabled_autoreset_and_partial_reset():
     for _ in range(10):
         ref.step(np.zeros(2))
     assert np.array_equal(new[2], ref.reset()[0])
-    with pytest.raises(RuntimeError, match=r"env\(s\) \[1\]"):
-        v.step(np.zeros((3, 2)))
     for bad in (np.array([1, 0, 1]), np.zeros(3, bool), np.ones(2, bool)):
         with pytest.raises(ValueError, match="reset_mask"):
             v.reset(options={"reset_mask": bad})

@@ -53,6 +53,8 @@ import argparse
 import shlex
 import sys
 
+from envs.engines import ENGINES, RUN_ENGINE
+
 from . import config as cfgmod
 from .run import TrainArgs, TrainError, train
 
@@ -79,8 +81,9 @@ def parse_args(argv=None) -> TrainArgs:
                    "for short runs)")
     p.add_argument("--save-freq", type=int, default=None, help="env steps between checkpoints (default T/10)")
     p.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
-    p.add_argument("--engine", default=None, choices=("pybullet", "mujoco", "analytic"),
-                   help="physics engine of training and periodic evaluation (default: the recipe's, else pybullet)")
+    p.add_argument("--engine", default=None, choices=ENGINES,
+                   help=f"the physics of training and periodic evaluation (default {RUN_ENGINE}; recorded in the "
+                        f"run's config.yml env_kwargs)")
     p.add_argument("--vec", default=None, choices=cfgmod.VEC_ENVS,
                    help="training VecEnv: batched (envs.vector, engine analytic) or single envs (default: the "
                         "recipe's vec_env, else batched on engine analytic and single otherwise)")

@@ -36,7 +36,7 @@ import yaml
 
 from . import config as cfgmod
 
-__all__ = ["TrainArgs", "TrainError", "RunResult", "train", "make_config", "make_envs", "make_model",
+__all__ = ["TrainArgs", "TrainError", "RunResult", "run_engine", "train", "make_config", "make_envs", "make_model",
            "make_callbacks", "learn", "save", "default_eval_schedule", "eval_command", "check_seed", "steps_run",
            "latest_checkpoint", "save_checkpoint", "choose_vec", "build_vec_env", "ENV_SHORT", "TRAIN_SEED_STRIDE",
            "EVAL_ENV_SEED_OFFSET", "DEFAULT_VEC"]
@@ -58,6 +58,18 @@ NOT_BATCHED_KWARGS = {"randomize": "per-episode parameter draws (randomize) are 
 
 class TrainError(ValueError):
     """A training run that cannot start (bad arguments, a run folder in the way); nothing was written."""
+
+
+def run_engine(flag: str | None, in_kwargs: str | None) -> str:
+    """The training physics: ``--engine`` (``flag``), else the env kwargs' ``engine``, else
+    :data:`envs.engines.RUN_ENGINE`; a TrainError when the two are given and differ."""
+    from envs.engines import ENGINES, RUN_ENGINE
+    if flag is not None and in_kwargs is not None and flag != in_kwargs:
+        raise TrainError(f"--engine {flag} and the env kwargs' engine {in_kwargs!r} disagree: give one of them")
+    engine = flag or in_kwargs or RUN_ENGINE
+    if engine not in ENGINES:
+        raise TrainError(f"--engine {engine!r}: valid engines are {list(ENGINES)}")
+    return engine
 
 
 @dataclass
@@ -92,6 +104,7 @@ class TrainArgs:
     vec: str | None = None
     engine: str | None = None
     command: str | None = None
+    engine: str | None = None     # the physics (None: envs.engines.RUN_ENGINE, unless env_kwargs name one)
     handle_signals: bool = True
     on_eval: Callable[[dict], None] | None = None
 
@@ -362,8 +375,7 @@ def make_config(args: TrainArgs) -> tuple[dict, dict]:
             raise TrainError(str(e)) from None
         hp.update(args.hyperparams or {})
         env_kwargs.update(args.env_kwargs or {})
-        if args.engine is not None:
-            env_kwargs["engine"] = args.engine
+        env_kwargs["engine"] = run_engine(args.engine, env_kwargs.get("engine"))
         if args.timesteps is not None:
             hp["n_timesteps"] = int(args.timesteps)
         cfg = {"name": run_dir.name, "algo": args.algo, "env_id": args.env, "seed": args.seed,
