@@ -117,8 +117,14 @@ BAD = {
                     "make.env_ids = ['TwoLinkArmTracking-v0']\n", "returned an action of shape (1,)"),
     "raises": ("def make(env):\n    raise RuntimeError('no gains for this robot')\n"
                "make.env_ids = ['TwoLinkArmTracking-v0']\n", "make(env) raised RuntimeError: no gains"),
-    "no_name": ("class C:\n    def predict(self, obs, state=None, episode_start=None, deterministic=True):\n"
-                "        return obs[:2], state\ndef make(env):\n    return C()\n", "has no str attribute 'name'"),
+    "name_not_str": ("class C:\n    name = 3\n    def predict(self, obs, state=None, episode_start=None, "
+                     "deterministic=True):\n        return obs[:2], state\ndef make(env):\n    return C()\n",
+                     "has no str attribute 'name'"),
+    # a new user's first try: the committed zip as is (trained at 50 Hz behind VecNormalize)
+    "bare_sb3_model": ("from stable_baselines3 import PPO\nimport agents\ndef make(env):\n"
+                       "    return PPO.load(str(agents.TRAINED_DIR / 'ppo-dip-s0.zip'), device='cpu')\n"
+                       "make.env_ids = ['DoublePendulumBalance-v0']\n",
+                       "returned a bare stable-baselines3 PPO model"),
     "bad_import": ("import no_such_module_abc\n", "importing"),
 }
 
@@ -131,6 +137,31 @@ def test_bad_plugin_fails_before_running(tmp_path, case):
     p = run_eval("--suite", "smoke", "--out", tmp_path / "out", "--controllers", f"{f}:make", "--quiet")
     assert p.returncode == 2 and message in p.stderr, p.stderr[-2000:]
     assert not (tmp_path / "out").exists()
+
+
+def test_bare_model_refusal_names_the_ways_to_wrap_it(tmp_path):
+    """The refusal says what to do instead: agents.Policy, the run folder, the export."""
+    from eval.run.controllers import EvalError, build_plugin
+    f = tmp_path / "bare.py"
+    f.write_text(BAD["bare_sb3_model"][0])
+    env = make_env(PENDULUM_ID)
+    with pytest.raises(EvalError) as e:
+        build_plugin(f"{f}:make", env)
+    env.close()
+    for hint in ("agents.Policy", "load_run", "agents.load", "--controllers", "python -m train.export", "VecNormalize"):
+        assert hint in str(e.value), hint
+
+
+def test_controller_without_a_name_is_named_after_its_spec(tmp_path):
+    from eval.run.controllers import build_plugin, spec_name
+    f = tmp_path / "mine.py"
+    f.write_text("class C:\n    def predict(self, obs, state=None, episode_start=None, deterministic=True):\n"
+                 "        return obs[:2] * 0.0, state\ndef make(env):\n    return C()\n")
+    env = make_env(ARM_ID)
+    c = build_plugin(f"{f}:make", env)
+    env.close()
+    assert c.name == "mine.make" == spec_name(f"{f}:make")
+    assert spec_name("my_pkg.sub.ctrl:make") == "ctrl.make"
 
 
 def test_run_folder_scores_as_the_committed_agent(tmp_path):

@@ -15,13 +15,14 @@
 from __future__ import annotations
 
 import math
-import sys
 import time
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
+
+from envs.progress import on_terminal, progress_bar  # noqa: F401  (on_terminal: re-exported)
 
 __all__ = ["TaskEval", "SaveBestStats", "PrunedCheckpoint", "StopOnFlag", "Progress", "on_terminal", "prune_replay_buffers", "task_metrics"]
 
@@ -172,11 +173,6 @@ class StopOnFlag(BaseCallback):
         return self.flag.get("signal") is None
 
 
-def on_terminal() -> bool:
-    """True when both stdout and stderr are terminals (a bar would not land in a log file)."""
-    return all(getattr(f, "isatty", lambda: False)() for f in (sys.stdout, sys.stderr))
-
-
 class Progress(BaseCallback):
     """A tqdm bar of env steps up to ``total`` (one line on stderr: rate and time left).
 
@@ -190,9 +186,8 @@ class Progress(BaseCallback):
         self.bar = None
 
     def _on_training_start(self) -> None:
-        from tqdm import tqdm
-        self.bar = tqdm(total=self.total, initial=int(self.num_timesteps), unit="step", unit_scale=True,
-                        desc="train", file=sys.stderr, disable=not on_terminal(), smoothing=0.05, leave=False)
+        self.bar = progress_bar(self.total, "train", unit="step", initial=int(self.num_timesteps), unit_scale=True,
+                                smoothing=0.05, leave=False)
 
     def _on_step(self) -> bool:
         self.bar.update(int(self.num_timesteps) - self.bar.n)

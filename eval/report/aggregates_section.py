@@ -10,7 +10,7 @@ import numpy as np
 
 from ..stats.aggregates import ARM_ID, PENDULUM_ID
 
-__all__ = ["figure", "write_figure", "report_lines", "figure_sources"]
+__all__ = ["figure", "write_figure", "report_lines", "poi_text", "figure_sources"]
 
 
 def figure(agg: dict):
@@ -43,8 +43,8 @@ def figure(agg: dict):
         yk = np.arange(len(keys))
         if keys:
             pm = np.array([poi[k]["mean"] for k in keys])
-            pl = np.array([poi[k]["ci_low"] for k in keys])
-            ph = np.array([poi[k]["ci_high"] for k in keys])
+            pl = np.array([poi[k]["mean"] if poi[k]["ci_low"] is None else poi[k]["ci_low"] for k in keys])
+            ph = np.array([poi[k]["mean"] if poi[k]["ci_high"] is None else poi[k]["ci_high"] for k in keys])
             row[1].barh(yk, ph - pl, left=pl, color="C2", alpha=0.35)
             row[1].plot(pm, yk, "k|", ms=14, mew=2)
             row[1].set_yticks(yk, keys, fontsize=7)
@@ -119,12 +119,22 @@ def report_lines(doc: dict, fig_path: str | None = None) -> list[str]:
         L += [f"| {u} | {v['mean']:.3g} [{v['ci_low']:.3g}, {v['ci_high']:.3g}] |" for u, v in res["iqm"].items()]
         if res["probability_of_improvement"]:
             L += ["", "| agent group > baseline | P(improvement) [95 % CI] |", "|---|---|"]
-            L += [f"| {k} | {v['mean']:.2f} [{v['ci_low']:.2f}, {v['ci_high']:.2f}] |"
-                  for k, v in res["probability_of_improvement"].items()]
+            L += [f"| {k} | {poi_text(v)} |" for k, v in res["probability_of_improvement"].items()]
+            if any(v.get("resampled") == "tasks" for v in res["probability_of_improvement"].values()):
+                L += ["", "†: one run on each side, so the runs cannot be resampled; the interval resamples the "
+                      "tasks instead (eval.stats.aggregates.improvement)."]
         L.append("")
     if fig_path:
         L += [f"![aggregates]({fig_path})", ""]
     return L
+
+
+def poi_text(v: dict) -> str:
+    """A probability of improvement as the report prints it: "0.62 [0.41, 0.80]", "†" when the tasks were
+    resampled (one run each side), "n/a: one run each, one task" when nothing could be."""
+    if v.get("ci_low") is None:
+        return f"{v['mean']:.2f} (interval n/a: one run each, one task)"
+    return f"{v['mean']:.2f} [{v['ci_low']:.2f}, {v['ci_high']:.2f}]" + (" †" if v.get("resampled") == "tasks" else "")
 
 
 def figure_sources(doc: dict, figs: dict, showcase: dict | None = None) -> dict[str, dict]:

@@ -31,7 +31,7 @@ from envs.controller import ControllerError, check_controller
 from envs.episode import make_env
 
 __all__ = ["EvalError", "resolve_controllers", "check_controllers", "is_plugin_spec", "absolute_spec",
-           "load_factory", "build_plugin", "check_plugin", "is_run_folder", "manifest_arg"]
+           "load_factory", "build_plugin", "spec_name", "check_plugin", "is_run_folder", "manifest_arg"]
 
 
 class EvalError(Exception):
@@ -121,10 +121,41 @@ def build_plugin(spec: str, env) -> Any:
     except Exception as e:
         raise EvalError(f"controller spec {spec!r}: {getattr(factory, '__name__', 'factory')}(env) raised "
                         f"{type(e).__name__}: {e}") from e
+    _refuse_bare_model(spec, ctrl)
+    if callable(getattr(ctrl, "predict", None)) and getattr(ctrl, "name", None) is None:
+        try:
+            ctrl.name = spec_name(spec)  # a controller that acts but has no name is named after its spec
+        except AttributeError as e:
+            raise EvalError(f"controller spec {spec!r}: {type(ctrl).__name__} has no 'name' and none can be set "
+                            f"on it ({e}); give it a str attribute 'name'") from e
     try:
         return check_controller(ctrl, where=f"controller spec {spec!r}")
     except ControllerError as e:
         raise EvalError(str(e)) from e
+
+
+def spec_name(spec: str) -> str:
+    """The name a plug-in without a ``name`` gets: its module's (or file's) last part and the function,
+    ``my_pkg.ctrl:make`` -> ``ctrl.make``, ``path/to/mine.py:make`` -> ``mine.make``."""
+    target, func = _split(spec)
+    stem = Path(target).stem if _is_file_target(target) else target.rpartition(".")[2]
+    return f"{stem}.{func}"
+
+
+def _refuse_bare_model(spec: str, ctrl) -> None:
+    """A stable-baselines3 model returned as is would act on raw observations at the env's own rate, without
+    the VecNormalize statistics, wrappers and ``control_hz`` it was trained with: refused, with the ways to wrap it."""
+    if not any(c.__module__.startswith("stable_baselines3") and c.__name__ == "BaseAlgorithm"
+               for c in type(ctrl).__mro__):
+        return
+    raise EvalError(
+        f"controller spec {spec!r}: the factory returned a bare stable-baselines3 {type(ctrl).__name__} model. "
+        "Run as is it would see raw observations at the env's control rate, without the VecNormalize statistics, "
+        "observation wrappers and control_hz it was trained with, and score for the wrong reason. Return an "
+        "agents.Policy instead: agents.policy.load_run('RUN_DIR') for a python -m train run folder, "
+        "agents.load('NAME') for a manifest agent (e.g. 'ppo-dip-s0'), or agents.policy.build_policy(model.zip, "
+        "vecnormalize.pkl, name=..., algo=..., seed=..., env_id=..., env_kwargs=...); or pass the run folder "
+        "itself to --controllers, or export it first (python -m train.export RUN_DIR --name NAME)")
 
 
 def check_plugin(spec: str, env_ids: list[str], notes: list[str]) -> dict[str, str]:

@@ -36,6 +36,8 @@ from pathlib import Path
 from typing import Sequence
 from urllib.parse import urlparse
 
+from envs.progress import progress_bar
+
 from .controllers import EvalError
 from .plan import describe_job
 from .rollout import ARM_ID, PENDULUM_ID, run_job, set_threads
@@ -95,9 +97,8 @@ def _longest_first(jobs: Sequence[dict]) -> list[dict]:
 
 
 def _bar(jobs, progress):
-    from tqdm import tqdm
     total = sum(len(j["episodes"]) for j in jobs)
-    return tqdm(total=total, unit="episode", desc="eval", disable=not progress, file=sys.stderr, smoothing=0.1)
+    return progress_bar(total, "eval", unit="episode", quiet=not progress)
 
 
 # ------------------------------------------------------------------ the interface

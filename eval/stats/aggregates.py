@@ -58,7 +58,7 @@ SEED = 0
 TAU = {PENDULUM_ID: np.linspace(0.0, 1.0, 41), ARM_ID: np.logspace(-2, 2, 41)}
 
 __all__ = ["compute", "attach", "robustness_intervals", "iqm", "probability_of_improvement", "stratified_bootstrap",
-           "independent_bootstrap", "performance_profile", "score_matrices", "AggregateError"]
+           "independent_bootstrap", "improvement", "performance_profile", "score_matrices", "AggregateError"]
 
 
 class AggregateError(ValueError):
@@ -176,6 +176,36 @@ def independent_bootstrap(x: np.ndarray, y: np.ndarray, reps: int = REPS, seed: 
     return float(probability_of_improvement(x, y)), tuple(float(v) for v in _pct(stats, confidence))
 
 
+def improvement(x: np.ndarray, y: np.ndarray, reps: int = REPS, seed: int = SEED,
+                confidence: float = 0.95) -> dict[str, Any]:
+    """P(X > Y) with the 95 % interval its data support, and which units the interval resampled.
+
+    With several runs on either side the interval is :func:`independent_bootstrap`'s (rliable's:
+    runs resampled within each task).  With **one run on each side** (two baselines, or a baseline
+    and a single agent) resampling runs redraws the same run every time and the percentile
+    interval collapses onto the point (0.62 [0.62, 0.62]: no uncertainty measured, not none
+    present); the interval then resamples the *tasks* instead (the same draw of task columns for
+    ``x`` and ``y``, as the IQM's task bootstrap does), i.e. it says how much the average over
+    tasks depends on which tasks the suite holds.  With one run each and a single task there is
+    nothing to resample: ``ci_low``/``ci_high`` are None.
+
+    Returns
+    -------
+    ``{"mean", "ci_low", "ci_high", "resampled": "runs" | "tasks" | "none"}``.
+    """
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if x.shape[0] > 1 or y.shape[0] > 1:
+        point, ci = independent_bootstrap(x, y, reps, seed, confidence)
+        return dict(_ci(point, ci), resampled="runs")
+    point = float(probability_of_improvement(x, y))
+    m = x.shape[1]
+    if m < 2:
+        return {"mean": point, "ci_low": None, "ci_high": None, "resampled": "none"}
+    cols = np.random.default_rng(seed).integers(0, m, size=(reps, m))
+    stats = probability_of_improvement(x[:, cols].transpose(1, 0, 2), y[:, cols].transpose(1, 0, 2))
+    return dict(_ci(point, _pct(stats, confidence)), resampled="tasks")
+
+
 def performance_profile(scores: np.ndarray, tau: np.ndarray, reps: int = REPS, seed: int = SEED,
                         confidence: float = 0.95) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """rliable's score-distribution profile: fraction of (run, task) scores > τ, with stratified-bootstrap bands."""
@@ -207,8 +237,8 @@ def compute(doc: dict, reps: int = REPS, seed: int = SEED) -> dict[str, Any]:
         agents_ = [u for u in scores if kind[u] == "agent"]
         bases = [u for u in scores if kind[u] == "baseline" and u != "zero"]
         res["probability_of_improvement"] = {
-            f"{a} > {b}": _ci(rm.probability_of_improvement(scores[a], scores[b]),
-                              independent_bootstrap(scores[a], scores[b], reps, seed)[1])
+            f"{a} > {b}": dict(improvement(scores[a], scores[b], reps, seed),
+                               mean=float(rm.probability_of_improvement(scores[a], scores[b])))
             for a in agents_ for b in bases}
         tau = TAU[task]
         profiles = {}

@@ -1,0 +1,350 @@
+"""The robustness leaderboard: per task, controllers × criteria, from a robustness run's results.
+
+One table per task (:func:`tables`, drawn by :func:`markdown`):
+
+* one row per controller unit, its **family** (:func:`family`): ``classical`` (the papers'
+  controllers), ``pure`` (an agent acting alone), ``pure randomized`` (trained under the
+  ``randomize`` ranges of its manifest entry), ``residual`` (its action added to a model-based
+  prior, :class:`agents.wrappers.ArmComputedTorque` / :class:`agents.wrappers.PendulumStateFeedback`),
+  ``other`` (plug-ins, run folders not in a manifest);
+* per criterion the success fraction with its 95 % interval (Wilson, or for an agent group the
+  hull with the two-stage bootstrap: :func:`eval.stats.metrics.criterion_intervals`); on the arm,
+  beside it, the **error ratio**: the mean RMS error over the criterion's episodes divided by the
+  controller's mean RMS error in the nominal condition (1 = held its nominal accuracy; success there
+  is RMS ≤ T_c, which most controllers meet, so the ratio tells them apart);
+* the overall score (mean over criteria) with its interval, the IQM of the normalized score
+  (:func:`eval.stats.aggregates.compute`) and the probability of improvement over the best classical
+  controller (:func:`eval.stats.aggregates.improvement`: its interval resamples the tasks when both
+  sides are a single run);
+* where the records carry the generalization split (``condition["inside"]``: inside the training
+  ranges of the randomized agents or held out), the overall score inside, held out, and the gap.
+
+Rows are sorted by overall score (then IQM).  Every number is recomputed from the records'
+per-episode values with the functions that wrote results.json, so a table and the run agree by
+construction; :func:`inputs` keeps only what the leaderboard reads (a results file small enough to
+commit).  :func:`sentences` says in words who wins where.
+"""
+from __future__ import annotations
+
+import re
+from typing import Any
+
+import numpy as np
+
+from ..run.controllers import agents_module
+from ..stats import aggregates as AGG
+from ..stats.records import robustness_summary
+
+__all__ = ["FAMILIES", "PRIORS", "LeaderboardError", "family", "inputs", "tables", "markdown", "sentences",
+           "BEGIN", "END", "readme_block", "replace_block", "check_block"]
+
+FAMILIES = ("classical", "pure", "pure randomized", "residual", "residual randomized", "other")
+#: wrappers whose presence in an agent's env_wrapper makes it residual (its action adds to this prior)
+PRIORS = ("agents.wrappers.ArmComputedTorque", "agents.wrappers.PendulumStateFeedback")
+TASK_SHORT = {AGG.ARM_ID: "arm", AGG.PENDULUM_ID: "pendulum"}
+TASK_TITLE = {AGG.ARM_ID: "two-link arm (Han & Hong)", AGG.PENDULUM_ID: "double inverted pendulum (Nam & Yi)"}
+BEGIN = "<!-- leaderboard:begin"
+END = "<!-- leaderboard:end -->"
+_BEGIN_RE = re.compile(r"<!-- leaderboard:begin results=(\S+) -->")
+_NUM_RE = re.compile(r"(?<![\w.])-?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
+
+
+class LeaderboardError(ValueError):
+    """A results doc the leaderboard cannot read (not a robustness run, no per-episode values)."""
+
+
+# ------------------------------------------------------------------ families
+def _wrapper_names(spec) -> list[str]:
+    if spec is None:
+        return []
+    items = spec if isinstance(spec, list) else [spec]
+    out = []
+    for it in items:
+        out += [it] if isinstance(it, str) else list(it) if isinstance(it, dict) else []
+    return out
+
+
+def family(unit: dict, manifest=None) -> str:
+    """The family of a controller unit (``{"key", "kind", "members"}`` as in results.json's ``controllers``).
+
+    An agent's family comes from the manifest entry of its first member: ``randomize`` in its
+    ``train_env_kwargs`` / ``env_kwargs`` (or a top-level ``randomize`` block) makes it randomized, a
+    prior among its wrappers (:data:`PRIORS`) residual.  An agent the manifest does not know is ``other``.
+    """
+    if unit["kind"] == "baseline":
+        return "classical"
+    if unit["kind"] != "agent":
+        return "other"
+    agents = agents_module()
+    try:
+        e = agents.entry(unit["members"][0], manifest=manifest) if agents is not None else None
+    except ValueError:
+        e = None
+    if e is None:
+        return "other"
+    randomized = any("randomize" in (e.get(k) or {}) for k in ("train_env_kwargs", "env_kwargs")) or "randomize" in e
+    residual = any(w in PRIORS for w in _wrapper_names(e.get("env_wrapper")))
+    return ("residual" if residual else "pure") + (" randomized" if randomized else "")
+
+
+# ------------------------------------------------------------------ inputs
+def inputs(doc: dict) -> dict:
+    """The part of a results doc the leaderboard reads (per-episode success and RMS error, conditions, provenance)."""
+    _require(doc)
+    keep_metrics = ("success_rate", "rms_error_deg")
+    recs = []
+    for r in doc["records"]:
+        c = r["condition"]
+        recs.append({
+            "task": r["task"], "scenario": r["scenario"], "controller": r["controller"], "kind": r["kind"],
+            "condition": {"name": c["name"], "criteria": c["criteria"], "grid": c.get("grid"),
+                          "kwargs": {k: v for k, v in c["kwargs"].items() if k in ("engine", "integrator")},
+                          **({"inside": c["inside"]} if "inside" in c else {})},
+            "episodes": r["episodes"], "members": r["members"], "eval_seeds": r["eval_seeds"],
+            "metrics": {k: r["metrics"][k] for k in keep_metrics if k in r["metrics"]},
+            "per_episode": {k: r["per_episode"][k] for k in ("success", "rms_error_deg") if k in r["per_episode"]},
+        })
+    keep = ("suite", "description", "arm_success", "controllers", "seeds", "seeds_file", "versions", "git", "timing")
+    return dict({k: doc[k] for k in keep if k in doc}, records=recs,
+                note="the leaderboard's inputs of a python -m eval results.json (eval.report.leaderboard.inputs)")
+
+
+def _require(doc: dict) -> None:
+    recs = doc.get("records")
+    if not recs:
+        raise LeaderboardError("the results hold no records")
+    if not any(r["condition"].get("criteria") for r in recs):
+        raise LeaderboardError(f"suite {doc.get('suite')!r} has no robustness criteria: the leaderboard reads a "
+                               "python -m eval --suite robustness run")
+    if any("success" not in (r.get("per_episode") or {}) for r in recs if r["condition"].get("criteria")):
+        raise LeaderboardError("records lack per_episode success values (results.json from an older eval?)")
+
+
+# ------------------------------------------------------------------ the tables
+def _engine(recs: list[dict]) -> str:
+    engines = sorted({r["condition"]["kwargs"].get("engine", "pybullet") for r in recs})
+    return ", ".join(engines)
+
+
+def _arm_ratios(recs: list[dict], controller: str, nominal: str) -> dict[str, float]:
+    """Per criterion: mean RMS error over the criterion's episodes / the mean RMS error of the nominal condition."""
+    mine = [r for r in recs if r["controller"] == controller and "rms_error_deg" in r.get("per_episode", {})]
+    nom = next((r for r in mine if r["condition"]["name"] == nominal), None)
+    if nom is None:
+        return {}
+    ref = float(np.mean(nom["per_episode"]["rms_error_deg"]))
+    out: dict[str, list] = {}
+    for r in mine:
+        for c in r["condition"]["criteria"]:
+            out.setdefault(c, []).append(np.ravel(r["per_episode"]["rms_error_deg"]))
+    return {c: float(np.mean(np.concatenate(v)) / max(ref, 1e-12)) for c, v in out.items() if c != "custom"}
+
+
+def _split_scores(recs: list[dict], controller: str) -> dict[str, float] | None:
+    """Overall score (mean over criteria of pooled success) inside the training ranges and held out, and the gap."""
+    mine = [r for r in recs if r["controller"] == controller and "inside" in r["condition"]]
+    if not mine:
+        return None
+    out = {}
+    for side, want in (("inside", True), ("held_out", False)):
+        per: dict[str, list] = {}
+        for r in mine:
+            if bool(r["condition"]["inside"]) == want:
+                for c in r["condition"]["criteria"]:
+                    per.setdefault(c, []).append(np.ravel(r["per_episode"]["success"]))
+        out[side] = float(np.mean([np.mean(np.concatenate(v)) for v in per.values()])) if per else None
+    out["gap"] = None if None in (out["inside"], out["held_out"]) else out["inside"] - out["held_out"]
+    return out
+
+
+def tables(doc: dict, manifest=None) -> list[dict[str, Any]]:
+    """One table per task of a robustness results doc (see the module docstring); JSON-ready."""
+    _require(doc)
+    d = {"records": doc["records"], "robustness": robustness_summary(doc["records"])}
+    AGG.robustness_intervals(d)
+    agg = AGG.compute(d)["tasks"]
+    units = {(e, u["key"]): u for e, us in (doc.get("controllers") or {}).items() for u in us}
+    nominal = (doc.get("arm_success") or {}).get("nominal", "nominal")
+    out = []
+    for task in (AGG.PENDULUM_ID, AGG.ARM_ID):
+        rows_in = [r for r in d["robustness"] if r["task"] == task and "criteria_ci" in r]
+        if not rows_in:
+            continue
+        recs = [r for r in doc["records"] if r["task"] == task]
+        criteria = list(dict.fromkeys(c for r in rows_in for c in r["criteria_ci"]))
+        res = agg.get(task, {})
+        scores = {u: np.asarray(m) for u, m in res.get("scores", {}).items()}
+        rows = []
+        for r in rows_in:
+            u = units.get((task, r["controller"])) or {"key": r["controller"], "kind": r["kind"],
+                                                        "members": [r["controller"]]}
+            rows.append({"controller": r["controller"], "kind": r["kind"], "family": family(u, manifest),
+                         "runs": len(u.get("members") or [1]), "criteria": r["criteria_ci"],
+                         "overall": r["overall_ci"], "iqm": res.get("iqm", {}).get(r["controller"]),
+                         "error_ratio": _arm_ratios(recs, r["controller"], nominal) if task == AGG.ARM_ID else None,
+                         "split": _split_scores(recs, r["controller"])})
+        classical = [x for x in rows if x["family"] == "classical" and x["controller"] != "zero"]
+        best = max(classical, key=lambda x: (x["overall"]["mean"], (x["iqm"] or {}).get("mean", 0.0)),
+                   default=None) if classical else None
+        for x in rows:
+            x["improvement"] = None
+            if best is not None and x is not best and x["controller"] in scores and best["controller"] in scores:
+                x["improvement"] = AGG.improvement(scores[x["controller"]], scores[best["controller"]])
+        rows.sort(key=lambda x: (-x["overall"]["mean"], -(x["iqm"] or {}).get("mean", 0.0)))
+        out.append({"task": task, "engine": _engine(recs), "criteria": criteria,
+                    "best_classical": best["controller"] if best else None, "rows": rows,
+                    "normalization": res.get("normalization"), "n_tasks": len(res.get("task_labels", [])),
+                    "episodes": sorted({int(np.size(r["per_episode"]["success"])) for r in recs
+                                        if r["condition"]["criteria"]}),
+                    "split": any(x["split"] for x in rows)})
+    return out
+
+
+# ------------------------------------------------------------------ markdown
+def _ci(v: dict | None, digits: int = 2) -> str:
+    if v is None:
+        return "–"
+    return f"{v['mean']:.{digits}f} [{v['ci_low']:.{digits}f}, {v['ci_high']:.{digits}f}]"
+
+
+def _poi(v: dict | None) -> str:
+    if v is None:
+        return "(reference)"
+    if v["ci_low"] is None:
+        return f"{v['mean']:.2f} (n/a: one run each, one task)"
+    return f"{v['mean']:.2f} [{v['ci_low']:.2f}, {v['ci_high']:.2f}]" + (" †" if v["resampled"] == "tasks" else "")
+
+
+def _opt(v) -> str:
+    return "–" if v is None else f"{v:.2f}"
+
+
+def _overlap(a: dict, b: dict) -> bool:
+    return a["ci_low"] <= b["ci_high"] and b["ci_low"] <= a["ci_high"]
+
+
+def sentences(tabs: list[dict]) -> list[str]:
+    """Per task, in words: the best classical, the best learned, and where their intervals separate them."""
+    out = []
+    for t in tabs:
+        name = TASK_SHORT[t["task"]]
+        rows = {x["controller"]: x for x in t["rows"]}
+        best_c = rows.get(t["best_classical"])
+        learned = [x for x in t["rows"] if x["family"] not in ("classical",)]
+        best_l = max(learned, key=lambda x: (x["overall"]["mean"], (x["iqm"] or {}).get("mean", 0.0)), default=None)
+        if best_c is None or best_l is None:
+            who = best_c or best_l
+            out.append(f"On the {name} only {'classical controllers' if best_l is None else 'learned controllers'} ran; "
+                       f"the best is {who['controller']} (overall {_ci(who['overall'])}).")
+            continue
+        oc, ol = best_c["overall"], best_l["overall"]
+        if _overlap(oc, ol):
+            verdict = "their overall intervals overlap, so this run does not separate them"
+        else:
+            verdict = (f"{best_c['controller'] if oc['mean'] > ol['mean'] else best_l['controller']} is ahead "
+                       "overall with non-overlapping intervals")
+        sep = [c for c in t["criteria"] if c in best_c["criteria"] and c in best_l["criteria"]
+               and not _overlap(best_c["criteria"][c], best_l["criteria"][c])]
+        s = (f"On the {name} ({t['engine']}), the best classical controller is {best_c['controller']} "
+             f"(overall {_ci(oc)}) and the best learned one is {best_l['controller']} ({best_l['family']}, "
+             f"{_ci(ol)}): {verdict}.")
+        if sep:
+            parts = [f"{c} ({best_c['controller']} {best_c['criteria'][c]['mean']:.2f}, "
+                     f"{best_l['controller']} {best_l['criteria'][c]['mean']:.2f})" for c in sep]
+            s += " Separated on " + "; ".join(parts) + "; not separated on the other " \
+                 f"{len(t['criteria']) - len(sep)} criteria."
+        else:
+            s += f" No criterion separates them (all {len(t['criteria'])} intervals overlap)."
+        out.append(s)
+    return out
+
+
+def markdown(tabs: list[dict], source: str | None = None, heading: str = "###") -> str:
+    """The leaderboard tables as markdown (one per task), with the sentences first."""
+    L = [" ".join(sentences(tabs)), ""]
+    for t in tabs:
+        arm = t["task"] == AGG.ARM_ID
+        eps = "/".join(map(str, t["episodes"]))
+        L += [f"{heading} {TASK_TITLE[t['task']]}: `{t['task']}`, engine {t['engine']}", "",
+              f"{len(t['criteria'])} criteria, {eps} episode(s) per condition and training seed. Success fraction "
+              "[95 % interval] per criterion" + (" and, after ×, the error ratio (the criterion's mean RMS error / "
+                                                 "the nominal one)" if arm else "")
+              + f"; overall = mean over criteria; IQM of the normalized score ({t['normalization']}); "
+              f"P(> {t['best_classical']}) = probability of improvement over the best classical controller.", ""]
+        head = ["family", "controller"] + t["criteria"] + ["overall", "IQM", f"P(> {t['best_classical']})"]
+        if t["split"]:
+            head += ["inside", "held out", "gap"]
+        L += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        for x in t["rows"]:
+            cells = [x["family"], x["controller"] + (f" ({x['runs']} seeds)" if x["runs"] > 1 else "")]
+            for c in t["criteria"]:
+                v = x["criteria"].get(c)
+                cell = _ci(v)
+                if arm and v is not None and c in (x["error_ratio"] or {}):
+                    cell += f" ×{x['error_ratio'][c]:.2f}"
+                cells.append(cell)
+            cells += [f"**{_ci(x['overall'])}**", _ci(x["iqm"], 3), _poi(x["improvement"])]
+            if t["split"]:
+                sp = x["split"] or {}
+                cells += [_opt(sp.get("inside")), _opt(sp.get("held_out")), _opt(sp.get("gap"))]
+            L.append("| " + " | ".join(cells) + " |")
+        L.append("")
+    if any(x["improvement"] and x["improvement"]["resampled"] == "tasks" for t in tabs for x in t["rows"]):
+        L += ["†: one run on each side (a baseline, a single agent): the runs cannot be resampled, so the "
+              "interval resamples the tasks (scenario × condition) instead.", ""]
+    if source:
+        L += [f"Source: `{source}`.", ""]
+    return "\n".join(L)
+
+
+# ------------------------------------------------------------------ the README block
+def readme_block(doc: dict, results_path: str, command: str, manifest=None) -> str:
+    """The README's leaderboard block, markers included; the begin marker names the results it came from."""
+    t = doc.get("timing") or {}
+    git = (doc.get("git") or {}).get("commit")
+    head = (f"Generated by `{command}` from `{results_path}` (suite `{doc.get('suite')}`, run started "
+            f"{t.get('started_utc', 'at an unrecorded time')}" + (f", commit `{git[:12]}`" if git else "") + ").")
+    body = markdown(tables(doc, manifest), heading="####")
+    return f"{BEGIN} results={results_path} -->\n{head}\n\n{body}\n{END}"
+
+
+def replace_block(text: str, block: str) -> str:
+    """``text`` with its leaderboard block (begin marker to end marker) replaced by ``block``."""
+    i, j = text.find(BEGIN), text.find(END)
+    if i < 0 or j < i:
+        raise LeaderboardError(f"no leaderboard block ({BEGIN} ... {END}) in the file")
+    return text[:i] + block + text[j + len(END):]
+
+
+def check_block(text: str, load) -> tuple[str, str | None]:
+    """Check every number of ``text``'s leaderboard block against the results its begin marker names.
+
+    ``load(path) -> doc`` reads a results file.  Returns ``(results path, None)`` when every number
+    matches, else ``(results path, message)`` naming the first mismatch (line, the number printed, the
+    number the results give).
+    """
+    m = _BEGIN_RE.search(text)
+    j = text.find(END)
+    if m is None or j < m.start():
+        raise LeaderboardError(f"no leaderboard block ({BEGIN} results=PATH --> ... {END}) in the file")
+    path = m.group(1)
+    have = text[m.start():j]
+    first_line = text[:m.start()].count("\n") + 1
+    doc = load(path)
+    want = markdown(tables(doc), heading="####")
+    got_rows = [(first_line + k, ln) for k, ln in enumerate(have.splitlines()) if ln.startswith("|")]
+    want_rows = [ln for ln in want.splitlines() if ln.startswith("|")]
+    if len(got_rows) != len(want_rows):
+        return path, f"the block has {len(got_rows)} table lines, the results give {len(want_rows)}"
+    for (line_no, got), exp in zip(got_rows, want_rows):
+        g, w = _NUM_RE.findall(got), _NUM_RE.findall(exp)
+        for k in range(max(len(g), len(w))):
+            a = g[k] if k < len(g) else "(nothing)"
+            b = w[k] if k < len(w) else "(nothing)"
+            if a != b:
+                row = got.split("|")[2].strip() if got.count("|") > 2 else got
+                return path, f"line {line_no} (row {row!r}): {a} where {path} gives {b}"
+        if got.strip() != exp.strip():
+            return path, f"line {line_no}: the text differs from what {path} gives: {exp.strip()!r}"
+    return path, None
+
