@@ -58,7 +58,7 @@ from .run.executors import EXECUTORS, make_executor
 from .run.prepare import EvalArgs, prepare
 from .run.provenance import git_info, host_info, versions
 from .stats import aggregates
-from .stats.records import BOOT, aggregate, robustness_summary
+from .stats.records import BOOT, aggregate, diverged_summary, robustness_summary
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -129,6 +129,7 @@ def document(args: EvalArgs, suite, units, records, notes) -> dict:
         "controllers": {e: [{k: u[k] for k in ("key", "kind", "members") if k in u} for u in us]
                         for e, us in units.items()},
         "condition_override": args.condition,
+        "diverged": diverged_summary(records),
         "notes": notes,
         "versions": versions(),
         "git": git_info(),

@@ -286,4 +286,5 @@ def test_baseline_records_equal_the_committed_smoke_records(smoke):
     want = {key(r): r for r in want}
     assert sorted(got) == sorted(want)
     for k in want:
+        assert got[k].pop("diverged_episodes") == 0, k   # counted since; none of these episodes diverges
         assert got[k] == want[k], k

@@ -9,10 +9,12 @@ import numpy as np
 
 from ..run.rollout import ARM_ID, PENDULUM_ID
 from . import aggregates_section as AG
+from . import leaderboard as LB
 from .files import csv_text, json_default, write_text
+from .report_html import write_html
 
 __all__ = ["TABLE_METRICS", "UNITS", "REFERENCE_CONTROLLERS", "TASK_TITLE", "write_all", "best_of", "winners",
-           "report_text"]
+           "verdict", "report_text"]
 
 #: metrics shown in the report's tables, per task (all of them are in results.json/csv)
 TABLE_METRICS = {
@@ -129,7 +131,9 @@ def write_all(out: Path, doc: dict, showcase: dict, plots: bool = True) -> None:
             figs["_aggregates"] = [str(AG.write_figure(out / "plots" / "aggregates.png",
                                                        doc["aggregates"]).relative_to(out))]
     doc["figures"] = AG.figure_sources(doc, figs, showcase)  # provenance: seeds and records of every figure
-    write_text(out / "report.md", report_text(doc, scen_order, figs, gifs, compare))
+    text = report_text(doc, scen_order, figs, gifs, compare)
+    write_text(out / "report.md", text)
+    write_html(out, text, f"Evaluation report: suite {doc['suite']}")
 
 
 def _record(recs, condition: str, controller: str):
@@ -249,6 +253,85 @@ def _robust_bars(out, robust, P):
     return paths
 
 
+def _overlap(a: dict, b: dict) -> bool:
+    return a["ci_low"] <= b["ci_high"] and b["ci_low"] <= a["ci_high"]
+
+
+def verdict(doc: dict, scen_order: list[str]) -> list[str]:
+    """A few sentences from the numbers, per task: the best classical, the best learned, where they separate.
+
+    A robustness run: :func:`eval.report.leaderboard.sentences` (overall score and criteria).  Any other
+    suite: per scenario and condition the best baseline and the best agent by the main metric
+    (:func:`best_of`), separated where their 95 % intervals do not overlap.
+    """
+    recs = doc["records"]
+    if any(r["condition"].get("criteria") and r["condition"]["criteria"] != ["custom"] for r in recs):
+        try:
+            return LB.sentences(LB.tables(doc))
+        except LB.LeaderboardError:
+            pass
+    out = []
+    for task in (PENDULUM_ID, ARM_ID):
+        trec = [r for r in recs if r["task"] == task]
+        if not trec:
+            continue
+        main = _main_metric(task)
+        unit = "success rate" if main == "success_rate" else "RMS error (deg)"
+        cells, wins = [], {"baseline": {}, "agent": {}}
+        for scen in [s for s in scen_order if any(r["scenario"] == s for r in trec)]:
+            srec = [r for r in trec if r["scenario"] == scen]
+            for cond in dict.fromkeys(r["condition"]["name"] for r in srec):
+                pair = {k: best_of(srec, k, cond, task) for k in ("baseline", "agent")}
+                for k, c in pair.items():
+                    if c is not None:
+                        wins[k][c] = wins[k].get(c, 0) + 1
+                if None not in pair.values():
+                    a, b = (_record(srec, cond, pair[k])["metrics"][main] for k in ("baseline", "agent"))
+                    cells.append((f"{scen}/{cond}", pair["baseline"], a, pair["agent"], b, not _overlap(a, b)))
+        name = "arm" if task == ARM_ID else "pendulum"
+        n = len(dict.fromkeys((r["scenario"], r["condition"]["name"]) for r in trec))
+
+        def most(k):
+            if not wins[k]:
+                return None
+            c = max(wins[k], key=wins[k].get)
+            return f"{c} (best in {wins[k][c]} of {n} condition{'s' if n > 1 else ''})"
+        b, a = most("baseline"), most("agent")
+        if b is None or a is None:
+            out.append(f"On the {name}, only {'agents' if b is None else 'classical controllers'} ran; the best by "
+                       f"{unit}: {a or b}.")
+            continue
+        s = f"On the {name}, by {unit}, the best classical controller is {b} and the best learned one {a}."
+        point = [c for c in cells if c[2]["ci_low"] == c[2]["ci_high"] and c[4]["ci_low"] == c[4]["ci_high"]]
+        sep = [c for c in cells if c[5] and c not in point]
+        same = [c for c in cells if not c[5]]
+        if point:
+            s += " One deterministic episode each, so no interval, in " + "; ".join(
+                f"{c[0]} ({c[1]} {_fmt_mean(c[2]['mean'], main)} vs {c[3]} {_fmt_mean(c[4]['mean'], main)})"
+                for c in point) + "."
+        if sep:
+            s += " Separated (95 % intervals apart) in " + "; ".join(
+                f"{c[0]} ({c[1]} {_fmt_mean(c[2]['mean'], main)} vs {c[3]} {_fmt_mean(c[4]['mean'], main)})"
+                for c in sep) + "."
+        if same:
+            s += " Not separated in " + ", ".join(c[0] for c in same) + "."
+        out.append(s)
+    return out
+
+
+def _diverged_lines(doc: dict) -> list[str]:
+    """The header line on diverged episodes: none, or how many and where (a counted result, not a log file)."""
+    d = doc.get("diverged")
+    if d is None:
+        return []
+    if not d["episodes"]:
+        return [f"- diverged episodes: none of {d['of']}"]
+    where = "; ".join(f"{w['controller']} on {w['scenario']}/{w['condition']}: {w['episodes']} of {w['of']}"
+                      for w in d["records"][:12]) + (" …" if len(d["records"]) > 12 else "")
+    return [f"- **diverged episodes: {d['episodes']} of {d['of']}** (the simulation blew up: a joint rate above "
+            f"envs.base.DIVERGED_RATE or a NaN; the episode ends there and counts as failed): {where}"]
+
+
 def _summary(recs, scen_order) -> list[str]:
     """Who wins where: the main metric of every controller per scenario and condition, the best in bold."""
     L = ["## Summary", "",
@@ -335,6 +418,7 @@ def report_text(doc: dict, scen_order: list[str], figs: dict, gifs: dict, compar
         L.append(f"- conditions replaced by `--condition {' '.join(doc['condition_override'])}`")
     for n in doc.get("notes") or []:
         L.append(f"- note: {n}")
+    L += _diverged_lines(doc)
     L.append("")
     if doc.get("arm_success"):
         s = doc["arm_success"]
@@ -343,7 +427,15 @@ def report_text(doc: dict, scen_order: list[str], figs: dict, gifs: dict, compar
               "Pendulum success: balanced over the last 10 s (docs/SPEC.md section 2: |θ1 − 90°| < 9.5°, "
               "never within 0.5° of the ankle stop, and not fallen, |θv| < 45°; the paper's 12° region is "
               "the separate metric region12_frac).", ""]
+    words = verdict(doc, scen_order) if recs else []
+    if words:
+        L += ["## Who wins", "", " ".join(words), ""]
     robust = doc.get("robustness") or []
+    if robust:
+        try:
+            L += ["## Leaderboard", "", LB.markdown(LB.tables(doc), heading="###")]
+        except LB.LeaderboardError as e:
+            L += [f"(no leaderboard: {e})", ""]
     if not robust and recs:
         L += _summary(recs, scen_order)
     if robust:
@@ -415,8 +507,9 @@ def report_text(doc: dict, scen_order: list[str], figs: dict, gifs: dict, compar
                   "condition, the all-zero reference excluded), one episode each on one time axis:", "",
                   f"![{scen}: {cmp_[0]}]({cmp_[1]})", ""]
         if gifs.get(scen):
-            L += ["One episode per controller (first seed, showcase condition; drawn from the recorded trace, "
-                  "the arm's reference pose as a grey ghost):", ""]
+            L += ["One episode per controller (first seed, showcase condition; drawn from the recorded trace"
+                  + (", the arm's reference pose as a grey ghost):" if env_id == ARM_ID else
+                     "; the ankle stop drawn red while link 1 is within 0.5° of it):"), ""]
             L += [" ".join(f"![{c}]({g})" for c, g in gifs[scen]), ""]
             L += [", ".join(f"[{c}]({g})" for c, g in gifs[scen]), ""]
         _ = base

@@ -78,7 +78,8 @@ def _make_controller(name, env):
 
 def _episode_result(ep, env_id, trace):
     out = {"scenario": ep["scenario"], "condition_index": ep["condition_index"], "member": ep["member"],
-           "seed": ep["seed"], "metrics": episode_metrics(env_id, trace)}
+           "seed": ep["seed"], "metrics": episode_metrics(env_id, trace),
+           "diverged": bool(trace.get("diverged"))}  # the simulation blew up (info["diverged"]): counted, reported
     if ep["showcase"]:  # the report's animations are drawn from this trace (eval.report.animate), not rendered
         keep = ("time", "qpos", "qvel", "torque", "action", "error", "reference", "theta_v", "disturbance_qpos")
         out["trace"] = {k: v for k, v in trace.items() if k in keep}

@@ -306,11 +306,11 @@ def _paper_scenarios(random_episodes: int) -> list[dict]:
         {"name": "arm-cosine", "env_id": ARM_ID, "base": dict(arm0, reference="cosine"), "episodes": 1,
          "stochastic": False, "showcase": "disturbance-default", "conditions": copy.deepcopy(OFF_DEFAULT)},
         {"name": "arm-trapezoid", "env_id": ARM_ID, "base": dict(arm0, reference="trapezoid"), "episodes": 1,
-         "stochastic": False, "showcase": None, "conditions": copy.deepcopy(OFF_DEFAULT)},
+         "stochastic": False, "showcase": "disturbance-default", "conditions": copy.deepcopy(OFF_DEFAULT)},
         {"name": "pendulum-paper-start", "env_id": PENDULUM_ID, "base": {"start": "paper"}, "episodes": 1,
          "stochastic": False, "showcase": "disturbance-default", "conditions": copy.deepcopy(OFF_DEFAULT)},
         {"name": "pendulum-random-start", "env_id": PENDULUM_ID, "base": {"start": "random"},
-         "episodes": random_episodes, "stochastic": True, "showcase": None,
+         "episodes": random_episodes, "stochastic": True, "showcase": "disturbance-default",
          "conditions": copy.deepcopy(OFF_DEFAULT)},
     ]
 

@@ -13,7 +13,7 @@ from ..run import suites as S
 from .metrics import ARM_METRICS, PENDULUM_METRICS, metric_interval
 from ..run.rollout import ARM_ID
 
-__all__ = ["BOOT", "aggregate", "robustness_summary"]
+__all__ = ["BOOT", "aggregate", "robustness_summary", "diverged_summary"]
 
 BOOT = {"n_boot": 2000, "confidence": 0.95, "seed": 0}
 
@@ -54,6 +54,8 @@ def aggregate(suite: dict, units: dict, slots: list[dict], jobs: list[dict], res
             "condition": {"name": cond["name"], "kwargs": S.merge_kwargs(sc["base"], cond["kwargs"]),
                           "criteria": cond["criteria"], "grid": cond["grid"]},
             "episodes": len(eps), "members": members, "eval_seeds": ep_seeds,
+            # episodes whose simulation diverged (envs: info["diverged"]; their metrics are of the clipped state)
+            "diverged_episodes": sum(bool(r.get("diverged")) for r in eps),
             "_matrix": mat,
         }
         if u["kind"] == "agent":
@@ -103,3 +105,12 @@ def robustness_summary(records: list[dict]) -> list[dict]:
                      "criteria": crit, "n_conditions": {c: len(v) for c, v in d["crit"].items()},
                      "overall": float(np.mean(list(crit.values())))})
     return rows
+
+
+def diverged_summary(records: list[dict]) -> dict:
+    """The run's diverged episodes: their total and, per record that has any, where and how many."""
+    where = [{"task": r["task"], "scenario": r["scenario"], "controller": r["controller"],
+              "condition": r["condition"]["name"], "episodes": r["diverged_episodes"], "of": r["episodes"]}
+             for r in records if r.get("diverged_episodes")]
+    return {"episodes": sum(w["episodes"] for w in where), "of": sum(r["episodes"] for r in records),
+            "records": where}
