@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.installed-$(shell sha1sum requirements.txt | cut -c1-12)
 # stays as it is: the top-level packages are not a wheel, see pyproject.toml). Rewritten by every `make setup`.
 PTH    := $(PY) -c 'import os, pathlib, sysconfig; p = pathlib.Path(sysconfig.get_paths()["purelib"], "dip_arm_testbed.pth"); t = p.with_suffix(".tmp"); t.write_text(os.getcwd() + "\n"); os.replace(t, p); print("importable from any directory:", p, "->", os.getcwd())'
 
-.PHONY: setup test demo bench bench-executors figures clean
+.PHONY: setup test browser demo leaderboard leaderboard-check bench bench-executors figures clean
 
 $(STAMP): requirements.txt
 	python3 -m venv $(VENV)
@@ -22,12 +22,27 @@ $(STAMP): requirements.txt
 setup: $(STAMP)
 	$(PTH)
 
-test: $(STAMP)
+test: $(STAMP) browser
 	$(PY) -m pytest -q
+
+# headless Chromium for tests/test_report_html.py (Debian's chromium + chromium-driver; skipped where not installable)
+browser:
+	@sh tests/install_browser.sh
 
 demo: $(STAMP)
 	# the quick profile of the paper suite (3-minute budget); `python -m eval --suite paper` is the full one
 	$(PY) -m eval --suite paper-quick --out runs/demo
+	@echo "report: $(CURDIR)/runs/demo/report.html (open it in a browser; report.md beside it)"
+
+# the robustness leaderboard (docs/leaderboard.md and the README's block) from a robustness run's results:
+#   make leaderboard RESULTS=runs/robustness      (python -m eval --suite robustness --out runs/robustness)
+RESULTS ?= tests/data/leaderboard_results.json
+leaderboard: $(STAMP)
+	$(PY) -m eval.tools.leaderboard $(RESULTS) $(ARGS)
+
+# every number of the README's leaderboard against the results its block names
+leaderboard-check: $(STAMP)
+	$(PY) -m eval.tools.leaderboard --check
 
 bench: $(STAMP)
 	$(PY) -m eval.tools.bench_envs

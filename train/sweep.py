@@ -50,13 +50,14 @@ def main(argv=None) -> int:
     p.add_argument("--report", action="store_true",
                    help="rewrite results.csv / results.md / best.yml of the sweep in --out from its saved state, "
                         "without training (e.g. of an interrupted sweep)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar of trials")
     a = p.parse_args(argv)
     if a.report and a.resume:
         p.error("--report and --resume exclude each other")
     try:
         _, rows = run_sweep(SweepArgs(sweep_file=a.sweep_file, out=a.out, resume=a.resume,
                                       ray_address=a.ray_address, num_cpus=a.num_cpus, ray_timeout_s=a.ray_timeout,
-                                      report=a.report))
+                                      report=a.report, quiet=a.quiet))
     except SweepError as e:
         raise SystemExit(f"python -m train.sweep: {e}") from None
     return 130 if any(r["status"] == "unfinished" for r in rows) else 0

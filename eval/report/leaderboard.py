@@ -91,7 +91,7 @@ def family(unit: dict, manifest=None) -> str:
 def inputs(doc: dict) -> dict:
     """The part of a results doc the leaderboard reads (per-episode success and RMS error, conditions, provenance)."""
     _require(doc)
-    keep_metrics = ("success_rate", "rms_error_deg")
+    keep_metrics = ("success_rate",)
     recs = []
     for r in doc["records"]:
         c = r["condition"]
@@ -102,11 +102,17 @@ def inputs(doc: dict) -> dict:
                           **({"inside": c["inside"]} if "inside" in c else {})},
             "episodes": r["episodes"], "members": r["members"], "eval_seeds": r["eval_seeds"],
             "metrics": {k: r["metrics"][k] for k in keep_metrics if k in r["metrics"]},
-            "per_episode": {k: r["per_episode"][k] for k in ("success", "rms_error_deg") if k in r["per_episode"]},
+            "per_episode": {k: _round(r["per_episode"][k]) for k in ("success", "rms_error_deg")
+                            if k in r["per_episode"]},
         })
     keep = ("suite", "description", "arm_success", "controllers", "seeds", "seeds_file", "versions", "git", "timing")
     return dict({k: doc[k] for k in keep if k in doc}, records=recs,
                 note="the leaderboard's inputs of a python -m eval results.json (eval.report.leaderboard.inputs)")
+
+
+def _round(m):
+    """Per-episode values to 6 significant digits (the inputs file stays small; 0/1 outcomes are exact)."""
+    return [[float(f"{v:.6g}") for v in row] for row in m]
 
 
 def _require(doc: dict) -> None:
@@ -175,12 +181,18 @@ def tables(doc: dict, manifest=None) -> list[dict[str, Any]]:
         res = agg.get(task, {})
         scores = {u: np.asarray(m) for u, m in res.get("scores", {}).items()}
         rows = []
+        shape = {}
+        for r in recs:
+            if r["condition"]["criteria"]:
+                m = np.shape(r["per_episode"]["success"])
+                shape[r["controller"]] = max(shape.get(r["controller"], (0, 0)), (m[0], m[-1]))
         for r in rows_in:
             u = units.get((task, r["controller"])) or {"key": r["controller"], "kind": r["kind"],
                                                         "members": [r["controller"]]}
             rows.append({"controller": r["controller"], "kind": r["kind"], "family": family(u, manifest),
                          "runs": len(u.get("members") or [1]), "criteria": r["criteria_ci"],
                          "overall": r["overall_ci"], "iqm": res.get("iqm", {}).get(r["controller"]),
+                         "overall_note": _degenerate(r["overall_ci"], *shape.get(r["controller"], (1, 1))),
                          "error_ratio": _arm_ratios(recs, r["controller"], nominal) if task == AGG.ARM_ID else None,
                          "split": _split_scores(recs, r["controller"])})
         classical = [x for x in rows if x["family"] == "classical" and x["controller"] != "zero"]
@@ -194,10 +206,24 @@ def tables(doc: dict, manifest=None) -> list[dict[str, Any]]:
         out.append({"task": task, "engine": _engine(recs), "criteria": criteria,
                     "best_classical": best["controller"] if best else None, "rows": rows,
                     "normalization": res.get("normalization"), "n_tasks": len(res.get("task_labels", [])),
-                    "episodes": sorted({int(np.size(r["per_episode"]["success"])) for r in recs
+                    "episodes": sorted({int(np.shape(r["per_episode"]["success"])[-1]) for r in recs
                                         if r["condition"]["criteria"]}),
                     "split": any(x["split"] for x in rows)})
     return out
+
+
+def _degenerate(ci: dict, runs: int, episodes: int) -> str | None:
+    """Why an overall interval has zero width, or None when it has width.
+
+    The overall score's bootstrap (:func:`eval.stats.metrics.criterion_intervals`) resamples training
+    seeds and the episodes within each condition.  With one run and one episode per condition there is
+    nothing to resample ("one episode per condition": the interval is not estimated, not known to be
+    tight); with more units it collapses only when every condition's outcomes agree across them
+    ("every resample equal").
+    """
+    if ci["ci_high"] > ci["ci_low"]:
+        return None
+    return "one episode per condition" if runs == 1 and episodes == 1 else "every resample equal"
 
 
 # ------------------------------------------------------------------ markdown
@@ -207,12 +233,32 @@ def _ci(v: dict | None, digits: int = 2) -> str:
     return f"{v['mean']:.{digits}f} [{v['ci_low']:.{digits}f}, {v['ci_high']:.{digits}f}]"
 
 
+def _overall(x: dict) -> str:
+    """The overall cell: "n/a" for an interval that could not be estimated, ‡ for one every resample gave."""
+    note = x.get("overall_note")
+    if note == "one episode per condition":
+        return f"**{x['overall']['mean']:.2f}** (interval n/a: one episode per condition)"
+    return f"**{_ci(x['overall'])}**" + (" ‡" if note else "")
+
+
+def _said(x: dict) -> str:
+    """The overall score in a sentence: "0.64 [0.56, 0.71]", or "0.30, no interval" where none was estimated."""
+    if x.get("overall_note") == "one episode per condition":
+        return f"{x['overall']['mean']:.2f}, no interval"
+    return _ci(x["overall"])
+
+
+def _ratio(r: float) -> str:
+    return f"×{r:.2f}" if r < 100 else f"×{r:.0f}"
+
+
 def _poi(v: dict | None) -> str:
     if v is None:
         return "(reference)"
     if v["ci_low"] is None:
         return f"{v['mean']:.2f} (n/a: one run each, one task)"
-    return f"{v['mean']:.2f} [{v['ci_low']:.2f}, {v['ci_high']:.2f}]" + (" †" if v["resampled"] == "tasks" else "")
+    mark = " †" if v["resampled"] == "tasks" else " ‡" if v["ci_low"] == v["ci_high"] else ""
+    return f"{v['mean']:.2f} [{v['ci_low']:.2f}, {v['ci_high']:.2f}]" + mark
 
 
 def _opt(v) -> str:
@@ -235,10 +281,13 @@ def sentences(tabs: list[dict]) -> list[str]:
         if best_c is None or best_l is None:
             who = best_c or best_l
             out.append(f"On the {name} only {'classical controllers' if best_l is None else 'learned controllers'} ran; "
-                       f"the best is {who['controller']} (overall {_ci(who['overall'])}).")
+                       f"the best is {who['controller']} (overall {_said(who)}).")
             continue
         oc, ol = best_c["overall"], best_l["overall"]
-        if _overlap(oc, ol):
+        if "one episode per condition" in (best_c["overall_note"], best_l["overall_note"]):
+            verdict = ("one episode per condition gives no interval of the overall score, so this run cannot say "
+                       "whether they are separated")
+        elif _overlap(oc, ol):
             verdict = "their overall intervals overlap, so this run does not separate them"
         else:
             verdict = (f"{best_c['controller'] if oc['mean'] > ol['mean'] else best_l['controller']} is ahead "
@@ -246,8 +295,8 @@ def sentences(tabs: list[dict]) -> list[str]:
         sep = [c for c in t["criteria"] if c in best_c["criteria"] and c in best_l["criteria"]
                and not _overlap(best_c["criteria"][c], best_l["criteria"][c])]
         s = (f"On the {name} ({t['engine']}), the best classical controller is {best_c['controller']} "
-             f"(overall {_ci(oc)}) and the best learned one is {best_l['controller']} ({best_l['family']}, "
-             f"{_ci(ol)}): {verdict}.")
+             f"(overall {_said(best_c)}) and the best learned one is {best_l['controller']} ({best_l['family']}, "
+             f"{_said(best_l)}): {verdict}.")
         if sep:
             parts = [f"{c} ({best_c['controller']} {best_c['criteria'][c]['mean']:.2f}, "
                      f"{best_l['controller']} {best_l['criteria'][c]['mean']:.2f})" for c in sep]
@@ -281,9 +330,14 @@ def markdown(tabs: list[dict], source: str | None = None, heading: str = "###") 
                 v = x["criteria"].get(c)
                 cell = _ci(v)
                 if arm and v is not None and c in (x["error_ratio"] or {}):
-                    cell += f" ×{x['error_ratio'][c]:.2f}"
+                    cell += " " + _ratio(x["error_ratio"][c])
                 cells.append(cell)
-            cells += [f"**{_ci(x['overall'])}**", _ci(x["iqm"], 3), _poi(x["improvement"])]
+            iqm = _ci(x["iqm"], 3)
+            if arm and x["controller"] == AGG.ARM_REFERENCE:
+                iqm += " (the normalization's reference)"
+            elif x["iqm"] is not None and x["iqm"]["ci_low"] == x["iqm"]["ci_high"]:
+                iqm += " ‡"
+            cells += [_overall(x), iqm, _poi(x["improvement"])]
             if t["split"]:
                 sp = x["split"] or {}
                 cells += [_opt(sp.get("inside")), _opt(sp.get("held_out")), _opt(sp.get("gap"))]
@@ -292,6 +346,11 @@ def markdown(tabs: list[dict], source: str | None = None, heading: str = "###") 
     if any(x["improvement"] and x["improvement"]["resampled"] == "tasks" for t in tabs for x in t["rows"]):
         L += ["†: one run on each side (a baseline, a single agent): the runs cannot be resampled, so the "
               "interval resamples the tasks (scenario × condition) instead.", ""]
+    if any(x.get("overall_note") == "every resample equal" or (x["improvement"] and x["improvement"]["ci_low"]
+           is not None and x["improvement"]["ci_low"] == x["improvement"]["ci_high"])
+           or (x["iqm"] is not None and x["iqm"]["ci_low"] == x["iqm"]["ci_high"]) for t in tabs for x in t["rows"]):
+        L += ["‡: a zero-width interval: every resample gave the same value (the outcomes agree across the "
+              "resampled training seeds and episodes); more episodes per condition would widen it.", ""]
     if source:
         L += [f"Source: `{source}`.", ""]
     return "\n".join(L)

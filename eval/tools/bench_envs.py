@@ -30,6 +30,7 @@ from __future__ import annotations
 import argparse
 import json
 import platform
+import sys
 import time
 
 import gymnasium as gym
@@ -37,6 +38,7 @@ import numpy as np
 
 import envs
 from envs.engines import ENGINES
+from envs.progress import progress_bar
 
 __all__ = ["main"]
 
@@ -183,12 +185,13 @@ def _core_gflops(seconds: float = 0.5) -> float:
     return 16 * k / (time.process_time() - t0) / 1e9
 
 
-def _vector_section(env_id, sizes, args, single: dict, res: dict) -> None:
+def _vector_section(env_id, sizes, args, single: dict, res: dict, bar, say) -> None:
     steppers = {n: _vector_stepper(env_id, n, args.control_hz) for n in sizes}
     best = {n: 0.0 for n in sizes}
     for _ in range(args.repeats):
         for n, (fn, _) in steppers.items():
             best[n] = max(best[n], n * _rate(fn, args.seconds))
+            bar.update()
     ref = single.get("pybullet/env")
     for n in sizes:
         res[f"vector/{n}"] = round(best[n])
@@ -196,7 +199,7 @@ def _vector_section(env_id, sizes, args, single: dict, res: dict) -> None:
         if ref:
             res[f"vector/{n}_over_pybullet"] = round(best[n] / ref, 2)
             line += f"  = {best[n] / ref:5.1f} x the single PyBullet env ({ref:.0f})"
-        print(line + ("  (target >= 10 at N = 256)" if n == 256 else ""))
+        say(line + ("  (target >= 10 at N = 256)" if n == 256 else ""))
     for _, v in steppers.values():
         v.close()
     ns, n_links = _kernel_ns(env_id, args.control_hz)
@@ -204,7 +207,7 @@ def _vector_section(env_id, sizes, args, single: dict, res: dict) -> None:
     gf = _core_gflops()
     res.update({"kernel_ns_per_env_substep": round(ns, 1), "flops_per_substep": flops,
                 "kernel_gflops": round(flops / ns, 2), "core_gflops": round(gf, 2)})
-    print(f"{env_id:26s} kernel {ns:6.0f} ns per env-substep, ~{flops} flops -> {flops / ns:.2f} GFLOP/s; "
+    say(f"{env_id:26s} kernel {ns:6.0f} ns per env-substep, ~{flops} flops -> {flops / ns:.2f} GFLOP/s; "
           f"this core {gf:.2f} GFLOP/s on independent multiply-adds: the physics at that rate "
           f"{flops / gf:.0f} ns, {ns / (flops / gf):.1f}x from it")
 
@@ -219,6 +222,7 @@ def main(argv=None) -> dict:
     ap.add_argument("--integrator", default=None, help="MuJoCo's integrator (default: the env's, RK4)")
     ap.add_argument("--vector-sizes", default="1,16,64,256,1024",
                     help="comma-separated N of the vector-env section ('' skips it)")
+    ap.add_argument("--quiet", action="store_true", help="no progress bar")
     args = ap.parse_args(argv)
     try:
         sizes = [int(x) for x in args.vector_sizes.split(",") if x.strip()]
@@ -234,6 +238,10 @@ def main(argv=None) -> dict:
     acro_step = _env_stepper(acro)
     out = {"control_hz": args.control_hz, "mujoco_integrator": args.integrator or "RK4", "machine": platform.processor() or platform.machine(),
            "python": platform.python_version(), "envs": {}}
+    # one bar over every timed contender (envs.progress: on a terminal only, never with --quiet)
+    bar = progress_bar(len(envs.ENV_IDS) * args.repeats * (1 + 3 * len(engines) + len(sizes)), "bench",
+                       unit="timing", quiet=args.quiet)
+    say = print if bar.disable else (lambda line: bar.write(line, file=sys.stdout))
     for env_id in envs.ENV_IDS:
         contenders, keep = {"acrobot": acro_step}, []
         for eng in engines:
@@ -249,25 +257,27 @@ def main(argv=None) -> dict:
         for _ in range(args.repeats):
             for k, fn in contenders.items():
                 best[k] = max(best[k], _rate(fn, args.seconds))
+                bar.update()
         res = {k: round(v) for k, v in best.items()}
         for eng in engines:
             res[f"{eng}/env_over_bare"] = round(best[f"{eng}/env"] / best[f"{eng}/bare"], 3)
             res[f"{eng}/env_unwrapped_over_bare"] = round(best[f"{eng}/env_unwrapped"] / best[f"{eng}/bare"], 3)
             res[f"{eng}/env_over_acrobot"] = round(best[f"{eng}/env"] / best["acrobot"], 3)
-            print(f"{env_id:26s} {eng:8s} env {best[f'{eng}/env']:8.0f} steps/s (unwrapped "
+            say(f"{env_id:26s} {eng:8s} env {best[f'{eng}/env']:8.0f} steps/s (unwrapped "
                   f"{best[f'{eng}/env_unwrapped']:8.0f})  bare {best[f'{eng}/bare']:8.0f}  |  env/bare "
                   f"{res[f'{eng}/env_over_bare']:.2f} (unwrapped {res[f'{eng}/env_unwrapped_over_bare']:.2f}, "
                   f"target >= 0.8)  env/Acrobot-v1 {res[f'{eng}/env_over_acrobot']:.2f}")
         if {"pybullet", "mujoco"} <= set(engines):
             res["mujoco_over_pybullet"] = round(best["mujoco/env"] / best["pybullet/env"], 3)
-            print(f"{env_id:26s} MuJoCo env / PyBullet env {res['mujoco_over_pybullet']:.2f}  "
+            say(f"{env_id:26s} MuJoCo env / PyBullet env {res['mujoco_over_pybullet']:.2f}  "
                   f"(Acrobot-v1 {best['acrobot']:.0f} steps/s)")
         res["physics_substeps"] = keep[-1].n_sub
         if sizes:
-            _vector_section(env_id, sizes, args, best, res)
+            _vector_section(env_id, sizes, args, best, res, bar, say)
         out["envs"][env_id] = res
         for e in keep:
             e.close()
+    bar.close()
     print(json.dumps(out))
     return out
 

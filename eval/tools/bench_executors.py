@@ -36,6 +36,7 @@ class BenchArgs:
     episodes: int | None = None
     controllers: list[str] = dataclasses.field(default_factory=lambda: ["baselines"])
     workers: list[int] = dataclasses.field(default_factory=lambda: [1, 2])
+    quiet: bool = False
 
 
 def _numbers(done):
@@ -65,6 +66,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--episodes", type=int, default=None, help="episodes per condition (default: the suite's)")
     p.add_argument("--controllers", nargs="+", default=["baselines"], help="as for python -m eval (default: baselines)")
     p.add_argument("--workers", nargs="+", type=int, default=[1, 2], help="worker counts (default: 1 2)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
     a = BenchArgs(**vars(p.parse_args(argv)))
     notes: list[str] = []
     try:
@@ -85,7 +87,7 @@ def main(argv: list[str] | None = None) -> int:
             ex = make_executor(name, w)
             t0 = time.perf_counter()
             ex.start()
-            done = ex.map(jobs, progress=False)
+            done = ex.map(jobs, progress=not a.quiet)  # the bar of python -m eval (a terminal only)
             ex.close()
             wall = time.perf_counter() - t0
             nums = _numbers(done)

@@ -69,6 +69,8 @@ from pathlib import Path
 
 import numpy as np
 
+from envs.progress import progress_bar
+
 from ..stats.metrics import BOOT, bootstrap_ci
 from ..report.files import write_text
 
@@ -90,6 +92,7 @@ class Args:
     pybullet_dir: Path
     mujoco_dir: Path
     out: Path
+    quiet: bool = False
 
 
 def load(folder: Path) -> dict:
@@ -226,12 +229,17 @@ def _verdicts(records: list[dict]) -> dict[tuple, dict]:
     return out
 
 
-def compare(pb: dict, mj: dict) -> dict:
-    """The side-by-side rows (one per paired record and metric), the flips and the notes."""
+def compare(pb: dict, mj: dict, quiet: bool = True) -> dict:
+    """The side-by-side rows (one per paired record and metric), the flips and the notes.
+
+    ``quiet=False``: a progress bar over the paired records on a terminal (:func:`envs.progress.progress_bar`).
+    """
     pairs, notes = pair(pb, mj)
     vp, vm = _verdicts([p for p, _ in pairs]), _verdicts([m for _, m in pairs])
     rows, flips, fallback = [], [], {}
+    bar = progress_bar(len(pairs), "cross-engine", unit="record", quiet=quiet)
     for p, m in pairs:
+        bar.update()
         k = _key(p)
         for metric in p["metrics"]:
             if metric not in m["metrics"]:
@@ -266,6 +274,7 @@ def compare(pb: dict, mj: dict) -> dict:
         where = list(dict.fromkeys(where))
         notes.append(f"Δ from the two intervals (not paired) for {len(where)} record(s): {why}: "
                      + ", ".join(where[:5]) + (" …" if len(where) > 5 else ""))
+    bar.close()
     return {"suite": pb.get("suite"), "rows": rows, "flips": flips, "notes": notes,
             "verdicts": {"pybullet": vp, "mujoco": vm}, "pairs": len(pairs),
             "mujoco_integrator": _integrator(mj)}
@@ -351,14 +360,15 @@ def parse_args(argv=None) -> Args:
     ap.add_argument("pybullet_dir", type=Path, help="--out folder of the PyBullet run")
     ap.add_argument("mujoco_dir", type=Path, help="--out folder of the MuJoCo run")
     ap.add_argument("--out", type=Path, required=True, help="folder for cross_engine.md and cross_engine.csv")
+    ap.add_argument("--quiet", action="store_true", help="no progress bar")
     a = ap.parse_args(argv)
-    return Args(a.pybullet_dir, a.mujoco_dir, a.out)
+    return Args(a.pybullet_dir, a.mujoco_dir, a.out, a.quiet)
 
 
 def main(argv=None) -> dict:
     args = parse_args(argv)
     try:
-        res = compare(load(args.pybullet_dir), load(args.mujoco_dir))
+        res = compare(load(args.pybullet_dir), load(args.mujoco_dir), quiet=args.quiet)
     except CrossEngineError as e:
         raise SystemExit(f"error: {e}")
     args.out.mkdir(parents=True, exist_ok=True)

@@ -23,7 +23,7 @@ import json
 import sys
 from pathlib import Path
 
-from ..report.files import write_json, write_text
+from ..report.files import write_text
 from ..report.leaderboard import LeaderboardError, check_block, inputs, markdown, readme_block, replace_block, tables
 
 __all__ = ["ROOT", "load", "main"]
@@ -82,7 +82,7 @@ def main(argv=None) -> int:
         if a.save_inputs:
             doc = inputs(doc)
             src = Path(a.save_inputs)
-            write_json(src, doc)
+            write_text(src, json.dumps(doc, separators=(",", ":"), sort_keys=True) + "\n")  # compact: committed
         tabs = tables(doc)
         cmd = "make leaderboard RESULTS=" + _rel(src)
         page = ["# Robustness leaderboard", "",

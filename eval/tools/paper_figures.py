@@ -30,6 +30,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from envs.progress import progress_bar  # noqa: E402
+
 __all__ = ["CONTROLLERS", "REFERENCES", "PAPER_FIGURES", "JOINT_COLORS", "simulate_arm", "draw_arm",
            "draw_pendulum", "main"]
 
@@ -177,20 +179,26 @@ def _comparison_figure(runs, conditions):
     return fig
 
 
-def draw_arm(out_dir: str, disturbances=(None, "default"), episode_s: float = 8.0) -> list[str]:
+def draw_arm(out_dir: str, disturbances=(None, "default"), episode_s: float = 8.0, quiet: bool = False) -> list[str]:
     """Draw Fig. 4-9 for each disturbance setting (None = the paper's) and the comparison.
 
-    Returns the paths written.
+    A progress bar over the simulations on a terminal (:func:`envs.progress.progress_bar`; none with
+    ``quiet``, which also drops the per-simulation lines).  Returns the paths written.
     """
     os.makedirs(out_dir, exist_ok=True)
     runs, written = {}, []
+    bar = progress_bar(len(disturbances) * len(CONTROLLERS) * len(REFERENCES), "figures", unit="run", quiet=quiet)
+    say = print if bar.disable else bar.write
     for dist in disturbances:
         for name in CONTROLLERS:
             for ref in REFERENCES:
                 runs[(name, ref, dist)] = simulate_arm(name, ref, dist, episode_s=episode_s)
                 rms = _rms(runs[(name, ref, dist)]["err"])
-                print(f"  simulated {name:8s} {ref:9s} disturbance={dist!s:7s}  RMS error "
-                      f"{rms[0]:.3f}°, {rms[1]:.3f}°", flush=True)
+                bar.update()
+                if not quiet:
+                    say(f"  simulated {name:8s} {ref:9s} disturbance={dist!s:7s}  RMS error "
+                        f"{rms[0]:.3f}°, {rms[1]:.3f}°")
+    bar.close()
         suffix = "" if dist is None else "_payload"
         for num, name, ref, kind in PAPER_FIGURES:
             make = _position_figure if kind == "position" else _velocity_figure
@@ -222,12 +230,13 @@ def main(argv=None) -> int:
                     help="arm figures without the payload (the paper's), with it, or both (default)")
     ap.add_argument("--episode-s", type=float, default=8.0, help="arm episode length, s (default 8)")
     ap.add_argument("--skip-pendulum", action="store_true", help="draw the manipulator figures only")
+    ap.add_argument("--quiet", action="store_true", help="no progress bar, no per-simulation lines")
     args = ap.parse_args(argv)
     if not (args.episode_s > 0):
         ap.error(f"--episode-s must be > 0, got {args.episode_s}")
     dists = {"none": (None,), "default": ("default",), "both": (None, "default")}[args.disturbance]
     print(f"Han & Hong manipulator figures -> {args.out}")
-    written = draw_arm(args.out, dists, args.episode_s)
+    written = draw_arm(args.out, dists, args.episode_s, quiet=args.quiet)
     if not args.skip_pendulum:
         print(f"Nam & Yi pendulum figures -> {args.out}")
         written += draw_pendulum(args.out)

@@ -56,6 +56,7 @@ class SweepArgs:
     num_cpus: int | None = None
     ray_timeout_s: float = 5.0
     report: bool = False       # rewrite the result tables from the saved state, train nothing
+    quiet: bool = False        # no progress bar (there is none off a terminal either)
 
 
 @dataclass

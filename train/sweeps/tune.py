@@ -10,13 +10,15 @@ import time
 from pathlib import Path
 from typing import Any
 
+from envs.progress import progress_bar
+
 from ..run import TrainArgs, train
 from .load import load_sweep
 from .overrides import apply_overrides, env_kwargs_diff, hyperparams_diff, train_command, trial_overrides
 from .spec import ARM, PEN, PROJECT_ROOT, Sweep, SweepArgs, SweepError
 from .tables import write_results
 
-__all__ = ["objective", "run_trial", "param_space", "check_ray_address", "prepare_folder", "init_ray", "run_sweep"]
+__all__ = ["n_trials", "objective", "run_trial", "param_space", "check_ray_address", "prepare_folder", "init_ray", "run_sweep"]
 
 
 def objective(env_id: str, m: dict) -> float:
@@ -190,6 +192,35 @@ def init_ray(address: str | None, num_cpus: int | None, timeout_s: float, thread
     return True
 
 
+def n_trials(sw: Sweep) -> int:
+    """How many trials the sweep runs: ``num_samples`` draws of a search, or that many of every grid point."""
+    if sw.search:
+        return int(sw.num_samples)
+    n = len(sw.algos) * len(sw.env_ids) * len(sw.seeds)
+    for vals in sw.grid.values():
+        n *= len(vals)
+    return int(sw.num_samples) * n
+
+
+def _trial_bar(total: int, quiet: bool):
+    """A Ray Tune callback drawing trials done / total with the time left (:func:`envs.progress.progress_bar`)."""
+    from ray.tune import Callback
+
+    class TrialBar(Callback):
+        def __init__(self):
+            self.bar = progress_bar(total, "sweep", unit="trial", quiet=quiet, smoothing=0.0)
+
+        def on_trial_complete(self, iteration, trials, trial, **info):
+            self.bar.update()
+
+        def on_trial_error(self, iteration, trials, trial, **info):
+            self.bar.update()
+
+        def on_experiment_end(self, trials, **info):
+            self.bar.close()
+    return TrialBar()
+
+
 def run_sweep(args: SweepArgs) -> tuple[Path, list[dict]]:
     """Validate, run (or resume) the sweep, write the results; returns the sweep folder and the table's rows."""
     sw = load_sweep(args.sweep_file)
@@ -230,7 +261,9 @@ def run_sweep(args: SweepArgs) -> tuple[Path, list[dict]]:
                 tune_cfg = tune.TuneConfig(metric=sw.metric, mode=sw.mode, scheduler=scheduler,
                                            num_samples=sw.num_samples, max_concurrent_trials=sw.max_concurrent,
                                            trial_dirname_creator=_trial_dirname)
-            run_cfg = tune.RunConfig(name="tune", storage_path=str(out), verbose=1,
+            bar = _trial_bar(n_trials(sw), args.quiet)
+            run_cfg = tune.RunConfig(name="tune", storage_path=str(out), verbose=1 if bar.bar.disable else 0,
+                                     callbacks=[bar],
                                      checkpoint_config=tune.CheckpointConfig(num_to_keep=1),
                                      failure_config=tune.FailureConfig(max_failures=0))
             tuner = tune.Tuner(trainable, param_space=space, tune_config=tune_cfg, run_config=run_cfg)
