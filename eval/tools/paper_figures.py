@@ -198,13 +198,13 @@ def draw_arm(out_dir: str, disturbances=(None, "default"), episode_s: float = 8.
                 if not quiet:
                     say(f"  simulated {name:8s} {ref:9s} disturbance={dist!s:7s}  RMS error "
                         f"{rms[0]:.3f}°, {rms[1]:.3f}°")
-    bar.close()
         suffix = "" if dist is None else "_payload"
         for num, name, ref, kind in PAPER_FIGURES:
             make = _position_figure if kind == "position" else _velocity_figure
             fig = make(num, name, ref, dist, runs[(name, ref, dist)])
             path = os.path.join(out_dir, f"fig{num}_{name.split('-')[1]}_{ref}_{kind}{suffix}.png")
             written.append(_save(fig, path))
+    bar.close()
     written.append(_save(_comparison_figure(runs, list(disturbances)),
                          os.path.join(out_dir, "arm_error_comparison.png")))
     return written
