@@ -329,7 +329,7 @@ def _diverged_lines(doc: dict) -> list[str]:
     where = "; ".join(f"{w['controller']} on {w['scenario']}/{w['condition']}: {w['episodes']} of {w['of']}"
                       for w in d["records"][:12]) + (" …" if len(d["records"]) > 12 else "")
     return [f"- **diverged episodes: {d['episodes']} of {d['of']}** (the simulation blew up: a joint rate above "
-            f"envs.base.DIVERGED_RATE or a NaN; the episode ends there and counts as failed): {where}"]
+            f"envs.base.DIVERGED_RATE or a NaN; the episode is terminated there): {where}"]
 
 
 def _summary(recs, scen_order) -> list[str]:
