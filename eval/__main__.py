@@ -39,7 +39,8 @@ Exit status: 0 done; 2 bad input or an unreachable cluster (nothing ran); 3 jobs
 failed even after their retries (nothing written).
 
 Output in DIR (each file written atomically): ``results.json``,
-``results.csv``, ``report.md``, ``plots/*.png``, ``gifs/*.gif``.
+``results.csv``, ``report.md``, ``report.html`` (the same, one static page), ``plots/*.png``, ``gifs/*.gif``.
+A progress bar (episodes done / total, time left) on a terminal, none with ``--quiet`` or off one.
 """
 from __future__ import annotations
 
