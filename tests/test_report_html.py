@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-CONTROLLERS = ["arm-mvc", "dip-hybrid", "zero"]
+CONTROLLERS = ["arm-mvc", "dip-hybrid", "zero", "ppo-arm-s0", "ppo-dip-s0"]
 
 
 def _browser():
@@ -87,7 +87,7 @@ def test_clicking_a_header_sorts_the_table(page):
     from selenium.webdriver.common.by import By
     driver, _ = page
     tables = driver.find_elements(By.TAG_NAME, "table")
-    # the first table with 3+ rows and a column of numbers that is not already sorted
+    # the first table with a column of numbers (2+ rows) that is not already sorted
     for t, table in enumerate(tables):
         heads = table.find_elements(By.CSS_SELECTOR, "thead th")
         for col, th in enumerate(heads):
@@ -96,13 +96,13 @@ def test_clicking_a_header_sorts_the_table(page):
                 nums = [float(v.replace("*", "").split()[0]) for v in vals]
             except (ValueError, IndexError):
                 continue
-            if len(nums) >= 3 and nums != sorted(nums) and len(set(nums)) > 1:
+            if len(nums) >= 2 and nums != sorted(nums) and len(set(nums)) > 1:
                 break
         else:
             continue
         break
     else:
-        pytest.fail("no table with a numeric, unsorted column of 3+ rows to sort")
+        pytest.fail("no table with a numeric, unsorted column of 2+ rows to sort")
     th.click()
     up = [float(v.replace("*", "").split()[0]) for v in _column(driver, t, col)]
     assert up == sorted(nums)

@@ -88,10 +88,11 @@ def write_figure(path, agg: dict):
     return path
 
 
-def report_lines(doc: dict, fig_path: str | None = None) -> list[str]:
-    """The report's aggregate section (markdown lines)."""
+def report_lines(doc: dict, fig_path: str | None = None, robustness: bool = True) -> list[str]:
+    """The report's aggregate section (markdown lines); ``robustness=False`` leaves out the table of the
+    robustness intervals (the leaderboard, :mod:`eval.report.leaderboard`, holds them)."""
     L = []
-    robust = [r for r in doc.get("robustness") or [] if "criteria_ci" in r]
+    robust = [r for r in doc.get("robustness") or [] if "criteria_ci" in r] if robustness else []
     if robust:
         crits = list(dict.fromkeys(c for r in robust for c in r["criteria_ci"]))
         L += ["## Robustness: 95 % intervals", "",

@@ -308,9 +308,9 @@ def sentences(tabs: list[dict]) -> list[str]:
     return out
 
 
-def markdown(tabs: list[dict], source: str | None = None, heading: str = "###") -> str:
-    """The leaderboard tables as markdown (one per task), with the sentences first."""
-    L = [" ".join(sentences(tabs)), ""]
+def markdown(tabs: list[dict], source: str | None = None, heading: str = "###", words: bool = True) -> str:
+    """The leaderboard tables as markdown (one per task), with the sentences first (``words``)."""
+    L = [" ".join(sentences(tabs)), ""] if words else []
     for t in tabs:
         arm = t["task"] == AGG.ARM_ID
         eps = "/".join(map(str, t["episodes"]))
@@ -320,27 +320,26 @@ def markdown(tabs: list[dict], source: str | None = None, heading: str = "###") 
                                                  "the nominal one)" if arm else "")
               + f"; overall = mean over criteria; IQM of the normalized score ({t['normalization']}); "
               f"P(> {t['best_classical']}) = probability of improvement over the best classical controller.", ""]
-        head = ["family", "controller"] + t["criteria"] + ["overall", "IQM", f"P(> {t['best_classical']})"]
-        if t["split"]:
-            head += ["inside", "held out", "gap"]
+        head = ["family", "controller", "overall", "IQM", f"P(> {t['best_classical']})"] \
+            + (["inside", "held out", "gap"] if t["split"] else []) + t["criteria"]
         L += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         for x in t["rows"]:
-            cells = [x["family"], x["controller"] + (f" ({x['runs']} seeds)" if x["runs"] > 1 else "")]
+            iqm = _ci(x["iqm"], 3)
+            if arm and x["controller"] == AGG.ARM_REFERENCE:
+                iqm += " (the normalization's reference)"
+            elif x["iqm"] is not None and x["iqm"]["ci_low"] == x["iqm"]["ci_high"]:
+                iqm += " ‡"
+            cells = [x["family"], x["controller"] + (f" ({x['runs']} seeds)" if x["runs"] > 1 else ""),
+                     _overall(x), iqm, _poi(x["improvement"])]
+            if t["split"]:
+                sp = x["split"] or {}
+                cells += [_opt(sp.get("inside")), _opt(sp.get("held_out")), _opt(sp.get("gap"))]
             for c in t["criteria"]:
                 v = x["criteria"].get(c)
                 cell = _ci(v)
                 if arm and v is not None and c in (x["error_ratio"] or {}):
                     cell += " " + _ratio(x["error_ratio"][c])
                 cells.append(cell)
-            iqm = _ci(x["iqm"], 3)
-            if arm and x["controller"] == AGG.ARM_REFERENCE:
-                iqm += " (the normalization's reference)"
-            elif x["iqm"] is not None and x["iqm"]["ci_low"] == x["iqm"]["ci_high"]:
-                iqm += " ‡"
-            cells += [_overall(x), iqm, _poi(x["improvement"])]
-            if t["split"]:
-                sp = x["split"] or {}
-                cells += [_opt(sp.get("inside")), _opt(sp.get("held_out")), _opt(sp.get("gap"))]
             L.append("| " + " | ".join(cells) + " |")
         L.append("")
     if any(x["improvement"] and x["improvement"]["resampled"] == "tasks" for t in tabs for x in t["rows"]):

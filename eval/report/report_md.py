@@ -431,14 +431,19 @@ def report_text(doc: dict, scen_order: list[str], figs: dict, gifs: dict, compar
     if words:
         L += ["## Who wins", "", " ".join(words), ""]
     robust = doc.get("robustness") or []
+    board = False
     if robust:
         try:
-            L += ["## Leaderboard", "", LB.markdown(LB.tables(doc), heading="###")]
+            L += ["## Leaderboard", "", LB.markdown(LB.tables(doc), heading="###", words=False)]
+            board = True
         except LB.LeaderboardError as e:
             L += [f"(no leaderboard: {e})", ""]
     if not robust and recs:
         L += _summary(recs, scen_order)
-    if robust:
+    if robust and board:
+        for f in figs.get("_robustness", []):
+            L += [f"![robustness criteria]({f})", ""]
+    if robust and not board:
         crits = []
         for row in robust:
             crits += [c for c in row["criteria"] if c not in crits]
@@ -459,7 +464,7 @@ def report_text(doc: dict, scen_order: list[str], figs: dict, gifs: dict, compar
         L += [_table(rows, ["controller", "task"] + crits + ["overall"]), ""]
         for f in figs.get("_robustness", []):
             L += [f"![robustness criteria]({f})", ""]
-    L += AG.report_lines(doc, (figs.get("_aggregates") or [None])[0])
+    L += AG.report_lines(doc, (figs.get("_aggregates") or [None])[0], robustness=not board)
     for scen in scen_order:
         srec = [r for r in recs if r["scenario"] == scen]
         env_id = srec[0]["task"]
