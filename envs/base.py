@@ -37,6 +37,7 @@ import numpy as np
 
 from .disturbance import Disturbance
 from .engines import ChainSpec, World, check_engine, make_world
+from . import randomization as _rand
 
 COMMON_DEFAULTS: dict[str, Any] = {
     "disturbance": "default",
@@ -52,6 +53,7 @@ COMMON_DEFAULTS: dict[str, Any] = {
     "action_delay_s": 0.0,
     "torque_lag_s": 0.0,
     "torque_pulse": None,
+    "randomize": None,         # None | ranges drawn per episode (envs.randomization)
     "render_mode": None,
     "render_size": (320, 240),
     "engine": "pybullet",      # "pybullet" | "mujoco" | "analytic"
@@ -89,9 +91,13 @@ joints as given.  ``None`` keeps the default named.
 ``torque_pulse``        None or dict {"time_s": s >= 0, "duration_s": s > 0,
                         "torque": N·m, one number or one per robot joint (passive
                         joints included)}: an external torque pulse -- a push
+``randomize``           None or a dict of ranges drawn at every reset (``plant``,
+                        ``plant_friction``, ``disturbance``, ``obs_noise``,
+                        ``action_delay_s``, ``torque_lag_s``, ``torque_pulse``):
+                        :mod:`envs.randomization`; the draws in ``info["randomization"]``
 ``render_mode``         None or ``"rgb_array"``
 ``render_size``         (width px, height px), whole numbers >= 16 ((320, 240))
-``engine``              ``"pybullet"`` (default) or ``"mujoco"``
+``engine``              ``"pybullet"`` (default), ``"mujoco"`` or ``"analytic"``
 ``integrator``          MuJoCo only: None (``"RK4"``), ``"RK4"``, ``"Euler"`` or
                         ``"implicitfast"``
 ======================  ==========================================================
@@ -197,6 +203,7 @@ class PlanarRobotEnv(gym.Env):
         self.delay_steps = int(round(float(opts["action_delay_s"]) / self.dt))
         self.torque_lag_s = float(opts["torque_lag_s"])
         self.pulse = self._parse_pulse(opts["torque_pulse"])
+        self._setup_randomize(opts)
         rs = check_numbers(opts["render_size"], "render_size", 2, "(width px, height px), whole numbers >= 16")
         if min(rs) < 16 or any(x != int(x) for x in rs):
             raise ValueError(f"render_size must be (width px, height px), whole numbers >= 16, "
@@ -288,6 +295,53 @@ class PlanarRobotEnv(gym.Env):
         t0 = check_number(pulse["time_s"], "torque_pulse['time_s']", unit="s")
         dur = check_number(pulse["duration_s"], "torque_pulse['duration_s']", positive=True, unit="s")
         return t0, t0 + dur, torque
+
+    # -- randomization (envs.randomization) ------------------------------------------
+    def _setup_randomize(self, opts) -> None:
+        """Check ``randomize`` and keep the fixed (kwarg) values the episode's draws replace."""
+        self._randomize = _rand.check_spec(opts["randomize"], self.env_id)
+        self.randomization = None  # the episode's draws (a flat dict), or None without ``randomize``
+        if self._randomize is None:
+            return
+        if "disturbance" in self._randomize and self.disturbance is None:
+            raise _rand.RandomizationError(f"{self.env_id}: randomize['disturbance'] needs the disturbance on "
+                                           f"(the env has disturbance=None)")
+        # what a draw is applied to (a delay, lag or pulse the spec randomizes is replaced outright)
+        self._fixed = {"plant": self.plant_params, "disturbance": self.disturbance, "obs_noise": self.obs_noise}
+
+    def _randomize_episode(self) -> None:
+        """Draw this episode's values (``self.np_random``) and apply them; called first in ``reset``."""
+        spec = self._randomize
+        if spec is None:
+            return
+        fixed = self._fixed
+        n_fr = len(fixed["plant"].friction)
+        draws = _rand.draw(self.np_random, spec, n_friction=n_fr)
+        kw = _rand.episode_kwargs(spec, draws, n_friction=n_fr)
+        plant = fixed["plant"]
+        factors = _rand.plant_factors(plant, draws, self.env_id)
+        if factors:
+            plant = plant.replace(**{k: getattr(plant, k) * f for k, f in factors.items()})
+        if "plant_friction" in kw:
+            plant = plant.replace(friction=kw["plant_friction"])
+        if plant != self.plant_params:
+            chain = self._build_plant(plant)
+            if not self.world.rebuild(chain):
+                self.world.close()
+                self.world = self._make_world(chain)
+        if "disturbance" in kw:
+            self.disturbance = dataclasses.replace(fixed["disturbance"], **kw["disturbance"])
+        if "obs_noise" in kw:
+            sa, sr = fixed["obs_noise"]
+            self.obs_noise = (kw["obs_noise"].get("angle", sa), kw["obs_noise"].get("rate", sr))
+            self._noise_free = self.obs_noise == (0.0, 0.0)
+        if "action_delay_s" in kw:
+            self.delay_steps = int(round(kw["action_delay_s"] / self.dt))
+        if "torque_lag_s" in kw:
+            self.torque_lag_s = kw["torque_lag_s"]
+        if "torque_pulse" in kw:
+            self.pulse = self._parse_pulse(kw["torque_pulse"])
+        self.randomization = draws
 
     # -- the loop -----------------------------------------------------------------
     def _draw_phase(self) -> float:

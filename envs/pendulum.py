@@ -82,7 +82,7 @@ Info
 ``qpos``, ``qvel`` (θ1, θ2, θ3 and rates, true), ``theta_v``, ``theta_v_dot``,
 ``on_stop``, ``upright``, ``balanced_now``, ``torque`` (N·m, mean over the step),
 ``disturbance_qpos``, ``disturbance_qvel``, ``time`` (s, steps × dt), ``diverged``,
-``action_clipped``.
+``action_clipped``; with ``randomize``, ``randomization`` (the episode's draws).
 
 Version history
 ---------------
@@ -168,15 +168,12 @@ class DoublePendulumBalanceEnv(PlanarRobotEnv):
                                math.radians(check_number(tf, "terminate_fall_deg", positive=True, unit="deg, or None")))
 
         p = self.plant_params
-        self.plant_chain = pendulum_chain(p)
         self.actuated = [1]
         self.disturbance_joint = 2
         terms = self.plant_terms(p)
-        self.servo_inertia, self.servo_limit = terms["servo_inertia"], terms["servo_limit"]
         self.torque_limit = np.array(p.torque_limit)
         self.torque_limit_list = list(terms["torque_limit"])
-        self._vl_constants = terms["vl_constants"]
-        self.world = self._make_world(terms["spec"])
+        self.world = self._make_world(self._build_plant(p))
         self.camera_target = (0.0, 0.0, 0.22)
         self.camera_distance = fov_distance(0.85)
         self.metadata = dict(self.metadata, render_fps=int(round(1 / self.dt)))
@@ -198,9 +195,21 @@ class DoublePendulumBalanceEnv(PlanarRobotEnv):
                 "vl_constants": virtual_link_constants(p),
                 "stop_dev": p.ankle_limit - math.radians(OFF_STOP_MARGIN_DEG)}
 
+    def _build_plant(self, p: PendulumParams):
+        """Make ``p`` the simulated plant (its chain, servo inertia and limit, virtual link constants);
+        return its ChainSpec (:meth:`plant_terms`: the terms :mod:`envs.vector` reads too)."""
+        self.plant_params = p
+        self.plant_chain = pendulum_chain(p)
+        terms = self.plant_terms(p)
+        self.servo_inertia, self.servo_limit = terms["servo_inertia"], terms["servo_limit"]
+        self._vl_constants = terms["vl_constants"]
+        return terms["spec"]
+
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
-        q, qd, phase = self._draw_start(self._check_reset_options(options))
+        options = self._check_reset_options(options)
+        self._randomize_episode()           # draws first (envs.randomization), then the start
+        q, qd, phase = self._draw_start(options)
         self._reset_common(q, qd, phase)
         return self._obs(), self._info()
 
@@ -254,12 +263,15 @@ class DoublePendulumBalanceEnv(PlanarRobotEnv):
         dev1, tv, tvd, on_stop, upright, _ = self._flags() if flags is None else flags
         q, qd = self.q_list, self.qd_list
         buf = np.array(q + qd + self._applied)  # one array per step, the entries views of it
-        return {
+        info = {
             "qpos": buf[0:3], "qvel": buf[3:6], "theta_v": tv, "theta_v_dot": tvd,
             "on_stop": on_stop, "upright": upright, "balanced_now": upright and not on_stop,
             "torque": buf[6:7], "disturbance_qpos": q[2], "disturbance_qvel": qd[2],
             "time": self.steps * self.dt, "diverged": self.diverged, "action_clipped": self.action_clipped,
         }
+        if self.randomization is not None:
+            info["randomization"] = dict(self.randomization)
+        return info
 
     def step(self, action):
         a = self._check_action(action)
