@@ -164,3 +164,24 @@ def test_bad_input_is_refused_by_name(tmp_path, capsys):
     assert "has no robustness criteria" in capsys.readouterr().err
     assert tool.main([str(tmp_path / "missing")]) == 2
     assert "no results.json there" in capsys.readouterr().err
+
+
+def test_split_is_the_generalization_protocol(doc, tabs):
+    """The committed inside flags are eval.stats.generalization.split of the suite's own conditions, and the
+    inside / held-out scores are the criterion means over each side's pooled episodes."""
+    from eval.run.suites import get_suite
+    from eval.stats.generalization import split
+    for sc in get_suite("robustness")["scenarios"]:
+        want = split(sc["env_id"], sc["conditions"], sc["base"])
+        got = {r["condition"]["name"]: r["condition"]["inside"] for r in doc["records"] if r["task"] == sc["env_id"]}
+        assert got == want and 0 < sum(want.values()) < len(want), sc["name"]
+    x = next(r for r in tabs[A.ARM_ID]["rows"] if r["controller"] == "arm-mvc")
+    recs = [r for r in doc["records"] if r["task"] == A.ARM_ID and r["controller"] == "arm-mvc"]
+    for side, flag in (("inside", True), ("held_out", False)):
+        per = {}
+        for r in recs:
+            if r["condition"]["inside"] == flag:
+                for c in r["condition"]["criteria"]:
+                    per.setdefault(c, []).extend(np.ravel(r["per_episode"]["success"]))
+        assert x["split"][side] == pytest.approx(np.mean([np.mean(v) for v in per.values()]), abs=1e-12)
+    assert x["split"]["gap"] == pytest.approx(x["split"]["inside"] - x["split"]["held_out"], abs=1e-12)

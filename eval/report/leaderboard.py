@@ -16,8 +16,9 @@ One table per task (:func:`tables`, drawn by :func:`markdown`):
   (:func:`eval.stats.aggregates.compute`) and the probability of improvement over the best classical
   controller (:func:`eval.stats.aggregates.improvement`: its interval resamples the tasks when both
   sides are a single run);
-* where the records carry the generalization split (``condition["inside"]``: inside the training
-  ranges of the randomized agents or held out), the overall score inside, held out, and the gap.
+* where the task has shipped training ranges (the randomized recipes:
+  :func:`eval.stats.generalization.split`, conditions inside the ranges or held out), the overall
+  score inside, held out, and the gap (inside − held out) of every controller.
 
 Rows are sorted by overall score (then IQM).  Every number is recomputed from the records'
 per-episode values with the functions that wrote results.json, so a table and the run agree by
@@ -26,6 +27,7 @@ commit).  :func:`sentences` says in words who wins where.
 """
 from __future__ import annotations
 
+import copy
 import re
 from typing import Any
 
@@ -33,9 +35,10 @@ import numpy as np
 
 from ..run.controllers import agents_module
 from ..stats import aggregates as AGG
+from ..stats.generalization import split as generalization_split
 from ..stats.records import robustness_summary
 
-__all__ = ["FAMILIES", "PRIORS", "LeaderboardError", "family", "inputs", "tables", "markdown", "sentences",
+__all__ = ["FAMILIES", "PRIORS", "LeaderboardError", "family", "mark_split", "inputs", "tables", "markdown", "sentences",
            "BEGIN", "END", "readme_block", "replace_block", "check_block"]
 
 FAMILIES = ("classical", "pure", "pure randomized", "residual", "residual randomized", "other")
@@ -88,9 +91,32 @@ def family(unit: dict, manifest=None) -> str:
 
 
 # ------------------------------------------------------------------ inputs
+def mark_split(doc: dict) -> dict[str, str]:
+    """Mark every robustness record of a full results doc (in place) ``condition["inside"]``: inside the task's
+    shipped training ranges or held out (:func:`eval.stats.generalization.split`, on the record's merged env
+    kwargs).  Returns per task "split" or why there is none (no randomized recipe for it)."""
+    status = {}
+    for task in dict.fromkeys(r["task"] for r in doc["records"]):
+        recs = [r for r in doc["records"] if r["task"] == task and r["condition"]["criteria"]]
+        conds = list({r["condition"]["name"]: {"name": r["condition"]["name"], "kwargs": r["condition"]["kwargs"]}
+                      for r in recs}.values())
+        try:
+            inside = generalization_split(task, conds, base={})
+        except ValueError as e:
+            status[task] = f"no split: {e}"
+            continue
+        for r in recs:
+            r["condition"]["inside"] = bool(inside[r["condition"]["name"]])
+        status[task] = "split"
+    return status
+
+
 def inputs(doc: dict) -> dict:
-    """The part of a results doc the leaderboard reads (per-episode success and RMS error, conditions, provenance)."""
+    """The part of a results doc the leaderboard reads (per-episode success and RMS error, conditions, provenance,
+    the generalization split marked while the full env kwargs are at hand)."""
     _require(doc)
+    doc = copy.deepcopy(doc)
+    split_status = mark_split(doc) if "generalization" not in doc else doc["generalization"]
     keep_metrics = ("success_rate",)
     recs = []
     for r in doc["records"]:
@@ -106,7 +132,7 @@ def inputs(doc: dict) -> dict:
                             if k in r["per_episode"]},
         })
     keep = ("suite", "description", "arm_success", "controllers", "seeds", "seeds_file", "versions", "git", "timing")
-    return dict({k: doc[k] for k in keep if k in doc}, records=recs,
+    return dict({k: doc[k] for k in keep if k in doc}, records=recs, generalization=split_status,
                 note="the leaderboard's inputs of a python -m eval results.json (eval.report.leaderboard.inputs)")
 
 
@@ -164,8 +190,15 @@ def _split_scores(recs: list[dict], controller: str) -> dict[str, float] | None:
 
 
 def tables(doc: dict, manifest=None) -> list[dict[str, Any]]:
-    """One table per task of a robustness results doc (see the module docstring); JSON-ready."""
+    """One table per task of a robustness results doc (see the module docstring); JSON-ready.
+
+    A full results doc gets its generalization split here (:func:`mark_split`, on a copy); an inputs
+    file (:func:`inputs`) carries it already (its env kwargs are trimmed: never split again).
+    """
     _require(doc)
+    if "generalization" not in doc:
+        doc = copy.deepcopy(doc)
+        mark_split(doc)
     d = {"records": doc["records"], "robustness": robustness_summary(doc["records"])}
     AGG.robustness_intervals(d)
     agg = AGG.compute(d)["tasks"]
@@ -319,7 +352,10 @@ def markdown(tabs: list[dict], source: str | None = None, heading: str = "###", 
               "[95 % interval] per criterion" + (" and, after ×, the error ratio (the criterion's mean RMS error / "
                                                  "the nominal one)" if arm else "")
               + f"; overall = mean over criteria; IQM of the normalized score ({t['normalization']}); "
-              f"P(> {t['best_classical']}) = probability of improvement over the best classical controller.", ""]
+              f"P(> {t['best_classical']}) = probability of improvement over the best classical controller"
+              + ("; inside / held out = the overall score over the conditions inside the randomized recipes' "
+                 "training ranges / outside them (eval.stats.generalization), gap = inside − held out"
+                 if t["split"] else "") + ".", ""]
         head = ["family", "controller", "overall", "IQM", f"P(> {t['best_classical']})"] \
             + (["inside", "held out", "gap"] if t["split"] else []) + t["criteria"]
         L += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
