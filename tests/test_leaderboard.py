@@ -172,8 +172,10 @@ def test_split_is_the_generalization_protocol(doc, tabs):
     from eval.run.suites import get_suite
     from eval.stats.generalization import split
     for sc in get_suite("robustness")["scenarios"]:
-        want = split(sc["env_id"], sc["conditions"], sc["base"])
-        got = {r["condition"]["name"]: r["condition"]["inside"] for r in doc["records"] if r["task"] == sc["env_id"]}
+        conds = [c for c in sc["conditions"] if c["criteria"]]     # the heat map's grid-only cells count for none
+        want = split(sc["env_id"], conds, sc["base"])
+        got = {r["condition"]["name"]: r["condition"]["inside"] for r in doc["records"]
+               if r["task"] == sc["env_id"] and r["condition"]["criteria"]}
         assert got == want and 0 < sum(want.values()) < len(want), sc["name"]
     x = next(r for r in tabs[A.ARM_ID]["rows"] if r["controller"] == "arm-mvc")
     recs = [r for r in doc["records"] if r["task"] == A.ARM_ID and r["controller"] == "arm-mvc"]
