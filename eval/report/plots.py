@@ -21,7 +21,8 @@ from envs.scoring import REGION_DEG as UPRIGHT_DEG, STOP_DEV_DEG, WINDOW_S  # no
 from ..run.rollout import ARM_ID  # noqa: E402
 from .files import publish  # noqa: E402  (the one atomic-publish helper)
 
-__all__ = ["YLIM_PENDULUM", "COLORS", "trajectories", "LOG_DECADES", "use_log_scale", "bars", "heatmaps"]
+__all__ = ["YLIM_PENDULUM", "COLORS", "trajectories", "LOG_DECADES", "use_log_scale", "bars", "heatmaps",
+           "criteria_heatmap"]
 
 YLIM_PENDULUM = 25.0   # deg: the pendulum panels' axis (θv beyond it is marked as off scale)
 
@@ -235,4 +236,29 @@ def heatmaps(path, title: str, amplitudes: Sequence[float], freqs: Sequence[floa
     fig.suptitle(title)
     if im is not None:
         fig.colorbar(im, ax=axes.ravel().tolist(), shrink=0.8, label="success rate")
+    return _save(fig, path)
+
+
+def criteria_heatmap(path, title: str, controllers: Sequence[str], criteria: Sequence[str],
+                     values: np.ndarray, overall: Sequence[float]) -> Path:
+    """Success fraction of every controller (rows, best overall first) under every robustness criterion
+    (columns), with the overall score as the last column; missing cells hatched "n/a"."""
+    g = np.column_stack([np.asarray(values, dtype=float), np.asarray(overall, dtype=float)])
+    cols = list(criteria) + ["overall"]
+    fig, ax = plt.subplots(figsize=(1.0 * len(cols) + 2.6, 0.45 * len(controllers) + 1.8), constrained_layout=True)
+    im = ax.imshow(g, cmap="RdYlGn", vmin=0.0, vmax=1.0, aspect="auto")
+    for (i, j), v in np.ndenumerate(g):
+        if np.isfinite(v):
+            ax.text(j, i, f"{v:.2f}", ha="center", va="center", fontsize=8,
+                    fontweight="bold" if j == len(cols) - 1 else "normal")
+        else:
+            ax.add_patch(plt.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, hatch="///", edgecolor="0.6", lw=0))
+            ax.text(j, i, "n/a", ha="center", va="center", fontsize=7, color="0.4")
+    ax.axvline(len(cols) - 1.5, color="k", lw=1.5)
+    ax.set_xticks(range(len(cols)))
+    ax.set_xticklabels(cols, rotation=35, ha="right", fontsize=8)
+    ax.set_yticks(range(len(controllers)))
+    ax.set_yticklabels(controllers, fontsize=9)
+    ax.set_title(title, fontsize=10)
+    fig.colorbar(im, ax=ax, shrink=0.9, label="success fraction")
     return _save(fig, path)

@@ -126,7 +126,8 @@ def write_all(out: Path, doc: dict, showcase: dict, plots: bool = True) -> None:
             gifs[scen], compare[scen] = _animations(out, scen, env_id, recs, ctrls, showcase)
         robust = doc.get("robustness") or []
         if robust:
-            figs["_robustness"] = [str(p.relative_to(out)) for p in _robust_bars(out, robust, P)]
+            figs["_robustness"] = [str(p.relative_to(out)) for p in _criteria_heatmaps(out, doc, P)
+                                   + _robust_bars(out, robust, P)]
         if (doc.get("aggregates") or {}).get("tasks"):  # eval.stats.aggregates (rliable)
             figs["_aggregates"] = [str(AG.write_figure(out / "plots" / "aggregates.png",
                                                        doc["aggregates"]).relative_to(out))]
@@ -226,6 +227,25 @@ def _grid(recs):
                 g[i, j] = cells.get((c, a, f), np.nan)
         grids[c] = g
     return amps, freqs, grids
+
+
+def _criteria_heatmaps(out, doc, P):
+    """One heat map per task: controllers (best overall first) × robustness criteria, and the overall score."""
+    try:
+        tabs = LB.tables(doc)
+    except LB.LeaderboardError:
+        return []
+    paths = []
+    for t in tabs:
+        rows = t["rows"]
+        vals = np.array([[x["criteria"][c]["mean"] if c in x["criteria"] else np.nan for c in t["criteria"]]
+                         for x in rows])
+        short = "arm" if t["task"] == ARM_ID else "pendulum"
+        paths.append(P.criteria_heatmap(out / "plots" / f"robustness_heatmap_{short}.png",
+                                        f"{TASK_TITLE[t['task']]}: success fraction per robustness criterion "
+                                        f"({t['engine']})", [x["controller"] for x in rows], t["criteria"], vals,
+                                        [x["overall"]["mean"] for x in rows]))
+    return paths
 
 
 def _robust_bars(out, robust, P):
