@@ -334,7 +334,9 @@ def verdict(doc: dict, scen_order: list[str]) -> list[str]:
                 f"{c[0]} ({c[1]} {_fmt_mean(c[2]['mean'], main)} vs {c[3]} {_fmt_mean(c[4]['mean'], main)})"
                 for c in sep) + "."
         if same:
-            s += " Not separated in " + ", ".join(c[0] for c in same) + "."
+            s += " Not separated (95 % intervals overlap) in " + "; ".join(
+                f"{c[0]} ({c[1]} {_fmt_mean(c[2]['mean'], main)} vs {c[3]} {_fmt_mean(c[4]['mean'], main)})"
+                for c in same) + "."
         out.append(s)
     return out
 
