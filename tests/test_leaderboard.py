@@ -4,7 +4,7 @@ Its input is a committed results file, tests/data/leaderboard_results.json: the 
 (eval.report.leaderboard.inputs) of a real run,
 
     python -m eval --suite robustness --episodes 1 --controllers arm-mvc arm-ecc dip-sfc dip-hybrid ppo-res sac \\
-        --out runs/rob1 --workers 2 --no-plots
+        ppo-rand --out runs/rob1 --workers 2 --no-plots
     python -m eval.tools.leaderboard runs/rob1 --save-inputs tests/data/leaderboard_results.json
 
 Its numbers are checked against sums done here from the per-episode outcomes, the README's block
@@ -43,7 +43,9 @@ def _pooled(doc, task, controller, criterion):
 
 def test_committed_inputs_are_small_and_complete(doc):
     assert DATA.stat().st_size < 200_000
-    assert doc["suite"] == "robustness" and len(doc["records"]) == 2 * 33 + 2 * 58 + 2 * 33 + 2 * 58
+    units = {e: len(us) for e, us in doc["controllers"].items()}
+    assert units == {A.ARM_ID: 5, A.PENDULUM_ID: 4}
+    assert doc["suite"] == "robustness" and len(doc["records"]) == 5 * 33 + 4 * 58
 
 
 def test_cells_are_the_pooled_success_fractions(doc, tabs):
@@ -61,7 +63,7 @@ def test_families_order_and_best_classical(tabs):
     pen, arm = tabs[A.PENDULUM_ID], tabs[A.ARM_ID]
     fam = {x["controller"]: x["family"] for x in pen["rows"] + arm["rows"]}
     assert fam == {"dip-hybrid": "classical", "dip-sfc": "classical", "arm-mvc": "classical",
-                   "arm-ecc": "classical", "ppo-res": "residual", "sac": "pure"}
+                   "arm-ecc": "classical", "ppo-res": "residual", "sac": "pure", "ppo-rand": "pure randomized"}
     for t in (pen, arm):
         overall = [x["overall"]["mean"] for x in t["rows"]]
         assert overall == sorted(overall, reverse=True)
@@ -187,3 +189,14 @@ def test_split_is_the_generalization_protocol(doc, tabs):
                     per.setdefault(c, []).extend(np.ravel(r["per_episode"]["success"]))
         assert x["split"][side] == pytest.approx(np.mean([np.mean(v) for v in per.values()]), abs=1e-12)
     assert x["split"]["gap"] == pytest.approx(x["split"]["inside"] - x["split"]["held_out"], abs=1e-12)
+
+
+def test_diverged_episodes_are_counted_per_controller(doc, tabs):
+    arm = {x["controller"]: x for x in tabs[A.ARM_ID]["rows"]}
+    for name, x in arm.items():
+        recs = [r for r in doc["records"] if r["task"] == A.ARM_ID and r["controller"] == name]
+        assert x["diverged"]["episodes"] == sum(r["diverged_episodes"] for r in recs)
+        assert x["diverged"]["of"] == sum(r["episodes"] for r in recs)
+    # arm-mvc's torque loop blows up under the longest action delay (the run's MuJoCo-style divergence)
+    assert "delay-40ms" in arm["arm-mvc"]["diverged"]["conditions"]
+    assert "Diverged episodes" in L.markdown(list(tabs.values()))

@@ -127,6 +127,7 @@ def inputs(doc: dict) -> dict:
                           "kwargs": {k: v for k, v in c["kwargs"].items() if k in ("engine", "integrator")},
                           **({"inside": c["inside"]} if "inside" in c else {})},
             "episodes": r["episodes"], "members": r["members"], "eval_seeds": r["eval_seeds"],
+            **({"diverged_episodes": r["diverged_episodes"]} if "diverged_episodes" in r else {}),
             "metrics": {k: r["metrics"][k] for k in keep_metrics if k in r["metrics"]},
             "per_episode": {k: _round(r["per_episode"][k]) for k in ("success", "rms_error_deg")
                             if k in r["per_episode"]},
@@ -170,6 +171,16 @@ def _arm_ratios(recs: list[dict], controller: str, nominal: str) -> dict[str, fl
         for c in r["condition"]["criteria"]:
             out.setdefault(c, []).append(np.ravel(r["per_episode"]["rms_error_deg"]))
     return {c: float(np.mean(np.concatenate(v)) / max(ref, 1e-12)) for c, v in out.items() if c != "custom"}
+
+
+def _diverged(recs: list[dict], controller: str) -> dict[str, int] | None:
+    """Episodes of the controller's robustness conditions whose simulation diverged, of all its episodes
+    (None for results written before eval counted them)."""
+    mine = [r for r in recs if r["controller"] == controller and r["condition"]["criteria"]]
+    if not mine or any("diverged_episodes" not in r for r in mine):
+        return None
+    return {"episodes": sum(r["diverged_episodes"] for r in mine), "of": sum(r["episodes"] for r in mine),
+            "conditions": [r["condition"]["name"] for r in mine if r["diverged_episodes"]]}
 
 
 def _split_scores(recs: list[dict], controller: str) -> dict[str, float] | None:
@@ -227,7 +238,8 @@ def tables(doc: dict, manifest=None) -> list[dict[str, Any]]:
                          "overall": r["overall_ci"], "iqm": res.get("iqm", {}).get(r["controller"]),
                          "overall_note": _degenerate(r["overall_ci"], *shape.get(r["controller"], (1, 1))),
                          "error_ratio": _arm_ratios(recs, r["controller"], nominal) if task == AGG.ARM_ID else None,
-                         "split": _split_scores(recs, r["controller"])})
+                         "split": _split_scores(recs, r["controller"]),
+                         "diverged": _diverged(recs, r["controller"])})
         classical = [x for x in rows if x["family"] == "classical" and x["controller"] != "zero"]
         best = max(classical, key=lambda x: (x["overall"]["mean"], (x["iqm"] or {}).get("mean", 0.0)),
                    default=None) if classical else None
@@ -378,6 +390,15 @@ def markdown(tabs: list[dict], source: str | None = None, heading: str = "###", 
                 cells.append(cell)
             L.append("| " + " | ".join(cells) + " |")
         L.append("")
+        div = [x for x in t["rows"] if x["diverged"] and x["diverged"]["episodes"]]
+        if div:
+            L += ["Diverged episodes (the simulation blew up, `info[\"diverged\"]`; terminated there, scored as "
+                  "they ended): " + "; ".join(f"{x['controller']} {x['diverged']['episodes']} of "
+                                              f"{x['diverged']['of']} ({', '.join(x['diverged']['conditions'][:6])}"
+                                              + (" …" if len(x["diverged"]["conditions"]) > 6 else "") + ")"
+                                              for x in div) + ".", ""]
+        elif any(x["diverged"] for x in t["rows"]):
+            L += ["No episode diverged.", ""]
     if any(x["improvement"] and x["improvement"]["resampled"] == "tasks" for t in tabs for x in t["rows"]):
         L += ["†: one run on each side (a baseline, a single agent): the runs cannot be resampled, so the "
               "interval resamples the tasks (scenario × condition) instead.", ""]
