@@ -197,6 +197,6 @@ def test_diverged_episodes_are_counted_per_controller(doc, tabs):
         recs = [r for r in doc["records"] if r["task"] == A.ARM_ID and r["controller"] == name]
         assert x["diverged"]["episodes"] == sum(r["diverged_episodes"] for r in recs)
         assert x["diverged"]["of"] == sum(r["episodes"] for r in recs)
-    # arm-mvc's torque loop blows up under the longest action delay (the run's MuJoCo-style divergence)
+    # arm-mvc's loop goes unstable under the longest action delay: joint rates past envs.base.DIVERGED_RATE
     assert "delay-40ms" in arm["arm-mvc"]["diverged"]["conditions"]
     assert "Diverged episodes" in L.markdown(list(tabs.values()))
