@@ -3,7 +3,7 @@
 Usage::
 
     python -m train.bench [--algo ppo] [--env TwoLinkArmTracking-v0] [--conf-file agents/hyperparams/tuned/ppo.yml]
-        [--timesteps 16384] [--repeats 2]
+        [--timesteps 16384] [--repeats 2] [--quiet]
 
 Builds the training of ``python -m train`` for the recipe (its hyperparameters, wrappers, ``n_envs``,
 VecNormalize; no periodic evaluation, no checkpoints) three ways -- ``n_envs`` single PyBullet envs in a
@@ -27,6 +27,8 @@ import sys
 import time
 
 from stable_baselines3.common.vec_env import VecEnvWrapper
+
+from envs.progress import progress_bar
 
 __all__ = ["MODES", "bench_mode", "adapter_overhead", "main"]
 
@@ -145,18 +147,23 @@ def main(argv=None) -> int:
     p.add_argument("--conf-file", default="agents/hyperparams/tuned/ppo.yml")
     p.add_argument("--timesteps", type=int, default=16384, help="env steps per learn() (default 16384)")
     p.add_argument("--repeats", type=int, default=2, help="repeats of each mode, interleaved (default 2)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
     a = p.parse_args(argv)
     if a.timesteps < 1 or a.repeats < 1:
         p.error("--timesteps and --repeats must be >= 1")
     best: dict[str, dict] = {}
     for label, vec, engine in MODES:  # warm-up: numba compiles the vector env's loops once per process
         bench_mode(a.algo, a.env, a.conf_file, vec, engine, 1)
+    bar = progress_bar(a.repeats * len(MODES), "bench-train", unit="learn", quiet=a.quiet)  # envs.progress
+    say = print if bar.disable else (lambda line: bar.write(line, file=sys.stdout))
     for r in range(a.repeats):
         for label, vec, engine in MODES:
             m = bench_mode(a.algo, a.env, a.conf_file, vec, engine, a.timesteps)
             if label not in best or m["cpu_s"] < best[label]["cpu_s"]:
                 best[label] = m
-            print(f"  repeat {r + 1}: {label}: {m['steps'] / m['cpu_s']:.0f} env steps/CPU s", flush=True)
+            bar.update()
+            say(f"  repeat {r + 1}: {label}: {m['steps'] / m['cpu_s']:.0f} env steps/CPU s")
+    bar.close()
     res, env_kwargs = _recipe(a.algo, a.env, a.conf_file)
     print(f"\n{a.algo} on {a.env}, {a.conf_file}: n_envs {res['n_envs']}, {best[MODES[0][0]]['steps']} env steps a "
           f"learn(), best of {a.repeats}, one core, CPU time\n")
