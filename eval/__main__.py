@@ -47,7 +47,8 @@ Exit status: 0 done; 2 bad input or an unreachable cluster (nothing ran); 3 jobs
 failed even after their retries (nothing written).
 
 Output in DIR (each file written atomically): ``results.json``,
-``results.csv``, ``report.md``, ``plots/*.png``, ``gifs/*.gif``.
+``results.csv``, ``report.md``, ``report.html`` (the same, one static page), ``plots/*.png``, ``gifs/*.gif``.
+A progress bar (episodes done / total, time left) on a terminal, none with ``--quiet`` or off one.
 """
 from __future__ import annotations
 
@@ -67,7 +68,7 @@ from .run.prepare import EvalArgs, prepare
 from .run.rollout import DEFAULT_ENGINE, ENGINES
 from .run.provenance import git_info, host_info, versions
 from .stats import aggregates
-from .stats.records import BOOT, aggregate, robustness_summary
+from .stats.records import BOOT, aggregate, diverged_summary, robustness_summary
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -144,6 +145,7 @@ def document(args: EvalArgs, suite, units, records, notes) -> dict:
         "training_engines": {e: {u["key"]: u["training_engine"] for u in us if "training_engine" in u}
                              for e, us in units.items()},
         "condition_override": args.condition,
+        "diverged": diverged_summary(records),
         "notes": notes,
         "versions": versions(),
         "git": git_info(),
