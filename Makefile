@@ -3,6 +3,9 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 PIP    := $(VENV)/bin/pip
 STAMP  := $(VENV)/.installed-$(shell sha1sum requirements.txt | cut -c1-12)
+# the two pins set-up needs before the rest, read from requirements.txt (the one place for every pin)
+TORCH_PIN := $(shell grep -m1 -i "^torch==" requirements.txt)
+UV_PIN    := $(shell grep -m1 -i "^uv==" requirements.txt)
 # Importable from any directory: a .pth file in the venv's site-packages naming this checkout (the layout
 # stays as it is: the top-level packages are not a wheel, see pyproject.toml). Rewritten by every `make setup`.
 PTH    := $(PY) -c 'import os, pathlib, sysconfig; p = pathlib.Path(sysconfig.get_paths()["purelib"], "dip_arm_testbed.pth"); t = p.with_suffix(".tmp"); t.write_text(os.getcwd() + "\n"); os.replace(t, p); print("importable from any directory:", p, "->", os.getcwd())'
@@ -11,10 +14,15 @@ PTH    := $(PY) -c 'import os, pathlib, sysconfig; p = pathlib.Path(sysconfig.ge
 
 $(STAMP): requirements.txt
 	python3 -m venv $(VENV)
-	$(PIP) install --quiet --upgrade pip
-	# torch first, pinned: the CPU build on local disk (an unpinned torch pulls CUDA).
-	$(PIP) install --quiet torch==2.13.0
-	$(PIP) install --quiet -r requirements.txt
+	# torch first, with pip and without its dependencies: the CPU build on local disk, which pip's configuration
+	# finds (an unpinned torch pulls CUDA; uv does not look there). The rest come from requirements.txt below.
+	$(PIP) install --quiet --no-deps $(TORCH_PIN)
+	# everything else with uv (the same exact pins in a fraction of pip's time; the torch above satisfies its pin,
+	# so uv keeps it), compiled to bytecode as pip does; pip alone where uv cannot be had
+	{ $(PIP) install --quiet $(UV_PIN) && $(VENV)/bin/uv pip install --quiet --compile-bytecode --python $(PY) \
+	    -r requirements.txt; } || \
+	  { echo "uv unavailable: installing with pip"; $(PIP) install --quiet --upgrade pip && \
+	    $(PIP) install --quiet -r requirements.txt; }
 	rm -f $(VENV)/.installed-*
 	$(PTH)
 	touch $(STAMP)
