@@ -6,6 +6,8 @@ STAMP  := $(VENV)/.installed-$(shell sha1sum requirements.txt | cut -c1-12)
 # the two pins set-up needs before the rest, read from requirements.txt (the one place for every pin)
 TORCH_PIN := $(shell grep -m1 -i "^torch==" requirements.txt)
 UV_PIN    := $(shell grep -m1 -i "^uv==" requirements.txt)
+# `make test` runs one pytest worker per core; TEST_JOBS=1 runs the suite in one process
+TEST_JOBS ?= $(shell nproc)
 # Importable from any directory: a .pth file in the venv's site-packages naming this checkout (the layout
 # stays as it is: the top-level packages are not a wheel, see pyproject.toml). Rewritten by every `make setup`.
 PTH    := $(PY) -c 'import os, pathlib, sysconfig; p = pathlib.Path(sysconfig.get_paths()["purelib"], "dip_arm_testbed.pth"); t = p.with_suffix(".tmp"); t.write_text(os.getcwd() + "\n"); os.replace(t, p); print("importable from any directory:", p, "->", os.getcwd())'
@@ -31,7 +33,8 @@ setup: $(STAMP)
 	$(PTH)
 
 test: $(STAMP)
-	$(PY) -m pytest -q
+	# every test, one pytest-xdist worker per core (tests/conftest.py: what shares a worker, what starts first)
+	$(PY) -m pytest -q -n $(TEST_JOBS)
 
 demo: $(STAMP)
 	# the quick profile of the paper suite (3-minute budget); `python -m eval --suite paper` is the full one

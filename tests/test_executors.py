@@ -49,6 +49,7 @@ def local_smoke(tmp_path_factory):
     return json.loads((out / "results.json").read_text())
 
 
+@pytest.mark.ray
 def test_two_node_cluster_gives_the_local_numbers_despite_a_killed_worker(cluster, local_smoke, tmp_path):
     """The smoke suite on the two-node cluster, job 0's worker killed on its first attempt."""
     marker = tmp_path / "marker"
@@ -75,6 +76,7 @@ def test_killed_local_worker_is_retried(tmp_path):
     assert records(tmp_path / "out") == records(tmp_path / "ref")
 
 
+@pytest.mark.ray
 def test_job_that_always_dies_fails_and_writes_nothing(cluster, tmp_path):
     p = run_eval(*SHORT, "--out", tmp_path / "out", "--executor", "ray", "--ray-address", cluster,
                  "--retries", 1, env={"EVAL_TEST_KILL_JOB": f"2:always:{tmp_path / 'marker'}"})
@@ -94,6 +96,7 @@ def test_unreachable_cluster_is_an_error_before_any_job(tmp_path):
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.ray
 def test_missing_token_is_a_clear_error(cluster, tmp_path):
     p = run_eval(*SHORT, "--out", tmp_path / "out", "--executor", "ray", "--ray-address", cluster,
                  env={"RAY_AUTH_MODE": "token", "RAY_AUTH_TOKEN_PATH": str(tmp_path / "none"), "HOME": str(tmp_path)})

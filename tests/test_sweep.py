@@ -141,6 +141,7 @@ def _sweep_cmd(sweep, out, *extra):
 
 
 @pytest.mark.slow
+@pytest.mark.ray
 def test_tiny_sweep_interrupted_resumes_and_exports(tmp_path):
     sweep, out = _tiny_sweep(tmp_path), tmp_path / "sweep"
     env = dict(os.environ, PYTHONPATH=str(ROOT))
