@@ -81,7 +81,7 @@ Info
 ``qpos``, ``qvel`` (true θ, θ̇), ``reference`` (θd, θ̇d, θ̈d as a (3, 2) array),
 ``error`` (θd − θ, rad), ``torque`` (mean applied torque over the step, N·m),
 ``disturbance_qpos``, ``disturbance_qvel``, ``time`` (s, steps × dt), ``diverged``,
-``action_clipped``.
+``action_clipped``; with ``randomize``, ``randomization`` (the episode's draws).
 
 Version history
 ---------------
@@ -145,12 +145,8 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
         self.start_noise, self.sigma = math.radians(noise), math.radians(sigma)
 
         p = self.plant_params
-        if self.disturbance is None:
-            self.payload = None
-            self.plant_chain = arm_chain(p)
-        else:
-            self.payload = PayloadParams(mass=self.disturbance.mass, length=self.disturbance.length)
-            self.plant_chain = arm_payload_chain(p, self.payload)
+        self.payload = (None if self.disturbance is None else
+                        PayloadParams(mass=self.disturbance.mass, length=self.disturbance.length))
         self.actuated = [0, 1]
         self.disturbance_joint = None if self.payload is None else 2
         terms = self.plant_terms(p, self.payload)
@@ -158,7 +154,7 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
             self.servo_inertia, self.servo_limit = terms["servo_inertia"], terms["servo_limit"]
         self.torque_limit = np.array(p.torque_limit)
         self.torque_limit_list = list(terms["torque_limit"])
-        self.world = self._make_world(terms["spec"])
+        self.world = self._make_world(self._build_plant(p))
         self.camera_target = (0.35, 0.0, 0.1)
         self.camera_distance = fov_distance(2.4)
         self.metadata = dict(self.metadata, render_fps=int(round(1 / self.dt)))
@@ -190,9 +186,21 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
                 "servo_inertia": None if payload is None else payload.link().inertia_joint,
                 "servo_limit": PAYLOAD_SERVO_LIMIT, "torque_limit": tuple(float(x) for x in p.torque_limit)}
 
+    def _build_plant(self, p: ArmParams):
+        """Make ``p`` the simulated plant (its chain, with the payload; the servo's inertia and limit);
+        return its ChainSpec (:meth:`plant_terms`: the terms :mod:`envs.vector` reads too)."""
+        self.plant_params = p
+        self.plant_chain = arm_chain(p) if self.payload is None else arm_payload_chain(p, self.payload)
+        terms = self.plant_terms(p, self.payload)
+        if self.payload is not None:
+            self.servo_inertia, self.servo_limit = terms["servo_inertia"], terms["servo_limit"]
+        return terms["spec"]
+
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
-        q, qd, phase = self._draw_start(self._check_reset_options(options))
+        options = self._check_reset_options(options)
+        self._randomize_episode()           # draws first (envs.randomization), then the start
+        q, qd, phase = self._draw_start(options)
         self._reset_common(q, qd, phase)
         self._update_ref()
         return self._obs(), self._info(*self._error())
@@ -234,12 +242,15 @@ class TwoLinkArmTrackingEnv(PlanarRobotEnv):
         # one array per step, the entries views of it (fewer allocations on the hot path)
         buf = np.array([q[0], q[1], qd[0], qd[1], r0, r1, v0, v1, c0, c1, e0, e1, T[0], T[1]])
         pay = self.payload is not None
-        return {
+        info = {
             "qpos": buf[0:2], "qvel": buf[2:4], "reference": buf[4:10].reshape(3, 2), "error": buf[10:12],
             "torque": buf[12:14],
             "disturbance_qpos": q[2] if pay else 0.0, "disturbance_qvel": qd[2] if pay else 0.0,
             "time": self.steps * self.dt, "diverged": self.diverged, "action_clipped": self.action_clipped,
         }
+        if self.randomization is not None:
+            info["randomization"] = dict(self.randomization)
+        return info
 
     def _error(self):
         (r0, r1), _, _ = self._ref_t
