@@ -16,15 +16,16 @@ PTH    := $(PY) -c 'import os, pathlib, sysconfig; p = pathlib.Path(sysconfig.ge
 
 $(STAMP): requirements.txt
 	python3 -m venv $(VENV)
-	# torch first, with pip and without its dependencies: the CPU build on local disk, which pip's configuration
-	# finds (an unpinned torch pulls CUDA; uv does not look there). The rest come from requirements.txt below.
-	$(PIP) install --quiet --no-deps $(TORCH_PIN)
-	# everything else with uv (the same exact pins in a fraction of pip's time; the torch above satisfies its pin,
-	# so uv keeps it), compiled to bytecode as pip does; pip alone where uv cannot be had
+	# torch's pinned CPU build, fetched by pip (its configuration finds the wheel on local disk; an unpinned
+	# torch pulls CUDA, and uv does not look there) into a folder both installers read
+	$(PIP) download --quiet --no-deps --dest $(VENV)/wheels $(TORCH_PIN)
+	# requirements.txt with uv (the same exact pins in a fraction of pip's time), compiled to bytecode as pip
+	# does; with pip where uv cannot be had
 	{ $(PIP) install --quiet $(UV_PIN) && $(VENV)/bin/uv pip install --quiet --compile-bytecode --python $(PY) \
-	    -r requirements.txt; } || \
+	    --find-links $(VENV)/wheels -r requirements.txt; } || \
 	  { echo "uv unavailable: installing with pip"; $(PIP) install --quiet --upgrade pip && \
-	    $(PIP) install --quiet -r requirements.txt; }
+	    $(PIP) install --quiet --find-links $(VENV)/wheels -r requirements.txt; }
+	rm -rf $(VENV)/wheels
 	rm -f $(VENV)/.installed-*
 	$(PTH)
 	touch $(STAMP)
