@@ -1,7 +1,7 @@
-"""How the suite runs on several cores (``make test``: ``pytest -n <cores> --dist loadgroup``).
+"""How the suite runs on several cores (``make test``: ``pytest -n <cores>``).
 
-pytest-xdist hands tests to worker processes one at a time, except tests of one ``xdist_group``,
-which go to one worker together.  The rules, set here:
+pytest-xdist hands tests to worker processes one at a time, except tests of one group, which go to
+one worker together (the scheduler below).  The rules, set here:
 
 * **A module-scoped fixture is computed once.**  Every test that uses a module- or session-scoped
   fixture of this folder (the smoke suites of ``tests/test_eval.py``, the Ray cluster of
@@ -23,7 +23,10 @@ passes on one process (``pytest -n 0``) as on several.
 """
 from __future__ import annotations
 
+import json
 import os
+import shutil
+import tempfile
 from pathlib import Path
 
 # before anything imports torch or numpy: the workers pytest-xdist starts, and every command a test
@@ -36,6 +39,7 @@ import pytest  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 RAY_GROUP = "ray"
+GROUPS_FILE = "test_groups_file"
 
 
 def _shared_fixture_scope(item) -> str | None:
@@ -67,12 +71,55 @@ def _group(item) -> str | None:
     return None
 
 
-@pytest.hookimpl(tryfirst=True)   # before xdist reads the groups into the test ids
 def pytest_collection_modifyitems(config, items):
-    first, rest = [], []
+    first, rest, groups = [], [], {}
     for item in items:
         group = _group(item)
-        if group is not None and item.get_closest_marker("xdist_group") is None:
-            item.add_marker(pytest.mark.xdist_group(group))
+        if group is not None:
+            groups[item.nodeid] = group
         (first if group is not None or item.get_closest_marker("slow") is not None else rest).append(item)
     items[:] = first + rest
+    path = getattr(config, "workerinput", {}).get(GROUPS_FILE)
+    if path:   # an xdist worker: tell the controller's scheduler (every worker collects the same tests)
+        tmp = f"{path}.{config.workerinput['workerid']}"
+        Path(tmp).write_text(json.dumps(groups))
+        os.replace(tmp, path)
+
+
+# ------------------------------------------------------------------ the controller's side (pytest -n N)
+def pytest_configure_node(node):
+    """Give each worker the file its collection writes the groups to."""
+    config = node.config
+    if not hasattr(config, "_test_groups_dir"):
+        config._test_groups_dir = tempfile.mkdtemp(prefix="pytest-groups-")
+    node.workerinput[GROUPS_FILE] = os.path.join(config._test_groups_dir, "groups.json")
+
+
+def pytest_xdist_make_scheduler(config, log):
+    """pytest-xdist's scope scheduler with this file's groups as the scopes (each other test its own),
+    in the collected order (slow and grouped tests first).
+
+    Done here, not by ``--dist loadgroup``: that mode rewrites ``item._nodeid``, which pytest 9's items
+    no longer read, so its groups had no effect (tests of one module fixture ran on both workers).
+    """
+    if config.getvalue("dist") != "load":   # another --dist asked for by name
+        return None
+    from xdist.scheduler import LoadScopeScheduling
+
+    class GroupScheduling(LoadScopeScheduling):
+        _groups: dict | None = None
+
+        def _split_scope(self, nodeid: str) -> str:
+            if self._groups is None:   # the workers have collected by the time scheduling starts
+                path = Path(config._test_groups_dir, "groups.json")
+                self._groups = json.loads(path.read_text()) if path.is_file() else {}
+            return self._groups.get(nodeid, nodeid)
+
+    config.option.loadscopereorder = False
+    return GroupScheduling(config, log)
+
+
+def pytest_unconfigure(config):
+    d = getattr(config, "_test_groups_dir", None)
+    if d:
+        shutil.rmtree(d, ignore_errors=True)
