@@ -28,7 +28,10 @@ SMALL = {"ppo": ["n_envs:2", "n_steps:64", "batch_size:64", "n_epochs:2"],
          "sac": ["learning_starts:100", "buffer_size:5000", "gradient_steps:2"],
          "td3": ["learning_starts:100", "buffer_size:5000", "gradient_steps:2"],
          "tqc": ["learning_starts:100", "buffer_size:5000", "gradient_steps:2"],
-         "crossq": ["learning_starts:100", "buffer_size:5000", "gradient_steps:2"]}
+         # CrossQ's yml critics ([512, 512], batch 256) cost 26 CPU s for 300 steps; the test checks the run's
+         # plumbing (class, step count, load, predict shapes), which narrow networks go through the same way
+         "crossq": ["learning_starts:100", "buffer_size:5000", "gradient_steps:2", "batch_size:64",
+                    "policy_kwargs:dict(net_arch=dict(pi=[64, 64], qf=[64, 64]))"]}
 
 
 def run_train(*args, check=True):
