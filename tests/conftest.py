@@ -18,8 +18,9 @@ one worker together (the scheduler below).  The rules, set here:
   of the run (in their collected order otherwise): started last, a two-minute training would leave
   the other cores idle at the end.
 
-No rule changes what a test asserts, and no test depends on another's order or process: the suite
-passes on one process (``pytest -n 0``) as on several.
+No rule changes what a test asserts, and no test depends on another's order or process: on two
+workers each takes whichever test comes next, so the share of each differs from run to run, and the
+suite passes (docs/testing.md has the figures).
 """
 from __future__ import annotations
 
@@ -58,6 +59,7 @@ def _shared_fixture_scope(item) -> str | None:
 
 
 def _group(item) -> str | None:
+    """The group ``item`` runs in (the rules above), or None: any worker."""
     if item.get_closest_marker("ray") is not None:
         return RAY_GROUP
     mark = item.get_closest_marker("xdist_group")
@@ -72,6 +74,7 @@ def _group(item) -> str | None:
 
 
 def pytest_collection_modifyitems(config, items):
+    """Grouped and slow tests first; on an xdist worker, the groups written for the controller."""
     first, rest, groups = [], [], {}
     for item in items:
         group = _group(item)
