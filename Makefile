@@ -3,6 +3,11 @@ VENV   ?= .venv
 PY     := $(VENV)/bin/python
 PIP    := $(VENV)/bin/pip
 STAMP  := $(VENV)/.installed-$(shell sha1sum requirements.txt | cut -c1-12)
+# the two pins set-up needs before the rest, read from requirements.txt (the one place for every pin)
+TORCH_PIN := $(shell grep -m1 -i "^torch==" requirements.txt)
+UV_PIN    := $(shell grep -m1 -i "^uv==" requirements.txt)
+# `make test` runs one pytest worker per core; TEST_JOBS=1 runs the suite in one process
+TEST_JOBS ?= $(shell nproc)
 # Importable from any directory: a .pth file in the venv's site-packages naming this checkout (the layout
 # stays as it is: the top-level packages are not a wheel, see pyproject.toml). Rewritten by every `make setup`.
 PTH    := $(PY) -c 'import os, pathlib, sysconfig; p = pathlib.Path(sysconfig.get_paths()["purelib"], "dip_arm_testbed.pth"); t = p.with_suffix(".tmp"); t.write_text(os.getcwd() + "\n"); os.replace(t, p); print("importable from any directory:", p, "->", os.getcwd())'
@@ -11,10 +16,16 @@ PTH    := $(PY) -c 'import os, pathlib, sysconfig; p = pathlib.Path(sysconfig.ge
 
 $(STAMP): requirements.txt
 	python3 -m venv $(VENV)
-	$(PIP) install --quiet --upgrade pip
-	# torch first, pinned: the CPU build on local disk (an unpinned torch pulls CUDA).
-	$(PIP) install --quiet torch==2.13.0
-	$(PIP) install --quiet -r requirements.txt
+	# torch's pinned CPU build, fetched by pip (its configuration finds the wheel on local disk; an unpinned
+	# torch pulls CUDA, and uv does not look there) into a folder both installers read
+	$(PIP) download --quiet --no-deps --dest $(VENV)/wheels $(TORCH_PIN)
+	# requirements.txt with uv (the same exact pins in a fraction of pip's time), compiled to bytecode as pip
+	# does; with pip where uv cannot be had
+	{ $(PIP) install --quiet $(UV_PIN) && $(VENV)/bin/uv pip install --quiet --compile-bytecode --python $(PY) \
+	    --find-links $(VENV)/wheels -r requirements.txt; } || \
+	  { echo "uv unavailable: installing with pip"; $(PIP) install --quiet --upgrade pip && \
+	    $(PIP) install --quiet --find-links $(VENV)/wheels -r requirements.txt; }
+	rm -rf $(VENV)/wheels
 	rm -f $(VENV)/.installed-*
 	$(PTH)
 	touch $(STAMP)
@@ -23,7 +34,8 @@ setup: $(STAMP)
 	$(PTH)
 
 test: $(STAMP) browser
-	$(PY) -m pytest -q
+	# every test, one pytest-xdist worker per core (tests/conftest.py: what shares a worker, what starts first)
+	$(PY) -m pytest -q -n $(TEST_JOBS)
 
 # headless Chromium for tests/test_report_html.py (Debian's chromium + chromium-driver; skipped where not installable)
 browser:

@@ -1,0 +1,128 @@
+"""How the suite runs on several cores (``make test``: ``pytest -n <cores>``).
+
+pytest-xdist hands tests to worker processes one at a time, except tests of one group, which go to
+one worker together (the scheduler below).  The rules, set here:
+
+* **A module-scoped fixture is computed once.**  Every test that uses a module- or session-scoped
+  fixture of this folder (the smoke suites of ``tests/test_eval.py``, the Ray cluster of
+  ``tests/test_executors.py``, the episodes of ``tests/test_outputs.py``, ...) is put in one group
+  per module, so that the fixture runs on one worker and not on each.
+* **Ray runs one cluster at a time.**  Tests marked ``ray`` start a Ray cluster or a local Ray
+  (``ray.cluster_utils.Cluster``, ``python -m train.sweep``); they share the group ``ray``, so that no
+  two clusters compete for this machine's ports and CPUs.
+* **One thread per process.**  ``OMP_NUM_THREADS``, ``MKL_NUM_THREADS`` and ``OPENBLAS_NUM_THREADS`` are
+  1 (unless set), as in eval's workers (``eval.run.executors.THREAD_VARS``) and in training
+  (``train --threads``): with a worker per core, torch's second thread only spins (measured: scoring
+  sac-tuned-arm-s0 on 3 episodes took 12.4 CPU s with two torch threads, 1.7 with one, the same numbers).
+* **The longest tests start first.**  Grouped tests and tests marked ``slow`` are moved to the front
+  of the run (in their collected order otherwise): started last, a two-minute training would leave
+  the other cores idle at the end.
+
+No rule changes what a test asserts, and no test depends on another's order or process: on two
+workers each takes whichever test comes next, so the share of each differs from run to run, and the
+suite passes (docs/testing.md has the figures).
+"""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+from pathlib import Path
+
+# before anything imports torch or numpy: the workers pytest-xdist starts, and every command a test
+# runs, inherit these
+THREAD_VARS = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+for _k, _v in THREAD_VARS.items():
+    os.environ.setdefault(_k, _v)
+
+import pytest  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+RAY_GROUP = "ray"
+GROUPS_FILE = "test_groups_file"
+
+
+def _shared_fixture_scope(item) -> str | None:
+    """``"module"`` or ``"session"`` if ``item`` uses such a fixture defined in this folder, else None."""
+    info = getattr(item, "_fixtureinfo", None)
+    if info is None:
+        return None
+    scopes = set()
+    for defs in info.name2fixturedefs.values():
+        for d in defs:
+            src = getattr(d.func, "__code__", None)
+            if src is not None and Path(src.co_filename).resolve().is_relative_to(HERE) \
+                    and d.scope in ("module", "session", "package"):
+                scopes.add(d.scope)
+    return "session" if scopes - {"module"} else ("module" if scopes else None)
+
+
+def _group(item) -> str | None:
+    """The group ``item`` runs in (the rules above), or None: any worker."""
+    if item.get_closest_marker("ray") is not None:
+        return RAY_GROUP
+    mark = item.get_closest_marker("xdist_group")
+    if mark is not None:
+        return mark.args[0] if mark.args else mark.kwargs.get("name")
+    scope = _shared_fixture_scope(item)
+    if scope == "session":
+        return "session-fixtures"
+    if scope == "module":
+        return item.module.__name__
+    return None
+
+
+def pytest_collection_modifyitems(config, items):
+    """Grouped and slow tests first; on an xdist worker, the groups written for the controller."""
+    first, rest, groups = [], [], {}
+    for item in items:
+        group = _group(item)
+        if group is not None:
+            groups[item.nodeid] = group
+        (first if group is not None or item.get_closest_marker("slow") is not None else rest).append(item)
+    items[:] = first + rest
+    path = getattr(config, "workerinput", {}).get(GROUPS_FILE)
+    if path:   # an xdist worker: tell the controller's scheduler (every worker collects the same tests)
+        tmp = f"{path}.{config.workerinput['workerid']}"
+        Path(tmp).write_text(json.dumps(groups))
+        os.replace(tmp, path)
+
+
+# ------------------------------------------------------------------ the controller's side (pytest -n N)
+def pytest_configure_node(node):
+    """Give each worker the file its collection writes the groups to."""
+    config = node.config
+    if not hasattr(config, "_test_groups_dir"):
+        config._test_groups_dir = tempfile.mkdtemp(prefix="pytest-groups-")
+    node.workerinput[GROUPS_FILE] = os.path.join(config._test_groups_dir, "groups.json")
+
+
+def pytest_xdist_make_scheduler(config, log):
+    """pytest-xdist's scope scheduler with this file's groups as the scopes (each other test its own),
+    in the collected order (slow and grouped tests first).
+
+    Done here, not by ``--dist loadgroup``: that mode rewrites ``item._nodeid``, which pytest 9's items
+    no longer read, so its groups had no effect (tests of one module fixture ran on both workers).
+    """
+    if config.getvalue("dist") != "load":   # another --dist asked for by name
+        return None
+    from xdist.scheduler import LoadScopeScheduling
+
+    class GroupScheduling(LoadScopeScheduling):
+        _groups: dict | None = None
+
+        def _split_scope(self, nodeid: str) -> str:
+            if self._groups is None:   # the workers have collected by the time scheduling starts
+                path = Path(config._test_groups_dir, "groups.json")
+                self._groups = json.loads(path.read_text()) if path.is_file() else {}
+            return self._groups.get(nodeid, nodeid)
+
+    config.option.loadscopereorder = False
+    return GroupScheduling(config, log)
+
+
+def pytest_unconfigure(config):
+    d = getattr(config, "_test_groups_dir", None)
+    if d:
+        shutil.rmtree(d, ignore_errors=True)
