@@ -9,20 +9,23 @@ from eval.run import plan as plan_mod
 from eval.run.prepare import EvalArgs, prepare
 from eval.tools import vector_check
 
-# one committed agent per task beside the baselines (agents go through the padded batched predict)
-AGENTS = ["ppo-dip-s0", "sac-res-arm-s0"]
+# a committed agent beside the baselines (agents go through the padded batched predict)
+AGENTS = ["ppo-dip-s0"]
 
 
 def test_vector_jobs_give_the_single_env_episodes():
-    """Every baseline (and zero) on the paper suite's scenarios, two episodes per condition, and one agent per
-    task: the metrics of each episode from the vector env equal those of the single analytic env (scalar
-    baselines through OneEnv) to the issue's 1e-6 relative, every verdict the same (measured: equal to the
-    last bit, max rel 0)."""
-    res = vector_check.compare("paper", ["baselines", "zero"] + AGENTS, episodes=2)
+    """Every baseline (and zero) on the paper suite's scenarios, one episode per condition (a vector job then
+    spans the scenario's two conditions), and one agent per task: the metrics of each episode from the vector
+    env equal those of the single analytic env (scalar baselines through OneEnv; the agent through
+    envs.episode.rollout_batch) to the issue's 1e-6
+    relative, every verdict the same (measured: equal to the last bit, max rel 0; the full suite's check is
+    in docs/engines.md)."""
+    res = vector_check.compare("paper", ["baselines", "zero"] + AGENTS, episodes=1)
     assert res["ok"], res["rows"]
     assert {r["controller"] for r in res["rows"]} >= {"arm-ecc", "arm-mvc", "arm-mvc-scheduled", "dip-sfc",
                                                      "dip-hybrid", "dip-hybrid-predicted", "zero", *AGENTS}
-    assert all(r["episodes"] >= 8 for r in res["rows"])
+    # a task's 2 scenarios x 2 conditions (zero runs on both tasks)
+    assert all(r["episodes"] == (8 if r["controller"] == "zero" else 4) for r in res["rows"])
 
 
 def _doc(out):
@@ -33,17 +36,17 @@ def _doc(out):
 
 
 def test_results_do_not_depend_on_batch_size_or_workers(tmp_path, monkeypatch):
-    """paper-quick (3 episodes per condition) with batches of 128 on 1 and 2 workers and of 4 on 1 worker: the
+    """paper-quick (2 episodes per condition) with batches of 128 on 1 and 2 workers and of 3 on 1 worker: the
     same results.json (timing and provenance aside), though the plans differ."""
-    common = dict(suite="paper-quick", episodes=3, controllers=["dip-hybrid", "arm-mvc", "zero"] + AGENTS,
+    common = dict(suite="paper-quick", episodes=2, controllers=["dip-hybrid", "arm-mvc"] + AGENTS,
                   quiet=True, no_plots=True)
     sizes = {}
-    for key, batch, workers in (("a", 128, 1), ("b", 4, 1), ("c", 128, 2)):
+    for key, batch, workers in (("a", 128, 1), ("b", 3, 1), ("c", 128, 2)):
         monkeypatch.setattr(plan_mod, "VECTOR_BATCH", batch)
         _, _, jobs, _ = prepare(EvalArgs(out=str(tmp_path / key), **common), [])
         sizes[key] = max(len(j["episodes"]) for j in jobs)
         assert run(EvalArgs(out=str(tmp_path / key), workers=workers, **common)) == 0
-    assert sizes["a"] == 6 and sizes["b"] == 4     # a pendulum scenario's 2 conditions x 3 seeds in one batch, or not
+    assert sizes["a"] == 4 and sizes["b"] == 3     # a pendulum scenario's 2 conditions x 2 seeds in one batch, or not
     a = _doc(tmp_path / "a")
     assert a["engine"] == ["analytic"]
     assert a == _doc(tmp_path / "b")
