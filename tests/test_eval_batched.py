@@ -15,11 +15,10 @@ AGENTS = ["ppo-dip-s0"]
 
 def test_vector_jobs_give_the_single_env_episodes():
     """Every baseline (and zero) on the paper suite's scenarios, one episode per condition (a vector job then
-    spans the scenario's two conditions), and one agent per task: the metrics of each episode from the vector
-    env equal those of the single analytic env (scalar baselines through OneEnv; the agent through
-    envs.episode.rollout_batch) to the issue's 1e-6
-    relative, every verdict the same (measured: equal to the last bit, max rel 0; the full suite's check is
-    in docs/engines.md)."""
+    spans the scenario's two conditions), and one agent: the metrics of each episode from the vector env
+    equal those of the single analytic env (scalar baselines through OneEnv; the agent through
+    envs.episode.rollout_batch) to the issue's 1e-6 relative, every verdict the same (measured: equal to the
+    last bit, max rel 0; the full suite's check is in docs/engines.md)."""
     res = vector_check.compare("paper", ["baselines", "zero"] + AGENTS, episodes=1)
     assert res["ok"], res["rows"]
     assert {r["controller"] for r in res["rows"]} >= {"arm-ecc", "arm-mvc", "arm-mvc-scheduled", "dip-sfc",
