@@ -47,6 +47,24 @@ def interface_kwargs(env_kwargs: dict | None) -> dict:
     return {k: v for k, v in dict(env_kwargs or {}).items() if k in INTERFACE_KEYS}
 
 
+def _eval_mode_once(model) -> None:
+    """Put the SB3 policy in evaluation mode now, and make its ``set_training_mode`` (which SB3's
+    ``predict`` calls on every call, walking every torch module) act only when the mode changes: the
+    same actions, without a quarter of an arm agent's per-step cost (measured, cProfile)."""
+    policy = getattr(model, "policy", None)
+    if policy is None or not hasattr(policy, "set_training_mode"):
+        return
+    original = policy.set_training_mode
+    original(False)
+    current = [False]
+
+    def set_training_mode(mode: bool) -> None:
+        if bool(mode) != current[0]:
+            original(mode)
+            current[0] = bool(mode)
+    policy.set_training_mode = set_training_mode
+
+
 class Policy:
     """A trained agent: ``predict(obs, state=None, episode_start=None, deterministic=True) -> (action, state)``.
 
@@ -74,6 +92,7 @@ class Policy:
                  env_kwargs: dict | None = None, train_env_kwargs: dict | None = None,
                  wrapper: str | None = None, meta: dict | None = None):
         self.model = model
+        _eval_mode_once(model)
         self.name, self.algo, self.seed, self.env_id = name, algo, int(seed), env_id
         self.env_kwargs = dict(env_kwargs or {})
         self.train_env_kwargs = dict(train_env_kwargs or {})
