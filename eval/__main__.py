@@ -154,7 +154,7 @@ def document(args: EvalArgs, suite, units, records, notes) -> dict:
 
 def run(args: EvalArgs) -> int:
     """Parse-free entry: resolve, plan, execute, aggregate, report."""
-    t_start = time.time()
+    t_start, c_start = time.time(), time.process_time()
     started = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
     notes: list[str] = []
     try:
@@ -173,7 +173,7 @@ def run(args: EvalArgs) -> int:
           file=sys.stderr)
     for n in notes:
         print(f"note: {n}", file=sys.stderr)
-    t_prep = time.time() - t_start
+    t_prep, c_prep = time.time() - t_start, time.process_time() - c_start
     try:
         done = executor.map(jobs, progress=not args.quiet)
         exec_info = executor.describe()
@@ -188,15 +188,16 @@ def run(args: EvalArgs) -> int:
     doc = document(args, suite, units, records, notes)
     doc["executor"] = exec_info
     doc["host"] = host_info()
-    t_rep = time.time()
+    t_rep, c_rep = time.time(), time.process_time()
     doc["timing"] = {"started_utc": started, "workers": args.workers, "prepare_s": round(t_prep, 2),
                      "run_s": round(t_run, 2), "episodes": n_ep, "jobs": len(jobs),
-                     "cpu_s_in_jobs": round(float(sum(s for _, s in done)), 2)}
+                     "cpu_s_in_jobs": round(float(sum(s for _, s in done)), 2), "prepare_cpu_s": round(c_prep, 2)}
     if getattr(executor, "startup_s", None) is not None:
         doc["timing"]["executor_startup_s"] = round(executor.startup_s, 2)
     write_json(out / "results.json", doc)  # first: the numbers survive a failing plot
     report.write_all(out, doc, showcase, plots=not args.no_plots)
     doc["timing"]["report_s"] = round(time.time() - t_rep, 2)
+    doc["timing"]["report_cpu_s"] = round(time.process_time() - c_rep, 2)   # the parent's CPU (plots, GIFs)
     doc["timing"]["wall_s"] = round(time.time() - t_start, 2)
     write_json(out / "results.json", doc)
     print(f"wrote {out / 'report.md'} ({doc['timing']['wall_s']:.1f} s)", file=sys.stderr)
