@@ -26,7 +26,7 @@ test: $(STAMP)
 	$(PY) -m pytest -q
 
 demo: $(STAMP)
-	# the quick profile of the paper suite (3-minute budget); `python -m eval --suite paper` is the full one
+	# the quick profile of the paper suite (1-minute target, docs/statistics.md); `python -m eval --suite paper` is the full one
 	$(PY) -m eval --suite paper-quick --out runs/demo
 
 bench: $(STAMP)
