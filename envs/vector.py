@@ -75,7 +75,7 @@ AUTORESET_MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP, AutoresetMo
 #: disturbance, the sensors, the actuators and the start of an episode are; none of them changes the
 #: controllers' nominal model (``params``, ``friction``, ``torque_limit``), the rates or the reward
 PER_ENV_KEYS = ("plant_error", "plant_friction", "disturbance", "obs_noise", "action_delay_s", "torque_lag_s",
-                "torque_pulse", "start", "start_range_deg", "start_noise_deg")
+                "torque_pulse", "start", "start_range_deg", "start_noise_deg", "reference", "reference_kwargs")
 
 
 class VectorKwargsError(TypeError):
@@ -572,8 +572,13 @@ class TwoLinkArmTrackingVectorEnv(PlanarRobotVectorEnv):
         super().__init__(num_envs, autoreset_mode, per_env_kwargs, **kwargs)
         p = self.proto
         self._loop = _arm_loop()
-        # the reference at every step's clock, as the single env evaluates it: (steps + 1, 6)
-        self._ref_table = np.array([[x for pair in p.reference(t) for x in pair] for t in self._times])
+        # env i's reference at every step's clock, as its single env evaluates it: (steps + 1, N, 6)
+        tables = {}
+        for pi in self.protos:
+            if id(pi) not in tables:
+                tables[id(pi)] = np.array([[x for pair in pi.reference(t) for x in pair] for t in self._times])
+        self._ref_table = np.stack([tables[id(pi)] for pi in self.protos], axis=1)
+        self._rows = np.arange(self.num_envs)
         from .arm import OBS_BOUND, _ANGLE_BOUND
         self._bound, self._angle_bound = OBS_BOUND, _ANGLE_BOUND
         self._payload = p.payload is not None
@@ -593,13 +598,13 @@ class TwoLinkArmTrackingVectorEnv(PlanarRobotVectorEnv):
 
     def _terms(self, q, qd, a):
         out = np.empty((self.num_envs, 3))
-        ref = self._ref_table[self.steps]
+        ref = self._ref_table[self.steps, self._rows]
         self._loop(q, ref, a, self.proto.sigma, self.proto.torque_cost, out)
         return {"error": out[:, 0:2], "reward": out[:, 2], "ref": ref, "fell": np.zeros(self.num_envs, bool)}
 
     def _obs(self, q, qd, mask):
         ang, rate = self._noisy(q, qd, mask)
-        ref = self._ref_table[self.steps]
+        ref = self._ref_table[self.steps, self._rows]
         N = self.num_envs
         pay = (np.stack([ang[:, 2], rate[:, 2]], axis=1) if self._payload else np.zeros((N, 2)))
         obs = np.concatenate([ang[:, :2], rate[:, :2], ref, pay], axis=1).astype(np.float32)

@@ -45,7 +45,7 @@ def test_results_do_not_depend_on_batch_size_or_workers(tmp_path, monkeypatch):
         _, _, jobs, _ = prepare(EvalArgs(out=str(tmp_path / key), **common), [])
         sizes[key] = max(len(j["episodes"]) for j in jobs)
         assert run(EvalArgs(out=str(tmp_path / key), workers=workers, **common)) == 0
-    assert sizes["a"] == 4 and sizes["b"] == 3     # a pendulum scenario's 2 conditions x 2 seeds in one batch, or not
+    assert sizes["a"] == 8 and sizes["b"] == 3     # the pendulum: 2 scenarios x 2 conditions x 2 seeds in one batch, or not
     a = _doc(tmp_path / "a")
     assert a["engine"] == ["analytic"]
     assert a == _doc(tmp_path / "b")

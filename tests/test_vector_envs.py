@@ -264,7 +264,7 @@ HETERO = {"DoublePendulumBalance-v0": [
     {"obs_noise": (0.003, 0.03)}, {"action_delay_s": 0.04}, {"torque_lag_s": 0.01},
     {"plant_friction": [20.0, 20.0], "start_noise_deg": 0.0},
     {"torque_pulse": {"time_s": 0.05, "duration_s": 0.1, "torque": [100.0, 50.0]}},
-    {"disturbance": {"amplitude": 0.0, "phase": "random"}}]}
+    {"disturbance": {"amplitude": 0.0, "phase": "random"}}, {"reference": "trapezoid"}]}
 
 
 @pytest.mark.parametrize("env_id", envs.ENV_IDS)

@@ -6,7 +6,7 @@ worker count and any node gives the same numbers.  Which episodes share a job
 is fixed here by the suite (``AGENT_CHUNK``, ``VECTOR_BATCH``), never by the executor.
 
 On the analytic engine a job is one batch of a vector env (:func:`envs.episode.rollout_vector`): a
-controller's episodes of one scenario, across its conditions and seeds, grouped by what a batch must
+controller's episodes of one task, across its scenarios, conditions and seeds, grouped by what a batch must
 share (:func:`envs.vector.batch_key`: the env kwargs outside the per-env keys, which include the
 agent's interface kwargs and the nominal model) and cut into batches of at most ``VECTOR_BATCH``
 in plan order.  An episode's numbers do not depend on its batch (each env of a vector env is the
@@ -60,6 +60,8 @@ def plan(suite: dict, units: dict[str, list[dict]], agent_kwargs: dict, seeds: l
     if batch < 1:
         raise EvalError(f"batch must be >= 1, got {batch}")
     jobs, slots = [], []
+    vector: dict[tuple, list[dict]] = {}   # (env id, kind, controller) -> its vector-env episodes
+    manifests: dict[tuple, object] = {}
     for sc in suite["scenarios"]:
         env_id = sc["env_id"]
         n_ep = int(episodes if episodes is not None else sc["episodes"])
@@ -71,18 +73,15 @@ def plan(suite: dict, units: dict[str, list[dict]], agent_kwargs: dict, seeds: l
             if u["kind"] in ("baseline", "plugin"):
                 # a plug-in runs like a baseline, built in the worker from its spec string
                 ctrl = u.get("spec", u["key"])
-                vector = []
                 for ci, cond in enumerate(sc["conditions"]):
                     kw = S.merge_kwargs(sc["base"], cond["kwargs"])
                     eps = [{"scenario": sc["name"], "condition_index": ci, "member": u["key"], "seed": s,
                             "kwargs": kw, "showcase": cond["name"] == show and k == 0} for k, s in enumerate(ep_seeds)]
                     if engine_of(kw) in BATCHED_ENGINES:
-                        vector += eps
+                        vector.setdefault((env_id, "baseline", ctrl), []).extend(eps)
                     else:
                         jobs.append({"kind": "baseline", "controller": ctrl, "env_id": env_id, "manifest": None,
                                      "episodes": eps})
-                jobs += [{"kind": "baseline", "controller": ctrl, "env_id": env_id, "manifest": None, "episodes": b}
-                         for b in _batches(vector, env_id, batch)]
             else:
                 for mi, member in enumerate(u["members"]):
                     eps = []
@@ -93,12 +92,17 @@ def plan(suite: dict, units: dict[str, list[dict]], agent_kwargs: dict, seeds: l
                                 for k, s in enumerate(ep_seeds)]
                     # a run folder's agent is loaded in the worker by its absolute path
                     ctrl = u.get("run", {}).get(member, member)
-                    vector = [ep for ep in eps if engine_of(ep["kwargs"]) in BATCHED_ENGINES]
+                    man = None if "run" in u else manifest
+                    manifests[(env_id, "agent", ctrl)] = man
+                    vector.setdefault((env_id, "agent", ctrl), []).extend(
+                        ep for ep in eps if engine_of(ep["kwargs"]) in BATCHED_ENGINES)
                     single = [ep for ep in eps if engine_of(ep["kwargs"]) not in BATCHED_ENGINES]
-                    chunks = (_batches(vector, env_id, batch)
-                              + [single[c0:c0 + AGENT_CHUNK] for c0 in range(0, len(single), AGENT_CHUNK)])
-                    jobs += [{"kind": "agent", "controller": ctrl, "env_id": env_id,
-                              "manifest": None if "run" in u else manifest, "episodes": c} for c in chunks]
+                    jobs += [{"kind": "agent", "controller": ctrl, "env_id": env_id, "manifest": man,
+                              "episodes": single[c0:c0 + AGENT_CHUNK]} for c0 in range(0, len(single), AGENT_CHUNK)]
+    for (env_id, kind, ctrl), eps in vector.items():
+        man = manifests.get((env_id, kind, ctrl))
+        jobs += [{"kind": kind, "controller": ctrl, "env_id": env_id, "manifest": man, "episodes": b}
+                 for b in _batches(eps, env_id, batch) if b]
     for i, j in enumerate(jobs):
         j["id"] = i
     return jobs, slots
