@@ -42,7 +42,7 @@ browser:
 	@sh tests/install_browser.sh
 
 demo: $(STAMP)
-	# the quick profile of the paper suite (3-minute budget); `python -m eval --suite paper` is the full one
+	# the quick profile of the paper suite (1-minute target, docs/statistics.md); `python -m eval --suite paper` is the full one
 	$(PY) -m eval --suite paper-quick --out runs/demo
 	@echo "report: $(CURDIR)/runs/demo/report.html (open it in a browser; report.md beside it)"
 
