@@ -411,7 +411,7 @@ def test_batched_run_records_its_vec_env_and_resumes(tmp_path):
     out = tmp_path / "run"
     args = base_args("ppo", ARM, out, 256)
     p = run_train(*args, "--vec", "batched")
-    assert "note: the batched env runs on engine 'analytic'" in p.stdout
+    assert p.returncode == 0 and "finished:" in p.stdout     # the default engine (RUN_ENGINE) is already analytic
     cfg = yaml.safe_load((out / "config.yml").read_text())
     assert (cfg["vec_env"], cfg["engine"], cfg["env_kwargs"]["engine"]) == ("batched", "analytic", "analytic")
     assert cfg["eval_env_kwargs"]["engine"] == "analytic" and "engine" not in cfg["policy_env_kwargs"]
