@@ -53,9 +53,10 @@ The generalization protocol (docs/statistics.md, "Generalization: inside and
 held-out conditions"): :func:`covers` says whether a condition's env kwargs lie
 inside the ranges a recipe trains on.
 
-World rebuilds: a changed plant rebuilds the engine's world at reset (PyBullet
-about 13-17 ms a world on this machine, against an episode of 0.5-5 s of
-training time: no cache; degenerate ranges that repeat a plant reuse the world).
+World rebuilds: a changed plant rebuilds the engine's world at reset (``World.rebuild``: PyBullet
+loads the new chain into the same physics client, about 7.5 ms an episode on this machine against
+19 ms for a new client; MuJoCo compiles a new model).  An episode of training costs 0.5-10 s, so
+worlds are not cached; a plant equal to the previous episode's is not rebuilt.
 """
 from __future__ import annotations
 
