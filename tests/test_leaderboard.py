@@ -11,6 +11,7 @@ Its numbers are checked against sums done here from the per-episode outcomes, th
 against the file it names, and a changed number must be caught.
 """
 import json
+import re
 import shutil
 from pathlib import Path
 
@@ -150,13 +151,16 @@ def test_check_passes_on_the_readme_and_catches_a_changed_number(tmp_path, capsy
     text = readme.read_text()
     i = text.index("| classical | dip-hybrid |")
     line = text[i:text.index("\n", i)]
-    bad = line.replace("0.57 [0.25, 0.84]", "0.58 [0.25, 0.84]", 1)
-    assert bad != line
+    m = re.search(r"\*\*(\d\.\d\d) \[", line)            # its overall score, whatever the run behind the block
+    good = m.group(1)
+    wrong = f"{float(good) + 0.01:.2f}"
+    bad = line[:m.start(1)] + wrong + line[m.end(1):]
     readme.write_text(text.replace(line, bad))
     capsys.readouterr()
     assert tool.main(["--check", "--readme", str(readme)]) == 1
     err = capsys.readouterr().err
-    assert "'dip-hybrid'" in err and "0.58 where tests/data/leaderboard_results.json gives 0.57" in err
+    named = re.search(r"leaderboard:begin results=(\S+) -->", text).group(1)
+    assert "'dip-hybrid'" in err and f"{wrong} where {named} gives {good}" in err
 
 
 def test_bad_input_is_refused_by_name(tmp_path, capsys):
