@@ -7,7 +7,7 @@ import numpy as np
 
 from .nominal import pendulum_lqr_cost_matrix
 
-__all__ = ["PendulumAliveBonus", "ArmTrackingReward"]
+__all__ = ["PendulumAliveBonus", "ArmTrackingReward", "check_terminate_deg"]
 
 
 class PendulumAliveBonus(gym.Wrapper):
@@ -118,6 +118,13 @@ class PendulumAliveBonus(gym.Wrapper):
         return obs, float(r), term, trunc, info
 
 
+
+def check_terminate_deg(terminate_deg) -> float | None:
+    """:class:`ArmTrackingReward`'s training-only band, deg (> 0), or None; anything else a ValueError."""
+    if terminate_deg is not None and not float(terminate_deg) > 0:
+        raise ValueError(f"ArmTrackingReward terminate_deg must be > 0 deg or None, got {terminate_deg!r}")
+    return None if terminate_deg is None else float(terminate_deg)
+
 class ArmTrackingReward(gym.Wrapper):
     """Training-time reward for ``TwoLinkArmTracking-v0``: two Laplace kernels of the tracking error.
 
@@ -144,9 +151,7 @@ class ArmTrackingReward(gym.Wrapper):
                  torque_cost: float = 0.001, terminate_deg: float | None = None):
         super().__init__(env)
         self.sf, self.sc, self.tc = float(sigma_fine_deg), float(sigma_coarse_deg), float(torque_cost)
-        if terminate_deg is not None and not float(terminate_deg) > 0:
-            raise ValueError(f"ArmTrackingReward terminate_deg must be > 0 deg or None, got {terminate_deg!r}")
-        self.terminate_deg = None if terminate_deg is None else float(terminate_deg)
+        self.terminate_deg = check_terminate_deg(terminate_deg)
 
     def step(self, action):
         obs, r, term, trunc, info = self.env.step(action)

@@ -28,7 +28,7 @@ from .nominal import pendulum_lqr_cost_matrix
 from .observations import ArmFineError, ArmTrackingError, PendulumFineObs
 from .priors import ActionScale, ArmComputedTorque, PendulumStateFeedback
 from .registry import get_wrapper, normalize_spec
-from .rewards import ArmTrackingReward, PendulumAliveBonus
+from .rewards import ArmTrackingReward, PendulumAliveBonus, check_terminate_deg
 
 __all__ = ["BATCHED", "NOT_BATCHED", "VectorObsTransform", "VectorActionScale", "VectorPrior",
            "VectorArmTrackingReward", "VectorPendulumAliveBonus", "VectorPendulumStartCurriculum",
@@ -149,9 +149,7 @@ class VectorArmTrackingReward(VectorWrapper):
                  torque_cost: float = 0.001, terminate_deg: float | None = None):
         super().__init__(env)
         self.sf, self.sc, self.tc = float(sigma_fine_deg), float(sigma_coarse_deg), float(torque_cost)
-        if terminate_deg is not None and not float(terminate_deg) > 0:
-            raise ValueError(f"ArmTrackingReward terminate_deg must be > 0 deg or None, got {terminate_deg!r}")
-        self.terminate_deg = None if terminate_deg is None else float(terminate_deg)
+        self.terminate_deg = check_terminate_deg(terminate_deg)
         if self.terminate_deg is not None:
             _need_disabled(env, "ArmTrackingReward with terminate_deg")
 

@@ -67,6 +67,14 @@ class CurveError(ValueError):
     """A run or a log that cannot be turned into a learning curve."""
 
 
+def _log_ylim(ax, arrays) -> None:
+    """A log axis that shows the data: the positive finite values of ``arrays``, with a factor 3 of room."""
+    pos = np.concatenate([np.asarray(v, float).ravel() for v in arrays])
+    pos = pos[np.isfinite(pos) & (pos > 0)]
+    if pos.size:
+        ax.set_ylim(pos.min() / 3.0, pos.max() * 3.0)
+
+
 def _fmt(v) -> str:
     return "" if v is None else (repr(float(v)) if isinstance(v, (float, np.floating)) else str(v))
 
@@ -273,11 +281,7 @@ def draw(curve: Curve, base_rows: list[dict]):
         # a t interval of a positive error can reach below zero; the axis shows the data, the band is cut
         # at its bottom (arrow-free: the dotted lower bound leaves the axes there)
         vals = [curve.mean, curve.hi] + [ys for _, ys in curve.raw.values()]
-        vals += [np.array([b[col]]) for b in base_rows if b["env_id"] == curve.env_id]
-        pos = np.concatenate([np.asarray(v, float).ravel() for v in vals])
-        pos = pos[np.isfinite(pos) & (pos > 0)]
-        if pos.size:
-            ax.set_ylim(pos.min() / 3.0, pos.max() * 3.0)
+        _log_ylim(ax, vals + [np.array([b[col]]) for b in base_rows if b["env_id"] == curve.env_id])
     ax.set_xlabel("env steps")
     ax.set_ylabel(label)
     ax.set_title(f"{curve.env_id}: {curve.group}")
@@ -380,11 +384,7 @@ def compare(groups, out_dir, env_id: str | None = None, logs_dir: Path = LOGS_DI
     if logy:  # as draw(): the axis shows the data, a band reaching below zero is cut at the bottom
         ax.set_yscale("log")
         vals = [c.mean for c in (a, b)] + [c.hi for c in (a, b)] + [ys for c in (a, b) for _, ys in c.raw.values()]
-        vals += [np.array([r[col]]) for r in base if r["env_id"] == a.env_id]
-        pos = np.concatenate([np.asarray(v, float).ravel() for v in vals])
-        pos = pos[np.isfinite(pos) & (pos > 0)]
-        if pos.size:
-            ax.set_ylim(pos.min() / 3.0, pos.max() * 3.0)
+        _log_ylim(ax, vals + [np.array([r[col]]) for r in base if r["env_id"] == a.env_id])
     ax.set_xlabel("env steps")
     ax.set_ylabel(label)
     ax.set_title(f"{a.env_id}: {a.group} vs {b.group}", fontsize=9)
