@@ -1,0 +1,68 @@
+# Randomized residual PPO: agents/hyperparams/residual/ppo.yml (ppo-res: the network's action added to the
+# model-based prior, a computed-torque PD on the nominal arm / the paper's state feedback on the pendulum) with every
+# training episode drawn from the task's shipped ranges (the `randomize` blocks, the same in every file of this
+# folder) and twice ppo-res's steps (arm 1.2M, pendulum 1M).  The prior reads the nominal model only: the
+# residual is what has to absorb the drawn plant.  Agents trained from this file form the group "ppo-res-rand".
+# `python -m train --algo ppo --env ENV --conf-file agents/hyperparams/randomized/ppo-res.yml --seed S`
+TwoLinkArmTracking-v0:
+  n_envs: 8
+  n_timesteps: !!float 1.2e6
+  policy: 'MlpPolicy'
+  normalize: "{'norm_obs': True, 'norm_reward': True}"
+  env_wrapper:
+    - agents.wrappers.ArmTrackingError
+    - agents.wrappers.ArmComputedTorque: {omega: 50.0, zeta: 1.0, scale: 0.1}
+    - agents.wrappers.ArmTrackingReward: {sigma_fine_deg: 0.1, sigma_coarse_deg: 2.0}
+  n_steps: 512
+  batch_size: 256
+  gamma: 0.98
+  gae_lambda: 0.95
+  n_epochs: 10
+  learning_rate: !!float 3e-4
+  ent_coef: 0.0
+  clip_range: 0.2
+  policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-1.0)"
+  # env keyword arguments: read by python -m train and by rl_zoo3 (ExperimentManager's env_kwargs)
+  env_kwargs:
+    control_hz: 100.0
+    randomize: &arm_ranges
+      plant: {mass1: [0.7, 1.1], length1: [0.7, 1.1], mass2: [0.7, 1.1], length2: [0.7, 1.1]}
+      plant_friction: [0.0, 12.0]
+      disturbance: {amplitude: [0.0, 56.25], frequency_hz: [0.1, 1.0], phase: random}
+      obs_noise: {angle: [0.0, 0.004], rate: [0.0, 0.04]}
+      action_delay_s: [0.0, 0.025]
+      torque_lag_s: [0.0, 0.025]
+      torque_pulse: {probability: 0.5, time_s: [1.0, 7.0], duration_s: [0.05, 0.15], torque: [[-30.0, 30.0], [-15.0, 15.0]]}
+
+DoublePendulumBalance-v0:
+  n_envs: 8
+  n_timesteps: !!float 1e6
+  policy: 'MlpPolicy'
+  normalize: "{'norm_obs': True, 'norm_reward': True}"
+  env_wrapper:
+    - agents.wrappers.PendulumStartCurriculum: {start_deg: [2.0, 5.0], full_deg: [10.0, 30.0], ramp_steps: 50000}
+    - agents.wrappers.PendulumStateFeedback: {scale: 1.0, gate: 3.0, blend: true}
+    - agents.wrappers.PendulumAliveBonus: {alive_bonus: 5.0, w1: 0.5, wv: 0.5, w_rate: 0.1, w_wall: 1.5, wall_deg: 5.0, w_dtau: 2.0}
+  n_steps: 512
+  batch_size: 256
+  gamma: 0.99
+  gae_lambda: 0.95
+  n_epochs: 10
+  learning_rate: !!float 3e-4
+  ent_coef: 0.0
+  clip_range: 0.2
+  policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-1.5)"
+  # env keyword arguments: read by python -m train and by rl_zoo3 (ExperimentManager's env_kwargs)
+  env_kwargs:
+    control_hz: 50.0
+    episode_s: 10.0
+    terminate_fall_deg: 45.0
+    randomize: &dip_ranges
+      plant: {mass1: [0.7, 1.1], length1: [0.7, 1.1], inertia1: [0.7, 1.1], mass2: [0.7, 1.1], length2: [0.7, 1.1],
+              inertia2: [0.7, 1.1], mass3: [0.7, 1.1], length3: [0.7, 1.1], inertia3: [0.7, 1.1]}
+      plant_friction: [0.0, 0.012]
+      disturbance: {amplitude: [0.0, 30.0], frequency_hz: [0.1, 1.0], phase: random}
+      obs_noise: {angle: [0.0, 0.004], rate: [0.0, 0.04]}
+      action_delay_s: [0.0, 0.025]
+      torque_lag_s: [0.0, 0.025]
+      torque_pulse: {probability: 0.5, time_s: [3.0, 9.0], duration_s: [0.05, 0.15], torque: [[-0.12, 0.12], [0.0, 0.0]]}
