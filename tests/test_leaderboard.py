@@ -204,3 +204,34 @@ def test_diverged_episodes_are_counted_per_controller(doc, tabs):
     # arm-mvc's loop goes unstable under the longest action delay: joint rates past envs.base.DIVERGED_RATE
     assert "delay-40ms" in arm["arm-mvc"]["diverged"]["conditions"]
     assert "Diverged episodes" in L.markdown(list(tabs.values()))
+
+
+def test_inside_and_held_out_intervals_and_improvement(doc, tabs):
+    """Each side's interval is the overall score's own bootstrap on that side's conditions, it holds the
+    side's point score, and P(> best classical) per side is rliable's P(X > Y) on the success fractions per
+    condition and training seed of that side alone (computed here from the per-episode outcomes)."""
+    from eval.stats.metrics import criterion_intervals
+    t = tabs[A.ARM_ID]
+    rows = {x["controller"]: x for x in t["rows"]}
+    best = t["best_classical"]
+    x = rows["ppo-rand"]
+    for side, flag in (("inside", True), ("held_out", False)):
+        def recs(c):
+            return [r for r in doc["records"] if r["task"] == A.ARM_ID and r["controller"] == c
+                    and r["condition"]["criteria"] and r["condition"]["inside"] == flag]
+        ci = x["split_ci"][side]
+        want = criterion_intervals([{"criteria": r["condition"]["criteria"], "success": r["per_episode"]["success"]}
+                                    for r in recs("ppo-rand")])["overall"]
+        assert ci == want and ci["ci_low"] <= x["split"][side] + 1e-12 <= ci["ci_high"] + 2e-12
+        mx = np.stack([np.mean(r["per_episode"]["success"], axis=1) for r in recs("ppo-rand")], axis=1)
+        my = np.stack([np.atleast_2d(r["per_episode"]["success"]).mean(axis=1) for r in recs(best)], axis=1)
+        assert mx.shape[0] == 3 and my.shape[0] == 1 and mx.shape[1] == my.shape[1] > 0
+        d = mx[:, None, :] - my[None, :, :]
+        poi = ((d > 0).mean(axis=(0, 1)) + 0.5 * (d == 0).mean(axis=(0, 1))).mean()
+        got = x["split_improvement"][side]
+        assert got["mean"] == pytest.approx(poi, abs=1e-12) and got["ci_low"] <= got["mean"] <= got["ci_high"]
+    assert rows[best]["split_improvement"] is None
+    md = L.markdown([t])
+    assert f"| family | controller | inside | P(> {best}) inside | held out | P(> {best}) held out | gap |" in md
+    s = L.generalization_sentence(t)
+    assert s is not None and s.startswith("On the arm")

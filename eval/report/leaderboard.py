@@ -39,7 +39,7 @@ from ..stats.generalization import split as generalization_split
 from ..stats.records import robustness_summary
 
 __all__ = ["FAMILIES", "PRIORS", "LeaderboardError", "family", "mark_split", "inputs", "tables", "markdown", "sentences",
-           "BEGIN", "END", "readme_block", "replace_block", "check_block"]
+           "generalization_sentence", "BEGIN", "END", "readme_block", "replace_block", "check_block"]
 
 FAMILIES = ("classical", "pure", "pure randomized", "residual", "residual randomized", "other")
 #: wrappers whose presence in an agent's env_wrapper makes it residual (its action adds to this prior)
@@ -200,6 +200,48 @@ def _split_scores(recs: list[dict], controller: str) -> dict[str, float] | None:
     return out
 
 
+def _side(recs: list[dict], controller: str, want: bool) -> list[dict]:
+    """The controller's robustness records on one side of the split (inside: ``want`` True), in suite order."""
+    return [r for r in recs if r["controller"] == controller and r["condition"].get("criteria")
+            and "inside" in r["condition"] and bool(r["condition"]["inside"]) == want]
+
+
+def _split_intervals(recs: list[dict], controller: str) -> dict[str, dict | None] | None:
+    """The inside and held-out overall scores with their 95 % intervals: :func:`eval.stats.metrics.criterion_intervals`
+    (the overall score's own two-stage bootstrap) on each side's conditions alone."""
+    from ..stats.metrics import criterion_intervals
+    if not any("inside" in r["condition"] for r in recs if r["controller"] == controller):
+        return None
+    out = {}
+    for side, want in (("inside", True), ("held_out", False)):
+        mine = _side(recs, controller, want)
+        out[side] = (criterion_intervals([{"criteria": r["condition"]["criteria"], "success": r["per_episode"]["success"]}
+                                          for r in mine])["overall"] if mine else None)
+    return out
+
+
+def _success_columns(recs: list[dict], controller: str, want: bool) -> tuple[list, np.ndarray | None]:
+    """(condition labels, runs × conditions matrix of success fractions) of one side of the split."""
+    mine = _side(recs, controller, want)
+    if not mine:
+        return [], None
+    cols = [(r["scenario"], r["condition"]["name"]) for r in mine]
+    m = np.stack([np.atleast_2d(np.asarray(r["per_episode"]["success"], float)).mean(axis=1) for r in mine], axis=1)
+    return cols, m
+
+
+def _split_improvement(recs: list[dict], controller: str, reference: str) -> dict[str, dict | None]:
+    """P(controller > reference) on each side of the split, on the robustness criterion itself (a condition's
+    success fraction per training seed: the pendulum balanced, the arm's RMS error under its threshold), with
+    :func:`eval.stats.aggregates.improvement`'s interval; None for a side either controller lacks."""
+    out = {}
+    for side, want in (("inside", True), ("held_out", False)):
+        cx, x = _success_columns(recs, controller, want)
+        cy, y = _success_columns(recs, reference, want)
+        out[side] = AGG.improvement(x, y) if x is not None and y is not None and cx == cy else None
+    return out
+
+
 def tables(doc: dict, manifest=None) -> list[dict[str, Any]]:
     """One table per task of a robustness results doc (see the module docstring); JSON-ready.
 
@@ -239,6 +281,7 @@ def tables(doc: dict, manifest=None) -> list[dict[str, Any]]:
                          "overall_note": _degenerate(r["overall_ci"], *shape.get(r["controller"], (1, 1))),
                          "error_ratio": _arm_ratios(recs, r["controller"], nominal) if task == AGG.ARM_ID else None,
                          "split": _split_scores(recs, r["controller"]),
+                         "split_ci": _split_intervals(recs, r["controller"]),
                          "diverged": _diverged(recs, r["controller"])})
         classical = [x for x in rows if x["family"] == "classical" and x["controller"] != "zero"]
         best = max(classical, key=lambda x: (x["overall"]["mean"], (x["iqm"] or {}).get("mean", 0.0)),
@@ -247,6 +290,8 @@ def tables(doc: dict, manifest=None) -> list[dict[str, Any]]:
             x["improvement"] = None
             if best is not None and x is not best and x["controller"] in scores and best["controller"] in scores:
                 x["improvement"] = AGG.improvement(scores[x["controller"]], scores[best["controller"]])
+            x["split_improvement"] = (_split_improvement(recs, x["controller"], best["controller"])
+                                      if best is not None and x is not best and x["split"] else None)
         rows.sort(key=lambda x: (-x["overall"]["mean"], -(x["iqm"] or {}).get("mean", 0.0)))
         out.append({"task": task, "engine": _engine(recs), "criteria": criteria,
                     "best_classical": best["controller"] if best else None, "rows": rows,
@@ -399,6 +444,8 @@ def markdown(tabs: list[dict], source: str | None = None, heading: str = "###", 
                                               for x in div) + ".", ""]
         elif any(x["diverged"] for x in t["rows"]):
             L += ["No episode diverged.", ""]
+        if t["split"]:
+            L += _generalization_table(t)
     if any(x["improvement"] and x["improvement"]["resampled"] == "tasks" for t in tabs for x in t["rows"]):
         L += ["†: one run on each side (a baseline, a single agent): the runs cannot be resampled, so the "
               "interval resamples the tasks (scenario × condition) instead.", ""]
@@ -410,6 +457,54 @@ def markdown(tabs: list[dict], source: str | None = None, heading: str = "###", 
     if source:
         L += [f"Source: `{source}`.", ""]
     return "\n".join(L)
+
+
+def _both_sides(x: dict, best: dict) -> bool:
+    """Whether a row's inside and held-out overall scores are both above the best classical controller's."""
+    a, b = x.get("split") or {}, best.get("split") or {}
+    return all(a.get(k) is not None and b.get(k) is not None and a[k] > b[k] for k in ("inside", "held_out"))
+
+
+def generalization_sentence(t: dict) -> str | None:
+    """In words: which learned controllers score above the best classical one both inside the training ranges and
+    held out, and whether the held-out intervals separate them (None without a split)."""
+    if not t["split"] or t["best_classical"] is None:
+        return None
+    rows = {x["controller"]: x for x in t["rows"]}
+    best = rows[t["best_classical"]]
+    won = [x for x in t["rows"] if x["family"] != "classical" and _both_sides(x, best)]
+    name = TASK_SHORT[t["task"]]
+    if not won:
+        return (f"On the {name} no learned controller scores above {best['controller']} both inside the training "
+                f"ranges and held out.")
+    parts = []
+    for x in won:
+        ci, ref = (x.get("split_ci") or {}).get("held_out"), (best.get("split_ci") or {}).get("held_out")
+        sep = ci is not None and ref is not None and not _overlap(ci, ref)
+        parts.append(f"{x['controller']} ({x['family']}; inside {x['split']['inside']:.2f}, held out "
+                     f"{x['split']['held_out']:.2f}, {'separated' if sep else 'not separated'} held out)")
+    return (f"On the {name}, above {best['controller']} (inside {best['split']['inside']:.2f}, held out "
+            f"{best['split']['held_out']:.2f}) on both sides: " + "; ".join(parts) + ".")
+
+
+def _generalization_table(t: dict) -> list[str]:
+    """The inside / held-out table of one task: each side's overall score with its interval and P(> best classical)
+    on the success criterion itself, and the gap."""
+    b = t["best_classical"]
+    L = [f"Inside the training ranges and held out ({TASK_SHORT[t['task']]}): each side's overall score [95 % "
+         f"interval], P(> {b}) on that side's conditions (success per condition and training seed), gap = inside "
+         f"− held out. " + (generalization_sentence(t) or ""), "",
+         f"| family | controller | inside | P(> {b}) inside | held out | P(> {b}) held out | gap |",
+         "|---|---|---|---|---|---|---|"]
+    for x in sorted(t["rows"], key=lambda x: -((x.get("split") or {}).get("held_out") or 0.0)):
+        sp, ci, pi = x.get("split") or {}, x.get("split_ci") or {}, x.get("split_improvement") or {}
+        cells = [x["family"], x["controller"] + (f" ({x['runs']} seeds)" if x["runs"] > 1 else "")]
+        for side in ("inside", "held_out"):
+            cells.append(_ci(ci.get(side)) if ci.get(side) else _opt(sp.get(side)))
+            cells.append("(reference)" if x["controller"] == b else _poi(pi[side]) if pi.get(side) else "–")
+        cells.append(_opt(sp.get("gap")))
+        L.append("| " + " | ".join(cells) + " |")
+    return L + [""]
 
 
 # ------------------------------------------------------------------ the README block
