@@ -94,7 +94,8 @@ joints as given.  ``None`` keeps the default named.
 ``randomize``           None or a dict of ranges drawn at every reset (``plant``,
                         ``plant_friction``, ``disturbance``, ``obs_noise``,
                         ``action_delay_s``, ``torque_lag_s``, ``torque_pulse``):
-                        :mod:`envs.randomization`; the draws in ``info["randomization"]``
+                        :mod:`envs.randomization`; the draws in ``info["randomization"]``;
+                        ``env.unwrapped.set_randomize_fraction(f)`` narrows them (a curriculum)
 ``render_mode``         None or ``"rgb_array"``
 ``render_size``         (width px, height px), whole numbers >= 16 ((320, 240))
 ``engine``              ``"pybullet"`` (default), ``"mujoco"`` or ``"analytic"``
@@ -103,7 +104,7 @@ joints as given.  ``None`` keeps the default named.
 ======================  ==========================================================
 """
 
-__all__ = ["COMMON_ARGUMENTS_DOC", "COMMON_DEFAULTS", "DIVERGED_RATE", "OBS_LIMITS", "PlanarRobotEnv",
+__all__ = ["COMMON_ARGUMENTS_DOC", "COMMON_DEFAULTS", "DIVERGED_RATE", "OBS_LIMITS", "PlanarRobotEnv", "noisy",
            "check_kwargs", "check_number", "check_numbers"]
 
 DIVERGED_RATE = 200.0  # rad/s: a joint faster than this means the simulation blew up
@@ -159,6 +160,21 @@ def check_numbers(value, name: str, n: int, form: str, *, positive: bool = False
         raise ValueError(f"{name} must be {form}: {n} finite numbers {'> 0' if positive else '>= 0'}, "
                          f"got {value!r}")
     return v
+
+
+def noisy(rng: np.random.Generator, obs_noise: tuple[float, float], angles, rates):
+    """Angles (rad) and rates (rad/s) as measured: plus Gaussian noise of std ``obs_noise`` = (angle, rate)
+    drawn from ``rng`` (the angles' first, then the rates'; none for a zero std).  The single env's and
+    the vector env's rows' one rule."""
+    sa, sr = obs_noise
+    if sa == 0 and sr == 0:
+        return angles, rates
+    angles, rates = np.asarray(angles), np.asarray(rates)
+    if sa > 0:
+        angles = angles + rng.normal(0.0, sa, size=angles.shape)
+    if sr > 0:
+        rates = rates + rng.normal(0.0, sr, size=rates.shape)
+    return angles, rates
 
 
 class PlanarRobotEnv(gym.Env):
@@ -299,7 +315,8 @@ class PlanarRobotEnv(gym.Env):
     # -- randomization (envs.randomization) ------------------------------------------
     def _setup_randomize(self, opts) -> None:
         """Check ``randomize`` and keep the fixed (kwarg) values the episode's draws replace."""
-        self._randomize = _rand.check_spec(opts["randomize"], self.env_id)
+        self._randomize_full = self._randomize = _rand.check_spec(opts["randomize"], self.env_id)
+        self.randomize_fraction = 1.0  # the curriculum's fraction (set_randomize_fraction)
         self.randomization = None  # the episode's draws (a flat dict), or None without ``randomize``
         if self._randomize is None:
             return
@@ -309,14 +326,31 @@ class PlanarRobotEnv(gym.Env):
         # what a draw is applied to (a delay, lag or pulse the spec randomizes is replaced outright)
         self._fixed = {"plant": self.plant_params, "disturbance": self.disturbance, "obs_noise": self.obs_noise}
 
-    def _randomize_episode(self) -> None:
-        """Draw this episode's values (``self.np_random``) and apply them; called first in ``reset``."""
-        spec = self._randomize
-        if spec is None:
-            return
+    def set_randomize_fraction(self, fraction: float) -> None:
+        """Draw the next resets' values from ``randomize`` narrowed by ``fraction`` in [0, 1]
+        (:func:`envs.randomization.narrow`: 1 the spec itself, 0 the nominal values); the env is not
+        rebuilt, the current episode goes on as drawn.
+
+        Raises
+        ------
+        envs.randomization.RandomizationError
+            The env has no ``randomize`` spec, or ``fraction`` is not a number in [0, 1].
+        """
+        if self._randomize_full is None:
+            raise _rand.RandomizationError(f"{self.env_id}: set_randomize_fraction needs an env made with "
+                                           f"randomize= (this one has randomize=None)")
+        f = _rand.check_fraction(fraction, "set_randomize_fraction: fraction")
+        self._randomize = _rand.narrow(self._randomize_full, f, self.env_id)
+        self.randomize_fraction = f
+
+    def _episode_draws(self, rng: np.random.Generator, spec) -> dict:
+        """One episode's draws from ``rng`` and the values they make, from the fixed (kwarg) ones:
+        ``draws`` (the flat dict), ``plant`` (the plant's parameters), and those the spec randomizes
+        of ``disturbance``, ``obs_noise``, ``delay_steps``, ``torque_lag_s``, ``pulse`` (parsed).
+        The one rule, for the single env (:meth:`_randomize_episode`) and the vector env's rows."""
         fixed = self._fixed
         n_fr = len(fixed["plant"].friction)
-        draws = _rand.draw(self.np_random, spec, n_friction=n_fr)
+        draws = _rand.draw(rng, spec, n_friction=n_fr)
         kw = _rand.episode_kwargs(spec, draws, n_friction=n_fr)
         plant = fixed["plant"]
         factors = _rand.plant_factors(plant, draws, self.env_id)
@@ -324,24 +358,43 @@ class PlanarRobotEnv(gym.Env):
             plant = plant.replace(**{k: getattr(plant, k) * f for k, f in factors.items()})
         if "plant_friction" in kw:
             plant = plant.replace(friction=kw["plant_friction"])
+        out = {"draws": draws, "plant": plant}
+        if "disturbance" in kw:
+            out["disturbance"] = dataclasses.replace(fixed["disturbance"], **kw["disturbance"])
+        if "obs_noise" in kw:
+            sa, sr = fixed["obs_noise"]
+            out["obs_noise"] = (kw["obs_noise"].get("angle", sa), kw["obs_noise"].get("rate", sr))
+        if "action_delay_s" in kw:
+            out["delay_steps"] = int(round(kw["action_delay_s"] / self.dt))
+        if "torque_lag_s" in kw:
+            out["torque_lag_s"] = kw["torque_lag_s"]
+        if "torque_pulse" in kw:
+            out["pulse"] = self._parse_pulse(kw["torque_pulse"])
+        return out
+
+    def _randomize_episode(self) -> None:
+        """Draw this episode's values (``self.np_random``) and apply them; called first in ``reset``."""
+        if self._randomize is None:
+            return
+        ep = self._episode_draws(self.np_random, self._randomize)
+        plant = ep["plant"]
         if plant != self.plant_params:
             chain = self._build_plant(plant)
             if not self.world.rebuild(chain):
                 self.world.close()
                 self.world = self._make_world(chain)
-        if "disturbance" in kw:
-            self.disturbance = dataclasses.replace(fixed["disturbance"], **kw["disturbance"])
-        if "obs_noise" in kw:
-            sa, sr = fixed["obs_noise"]
-            self.obs_noise = (kw["obs_noise"].get("angle", sa), kw["obs_noise"].get("rate", sr))
+        if "disturbance" in ep:
+            self.disturbance = ep["disturbance"]
+        if "obs_noise" in ep:
+            self.obs_noise = ep["obs_noise"]
             self._noise_free = self.obs_noise == (0.0, 0.0)
-        if "action_delay_s" in kw:
-            self.delay_steps = int(round(kw["action_delay_s"] / self.dt))
-        if "torque_lag_s" in kw:
-            self.torque_lag_s = kw["torque_lag_s"]
-        if "torque_pulse" in kw:
-            self.pulse = self._parse_pulse(kw["torque_pulse"])
-        self.randomization = draws
+        if "delay_steps" in ep:
+            self.delay_steps = ep["delay_steps"]
+        if "torque_lag_s" in ep:
+            self.torque_lag_s = ep["torque_lag_s"]
+        if "pulse" in ep:
+            self.pulse = ep["pulse"]
+        self.randomization = ep["draws"]
 
     # -- the loop -----------------------------------------------------------------
     def _draw_phase(self) -> float:
@@ -481,15 +534,7 @@ class PlanarRobotEnv(gym.Env):
 
     def _noisy(self, angles, rates):
         """Angles and rates as measured: with ``obs_noise`` drawn from the env's generator."""
-        sa, sr = self.obs_noise
-        if sa == 0 and sr == 0:
-            return angles, rates
-        angles, rates = np.asarray(angles), np.asarray(rates)
-        if sa > 0:
-            angles = angles + self.np_random.normal(0.0, sa, size=angles.shape)
-        if sr > 0:
-            rates = rates + self.np_random.normal(0.0, sr, size=rates.shape)
-        return angles, rates
+        return noisy(self.np_random, self.obs_noise, angles, rates)
 
     @property
     def servo(self) -> Disturbance:

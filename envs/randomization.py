@@ -46,8 +46,18 @@ per joint, ``disturbance.amplitude``, ``disturbance.frequency_hz``,
 (drawn even when the pulse is off, so the stream does not depend on p).  Only
 the keys the spec names are drawn.
 
-The same two functions serve a batched env: ``draw(rng, spec)`` per episode and
-``episode_kwargs(spec, draws, ...)`` for the env kwargs that episode runs with.
+The same two functions serve the vector envs (:mod:`envs.vector`): env i of a batch draws
+``draw(rng_i, spec)`` at each of its resets (autoresets included) from its own generator, in the
+same order as the single env, and runs its episode with ``episode_kwargs(spec, draws, ...)``; its
+draws are in ``info["randomization"]`` as a dict of arrays (one entry per key, with Gymnasium's
+``_key`` masks), so row i equals the single env's dict.
+
+A curriculum (:func:`narrow`): the ranges are a protocol and do not change, but a training run
+may draw from narrower ranges early on.  ``narrow(spec, fraction, env_id)`` shrinks every range
+towards the env's nominal value by ``fraction`` (1: the spec itself; 0: the nominal values);
+``env.unwrapped.set_randomize_fraction(f)`` (single and vector env) makes later resets draw from
+it, and :class:`agents.wrappers.RandomizationCurriculum` ramps ``f`` up during training.  The
+number and order of draws do not depend on ``fraction``, so the generator's stream does not either.
 
 The generalization protocol (docs/statistics.md, "Generalization: inside and
 held-out conditions"): :func:`covers` says whether a condition's env kwargs lie
@@ -65,8 +75,8 @@ from typing import Any, Mapping
 
 import numpy as np
 
-__all__ = ["RandomizationError", "SPEC_KEYS", "check_spec", "plant_scales", "draw", "episode_kwargs",
-           "plant_factors", "covers"]
+__all__ = ["RandomizationError", "SPEC_KEYS", "CENTRE_KEYS", "check_spec", "plant_scales", "draw",
+           "episode_kwargs", "plant_factors", "covers", "narrow", "check_fraction", "max_delay_s"]
 
 SPEC_KEYS = ("plant", "plant_friction", "disturbance", "obs_noise", "action_delay_s", "torque_lag_s",
              "torque_pulse")
@@ -174,6 +184,87 @@ def check_spec(spec: Mapping[str, Any] | None, env_id: str) -> dict | None:
             "probability": prob, "time_s": _range(p["time_s"], "torque_pulse.time_s", low=0.0),
             "duration_s": _range(p["duration_s"], "torque_pulse.duration_s", positive=True),
             "torque": tuple(_range(t, f"torque_pulse.torque[{j}]") for j, t in enumerate(torque))}
+    return out
+
+
+def max_delay_s(spec: Mapping[str, Any] | None) -> float:
+    """The longest action delay a checked spec can draw, s (0 when it does not randomize the delay): what a
+    vector env sizes its delay buffer from."""
+    return float(spec["action_delay_s"][1]) if spec and "action_delay_s" in spec else 0.0
+
+
+# ------------------------------------------------------------------------------------------ the curriculum
+#: the ranges :func:`narrow` shrinks, by flat name (a plant scale's name, or these), and where they shrink to
+#: by default: plant scales to 1.0 (the nominal plant), every other range to its low end (no friction,
+#: noise, delay, lag; the smallest amplitude; the lowest frequency)
+CENTRE_KEYS = ("plant_friction", "disturbance.amplitude", "disturbance.frequency_hz", "obs_noise.angle",
+               "obs_noise.rate", "action_delay_s", "torque_lag_s")
+
+
+def check_fraction(fraction, where: str = "fraction") -> float:
+    """A curriculum fraction as a float in [0, 1], or a :class:`RandomizationError` naming ``where``."""
+    if isinstance(fraction, bool) or not isinstance(fraction, (int, float, np.integer, np.floating)):
+        raise RandomizationError(f"{where} must be a number in [0, 1], got {fraction!r} ({type(fraction).__name__})")
+    f = float(fraction)
+    if not 0.0 <= f <= 1.0:  # NaN fails too
+        raise RandomizationError(f"{where} must be in [0, 1], got {fraction!r}")
+    return f
+
+
+def _shrink(r: tuple[float, float], c: float, f: float) -> tuple[float, float]:
+    """[lo, hi] shrunk by f towards c (clipped into [lo, hi]): [c + f·(lo − c), c + f·(hi − c)]."""
+    lo, hi = r
+    c = min(max(float(c), lo), hi)
+    return max(lo, c + f * (lo - c)), min(hi, c + f * (hi - c))
+
+
+def narrow(spec: Mapping[str, Any] | None, fraction: float, env_id: str,
+           centre: Mapping[str, float] | None = None) -> dict | None:
+    """The spec with every range shrunk towards the env's nominal value by ``fraction`` (a curriculum).
+
+    Each range [lo, hi] becomes [c + f·(lo − c), c + f·(hi − c)], c its centre clipped into [lo, hi]:
+    the plant scales' 1.0 (the nominal plant), and the low end of every other range (friction, noise,
+    delay, lag, disturbance amplitude and frequency: :data:`CENTRE_KEYS`), unless ``centre`` names
+    another value.  The pulse probability is scaled by f (its onset, duration and torques keep their
+    ranges: f scales how often a push comes); a random phase stays random.  ``fraction`` 1 returns the
+    checked spec itself (the same draws, bit for bit); 0 draws the centres (every range [c, c]).  The
+    ranges never grow: the result lies inside ``spec``.
+
+    Parameters
+    ----------
+    spec : a ``randomize`` spec (checked here; None gives None).
+    fraction : float in [0, 1].
+    env_id : the task (its plant scales).
+    centre : optional {flat name: value}, a plant scale's name or one of :data:`CENTRE_KEYS`.
+
+    Raises
+    ------
+    RandomizationError
+        A bad spec, a fraction outside [0, 1], an unknown centre key -- named.
+    """
+    f = check_fraction(fraction)
+    spec = check_spec(spec, env_id)
+    centre = dict(centre or {})
+    valid = plant_scales(env_id) + CENTRE_KEYS
+    unknown = sorted(set(centre) - set(valid))
+    if unknown:
+        raise RandomizationError(f"narrow centre: unknown key(s) {unknown}; valid: {list(valid)}")
+    for k, v in centre.items():
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise RandomizationError(f"narrow centre[{k!r}]: expected a finite number, got {v!r}")
+    if spec is None or f == 1.0:
+        return spec
+    out: dict[str, Any] = {}
+    for key, value in spec.items():
+        if key == "plant":
+            out[key] = {k: _shrink(r, centre.get(k, 1.0), f) for k, r in value.items()}
+        elif key in ("disturbance", "obs_noise"):
+            out[key] = {k: (r if r == "random" else _shrink(r, centre.get(f"{key}.{k}", r[0]), f))
+                        for k, r in value.items()}
+        elif key == "torque_pulse":
+            out[key] = dict(value, probability=value["probability"] * f)
+        else:
+            out[key] = _shrink(value, centre.get(key, value[0]), f)
     return out
 
 

@@ -61,7 +61,8 @@ from gymnasium.vector.utils import batch_space
 
 from .arm import TwoLinkArmTrackingEnv
 from .arm import step_terms as arm_step_terms
-from .base import DIVERGED_RATE
+from . import randomization as _rand
+from .base import DIVERGED_RATE, noisy
 from .engines import EngineError
 from .models import virtual_angle
 from .params import PayloadParams
@@ -162,6 +163,28 @@ def _arm_loop():
     return _LOOPS["arm"]
 
 
+def _masked(d: dict, n: int) -> dict:
+    """A dict of arrays (n,) with Gymnasium's ``_key`` masks, every env's."""
+    d.update(zip(["_" + k for k in d], np.ones((len(d), n), bool)))
+    return d
+
+
+def _set_masks(info: dict, mask: np.ndarray) -> None:
+    """Every ``_key`` mask of ``info`` (those of its dict values too) set to ``mask``."""
+    for k, v in info.items():
+        if k.startswith("_"):
+            info[k] = mask.copy()
+        elif isinstance(v, dict):
+            _set_masks(v, mask)
+
+
+def _copy(v):
+    """An info value copied (its arrays, a dict's arrays) so that later writes into the step's info leave it."""
+    if isinstance(v, dict):
+        return {k: _copy(x) for k, x in v.items()}
+    return v.copy() if isinstance(v, np.ndarray) else v
+
+
 class PlanarRobotVectorEnv(VectorEnv):
     """N episodes of one task on the analytic engine (see the module docstring).  Not registered itself."""
 
@@ -188,11 +211,6 @@ class PlanarRobotVectorEnv(VectorEnv):
             raise EngineError(f"{name} vector env: engine={engine!r} is not supported; the vector envs run on "
                               f"engine='analytic' (use gym.make_vec(..., vectorization_mode='sync') for "
                               f"another engine)")
-        if kwargs.get("randomize") is not None:
-            # per-episode draws change a row's delay queue and noise, which this vector env keeps
-            # batch-wide: refused rather than silently ignored (the single envs take randomize=)
-            raise ValueError(f"{name} vector env: randomize= is not supported by the vector env; train or "
-                             f"evaluate randomized episodes on the single envs (gym.make(id, randomize=...))")
         if kwargs.get("render_mode") is not None:
             raise ValueError(f"{name} vector env: render_mode={kwargs['render_mode']!r} is not supported "
                              f"(the analytic engine does not render)")
@@ -228,11 +246,25 @@ class PlanarRobotVectorEnv(VectorEnv):
         self.clipped = np.zeros(N, bool)
         self.phase = np.zeros(N)
         self._done = np.zeros(N, bool)
+        # randomize (envs.randomization): the checked spec, shared by every env (a common kwarg); each
+        # env's episode values below are its kwargs' until a reset draws them
+        spec = self._randomize_full = proto._randomize_full
         self._delay_steps = np.array([pi.delay_steps for pi in self.protos], np.int64)   # control steps, per env
-        self._delay = np.zeros((N, int(self._delay_steps.max()), self.act_dim))
-        self._uniform_delay = bool((self._delay_steps == self._delay.shape[1]).all())
+        self._obs_noise = [pi.obs_noise for pi in self.protos]                            # (rad, rad/s), per env
+        self._lag = [pi.torque_lag_s for pi in self.protos]                               # s, per env
+        self._pulse = [pi.pulse for pi in self.protos]                                    # parsed, per env
+        # the delay buffer holds the longest delay a draw can give (the spec's upper bound)
+        d_max = int(round(_rand.max_delay_s(spec) / self.dt))
+        self._delay = np.zeros((N, max(int(self._delay_steps.max()), d_max), self.act_dim))
+        self._uniform_delay = (bool((self._delay_steps == self._delay.shape[1]).all())
+                               and not (spec and "action_delay_s" in spec))
         self._cmd = np.zeros((N, self.n))
-        self._noise_free = all(pi.obs_noise == (0.0, 0.0) for pi in self.protos)
+        self._noise_free = (all(pi.obs_noise == (0.0, 0.0) for pi in self.protos)
+                            and not (spec and "obs_noise" in spec))
+        # the draws of each env's episode, (N, K) in draw order (K = 0 without randomize)
+        self._draw_keys = list(_rand.draw(np.random.default_rng(0), spec,
+                                          n_friction=len(proto.plant_params.friction)))
+        self._draws = np.zeros((N, len(self._draw_keys)))
         self._ones = np.ones(N, bool)
         self._started = False
         self._last_obs = None  # the observation last returned (a partial reset keeps the other envs' rows)
@@ -275,10 +307,41 @@ class PlanarRobotVectorEnv(VectorEnv):
     # -- per-env episodes ------------------------------------------------------------
     def _episode_params(self, i: int) -> tuple:
         """(plant, disturbance) of env ``i``'s new episode: an ``envs.params`` object and a
-        :class:`envs.disturbance.Disturbance`, None for env i's own kwargs'.  Per-episode draws of
-        plant or disturbance parameters override this (drawing from ``self._gens[i]``); the start
-        is then drawn for them and every per-env array set from them (:meth:`_episode_setup`)."""
-        return None, None
+        :class:`envs.disturbance.Disturbance`, None for env i's own kwargs'.  With ``randomize``, env i's
+        draws from its own generator ``self._gens[i]`` (the single env's rule and order,
+        ``PlanarRobotEnv._episode_draws``), which also set its noise, delay, lag and pulse for the
+        episode; the start is then drawn for them and every per-env array set from them
+        (:meth:`_episode_setup`)."""
+        p = self.protos[i]
+        if p._randomize is None:
+            return None, None
+        ep = p._episode_draws(self._gens[i], p._randomize)
+        self._obs_noise[i] = ep.get("obs_noise", p.obs_noise)
+        self._delay_steps[i] = ep.get("delay_steps", p.delay_steps)
+        self._lag[i] = ep.get("torque_lag_s", p.torque_lag_s)
+        self._pulse[i] = ep.get("pulse", p.pulse)
+        draws = ep["draws"]
+        self._draws[i] = [draws[k] for k in self._draw_keys]
+        plant = ep["plant"]
+        return (None if plant is p.plant_params else plant), ep.get("disturbance")
+
+    def set_randomize_fraction(self, fraction: float) -> None:
+        """Every env's next resets draw from ``randomize`` narrowed by ``fraction`` in [0, 1] (one fraction
+        for the batch; :func:`envs.randomization.narrow`, as the single env's
+        ``set_randomize_fraction``); the episodes under way go on as drawn.
+
+        Raises
+        ------
+        envs.randomization.RandomizationError
+            No ``randomize`` spec, or ``fraction`` not a number in [0, 1].
+        """
+        for p in {id(p): p for p in self.protos}.values():
+            p.set_randomize_fraction(fraction)
+
+    @property
+    def randomize_fraction(self) -> float:
+        """The curriculum's fraction the next resets draw with (1.0: the spec itself)."""
+        return self.proto.randomize_fraction
 
     def _episode_setup(self, i: int, phase: float, plant=None, disturbance=None) -> None:
         """Env ``i``'s physical parameters for its new episode, from ``plant`` and ``disturbance``
@@ -289,7 +352,7 @@ class PlanarRobotVectorEnv(VectorEnv):
         dj = p.disturbance_joint
         servo = p.servo if disturbance is None else disturbance
         row = (0.0,) * 7 if dj is None else servo.servo_row(phase, terms["servo_inertia"], terms["servo_limit"])
-        self.batch.set_episode(i, row, p.torque_lag_s, p.pulse)
+        self.batch.set_episode(i, row, self._lag[i], self._pulse[i])
         self.torque_limit[i] = terms["torque_limit"]
         self._set_terms(i, terms)
 
@@ -404,8 +467,7 @@ class PlanarRobotVectorEnv(VectorEnv):
             obs_all = self._last_obs.copy()
             obs_all[mask] = obs[mask]
             obs = obs_all
-            for k in [k for k in info if k.startswith("_")]:
-                info[k] = mask.copy()
+            _set_masks(info, mask)
         self._last_obs = obs.copy()  # a caller may write into the returned array
         return obs, info
 
@@ -489,10 +551,10 @@ class PlanarRobotVectorEnv(VectorEnv):
             for i in np.flatnonzero(done):
                 info["final_obs"][i] = obs[i].copy()
             info["_final_obs"] = done.copy()
-            final = {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in info.items()
-                     if not k.startswith("_") and k != "final_obs"}
+            final = {k: _copy(v) for k, v in info.items() if not k.startswith("_") and k != "final_obs"}
             for k in list(final):
                 final["_" + k] = done.copy()
+            _set_masks(final, done)
             info["final_info"] = final
             info["_final_info"] = done.copy()
             for i in np.flatnonzero(done):
@@ -510,7 +572,11 @@ class PlanarRobotVectorEnv(VectorEnv):
         info_r = self._info(q, qd, terms)
         obs[rows] = obs_r[rows]
         for k, v in info_r.items():
-            if not k.startswith("_"):
+            if isinstance(v, dict):
+                for kk, vv in v.items():
+                    if not kk.startswith("_"):
+                        info[k][kk][rows] = vv[rows]
+            elif not k.startswith("_"):
                 info[k][rows] = v[rows]
 
     def _noisy(self, ang, rate, mask):
@@ -519,16 +585,20 @@ class PlanarRobotVectorEnv(VectorEnv):
             return ang, rate
         ang, rate = ang.copy(), rate.copy()
         for i in np.flatnonzero(mask):
-            p = self.protos[i]
-            if p.obs_noise == (0.0, 0.0):
+            sn = self._obs_noise[i]
+            if sn == (0.0, 0.0):
                 continue
-            p._np_random = self._gens[i]
-            ang[i], rate[i] = p._noisy(ang[i].tolist(), rate[i].tolist())
+            ang[i], rate[i] = noisy(self._gens[i], sn, ang[i].tolist(), rate[i].tolist())
         return ang, rate
 
     def _masks(self, info) -> dict:
-        """Gymnasium's ``_key`` masks: every key is every env's (rows of one fresh array)."""
-        masks = np.ones((len(info), self.num_envs), bool)
+        """Gymnasium's ``_key`` masks: every key is every env's (rows of one fresh array); with ``randomize``,
+        ``info["randomization"]``: each env's draws as a dict of arrays (N,), with its own ``_key`` masks,
+        as Gymnasium's vector envs batch a dict-valued info."""
+        masks = np.ones((len(info) + bool(self._draw_keys), self.num_envs), bool)
+        if self._draw_keys:
+            keys = self._draw_keys
+            info["randomization"] = _masked(dict(zip(keys, self._draws.T.copy())), self.num_envs)
         info.update(zip(["_" + k for k in info], masks))
         return info
 

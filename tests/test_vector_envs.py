@@ -155,8 +155,10 @@ def test_bad_input_is_refused_by_name():
         _vec(P, 2, render_mode="rgb_array")
     with pytest.raises(ValueError, match="integrator"):
         _vec(P, 2, integrator="RK4")
-    with pytest.raises(ValueError, match="randomize= is not supported by the vector env"):
-        _vec(P, 2, randomize={"torque_lag_s": [0.0, 0.02]})
+    with pytest.raises(ValueError, match="randomize torque_lag_s: need finite low <= high"):
+        _vec(P, 2, randomize={"torque_lag_s": [0.02, 0.0]})   # checked by the single env's code
+    with pytest.raises(ValueError, match="randomize\\['disturbance'\\] needs the disturbance on"):
+        _vec(P, 2, randomize={"disturbance": {"phase": "random"}}, disturbance=None)
     with pytest.raises(TypeError, match="unknown keyword argument.*'bogus'"):
         _vec(P, 2, bogus=1)
     with pytest.raises(ValueError, match="autoreset_mode"):
