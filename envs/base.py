@@ -326,6 +326,12 @@ class PlanarRobotEnv(gym.Env):
         # what a draw is applied to (a delay, lag or pulse the spec randomizes is replaced outright)
         self._fixed = {"plant": self.plant_params, "disturbance": self.disturbance, "obs_noise": self.obs_noise}
 
+    @property
+    def randomize_spec(self) -> dict | None:
+        """The env's ``randomize`` spec as checked (:func:`envs.randomization.check_spec`; None without one),
+        the full ranges whatever the curriculum's fraction."""
+        return self._randomize_full
+
     def set_randomize_fraction(self, fraction: float) -> None:
         """Draw the next resets' values from ``randomize`` narrowed by ``fraction`` in [0, 1]
         (:func:`envs.randomization.narrow`: 1 the spec itself, 0 the nominal values); the env is not

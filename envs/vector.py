@@ -339,6 +339,11 @@ class PlanarRobotVectorEnv(VectorEnv):
             p.set_randomize_fraction(fraction)
 
     @property
+    def randomize_spec(self) -> dict | None:
+        """The batch's ``randomize`` spec as checked (None without one), the full ranges."""
+        return self._randomize_full
+
+    @property
     def randomize_fraction(self) -> float:
         """The curriculum's fraction the next resets draw with (1.0: the spec itself)."""
         return self.proto.randomize_fraction

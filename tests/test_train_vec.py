@@ -38,7 +38,6 @@ def shipped_stacks():
                 continue
             spec = doc[env_id].get("env_wrapper")
             kw = dict(doc[env_id].get("env_kwargs") or (doc.get("env_kwargs") or {}).get(env_id) or {})
-            kw.pop("randomize", None)  # per-episode draws: the vector env refuses them by name (a fallback)
             key = (env_id, yaml.safe_dump(spec), yaml.safe_dump(kw))
             if key not in seen:
                 seen.add(key)
@@ -178,6 +177,8 @@ def test_fallback_and_refusals(capsys):
         choose_vec(ARM, {}, None, "vectorised")
     vec, _, note = choose_vec(PEN, {"engine": "analytic", "integrator": "Euler"}, None, "batched")
     assert vec == "single" and "integrator" in note
+    rand = {"engine": "analytic", "randomize": {"torque_lag_s": [0.0, 0.02]}}   # per-episode draws: batched too
+    assert choose_vec(ARM, rand, None, "batched") == ("batched", rand, None)
     from stable_baselines3.common.monitor import Monitor
     from agents.wrappers import ArmPayloadMix, ArmTrackingError
     b = make_batched_vec_env(ARM, {}, ["agents.wrappers.ArmTrackingError"], 2, 0)
@@ -237,3 +238,19 @@ def test_sweep_trials_take_the_batched_env(tmp_path):
     path.write_text(yaml.safe_dump(dict(doc, fixed={"vec_env": "batched", "env_kwargs.engine": "pybullet"})))
     with pytest.raises(SweepError, match="engine 'analytic' only"):
         load_sweep(path)
+
+
+def test_randomization_curriculum_batched_equals_single():
+    """RandomizationCurriculum (its batched form on the vector env) over the arm's randomized recipe, ramped over
+    the test's steps: the batched stack equals DummyVecEnv over the single stacks, bit for bit in the draws."""
+    from envs.randomization import check_spec
+    doc = yaml.safe_load((ROOT / "agents/hyperparams/randomized/ppo.yml").read_text())[ARM]
+    spec = [{"agents.wrappers.RandomizationCurriculum": {"start_fraction": 0.0, "ramp_steps": 200}}] + doc["env_wrapper"]
+    kw = dict(doc["env_kwargs"], episode_s=0.15)
+    ended, truncs = compare(ARM, kw, spec, n=3, steps=250)
+    assert ended >= 3 and truncs >= 1, (ended, truncs)
+    b = make_batched_vec_env(ARM, kw, spec, 2, 0)
+    b.reset()
+    assert b.venv.unwrapped.randomize_fraction == 0.0 and b.venv.unwrapped.randomize_spec == check_spec(
+        doc["env_kwargs"]["randomize"], ARM)
+    b.close()

@@ -230,3 +230,43 @@ def test_set_randomize_fraction_single_and_vector_agree(env_id):
         assert e["mass1"] == 1.0 and e["action_delay_s"] == 0.0 and e["torque_pulse.on"] == 0.0
         assert e["disturbance.amplitude"] == SPECS[env_id]["disturbance"]["amplitude"][0]
     _run(env_id, {"randomize": SPECS[env_id], "episode_s": 0.1}, 2, 25, fraction=0.4)
+
+
+def test_randomization_curriculum_ramps_and_is_training_only():
+    from agents.wrappers import RandomizationCurriculum, action_transforms, apply_wrappers, obs_transforms
+    env_id, spec = "TwoLinkArmTracking-v0", SPECS["TwoLinkArmTracking-v0"]
+    name = "agents.wrappers.RandomizationCurriculum"
+    kw = {"start_fraction": 0.2, "ramp_steps": 20}
+    env = apply_wrappers(gym.make(env_id, engine="analytic", randomize=spec, episode_s=0.05), [{name: kw}])
+    assert isinstance(env, RandomizationCurriculum)
+    seen = []
+    _, info = env.reset(seed=1)
+    seen.append((env.unwrapped.randomize_fraction, info["randomization"]))
+    for _ in range(3):   # episodes of 10 steps: fractions 0.2, 0.6, 1.0, 1.0
+        for _ in range(10):
+            env.step(np.zeros(2, np.float32))
+        _, info = env.reset()
+        seen.append((env.unwrapped.randomize_fraction, info["randomization"]))
+    assert [f for f, _ in seen] == pytest.approx([0.2, 0.6, 1.0, 1.0]) and seen[2][0] == 1.0
+    lo = SPECS[env_id]["plant_friction"][1]
+    for f, d in seen:   # each episode's draws inside its narrowed range (friction: [0, f · 12])
+        assert 0.0 <= d["plant_friction0"] <= f * lo and abs(d["mass1"] - 1.0) <= f * 0.3 + 1e-12
+    # the same seed: the same episodes
+    env2 = apply_wrappers(gym.make(env_id, engine="analytic", randomize=spec, episode_s=0.05), [{name: kw}])
+    assert env2.reset(seed=1)[1]["randomization"] == seen[0][1]
+    # evaluation: the whole ranges from the first reset; an env without randomize passes through
+    ev = apply_wrappers(gym.make(env_id, engine="analytic", randomize=spec), [{name: kw}], evaluation=True)
+    ev.reset(seed=0)
+    assert ev.unwrapped.randomize_fraction == 1.0
+    plain = apply_wrappers(gym.make(env_id, engine="analytic"), [{name: kw}])
+    assert not plain.active and "randomization" not in plain.reset(seed=0)[1]
+    # training-only: a Policy applies nothing of it
+    assert obs_transforms([{name: kw}]) == [] and action_transforms([{name: kw}]) == []
+    for bad, match in (({"start_fraction": 1.5}, "RandomizationCurriculum start_fraction must be in"),
+                       ({"ramp_steps": 0}, "ramp_steps must be an int >= 1"),
+                       ({"ramp_steps": 10.5}, "ramp_steps must be an int >= 1"),
+                       ({"bogus": 1}, "bogus")):
+        with pytest.raises((ValueError, TypeError), match=match):
+            RandomizationCurriculum(gym.make(env_id, engine="analytic", randomize=spec), **bad)
+    with pytest.raises(ValueError, match="wraps an env of this project"):
+        RandomizationCurriculum(gym.make("CartPole-v1"))

@@ -51,9 +51,6 @@ MAX_EVALS, MAX_EVAL_EPISODES = 20, 5
 #: the training VecEnv of a new run that names none (neither ``--vec`` nor the recipe's ``vec_env``), by engine:
 #: the batched env on the analytic engine (the only engine it runs on), single envs on the others
 DEFAULT_VEC = {"analytic": "batched"}
-#: env kwargs the batched env does not honour although the single env takes them, and why (a fallback)
-NOT_BATCHED_KWARGS = {"randomize": "per-episode parameter draws (randomize) are not in envs.vector's episodes "
-                                   "(PlanarRobotVectorEnv._episode_params is where they plug in)"}
 
 
 class TrainError(ValueError):
@@ -283,7 +280,7 @@ def choose_vec(env_id: str, env_kwargs: dict, wrapper, requested: str | None) ->
         raise TrainError(f"--vec batched runs on engine 'analytic' only; this run asks engine={engine!r} "
                          f"(use --engine analytic, or --vec single)")
     from agents.wrappers.vector import unbatchable
-    why = unbatchable(wrapper) or next((w for k, w in NOT_BATCHED_KWARGS.items() if k in kw), None)
+    why = unbatchable(wrapper)
     if why is None:
         import gymnasium as gym
         import envs  # noqa: F401

@@ -10,13 +10,13 @@ sweeps and the agent manifests, whichever module below holds it.
 
 Modules: :mod:`~agents.wrappers.observations`, :mod:`~agents.wrappers.rewards`
 (reward shaping), :mod:`~agents.wrappers.priors` (action scale and model
-priors), :mod:`~agents.wrappers.curricula` (start curriculum, payload mix),
+priors), :mod:`~agents.wrappers.curricula` (start curriculum, payload mix, randomization curriculum),
 :mod:`~agents.wrappers.nominal` (the nominal models they use),
 :mod:`~agents.wrappers.registry` (names -> classes, specs -> transforms).
 """
 from __future__ import annotations
 
-from .curricula import ArmPayloadMix, PendulumStartCurriculum
+from .curricula import ArmPayloadMix, PendulumStartCurriculum, RandomizationCurriculum
 from .nominal import nominal_arm, pendulum_lqr_cost_matrix
 from .observations import ArmFineError, ArmTrackingError, PendulumFineObs
 from .priors import ActionScale, ArmComputedTorque, PendulumStateFeedback, PriorWrapper
@@ -26,5 +26,5 @@ from .rewards import ArmTrackingReward, PendulumAliveBonus
 
 __all__ = ["ArmTrackingError", "PendulumFineObs", "ArmFineError", "PendulumAliveBonus", "ArmTrackingReward",
            "ActionScale", "PriorWrapper", "ArmComputedTorque", "PendulumStateFeedback", "PendulumStartCurriculum",
-           "ArmPayloadMix", "pendulum_lqr_cost_matrix", "nominal_arm", "WRAPPERS", "get_wrapper", "normalize_spec",
+           "ArmPayloadMix", "RandomizationCurriculum", "pendulum_lqr_cost_matrix", "nominal_arm", "WRAPPERS", "get_wrapper", "normalize_spec",
            "apply_wrappers", "obs_transforms", "action_transforms", "raw_obs_dim"]

@@ -1,10 +1,11 @@
-"""Training-time draws per episode: the pendulum's start curriculum and the arm's payload mix."""
+"""Training-time draws per episode: the pendulum's start curriculum, the arm's payload mix, and the
+randomization curriculum (the ``randomize`` ranges narrowed early in training)."""
 from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
 
-__all__ = ["PendulumStartCurriculum", "ArmPayloadMix"]
+__all__ = ["PendulumStartCurriculum", "ArmPayloadMix", "RandomizationCurriculum"]
 
 
 class PendulumStartCurriculum(gym.Wrapper):
@@ -112,3 +113,70 @@ class ArmPayloadMix(gym.Wrapper):
     def close(self):
         for e in self._envs:
             e.close()
+
+
+class RandomizationCurriculum(gym.Wrapper):
+    """Training-time curriculum of the ``randomize`` ranges: narrow first, then the recipe's own.
+
+    Each reset draws the episode from the env's ``randomize`` spec narrowed by the fraction
+    f = start_fraction + (1 − start_fraction) · steps / ramp_steps, ``steps`` this wrapper's steps so
+    far (f = 1, the spec itself, from ``ramp_steps`` on): :func:`envs.randomization.narrow` shrinks
+    every range towards the nominal value (plant scales to 1, friction, noise, delay, lag, amplitude
+    and frequency to their ranges' low ends, the push probability × f), so the ranges the recipe
+    names are never left, only entered gradually.  The env sets it (``set_randomize_fraction``) for
+    its next resets without being rebuilt, and draws from its own seeded generator as ever: the
+    number of draws does not depend on f, so a seeded run repeats exactly.
+
+    An env without ``randomize`` (the in-training evaluation env of ``python -m train``, made on the
+    nominal task) has nothing to narrow: the wrapper passes it through.  A training-only wrapper:
+    :class:`agents.policy.Policy` has nothing to apply; ``EVAL_OFF`` draws from the whole ranges.
+
+    Parameters
+    ----------
+    env : gym.Env
+        An env of this project (``env.unwrapped.set_randomize_fraction``), usually made with ``randomize``.
+    start_fraction : float
+        The fraction in [0, 1] of the first episodes (0: the nominal values only).
+    ramp_steps : int
+        Steps (>= 1) over which the fraction grows linearly to 1.
+    """
+
+    EVAL_OFF = {"start_fraction": 1.0}   # apply_wrappers(evaluation=True): the recipe's whole ranges
+
+    def __init__(self, env: gym.Env, start_fraction: float = 0.0, ramp_steps: int = 200_000):
+        super().__init__(env)
+        self.start_fraction, self.ramp_steps = self.check_kwargs(start_fraction, ramp_steps)
+        u = env.unwrapped
+        if not hasattr(u, "set_randomize_fraction"):
+            raise ValueError(f"RandomizationCurriculum wraps an env of this project (envs), not {u!r}")
+        self.active = u.randomize_spec is not None
+        self._steps = 0
+
+    @staticmethod
+    def check_kwargs(start_fraction, ramp_steps) -> tuple[float, int]:
+        """(start_fraction, ramp_steps) checked, or an error naming the bad one."""
+        from envs.randomization import check_fraction
+        f = check_fraction(start_fraction, "RandomizationCurriculum start_fraction")
+        if isinstance(ramp_steps, bool) or not isinstance(ramp_steps, (int, np.integer)) or ramp_steps < 1:
+            raise ValueError(f"RandomizationCurriculum ramp_steps must be an int >= 1, got {ramp_steps!r}")
+        return f, int(ramp_steps)
+
+    @staticmethod
+    def fraction_at(steps: int, start_fraction: float, ramp_steps: int) -> float:
+        """The fraction after ``steps`` steps: linear from ``start_fraction`` to exactly 1 at ``ramp_steps``."""
+        if steps >= ramp_steps:
+            return 1.0
+        return start_fraction + (1.0 - start_fraction) * (steps / ramp_steps)
+
+    def current_fraction(self) -> float:
+        """The fraction the next reset draws with."""
+        return self.fraction_at(self._steps, self.start_fraction, self.ramp_steps)
+
+    def reset(self, *, seed=None, options=None):
+        if self.active:
+            self.env.unwrapped.set_randomize_fraction(self.current_fraction())
+        return self.env.reset(seed=seed, options=options)
+
+    def step(self, action):
+        self._steps += 1
+        return self.env.step(action)

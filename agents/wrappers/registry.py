@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import gymnasium as gym
 
-from .curricula import ArmPayloadMix, PendulumStartCurriculum
+from .curricula import ArmPayloadMix, PendulumStartCurriculum, RandomizationCurriculum
 from .observations import ArmFineError, ArmTrackingError, PendulumFineObs
 from .priors import ActionScale, ArmComputedTorque, PendulumStateFeedback
 from .rewards import ArmTrackingReward, PendulumAliveBonus
@@ -24,6 +24,7 @@ WRAPPERS = {
     "agents.wrappers.PendulumStateFeedback": PendulumStateFeedback,
     "agents.wrappers.PendulumStartCurriculum": PendulumStartCurriculum,
     "agents.wrappers.ArmPayloadMix": ArmPayloadMix,
+    "agents.wrappers.RandomizationCurriculum": RandomizationCurriculum,
     "agents.wrappers.PendulumFineObs": PendulumFineObs,
     "agents.wrappers.ArmFineError": ArmFineError,
 }

@@ -23,7 +23,7 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorActionWrapper, VectorEnv, VectorObservationWrapper, VectorWrapper
 from gymnasium.vector.utils import batch_space
 
-from .curricula import ArmPayloadMix, PendulumStartCurriculum
+from .curricula import ArmPayloadMix, PendulumStartCurriculum, RandomizationCurriculum
 from .nominal import pendulum_lqr_cost_matrix
 from .observations import ArmFineError, ArmTrackingError, PendulumFineObs
 from .priors import ActionScale, ArmComputedTorque, PendulumStateFeedback
@@ -32,6 +32,7 @@ from .rewards import ArmTrackingReward, PendulumAliveBonus, check_terminate_deg
 
 __all__ = ["BATCHED", "NOT_BATCHED", "VectorObsTransform", "VectorActionScale", "VectorPrior",
            "VectorArmTrackingReward", "VectorPendulumAliveBonus", "VectorPendulumStartCurriculum",
+           "VectorRandomizationCurriculum",
            "unbatchable", "apply_vector_wrappers", "reset_rows"]
 
 #: single-env wrappers that have no batched form, and why (the run falls back to single envs)
@@ -270,6 +271,48 @@ class VectorPendulumStartCurriculum(VectorWrapper):
         return self.env.step(actions)
 
 
+class VectorRandomizationCurriculum(VectorWrapper):
+    """:class:`RandomizationCurriculum` over the batch: one fraction for every env (the vector env's
+    ``set_randomize_fraction``), grown with the batch's step count (each env's), set before the resets the
+    caller asks (``autoreset_mode="disabled"``: every reset of the batched training VecEnv) and, under an
+    autoreset mode, before each step (whose autoresets draw with it).  Env i then draws as the single
+    wrapper over env i does."""
+
+    single_cls = RandomizationCurriculum
+    EVAL_OFF = RandomizationCurriculum.EVAL_OFF
+
+    def __init__(self, env: VectorEnv, start_fraction: float = 0.0, ramp_steps: int = 200_000):
+        super().__init__(env)
+        self.start_fraction, self.ramp_steps = RandomizationCurriculum.check_kwargs(start_fraction, ramp_steps)
+        u = env.unwrapped
+        if not hasattr(u, "set_randomize_fraction"):
+            raise ValueError(f"RandomizationCurriculum (batched) wraps a vector env of envs.vector, not {u!r}")
+        self.active = u.randomize_spec is not None
+        self._auto = env.metadata.get("autoreset_mode") != AutoresetMode.DISABLED
+        self._steps = 0
+        self._set = None   # the fraction last set
+
+    def current_fraction(self) -> float:
+        """The fraction the next resets draw with."""
+        return RandomizationCurriculum.fraction_at(self._steps, self.start_fraction, self.ramp_steps)
+
+    def _update(self) -> None:
+        f = self.current_fraction()
+        if self.active and f != self._set:
+            self.env.unwrapped.set_randomize_fraction(f)
+            self._set = f
+
+    def reset(self, *, seed=None, options=None):
+        self._update()
+        return self.env.reset(seed=seed, options=options)
+
+    def step(self, actions):
+        if self._auto:
+            self._update()
+        self._steps += 1
+        return self.env.step(actions)
+
+
 #: single-env wrapper class -> a function (vector env, **kwargs) -> its batched form
 BATCHED = {
     ArmTrackingError: lambda env: VectorObsTransform(env, ArmTrackingError),
@@ -281,6 +324,7 @@ BATCHED = {
     ArmTrackingReward: VectorArmTrackingReward,
     PendulumAliveBonus: VectorPendulumAliveBonus,
     PendulumStartCurriculum: VectorPendulumStartCurriculum,
+    RandomizationCurriculum: VectorRandomizationCurriculum,
 }
 
 
