@@ -32,8 +32,8 @@ draws for them) and the reset envs' info (``_key`` masks = ``reset_mask``).
 
 Determinism: env i behaves bit for bit as ``gym.make(id, engine="analytic", **kwargs)``
 reset with env i's seed and stepped with env i's actions -- its own generator
-(``gymnasium.utils.seeding.np_random``), drawing the start, the disturbance phase and the
-observation noise in the same order, and the same compiled kernel (scalar code per env), so
+(``gymnasium.utils.seeding.np_random``), drawing the randomized values, the start, the
+disturbance phase and the observation noise in the same order, and the same compiled kernel (scalar code per env), so
 whatever N and however episodes are split into batches.  ``reset(seed=s)`` seeds env i with
 ``s + i`` (Gymnasium's convention); ``reset(seed=[s0, s1, ...])`` each with its own;
 ``reset(options={"qpos": ..., "qvel": ...})`` takes one env's values (for every env) or one row
@@ -42,10 +42,23 @@ per env.  Autoresets draw random starts (no options), as Gymnasium's own vector 
 A diverging episode (a non-finite state or a rate beyond ``envs.base.DIVERGED_RATE``) ends
 that env alone: terminated, ``info["diverged"]`` True.
 
+Per-episode randomization (``randomize=``, :mod:`envs.randomization`; a common kwarg, the same spec
+for every env): at each of env i's resets (autoresets included) env i draws its episode's values
+from its own generator, in the single env's order and by its code (``PlanarRobotEnv._episode_draws``:
+the plant scales and friction, the disturbance's amplitude, frequency and phase, the observation
+noise, the action delay, the torque lag and the push), before its start; row i then runs with them
+(its own noise, delay -- the buffer sized from the spec's longest delay --, lag and pulse), so env i
+is bit for bit the single env made with ``randomize`` and seeded alike.  Its draws are in every
+step's and reset's ``info["randomization"]``: a dict of arrays (N,) keyed as the single env's flat
+dict, with Gymnasium's ``_key`` masks inside and ``info["_randomization"]`` beside it (Gymnasium's
+form of a dict-valued info).  :meth:`PlanarRobotVectorEnv.set_randomize_fraction` narrows the ranges
+for the batch's next resets (one fraction for every env: a curriculum,
+:func:`envs.randomization.narrow`).
+
 Every physical parameter lives per env in a :class:`envs.engines.analytic.ChainBatch` and
 the task's per-env arrays, filled at each env's reset from the plant and disturbance that
-:meth:`PlanarRobotVectorEnv._episode_params` returns for it (the template env's by default):
-the place where per-episode parameter draws plug in.
+:meth:`PlanarRobotVectorEnv._episode_params` returns for it (env i's kwargs', or its draws):
+the one place where per-episode parameters plug in.
 """
 from __future__ import annotations
 
