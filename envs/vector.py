@@ -602,11 +602,24 @@ class PlanarRobotVectorEnv(VectorEnv):
         if self._noise_free:
             return ang, rate
         ang, rate = ang.copy(), rate.copy()
+        n, both = ang.shape[1], []
+        z = self.__dict__.get("_z")
+        if z is None or z.shape != (self.num_envs, 2 * n):
+            z = self._z = np.empty((self.num_envs, 2 * n))
         for i in np.flatnonzero(mask):
             sn = self._obs_noise[i]
-            if sn == (0.0, 0.0):
-                continue
-            ang[i], rate[i] = noisy(self._gens[i], sn, ang[i].tolist(), rate[i].tolist())
+            if sn[0] > 0 and sn[1] > 0:
+                # envs.base.noisy's draws in one call: its normal(0, s, n) is 0 + s·z of the same standard
+                # normals (numpy's definition), the angles' n then the rates' n, each drawn alone (no cache)
+                self._gens[i].standard_normal(out=z[i])
+                both.append(i)
+            elif sn != (0.0, 0.0):
+                ang[i], rate[i] = noisy(self._gens[i], sn, ang[i], rate[i])
+        if both:
+            b = np.array(both)
+            sd = np.array([self._obs_noise[i] for i in both])
+            ang[b] += 0.0 + sd[:, :1] * z[b, :n]
+            rate[b] += 0.0 + sd[:, 1:] * z[b, n:]
         return ang, rate
 
     def _masks(self, info) -> dict:
