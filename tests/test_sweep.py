@@ -54,6 +54,11 @@ def test_shipped_sweep_files_are_valid():
         assert all(s < 62 for s in sw.seeds)  # training env seeds stay below eval/seeds.json's 1000
         tasks.add((sw.algos[0], sw.env_ids[0]))
     assert tasks >= {(a, e) for a in ("ppo", "sac", "td3") for e in (PEN, ARM)}
+    # the randomized groups' searches: 24 trials, two tuning seeds, the objective on the randomized task
+    for name in ("ppo-rand-arm", "ppo-res-rand-dip"):
+        sw = load_sweep(ROOT / "agents" / "sweeps" / f"{name}.yml")
+        assert sw.num_samples >= 24 and sw.seeds == [20, 21] and sw.multi_seed and sw.eval_randomize, name
+        assert "randomized" in sw.conf_file, name
 
 
 @pytest.mark.parametrize("doc,match", [
@@ -68,7 +73,14 @@ def test_shipped_sweep_files_are_valid():
     ({**BASE, "grid": {"env_kwargs.control_hzz": [50.0]}}, "control_hzz"),
     ({**BASE, "seeds": [63]}, "overlap eval/seeds.json"),
     ({**BASE, "metric": "reward"}, "metric 'reward' is not reported"),
-    ({**BASE, "seeds": [0, 1], "search": {"gamma": {"uniform": [0.9, 0.99]}}}, "one seed"),
+    ({**BASE, "algo": ["ppo", "sac"], "search": {"gamma": {"uniform": [0.9, 0.99]}}}, "one algo"),
+    # the tuning seeds of a search: distinct, and each apart from the evaluation seeds (named in the message)
+    ({**BASE, "seeds": [20, 20], "search": {"gamma": {"uniform": [0.9, 0.99]}}}, r"distinct.*\[20\]"),
+    ({**BASE, "seeds": [20, 63], "search": {"gamma": {"uniform": [0.9, 0.99]}}}, "seeds: seed 63.*eval/seeds.json"),
+    ({**BASE, "seeds": [20, 56250], "search": {"gamma": {"uniform": [0.9, 0.99]}}}, "seeds: seed 56250.*agents.score"),
+    ({**BASE, "seeds": [20, -1], "search": {"gamma": {"uniform": [0.9, 0.99]}}}, "seeds: seed must be >= 0"),
+    ({**BASE, "eval_randomize": "yes"}, "eval_randomize must be true or false"),
+    ({**BASE, "eval_randomize": True}, "eval-randomize.*no randomize spec"),   # ppo.yml's pendulum is nominal
 ])
 def test_bad_sweep_files_are_refused(tmp_path, doc, match):
     with pytest.raises(SweepError, match=match):

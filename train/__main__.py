@@ -4,7 +4,7 @@ Usage::
 
     python -m train --algo {ppo,sac,td3} --env <id> --seed N [--timesteps T]
         [--env-kwargs key:value ...] [--hyperparams key:value ...] [--out DIR] [--resume]
-        [--engine {pybullet,mujoco,analytic}] [--vec {batched,single}]
+        [--engine {pybullet,mujoco,analytic}] [--vec {batched,single}] [--eval-randomize]
 
 Hyperparameters come from ``agents/hyperparams/<algo>.yml`` (rl-baselines3-zoo's
 conventions, see :mod:`train.config`), the env kwargs from the ``env_kwargs`` key of the
@@ -24,7 +24,10 @@ path that ``python -m train.sweep``'s trials run too.  The run folder (default
 The periodic evaluation (5 seeded episodes every T/20 steps for long runs) is scaled
 down for short runs so that it costs at most ~15 % of the run's env steps
 (:func:`train.run.default_eval_schedule`); it logs the task metric too
-(``eval/balanced_fraction``, ``eval/rms_theta1_deg``, ``eval/rms_deg``).  A finished run
+(``eval/balanced_fraction``, ``eval/rms_theta1_deg``, ``eval/rms_deg``).  ``--eval-randomize`` (a recipe with an
+``env_kwargs.randomize`` block) evaluates on the randomized task instead: the evaluation env draws its
+episodes from the same ranges, seeded ``500000 + seed`` as always, so every evaluation sees the same draws
+(``config.yml``: ``eval_randomize``, ``eval_env_kwargs``).  A finished run
 prints the command that evaluates its folder with the evaluation pipeline beside the
 task's baselines.
 
@@ -79,6 +82,9 @@ def parse_args(argv=None) -> TrainArgs:
                    help="env steps between evaluations (default: T/20, fewer for short runs)")
     p.add_argument("--eval-episodes", type=int, default=None, help="episodes per evaluation (default 5, fewer "
                    "for short runs)")
+    p.add_argument("--eval-randomize", action="store_true", default=None,
+                   help="periodic evaluation on the randomized task: its env gets the recipe's randomize spec too "
+                        "(same seed 500000 + seed; default: the nominal task; recorded in config.yml)")
     p.add_argument("--save-freq", type=int, default=None, help="env steps between checkpoints (default T/10)")
     p.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
     p.add_argument("--engine", default=None, choices=ENGINES,
@@ -101,7 +107,7 @@ def parse_args(argv=None) -> TrainArgs:
                      env_kwargs=env_kwargs, hyperparams=hyperparams, conf_file=a.conf_file, out=a.out,
                      resume=a.resume, eval_freq=a.eval_freq, eval_episodes=a.eval_episodes, save_freq=a.save_freq,
                      progress_bar=not a.quiet, verbose=a.verbose, threads=a.threads,
-                     vec=a.vec, engine=a.engine,
+                     vec=a.vec, engine=a.engine, eval_randomize=a.eval_randomize,
                      command="python -m train " + " ".join(shlex.quote(x) for x in argv_list))
 
 

@@ -105,6 +105,10 @@ def export(a: ExportArgs) -> dict:
         raise ExportError("give RUN_DIR or --sweep DIR --trial ID")
     if a.committed and a.manifest:
         raise ExportError("--committed and --manifest exclude each other")
+    seed_runs = sorted(p.name for p in run.glob("seed-*") if (p / "config.yml").is_file())
+    if not (run / "config.yml").is_file() and seed_runs:
+        raise ExportError(f"{run} is a trial over tuning seeds ({', '.join(seed_runs)}): export one seed's run "
+                          f"folder, e.g. python -m train.export {run / seed_runs[0]} --name NAME")
     if not (run / "config.yml").is_file() or not (run / "run.json").is_file():
         raise ExportError(f"{run} is not a training run folder (no config.yml / run.json)")
     with open(run / "config.yml") as f:

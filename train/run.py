@@ -39,7 +39,7 @@ from . import config as cfgmod
 __all__ = ["TrainArgs", "TrainError", "RunResult", "run_engine", "train", "make_config", "make_envs", "make_model",
            "make_callbacks", "learn", "save", "default_eval_schedule", "eval_command", "check_seed", "steps_run",
            "latest_checkpoint", "save_checkpoint", "choose_vec", "build_vec_env", "ENV_SHORT", "TRAIN_SEED_STRIDE",
-           "EVAL_ENV_SEED_OFFSET", "DEFAULT_VEC"]
+           "EVAL_ENV_SEED_OFFSET", "DEFAULT_VEC", "write_atomic"]
 
 ENV_SHORT = {"DoublePendulumBalance-v0": "dip", "TwoLinkArmTracking-v0": "arm"}
 TRAIN_SEED_STRIDE = 16          # training env i (< 16) of seed s is seeded 16·s + i: seeds 0-61 stay below 1000,
@@ -81,6 +81,8 @@ class TrainArgs:
     default to :func:`default_eval_schedule` and ``timesteps / 10``.
     ``vec`` (``"batched"`` / ``"single"``) and ``engine`` go on top of the recipe's ``vec_env`` and
     ``env_kwargs["engine"]`` (:func:`choose_vec`).
+    ``eval_randomize`` gives the periodic evaluation env the recipe's ``randomize`` spec too (the randomized
+    task, same seed ``500000 + seed``); False (the default) evaluates on the nominal task.
     ``on_eval`` is called with each periodic evaluation's metrics (the sweep's
     report to Ray Tune); ``handle_signals`` installs the Ctrl-C / SIGTERM handler
     (main thread only); ``command`` is recorded in ``command.txt`` / ``run.json``.
@@ -102,9 +104,10 @@ class TrainArgs:
     verbose: int = 0
     threads: int = 1
     vec: str | None = None
-    engine: str | None = None
     command: str | None = None
     engine: str | None = None     # the physics (None: envs.engines.RUN_ENGINE, unless env_kwargs name one)
+    eval_randomize: bool | None = None  # periodic evaluation on the recipe's randomize spec (None: new run False,
+                                        # a resumed run what its config.yml recorded)
     handle_signals: bool = True
     on_eval: Callable[[dict], None] | None = None
 
@@ -336,10 +339,13 @@ def _json_default(o):
     return str(o)
 
 
-def _write_atomic(path: Path, text: str) -> None:
+def write_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temp file and a rename: an interrupted write never leaves half a file."""
+    path = Path(path)
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(text)
-    os.replace(tmp, path)  # atomic: an interrupted write never leaves half a file
+    os.replace(tmp, path)
+
 
 
 # ----------------------------------------------------------------------------------------------- step 1: config
@@ -363,9 +369,11 @@ def make_config(args: TrainArgs) -> tuple[dict, dict]:
         if args.timesteps is not None:
             cfg["n_timesteps"] = int(args.timesteps)
         for what, asked, had in (("--vec", args.vec, cfg.get("vec_env", "single")),
-                                 ("--engine", args.engine, cfg["env_kwargs"].get("engine", "pybullet"))):
+                                 ("--engine", args.engine, cfg["env_kwargs"].get("engine", "pybullet")),
+                                 ("--eval-randomize", args.eval_randomize, bool(cfg.get("eval_randomize", False)))):
             if asked is not None and asked != had:
                 raise TrainError(f"--resume: {run_dir} was trained with {what} {had}, not {asked}")
+        eval_randomize = bool(cfg.get("eval_randomize", False))  # runs from before the option: nominal
     else:
         if (run_dir / "config.yml").exists():
             raise TrainError(f"{run_dir} already holds a run: use --resume to continue it or another --out")
@@ -380,6 +388,10 @@ def make_config(args: TrainArgs) -> tuple[dict, dict]:
             hp["n_timesteps"] = int(args.timesteps)
         cfg = {"name": run_dir.name, "algo": args.algo, "env_id": args.env, "seed": args.seed,
                "hyperparams": hp, "env_kwargs": env_kwargs}
+        eval_randomize = bool(args.eval_randomize)
+    if eval_randomize and not cfg["env_kwargs"].get("randomize"):
+        raise TrainError(f"--eval-randomize: the env kwargs of {args.algo} on {args.env} hold no randomize spec "
+                         f"(a recipe of agents/hyperparams/randomized/, or --env-kwargs randomize:{{...}})")
     hp, env_kwargs = cfg["hyperparams"], cfg["env_kwargs"]
     import gymnasium as gym
     import envs  # noqa: F401
@@ -406,11 +418,13 @@ def make_config(args: TrainArgs) -> tuple[dict, dict]:
         print(f"note: {note}", flush=True)
     engine = env_kwargs.get("engine")
     eval_env_kwargs = dict(eval_kwargs, **({} if engine is None else {"engine": engine}))  # trained = evaluated physics
+    if eval_randomize:  # the randomized task: the recipe's ranges (the inside ranges), drawn per evaluation episode
+        eval_env_kwargs["randomize"] = env_kwargs["randomize"]
     cfg.update(n_timesteps=total, n_envs=res["n_envs"], vec_env=vec, vec_env_note=note, engine=engine or "pybullet",
                normalize=res["normalize"], env_wrapper=res["env_wrapper"],
                policy=res["policy"], policy_env_kwargs=eval_kwargs, eval_env_kwargs=eval_env_kwargs,
                train_env_seeds=[TRAIN_SEED_STRIDE * args.seed + i for i in range(res["n_envs"])],
-               eval_env_seed=EVAL_ENV_SEED_OFFSET + args.seed)
+               eval_env_seed=EVAL_ENV_SEED_OFFSET + args.seed, eval_randomize=eval_randomize)
     res["episode_steps"] = episode_steps
     return cfg, res
 
@@ -537,7 +551,7 @@ def save(args: TrainArgs, model, cfg: dict, run_dir: Path, status: str, session:
         info["best_eval_mean_reward"] = float(ev["results"].mean(axis=1).max())
     except (OSError, KeyError, IndexError):
         pass
-    _write_atomic(info_path, json.dumps(info, indent=1, default=_json_default) + "\n")
+    write_atomic(info_path, json.dumps(info, indent=1, default=_json_default) + "\n")
     return info
 
 
@@ -556,7 +570,7 @@ def train(args: TrainArgs) -> RunResult:
     command = args.command or f"train.run.train({args.algo!r}, {args.env!r}, seed={args.seed})"
 
     run_dir.mkdir(parents=True, exist_ok=True)
-    _write_atomic(run_dir / "config.yml", yaml.safe_dump(cfg, sort_keys=False))
+    write_atomic(run_dir / "config.yml", yaml.safe_dump(cfg, sort_keys=False))
     with open(run_dir / "command.txt", "a") as f:
         f.write(command + "\n")
 
@@ -570,7 +584,7 @@ def train(args: TrainArgs) -> RunResult:
         cfg["n_timesteps_note"] = (f"{asked} {cfg['n_timesteps']} is run as {end} env steps: {args.algo} stops at the "
                                    f"first whole collection at or past it ({why})")
         print(f"note: {cfg['n_timesteps_note']}", flush=True)
-    _write_atomic(run_dir / "config.yml", yaml.safe_dump(cfg, sort_keys=False))
+    write_atomic(run_dir / "config.yml", yaml.safe_dump(cfg, sort_keys=False))
 
     # Ctrl-C / SIGTERM: set a flag that a callback turns into a clean stop at the next env step.  An
     # exception raised asynchronously inside the handler could land in a logger's or writer's critical

@@ -122,9 +122,12 @@ def load_sweep(path: str | Path, validate_trials: bool = True) -> Sweep:
             _check_distribution(k, v)
         except SweepError as e:
             raise SweepError(f"{path}: {e}") from None
-    if search and (len(algos) > 1 or len(env_ids) > 1 or len(seeds) > 1):
-        raise SweepError(f"{path}: a search sweep takes one algo, one env_id and one seed (one Optuna study); "
+    if search and (len(algos) > 1 or len(env_ids) > 1):
+        raise SweepError(f"{path}: a search sweep takes one algo and one env_id (one Optuna study); "
                          f"use one file per task, or a grid")
+    dup = sorted({s for s in seeds if seeds.count(s) > 1})
+    if dup:
+        raise SweepError(f"{path}: seeds must be distinct; seed(s) {dup} given more than once in {seeds}")
     num_samples = raw.get("num_samples", 1)
     max_concurrent = raw.get("max_concurrent", 2)
     threads = raw.get("threads", 1)
@@ -146,6 +149,9 @@ def load_sweep(path: str | Path, validate_trials: bool = True) -> Sweep:
              "reduction_factor": int(sched.get("reduction_factor", 3))}
     if sched["type"] == "asha" and not (1 <= sched["grace_period"] <= timesteps and sched["reduction_factor"] >= 2):
         raise SweepError(f"{path}: scheduler needs 1 <= grace_period <= timesteps and reduction_factor >= 2")
+    eval_randomize = raw.get("eval_randomize", False)
+    if not isinstance(eval_randomize, bool):
+        raise SweepError(f"{path}: eval_randomize must be true or false, got {eval_randomize!r}")
     eval_freq = int(raw.get("eval_freq", max(timesteps // 10, 1)))
     eval_episodes = int(raw.get("eval_episodes", 5))
     if eval_freq < 1 or eval_episodes < 1:
@@ -154,7 +160,7 @@ def load_sweep(path: str | Path, validate_trials: bool = True) -> Sweep:
         try:
             check_seed(s, TRAIN_SEED_STRIDE)  # the widest vector env a trial may use
         except TrainError as e:
-            raise SweepError(f"{path}: {e}") from None
+            raise SweepError(f"{path}: seeds: {e}") from None
     conf_file = raw.get("conf_file")
     if conf_file is not None:  # relative to the current folder, else to the project root; absolute for the workers
         c = Path(conf_file)
@@ -167,7 +173,7 @@ def load_sweep(path: str | Path, validate_trials: bool = True) -> Sweep:
                fixed=dict(fixed), grid=dict(grid), search=dict(search), num_samples=num_samples,
                max_concurrent=max_concurrent, metric=metric, mode=mode, scheduler=sched,
                optuna_seed=int(raw.get("optuna_seed", 0)), eval_freq=eval_freq, eval_episodes=eval_episodes,
-               threads=threads, raw=raw)
+               threads=threads, eval_randomize=eval_randomize, raw=raw)
     for algo, env_id in itertools.product(sw.algos, sw.env_ids):
         for k, vals in _all_values(sw).items():  # every override key and value, without building envs
             for v in vals:
@@ -184,7 +190,8 @@ def load_sweep(path: str | Path, validate_trials: bool = True) -> Sweep:
                 with tempfile.TemporaryDirectory() as d:
                     make_config(TrainArgs(algo=algo, env=env_id, seed=seed, timesteps=sw.timesteps,
                                           hyperparams=hyperparams_diff(algo, env_id, sw.conf_file, hp),
-                                          env_kwargs=env_kwargs, conf_file=sw.conf_file, out=str(Path(d) / "r")))
+                                          env_kwargs=env_kwargs, conf_file=sw.conf_file, out=str(Path(d) / "r"),
+                                          eval_randomize=sw.eval_randomize))
             except (SweepError, TrainError) as e:
                 raise SweepError(f"{path}: trial {overrides} of {algo} on {env_id}: {e}") from None
     return sw

@@ -134,7 +134,7 @@ def trial_overrides(config: dict) -> dict:
     labels = config.get("__labels__", {})
     out = dict(config.get("__fixed__", {}))
     for k, v in config.items():
-        if k.startswith("__") or k in ("algo", "env_id", "seed"):
+        if k.startswith("__") or k in ("algo", "env_id", "seed", "seeds"):
             continue
         out[k] = labels[k][v] if k in labels else v
     return out
@@ -161,12 +161,15 @@ def _cli_value(v) -> str:
 
 
 def train_command(algo, env_id, seed, timesteps, conf_file, hp_diff, ekw_diff, eval_freq, eval_episodes,
-                  out) -> str:
-    """The ``python -m train`` command that reproduces a trial (same seed, overrides and schedule)."""
+                  out, eval_randomize: bool = False) -> str:
+    """The ``python -m train`` command that reproduces a trial (same seed, overrides and schedule; one seed of a
+    trial over several tuning seeds)."""
     import shlex
     parts = ["python", "-m", "train", "--algo", algo, "--env", env_id, "--seed", str(seed), "--timesteps",
              str(timesteps), "--eval-freq", str(eval_freq), "--eval-episodes", str(eval_episodes),
              "--save-freq", str(eval_freq), "--no-progress-bar", "--out", str(out)]
+    if eval_randomize:
+        parts += ["--eval-randomize"]
     if conf_file:
         parts += ["--conf-file", str(conf_file)]
     if hp_diff:

@@ -2,11 +2,12 @@
 ``python -m train.sweep`` and its one error type."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 __all__ = ["SweepError", "SweepArgs", "Sweep", "SWEEP_KEYS", "DISTRIBUTIONS", "SCHEDULER_KEYS", "REPORTED",
-           "PROJECT_ROOT", "PEN", "ARM"]
+           "PROJECT_ROOT", "PEN", "ARM", "objective"]
 
 PROJECT_ROOT = Path(__file__).resolve().parents[2]
 PEN, ARM = "DoublePendulumBalance-v0", "TwoLinkArmTracking-v0"
@@ -16,7 +17,8 @@ SWEEP_KEYS = {
     "name": "sweep name (default: the file's stem)",
     "algo": "ppo | sac | td3 | tqc | crossq, or a list (grid sweeps)",
     "env_id": "env id, or a list (grid sweeps)",
-    "seeds": "training seeds (list; a search sweep takes one)",
+    "seeds": "training seeds (list of distinct seeds): a grid sweep runs each as its own trial; a search sweep "
+             "trains every trial on each and reports the mean over them",
     "timesteps": "env steps per trial",
     "conf_file": "base hyperparameter yml (default agents/hyperparams/<algo>.yml)",
     "fixed": "overrides applied to every trial (same keys as grid/search)",
@@ -30,6 +32,8 @@ SWEEP_KEYS = {
     "optuna_seed": "seed of Optuna's TPE sampler (default 0)",
     "eval_freq": "env steps between periodic evaluations (default timesteps/10)",
     "eval_episodes": "episodes per evaluation (default 5)",
+    "eval_randomize": "true: the periodic evaluation runs on the recipe's randomize spec (the randomized task); "
+                      "default false (the nominal task)",
     "threads": "torch threads per trial, also its CPU request (default 1)",
 }
 #: Optuna-samplable distributions of a ``search`` entry
@@ -83,8 +87,24 @@ class Sweep:
     eval_freq: int
     eval_episodes: int
     threads: int
+    eval_randomize: bool = False
     raw: dict = field(default_factory=dict)
 
     @property
     def kind(self) -> str:
         return "search" if self.search else "grid"
+
+    @property
+    def multi_seed(self) -> bool:
+        """A search whose every trial trains on several tuning seeds (:mod:`train.sweeps.seeds`)."""
+        return bool(self.search) and len(self.seeds) > 1
+
+
+def objective(env_id: str, m: dict) -> float:
+    """The default ``score`` (higher is better): pendulum ``balanced_fraction − rms_theta1_deg / 100``
+    (balanced first, then lower RMS); arm ``−rms_deg``."""
+    if env_id == PEN and "balanced_fraction" in m:
+        return float(m["balanced_fraction"] - m["rms_theta1_deg"] / 100.0)
+    if env_id == ARM and "rms_deg" in m:
+        return float(-m["rms_deg"])
+    return float(m.get("mean_reward", -math.inf))

@@ -9,6 +9,7 @@ from pathlib import Path
 import yaml
 
 from .overrides import apply_overrides, trial_overrides
+from .seeds import trial_info
 from .spec import Sweep
 
 __all__ = ["saved_trial_status", "write_results", "write_best_yml"]
@@ -39,7 +40,10 @@ def write_results(sw: Sweep, out: Path, grid) -> list[dict]:
     for t in grid._experiment_analysis.trials:  # Trial objects: id, config, status, last result
         cfg = t.config or {}
         run_dir = out / "trials" / t.trial_id
-        info = json.loads((run_dir / "run.json").read_text()) if (run_dir / "run.json").is_file() else {}
+        if "seeds" in cfg:  # a trial over several tuning seeds: its seed folders together
+            info = trial_info(run_dir, [int(x) for x in cfg["seeds"]], sw.timesteps)
+        else:
+            info = json.loads((run_dir / "run.json").read_text()) if (run_dir / "run.json").is_file() else {}
         ov = trial_overrides(cfg) if cfg else {}
         m = t.last_result or {}
         # after Ctrl-C the in-memory trials read TERMINATED; the saved experiment state keeps the ones that were
@@ -58,7 +62,7 @@ def write_results(sw: Sweep, out: Path, grid) -> list[dict]:
         if ma:
             best = ma.get(sw.mode)
         row = {"trial_id": t.trial_id, "status": status, "algo": cfg.get("algo"), "env_id": cfg.get("env_id"),
-               "seed": cfg.get("seed"), **{p: _cell(ov.get(p)) for p in params},
+               "seed": _cell(cfg["seeds"]) if "seeds" in cfg else cfg.get("seed"), **{p: _cell(ov.get(p)) for p in params},
                "metric": m.get(sw.metric), "best_metric": best,
                "balanced_fraction": m.get("balanced_fraction"), "rms_theta1_deg": m.get("rms_theta1_deg"),
                "rms_deg": m.get("rms_deg"), "mean_reward": m.get("mean_reward"),

@@ -3,7 +3,6 @@ and :func:`run_sweep`."""
 from __future__ import annotations
 
 import json
-import math
 import os
 import socket
 import time
@@ -15,33 +14,51 @@ from envs.progress import progress_bar
 from ..run import TrainArgs, train
 from .load import load_sweep
 from .overrides import apply_overrides, env_kwargs_diff, hyperparams_diff, train_command, trial_overrides
-from .spec import ARM, PEN, PROJECT_ROOT, Sweep, SweepArgs, SweepError
+from .spec import PROJECT_ROOT, Sweep, SweepArgs, SweepError, objective
 from .tables import write_results
 
-__all__ = ["n_trials", "objective", "run_trial", "param_space", "check_ray_address", "prepare_folder", "init_ray", "run_sweep"]
+__all__ = ["n_trials", "objective", "run_trial", "trial_args", "param_space", "check_ray_address", "prepare_folder", "init_ray", "run_sweep"]
 
 
-def objective(env_id: str, m: dict) -> float:
-    """The default ``score`` (higher is better): pendulum ``balanced_fraction − rms_theta1_deg / 100``
-    (balanced first, then lower RMS); arm ``−rms_deg``."""
-    if env_id == PEN and "balanced_fraction" in m:
-        return float(m["balanced_fraction"] - m["rms_theta1_deg"] / 100.0)
-    if env_id == ARM and "rms_deg" in m:
-        return float(-m["rms_deg"])
-    return float(m.get("mean_reward", -math.inf))
+def trial_args(config: dict, sweep: dict, seed: int, run_dir: Path) -> dict:
+    """The keyword arguments of :class:`train.run.TrainArgs` of one seed of a trial (JSON-able, no callbacks)."""
+    algo, env_id = config["algo"], config["env_id"]
+    hp, env_kwargs = apply_overrides(algo, env_id, sweep["conf_file"], trial_overrides(config))
+    hp_diff = hyperparams_diff(algo, env_id, sweep["conf_file"], hp)
+    ekw_diff = env_kwargs_diff(algo, env_id, sweep["conf_file"], env_kwargs)
+    er = bool(sweep.get("eval_randomize", False))
+    return dict(algo=algo, env=env_id, seed=int(seed), timesteps=sweep["timesteps"], env_kwargs=ekw_diff,
+                hyperparams=hp_diff, conf_file=sweep["conf_file"], out=str(run_dir), resume=False,
+                eval_freq=sweep["eval_freq"], eval_episodes=sweep["eval_episodes"], save_freq=sweep["eval_freq"],
+                threads=sweep["threads"], eval_randomize=er,
+                command=train_command(algo, env_id, seed, sweep["timesteps"], sweep["conf_file"], hp_diff, ekw_diff,
+                                      sweep["eval_freq"], sweep["eval_episodes"], run_dir, eval_randomize=er))
+
+
+def _report(metrics: dict, run_dir: Path) -> None:
+    """``tune.report`` with a small checkpoint naming the trial's folder and the step."""
+    import tempfile
+    from ray import tune
+    with tempfile.TemporaryDirectory() as d:
+        (Path(d) / "trial.json").write_text(json.dumps({"run_dir": str(run_dir), "timesteps": metrics["timesteps"]}))
+        tune.report(metrics, checkpoint=tune.Checkpoint.from_directory(d))
 
 
 def run_trial(config: dict, sweep: dict) -> None:
-    """One Tune trial: :func:`train.run.train` in ``<out>/trials/<trial_id>``, reporting every evaluation."""
-    import tempfile
+    """One Tune trial: :func:`train.run.train` in ``<out>/trials/<trial_id>``, reporting every evaluation;
+    a trial over several tuning seeds (``config["seeds"]``) trains each in ``<trial>/seed-<s>`` and reports
+    the mean over the seeds (:func:`train.sweeps.seeds.run_seeds`)."""
     from ray import tune
     trial_id = tune.get_context().get_trial_id()
     run_dir = Path(sweep["out"]) / "trials" / trial_id
-    algo, env_id, seed = config["algo"], config["env_id"], int(config["seed"])
-    overrides = trial_overrides(config)
-    hp, env_kwargs = apply_overrides(algo, env_id, sweep["conf_file"], overrides)
-    hp_diff = hyperparams_diff(algo, env_id, sweep["conf_file"], hp)
-    ekw_diff = env_kwargs_diff(algo, env_id, sweep["conf_file"], env_kwargs)
+    env_id = config["env_id"]
+    if "seeds" in config:
+        from .seeds import STATE_FILE, run_seeds, seed_dir
+        seeds = [int(s) for s in config["seeds"]]
+        run_seeds(env_id, {s: trial_args(config, sweep, s, seed_dir(run_dir, s)) for s in seeds},
+                  sweep["timesteps"], run_dir / STATE_FILE, lambda m: _report(m, run_dir))
+        return
+    seed = int(config["seed"])
     ck = tune.get_checkpoint()
     resume = (run_dir / "config.yml").is_file()
     info_path = run_dir / "run.json"
@@ -65,18 +82,10 @@ def run_trial(config: dict, sweep: dict) -> None:
             return
         metrics = {k: v for k, v in m.items() if isinstance(v, (int, float))}
         metrics["score"] = objective(env_id, m)
-        with tempfile.TemporaryDirectory() as d:
-            (Path(d) / "trial.json").write_text(json.dumps({"run_dir": str(run_dir), "timesteps": m["timesteps"]}))
-            tune.report(metrics, checkpoint=tune.Checkpoint.from_directory(d))
+        _report(metrics, run_dir)
 
-    args = TrainArgs(algo=algo, env=env_id, seed=seed, timesteps=sweep["timesteps"], env_kwargs=ekw_diff,
-                     hyperparams=hp_diff, conf_file=sweep["conf_file"], out=str(run_dir), resume=resume,
-                     eval_freq=sweep["eval_freq"], eval_episodes=sweep["eval_episodes"],
-                     save_freq=sweep["eval_freq"], progress_bar=False, threads=sweep["threads"],
-                     command=train_command(algo, env_id, seed, sweep["timesteps"], sweep["conf_file"], hp_diff,
-                                           ekw_diff, sweep["eval_freq"], sweep["eval_episodes"], run_dir),
-                     handle_signals=False, on_eval=report)
-    res = train(args)
+    kw = dict(trial_args(config, sweep, seed, run_dir), resume=resume)
+    res = train(TrainArgs(**kw, progress_bar=False, handle_signals=False, on_eval=report))
     last = held.get("last") or (res.info.get("last_eval") if res.last_eval is None else None)
     if res.status == "finished" and last is not None:  # the final evaluation, after model and run.json are saved
         report(last, final=True)
@@ -87,7 +96,11 @@ def param_space(sw: Sweep) -> tuple[dict, dict]:
     space: dict[str, Any] = {"__fixed__": dict(sw.fixed)}
     labels: dict[str, dict] = {}
     if sw.search:
-        space.update(algo=sw.algos[0], env_id=sw.env_ids[0], seed=sw.seeds[0])
+        space.update(algo=sw.algos[0], env_id=sw.env_ids[0])
+        if sw.multi_seed:
+            space["seeds"] = list(sw.seeds)  # every trial trains on each (train.sweeps.seeds)
+        else:
+            space["seed"] = sw.seeds[0]
         for k, spec in sw.search.items():
             (dist, args), = spec.items()
             if dist == "choice":
@@ -236,8 +249,10 @@ def run_sweep(args: SweepArgs) -> tuple[Path, list[dict]]:
     from ray import tune
     try:
         sweep_ctx = {"out": str(out), "conf_file": sw.conf_file, "timesteps": sw.timesteps,
-                     "eval_freq": sw.eval_freq, "eval_episodes": sw.eval_episodes, "threads": sw.threads}
-        trainable = tune.with_resources(tune.with_parameters(run_trial, sweep=sweep_ctx), {"cpu": sw.threads})
+                     "eval_freq": sw.eval_freq, "eval_episodes": sw.eval_episodes, "threads": sw.threads,
+                     "eval_randomize": sw.eval_randomize}
+        cpus = sw.threads * (len(sw.seeds) if sw.multi_seed else 1)  # a multi-seed trial trains its seeds at once
+        trainable = tune.with_resources(tune.with_parameters(run_trial, sweep=sweep_ctx), {"cpu": cpus})
         state = out / "tune"
         if args.resume or args.report:
             tuner = tune.Tuner.restore(str(state), trainable=trainable, resume_unfinished=True,
