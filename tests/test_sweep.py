@@ -246,3 +246,34 @@ def test_saved_state_decides_unfinished_vs_pruned(tmp_path):
     assert saved_trial_status(tune_dir) == {"a": "RUNNING", "b": "TERMINATED"}
     (tune_dir / "experiment_state-2026-01-01_00-00-01.json").write_text("{not json")
     assert saved_trial_status(tune_dir) == {}   # unreadable newest state: fall back to Tune's own statuses
+
+
+@pytest.mark.slow
+@pytest.mark.ray
+def test_tiny_search_over_two_tuning_seeds_reports_their_mean(tmp_path):
+    """agents/sweeps/ppo-res-rand-dip.yml cut down to one trial of 512 steps a seed on a local 2-CPU Ray: each
+    seed trains in its own folder, evaluated on the randomized task, and the trial's metric is their mean."""
+    doc = yaml.safe_load((ROOT / "agents" / "sweeps" / "ppo-res-rand-dip.yml").read_text())
+    fixed = {"n_envs": 1, "n_steps": 256, "batch_size": 128, "n_epochs": 2, "env_kwargs.control_hz": 50.0}
+    search = {k: v for k, v in doc["search"].items() if k not in fixed}
+    doc.update(name="tiny-seeds", timesteps=512, num_samples=1, max_concurrent=1, eval_freq=256, eval_episodes=1,
+               fixed=fixed, search=search, scheduler={"type": "asha", "grace_period": 256, "reduction_factor": 2})
+    sweep, out = write(tmp_path, doc, "tiny-seeds.yml"), tmp_path / "sweep"
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    env.pop("RAY_ADDRESS", None)
+    p = subprocess.run(_sweep_cmd(sweep, out, "--quiet"), cwd=ROOT, env=env, capture_output=True, text=True,
+                       timeout=600)
+    assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
+    (row,) = list(__import__("csv").DictReader(open(out / "results.csv")))
+    assert row["status"] == "finished" and json.loads(row["seed"]) == [20, 21] and int(row["timesteps"]) == 512
+    trial = Path(row["run_dir"])
+    state = json.loads((trial / "seeds.json").read_text())
+    assert state["reported"] == 512 and sorted(state["history"]) == ["20", "21"]
+    finals = [state["history"][s]["512"] for s in ("20", "21")]
+    scores = [m["balanced_fraction"] - m["rms_theta1_deg"] / 100 for m in finals]
+    assert float(row["metric"]) == pytest.approx(sum(scores) / 2)
+    for s in (20, 21):
+        cfg = yaml.safe_load((trial / f"seed-{s}" / "config.yml").read_text())
+        assert cfg["seed"] == s and cfg["eval_randomize"] is True and cfg["eval_env_seed"] == 500000 + s
+        assert cfg["eval_env_kwargs"]["randomize"] == cfg["env_kwargs"]["randomize"]
+        assert "--eval-randomize" in (trial / f"seed-{s}" / "command.txt").read_text()

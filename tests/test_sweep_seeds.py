@@ -60,7 +60,7 @@ def test_mean_over_seeds_and_when_it_is_reported():
 # a stand-in for ``python -m train.sweeps.seeds ARGS``: the arm's RMS at step t is (seed − 19) · 1000 / t deg,
 # reported at every 100 steps up to ``timesteps``; a resumed seed starts after its folder's checkpoint step
 FAKE = '''
-import json, sys
+import json, os, sys, time
 from pathlib import Path
 kw = json.loads(sys.argv[-1])
 run, seed, total = Path(kw["out"]), kw["seed"], kw["timesteps"]
@@ -68,6 +68,7 @@ run.mkdir(parents=True, exist_ok=True)
 start = int((run / "ck").read_text()) if kw["resume"] else 0
 (run / "config.yml").write_text("x")
 (run / "resumed").write_text(str(kw["resume"]))
+(run / "pid").write_text(str(os.getpid()))
 print("a line of the run's own output", flush=True)
 last = None
 for t in range(start + 100, total + 1, 100):
@@ -76,6 +77,7 @@ for t in range(start + 100, total + 1, 100):
     (run / "ck").write_text(str(t))
     if kw.get("hyperparams", {}).get("stop_at") == t:
         sys.exit(3)
+    time.sleep(kw.get("hyperparams", {}).get("sleep", 0))
 (run / "run.json").write_text(json.dumps({"status": "finished", "num_timesteps": total, "last_eval": last,
                                           "wall_time_s": 1.0}))
 print(MARK + json.dumps({"kind": "done", "status": "finished", "last_eval": last}), flush=True)
@@ -118,6 +120,43 @@ def test_trial_over_seeds_reports_the_mean_and_resumes(tmp_path):
     assert not (seed_dir(trial2, 20) / "resumed").exists()
     assert (seed_dir(trial2, 21) / "resumed").read_text() == "True"
     assert json.loads((trial2 / STATE_FILE).read_text())["reported"] == 300
+
+
+def test_a_stopped_trial_stops_its_seeds(tmp_path):
+    """Tune stops a pruned trial by raising out of its report (SystemExit): the seeds' processes end too."""
+    import os
+    trial = tmp_path / "trials" / "p"
+    args = {s: {"seed": s, "timesteps": 100_000, "out": str(seed_dir(trial, s)), "hyperparams": {"sleep": 0.05}}
+            for s in (20, 21)}
+
+    def pruned(m):
+        raise SystemExit(0)
+    with pytest.raises(SystemExit):
+        run_seeds(ARM, args, 100_000, trial / STATE_FILE, pruned, python=_fake_python(tmp_path))
+    for s in (20, 21):
+        pid = int((seed_dir(trial, s) / "pid").read_text())
+        with pytest.raises(ProcessLookupError):  # ended (SIGTERM) and reaped, long before its 1,000 evaluations
+            os.kill(pid, 0)
+        assert not (seed_dir(trial, s) / "run.json").exists()
+    assert json.loads((trial / STATE_FILE).read_text())["reported"] == 100
+
+
+def test_too_few_cpus_and_a_seed_folder_export_are_refused(tmp_path):
+    from train.export import ExportArgs, ExportError, export
+    from train.sweeps.spec import SweepArgs, SweepError
+    from train.sweeps.tune import run_sweep
+    doc = yaml.safe_load((ROOT / "agents" / "sweeps" / "ppo-rand-arm.yml").read_text())
+    (tmp_path / "s.yml").write_text(yaml.safe_dump(doc))
+    out = tmp_path / "out"
+    with pytest.raises(SweepError, match="--num-cpus 1: a trial of ppo-rand-arm-optuna needs 2 CPUs"):
+        run_sweep(SweepArgs(str(tmp_path / "s.yml"), out=str(out), num_cpus=1))
+    assert not out.exists()
+    trial = tmp_path / "trials" / "t"
+    for s in (20, 21):
+        seed_dir(trial, s).mkdir(parents=True)
+        (seed_dir(trial, s) / "config.yml").write_text("x")
+    with pytest.raises(ExportError, match=r"trial over tuning seeds \(seed-20, seed-21\).*seed-20 --name"):
+        export(ExportArgs(run_dir=str(trial), name="x", no_score=True))
 
 
 def _reset_draws(eval_env):

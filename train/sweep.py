@@ -23,6 +23,10 @@ row per trial: parameters, metric, steps, wall time), ``DIR/best.yml`` (the best
 configuration in agents/hyperparams' conventions); ``python -m train.export
 --sweep DIR --trial ID`` turns a trial into an agent.
 
+A search over several tuning seeds (``seeds: [20, 21]``) trains each trial on every seed side by side in
+``DIR/trials/<trial_id>/seed-<s>`` and reports the mean over the seeds (:mod:`train.sweeps.seeds`);
+``eval_randomize: true`` evaluates on the recipe's ``randomize`` spec (``python -m train --eval-randomize``).
+
 Seeds: a trial's training envs are seeded ``16·seed + i`` and its periodic
 evaluation ``500000 + seed`` (:mod:`train.run`), apart from eval/seeds.json
 (1000-1099) and agents.score (900000-900019); :func:`train.run.check_seed` refuses overlaps.

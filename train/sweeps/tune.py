@@ -17,7 +17,7 @@ from .overrides import apply_overrides, env_kwargs_diff, hyperparams_diff, train
 from .spec import PROJECT_ROOT, Sweep, SweepArgs, SweepError, objective
 from .tables import write_results
 
-__all__ = ["n_trials", "objective", "run_trial", "trial_args", "param_space", "check_ray_address", "prepare_folder", "init_ray", "run_sweep"]
+__all__ = ["n_trials", "trial_cpus", "objective", "run_trial", "trial_args", "param_space", "check_ray_address", "prepare_folder", "init_ray", "run_sweep"]
 
 
 def trial_args(config: dict, sweep: dict, seed: int, run_dir: Path) -> dict:
@@ -205,6 +205,11 @@ def init_ray(address: str | None, num_cpus: int | None, timeout_s: float, thread
     return True
 
 
+def trial_cpus(sw: Sweep) -> int:
+    """The CPUs a trial requests: ``threads``, times the tuning seeds of a multi-seed search (trained at once)."""
+    return sw.threads * (len(sw.seeds) if sw.multi_seed else 1)
+
+
 def n_trials(sw: Sweep) -> int:
     """How many trials the sweep runs: ``num_samples`` draws of a search, or that many of every grid point."""
     if sw.search:
@@ -242,6 +247,10 @@ def run_sweep(args: SweepArgs) -> tuple[Path, list[dict]]:
     address = args.ray_address or os.environ.get("RAY_ADDRESS") or None
     if address:
         check_ray_address(address, args.ray_timeout_s)  # before anything is written
+    cpus = trial_cpus(sw)
+    if not address and args.num_cpus is not None and args.num_cpus < cpus:
+        raise SweepError(f"--num-cpus {args.num_cpus}: a trial of {sw.name} needs {cpus} CPUs (threads {sw.threads} "
+                         f"× {len(sw.seeds)} tuning seeds trained side by side)")
     prepare_folder(sw, out, args.resume or args.report, "--report" if args.report else "--resume")
     os.environ.setdefault("RAY_CHDIR_TO_TRIAL_DIR", "0")
     started = init_ray(args.ray_address, args.num_cpus, args.ray_timeout_s, sw.threads)
@@ -251,7 +260,10 @@ def run_sweep(args: SweepArgs) -> tuple[Path, list[dict]]:
         sweep_ctx = {"out": str(out), "conf_file": sw.conf_file, "timesteps": sw.timesteps,
                      "eval_freq": sw.eval_freq, "eval_episodes": sw.eval_episodes, "threads": sw.threads,
                      "eval_randomize": sw.eval_randomize}
-        cpus = sw.threads * (len(sw.seeds) if sw.multi_seed else 1)  # a multi-seed trial trains its seeds at once
+        have = ray.cluster_resources().get("CPU", 0)
+        if have < cpus:
+            raise SweepError(f"Ray has {have:g} CPUs; a trial of {sw.name} needs {cpus} (threads {sw.threads} × "
+                             f"{len(sw.seeds) if sw.multi_seed else 1} seed(s) trained side by side)")
         trainable = tune.with_resources(tune.with_parameters(run_trial, sweep=sweep_ctx), {"cpu": cpus})
         state = out / "tune"
         if args.resume or args.report:
