@@ -8,8 +8,8 @@ path.  The steps follow rl-baselines3-zoo's ``exp_manager.py``:
    run folder's ``config.yml`` on ``resume``), validated before anything is written;
 2. :func:`make_envs` -- the training VecEnv (seeds ``16·seed + i``: ``n_envs`` single envs in a
    ``DummyVecEnv``, or one batched env of :mod:`envs.vector` in a :class:`train.vec_env.BatchedVecEnv`,
-   :func:`choose_vec`) and the evaluation VecEnv (seed ``500000 + seed``, single envs), VecNormalize
-   restored on resume;
+   :func:`choose_vec`) and the evaluation VecEnv (seed ``500000 + seed``, single envs; the nominal task, or
+   the recipe's ``randomize`` ranges with ``eval_randomize``), VecNormalize restored on resume;
 3. :func:`make_model` -- a new model, or the newest checkpoint's (with its replay buffer);
 4. :func:`make_callbacks` -- seeded periodic evaluation with the task metric
    (:class:`train.callbacks.TaskEval`), checkpoints, stop flag;

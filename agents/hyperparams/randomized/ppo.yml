@@ -4,7 +4,8 @@
 # suite's conditions into inside and held out (docs/statistics.md, "Generalization: inside and held-out
 # conditions"): amplitude up to 1.25x the default 45 deg, 0.1-1 Hz, plant scales x0.7-1.1 (x0.75 inside, x1.25
 # held out), friction to 12 N.m.s/rad, noise to (0.004 rad, 0.04 rad/s), delay and lag to 25 ms, pushes to
-# (30, 15) N.m.  The in-training evaluation stays on the nominal task (python -m train passes only control_hz).
+# (30, 15) N.m.  The in-training evaluation stays on the nominal task (python -m train passes only control_hz;
+# --eval-randomize evaluates on these ranges instead, as the search agents/sweeps/ppo-rand-arm.yml does).
 # `python -m train --algo ppo --env TwoLinkArmTracking-v0 --conf-file agents/hyperparams/randomized/ppo.yml --seed S`
 TwoLinkArmTracking-v0:
   n_envs: 8
