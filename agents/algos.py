@@ -2,7 +2,9 @@
 
 ``ALGOS`` maps a short name (the ``--algo`` of ``python -m train``, the ``algo`` of a
 manifest entry or a sweep file) to the class that implements it: PPO, SAC and TD3
-from stable-baselines3, TQC and CrossQ from sb3-contrib.  :func:`algo_class` is
+from stable-baselines3, TQC and CrossQ from sb3-contrib, and, optional, SBX's SAC (``sbx-sac``: the JAX
+implementation of the package ``sbx-rl``, installed by ``make setup-sbx`` from requirements-sbx.txt; not in
+requirements.txt).  :func:`algo_class` is
 the only place that imports them, so training, sweeps and :class:`agents.policy.Policy`
 agree on what a name means.
 
@@ -16,7 +18,7 @@ from __future__ import annotations
 
 import importlib
 
-__all__ = ["ALGOS", "OFF_POLICY", "AlgoError", "algo_class"]
+__all__ = ["ALGOS", "OFF_POLICY", "OPTIONAL", "AlgoError", "MissingPackageError", "algo_class"]
 
 #: short name -> (module, class name)
 _REGISTRY = {
@@ -25,14 +27,21 @@ _REGISTRY = {
     "td3": ("stable_baselines3", "TD3"),
     "tqc": ("sb3_contrib", "TQC"),          # truncated quantile critics (Kuznetsov et al. 2020)
     "crossq": ("sb3_contrib", "CrossQ"),    # batch-normalised critics, no target nets (Bhatt et al. 2024)
+    "sbx-sac": ("sbx", "SAC"),              # SAC in JAX (optional package sbx-rl)
 }
+#: algorithms whose package is not in requirements.txt: short name -> (pip package, how to install it)
+OPTIONAL = {"sbx-sac": ("sbx-rl", "make setup-sbx (pip install -r requirements-sbx.txt)")}
 ALGOS = tuple(_REGISTRY)
 #: algorithms with a replay buffer (off-policy hyperparameters, replay-buffer checkpoints)
-OFF_POLICY = ("sac", "td3", "tqc", "crossq")
+OFF_POLICY = ("sac", "td3", "tqc", "crossq", "sbx-sac")
 
 
 class AlgoError(ValueError):
     """An algorithm name the testbed does not know."""
+
+
+class MissingPackageError(AlgoError):
+    """A known algorithm whose optional package (:data:`OPTIONAL`) is not installed."""
 
 
 def algo_class(algo: str):
@@ -42,9 +51,19 @@ def algo_class(algo: str):
     ------
     AlgoError
         ``algo`` is not a known name (the message lists the valid ones).
+    MissingPackageError
+        ``algo`` is optional (:data:`OPTIONAL`) and its package is not installed (the message names it).
     """
     if algo not in _REGISTRY:
         raise AlgoError(f"unknown algo {algo!r}; valid: {list(ALGOS)}")
     module, name = _REGISTRY[algo]
-    return getattr(importlib.import_module(module), name)
+    try:
+        mod = importlib.import_module(module)
+    except ModuleNotFoundError as e:
+        if algo not in OPTIONAL or e.name != module:
+            raise
+        package, how = OPTIONAL[algo]
+        raise MissingPackageError(f"algo {algo!r} needs the optional package {package!r} (module {module!r}), "
+                                  f"which is not installed: {how}") from None
+    return getattr(mod, name)
 

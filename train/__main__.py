@@ -18,7 +18,8 @@ path that ``python -m train.sweep``'s trials run too.  The run folder (default
 * ``config.yml`` (resolved configuration), ``command.txt``, ``run.json`` (seed,
   versions of torch / stable-baselines3 / gymnasium / pybullet, hardware, wall
   time, env steps/s, per session),
-* ``progress.csv`` and ``tb/`` (TensorBoard), ``evaluations.npz`` (EvalCallback),
+* ``progress.csv`` and ``tb/`` (TensorBoard), ``evaluations.npz`` (EvalCallback), ``task_evals.jsonl``
+  (each periodic evaluation: its task metric, CPU and wall seconds),
 * ``checkpoints/`` (periodic: model, VecNormalize stats, replay buffer for SAC/TD3).
 
 The periodic evaluation (5 seeded episodes every T/20 steps for long runs) is scaled

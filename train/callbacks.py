@@ -6,7 +6,10 @@
   from the episodes' ``info`` (pendulum: balanced fraction and RMS θ1 − 90° over
   the last 10 s, :func:`envs.scoring.balanced`; arm: RMS tracking error over
   both joints, deg).  ``on_eval(metrics)`` is called after each evaluation (the
-  sweep reports to Ray Tune there).
+  sweep reports to Ray Tune there); ``log_file`` receives each evaluation's metrics as one JSON line, with
+  the training process's CPU seconds (``cpu_s``, ``time.process_time``: imports and set-up included;
+  ``cpu_start_s``: the same when training started), the wall seconds since training started (``wall_s``) and the CPU seconds spent in the evaluations so
+  far (``eval_cpu_s``) -- what ``python -m train.bench_offpolicy`` reads.
 * :class:`SaveBestStats` -- saves the VecNormalize statistics beside a new best model.
 * :class:`PrunedCheckpoint` -- periodic checkpoints keeping only the newest replay buffer.
 * :class:`StopOnFlag` -- a clean stop at the next env step once a flag is set (Ctrl-C / SIGTERM).
@@ -14,6 +17,7 @@
 """
 from __future__ import annotations
 
+import json
 import math
 import time
 from pathlib import Path
@@ -84,14 +88,20 @@ class TaskEval(EvalCallback):
     env_id : the task (chooses the metric, :func:`task_metrics`).
     on_eval : optional ``f(metrics: dict)`` called after every evaluation with
         ``timesteps``, ``mean_reward``, the task metric and ``eval_time_s``.
+    log_file : optional path; each evaluation appends its metrics there as one JSON line, with
+        ``cpu_s`` (the process's CPU seconds), ``cpu_start_s`` (the same at the start of training), ``wall_s`` (since training started) and ``eval_cpu_s``
+        (CPU seconds of the evaluations so far).
     **kwargs : EvalCallback's.
     """
 
     def __init__(self, eval_env, *, seed: int, env_id: str, on_eval: Callable[[dict], None] | None = None,
-                 **kwargs):
+                 log_file: str | Path | None = None, **kwargs):
         super().__init__(eval_env, **kwargs)
         self.seed, self.env_id, self.on_eval = int(seed), env_id, on_eval
+        self.log_file = None if log_file is None else Path(log_file)
         self.eval_time_s = 0.0
+        self.eval_cpu_s = 0.0
+        self._wall0 = time.perf_counter()
         self.last_metrics: dict | None = None
         self._traces: dict[int, dict] = {}
         self._episodes: list[dict] = []
@@ -112,15 +122,20 @@ class TaskEval(EvalCallback):
             tr["terminated"] = not info.get("TimeLimit.truncated", False)
             self._episodes.append(self._traces.pop(i))
 
+    def _on_training_start(self) -> None:
+        super()._on_training_start()
+        self._wall0, self._cpu0 = time.perf_counter(), time.process_time()
+
     def _on_step(self) -> bool:
         if not (self.eval_freq > 0 and self.n_calls % self.eval_freq == 0):
             return super()._on_step()
         self.eval_env.seed(self.seed)
         self._traces, self._episodes = {}, []
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         ok = super()._on_step()
         dt_eval = time.perf_counter() - t0
         self.eval_time_s += dt_eval
+        self.eval_cpu_s += time.process_time() - c0
         dt, max_steps = self.eval_env.get_attr("dt")[0], self.eval_env.get_attr("max_steps")[0]
         m = task_metrics(self.env_id, self._episodes, float(dt), int(max_steps))
         m.update(timesteps=int(self.num_timesteps), mean_reward=float(self.last_mean_reward),
@@ -129,6 +144,11 @@ class TaskEval(EvalCallback):
             if k not in ("timesteps", "episodes"):
                 self.logger.record(f"eval/{k}", v)
         self.last_metrics = m
+        if self.log_file is not None:
+            line = dict(m, cpu_s=round(time.process_time(), 3), cpu_start_s=round(self._cpu0, 3),
+                        wall_s=round(time.perf_counter() - self._wall0, 3), eval_cpu_s=round(self.eval_cpu_s, 3))
+            with open(self.log_file, "a") as f:
+                f.write(json.dumps(line) + "\n")
         if self.on_eval is not None:
             self.on_eval(m)
         return ok

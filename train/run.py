@@ -39,13 +39,15 @@ from . import config as cfgmod
 __all__ = ["TrainArgs", "TrainError", "RunResult", "run_engine", "train", "make_config", "make_envs", "make_model",
            "make_callbacks", "learn", "save", "default_eval_schedule", "eval_command", "check_seed", "steps_run",
            "latest_checkpoint", "save_checkpoint", "choose_vec", "build_vec_env", "ENV_SHORT", "TRAIN_SEED_STRIDE",
-           "EVAL_ENV_SEED_OFFSET", "DEFAULT_VEC"]
+           "EVAL_ENV_SEED_OFFSET", "DEFAULT_VEC", "EVAL_LOG", "write_atomic"]
 
 ENV_SHORT = {"DoublePendulumBalance-v0": "dip", "TwoLinkArmTracking-v0": "arm"}
 TRAIN_SEED_STRIDE = 16          # training env i (< 16) of seed s is seeded 16·s + i: seeds 0-61 stay below 1000,
                                 # apart from eval/seeds.json (1000-1099) and agents.score (900000+)
 EVAL_ENV_SEED_OFFSET = 500_000  # the in-training eval env: 500000 + s (never a training or scoring seed)
 RESERVED_SEEDS = ((1000, 1099, "eval/seeds.json"), (900_000, 900_019, "agents.score"))
+#: each periodic evaluation's metrics, one JSON line each (train.callbacks.TaskEval's log_file)
+EVAL_LOG = "task_evals.jsonl"
 EVAL_BUDGET = 0.15              # default periodic evaluation: at most this fraction of the run's env steps
 MAX_EVALS, MAX_EVAL_EPISODES = 20, 5
 #: the training VecEnv of a new run that names none (neither ``--vec`` nor the recipe's ``vec_env``), by engine:
@@ -336,7 +338,8 @@ def _json_default(o):
     return str(o)
 
 
-def _write_atomic(path: Path, text: str) -> None:
+def write_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temp file and a rename."""
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(text)
     os.replace(tmp, path)  # atomic: an interrupted write never leaves half a file
@@ -351,6 +354,11 @@ def make_config(args: TrainArgs) -> tuple[dict, dict]:
     """
     if args.algo not in cfgmod.ALGOS:
         raise TrainError(f"unknown algo {args.algo!r}; valid: {list(cfgmod.ALGOS)}")
+    from agents.algos import MissingPackageError, algo_class
+    try:
+        algo_class(args.algo)           # an optional algorithm's package is checked before anything is written
+    except MissingPackageError as e:
+        raise TrainError(str(e)) from None
     run_dir = args.run_dir()
     if args.resume:
         if not (run_dir / "config.yml").is_file():
@@ -468,6 +476,7 @@ def make_callbacks(args: TrainArgs, cfg: dict, res: dict, eval_env, run_dir: Pat
     eval_episodes = args.eval_episodes or d_eps
     save_freq = args.save_freq or max(total // 10, 1000)
     eval_cb = TaskEval(eval_env, seed=cfg["eval_env_seed"], env_id=args.env, on_eval=args.on_eval,
+                       log_file=run_dir / EVAL_LOG,
                        callback_on_new_best=SaveBestStats(run_dir), n_eval_episodes=eval_episodes,
                        eval_freq=max(eval_freq // n_envs, 1), log_path=str(run_dir),
                        best_model_save_path=str(run_dir / "best"), deterministic=True, verbose=0)
@@ -537,7 +546,7 @@ def save(args: TrainArgs, model, cfg: dict, run_dir: Path, status: str, session:
         info["best_eval_mean_reward"] = float(ev["results"].mean(axis=1).max())
     except (OSError, KeyError, IndexError):
         pass
-    _write_atomic(info_path, json.dumps(info, indent=1, default=_json_default) + "\n")
+    write_atomic(info_path, json.dumps(info, indent=1, default=_json_default) + "\n")
     return info
 
 
@@ -556,7 +565,7 @@ def train(args: TrainArgs) -> RunResult:
     command = args.command or f"train.run.train({args.algo!r}, {args.env!r}, seed={args.seed})"
 
     run_dir.mkdir(parents=True, exist_ok=True)
-    _write_atomic(run_dir / "config.yml", yaml.safe_dump(cfg, sort_keys=False))
+    write_atomic(run_dir / "config.yml", yaml.safe_dump(cfg, sort_keys=False))
     with open(run_dir / "command.txt", "a") as f:
         f.write(command + "\n")
 
@@ -570,7 +579,7 @@ def train(args: TrainArgs) -> RunResult:
         cfg["n_timesteps_note"] = (f"{asked} {cfg['n_timesteps']} is run as {end} env steps: {args.algo} stops at the "
                                    f"first whole collection at or past it ({why})")
         print(f"note: {cfg['n_timesteps_note']}", flush=True)
-    _write_atomic(run_dir / "config.yml", yaml.safe_dump(cfg, sort_keys=False))
+    write_atomic(run_dir / "config.yml", yaml.safe_dump(cfg, sort_keys=False))
 
     # Ctrl-C / SIGTERM: set a flag that a callback turns into a clean stop at the next env step.  An
     # exception raised asynchronously inside the handler could land in a logger's or writer's critical

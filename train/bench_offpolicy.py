@@ -1,0 +1,321 @@
+"""Off-policy training throughput measured on the time to the nominal target: ``python -m train.bench_offpolicy``.
+
+Usage::
+
+    python -m train.bench_offpolicy --out DIR [--routes sac-ref sac-utd025 crossq sbx-sac] [--seed 0]
+        [--cap 60000] [--eval-freq 2000] [--eval-episodes 10] [--target 0.9] [--quiet]
+
+For each route (:data:`ROUTES`: an algorithm, a recipe and hyperparameter overrides), one at a time, runs
+``python -m train`` on DoublePendulumBalance-v0 (engine analytic, one core) as a child process in its own run
+folder ``DIR/<route>-s<seed>`` up to ``--cap`` env steps, with a periodic evaluation every ``--eval-freq`` steps
+of ``--eval-episodes`` seeded random starts and a checkpoint at each evaluation.  The nominal target is met at
+the first periodic evaluation that balances at least ``--target`` of its random starts
+(:func:`train.callbacks.task_metrics`' ``balanced_fraction``) and whose checkpoint also balances from the paper
+start (:func:`agents.score.score`, which also gives that checkpoint's success over its 20 random starts, shown
+as a confirmation).  Per route: env steps, CPU seconds and wall seconds of the training process at that
+evaluation (``train.callbacks.TaskEval``'s ``task_evals.jsonl``: CPU counted from the start of training, the
+periodic evaluations included, their share given apart), or "not reached by <cap>"; the whole run's env steps
+per wall second and per CPU second (the child's ``getrusage``), set-up (imports, JIT) included.
+
+Prints a markdown table and writes ``DIR/study-s<seed>.json`` (atomically) with the ratios of each route's
+figures to the reference route's (:data:`REFERENCE`) measured in the same invocation.  Resumable: a route
+whose ``route.json`` is in its run folder (same command) is kept and skipped; a route's folder left without
+one (an interrupted run) is trained again from the start.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import resource
+import shlex
+import shutil
+import subprocess
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+from .run import EVAL_LOG, write_atomic
+
+__all__ = ["Route", "ROUTES", "REFERENCE", "StudyArgs", "StudyError", "route_command", "read_evals",
+           "first_target", "ratios", "run_study", "table", "main", "ENV_ID", "CHILD_ENV"]
+
+ENV_ID = "DoublePendulumBalance-v0"
+#: the child's extra environment: JAX (SBX) on one intra-op thread, as torch is (python -m train --threads 1)
+CHILD_ENV = {"XLA_FLAGS": "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"}
+ROUTE_FILE = "route.json"
+
+
+class StudyError(ValueError):
+    """Bad study arguments, or a run folder that is not this study's."""
+
+
+@dataclass(frozen=True)
+class Route:
+    """One way to train: ``python -m train --algo algo --conf-file conf_file --hyperparams *hyperparams``."""
+
+    name: str
+    label: str
+    algo: str
+    conf_file: str
+    hyperparams: tuple[str, ...] = ()
+
+
+ROUTES = {r.name: r for r in (
+    Route("sac-ref", "SB3 SAC, sac-tuned-dip as is (train_freq 4, gradient_steps 4, batch 512: UTD 1)", "sac",
+          "agents/hyperparams/tuned/sac.yml"),
+    Route("sac-utd025", "SB3 SAC, train_freq 8, gradient_steps 2, batch 1024 (UTD 0.25)", "sac",
+          "agents/hyperparams/tuned/sac.yml", ("train_freq:8", "gradient_steps:2", "batch_size:1024")),
+    Route("crossq", "sb3-contrib CrossQ, tuned/crossq.yml (UTD 1, batch 256, policy_delay 3)", "crossq",
+          "agents/hyperparams/tuned/crossq.yml"),
+    Route("sbx-sac", "SBX SAC (JAX), sac-tuned-dip's hyperparameters", "sbx-sac",
+          "agents/hyperparams/tuned/sac.yml"),
+)}
+#: the route every ratio is taken against
+REFERENCE = "sac-ref"
+
+
+@dataclass
+class StudyArgs:
+    """The arguments of one study invocation (``python -m train.bench_offpolicy``)."""
+
+    out: str
+    routes: list[str] = field(default_factory=lambda: list(ROUTES))
+    seed: int = 0
+    cap: int = 60_000
+    eval_freq: int = 2_000
+    eval_episodes: int = 10
+    target: float = 0.9
+    quiet: bool = False
+
+    def check(self) -> None:
+        """Raise :class:`StudyError` naming the first bad argument."""
+        bad = [r for r in self.routes if r not in ROUTES]
+        if bad:
+            raise StudyError(f"unknown route(s) {bad}; valid: {list(ROUTES)}")
+        if len(set(self.routes)) != len(self.routes):
+            raise StudyError(f"routes given twice: {self.routes}")
+        for name in ("cap", "eval_freq", "eval_episodes"):
+            if int(getattr(self, name)) < 1:
+                raise StudyError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if self.eval_freq > self.cap:
+            raise StudyError(f"eval_freq {self.eval_freq} is above the cap {self.cap}: no evaluation would run")
+        if not 0.0 < self.target <= 1.0:
+            raise StudyError(f"target must be in (0, 1], got {self.target}")
+        if self.seed < 0:
+            raise StudyError(f"seed must be >= 0, got {self.seed}")
+
+
+def route_command(route: Route, a: StudyArgs, run_dir: Path) -> list[str]:
+    """The child's ``python -m train`` argv (the checkpoints fall on the evaluations' steps)."""
+    cmd = [sys.executable, "-m", "train", "--algo", route.algo, "--env", ENV_ID, "--conf-file", route.conf_file,
+           "--seed", str(a.seed), "--timesteps", str(a.cap), "--engine", "analytic", "--eval-freq", str(a.eval_freq),
+           "--eval-episodes", str(a.eval_episodes), "--save-freq", str(a.eval_freq), "--out", str(run_dir), "--quiet"]
+    if route.hyperparams:
+        cmd += ["--hyperparams", *route.hyperparams]
+    return cmd
+
+
+def read_evals(path: Path) -> list[dict]:
+    """The periodic evaluations of ``task_evals.jsonl``, in order; a cut last line (a killed run) is dropped."""
+    path = Path(path)
+    if not path.is_file():
+        return []
+    lines = path.read_text().splitlines()
+    out = []
+    for i, line in enumerate(lines):
+        try:
+            out.append(json.loads(line))
+        except json.JSONDecodeError:
+            if i == len(lines) - 1:
+                break
+            raise StudyError(f"{path}:{i + 1}: not a JSON line: {line[:80]!r}") from None
+    return out
+
+
+def first_target(evals: list[dict], target: float, paper_check) -> dict | None:
+    """The first evaluation meeting the nominal target, or None.
+
+    Parameters
+    ----------
+    evals : :func:`read_evals`' rows (``timesteps``, ``balanced_fraction``, ``cpu_s``, ``cpu_start_s``, ``wall_s``,
+        ``eval_cpu_s``).
+    target : the least balanced fraction of the random starts.
+    paper_check : ``f(timesteps) -> dict`` with ``paper`` (bool: balanced from the paper start), called in order
+        on the evaluations that pass ``target`` only, until one passes.
+
+    Returns
+    -------
+    dict with ``steps``, ``cpu_s`` (since training started, evaluations included), ``eval_cpu_s`` (their part),
+    ``wall_s``, ``balanced_fraction``, the check's dict and ``candidates_rejected`` (evaluations past
+    ``target`` whose paper start failed), or None.
+    """
+    rejected = 0
+    for e in evals:
+        if e.get("balanced_fraction", 0.0) < target - 1e-12:
+            continue
+        check = paper_check(int(e["timesteps"]))
+        if not check["paper"]:
+            rejected += 1
+            continue
+        return {"steps": int(e["timesteps"]), "cpu_s": round(e["cpu_s"] - e["cpu_start_s"], 2),
+                "eval_cpu_s": round(e["eval_cpu_s"], 2), "wall_s": round(e["wall_s"], 2),
+                "balanced_fraction": e["balanced_fraction"], **check, "candidates_rejected": rejected}
+    return None
+
+
+def ratios(results: dict[str, dict], reference: str = REFERENCE) -> dict[str, dict]:
+    """Per route: its to-target steps, CPU s and wall s and its env steps/s over the reference's (None when
+    either did not reach the target, or the reference was not run)."""
+    ref = results.get(reference)
+    out = {}
+    for name, r in results.items():
+        row = {}
+        for key in ("steps", "cpu_s", "wall_s"):
+            ok = ref is not None and r.get("target") and ref.get("target")
+            row[key] = round(r["target"][key] / ref["target"][key], 3) if ok and ref["target"][key] else None
+        for key in ("steps_per_wall_s", "steps_per_cpu_s"):
+            row[key] = round(r[key] / ref[key], 3) if ref is not None and ref.get(key) else None
+        out[name] = row
+    return out
+
+
+def _paper_check(run_dir: Path):
+    """``f(steps)``: :func:`agents.score.score` of the checkpoint at ``steps`` (paper start, 20 random starts)."""
+    import yaml
+    from agents.policy import build_policy, interface_kwargs
+    from agents.score import score
+    cfg = yaml.safe_load((run_dir / "config.yml").read_text())
+
+    def check(steps: int) -> dict:
+        ck = run_dir / "checkpoints"
+        model, stats = ck / f"rl_model_{steps}_steps.zip", ck / f"rl_model_vecnormalize_{steps}_steps.pkl"
+        if not model.is_file():
+            raise StudyError(f"{run_dir}: no checkpoint at {steps} steps ({model.name}): the checkpoints must fall "
+                             f"on the evaluations (--save-freq = --eval-freq)")
+        pol = build_policy(model, stats if cfg.get("normalize") is not None else None, name=f"{run_dir.name}@{steps}",
+                           algo=cfg["algo"], seed=cfg["seed"], env_id=cfg["env_id"],
+                           env_kwargs=interface_kwargs(cfg["env_kwargs"]), train_env_kwargs=cfg["env_kwargs"],
+                           wrapper=cfg.get("env_wrapper"), meta=cfg)
+        s = score(pol)
+        return {"paper": s["paper"]["success_rate"] == 1.0, "score_random_success": s["random"]["success_rate"],
+                "score_random_episodes": s["random"]["episodes"]}
+    return check
+
+
+def _run_route(route: Route, a: StudyArgs, say) -> dict:
+    run_dir = Path(a.out) / f"{route.name}-s{a.seed}"
+    cmd = route_command(route, a, run_dir)
+    shown = " ".join(shlex.quote(x) for x in ["python", *cmd[1:]])
+    done = run_dir / ROUTE_FILE
+    if done.is_file():
+        kept = json.loads(done.read_text())
+        if kept.get("command") == shown:
+            say(f"{route.name}: kept ({done})")
+            return kept
+        say(f"{route.name}: {done} is of another command; training again")
+    if run_dir.exists():
+        if not (run_dir / "command.txt").is_file() and any(run_dir.iterdir()):
+            raise StudyError(f"{run_dir} exists and is not a training run folder: move it away")
+        shutil.rmtree(run_dir)        # an interrupted route: trained again from the start (timings must be whole)
+    run_dir.mkdir(parents=True)
+    say(f"{route.name}: {shown}")
+    env = dict(os.environ, **CHILD_ENV)
+    env["PYTHONPATH"] = os.pathsep.join([str(Path.cwd())] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+    load0 = os.getloadavg()
+    r0, t0 = resource.getrusage(resource.RUSAGE_CHILDREN), time.perf_counter()
+    with open(run_dir / "stdout.txt", "w") as log:
+        rc = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT, env=env).returncode
+    wall = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+    if rc != 0:
+        tail = (run_dir / "stdout.txt").read_text().splitlines()[-5:]
+        raise StudyError(f"{route.name}: python -m train exited with {rc}; last lines of {run_dir / 'stdout.txt'}:\n"
+                         + "\n".join(tail))
+    info = json.loads((run_dir / "run.json").read_text())
+    evals = read_evals(run_dir / EVAL_LOG)
+    hit = first_target(evals, a.target, _paper_check(run_dir))
+    steps = int(info["num_timesteps"])
+    res = {"route": route.name, "label": route.label, "algo": route.algo, "conf_file": route.conf_file,
+           "hyperparams": list(route.hyperparams), "seed": a.seed, "cap": a.cap, "command": shown,
+           "target": hit, "env_steps": steps, "child_wall_s": round(wall, 2), "child_cpu_s": round(cpu, 2),
+           "steps_per_wall_s": round(steps / wall, 1), "steps_per_cpu_s": round(steps / cpu, 1),
+           "train_wall_s": info["wall_time_s"], "train_cpu_s": info["cpu_time_s"],
+           "eval_time_s": info["eval_time_s"], "evaluations": len(evals),
+           "best_balanced_fraction": max((e.get("balanced_fraction", 0.0) for e in evals), default=None),
+           "last_balanced_fraction": evals[-1].get("balanced_fraction") if evals else None,
+           "load_avg_start": [round(x, 2) for x in load0], "load_avg_end": [round(x, 2) for x in os.getloadavg()]}
+    write_atomic(done, json.dumps(res, indent=1) + "\n")
+    return res
+
+
+def table(results: dict[str, dict], rat: dict[str, dict], cap: int) -> list[str]:
+    """The markdown table of a study's routes."""
+    def f(x, fmt):
+        return "–" if x is None else format(x, fmt)
+    lines = ["| route | env steps to target | CPU s to target (eval part) | wall s to target | × ref CPU s | "
+             "× ref wall s | env steps/s (wall) | env steps/CPU s | checkpoint: paper, random 20 |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for name, r in results.items():
+        t, q = r["target"], rat[name]
+        if t is None:
+            reach = f"not reached by {cap:,} (best eval {f(r['best_balanced_fraction'], '.0%')})"
+            lines.append(f"| {name} | {reach} | – | – | – | – | {r['steps_per_wall_s']:.0f} | "
+                         f"{r['steps_per_cpu_s']:.0f} | – |")
+            continue
+        lines.append(f"| {name} | {t['steps']:,} | {t['cpu_s']:.0f} ({t['eval_cpu_s']:.0f}) | {t['wall_s']:.0f} | "
+                     f"{f(q['cpu_s'], '.2f')} | {f(q['wall_s'], '.2f')} | {r['steps_per_wall_s']:.0f} | "
+                     f"{r['steps_per_cpu_s']:.0f} | {'yes' if t['paper'] else 'no'}, "
+                     f"{t['score_random_success']:.0%} |")
+    return lines
+
+
+def run_study(a: StudyArgs) -> dict:
+    """Run (or keep) every route of ``a``, one at a time; write and return ``study-s<seed>.json``."""
+    a.check()
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    say = (lambda s: None) if a.quiet else (lambda s: print(s, flush=True))
+    uptime0 = os.getloadavg()
+    results = {}
+    for name in a.routes:
+        results[name] = _run_route(ROUTES[name], a, say)
+    rat = ratios(results)
+    doc = {"env_id": ENV_ID, "args": asdict(a), "reference": REFERENCE if REFERENCE in results else None,
+           "target": f"balanced_fraction >= {a.target} of {a.eval_episodes} random starts in the periodic "
+                     f"evaluation, and the paper start balanced by that checkpoint",
+           "load_avg_start": [round(x, 2) for x in uptime0], "load_avg_end": [round(x, 2) for x in os.getloadavg()],
+           "routes": results, "ratios": rat}
+    write_atomic(out / f"study-s{a.seed}.json", json.dumps(doc, indent=1) + "\n")
+    return doc
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m train.bench_offpolicy", description=__doc__.split("\n\n")[0])
+    p.add_argument("--out", required=True, help="study folder (a run folder per route and seed, study-s<seed>.json)")
+    p.add_argument("--routes", nargs="+", default=list(ROUTES), help=f"routes, in order (default all: {list(ROUTES)})")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--cap", type=int, default=60_000, help="env steps of each run (default 60000)")
+    p.add_argument("--eval-freq", type=int, default=2_000, help="env steps between evaluations (default 2000)")
+    p.add_argument("--eval-episodes", type=int, default=10, help="random starts per evaluation (default 10)")
+    p.add_argument("--target", type=float, default=0.9, help="least balanced fraction of them (default 0.9)")
+    p.add_argument("--quiet", action="store_true")
+    ns = p.parse_args(argv)
+    a = StudyArgs(out=ns.out, routes=ns.routes, seed=ns.seed, cap=ns.cap, eval_freq=ns.eval_freq,
+                  eval_episodes=ns.eval_episodes, target=ns.target, quiet=ns.quiet)
+    try:
+        doc = run_study(a)
+    except StudyError as e:
+        raise SystemExit(f"python -m train.bench_offpolicy: {e}") from None
+    print(f"\n{ENV_ID}, seed {a.seed}, cap {a.cap:,} env steps, evaluation every {a.eval_freq:,} steps "
+          f"({a.eval_episodes} random starts); target: {doc['target']}; load average at start "
+          f"{doc['load_avg_start']}, at end {doc['load_avg_end']}\n")
+    print("\n".join(table(doc["routes"], doc["ratios"], a.cap)))
+    print(f"\nwritten: {Path(a.out) / f'study-s{a.seed}.json'}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
