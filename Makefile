@@ -12,7 +12,7 @@ TEST_JOBS ?= $(shell nproc)
 # stays as it is: the top-level packages are not a wheel, see pyproject.toml). Rewritten by every `make setup`.
 PTH    := $(PY) -c 'import os, pathlib, sysconfig; p = pathlib.Path(sysconfig.get_paths()["purelib"], "dip_arm_testbed.pth"); t = p.with_suffix(".tmp"); t.write_text(os.getcwd() + "\n"); os.replace(t, p); print("importable from any directory:", p, "->", os.getcwd())'
 
-.PHONY: setup test browser demo leaderboard leaderboard-check bench bench-executors bench-train figures clean
+.PHONY: setup setup-sbx test browser demo leaderboard leaderboard-check bench bench-executors bench-train figures clean
 
 $(STAMP): requirements.txt
 	python3 -m venv $(VENV)
@@ -32,6 +32,12 @@ $(STAMP): requirements.txt
 
 setup: $(STAMP)
 	$(PTH)
+
+# optional: SBX (sbx-rl: JAX) for `python -m train --algo sbx-sac`, with requirements-sbx.txt's exact pins on top of
+# requirements.txt (which they leave as it is); docs/pure-agents.md, "Off-policy training throughput"
+setup-sbx: $(STAMP)
+	$(PIP) install --quiet -r requirements-sbx.txt
+	$(PIP) check
 
 test: $(STAMP) browser
 	# every test, one pytest-xdist worker per core (tests/conftest.py: what shares a worker, what starts first)

@@ -3,7 +3,7 @@
 Usage::
 
     python -m train.bench_offpolicy --out DIR [--routes sac-ref sac-utd025 crossq sbx-sac] [--seed 0]
-        [--cap 60000] [--eval-freq 2000] [--eval-episodes 10] [--target 0.9] [--quiet]
+        [--cap 60000] [--eval-freq 2000] [--eval-episodes 10] [--target 0.9] [--to-cap] [--quiet]
 
 For each route (:data:`ROUTES`: an algorithm, a recipe and hyperparameter overrides), one at a time, runs
 ``python -m train`` on DoublePendulumBalance-v0 (engine analytic, one core) as a child process in its own run
@@ -15,7 +15,9 @@ start (:func:`agents.score.score`, which also gives that checkpoint's success ov
 as a confirmation).  Per route: env steps, CPU seconds and wall seconds of the training process at that
 evaluation (``train.callbacks.TaskEval``'s ``task_evals.jsonl``: CPU counted from the start of training, the
 periodic evaluations included, their share given apart), or "not reached by <cap>"; the whole run's env steps
-per wall second and per CPU second (the child's ``getrusage``), set-up (imports, JIT) included.
+per wall second and per CPU second (the child's ``getrusage``), set-up (imports, JIT) included.  A route
+stops once it meets the target (the study scores each candidate checkpoint while the child trains on, then
+sends it SIGTERM: ``python -m train`` saves a checkpoint and exits); ``--to-cap`` trains every route to the cap.
 
 Prints a markdown table and writes ``DIR/study-s<seed>.json`` (atomically) with the ratios of each route's
 figures to the reference route's (:data:`REFERENCE`) measured in the same invocation.  Resumable: a route
@@ -30,6 +32,7 @@ import os
 import resource
 import shlex
 import shutil
+import signal
 import subprocess
 import sys
 import time
@@ -45,6 +48,7 @@ ENV_ID = "DoublePendulumBalance-v0"
 #: the child's extra environment: JAX (SBX) on one intra-op thread, as torch is (python -m train --threads 1)
 CHILD_ENV = {"XLA_FLAGS": "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1"}
 ROUTE_FILE = "route.json"
+POLL_S = 2.0   # s between looks at the child's task_evals.jsonl
 
 
 class StudyError(ValueError):
@@ -87,6 +91,7 @@ class StudyArgs:
     eval_freq: int = 2_000
     eval_episodes: int = 10
     target: float = 0.9
+    stop_at_target: bool = True
     quiet: bool = False
 
     def check(self) -> None:
@@ -186,9 +191,9 @@ def _paper_check(run_dir: Path):
     import yaml
     from agents.policy import build_policy, interface_kwargs
     from agents.score import score
-    cfg = yaml.safe_load((run_dir / "config.yml").read_text())
 
     def check(steps: int) -> dict:
+        cfg = yaml.safe_load((run_dir / "config.yml").read_text())
         ck = run_dir / "checkpoints"
         model, stats = ck / f"rl_model_{steps}_steps.zip", ck / f"rl_model_vecnormalize_{steps}_steps.pkl"
         if not model.is_file():
@@ -211,7 +216,7 @@ def _run_route(route: Route, a: StudyArgs, say) -> dict:
     done = run_dir / ROUTE_FILE
     if done.is_file():
         kept = json.loads(done.read_text())
-        if kept.get("command") == shown:
+        if kept.get("command") == shown and kept.get("stop_at_target") == a.stop_at_target:
             say(f"{route.name}: kept ({done})")
             return kept
         say(f"{route.name}: {done} is of another command; training again")
@@ -224,23 +229,46 @@ def _run_route(route: Route, a: StudyArgs, say) -> dict:
     env = dict(os.environ, **CHILD_ENV)
     env["PYTHONPATH"] = os.pathsep.join([str(Path.cwd())] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
     load0 = os.getloadavg()
+    checks: dict[int, dict] = {}
+    raw_check = _paper_check(run_dir)
+
+    def check(steps: int) -> dict:          # each checkpoint scored once (while the child runs, and at the end)
+        if steps not in checks:
+            checks[steps] = raw_check(steps)
+            say(f"  {route.name} at {steps:,} steps: random starts past the target; paper start "
+                f"{'balanced' if checks[steps]['paper'] else 'not balanced'}")
+        return checks[steps]
     r0, t0 = resource.getrusage(resource.RUSAGE_CHILDREN), time.perf_counter()
+    stopped = False
     with open(run_dir / "stdout.txt", "w") as log:
-        rc = subprocess.run(cmd, stdout=log, stderr=subprocess.STDOUT, env=env).returncode
+        proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env)
+        try:
+            while proc.poll() is None:
+                time.sleep(POLL_S)
+                if a.stop_at_target and not stopped and first_target(read_evals(run_dir / EVAL_LOG), a.target,
+                                                                     check) is not None:
+                    proc.send_signal(signal.SIGTERM)   # python -m train saves a checkpoint and exits (130)
+                    stopped = True
+        except BaseException:
+            proc.send_signal(signal.SIGTERM)
+            proc.wait()
+            raise
+    rc = proc.returncode
     wall = time.perf_counter() - t0
     r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
-    if rc != 0:
+    if rc != 0 and not (stopped and rc == 130):
         tail = (run_dir / "stdout.txt").read_text().splitlines()[-5:]
         raise StudyError(f"{route.name}: python -m train exited with {rc}; last lines of {run_dir / 'stdout.txt'}:\n"
                          + "\n".join(tail))
     info = json.loads((run_dir / "run.json").read_text())
     evals = read_evals(run_dir / EVAL_LOG)
-    hit = first_target(evals, a.target, _paper_check(run_dir))
+    hit = first_target(evals, a.target, check)
     steps = int(info["num_timesteps"])
     res = {"route": route.name, "label": route.label, "algo": route.algo, "conf_file": route.conf_file,
            "hyperparams": list(route.hyperparams), "seed": a.seed, "cap": a.cap, "command": shown,
-           "target": hit, "env_steps": steps, "child_wall_s": round(wall, 2), "child_cpu_s": round(cpu, 2),
+           "target": hit, "stop_at_target": a.stop_at_target, "stopped_at_target": stopped, "env_steps": steps,
+           "child_wall_s": round(wall, 2), "child_cpu_s": round(cpu, 2),
            "steps_per_wall_s": round(steps / wall, 1), "steps_per_cpu_s": round(steps / cpu, 1),
            "train_wall_s": info["wall_time_s"], "train_cpu_s": info["cpu_time_s"],
            "eval_time_s": info["eval_time_s"], "evaluations": len(evals),
@@ -301,10 +329,13 @@ def main(argv=None) -> int:
     p.add_argument("--eval-freq", type=int, default=2_000, help="env steps between evaluations (default 2000)")
     p.add_argument("--eval-episodes", type=int, default=10, help="random starts per evaluation (default 10)")
     p.add_argument("--target", type=float, default=0.9, help="least balanced fraction of them (default 0.9)")
+    p.add_argument("--to-cap", dest="stop_at_target", action="store_false",
+                   help="train every route to the cap (default: stop a route once it meets the target)")
     p.add_argument("--quiet", action="store_true")
     ns = p.parse_args(argv)
     a = StudyArgs(out=ns.out, routes=ns.routes, seed=ns.seed, cap=ns.cap, eval_freq=ns.eval_freq,
-                  eval_episodes=ns.eval_episodes, target=ns.target, quiet=ns.quiet)
+                  eval_episodes=ns.eval_episodes, target=ns.target, stop_at_target=ns.stop_at_target,
+                  quiet=ns.quiet)
     try:
         doc = run_study(a)
     except StudyError as e:
