@@ -139,7 +139,8 @@ def test_each_evaluation_is_logged_with_its_cpu_and_wall_seconds(tmp_path):
         assert e["episodes"] == 1 and 0.0 <= e["balanced_fraction"] <= 1.0
         assert e["cpu_s"] >= e["cpu_start_s"] > 0 and e["wall_s"] > 0 and e["eval_cpu_s"] > 0
         if prev is not None:  # counters only grow
-            assert e["cpu_s"] >= prev["cpu_s"] and e["wall_s"] > prev["wall_s"] and e["eval_cpu_s"] >= prev["eval_cpu_s"]
+            assert e["cpu_s"] >= prev["cpu_s"] and e["wall_s"] > prev["wall_s"]
+            assert e["eval_cpu_s"] >= prev["eval_cpu_s"]
 
 
 def test_sbx_sac_names_its_missing_package(monkeypatch):

@@ -29,6 +29,10 @@ down for short runs so that it costs at most ~15 % of the run's env steps
 prints the command that evaluates its folder with the evaluation pipeline beside the
 task's baselines.
 
+``--algo`` is one of :data:`agents.algos.ALGOS`: ppo, sac, td3 (stable-baselines3), tqc, crossq (sb3-contrib) and
+``sbx-sac`` (SBX's SAC in JAX, an optional package: ``make setup-sbx``; without it the run stops before writing
+anything, naming the package).
+
 ``--engine`` sets the env kwarg ``engine`` of training and of the periodic evaluation (an agent is trained and
 evaluated on the same physics).  ``--vec`` (else the recipe's ``vec_env``) chooses the training VecEnv:
 ``single`` -- ``n_envs`` single envs in a ``DummyVecEnv``; ``batched`` -- one vector env of ``n_envs`` on the

@@ -333,6 +333,8 @@ def main(argv=None) -> int:
                    help="train every route to the cap (default: stop a route once it meets the target)")
     p.add_argument("--quiet", action="store_true")
     ns = p.parse_args(argv)
+    for key, value in CHILD_ENV.items():   # the study's own scoring of SBX checkpoints on one thread too
+        os.environ.setdefault(key, value)
     a = StudyArgs(out=ns.out, routes=ns.routes, seed=ns.seed, cap=ns.cap, eval_freq=ns.eval_freq,
                   eval_episodes=ns.eval_episodes, target=ns.target, stop_at_target=ns.stop_at_target,
                   quiet=ns.quiet)

@@ -6,10 +6,11 @@
   from the episodes' ``info`` (pendulum: balanced fraction and RMS θ1 − 90° over
   the last 10 s, :func:`envs.scoring.balanced`; arm: RMS tracking error over
   both joints, deg).  ``on_eval(metrics)`` is called after each evaluation (the
-  sweep reports to Ray Tune there); ``log_file`` receives each evaluation's metrics as one JSON line, with
-  the training process's CPU seconds (``cpu_s``, ``time.process_time``: imports and set-up included;
-  ``cpu_start_s``: the same when training started), the wall seconds since training started (``wall_s``) and the CPU seconds spent in the evaluations so
-  far (``eval_cpu_s``) -- what ``python -m train.bench_offpolicy`` reads.
+  sweep reports to Ray Tune there); ``log_file`` receives each evaluation's metrics as one JSON line,
+  with the training process's CPU seconds (``cpu_s``, ``time.process_time``: imports and set-up
+  included; ``cpu_start_s``: the same when training started), the wall seconds since training started
+  (``wall_s``) and the CPU seconds spent in the evaluations so far (``eval_cpu_s``) -- what
+  ``python -m train.bench_offpolicy`` reads.
 * :class:`SaveBestStats` -- saves the VecNormalize statistics beside a new best model.
 * :class:`PrunedCheckpoint` -- periodic checkpoints keeping only the newest replay buffer.
 * :class:`StopOnFlag` -- a clean stop at the next env step once a flag is set (Ctrl-C / SIGTERM).
@@ -28,7 +29,8 @@ from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback,
 
 from envs.progress import on_terminal, progress_bar  # noqa: F401  (on_terminal: re-exported)
 
-__all__ = ["TaskEval", "SaveBestStats", "PrunedCheckpoint", "StopOnFlag", "Progress", "on_terminal", "prune_replay_buffers", "task_metrics"]
+__all__ = ["TaskEval", "SaveBestStats", "PrunedCheckpoint", "StopOnFlag", "Progress", "on_terminal",
+           "prune_replay_buffers", "task_metrics"]
 
 PEN, ARM = "DoublePendulumBalance-v0", "TwoLinkArmTracking-v0"
 
@@ -89,8 +91,8 @@ class TaskEval(EvalCallback):
     on_eval : optional ``f(metrics: dict)`` called after every evaluation with
         ``timesteps``, ``mean_reward``, the task metric and ``eval_time_s``.
     log_file : optional path; each evaluation appends its metrics there as one JSON line, with
-        ``cpu_s`` (the process's CPU seconds), ``cpu_start_s`` (the same at the start of training), ``wall_s`` (since training started) and ``eval_cpu_s``
-        (CPU seconds of the evaluations so far).
+        ``cpu_s`` (the process's CPU seconds), ``cpu_start_s`` (the same at the start of training),
+        ``wall_s`` (since training started) and ``eval_cpu_s`` (CPU seconds of the evaluations so far).
     **kwargs : EvalCallback's.
     """
 
