@@ -3,7 +3,7 @@
 Usage::
 
     python -m train.bench_offpolicy --out DIR [--routes sac-ref sac-utd025 crossq sbx-sac] [--seed 0]
-        [--cap 60000] [--eval-freq 2000] [--eval-episodes 10] [--target 0.9] [--to-cap] [--quiet]
+        [--cap 60000] [--eval-freq 2000] [--eval-episodes 10] [--target 0.9] [--to-cap] [--to-the-end] [--quiet]
 
 For each route (:data:`ROUTES`: an algorithm, a recipe and hyperparameter overrides), one at a time, runs
 ``python -m train`` on DoublePendulumBalance-v0 (engine analytic, one core) as a child process in its own run
@@ -18,6 +18,8 @@ periodic evaluations included, their share given apart), or "not reached by <cap
 per wall second and per CPU second (the child's ``getrusage``), set-up (imports, JIT) included.  A route
 stops once it meets the target (the study scores each candidate checkpoint while the child trains on, then
 sends it SIGTERM: ``python -m train`` saves a checkpoint and exits); ``--to-cap`` trains every route to the cap.
+A route after the reference is also stopped once its CPU seconds pass the reference's to the target without
+meeting it (it cannot beat the reference any more: "not reached by <steps>"); ``--to-the-end`` trains it on.
 
 Prints a markdown table and writes ``DIR/study-s<seed>.json`` (atomically) with the ratios of each route's
 figures to the reference route's (:data:`REFERENCE`) measured in the same invocation.  Resumable: a route
@@ -42,7 +44,7 @@ from pathlib import Path
 from .run import EVAL_LOG, write_atomic
 
 __all__ = ["Route", "ROUTES", "REFERENCE", "StudyArgs", "StudyError", "route_command", "read_evals",
-           "first_target", "ratios", "run_study", "table", "main", "ENV_ID", "CHILD_ENV"]
+           "first_target", "cpu_so_far", "ratios", "run_study", "table", "main", "ENV_ID", "CHILD_ENV"]
 
 ENV_ID = "DoublePendulumBalance-v0"
 #: the child's extra environment: JAX (SBX) on one intra-op thread, as torch is (python -m train --threads 1)
@@ -92,6 +94,7 @@ class StudyArgs:
     eval_episodes: int = 10
     target: float = 0.9
     stop_at_target: bool = True
+    stop_dominated: bool = True
     quiet: bool = False
 
     def check(self) -> None:
@@ -209,14 +212,23 @@ def _paper_check(run_dir: Path):
     return check
 
 
-def _run_route(route: Route, a: StudyArgs, say) -> dict:
+def cpu_so_far(evals: list[dict]) -> float:
+    """CPU seconds since training started at the newest evaluation of ``evals`` (0 with none)."""
+    return evals[-1]["cpu_s"] - evals[-1]["cpu_start_s"] if evals else 0.0
+
+
+def _run_route(route: Route, a: StudyArgs, say, cpu_limit: float | None = None) -> dict:
+    """Train (or keep) one route; ``cpu_limit``: stop it once its CPU since training started passes this many
+    seconds without the target (it can no longer beat the route that met the target in them)."""
     run_dir = Path(a.out) / f"{route.name}-s{a.seed}"
     cmd = route_command(route, a, run_dir)
     shown = " ".join(shlex.quote(x) for x in ["python", *cmd[1:]])
     done = run_dir / ROUTE_FILE
     if done.is_file():
         kept = json.loads(done.read_text())
-        if kept.get("command") == shown and kept.get("stop_at_target") == a.stop_at_target:
+        # a route cut at a CPU limit is kept for the same limit only; one that ran uncut, for any limit
+        cut_elsewhere = kept.get("stopped_dominated") and kept.get("cpu_limit_s") != cpu_limit
+        if kept.get("command") == shown and kept.get("stop_at_target") == a.stop_at_target and not cut_elsewhere:
             say(f"{route.name}: kept ({done})")
             return kept
         say(f"{route.name}: {done} is of another command; training again")
@@ -239,16 +251,23 @@ def _run_route(route: Route, a: StudyArgs, say) -> dict:
                 f"{'balanced' if checks[steps]['paper'] else 'not balanced'}")
         return checks[steps]
     r0, t0 = resource.getrusage(resource.RUSAGE_CHILDREN), time.perf_counter()
-    stopped = False
+    stopped, dominated = False, False
     with open(run_dir / "stdout.txt", "w") as log:
         proc = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, env=env)
         try:
             while proc.poll() is None:
                 time.sleep(POLL_S)
-                if a.stop_at_target and not stopped and first_target(read_evals(run_dir / EVAL_LOG), a.target,
-                                                                     check) is not None:
-                    proc.send_signal(signal.SIGTERM)   # python -m train saves a checkpoint and exits (130)
+                if stopped:
+                    continue
+                evals = read_evals(run_dir / EVAL_LOG)
+                if a.stop_at_target and first_target(evals, a.target, check) is not None:
                     stopped = True
+                elif cpu_limit is not None and cpu_so_far(evals) > cpu_limit:
+                    stopped = dominated = True
+                    say(f"  {route.name}: {cpu_so_far(evals):.0f} CPU s without the target, past the reference's "
+                        f"{cpu_limit:.0f} to it: stopped")
+                if stopped:
+                    proc.send_signal(signal.SIGTERM)   # python -m train saves a checkpoint and exits (130)
         except BaseException:
             proc.send_signal(signal.SIGTERM)
             proc.wait()
@@ -267,7 +286,8 @@ def _run_route(route: Route, a: StudyArgs, say) -> dict:
     steps = int(info["num_timesteps"])
     res = {"route": route.name, "label": route.label, "algo": route.algo, "conf_file": route.conf_file,
            "hyperparams": list(route.hyperparams), "seed": a.seed, "cap": a.cap, "command": shown,
-           "target": hit, "stop_at_target": a.stop_at_target, "stopped_at_target": stopped, "env_steps": steps,
+           "target": hit, "stop_at_target": a.stop_at_target, "stopped_at_target": stopped and not dominated,
+           "stopped_dominated": dominated, "cpu_limit_s": cpu_limit, "env_steps": steps,
            "child_wall_s": round(wall, 2), "child_cpu_s": round(cpu, 2),
            "steps_per_wall_s": round(steps / wall, 1), "steps_per_cpu_s": round(steps / cpu, 1),
            "train_wall_s": info["wall_time_s"], "train_cpu_s": info["cpu_time_s"],
@@ -290,6 +310,9 @@ def table(results: dict[str, dict], rat: dict[str, dict], cap: int) -> list[str]
         t, q = r["target"], rat[name]
         if t is None:
             reach = f"not reached by {cap:,} (best eval {f(r['best_balanced_fraction'], '.0%')})"
+            if r.get("stopped_dominated"):
+                reach = (f"not reached by {r['env_steps']:,}: stopped past the reference's "
+                         f"{r['cpu_limit_s']:.0f} CPU s (best eval {f(r['best_balanced_fraction'], '.0%')})")
             lines.append(f"| {name} | {reach} | – | – | – | – | {r['steps_per_wall_s']:.0f} | "
                          f"{r['steps_per_cpu_s']:.0f} | – |")
             continue
@@ -309,7 +332,9 @@ def run_study(a: StudyArgs) -> dict:
     uptime0 = os.getloadavg()
     results = {}
     for name in a.routes:
-        results[name] = _run_route(ROUTES[name], a, say)
+        ref = results.get(REFERENCE)
+        limit = ref["target"]["cpu_s"] if a.stop_dominated and ref is not None and ref.get("target") else None
+        results[name] = _run_route(ROUTES[name], a, say, cpu_limit=limit)
     rat = ratios(results)
     doc = {"env_id": ENV_ID, "args": asdict(a), "reference": REFERENCE if REFERENCE in results else None,
            "target": f"balanced_fraction >= {a.target} of {a.eval_episodes} random starts in the periodic "
@@ -331,13 +356,15 @@ def main(argv=None) -> int:
     p.add_argument("--target", type=float, default=0.9, help="least balanced fraction of them (default 0.9)")
     p.add_argument("--to-cap", dest="stop_at_target", action="store_false",
                    help="train every route to the cap (default: stop a route once it meets the target)")
+    p.add_argument("--to-the-end", dest="stop_dominated", action="store_false",
+                   help="train a route on once its CPU s pass the reference's to the target (default: stop it)")
     p.add_argument("--quiet", action="store_true")
     ns = p.parse_args(argv)
     for key, value in CHILD_ENV.items():   # the study's own scoring of SBX checkpoints on one thread too
         os.environ.setdefault(key, value)
     a = StudyArgs(out=ns.out, routes=ns.routes, seed=ns.seed, cap=ns.cap, eval_freq=ns.eval_freq,
                   eval_episodes=ns.eval_episodes, target=ns.target, stop_at_target=ns.stop_at_target,
-                  quiet=ns.quiet)
+                  stop_dominated=ns.stop_dominated, quiet=ns.quiet)
     try:
         doc = run_study(a)
     except StudyError as e:
