@@ -85,7 +85,10 @@ def test_ratios_against_the_reference():
     assert r["sbx-sac"]["cpu_s"] is None and r["sbx-sac"]["steps_per_cpu_s"] == 3.0
     no_ref = bo.ratios({"crossq": res["crossq"]})
     assert set(no_ref["crossq"].values()) == {None}
-    rows = bo.table(res, r, 60_000)
+    res["crossq-cut"] = dict(_result("crossq", None, 30.0, 20.0), stopped_dominated=True, cpu_limit_s=400.0,
+                             env_steps=9000)
+    rows = bo.table(res, bo.ratios(res), 60_000)
+    assert "not reached by 9,000: stopped past the reference's 400 CPU s (best eval 70%)" in rows[5]
     assert rows[3].startswith("| crossq | 20,000 | 300 (50) | 200 | 0.75 | 0.25 | 100 | 80 | yes, 95% |"), rows[3]
     assert "not reached by 60,000 (best eval 70%)" in rows[4]
 
@@ -102,13 +105,20 @@ def test_a_finished_route_is_kept_and_an_interrupted_one_refused_if_foreign(tmp_
 
     def no_training(*args, **kwargs):
         raise AssertionError("a finished route was trained again")
-    monkeypatch.setattr(bo.subprocess, "run", no_training)
+    monkeypatch.setattr(bo.subprocess, "Popen", no_training)
     doc = bo.run_study(a)
     assert doc["routes"]["crossq"] == kept and doc["reference"] is None
     on_disk = json.loads((tmp_path / "study-s1.json").read_text())
     assert on_disk["routes"]["crossq"]["target"]["steps"] == 20000 and not list(tmp_path.glob("*.tmp"))
+    # a route cut at another route's CPU limit is not kept for another limit (it would be trained again)
+    (run_dir / bo.ROUTE_FILE).write_text(json.dumps(dict(kept, stopped_dominated=True, cpu_limit_s=100.0)))
+    assert bo._run_route(bo.ROUTES["crossq"], a, print, cpu_limit=100.0)["cpu_limit_s"] == 100.0
+    (run_dir / "command.txt").write_text(shown + "\n")
+    with pytest.raises(AssertionError, match="trained again"):
+        bo._run_route(bo.ROUTES["crossq"], a, print, cpu_limit=200.0)
+    assert not (run_dir / bo.ROUTE_FILE).exists()  # the cut route's folder was cleared for the new run
+    assert bo.cpu_so_far([]) == 0.0 and bo.cpu_so_far([_eval(2000, 0.0, 30.5, 20.0, 3.0)]) == 25.5
     # a folder without route.json that is not a training run folder is not deleted
-    (run_dir / bo.ROUTE_FILE).unlink()
     (run_dir / "notes.txt").write_text("mine")
     with pytest.raises(bo.StudyError, match="not a training run folder"):
         bo.run_study(a)
