@@ -18,7 +18,8 @@ path that ``python -m train.sweep``'s trials run too.  The run folder (default
 * ``config.yml`` (resolved configuration), ``command.txt``, ``run.json`` (seed,
   versions of torch / stable-baselines3 / gymnasium / pybullet, hardware, wall
   time, env steps/s, per session),
-* ``progress.csv`` and ``tb/`` (TensorBoard), ``evaluations.npz`` (EvalCallback),
+* ``progress.csv`` and ``tb/`` (TensorBoard), ``evaluations.npz`` (EvalCallback), ``task_evals.jsonl``
+  (each periodic evaluation: its task metric, CPU and wall seconds),
 * ``checkpoints/`` (periodic: model, VecNormalize stats, replay buffer for SAC/TD3).
 
 The periodic evaluation (5 seeded episodes every T/20 steps for long runs) is scaled
@@ -30,6 +31,10 @@ episodes from the same ranges, seeded ``500000 + seed`` as always, so every eval
 (``config.yml``: ``eval_randomize``, ``eval_env_kwargs``).  A finished run
 prints the command that evaluates its folder with the evaluation pipeline beside the
 task's baselines.
+
+``--algo`` is one of :data:`agents.algos.ALGOS`: ppo, sac, td3 (stable-baselines3), tqc, crossq (sb3-contrib) and
+``sbx-sac`` (SBX's SAC in JAX, an optional package: ``make setup-sbx``; without it the run stops before writing
+anything, naming the package).
 
 ``--engine`` sets the env kwarg ``engine`` of training and of the periodic evaluation (an agent is trained and
 evaluated on the same physics).  ``--vec`` (else the recipe's ``vec_env``) chooses the training VecEnv:

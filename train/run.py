@@ -39,13 +39,15 @@ from . import config as cfgmod
 __all__ = ["TrainArgs", "TrainError", "RunResult", "run_engine", "train", "make_config", "make_envs", "make_model",
            "make_callbacks", "learn", "save", "default_eval_schedule", "eval_command", "check_seed", "steps_run",
            "latest_checkpoint", "save_checkpoint", "choose_vec", "build_vec_env", "ENV_SHORT", "TRAIN_SEED_STRIDE",
-           "EVAL_ENV_SEED_OFFSET", "DEFAULT_VEC", "write_atomic"]
+           "EVAL_ENV_SEED_OFFSET", "DEFAULT_VEC", "EVAL_LOG", "write_atomic"]
 
 ENV_SHORT = {"DoublePendulumBalance-v0": "dip", "TwoLinkArmTracking-v0": "arm"}
 TRAIN_SEED_STRIDE = 16          # training env i (< 16) of seed s is seeded 16·s + i: seeds 0-61 stay below 1000,
                                 # apart from eval/seeds.json (1000-1099) and agents.score (900000+)
 EVAL_ENV_SEED_OFFSET = 500_000  # the in-training eval env: 500000 + s (never a training or scoring seed)
 RESERVED_SEEDS = ((1000, 1099, "eval/seeds.json"), (900_000, 900_019, "agents.score"))
+#: each periodic evaluation's metrics, one JSON line each (train.callbacks.TaskEval's log_file)
+EVAL_LOG = "task_evals.jsonl"
 EVAL_BUDGET = 0.15              # default periodic evaluation: at most this fraction of the run's env steps
 MAX_EVALS, MAX_EVAL_EPISODES = 20, 5
 #: the training VecEnv of a new run that names none (neither ``--vec`` nor the recipe's ``vec_env``), by engine:
@@ -354,6 +356,11 @@ def make_config(args: TrainArgs) -> tuple[dict, dict]:
     """
     if args.algo not in cfgmod.ALGOS:
         raise TrainError(f"unknown algo {args.algo!r}; valid: {list(cfgmod.ALGOS)}")
+    from agents.algos import MissingPackageError, algo_class
+    try:
+        algo_class(args.algo)           # an optional algorithm's package is checked before anything is written
+    except MissingPackageError as e:
+        raise TrainError(str(e)) from None
     run_dir = args.run_dir()
     if args.resume:
         if not (run_dir / "config.yml").is_file():
@@ -479,6 +486,7 @@ def make_callbacks(args: TrainArgs, cfg: dict, res: dict, eval_env, run_dir: Pat
     eval_episodes = args.eval_episodes or d_eps
     save_freq = args.save_freq or max(total // 10, 1000)
     eval_cb = TaskEval(eval_env, seed=cfg["eval_env_seed"], env_id=args.env, on_eval=args.on_eval,
+                       log_file=run_dir / EVAL_LOG,
                        callback_on_new_best=SaveBestStats(run_dir), n_eval_episodes=eval_episodes,
                        eval_freq=max(eval_freq // n_envs, 1), log_path=str(run_dir),
                        best_model_save_path=str(run_dir / "best"), deterministic=True, verbose=0)
