@@ -449,7 +449,9 @@ def markdown(tabs: list[dict], source: str | None = None, heading: str = "###", 
     if any(x["improvement"] and x["improvement"]["resampled"] == "tasks" for t in tabs for x in t["rows"]):
         L += ["†: one run on each side (a baseline, a single agent): the runs cannot be resampled, so the "
               "interval resamples the tasks (scenario × condition) instead.", ""]
-    if any(x.get("overall_note") == "every resample equal" or (x["improvement"] and x["improvement"]["ci_low"]
+    if any(v is not None and v["ci_low"] == v["ci_high"] for t in tabs for x in t["rows"]
+           for v in (x.get("split_ci") or {}).values()) or any(
+           x.get("overall_note") == "every resample equal" or (x["improvement"] and x["improvement"]["ci_low"]
            is not None and x["improvement"]["ci_low"] == x["improvement"]["ci_high"])
            or (x["iqm"] is not None and x["iqm"]["ci_low"] == x["iqm"]["ci_high"]) for t in tabs for x in t["rows"]):
         L += ["‡: a zero-width interval: every resample gave the same value (the outcomes agree across the "
@@ -500,7 +502,8 @@ def _generalization_table(t: dict) -> list[str]:
         sp, ci, pi = x.get("split") or {}, x.get("split_ci") or {}, x.get("split_improvement") or {}
         cells = [x["family"], x["controller"] + (f" ({x['runs']} seeds)" if x["runs"] > 1 else "")]
         for side in ("inside", "held_out"):
-            cells.append(_ci(ci.get(side)) if ci.get(side) else _opt(sp.get(side)))
+            v = ci.get(side)
+            cells.append(_ci(v) + (" ‡" if v["ci_low"] == v["ci_high"] else "") if v else _opt(sp.get(side)))
             cells.append("(reference)" if x["controller"] == b else _poi(pi[side]) if pi.get(side) else "–")
         cells.append(_opt(sp.get("gap")))
         L.append("| " + " | ".join(cells) + " |")
