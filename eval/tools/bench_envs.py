@@ -133,8 +133,9 @@ def _bare_stepper(env_id: str, kwargs):
 FLOPS_PER_SUBSTEP = {3: 4 * 275 + 90 + 32, 2: 4 * 150 + 60}
 
 
-def _vector_stepper(env_id: str, n: int, control_hz: float):
-    v = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", control_hz=control_hz)
+def _vector_stepper(env_id: str, n: int, control_hz: float, randomize=None):
+    v = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", control_hz=control_hz,
+                     randomize=randomize)
     rng = np.random.default_rng(0)
     actions = rng.uniform(-0.2, 0.2, (16, n) + v.single_action_space.shape).astype(np.float32)
     state = {"i": 0}
@@ -187,10 +188,14 @@ def _core_gflops(seconds: float = 0.5) -> float:
 
 def _vector_section(env_id, sizes, args, single: dict, res: dict, bar, say) -> None:
     steppers = {n: _vector_stepper(env_id, n, args.control_hz) for n in sizes}
-    best = {n: 0.0 for n in sizes}
-    for _ in range(args.repeats):
+    if args.randomized:   # the task's shipped training ranges (agents/hyperparams/randomized), drawn per episode
+        from ..stats.generalization import shipped_ranges
+        spec = shipped_ranges(env_id)[0]
+        steppers.update({("rand", n): _vector_stepper(env_id, n, args.control_hz, spec) for n in sizes})
+    best = {n: 0.0 for n in steppers}
+    for _ in range(args.repeats):       # the plain and randomized batches interleaved, side by side
         for n, (fn, _) in steppers.items():
-            best[n] = max(best[n], n * _rate(fn, args.seconds))
+            best[n] = max(best[n], (n[1] if isinstance(n, tuple) else n) * _rate(fn, args.seconds))
             bar.update()
     ref = single.get("pybullet/env")
     for n in sizes:
@@ -200,6 +205,11 @@ def _vector_section(env_id, sizes, args, single: dict, res: dict, bar, say) -> N
             res[f"vector/{n}_over_pybullet"] = round(best[n] / ref, 2)
             line += f"  = {best[n] / ref:5.1f} x the single PyBullet env ({ref:.0f})"
         say(line + ("  (target >= 10 at N = 256)" if n == 256 else ""))
+        if ("rand", n) in best:
+            r = best[("rand", n)] / best[n]
+            res[f"vector/{n}_randomized"], res[f"vector/{n}_randomized_ratio"] = round(best[("rand", n)]), round(r, 2)
+            say(f"{env_id:26s} vector N={n:<5d} {best[('rand', n)]:9.0f} control steps/s randomized "
+                f"(the shipped ranges) = {r:.2f} x unrandomized")
     for _, v in steppers.values():
         v.close()
     ns, n_links = _kernel_ns(env_id, args.control_hz)
@@ -222,6 +232,8 @@ def main(argv=None) -> dict:
     ap.add_argument("--integrator", default=None, help="MuJoCo's integrator (default: the env's, RK4)")
     ap.add_argument("--vector-sizes", default="1,16,64,256,1024",
                     help="comma-separated N of the vector-env section ('' skips it)")
+    ap.add_argument("--randomized", action="store_true",
+                    help="also time each vector size with the task's shipped randomize ranges, beside the plain one")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
     args = ap.parse_args(argv)
     try:
@@ -239,7 +251,7 @@ def main(argv=None) -> dict:
     out = {"control_hz": args.control_hz, "mujoco_integrator": args.integrator or "RK4", "machine": platform.processor() or platform.machine(),
            "python": platform.python_version(), "envs": {}}
     # one bar over every timed contender (envs.progress: on a terminal only, never with --quiet)
-    bar = progress_bar(len(envs.ENV_IDS) * args.repeats * (1 + 3 * len(engines) + len(sizes)), "bench",
+    bar = progress_bar(len(envs.ENV_IDS) * args.repeats * (1 + 3 * len(engines) + len(sizes) * (1 + args.randomized)), "bench",
                        unit="timing", quiet=args.quiet)
     say = print if bar.disable else (lambda line: bar.write(line, file=sys.stdout))
     for env_id in envs.ENV_IDS:
