@@ -185,16 +185,14 @@ def _diverged(recs: list[dict], controller: str) -> dict[str, int] | None:
 
 def _split_scores(recs: list[dict], controller: str) -> dict[str, float] | None:
     """Overall score (mean over criteria of pooled success) inside the training ranges and held out, and the gap."""
-    mine = [r for r in recs if r["controller"] == controller and "inside" in r["condition"]]
-    if not mine:
+    if not any("inside" in r["condition"] for r in recs if r["controller"] == controller):
         return None
     out = {}
     for side, want in (("inside", True), ("held_out", False)):
         per: dict[str, list] = {}
-        for r in mine:
-            if bool(r["condition"]["inside"]) == want:
-                for c in r["condition"]["criteria"]:
-                    per.setdefault(c, []).append(np.ravel(r["per_episode"]["success"]))
+        for r in _side(recs, controller, want):
+            for c in r["condition"]["criteria"]:
+                per.setdefault(c, []).append(np.ravel(r["per_episode"]["success"]))
         out[side] = float(np.mean([np.mean(np.concatenate(v)) for v in per.values()])) if per else None
     out["gap"] = None if None in (out["inside"], out["held_out"]) else out["inside"] - out["held_out"]
     return out
