@@ -2,7 +2,8 @@
 
 ``ALGOS`` maps a short name (the ``--algo`` of ``python -m train``, the ``algo`` of a
 manifest entry or a sweep file) to the class that implements it: PPO, SAC and TD3
-from stable-baselines3, TQC and CrossQ from sb3-contrib, and, optional, SBX's SAC (``sbx-sac``: the JAX
+from stable-baselines3, TQC, CrossQ and RecurrentPPO (``ppo-lstm``: PPO with an LSTM in the actor and
+critic, policy ``MlpLstmPolicy``; :data:`RECURRENT`) from sb3-contrib, and, optional, SBX's SAC (``sbx-sac``: the JAX
 implementation of the package ``sbx-rl``, installed by ``make setup-sbx`` from requirements-sbx.txt; not in
 requirements.txt).  :func:`algo_class` is
 the only place that imports them, so training, sweeps and :class:`agents.policy.Policy`
@@ -13,12 +14,15 @@ Examples
 >>> from agents.algos import OFF_POLICY, algo_class
 >>> algo_class("tqc").__name__, "tqc" in OFF_POLICY
 ('TQC', True)
+>>> from agents.algos import RECURRENT
+>>> algo_class("ppo-lstm").__name__, "ppo-lstm" in RECURRENT, "ppo-lstm" in OFF_POLICY
+('RecurrentPPO', True, False)
 """
 from __future__ import annotations
 
 import importlib
 
-__all__ = ["ALGOS", "OFF_POLICY", "OPTIONAL", "AlgoError", "MissingPackageError", "algo_class"]
+__all__ = ["ALGOS", "OFF_POLICY", "RECURRENT", "OPTIONAL", "AlgoError", "MissingPackageError", "algo_class"]
 
 #: short name -> (module, class name)
 _REGISTRY = {
@@ -27,6 +31,7 @@ _REGISTRY = {
     "td3": ("stable_baselines3", "TD3"),
     "tqc": ("sb3_contrib", "TQC"),          # truncated quantile critics (Kuznetsov et al. 2020)
     "crossq": ("sb3_contrib", "CrossQ"),    # batch-normalised critics, no target nets (Bhatt et al. 2024)
+    "ppo-lstm": ("sb3_contrib", "RecurrentPPO"),  # PPO with LSTM actor/critic (on-policy, sequence minibatches)
     "sbx-sac": ("sbx", "SAC"),              # SAC in JAX (optional package sbx-rl)
 }
 #: algorithms whose package is not in requirements.txt: short name -> (pip package, how to install it)
@@ -34,6 +39,9 @@ OPTIONAL = {"sbx-sac": ("sbx-rl", "make setup-sbx (pip install -r requirements-s
 ALGOS = tuple(_REGISTRY)
 #: algorithms with a replay buffer (off-policy hyperparameters, replay-buffer checkpoints)
 OFF_POLICY = ("sac", "td3", "tqc", "crossq", "sbx-sac")
+#: algorithms whose policy holds a recurrent state (an LSTM's hidden and cell states): their ``predict`` takes
+#: and returns ``state`` and resets the rows whose ``episode_start`` is true (:class:`agents.policy.Policy`)
+RECURRENT = ("ppo-lstm",)
 
 
 class AlgoError(ValueError):

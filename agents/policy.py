@@ -9,6 +9,12 @@ deterministic action, clipped to [−1, 1], then the action wrappers' transforms
 and baselines alike (SPEC section 4) and cannot lose the normalization
 statistics (SPEC section 5).
 
+A recurrent agent (:data:`agents.algos.RECURRENT`: ``ppo-lstm``, an LSTM policy) takes the LSTM state
+``(h, c)``, each ``(n_layers, n, hidden)``, and one ``episode_start`` per row, and returns the new state:
+the caller holds it (the one episode loop, :mod:`envs.episode`, passes it back each step and sets
+``episode_start`` true at an episode's first step, which zeroes that row's state), so the :class:`Policy`
+object itself holds no state and row i of a batch is the episode of row i alone.
+
 Security: a stable-baselines3 zip and a VecNormalize pickle execute pickled
 code when loaded.  :func:`agents.load` loads only files whose sha256 matches
 ``agents/trained/manifest.json``; :func:`load_run` (a fresh training run of
@@ -23,7 +29,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from .algos import algo_class
+from .algos import RECURRENT, algo_class
 from .wrappers import action_transforms, normalize_spec, obs_transforms, raw_obs_dim
 
 #: env kwargs that change what an observation/action means or when it is taken:
@@ -101,6 +107,11 @@ class Policy:
         self._transforms = obs_transforms(wrapper)
         self._action_transforms = action_transforms(wrapper)
         self.meta = dict(meta or {})
+        self.recurrent = algo in RECURRENT
+        if self.recurrent != hasattr(getattr(model, "policy", None), "lstm_hidden_state_shape"):
+            raise ValueError(f"{name}: algo {algo!r} {'is' if self.recurrent else 'is not'} recurrent but its model "
+                             f"{type(getattr(model, 'policy', model)).__name__} {'has no' if self.recurrent else 'has an'}"
+                             f" LSTM state")
         n_model = int(model.observation_space.shape[0])
         self.obs_dim = raw_obs_dim(wrapper, n_model)
         self.act_dim = int(model.action_space.shape[0])
@@ -124,7 +135,8 @@ class Policy:
         return f"Policy({self.name!r}, algo={self.algo!r}, env_id={self.env_id!r}, env_kwargs={self.env_kwargs})"
 
     def reset(self) -> None:
-        """Agents are stateless (MLP policies): nothing to reset."""
+        """Nothing to reset: MLP agents are stateless, and a recurrent agent's state is held by the caller
+        (passed to and returned by :meth:`predict`, zeroed per row by ``episode_start``)."""
 
     def normalize(self, obs: np.ndarray) -> np.ndarray:
         """Raw env observation(s) -> the network's input (wrapper, then frozen normalization)."""
@@ -141,7 +153,13 @@ class Policy:
         return x.astype(np.float32)
 
     def predict(self, obs, state=None, episode_start=None, deterministic=True):
-        """Action(s) in [−1, 1] for observation(s) of shape ``(obs_dim,)`` or ``(n, obs_dim)``."""
+        """Action(s) in [−1, 1] for observation(s) of shape ``(obs_dim,)`` or ``(n, obs_dim)``, and the state.
+
+        An MLP agent ignores ``episode_start`` and returns ``state`` as given.  A recurrent agent
+        (``self.recurrent``) reads ``state`` (None: zeros, a fresh episode; else the ``(h, c)`` that the
+        previous call returned, for the same number of rows) and ``episode_start`` (a bool, or one per row;
+        None: False), zeroes the state of the rows that start an episode, and returns the new ``(h, c)``.
+        """
         obs = np.asarray(obs, dtype=np.float32)
         if obs.ndim not in (1, 2) or obs.shape[-1] != self.obs_dim:
             raise ValueError(f"{self.name}: observation must have shape ({self.obs_dim},) or (n, {self.obs_dim}), "
@@ -153,11 +171,41 @@ class Policy:
         for transform in self._transforms:
             seen = transform(seen)
         x = self._normalize_seen(seen)
-        action, _ = self.model.predict(x, deterministic=deterministic)
+        if self.recurrent:
+            start = self._episode_start(episode_start, x.shape[0])
+            self._check_state(state, x.shape[0])
+            action, state = self.model.predict(x, state=state, episode_start=start, deterministic=deterministic)
+        else:
+            action, _ = self.model.predict(x, deterministic=deterministic)
         action = np.clip(np.asarray(action, dtype=np.float32).reshape(x.shape[0], self.act_dim), -1.0, 1.0)
         for transform in self._action_transforms:
             action = transform(action, seen)
         return (action[0] if single else action), state
+
+    def _episode_start(self, episode_start, n: int) -> np.ndarray:
+        """``episode_start`` as one float per row (a bool or None broadcast; a wrong length refused)."""
+        if episode_start is None:
+            return np.zeros(n, dtype=np.float32)
+        start = np.asarray(episode_start, dtype=bool).reshape(-1)
+        if start.size == 1:
+            start = np.repeat(start, n)
+        if start.shape != (n,):
+            raise ValueError(f"{self.name}: episode_start must be a bool or one per observation row ({n}), "
+                             f"got shape {np.shape(episode_start)}")
+        return start.astype(np.float32)
+
+    def _check_state(self, state, n: int) -> None:
+        """Refuse a recurrent state that is not ``(h, c)`` of shape ``(n_layers, n, hidden)`` each."""
+        if state is None:
+            return
+        layers, _, hidden = self.model.policy.lstm_hidden_state_shape
+        want = (layers, n, hidden)
+        if not (isinstance(state, (tuple, list)) and len(state) == 2 and
+                all(np.shape(s) == want for s in state)):
+            shapes = [np.shape(s) for s in state] if isinstance(state, (tuple, list)) else type(state).__name__
+            raise ValueError(f"{self.name}: the recurrent state must be (h, c), each of shape {want} "
+                             f"(n_layers, rows, hidden), got {shapes}: pass the state predict returned for a batch "
+                             f"of the same rows, or None at an episode's start")
 
     def check_env(self, env) -> None:
         """Raise ValueError if ``env`` is not the task (id, control period) this agent was trained on."""
