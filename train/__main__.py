@@ -2,7 +2,7 @@
 
 Usage::
 
-    python -m train --algo {ppo,sac,td3} --env <id> --seed N [--timesteps T]
+    python -m train --algo {ppo,sac,td3,tqc,crossq,ppo-lstm,sbx-sac} --env <id> --seed N [--timesteps T]
         [--env-kwargs key:value ...] [--hyperparams key:value ...] [--out DIR] [--resume]
         [--engine {pybullet,mujoco,analytic}] [--vec {batched,single}] [--eval-randomize]
 
@@ -32,7 +32,8 @@ episodes from the same ranges, seeded ``500000 + seed`` as always, so every eval
 prints the command that evaluates its folder with the evaluation pipeline beside the
 task's baselines.
 
-``--algo`` is one of :data:`agents.algos.ALGOS`: ppo, sac, td3 (stable-baselines3), tqc, crossq (sb3-contrib) and
+``--algo`` is one of :data:`agents.algos.ALGOS`: ppo, sac, td3 (stable-baselines3), tqc, crossq, ppo-lstm
+(sb3-contrib; ppo-lstm: RecurrentPPO, policy ``MlpLstmPolicy``) and
 ``sbx-sac`` (SBX's SAC in JAX, an optional package: ``make setup-sbx``; without it the run stops before writing
 anything, naming the package).
 

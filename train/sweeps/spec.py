@@ -15,7 +15,7 @@ PEN, ARM = "DoublePendulumBalance-v0", "TwoLinkArmTracking-v0"
 #: every key a sweep file may hold, with its meaning (docs/sweeps.md repeats this)
 SWEEP_KEYS = {
     "name": "sweep name (default: the file's stem)",
-    "algo": "ppo | sac | td3 | tqc | crossq, or a list (grid sweeps)",
+    "algo": "ppo | sac | td3 | tqc | crossq | ppo-lstm, or a list (grid sweeps)",
     "env_id": "env id, or a list (grid sweeps)",
     "seeds": "training seeds (list of distinct seeds): a grid sweep runs each as its own trial; a search sweep "
              "trains every trial on each and reports the mean over them",
