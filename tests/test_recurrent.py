@@ -94,6 +94,17 @@ def test_ppo_lstm_trains_batched_resumes_exports_and_loads(tmp_path):
     assert loaded.recurrent and np.array_equal(loaded.predict(obs, episode_start=True)[0], act)
 
 
+def test_ppo_lstm_trains_on_single_envs(tmp_path):
+    """--vec single (a DummyVecEnv of the recipe's single-env wrappers): one rollout of 2 x 64 steps, loaded."""
+    from train.__main__ import main
+    out = tmp_path / "single"
+    assert main(["--algo", "ppo-lstm", "--env", PEN, "--seed", "4", "--out", str(out), "--conf-file", str(RECIPE),
+                 "--vec", "single", "--timesteps", "128", *FAST]) == 0
+    assert yaml.safe_load((out / "config.yml").read_text())["vec_env"] == "single"
+    pol = agents.load_run(out)
+    assert pol.recurrent and pol.model.num_timesteps == 128
+
+
 def test_episode_start_resets_the_state_per_row(lstm_policy):
     """A row whose episode_start is true acts as a fresh policy (state None) whatever state it carries; a row
     carrying the state on acts otherwise (the state matters: the assertion could fail both ways)."""
