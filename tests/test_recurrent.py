@@ -129,8 +129,8 @@ def test_episode_start_resets_the_state_per_row(lstm_policy):
 def test_batched_evaluation_equals_one_episode_at_a_time(lstm_policy):
     """Three episodes of the recurrent agent: one at a time (rollout, the policy reused: the state must start
     fresh each episode), in lockstep (rollout_batch) and on one vector env (rollout_vector, analytic engine)
-    give the same traces, bit for bit (measured: max |difference| 0.0 in qpos and action, also for 40 episodes
-    in one vector env, 64 padded rows against the single episode's 32).  Why exact: every loop pads its batch to
+    give the same traces, bit for bit (measured: max |difference| 0.0 in qpos and action, also for 40 30-step
+    episodes in one vector env, 64 padded rows against the single episode's 32).  Why exact: every loop pads its batch to
     PAD_ROWS rows, the LSTM's rows do not mix, and the vector env's physics is the single env's bit for bit
     (tests/test_vector_envs.py); a row's state is zeroed by its episode_start at every episode's first step."""
     pol = lstm_policy
