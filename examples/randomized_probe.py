@@ -11,6 +11,7 @@ import math
 import sys
 
 import gymnasium as gym
+import numpy as np
 import yaml
 
 import agents
@@ -33,9 +34,9 @@ def main(argv):
     ok = 0
     for ep in range(12):
         obs, info = env.reset(seed=7000 + ep)
-        good = True
+        good, state = True, None      # a recurrent agent's LSTM state, fresh each episode (None for MLP agents)
         for t in range(steps):
-            a, _ = pol.predict(obs[None], deterministic=True)
+            a, state = pol.predict(obs[None], state=state, episode_start=np.array([t == 0]), deterministic=True)
             obs, r, term, trunc, info = env.step(a[0])
             if t >= steps // 2 and (info["on_stop"] or abs(info["theta_v"]) > math.radians(45)):
                 good = False
