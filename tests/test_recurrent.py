@@ -50,7 +50,7 @@ def lstm_policy():
 
 
 def test_recipe_is_ppo_res_with_an_lstm_policy():
-    """ppo-res-lstm.yml is ppo-res.yml's pendulum section but for the policy, its kwargs and the batch size;
+    """ppo-res-lstm.yml is ppo-res.yml's pendulum section but for the policy, its kwargs, the batch size and the epochs;
     its policy kwargs are constructor arguments of sb3-contrib's recurrent policy."""
     import inspect
     from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy
@@ -58,7 +58,7 @@ def test_recipe_is_ppo_res_with_an_lstm_policy():
     rec = _recipe()
     res = yaml.safe_load((RECIPE.parent / "ppo-res.yml").read_text())[PEN]
     changed = {k for k in set(rec) | set(res) if rec.get(k) != res.get(k)}
-    assert changed == {"policy", "policy_kwargs", "batch_size"}
+    assert changed == {"policy", "policy_kwargs", "batch_size", "n_epochs"}
     assert (rec["policy"], rec["n_envs"], rec["n_steps"], rec["batch_size"]) == ("MlpLstmPolicy", 8, 512, 512)
     kw = parse_policy_kwargs(rec["policy_kwargs"])
     assert set(kw) <= set(inspect.signature(RecurrentActorCriticPolicy.__init__).parameters)

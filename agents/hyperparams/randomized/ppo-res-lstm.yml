@@ -4,7 +4,9 @@
 # (MlpLstmPolicy: a 64-unit LSTM before the actor's and before the critic's [64, 64] layers).  Why: ppo-res-rand
 # fails on plant lengths, and a memoryless MLP policy cannot infer the drawn plant from one observation; the LSTM
 # state can integrate it over the episode.  Minibatches are whole sequences: batch_size 512 of n_steps 512 x
-# n_envs 8 = 4096 steps a rollout.  Agents trained from this file form the group "ppo-res-lstm".
+# n_envs 8 = 4096 steps a rollout.  n_epochs 4 instead of 10: at 10 epochs the recipe trained at 146 env steps per
+# CPU second (1M steps = 1.9 CPU h), the epochs taking 85 % of it
+# (sequences stepped one time step at a time).  Agents trained from this file form the group "ppo-res-lstm".
 # `python -m train --algo ppo-lstm --env DoublePendulumBalance-v0 --conf-file agents/hyperparams/randomized/ppo-res-lstm.yml --seed S`
 DoublePendulumBalance-v0:
   n_envs: 8
@@ -19,7 +21,7 @@ DoublePendulumBalance-v0:
   batch_size: 512
   gamma: 0.99
   gae_lambda: 0.95
-  n_epochs: 10
+  n_epochs: 4
   learning_rate: !!float 3e-4
   ent_coef: 0.0
   clip_range: 0.2
