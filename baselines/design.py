@@ -9,7 +9,7 @@ import numpy as np
 
 __all__ = ["ARM_READINGS", "PENDULUM_LAMBDA", "arm_design_params", "damping_and_frequency", "arm_target_poles",
            "pole_placement_pd", "decoupling_pid", "closed_loop_system", "closed_loop_matrix", "ecc_closed_loop_matrix",
-           "pendulum_linearization", "pendulum_sfc_gain", "pendulum_sfc_gain_table", "nfc_dbar", "nfc_dbar_rows"]
+           "pendulum_linearization", "acker", "pendulum_sfc_gain", "pendulum_sfc_gain_table", "nfc_dbar", "nfc_dbar_rows"]
 
 # ===================================================================== manipulator
 # (Han & Hong: eqs. 17, 18, 24, 30)
@@ -312,11 +312,9 @@ def ecc_closed_loop_matrix(A_I, B_I, C_I, Q_P, Q_I, Q_D):
 
 
 # ======================================================================== pendulum
-# (Nam & Yi: eqs. 8, 10, 11; Ackermann via python-control)
+# (Nam & Yi: eqs. 8, 10, 11; Ackermann's formula as python-control computes it)
 
 import math as _math
-
-import control as _control
 
 from envs.models import virtual_chain as _virtual_chain
 from envs.params import PendulumParams as _PendulumParams
@@ -383,12 +381,63 @@ def pendulum_linearization(params, theta3, friction=True):
     return A, B
 
 
+def acker(A, B, poles):
+    """Single-input pole placement by Ackermann's formula, ``K = e_nᵀ C⁻¹ p(A)``.
+
+    The arithmetic of python-control's ``control.acker`` (0.10), operation for operation, so the gains
+    are the same to the last bit (tests/test_baselines_pendulum.py compares them); here so that making a
+    baseline does not import python-control, whose import (scipy.signal with it) costs about 1.8 CPU s
+    in every process that makes one (an eval worker, a Ray task).
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+        State matrix.
+    B : array_like, shape (n,) or (n, 1)
+        Input matrix of the single input.
+    poles : array_like, shape (n,)
+        Desired closed-loop eigenvalues (repeated ones allowed).
+
+    Returns
+    -------
+    K : ndarray, shape (n,)
+        Gain with the eigenvalues of ``A − B K`` at ``poles``.
+
+    Raises
+    ------
+    ValueError
+        On a non-square ``A``, a ``B`` that is not one column of n rows, a wrong number of poles, or an
+        unreachable (A, B).
+    """
+    A = _square("A", A)
+    n = A.shape[0]
+    B = np.array(B, dtype=float)
+    if B.ndim == 1:
+        B = B.reshape(-1, 1)
+    if B.shape != (n, 1):
+        raise ValueError(f"B must be one input column of {n} rows, got shape {B.shape}")
+    if np.size(poles) != n:
+        raise ValueError(f"poles: {n} expected (one per state), got {np.size(poles)}")
+    ct = np.zeros((n, n))   # controllability matrix [B, AB, ..., A^(n-1) B]
+    ct[:, :1] = B
+    for k in range(1, n):
+        ct[:, k:k + 1] = np.dot(A, ct[:, k - 1:k])
+    if np.linalg.matrix_rank(ct) != n:
+        raise ValueError("(A, B) is not reachable: pole placement is invalid")
+    p = np.real(np.poly(poles))   # the desired characteristic polynomial, highest power first
+    m = np.size(p)
+    pmat = p[m - 1] * np.linalg.matrix_power(A, 0)
+    for i in np.arange(1, m):
+        pmat = pmat + p[m - i - 1] * np.linalg.matrix_power(A, i)
+    return np.linalg.solve(ct, pmat)[-1, :]
+
+
 def pendulum_sfc_gain(params, theta3, lam=PENDULUM_LAMBDA, friction=True):
     """State-feedback gain with all four poles at −λ (Nam & Yi eqs. 10, 11).
 
     Eq. (11), ``k = A_p(θ3)⁻¹ (L − B_p(θ3))``, is coefficient matching of the
     characteristic polynomial, i.e. Ackermann's formula, evaluated for the
-    measured θ3.  Repeated poles need Ackermann (``control.acker``);
+    measured θ3.  Repeated poles need Ackermann (:func:`acker`, python-control's ``acker``);
     ``control.place`` refuses a pole of multiplicity above rank(B) = 1.
 
     Parameters
@@ -414,7 +463,7 @@ def pendulum_sfc_gain(params, theta3, lam=PENDULUM_LAMBDA, friction=True):
     """
     _check_pendulum_args(params, theta3, lam)
     A, B = pendulum_linearization(params, theta3, friction)
-    K = np.atleast_2d(np.asarray(_control.acker(A, B, [-float(lam)] * 4), dtype=float))
+    K = np.atleast_2d(np.asarray(acker(A, B, [-float(lam)] * 4), dtype=float))
     return K.reshape(1, 4)
 
 

@@ -7,7 +7,7 @@ import pytest
 
 import baselines
 import envs  # noqa: F401
-from baselines.design import nfc_dbar, pendulum_linearization, pendulum_sfc_gain, pendulum_sfc_gain_table
+from baselines.design import acker, nfc_dbar, pendulum_linearization, pendulum_sfc_gain, pendulum_sfc_gain_table
 from baselines.pendulum import (NonlinearCompensator, StateFeedback, balance_metrics, rollout, virtual_dynamics,
                                 virtual_state)
 from envs.models import virtual_chain
@@ -45,6 +45,36 @@ def test_sfc_gain_follows_theta3():
     for th in np.radians([3.3, 17.1, -24.0, 101.7]):
         exact = pendulum_sfc_gain(P, th)[0]
         assert np.allclose(sfc.gain(th), exact, rtol=1e-4)
+
+
+def test_acker_is_python_controls_to_the_last_bit():
+    """baselines.design.acker gives python-control's ``acker`` gains exactly (the same operations), over the
+    whole gain table (|θ3| from 0 to 180°, with and without friction) and at other pole sets."""
+    import control
+    for friction in (True, False):
+        for th in np.radians(np.arange(0.0, 180.25, 0.5)):
+            A, B = pendulum_linearization(P, th, friction)
+            assert np.array_equal(acker(A, B, [-LAM] * 4), control.acker(A, B, [-LAM] * 4)), (friction, th)
+    A, B = pendulum_linearization(P, 0.3)
+    for poles in ([-1.0, -2.0, -3.0, -4.0], [-2.0 + 1.0j, -2.0 - 1.0j, -5.0, -6.0]):
+        assert np.array_equal(acker(A, B, poles), control.acker(A, B, poles)), poles
+    with pytest.raises(ValueError, match="not reachable"):
+        acker(np.eye(2), [1.0, 1.0], [-1.0, -2.0])
+    with pytest.raises(ValueError, match="poles: 4 expected"):
+        acker(A, B, [-1.0, -2.0])
+    with pytest.raises(ValueError, match="one input column"):
+        acker(A, np.ones((4, 2)), [-1.0] * 4)
+
+
+def test_making_a_baseline_does_not_import_python_control():
+    """python-control costs about 1.8 CPU s to import: no baseline's construction pays it."""
+    import subprocess
+    import sys
+    code = ("import sys, gymnasium as gym, baselines, envs; "
+            "[baselines.make(n, gym.make(e)) for n, e in (('dip-hybrid', 'DoublePendulumBalance-v0'), "
+            "('arm-mvc', 'TwoLinkArmTracking-v0'))]; print('control' in sys.modules)")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0 and p.stdout.strip() == "False", p.stderr[-2000:]
 
 
 def test_design_bad_arguments():
