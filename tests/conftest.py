@@ -14,6 +14,10 @@ one worker together (the scheduler below).  The rules, set here:
   1 (unless set), as in eval's workers (``eval.run.executors.THREAD_VARS``) and in training
   (``train --threads``): with a worker per core, torch's second thread only spins (measured: scoring
   sac-tuned-arm-s0 on 3 episodes took 12.4 CPU s with two torch threads, 1.7 with one, the same numbers).
+* **Ray's workers at the suite's priority.**  ``RAY_worker_niceness`` is 0 (unless set): Ray starts its
+  task and actor processes at niceness 15 by default, so beside the other worker's tests (niceness 0)
+  the ``ray`` group's jobs and trials, the suite's critical path, got only the CPU left over (seen:
+  ``ps -o ni`` of ``ray::_worker_run`` reads 15 without it, 0 with it; nothing else changes).
 * **The longest tests start first.**  Grouped tests and tests marked ``slow`` are moved to the front
   of the run (in their collected order otherwise): started last, a two-minute training would leave
   the other cores idle at the end.
@@ -34,6 +38,11 @@ from pathlib import Path
 # runs, inherit these
 THREAD_VARS = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
 for _k, _v in THREAD_VARS.items():
+    os.environ.setdefault(_k, _v)
+# Ray's task / trial processes at the priority of the rest of the suite (Ray's default: niceness 15); the
+# raylets that every Ray of a test starts read it from their environment
+RAY_ENV = {"RAY_worker_niceness": "0"}
+for _k, _v in RAY_ENV.items():
     os.environ.setdefault(_k, _v)
 
 import pytest  # noqa: E402
