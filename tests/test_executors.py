@@ -14,7 +14,10 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-SMOKE = ["--suite", "smoke", "--controllers", "dip-hybrid", "arm-mvc", "--no-plots", "--quiet"]
+# the smoke suite's two scenarios and its condition (the default disturbance) with 2 s episodes on both tasks
+# (the pendulum's default: 10 s): the same two jobs and numbers to compare, a fifth of the pendulum's steps
+SMOKE = ["--suite", "smoke", "--controllers", "dip-hybrid", "arm-mvc", "--condition", "disturbance=default",
+         "episode_s=2.0", "--no-plots", "--quiet"]
 # a short variant for the failure tests: 0.5 s episodes, 4 jobs (0-1 arm: zero, arm-mvc; 2-3 pendulum)
 SHORT = ["--suite", "smoke", "--controllers", "zero", "arm-mvc", "dip-hybrid", "--condition", "episode_s=0.5",
          "--no-plots", "--quiet"]
