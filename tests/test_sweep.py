@@ -1,6 +1,7 @@
 """python -m train.sweep: the shipped sweep files validate; bad input is refused before Ray starts;
-a tiny version of a shipped file runs on a local 2-CPU Ray, is interrupted after its first trial and
-resumes without retraining it; its best trial exports into a user manifest.
+a tiny version of a shipped file runs on a 2-CPU Ray on this machine (--ray-address), is interrupted after
+its first trial and resumed by a second command without retraining it; its best trial exports into a user
+manifest; a tiny multi-seed search runs on the local Ray that the command starts itself (--num-cpus).
 
 Speed belongs to benchmarks: nothing here is timed.
 """
@@ -148,18 +149,31 @@ def _tiny_sweep(tmp_path) -> Path:
     return write(tmp_path, doc, "tiny.yml")
 
 
-def _sweep_cmd(sweep, out, *extra):
-    return [sys.executable, "-m", "train.sweep", str(sweep), "--out", str(out), "--num-cpus", "2", *extra]
+def _sweep_cmd(sweep, out, *extra, ray=("--num-cpus", "2")):
+    """``python -m train.sweep`` on a local 2-CPU Ray of its own, or on the Ray that ``ray`` names."""
+    return [sys.executable, "-m", "train.sweep", str(sweep), "--out", str(out), *ray, *extra]
+
+
+@pytest.fixture
+def ray_2cpu():
+    """The address of a 2-CPU Ray on this machine (one node), started for one test: the two commands of
+    the interrupted sweep attach to it in turn, so Ray starts once, not once per command."""
+    from ray.cluster_utils import Cluster
+    c = Cluster(initialize_head=True, head_node_args={"num_cpus": 2, "include_dashboard": False})
+    yield c.address
+    c.shutdown()
 
 
 @pytest.mark.slow
 @pytest.mark.ray
-def test_tiny_sweep_interrupted_resumes_and_exports(tmp_path):
+def test_tiny_sweep_interrupted_resumes_and_exports(tmp_path, ray_2cpu):
+    """Interrupted (SIGINT) after its first trial, resumed by a second command on the same Ray."""
     sweep, out = _tiny_sweep(tmp_path), tmp_path / "sweep"
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     env.pop("RAY_ADDRESS", None)
+    on = ("--ray-address", ray_2cpu)
     log = open(tmp_path / "log1", "w")
-    proc = subprocess.Popen(_sweep_cmd(sweep, out), cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT)
+    proc = subprocess.Popen(_sweep_cmd(sweep, out, ray=on), cwd=ROOT, env=env, stdout=log, stderr=subprocess.STDOUT)
     first, deadline = None, time.time() + 400
     while first is None and time.time() < deadline and proc.poll() is None:
         for f in glob.glob(str(out / "trials" / "*" / "run.json")):
@@ -172,8 +186,8 @@ def test_tiny_sweep_interrupted_resumes_and_exports(tmp_path):
     rows = list(__import__("csv").DictReader(open(out / "results.csv")))
     assert [r["status"] for r in rows].count("finished") == 1, rows
 
-    p = subprocess.run(_sweep_cmd(sweep, out, "--resume"), cwd=ROOT, env=env, capture_output=True, text=True,
-                       timeout=400)
+    p = subprocess.run(_sweep_cmd(sweep, out, "--resume", ray=on), cwd=ROOT, env=env, capture_output=True,
+                       text=True, timeout=400)
     assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
     rows = list(__import__("csv").DictReader(open(out / "results.csv")))
     assert len(rows) == 2 and all(r["status"] == "finished" for r in rows), rows
