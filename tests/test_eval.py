@@ -54,11 +54,11 @@ def fake_agents(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def smoke(tmp_path_factory, fake_agents):
-    """The smoke suite three times: workers=2 twice (same command), workers=1 once."""
+    """The smoke suite three times: workers=2 once, workers=1 twice (the same command)."""
     out = tmp_path_factory.mktemp("smoke")
     man = fake_agents / "manifest.json"
     runs = {}
-    for key, workers, extra in (("a", 2, []), ("b", 2, []), ("c", 1, ["--no-plots"])):
+    for key, workers, extra in (("a", 2, []), ("b", 1, ["--no-plots"]), ("c", 1, ["--no-plots"])):
         p = run_eval("--suite", "smoke", "--out", out / key, "--workers", workers, "--controllers", *CONTROLLERS,
                      "--agents-manifest", man, "--quiet", *extra)
         assert p.returncode == 0, p.stderr[-3000:]
@@ -167,7 +167,7 @@ def test_episode_counts_and_seeds():
 
 
 def test_deterministic_same_command_twice(smoke):
-    assert _strip(smoke["a"]) == _strip(smoke["b"])
+    assert _strip(smoke["b"]) == _strip(smoke["c"])
 
 
 def test_workers_do_not_change_numbers(smoke):
