@@ -41,9 +41,7 @@ for _k, _v in THREAD_VARS.items():
     os.environ.setdefault(_k, _v)
 # Ray's task / trial processes at the priority of the rest of the suite (Ray's default: niceness 15); the
 # raylets that every Ray of a test starts read it from their environment
-RAY_ENV = {"RAY_worker_niceness": "0"}
-for _k, _v in RAY_ENV.items():
-    os.environ.setdefault(_k, _v)
+os.environ.setdefault("RAY_worker_niceness", "0")
 
 import pytest  # noqa: E402
 
