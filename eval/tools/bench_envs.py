@@ -187,26 +187,28 @@ def _core_gflops(seconds: float = 0.5) -> float:
 
 
 def _vector_section(env_id, sizes, args, single: dict, res: dict, bar, say) -> None:
-    steppers = {n: _vector_stepper(env_id, n, args.control_hz) for n in sizes}
+    # keyed (kind, N): "plain", and "rand" with --randomized
+    steppers = {("plain", n): _vector_stepper(env_id, n, args.control_hz) for n in sizes}
     if args.randomized:   # the task's shipped training ranges (agents/hyperparams/randomized), drawn per episode
         from ..stats.generalization import shipped_ranges
         spec = shipped_ranges(env_id)[0]
         steppers.update({("rand", n): _vector_stepper(env_id, n, args.control_hz, spec) for n in sizes})
     best = {n: 0.0 for n in steppers}
     for _ in range(args.repeats):       # the plain and randomized batches interleaved, side by side
-        for n, (fn, _) in steppers.items():
-            best[n] = max(best[n], (n[1] if isinstance(n, tuple) else n) * _rate(fn, args.seconds))
+        for key, (fn, _) in steppers.items():
+            best[key] = max(best[key], key[1] * _rate(fn, args.seconds))
             bar.update()
     ref = single.get("pybullet/env")
     for n in sizes:
-        res[f"vector/{n}"] = round(best[n])
-        line = f"{env_id:26s} vector N={n:<5d} {best[n]:9.0f} control steps/s"
+        plain = best[("plain", n)]
+        res[f"vector/{n}"] = round(plain)
+        line = f"{env_id:26s} vector N={n:<5d} {plain:9.0f} control steps/s"
         if ref:
-            res[f"vector/{n}_over_pybullet"] = round(best[n] / ref, 2)
-            line += f"  = {best[n] / ref:5.1f} x the single PyBullet env ({ref:.0f})"
+            res[f"vector/{n}_over_pybullet"] = round(plain / ref, 2)
+            line += f"  = {plain / ref:5.1f} x the single PyBullet env ({ref:.0f})"
         say(line + ("  (target >= 10 at N = 256)" if n == 256 else ""))
         if ("rand", n) in best:
-            r = best[("rand", n)] / best[n]
+            r = best[("rand", n)] / plain
             res[f"vector/{n}_randomized"], res[f"vector/{n}_randomized_ratio"] = round(best[("rand", n)]), round(r, 2)
             say(f"{env_id:26s} vector N={n:<5d} {best[('rand', n)]:9.0f} control steps/s randomized "
                 f"(the shipped ranges) = {r:.2f} x unrandomized")
