@@ -5,8 +5,10 @@
 # fails on plant lengths, and a memoryless MLP policy cannot infer the drawn plant from one observation; the LSTM
 # state can integrate it over the episode.  Minibatches are whole sequences: batch_size 512 of n_steps 512 x
 # n_envs 8 = 4096 steps a rollout.  n_epochs 4 instead of 10: at 10 epochs the recipe trained at 146 env steps per
-# CPU second (1M steps = 1.9 CPU h), the epochs taking 85 % of it
-# (sequences stepped one time step at a time).  Agents trained from this file form the group "ppo-res-lstm".
+# CPU second (1M steps = 1.9 CPU h; `--timesteps 20480 --hyperparams n_epochs:10`, run.json's env_steps_per_cpu_s),
+# at 4 epochs at 286 (seed 0's 1M steps): sb3-contrib's _process_sequence runs the LSTM one time step at a time
+# over every sequence holding an episode start, and each sequence here begins with one.  Agents trained from this
+# file form the group "ppo-res-lstm".
 # `python -m train --algo ppo-lstm --env DoublePendulumBalance-v0 --conf-file agents/hyperparams/randomized/ppo-res-lstm.yml --seed S`
 DoublePendulumBalance-v0:
   n_envs: 8
