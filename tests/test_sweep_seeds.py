@@ -76,6 +76,9 @@ for t in range(start + 100, total + 1, 100):
     print(MARK + json.dumps({"kind": "eval", "metrics": last}), flush=True)
     (run / "ck").write_text(str(t))
     if kw.get("hyperparams", {}).get("stop_at") == t:
+        wait = kw["hyperparams"].get("wait_for")  # a sibling's run.json: its evaluations are out before we die
+        while wait and not Path(wait).is_file():
+            time.sleep(0.01)
         sys.exit(3)
     time.sleep(kw.get("hyperparams", {}).get("sleep", 0))
 (run / "run.json").write_text(json.dumps({"status": "finished", "num_timesteps": total, "last_eval": last,
@@ -105,7 +108,8 @@ def test_trial_over_seeds_reports_the_mean_and_resumes(tmp_path):
     # interrupted: seed 21 stops after step 200, its trial raises (Tune restarts it); steps 100, 200 reported
     trial2 = tmp_path / "trials" / "def"
     args2 = {s: dict(a, out=str(seed_dir(trial2, s))) for s, a in args.items()}
-    args2[21]["hyperparams"] = {"stop_at": 200}
+    # (seed 21 waits for seed 20's saved run before it dies, so both seeds' steps 100, 200 are out by then)
+    args2[21]["hyperparams"] = {"stop_at": 200, "wait_for": str(seed_dir(trial2, 20) / "run.json")}
     got = []
     with pytest.raises(RuntimeError, match="tuning seed 21 .* ended without finishing"):
         run_seeds(ARM, args2, 300, trial2 / STATE_FILE, got.append, python=_fake_python(tmp_path))

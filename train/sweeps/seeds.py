@@ -13,7 +13,8 @@ Resume: the seeds' evaluations and the last reported step are kept in ``trials/<
 atomically after every evaluation); a restarted trial reads it, does not retrain a seed whose run finished, and
 resumes every other seed from its newest checkpoint (``python -m train --resume``).  A stopped trial (ASHA,
 Ctrl-C, an error) sends its children SIGTERM (each saves a checkpoint); a child also gets SIGTERM when the
-trial's process dies (Linux ``PR_SET_PDEATHSIG``).
+trial's process dies (Linux ``PR_SET_PDEATHSIG``).  When one seed fails the trial stops the others, records the evaluations they
+had written before they ended, and raises (Tune restarts it).
 """
 from __future__ import annotations
 
@@ -220,26 +221,35 @@ def run_seeds(env_id: str, seed_args: dict[int, dict], timesteps: int, state_pat
         save()
         flush()
         open_streams = set(procs)
+        failure, stopping = None, False
         while open_streams:
             kind, seed, doc = q.get()
             if kind == "eof":
                 open_streams.discard(seed)
                 rc = procs[seed].wait()
-                if seed not in means.done:
-                    raise RuntimeError(f"tuning seed {seed} ({seed_args[seed]['out']}) ended without finishing "
-                                       f"(exit code {rc})")
+                if seed not in means.done and failure is None:
+                    failure = (f"tuning seed {seed} ({seed_args[seed]['out']}) ended without finishing "
+                               f"(exit code {rc})")
             elif doc["kind"] == "eval":
                 means.add(seed, doc["metrics"])
                 save()
                 flush()
             elif doc["kind"] == "done":
-                if doc["status"] != "finished":
-                    raise RuntimeError(f"tuning seed {seed} ({seed_args[seed]['out']}): run {doc['status']}")
-                if doc.get("last_eval"):
-                    means.add(seed, doc["last_eval"])
-                means.finish(seed)
-            elif doc["kind"] == "error":
-                raise RuntimeError(f"tuning seed {seed} ({seed_args[seed]['out']}): {doc['error']}")
+                if doc["status"] != "finished" and failure is None:
+                    failure = f"tuning seed {seed} ({seed_args[seed]['out']}): run {doc['status']}"
+                if doc["status"] == "finished":
+                    if doc.get("last_eval"):
+                        means.add(seed, doc["last_eval"])
+                    means.finish(seed)
+            elif doc["kind"] == "error" and failure is None:
+                failure = f"tuning seed {seed} ({seed_args[seed]['out']}): {doc['error']}"
+            if failure is not None and not stopping:
+                # a seed failed: stop the others (each saves a checkpoint), take in what they wrote before
+                # they ended (the restarted trial resumes from it), then raise
+                stopping = True
+                _stop(procs)
+        if failure is not None:
+            raise RuntimeError(failure)
         save()
         flush()
     finally:
