@@ -3,10 +3,11 @@
 pytest-xdist hands tests to worker processes one at a time, except tests of one group, which go to
 one worker together (the scheduler below).  The rules, set here:
 
-* **A module-scoped fixture is computed once.**  Every test that uses a module- or session-scoped
-  fixture of this folder (the smoke suites of ``tests/test_eval.py``, the Ray cluster of
-  ``tests/test_executors.py``, the episodes of ``tests/test_outputs.py``, ...) is put in one group
-  per module, so that the fixture runs on one worker and not on each.
+* **A module-scoped fixture is computed once.**  Every test that uses a module-scoped fixture of this
+  folder (the Ray cluster of ``tests/test_executors.py``, the episodes of ``tests/test_outputs.py``,
+  ...) is put in one group per module, and every test that uses a session-scoped one (the smoke-suite
+  runs below, shared by ``tests/test_eval.py``, ``tests/test_report_html.py`` and
+  ``tests/test_diverged.py``) in one group, so that the fixture runs on one worker and not on each.
 * **Ray runs one cluster at a time.**  Tests marked ``ray`` start a Ray cluster or a local Ray
   (``ray.cluster_utils.Cluster``, ``python -m train.sweep``); they share the group ``ray``, so that no
   two clusters compete for this machine's ports and CPUs.
@@ -45,9 +46,23 @@ os.environ.setdefault("RAY_worker_niceness", "0")
 
 import pytest  # noqa: E402
 
+from tests.smoke_runs import make_fake_agents, run_smoke  # noqa: E402
+
 HERE = Path(__file__).resolve().parent
 RAY_GROUP = "ray"
 GROUPS_FILE = "test_groups_file"
+
+
+@pytest.fixture(scope="session")
+def fake_agents(tmp_path_factory):
+    """A manifest with untrained PPO agents (:func:`tests.smoke_runs.make_fake_agents`)."""
+    return make_fake_agents(tmp_path_factory.mktemp("agents"))
+
+
+@pytest.fixture(scope="session")
+def smoke(tmp_path_factory, fake_agents):
+    """The smoke suite's runs, once per test session (:func:`tests.smoke_runs.run_smoke`)."""
+    return run_smoke(tmp_path_factory.mktemp("smoke"), fake_agents / "manifest.json")
 
 
 def _shared_fixture_scope(item) -> str | None:

@@ -31,7 +31,10 @@ def test_diverged_episodes_are_counted_and_reported(tmp_path):
     assert "**diverged episodes: 2 of 2**" in report
 
 
-def test_a_nominal_run_diverges_nowhere(tmp_path):
-    doc, report = _run(tmp_path / "nominal")
-    assert doc["diverged"] == {"episodes": 0, "of": 2, "records": []}
-    assert "- diverged episodes: none of 2" in report
+def test_a_nominal_run_diverges_nowhere(smoke):
+    """The nominal smoke run (tests/smoke_runs.py) flags no episode and says so."""
+    doc = smoke["b"]
+    n = sum(r["episodes"] for r in doc["records"])
+    assert n >= 6 and doc["diverged"] == {"episodes": 0, "of": n, "records": []}
+    assert all(r["diverged_episodes"] == 0 for r in doc["records"])
+    assert f"- diverged episodes: none of {n}" in (smoke["dir"] / "b" / "report.md").read_text()

@@ -6,11 +6,8 @@ test in a temporary folder with their own manifest, ``--agents-manifest``; their
 ``fake-ppo`` and names, so that they neither clash with nor depend on the committed agents
 whether a user manifest replaces the committed one or is added to it).
 """
-import hashlib
 import json
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -18,58 +15,10 @@ import pytest
 
 from eval.run import suites as S
 from eval.run.rollout import ARM_ID, PENDULUM_ID, make_env
+from tests.smoke_runs import SMOKE_CONTROLLERS, run_eval, sha256_of as _sha
 
 ROOT = Path(__file__).resolve().parent.parent
-CONTROLLERS = ["dip-hybrid", "zero", "arm-mvc", "fake-ppo"]
-
-
-def run_eval(*args, timeout=300):
-    return subprocess.run([sys.executable, "-m", "eval", *map(str, args)], cwd=ROOT, capture_output=True,
-                          text=True, timeout=timeout)
-
-
-def _sha(p):
-    return hashlib.sha256(Path(p).read_bytes()).hexdigest()
-
-
-@pytest.fixture(scope="module")
-def fake_agents(tmp_path_factory):
-    """A manifest with untrained PPO agents: two seeds on the pendulum, one on the arm."""
-    import gymnasium as gym
-    from stable_baselines3 import PPO
-    d = tmp_path_factory.mktemp("agents")
-    entries = {}
-    for env_id, short, seeds in ((PENDULUM_ID, "dip", (0, 1)), (ARM_ID, "arm", (0,))):
-        env = gym.make(env_id)
-        for s in seeds:
-            name = f"fake-ppo-{short}-s{s}"
-            PPO("MlpPolicy", env, seed=s, n_steps=64, batch_size=64, policy_kwargs={"net_arch": [16]},
-                device="cpu").save(d / f"{name}.zip")
-            entries[name] = {"env_id": env_id, "algo": "ppo", "group": "fake-ppo", "seed": s, "env_kwargs": {},
-                             "files": {"model": {"path": f"{name}.zip", "sha256": _sha(d / f"{name}.zip")}}}
-        env.close()
-    (d / "manifest.json").write_text(json.dumps({"agents": entries}))
-    return d
-
-
-@pytest.fixture(scope="module")
-def smoke(tmp_path_factory, fake_agents):
-    """The smoke suite three times: workers=2 once, workers=1 twice (the same command)."""
-    out = tmp_path_factory.mktemp("smoke")
-    man = fake_agents / "manifest.json"
-    runs = {}
-    for key, workers, extra in (("a", 2, []), ("b", 1, ["--no-plots"]), ("c", 1, ["--no-plots"])):
-        p = run_eval("--suite", "smoke", "--out", out / key, "--workers", workers, "--controllers", *CONTROLLERS,
-                     "--agents-manifest", man, "--quiet", *extra)
-        assert p.returncode == 0, p.stderr[-3000:]
-        runs[key] = json.loads((out / key / "results.json").read_text())
-    # the single-env path on PyBullet (gym.make's default engine), the baselines only
-    p = run_eval("--suite", "smoke", "--out", out / "pybullet", "--workers", 1, "--controllers", "dip-hybrid", "zero",
-                 "arm-mvc", "--engine", "pybullet", "--no-plots", "--quiet")
-    assert p.returncode == 0, p.stderr[-3000:]
-    runs["pybullet"] = json.loads((out / "pybullet" / "results.json").read_text())
-    runs["dir"] = out
-    return runs
+CONTROLLERS = SMOKE_CONTROLLERS
 
 
 def _strip(doc):
@@ -166,13 +115,16 @@ def test_episode_counts_and_seeds():
     assert len(S.eval_seeds()) >= max(sc["episodes"] for n in S.SUITE_NAMES for sc in S.get_suite(n)["scenarios"])
 
 
-def test_deterministic_same_command_twice(smoke):
-    assert _strip(smoke["b"]) == _strip(smoke["c"])
+def test_deterministic_whatever_the_workers(smoke):
+    """Runs a (2 workers, plots) and b (1 worker, no plots) agree on everything but timing, host and figures."""
+    a, b = _strip(smoke["a"]), _strip(smoke["b"])
+    assert a.pop("figures") and b.pop("figures", None) != a.get("figures", 0)
+    assert a == b
 
 
 def test_workers_do_not_change_numbers(smoke):
-    assert smoke["a"]["records"] == smoke["c"]["records"]
-    assert smoke["a"]["timing"]["workers"] == 2 and smoke["c"]["timing"]["workers"] == 1
+    assert smoke["a"]["records"] == smoke["b"]["records"]
+    assert smoke["a"]["timing"]["workers"] == 2 and smoke["b"]["timing"]["workers"] == 1
 
 
 def test_user_condition(tmp_path):

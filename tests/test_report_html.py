@@ -1,6 +1,7 @@
 """report.html in a real browser: headless Chromium (Debian's chromium + chromium-driver) driven by Selenium.
 
-The page comes from a smoke-suite run of ``python -m eval`` (plots and GIFs on).  Checked: no SEVERE
+The page comes from a smoke-suite run of ``python -m eval`` (plots and GIFs on; ``smoke["a"]`` of
+tests/smoke_runs.py, which tests/test_eval.py reads too).  Checked: no SEVERE
 console entry, every <img> decoded (naturalWidth > 0), every table has body rows, a click on a numeric
 column header sorts the rows by it (ascending, then descending), and a screenshot is not blank (its
 grey levels vary).  ``make test`` installs the browser first (tests/install_browser.sh); where it cannot
@@ -8,15 +9,10 @@ be installed the test skips and says so.
 """
 import io
 import shutil
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
-CONTROLLERS = ["arm-mvc", "dip-hybrid", "zero", "ppo-arm-s0", "ppo-dip-s0"]
 
 
 def _browser():
@@ -36,12 +32,8 @@ def _browser():
 
 
 @pytest.fixture(scope="module")
-def page(tmp_path_factory):
-    out = tmp_path_factory.mktemp("html") / "smoke"
-    p = subprocess.run([sys.executable, "-m", "eval", "--suite", "smoke", "--out", str(out), "--controllers",
-                        *CONTROLLERS, "--workers", "1", "--quiet"], cwd=ROOT, capture_output=True, text=True,
-                       timeout=900)
-    assert p.returncode == 0, p.stderr[-3000:]
+def page(smoke):
+    out = smoke["dir"] / "a"   # the smoke run with plots and GIFs (tests/smoke_runs.py), shared with test_eval
     driver = _browser()
     driver.get((out / "report.html").as_uri())
     yield driver, out
