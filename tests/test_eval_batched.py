@@ -6,6 +6,7 @@ import pytest
 
 from eval.__main__ import run
 from eval.run import plan as plan_mod
+from eval.run import suites as S
 from eval.run.prepare import EvalArgs, prepare
 from eval.tools import vector_check
 
@@ -18,8 +19,9 @@ def test_vector_jobs_give_the_single_env_episodes():
     spans the scenario's two conditions), and one agent: the metrics of each episode from the vector env
     equal those of the single analytic env (scalar baselines through OneEnv; the agent through
     envs.episode.rollout_batch) to the issue's 1e-6 relative, every verdict the same (measured: equal to the
-    last bit, max rel 0; the full suite's check is in docs/engines.md)."""
-    res = vector_check.compare("paper", ["baselines", "zero"] + AGENTS, episodes=1)
+    last bit, max rel 0; the full suite's check is in docs/engines.md).  Episodes of 5 s (the paper's are
+    8 s and 20 s) keep it quick: 2.5 periods of the default disturbance, every condition as in the suite."""
+    res = vector_check.compare("paper", ["baselines", "zero"] + AGENTS, episodes=1, episode_s=5.0)
     assert res["ok"], res["rows"]
     assert {r["controller"] for r in res["rows"]} >= {"arm-ecc", "arm-mvc", "arm-mvc-scheduled", "dip-sfc",
                                                      "dip-hybrid", "dip-hybrid-predicted", "zero", *AGENTS}
@@ -36,7 +38,17 @@ def _doc(out):
 
 def test_results_do_not_depend_on_batch_size_or_workers(tmp_path, monkeypatch):
     """paper-quick (2 episodes per condition) with batches of 128 on 1 and 2 workers and of 3 on 1 worker: the
-    same results.json (timing and provenance aside), though the plans differ."""
+    same results.json (timing and provenance aside), though the plans differ.  Its scenarios run 5 s episodes
+    (conditions and the arm's success criterion as in the suite), to keep the three runs quick."""
+    suite = S.get_suite
+
+    def short(name):
+        doc = suite(name)
+        for sc in doc["scenarios"]:
+            sc["base"] = dict(sc["base"], episode_s=5.0)
+        return doc
+
+    monkeypatch.setattr(S, "get_suite", short)
     common = dict(suite="paper-quick", episodes=2, controllers=["dip-hybrid", "arm-mvc"] + AGENTS,
                   quiet=True, no_plots=True)
     sizes = {}

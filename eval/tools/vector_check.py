@@ -1,4 +1,4 @@
-"""``python -m eval.tools.vector_check [--suite paper] [--controllers ...]``: the vector env against the single env.
+"""``python -m eval.tools.vector_check [--suite paper] [--controllers ...] [--episode-s S]``: the vector env against the single env.
 
 Plans the suite on the analytic engine as ``python -m eval --engine analytic``
 does (:func:`eval.run.prepare.prepare`), runs every job twice -- as planned (one
@@ -35,9 +35,12 @@ def _rel(a: float, b: float) -> float:
 
 
 def compare(suite: str = "paper", controllers=None, episodes: int | None = None,
-            scenarios=None) -> dict:
+            scenarios=None, episode_s: float | None = None) -> dict:
     """Per controller: episodes compared, the largest relative metric difference (and which metric),
-    verdicts that differ.  ``scenarios``: only these scenario names; ``episodes``: per condition."""
+    verdicts that differ.  ``scenarios``: only these scenario names; ``episodes``: per condition;
+    ``episode_s``: every episode this long (s) instead of its scenario's length, its conditions kept."""
+    if episode_s is not None and not (math.isfinite(float(episode_s)) and float(episode_s) > 0):
+        raise ValueError(f"episode_s must be a finite number of seconds > 0, got {episode_s!r}")
     args = EvalArgs(suite=suite, out="/nonexistent", quiet=True, engine="analytic", episodes=episodes,
                     controllers=list(controllers) if controllers else None)
     _, _, jobs, _ = prepare(args, [])
@@ -47,7 +50,8 @@ def compare(suite: str = "paper", controllers=None, episodes: int | None = None,
             j = dict(j, episodes=[ep for ep in j["episodes"] if ep["scenario"] in scenarios])
             if not j["episodes"]:
                 continue
-        j = dict(j, episodes=[dict(ep, showcase=False) for ep in j["episodes"]])
+        j = dict(j, episodes=[dict(ep, showcase=False, kwargs=dict(ep["kwargs"], **(
+            {} if episode_s is None else {"episode_s": float(episode_s)}))) for ep in j["episodes"]])
         _, vec, _ = run_job(j)
         _, one, _ = run_job(dict(j, vector=False))
         for a, b in zip(vec, one):
@@ -74,9 +78,14 @@ def main(argv=None) -> int:
     p.add_argument("--suite", default="paper")
     p.add_argument("--controllers", nargs="+", default=None)
     p.add_argument("--episodes", type=int, default=None, help="episodes per condition (default: the suite's)")
+    p.add_argument("--episode-s", type=float, default=None,
+                   help="every episode this long, in seconds (default: each scenario's own length)")
     p.add_argument("--json", action="store_true", help="print the numbers as JSON")
     a = p.parse_args(argv)
-    res = compare(a.suite, a.controllers, a.episodes)
+    try:
+        res = compare(a.suite, a.controllers, a.episodes, episode_s=a.episode_s)
+    except ValueError as e:
+        p.error(str(e))
     if a.json:
         print(json.dumps(res, indent=1))
     else:
