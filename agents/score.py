@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from envs.episode import make_env, rollout as _rollout, run_episodes
+from envs.episode import PAD_ROWS, _is_batched, make_env, rollout as _rollout, rollout_batch, run_episodes
 from envs.scoring import arm_metrics, judged_window, pendulum_metrics, wrap_deg
 
 #: the committed evaluation seeds of this quick score (training env seeds are 16·seed + i < 160)
@@ -63,9 +63,22 @@ def score(policy, env_id: str | None = None, env_kwargs: dict | None = None, see
     seeds = [int(s) for s in seeds]
     out = {"env_id": env_id, "env_kwargs": kw, "seeds": [seeds[0], seeds[-1], len(seeds)]}
     if env_id == "DoublePendulumBalance-v0":
-        for start, ss in (("paper", seeds[:1]), ("random", seeds)):
-            traces = run_episodes(lambda: make_env(env_id, dict(kw, start=start)), policy, ss)
-            out[start] = _pendulum_summary([pendulum_metrics(tr) for tr in traces])
+        if _is_batched(policy) and len(seeds) < PAD_ROWS:
+            # the paper's start and the random starts in one lockstep batch: one predict a step instead of
+            # two, the same traces (every predict is padded to PAD_ROWS rows either way)
+            envs_ = [make_env(env_id, dict(kw, start="paper"))] + [make_env(env_id, dict(kw, start="random"))
+                                                                   for _ in seeds]
+            try:
+                traces = rollout_batch(envs_, policy, seeds[:1] + seeds)[0]
+            finally:
+                for e in envs_:
+                    e.close()
+            out["paper"] = _pendulum_summary([pendulum_metrics(traces[0])])
+            out["random"] = _pendulum_summary([pendulum_metrics(tr) for tr in traces[1:]])
+        else:
+            for start, ss in (("paper", seeds[:1]), ("random", seeds)):
+                traces = run_episodes(lambda: make_env(env_id, dict(kw, start=start)), policy, ss)
+                out[start] = _pendulum_summary([pendulum_metrics(tr) for tr in traces])
     elif env_id == "TwoLinkArmTracking-v0":
         traces = run_episodes(lambda: make_env(env_id, kw), policy, seeds)
         ms = [arm_metrics(tr) for tr in traces]
