@@ -67,6 +67,32 @@ def interrupt_train(*args):
     return stdout
 
 
+def _check_rounding_note_and_eval_command(p, out, env_id, asked, run_as):
+    """PPO with n_steps 64 × n_envs 2 collects 128 steps a rollout: ``asked`` steps run as ``run_as``, said at
+    the start and in config.yml; the printed eval command resolves (with eval's own parser and resolver) to
+    the run and the task's baselines."""
+    import shlex
+    import baselines
+    from eval.__main__ import build_parser
+    from eval.run.controllers import resolve_controllers
+    note = [l for l in p.stdout.splitlines() if l.startswith("note:")]
+    assert note == [note[0]] and f"--timesteps {asked} is run as {run_as} env steps" in note[0]
+    assert "64 × 2 = 128" in note[0] and p.stdout.index("note:") < p.stdout.index("finished:")
+    cfg = yaml.safe_load((out / "config.yml").read_text())
+    assert cfg["n_timesteps"] == asked and cfg["n_timesteps_run"] == run_as and str(run_as) in cfg["n_timesteps_note"]
+    assert json.loads((out / "run.json").read_text())["num_timesteps"] == run_as   # the prediction held
+    line = [l for l in p.stdout.splitlines() if "python -m eval" in l][0]
+    argv = shlex.split(line[line.index("python -m eval"):])[3:]
+    ns = build_parser().parse_args(argv)
+    assert ns.suite == "paper" and ns.controllers[0] == str(out)
+    units = resolve_controllers(ns.controllers, [PEN, ARM], ns.suite, None, [])
+    other = ARM if env_id == PEN else PEN
+    keys = [u["key"] for u in units[env_id]]
+    assert units[other] == [] and sorted(keys[1:]) == sorted(baselines.names(env_id))
+    assert len(keys) == 1 + len(baselines.names(env_id))
+    assert units[env_id][0]["kind"] == "agent" and units[env_id][0]["run"]
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("algo,env_id,interrupt", [("ppo", ARM, False), ("td3", PEN, False), ("sac", PEN, True)])
 def test_train_resume_reload(tmp_path, algo, env_id, interrupt):
@@ -86,6 +112,8 @@ def test_train_resume_reload(tmp_path, algo, env_id, interrupt):
         import baselines
         cmd = f"python -m eval --suite paper --controllers {out} {' '.join(baselines.names(env_id))} --out runs/eval-run"
         assert cmd in p.stdout, p.stdout
+        if algo == "ppo":
+            _check_rounding_note_and_eval_command(p, out, env_id, 300, 384)
         n = json.loads((out / "run.json").read_text())["num_timesteps"]
         for f in ("model.zip", "vecnormalize.pkl", "evaluations.npz"):
             assert (out / f).is_file(), f"run folder lacks {f}: {sorted(p.name for p in out.iterdir())}"
@@ -354,40 +382,6 @@ def test_sb3_contrib_algos_train_and_load(tmp_path, algo):
         algo_class("dqn")
 
 
-def test_rounded_steps_said_and_eval_command_names_the_baselines(tmp_path):
-    """PPO with n_steps 64 × n_envs 2 collects 128 steps a rollout: 200 asked run as 256, said at the start
-    and in config.yml; the printed eval command resolves (with eval's own parser and resolver) to the
-    run and the task's baselines."""
-    import shlex
-    import baselines
-    from eval.__main__ import build_parser
-    from eval.run.controllers import resolve_controllers
-    out = tmp_path / "run"
-    p = run_train(*base_args("ppo", PEN, out, 200))
-    note = [l for l in p.stdout.splitlines() if l.startswith("note:")]
-    assert note == [note[0]] and "--timesteps 200 is run as 256 env steps" in note[0] and "64 × 2 = 128" in note[0]
-    assert p.stdout.index("note:") < p.stdout.index("finished:")
-    cfg = yaml.safe_load((out / "config.yml").read_text())
-    assert cfg["n_timesteps"] == 200 and cfg["n_timesteps_run"] == 256 and "256" in cfg["n_timesteps_note"]
-    assert json.loads((out / "run.json").read_text())["num_timesteps"] == 256   # the prediction held
-    line = [l for l in p.stdout.splitlines() if "python -m eval" in l][0]
-    argv = shlex.split(line[line.index("python -m eval"):])[3:]
-    ns = build_parser().parse_args(argv)
-    assert ns.suite == "paper" and ns.controllers[0] == str(out)
-    notes = []
-    units = resolve_controllers(ns.controllers, [PEN, ARM], ns.suite, None, notes)
-    keys = [u["key"] for u in units[PEN]]
-    assert units[ARM] == [] and sorted(keys[1:]) == sorted(baselines.names(PEN)) and len(keys) == 4
-    assert units[PEN][0]["kind"] == "agent" and units[PEN][0]["run"]
-
-
-def test_no_rounding_note_when_the_count_is_whole(tmp_path):
-    out = tmp_path / "run"
-    p = run_train(*base_args("ppo", PEN, out, 256))
-    assert "note:" not in p.stdout
-    assert yaml.safe_load((out / "config.yml").read_text())["n_timesteps_note"] is None
-
-
 def test_progress_bar_only_on_a_terminal(monkeypatch):
     """No bar when stdout or stderr is not a terminal (pytest captures both); one when both are."""
     import io
@@ -406,13 +400,15 @@ def test_progress_bar_only_on_a_terminal(monkeypatch):
 
 @pytest.mark.slow
 def test_batched_run_records_its_vec_env_and_resumes(tmp_path):
-    """python -m train --vec batched: config.yml says batched on the analytic engine (the periodic evaluation on
+    """python -m train --vec batched (a whole number of rollouts: no rounding note): config.yml says batched on the analytic engine (the periodic evaluation on
     the same physics), the run resumes on it, and a resume that asks for other envs is refused."""
     out = tmp_path / "run"
     args = base_args("ppo", ARM, out, 256)
     p = run_train(*args, "--vec", "batched")
     assert p.returncode == 0 and "finished:" in p.stdout     # the default engine (RUN_ENGINE) is already analytic
     cfg = yaml.safe_load((out / "config.yml").read_text())
+    # 256 steps are two whole PPO rollouts (64 × 2): no rounding note
+    assert "note:" not in p.stdout and cfg["n_timesteps_note"] is None
     assert (cfg["vec_env"], cfg["engine"], cfg["env_kwargs"]["engine"]) == ("batched", "analytic", "analytic")
     assert cfg["eval_env_kwargs"]["engine"] == "analytic" and "engine" not in cfg["policy_env_kwargs"]
     n = json.loads((out / "run.json").read_text())["num_timesteps"]
