@@ -36,6 +36,7 @@ def make_fake_agents(d: Path) -> Path:
     ``manifest.json`` in the folder ``d``; returns ``d``."""
     import gymnasium as gym
     from stable_baselines3 import PPO
+    import envs  # noqa: F401  (registers the tasks)
     entries = {}
     for env_id, short, seeds in (("DoublePendulumBalance-v0", "dip", (0, 1)), ("TwoLinkArmTracking-v0", "arm", (0,))):
         env = gym.make(env_id)
