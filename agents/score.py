@@ -30,6 +30,10 @@ from envs.scoring import arm_metrics, judged_window, pendulum_metrics, wrap_deg
 
 #: the committed evaluation seeds of this quick score (training env seeds are 16·seed + i < 160)
 EVAL_SEEDS = tuple(range(900_000, 900_020))
+#: the manifest's ``check`` (:func:`check`): this many of :data:`EVAL_SEEDS`, on this physics engine (the
+#: evaluation pipeline's default; the 20-seed ``score`` stays on ``gym.make``'s default, PyBullet)
+N_CHECK = 3
+CHECK_ENGINE = "analytic"
 
 
 def _pendulum_summary(eps: list[dict]) -> dict:
@@ -89,6 +93,14 @@ def score(policy, env_id: str | None = None, env_kwargs: dict | None = None, see
     else:
         raise ValueError(f"no score for env {env_id!r}")
     return out
+
+
+def check(policy) -> dict:
+    """The manifest's ``check`` record of ``policy`` (what tests/test_agents.py re-measures and compares):
+    :func:`score` on the first :data:`N_CHECK` evaluation seeds on the :data:`CHECK_ENGINE` engine, about half
+    the CPU time of PyBullet's (measured: 13.3 against 28.4 CPU s for 8 committed agents of both tasks, twice).
+    The engine is in the record's ``env_kwargs``."""
+    return score(policy, env_kwargs={"engine": CHECK_ENGINE}, seeds=EVAL_SEEDS[:N_CHECK])
 
 
 def diagnose(policy, env_id: str | None = None, env_kwargs: dict | None = None, seeds=EVAL_SEEDS[:3],
@@ -184,8 +196,9 @@ TABLE_HEAD = {
 }
 
 
-def update_manifest(names, manifest=None) -> int:
-    """Re-measure ``score`` (all :data:`EVAL_SEEDS`) and ``check`` (the first 3) of committed agents in place.
+def update_manifest(names, manifest=None, checks_only: bool = False) -> int:
+    """Re-measure ``score`` (all :data:`EVAL_SEEDS`; not with ``checks_only``) and ``check`` (:func:`check`) of
+    committed agents in place.
 
     The manifest is rewritten atomically after each agent (an interrupted run keeps
     the agents done so far); nothing else in an entry changes.
@@ -198,9 +211,11 @@ def update_manifest(names, manifest=None) -> int:
     path = agents.MANIFEST if manifest is None else manifest
     for name in names:
         pol = agents.load(name, manifest=manifest)  # sha256 first
-        new_score, new_check = score(pol, seeds=EVAL_SEEDS), score(pol, seeds=EVAL_SEEDS[:3])
+        new_check = check(pol)
         doc = agents.read_manifest(manifest)
-        doc["agents"][name]["score"], doc["agents"][name]["check"] = new_score, new_check
+        if not checks_only:
+            doc["agents"][name]["score"] = score(pol, seeds=EVAL_SEEDS)
+        doc["agents"][name]["check"] = new_check
         fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(path)), suffix=".tmp")
         with os.fdopen(fd, "w") as f:
             json.dump(doc, f, indent=1, sort_keys=True)
@@ -228,6 +243,8 @@ def main(argv=None) -> int:
     p.add_argument("--update-manifest", action="store_true",
                    help="re-measure the committed agents' manifest records (score: all seeds; check: the first 3, "
                         "what tests/test_agents.py re-checks) and rewrite them in agents/trained/manifest.json")
+    p.add_argument("--checks-only", action="store_true",
+                   help="with --update-manifest: re-measure only the check records (the first 3 seeds)")
     p.add_argument("--diagnose", action="store_true",
                    help="per-episode diagnostics instead of scores (agents.score.diagnose); with --baselines, "
                         "NAMES may be baseline names")
@@ -235,6 +252,8 @@ def main(argv=None) -> int:
                    help="score without the periodic disturbance (env kwarg disturbance=None), baselines too")
     a = p.parse_args(argv)
     cond = {"disturbance": None} if a.no_disturbance else {}
+    if a.checks_only and not a.update_manifest:
+        p.error("--checks-only goes with --update-manifest")
     if not 1 <= a.n_seeds <= len(EVAL_SEEDS):
         p.error(f"--n-seeds must be in 1..{len(EVAL_SEEDS)}")
     seeds = EVAL_SEEDS[:a.n_seeds]
@@ -261,7 +280,7 @@ def main(argv=None) -> int:
         print(json.dumps(score(agents.load_run(a.run, a.which), env_kwargs=cond, seeds=seeds), indent=1))
         return 0
     if a.update_manifest:
-        return update_manifest(a.names or agents.names())
+        return update_manifest(a.names or agents.names(), checks_only=a.checks_only)
     names = a.names or agents.names()
     unknown = [n for n in names if n not in agents.names()]
     if unknown:

@@ -1,13 +1,11 @@
 """The committed agents: manifest integrity, sha256 refusal, and their recorded scores still reached.
 
-Each agent is re-scored on the first :data:`N_CHECK` committed evaluation seeds
-(plus the paper's start for the pendulum) and must do at least as well as its
-manifest entry's ``check`` record, measured on exactly those seeds when the agent
-was exported (:func:`agents.score.score`; rollouts are deterministic, so on an
-unchanged env the numbers repeat exactly; the tolerances only absorb harmless
-floating-point drift).  A change to the envs that breaks an agent fails here.
-The full 20-seed score is in the manifest (``score``), reproduced by
-``python -m agents.score NAME``.
+Each agent is re-scored as its manifest entry's ``check`` record was measured when it was recorded
+(:func:`agents.score.check`: the first :data:`~agents.score.N_CHECK` committed evaluation seeds, plus the
+paper's start for the pendulum, on the engine named in the record's ``env_kwargs``) and must do at least as
+well (rollouts are deterministic, so on an unchanged env the numbers repeat exactly; the tolerances only
+absorb harmless floating-point drift).  A change to the envs that breaks an agent fails here.
+The full 20-seed score is in the manifest (``score``), reproduced by ``python -m agents.score NAME``.
 """
 from __future__ import annotations
 
@@ -18,17 +16,16 @@ import numpy as np
 import pytest
 
 import agents
-from agents.score import EVAL_SEEDS, score
+from agents.score import EVAL_SEEDS, N_CHECK, score
 
-N_CHECK = 3
 NAMES = agents.names()
 RMS_TOL_DEG = 0.1
-# Relative part of the RMS tolerance: the recorded checks were measured on one x86-64 CPU (Intel Xeon);
-# another (AMD EPYC) gives the same numbers only to the last bits (torch's and numba's kernels pick other
-# vector paths), and an agent that does not solve its task amplifies those bits over an episode: measured on
-# AMD, ppo-dip-s0 3.39 deg against its recorded 3.29 (+3.2 %), td3-arm-s2 1.380 against 1.339 (+3.1 %),
-# every other agent within the absolute tolerance.  5 % keeps a broken env (errors of tens of percent or a
-# lost success) failing here.
+# Relative part of the RMS tolerance: numbers measured on one x86-64 CPU are repeated by another only to the
+# last bits (torch's and numba's kernels pick other vector paths), and an agent that does not solve its task
+# amplifies those bits over an episode: measured on PyBullet, with the checks recorded on an Intel Xeon and
+# re-run on an AMD EPYC, ppo-dip-s0 3.39 deg against its recorded 3.29 (+3.2 %), td3-arm-s2 1.380 against
+# 1.339 (+3.1 %), every other agent within the absolute tolerance.  5 % keeps a broken env (errors of tens of
+# percent or a lost success) failing here.
 RMS_REL_TOL = 0.05
 PEN = "DoublePendulumBalance-v0"
 
@@ -71,7 +68,8 @@ def test_committed_agent_reaches_recorded_score(name):
     assert (pol.kind, pol.algo, pol.seed, pol.env_id) == ("agent", e["algo"], e["seed"], e["env_id"])
     assert pol.env_kwargs == e["env_kwargs"]
     rec = e["check"]
-    got = score(pol, seeds=EVAL_SEEDS[:N_CHECK])
+    assert rec["seeds"] == [EVAL_SEEDS[0], EVAL_SEEDS[N_CHECK - 1], N_CHECK]
+    got = score(pol, env_kwargs={"engine": rec["env_kwargs"].get("engine", "pybullet")}, seeds=EVAL_SEEDS[:N_CHECK])
     if pol.env_id == "DoublePendulumBalance-v0":
         for start in ("paper", "random"):
             assert got[start]["success_rate"] >= rec[start]["success_rate"], (start, got[start], rec[start])

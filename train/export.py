@@ -89,7 +89,7 @@ def export(a: ExportArgs) -> dict:
     """Export; returns the manifest entry.  Raises :class:`ExportError` before writing on bad input."""
     import agents
     from agents.policy import interface_kwargs, sha256_of
-    from agents.score import EVAL_SEEDS, score
+    from agents.score import EVAL_SEEDS, check, score
     from agents.wrappers import get_wrapper, normalize_spec
 
     if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", a.name or ""):
@@ -188,7 +188,7 @@ def export(a: ExportArgs) -> dict:
         print(f"{a.name} -> {manifest_path} (group {group!r}), not scored: python -m agents.score {a.name}")
         return entry
     entry["score"] = score(pol, seeds=EVAL_SEEDS)
-    entry["check"] = score(pol, seeds=EVAL_SEEDS[:3])  # what tests/test_agents.py re-checks
+    entry["check"] = check(pol)  # what tests/test_agents.py re-checks
     entry["score_command"] = f"python -m agents.score {a.name}"
     doc["agents"][a.name] = entry
     _write_atomic(manifest_path, doc)
