@@ -7,7 +7,74 @@ import numpy as np
 
 from .nominal import pendulum_lqr_cost_matrix
 
-__all__ = ["PendulumAliveBonus", "ArmTrackingReward", "check_terminate_deg"]
+__all__ = ["PENDULUM_BONUS_TERMS", "pendulum_bonus_terms", "pendulum_bonus_sum", "PendulumAliveBonus",
+           "ArmTrackingReward", "check_terminate_deg"]
+
+#: the terms of :class:`PendulumAliveBonus`'s reward, in the order they are added (that order fixes the rounding):
+#: the env's own reward, the action charge, the alive bonus, the quadratic terms, the fall penalty
+PENDULUM_BONUS_TERMS = ("env", "w_action", "alive", "w1", "wv", "w_rate", "w_wall", "w_lqr", "w_dtau", "fall")
+
+_STOP_RAD = np.radians(10.0)             # rad: the ankle stop's |Δθ1| of the nominal plant, the w1 and wall scale
+_WV_SCALE = 1.0 - np.cos(np.radians(30.0))   # 1 − cos 30°: the wv term is 1 at |θv| = 30°
+_RATE_SCALE = np.radians(60.0)           # rad/s: the w_rate term is 1 at |θ̇1| = 60°/s
+
+
+def pendulum_bonus_terms(p, r_env, action, d1, theta_v, rate, xpx, tau, tau_prev, torque_limit, term) -> dict:
+    """Each term of :class:`PendulumAliveBonus`'s reward for one step (one env) or a batch (arrays, one row per env).
+
+    The one place of the wrapper's arithmetic: :meth:`PendulumAliveBonus.step`,
+    :class:`agents.wrappers.vector.VectorPendulumAliveBonus` and ``python -m train.reward_terms`` call it,
+    and :func:`pendulum_bonus_sum` adds the terms up in the wrapper's order.
+
+    Parameters
+    ----------
+    p : PendulumAliveBonus
+        The weights and constants (``alive_bonus``, ``w1``, ``wv``, ``w_rate``, ``w_wall``, ``wall`` (rad),
+        ``w_lqr``, ``lqr_cap``, ``w_dtau``, ``w_action``, ``fall_penalty``).
+    r_env : float or (n,) array
+        The env's own reward.
+    action : (d,) or (n, d) array
+        The action the wrapper received (clipped to [−1, 1] here); read only when ``w_action`` is set.
+    d1, theta_v, rate : float or (n,) arrays
+        θ1 − 90° (rad), the virtual link's θv (rad), θ̇1 (rad/s) after the step.
+    xpx : float, (n,) array or None
+        The LQR cost-to-go xᵀPx of the step's virtual-link state; read only when ``w_lqr`` is set.
+    tau, tau_prev, torque_limit : floats or (n,) arrays
+        The applied torque of this step and of the last one, and the torque limit (N·m); read only when
+        ``w_dtau`` is set.
+    term : bool or (n,) bool array
+        The step ends the episode (a fall, or a touch under ``terminate_on_touch``): ``fall_penalty`` is charged.
+
+    Returns
+    -------
+    dict
+        :data:`PENDULUM_BONUS_TERMS` -> the signed contribution to the reward (a penalty is ≤ 0); a term whose
+        weight is 0 is 0.0.
+    """
+    zero = 0.0 * np.asarray(r_env, dtype=np.float64)
+    out = {"env": r_env, "w_action": zero, "alive": p.alive_bonus,
+           "w1": -(p.w1 * (d1 / _STOP_RAD) ** 2),
+           "wv": -(p.wv * (1.0 - np.cos(theta_v)) / _WV_SCALE),
+           "w_rate": -(p.w_rate * (rate / _RATE_SCALE) ** 2),
+           "w_wall": -(p.w_wall * (np.maximum(0.0, np.abs(d1) - p.wall) / (_STOP_RAD - p.wall)) ** 2),
+           "w_lqr": zero, "w_dtau": zero, "fall": -(p.fall_penalty * np.asarray(term, dtype=np.float64))}
+    if p.w_action:
+        a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
+        a = a.reshape(a.shape[:-1] + (-1,)) if a.ndim > 1 else a.reshape(-1)
+        out["w_action"] = -(p.w_action * np.einsum("...i,...i->...", a, a))
+    if p.w_lqr:
+        out["w_lqr"] = -(p.w_lqr * np.minimum(xpx, p.lqr_cap))
+    if p.w_dtau:
+        out["w_dtau"] = -(p.w_dtau * ((tau - tau_prev) / torque_limit) ** 2)
+    return out
+
+
+def pendulum_bonus_sum(terms: dict):
+    """The reward of :func:`pendulum_bonus_terms`' terms: their sum in the order of :data:`PENDULUM_BONUS_TERMS`."""
+    r = terms["env"]
+    for k in PENDULUM_BONUS_TERMS[1:]:
+        r = r + terms[k]
+    return r
 
 
 class PendulumAliveBonus(gym.Wrapper):
@@ -56,6 +123,10 @@ class PendulumAliveBonus(gym.Wrapper):
     env's ``touch_from_step``-th step (a curriculum: first learn to stay up,
     then to stay off the stop; the count is per env instance, so deterministic).
 
+    The terms are computed by :func:`pendulum_bonus_terms` (also called by the batched form and by
+    ``python -m train.reward_terms``) and added up by :func:`pendulum_bonus_sum`; the last step's terms are
+    in ``last_terms``.
+
     A training-only wrapper: :class:`agents.policy.Policy` has nothing to apply at
     evaluation time, where the env's own reward and SPEC's success are used.
     """
@@ -81,6 +152,7 @@ class PendulumAliveBonus(gym.Wrapper):
         self.touch_grace_s, self.touch_from_step = float(touch_grace_s), int(touch_from_step)
         self._left_stop = False
         self._total_steps = 0
+        self.last_terms: dict = {}   # the last step's terms (pendulum_bonus_terms; python -m train.reward_terms)
 
     def reset(self, **kwargs):
         obs, info = self.env.reset(**kwargs)
@@ -91,31 +163,23 @@ class PendulumAliveBonus(gym.Wrapper):
     def step(self, action):
         obs, r, term, trunc, info = self.env.step(action)
         self._total_steps += 1
-        if self.w_action:
-            a = np.clip(np.asarray(action, dtype=np.float64).reshape(-1), -1.0, 1.0)
-            r -= self.w_action * float(a @ a)
         if self.terminate_on_touch and self._total_steps > self.touch_from_step and info["time"] > self.touch_grace_s:
             if info["on_stop"] and self._left_stop:
                 term, trunc = True, False  # a touch after having left the stop ends the episode: a failure
             self._left_stop = self._left_stop or not info["on_stop"]
-        d1 = float(info["qpos"][0]) - np.pi / 2
-        tv = float(info["theta_v"])
-        rate = float(info["qvel"][0])
-        r = (r + self.alive_bonus - self.w1 * (d1 / np.radians(10.0)) ** 2
-             - self.wv * (1.0 - np.cos(tv)) / (1.0 - np.cos(np.radians(30.0)))
-             - self.w_rate * (rate / np.radians(60.0)) ** 2
-             - self.w_wall * (max(0.0, abs(d1) - self.wall) / (np.radians(10.0) - self.wall)) ** 2)
+        xpx = tau = None
         if self.w_lqr:
             from baselines.pendulum import virtual_state
             x = virtual_state(self.env.unwrapped.nominal_params, np.concatenate([info["qpos"], info["qvel"]]))
-            r -= self.w_lqr * min(float(x @ self._P @ x), self.lqr_cap)
+            xpx = float(x @ self._P @ x)
         if self.w_dtau:
             tau = float(np.asarray(info["torque"], dtype=float).reshape(-1)[0])
-            r -= self.w_dtau * ((tau - self._tau_prev) / float(self.env.unwrapped.torque_limit[0])) ** 2
+        self.last_terms = pendulum_bonus_terms(
+            self, float(r), action, float(info["qpos"][0]) - np.pi / 2, float(info["theta_v"]),
+            float(info["qvel"][0]), xpx, tau, self._tau_prev, float(self.env.unwrapped.torque_limit[0]), bool(term))
+        if self.w_dtau:
             self._tau_prev = tau
-        if term:
-            r -= self.fall_penalty
-        return obs, float(r), term, trunc, info
+        return obs, float(pendulum_bonus_sum(self.last_terms)), term, trunc, info
 
 
 

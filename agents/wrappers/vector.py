@@ -28,7 +28,8 @@ from .nominal import pendulum_lqr_cost_matrix
 from .observations import ArmFineError, ArmTrackingError, PendulumFineObs
 from .priors import ActionScale, ArmComputedTorque, PendulumStateFeedback
 from .registry import get_wrapper, normalize_spec
-from .rewards import ArmTrackingReward, PendulumAliveBonus, check_terminate_deg
+from .rewards import (ArmTrackingReward, PendulumAliveBonus, check_terminate_deg, pendulum_bonus_sum,
+                      pendulum_bonus_terms)
 
 __all__ = ["BATCHED", "NOT_BATCHED", "VectorObsTransform", "VectorActionScale", "VectorPrior",
            "VectorArmTrackingReward", "VectorPendulumAliveBonus", "VectorPendulumStartCurriculum",
@@ -185,6 +186,7 @@ class VectorPendulumAliveBonus(VectorWrapper):
         self._left_stop = np.zeros(n, bool)
         self._tau_prev = np.zeros(n)
         self._total_steps = 0
+        self.last_terms: dict = {}   # the last step's terms, one array row per env (pendulum_bonus_terms)
 
     def reset(self, *, seed=None, options=None):
         obs, info = self.env.reset(seed=seed, options=options)
@@ -197,10 +199,7 @@ class VectorPendulumAliveBonus(VectorWrapper):
         p = self.p
         obs, r, term, trunc, info = self.env.step(actions)
         self._total_steps += 1
-        r = np.asarray(r, dtype=np.float64).copy()
-        if p.w_action:
-            a = np.clip(np.asarray(actions, dtype=np.float64).reshape(self.num_envs, -1), -1.0, 1.0)
-            r -= p.w_action * np.einsum("ij,ij->i", a, a)
+        r = np.asarray(r, dtype=np.float64)
         on = np.asarray(info["on_stop"], bool)
         if p.terminate_on_touch and self._total_steps > p.touch_from_step:
             live = np.asarray(info["time"]) > p.touch_grace_s
@@ -208,26 +207,24 @@ class VectorPendulumAliveBonus(VectorWrapper):
             term, trunc = term | touch, trunc & ~touch
             self._left_stop |= live & ~on
         qpos, qvel = np.asarray(info["qpos"]), np.asarray(info["qvel"])
-        d1 = qpos[:, 0] - np.pi / 2
-        tv = np.asarray(info["theta_v"], dtype=np.float64)
-        rate = qvel[:, 0]
-        r = (r + p.alive_bonus - p.w1 * (d1 / np.radians(10.0)) ** 2
-             - p.wv * (1.0 - np.cos(tv)) / (1.0 - np.cos(np.radians(30.0)))
-             - p.w_rate * (rate / np.radians(60.0)) ** 2
-             - p.w_wall * (np.maximum(0.0, np.abs(d1) - p.wall) / (np.radians(10.0) - p.wall)) ** 2)
+        xpx = tau = lim = None
         if p.w_lqr:
             from baselines.pendulum import virtual_state
             P, nominal = pendulum_lqr_cost_matrix(), self.env.unwrapped.proto.nominal_params
+            xpx = np.empty(self.num_envs)
             for i in range(self.num_envs):   # the scalar virtual link per env (numpy's arctan2 rounds otherwise)
                 x = virtual_state(nominal, np.concatenate([qpos[i], qvel[i]]))
-                r[i] -= p.w_lqr * min(float(x @ P @ x), p.lqr_cap)
+                xpx[i] = float(x @ P @ x)
         if p.w_dtau:
             tau = np.asarray(info["torque"], dtype=np.float64).reshape(self.num_envs, -1)[:, 0]
             lim = self.env.unwrapped.torque_limit[:, 0]
-            r -= p.w_dtau * ((tau - self._tau_prev) / lim) ** 2
+        self.last_terms = pendulum_bonus_terms(
+            p, r, np.asarray(actions, dtype=np.float64).reshape(self.num_envs, -1), qpos[:, 0] - np.pi / 2,
+            np.asarray(info["theta_v"], dtype=np.float64), qvel[:, 0], xpx, tau, self._tau_prev, lim,
+            np.asarray(term, bool))
+        if p.w_dtau:
             self._tau_prev = tau.copy()
-        if p.fall_penalty:
-            r -= p.fall_penalty * term
+        r = np.asarray(pendulum_bonus_sum(self.last_terms), dtype=np.float64)
         return obs, r, term, trunc, info
 
 
