@@ -92,5 +92,13 @@ def test_same_seed_same_table(tmp_path, capsys):
     assert outs[0] == outs[1] and docs[0] == docs[1]
     assert "### dip-hybrid" in outs[0] and "| alive |" in outs[0] and '"episode_s": 2.0' in outs[0]
     assert docs[0]["seeds"] == [700000, 700001] and docs[0]["env_overrides"] == {"episode_s": 2.0}
+    ps, eps = docs[0]["draws"]["per_step"], [e for n in ("zero", "dip-hybrid") for e in docs[0]["episodes"][n]]
+    n_on, n_off = ps["on_stop_steps"], ps["off_stop_steps"]
+    assert n_on + n_off == sum(e["steps"] for e in eps) and n_on > 0 and n_off > 0
+    assert ps["on_stop"]["total"] * n_on + ps["off_stop"]["total"] * n_off == pytest.approx(
+        sum(e["return"] for e in eps), abs=1e-6)
+    # the recipe's ordering: a step on the stop pays less than one off it (measured 1.6 against 3.7 on these
+    # episodes: the stop penalty 1, w_wall's 1.5 and w1's 0.5 against the off-stop steps' rate and torque terms)
+    assert ps["on_stop"]["total"] < ps["off_stop"]["total"] - 1.0
     assert rt.main(argv[:-4] + ["700100", "--env-kwargs", "episode_s:2.0", "--quiet"]) == 0
     assert capsys.readouterr().out != outs[0]

@@ -41,7 +41,8 @@ import numpy as np
 from envs.episode import PENDULUM_ID, rollout
 from envs.scoring import pendulum_metrics
 
-__all__ = ["RewardAuditError", "BONUS", "STOP_LEAN_FRAC", "Recipe", "ZeroTorque", "TermLog", "load_recipe",
+__all__ = ["RewardAuditError", "BONUS", "STOP_LEAN_FRAC", "PAIR_MIN_STOP_DIFF", "Recipe", "ZeroTorque", "TermLog",
+           "load_recipe",
            "controller_names", "build_controller", "make_audit_env", "run_episode", "audit", "summarize",
            "compare_draws", "format_report", "main"]
 
@@ -49,6 +50,9 @@ __all__ = ["RewardAuditError", "BONUS", "STOP_LEAN_FRAC", "Recipe", "ZeroTorque"
 BONUS = "agents.wrappers.PendulumAliveBonus"
 #: an episode that ran to its end unbalanced with at least this fraction of its steps on the stop leans on it
 STOP_LEAN_FRAC = 0.5
+#: two episodes of one draw are compared (less time on the stop: more return?) when their on-stop fractions differ
+#: by at least this
+PAIR_MIN_STOP_DIFF = 0.1
 
 
 class RewardAuditError(ValueError):
@@ -200,7 +204,9 @@ def run_episode(env: TermLog, controller, seed: int, gamma: float) -> dict[str, 
         steps); ``terms`` and ``discounted`` (:data:`PENDULUM_BONUS_TERMS` -> Σ term_t and Σ γᵗ·term_t);
         ``return`` and ``discounted_return`` (the same of the wrapper's rewards); ``sum_error`` (max over the
         steps of |Σ terms − reward|); ``steps``; ``fell`` (ended before its time); ``on_stop_frac`` (of the
-        steps); ``balanced``; ``stop_leaning`` (ran to its end, not balanced, on the stop at least
+        steps); ``on_stop_terms`` / ``off_stop_terms`` and ``on_stop_steps`` / ``off_stop_steps`` (each term
+        summed over the steps that end with link 1 on / off the stop, and their counts); ``balanced``;
+        ``stop_leaning`` (ran to its end, not balanced, on the stop at least
         :data:`STOP_LEAN_FRAC` of the steps).
     """
     from agents.wrappers.rewards import PENDULUM_BONUS_TERMS
@@ -214,13 +220,16 @@ def run_episode(env: TermLog, controller, seed: int, gamma: float) -> dict[str, 
     rewards = np.array(env.rewards)
     total = np.sum([terms[k] for k in PENDULUM_BONUS_TERMS], axis=0) if n else np.zeros(0)
     half = pendulum_metrics(trace, window_s=0.5 * float(trace["episode_s"]))
-    on_stop = float(np.mean(trace["on_stop"][1:])) if n else 0.0
+    on = np.asarray(trace["on_stop"][1:], bool)     # link 1 on the stop after each step
+    on_stop = float(np.mean(on)) if n else 0.0
     fell = bool(trace["terminated"])
     balanced = bool(half["success"])
     return {"seed": int(seed), "draw": draw,
             "terms": {k: float(np.sum(v)) for k, v in terms.items()},
             "discounted": {k: float(disc @ v) for k, v in terms.items()},
             "return": float(np.sum(rewards)), "discounted_return": float(disc @ rewards),
+            "on_stop_terms": {k: float(np.sum(v[on])) for k, v in terms.items()}, "on_stop_steps": int(on.sum()),
+            "off_stop_terms": {k: float(np.sum(v[~on])) for k, v in terms.items()}, "off_stop_steps": int((~on).sum()),
             "sum_error": float(np.max(np.abs(total - rewards))) if n else 0.0,
             "steps": n, "fell": fell, "on_stop_frac": on_stop, "balanced": balanced,
             "stop_leaning": (not fell) and (not balanced) and on_stop >= STOP_LEAN_FRAC}
@@ -286,7 +295,20 @@ def summarize(result: dict) -> dict[str, dict]:
             "balanced": int(sum(e["balanced"] for e in eps)), "fell": int(sum(e["fell"] for e in eps)),
             "stop_leaning": int(sum(e["stop_leaning"] for e in eps)), "episodes": len(eps),
             "sum_error": float(max(e["sum_error"] for e in eps)),
+            "per_step": _per_step(eps),
         }
+    return out
+
+
+def _per_step(eps: Sequence[dict]) -> dict[str, Any]:
+    """Each term's mean per step on the stop and off it, pooled over ``eps`` (NaN where there is no such step)."""
+    from agents.wrappers.rewards import PENDULUM_BONUS_TERMS
+    out: dict[str, Any] = {}
+    for side in ("on_stop", "off_stop"):
+        n = sum(e[f"{side}_steps"] for e in eps)
+        out[side] = {k: (sum(e[f"{side}_terms"][k] for e in eps) / n if n else math.nan) for k in PENDULUM_BONUS_TERMS}
+        out[side]["total"] = sum(out[side][k] for k in PENDULUM_BONUS_TERMS) if n else math.nan
+        out[f"{side}_steps"] = n
     return out
 
 
@@ -299,6 +321,10 @@ def compare_draws(result: dict) -> dict[str, Any]:
         ``per_draw``: one dict per seed (``seed``, ``draw``, ``balanced_by``, ``stop_leaning_by``,
         ``best_balanced`` / ``best_stop`` (name and discounted return, or None), ``stop_minus_balanced`` (per term,
         the best stop-leaning episode's discounted term less the best balanced one's, where both exist));
+        ``pairs`` (pairs of episodes of one draw, both run to their end, whose on-stop fractions differ by at least
+        :data:`PAIR_MIN_STOP_DIFF`), ``less_stop_wins`` / ``less_stop_wins_discounted`` (those where the episode
+        with less time on the stop has the higher return / discounted return); ``per_step`` (every controller's
+        episodes pooled: each term's mean per step on the stop and off it);
         ``balanced_frac`` (draws balanced by at least one controller); ``best_controller`` (the one balancing most
         draws) and its fraction; ``both``, ``stop_wins`` (draws with both kinds, and those where the stop-leaning
         episode's discounted return is ≥ the balanced one's); ``mean_stop_minus_balanced`` (per term, over
@@ -322,13 +348,25 @@ def compare_draws(result: dict) -> dict[str, Any]:
             d["stop_minus_balanced"] = {t: row[best_s]["discounted"][t] - row[best_b]["discounted"][t]
                                         for t in PENDULUM_BONUS_TERMS}
         per.append(d)
+    pairs = wins = wins_disc = 0
+    for k in range(len(seeds)):   # completed episodes of one draw: does less time on the stop earn more?
+        done = [result["episodes"][n][k] for n in names if not result["episodes"][n][k]["fell"]]
+        for i, a in enumerate(done):
+            for b in done[i + 1:]:
+                if abs(a["on_stop_frac"] - b["on_stop_frac"]) >= PAIR_MIN_STOP_DIFF:
+                    lo, hi = (a, b) if a["on_stop_frac"] < b["on_stop_frac"] else (b, a)
+                    pairs += 1
+                    wins += lo["return"] > hi["return"]
+                    wins_disc += lo["discounted_return"] > hi["discounted_return"]
     counts = {n: sum(n in d["balanced_by"] for d in per) for n in names}
     best = max(names, key=lambda n: counts[n])
     both = [d for d in per if d["stop_minus_balanced"] is not None]
     keys = sorted(per[0]["draw"]) if per else []
     ok = [d for d in per if d["balanced_by"]]
     bad = [d for d in per if not d["balanced_by"]]
-    return {"per_draw": per, "balanced_frac": len(ok) / len(per), "best_controller": best,
+    return {"per_draw": per, "pairs": pairs, "less_stop_wins": wins, "less_stop_wins_discounted": wins_disc,
+            "per_step": _per_step([e for n in names for e in result["episodes"][n]]),
+            "balanced_frac": len(ok) / len(per), "best_controller": best,
             "best_controller_frac": counts[best] / len(per), "balanced_counts": counts, "both": len(both),
             "stop_wins": sum(d["best_stop"][1] >= d["best_balanced"][1] for d in both),
             "mean_stop_minus_balanced": ({t: float(np.mean([d["stop_minus_balanced"][t] for d in both]))
@@ -359,14 +397,25 @@ def format_report(result: dict) -> str:
                   f"of the steps", "", "| term | Σ over the episode | Σ γᵗ (discounted) |", "|---|---|---|"]
         lines += [f"| {t} | {_f(m['terms'][t])} | {_f(m['discounted'][t])} |" for t in PENDULUM_BONUS_TERMS]
         lines += [f"| **return** | **{_f(m['return'])}** | **{_f(m['discounted_return'])}** |", ""]
-    lines += ["### Side by side (means over the episodes)", "",
-              "| controller | balanced | fell | stop-leaning | steps | on stop | return | discounted |",
-              "|---|---|---|---|---|---|---|---|"]
+    D_ps = D["per_step"]
+    lines += [f"### Per step on the stop ({D_ps['on_stop_steps']} steps) and off it ({D_ps['off_stop_steps']}), every "
+              "controller's episodes pooled", "", "| term | on the stop | off the stop |", "|---|---|---|"]
+    lines += [f"| {t} | {D_ps['on_stop'][t]:.3f} | {D_ps['off_stop'][t]:.3f} |"
+              for t in PENDULUM_BONUS_TERMS + ("total",)]
+    lines.append("")
+    lines += ["### Side by side (means over the episodes; per step: the reward's mean over the steps on / off the "
+              "stop)", "",
+              "| controller | balanced | fell | stop-leaning | steps | on stop | return | discounted | per step on "
+              "| per step off |", "|---|---|---|---|---|---|---|---|---|---|"]
     for name in result["controllers"]:
         m = S[name]
         lines.append(f"| {name} | {m['balanced']}/{m['episodes']} | {m['fell']} | {m['stop_leaning']} | "
                      f"{m['steps']:.1f} | {m['on_stop_frac']:.3f} | {_f(m['return'])} | "
-                     f"{_f(m['discounted_return'])} |")
+                     f"{_f(m['discounted_return'])} | {m['per_step']['on_stop']['total']:.3f} | "
+                     f"{m['per_step']['off_stop']['total']:.3f} |")
+    lines += ["", f"Episodes of one draw run to their end, on-stop fractions ≥ {PAIR_MIN_STOP_DIFF} apart: "
+                  f"{D['pairs']} pairs; the one with less time on the stop has the higher return in {D['less_stop_wins']}, the "
+                  f"higher discounted return in {D['less_stop_wins_discounted']}"]
     lines += ["", f"### Draws: balanced by at least one controller {D['balanced_frac']:.2f} of {n}; best "
                   f"{D['best_controller']} {D['best_controller_frac']:.2f}", "",
               "| draw parameter | mean over draws balanced by some controller | over the others |", "|---|---|---|"]
