@@ -23,7 +23,11 @@ of them.  Per episode: every term summed over the episode, and discounted at the
 *balanced*: SPEC's rule (never on the stop, never fallen) over the episode's second half (SPEC judges the last
 10 s of 20; a training episode is 10 s) and the episode run to its end.  Per draw: which controllers balanced it,
 and, where one balanced and another leaned on the stop, the discounted return of the best of each and the terms
-that make the difference.  Numbers only depend on the recipe, the controllers, the seeds and the engine.
+that make the difference; over pairs of episodes of one draw, whether the one with less time on the stop earns
+more; and each term's mean per step on the stop and off it.  ``--env-kwargs`` puts env kwargs over the recipe's
+(e.g. ``randomize:null`` for the nominal plant, ``"randomize:{plant: {...}}"`` for one part of the ranges,
+``stop_penalty:3.0`` for a reward change).  Numbers only depend on the recipe, the overrides, the controllers,
+the seeds and the engine.
 """
 from __future__ import annotations
 
@@ -437,6 +441,15 @@ def format_report(result: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _no_nan(x):
+    """``x`` with every NaN float as None (strict JSON)."""
+    if isinstance(x, dict):
+        return {k: _no_nan(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_no_nan(v) for v in x]
+    return None if isinstance(x, float) and math.isnan(x) else x
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """``python -m train.reward_terms``: the CLI of :func:`audit` (see the module docstring)."""
     p = argparse.ArgumentParser(prog="python -m train.reward_terms", description=__doc__.split("\n\n")[0])
@@ -465,7 +478,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     print(format_report(result), end="")
     if a.json:
         from .run import write_atomic
-        write_atomic(Path(a.json), json.dumps(result, indent=1, allow_nan=True) + "\n")
+        write_atomic(Path(a.json), json.dumps(_no_nan(result), indent=1, allow_nan=False) + "\n")
     return 0
 
 
