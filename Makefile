@@ -11,6 +11,11 @@ TEST_JOBS ?= $(shell nproc)
 # Importable from any directory: a .pth file in the venv's site-packages naming this checkout (the layout
 # stays as it is: the top-level packages are not a wheel, see pyproject.toml). Rewritten by every `make setup`.
 PTH    := $(PY) -c 'import os, pathlib, sysconfig; p = pathlib.Path(sysconfig.get_paths()["purelib"], "dip_arm_testbed.pth"); t = p.with_suffix(".tmp"); t.write_text(os.getcwd() + "\n"); os.replace(t, p); print("importable from any directory:", p, "->", os.getcwd())'
+# Bytecode: set-up does not compile the venv's ~21,000 .py files (uv --compile-bytecode: about 55 s on 2 cores);
+# it imports what the project uses once (WARM, about 17 s), which writes their __pycache__, and every target of
+# this file lets Python write the cache of anything else on first import, even where PYTHONDONTWRITEBYTECODE is set
+export PYTHONDONTWRITEBYTECODE :=
+WARM   := $(PY) -c 'import torch, torch._dynamo, stable_baselines3, sb3_contrib, rl_zoo3, scipy.stats, scipy.signal, numba, gymnasium, pybullet, mujoco, ray, ray.tune, ray.cluster_utils, optuna, rliable.metrics, matplotlib.pyplot, imageio, pandas, yaml, control, tensorboard, selenium.webdriver, pytest, xdist'
 
 .PHONY: setup setup-sbx test browser demo leaderboard leaderboard-check bench bench-executors bench-train figures clean
 
@@ -19,14 +24,14 @@ $(STAMP): requirements.txt
 	# torch's pinned CPU build, fetched by pip (its configuration finds the wheel on local disk; an unpinned
 	# torch pulls CUDA, and uv does not look there) into a folder both installers read
 	$(PIP) download --quiet --no-deps --dest $(VENV)/wheels $(TORCH_PIN)
-	# requirements.txt with uv (the same exact pins in a fraction of pip's time), compiled to bytecode as pip
-	# does; with pip where uv cannot be had
-	{ $(PIP) install --quiet $(UV_PIN) && $(VENV)/bin/uv pip install --quiet --compile-bytecode --python $(PY) \
+	# requirements.txt with uv (the same exact pins in a fraction of pip's time); with pip where uv cannot be had
+	{ $(PIP) install --quiet $(UV_PIN) && $(VENV)/bin/uv pip install --quiet --python $(PY) \
 	    --find-links $(VENV)/wheels -r requirements.txt; } || \
 	  { echo "uv unavailable: installing with pip"; $(PIP) install --quiet --upgrade pip && \
 	    $(PIP) install --quiet --find-links $(VENV)/wheels -r requirements.txt; }
 	rm -rf $(VENV)/wheels
 	rm -f $(VENV)/.installed-*
+	$(WARM)
 	$(PTH)
 	touch $(STAMP)
 
