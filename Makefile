@@ -12,10 +12,12 @@ TEST_JOBS ?= $(shell nproc)
 # stays as it is: the top-level packages are not a wheel, see pyproject.toml). Rewritten by every `make setup`.
 PTH    := $(PY) -c 'import os, pathlib, sysconfig; p = pathlib.Path(sysconfig.get_paths()["purelib"], "dip_arm_testbed.pth"); t = p.with_suffix(".tmp"); t.write_text(os.getcwd() + "\n"); os.replace(t, p); print("importable from any directory:", p, "->", os.getcwd())'
 # Bytecode: set-up does not compile the venv's ~21,000 .py files (uv --compile-bytecode: about 55 s on 2 cores);
-# it imports what the project uses once (WARM, about 17 s), which writes their __pycache__, and every target of
-# this file lets Python write the cache of anything else on first import, even where PYTHONDONTWRITEBYTECODE is set
+# it imports what the project uses once, in two processes side by side (WARM_A, WARM_B: about 17 s in one),
+# which writes their __pycache__, and every target of this file lets Python write the cache of anything else
+# on first import, even where PYTHONDONTWRITEBYTECODE is set
 export PYTHONDONTWRITEBYTECODE :=
-WARM   := $(PY) -c 'import torch, torch._dynamo, stable_baselines3, sb3_contrib, rl_zoo3, scipy.stats, scipy.signal, numba, gymnasium, pybullet, mujoco, ray, ray.tune, ray.cluster_utils, optuna, rliable.metrics, matplotlib.pyplot, imageio, pandas, yaml, control, tensorboard, selenium.webdriver, pytest, xdist'
+WARM_A := $(PY) -c 'import torch, torch._dynamo, stable_baselines3, sb3_contrib, rl_zoo3, tensorboard, numba, gymnasium, pybullet, mujoco'
+WARM_B := $(PY) -c 'import scipy.stats, scipy.signal, ray, ray.tune, ray.cluster_utils, optuna, rliable.metrics, matplotlib.pyplot, imageio, pandas, yaml, control, selenium.webdriver, pytest, xdist'
 
 .PHONY: setup setup-sbx test browser demo leaderboard leaderboard-check bench bench-executors bench-train figures clean
 
@@ -31,7 +33,7 @@ $(STAMP): requirements.txt
 	    $(PIP) install --quiet --find-links $(VENV)/wheels -r requirements.txt; }
 	rm -rf $(VENV)/wheels
 	rm -f $(VENV)/.installed-*
-	$(WARM)
+	$(WARM_A) & warm=$$!; $(WARM_B) && wait $$warm
 	$(PTH)
 	touch $(STAMP)
 
