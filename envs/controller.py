@@ -30,7 +30,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-__all__ = ["Controller", "ControllerError", "check_controller"]
+__all__ = ["Controller", "ControllerError", "ZeroController", "check_controller"]
 
 
 class ControllerError(TypeError):
@@ -61,3 +61,23 @@ def check_controller(obj: Any, where: str = "controller") -> Any:
         raise ControllerError(f"{where}: {type(obj).__name__!s} has no str attribute 'name' "
                               "(envs.controller.Controller)")
     return obj
+
+
+class ZeroController:
+    """The all-zero reference: zero torque on any env, one action or a batch of them.
+
+    It must fail the pendulum (the pendulum falls onto the ankle stop) and shows on the arm what gravity
+    alone does.  The evaluation's ``zero`` and ``python -m train.reward_terms``' ``zero`` are this class.
+    """
+
+    kind = "baseline"
+    name = "zero"
+    batched = True     # acts on a batch of observations too
+
+    def __init__(self, env):
+        self.act_dim = int(np.prod(env.action_space.shape))
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        obs = np.asarray(obs)
+        a = np.zeros(self.act_dim, dtype=np.float32)
+        return (a[None, :].repeat(obs.shape[0], 0) if obs.ndim == 2 else a), state

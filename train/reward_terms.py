@@ -42,10 +42,11 @@ from typing import Any, Sequence
 import gymnasium as gym
 import numpy as np
 
+from envs.controller import ZeroController
 from envs.episode import PENDULUM_ID, rollout
 from envs.scoring import pendulum_metrics
 
-__all__ = ["RewardAuditError", "BONUS", "STOP_LEAN_FRAC", "PAIR_MIN_STOP_DIFF", "Recipe", "ZeroTorque", "TermLog",
+__all__ = ["RewardAuditError", "BONUS", "STOP_LEAN_FRAC", "PAIR_MIN_STOP_DIFF", "Recipe", "TermLog",
            "load_recipe",
            "controller_names", "build_controller", "make_audit_env", "run_episode", "audit", "summarize",
            "compare_draws", "format_report", "main"]
@@ -89,19 +90,6 @@ class Recipe:
     gamma: float
     not_applied: list = field(default_factory=list)
     env_overrides: dict = field(default_factory=dict)
-
-
-class ZeroTorque:
-    """Zero torque on every step: the reference that leans on the stop without trying anything."""
-
-    kind = "baseline"
-    name = "zero"
-    batched = True
-
-    def predict(self, obs, state=None, episode_start=None, deterministic=True):
-        """(zeros of the action's shape (one per row of a batch), state)."""
-        obs = np.asarray(obs)
-        return np.zeros(obs.shape[:-1] + (1,), dtype=np.float32), state
 
 
 class TermLog(gym.Wrapper):
@@ -177,7 +165,7 @@ def build_controller(name: str, env: gym.Env, recipe: Recipe):
     import agents
     import baselines
     if name == "zero":
-        return ZeroTorque()
+        return ZeroController(env)
     if name in baselines.names(PENDULUM_ID):
         return baselines.make(name, env)
     if name in agents.names():

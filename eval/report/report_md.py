@@ -26,7 +26,7 @@ TABLE_METRICS = {
 UNITS = {"rms_error_deg": "deg", "max_error_deg": "deg", "rms_error_at_dist_freq_deg": "deg", "torque_rms": "N·m",
          "energy_j": "J", "smoothness": "N·m", "time_to_upright_s": "s", "settle_time_s": "s", "rms_theta1_deg": "deg",
          "rms_theta_v_deg": "deg"}
-#: reference controllers that are never marked best (eval.run.rollout.ZeroController: all-zero torque)
+#: reference controllers that are never marked best (envs.controller.ZeroController: all-zero torque)
 REFERENCE_CONTROLLERS = ("zero",)
 TASK_TITLE = {ARM_ID: "two-link arm (Han & Hong)", PENDULUM_ID: "double inverted pendulum (Nam & Yi)"}
 

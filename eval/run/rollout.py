@@ -18,6 +18,7 @@ import numpy as np
 
 from baselines.base import Controller, OneEnv
 import envs  # noqa: F401  (registers the env ids)
+from envs.controller import ZeroController
 from envs.engines import RUN_ENGINE
 from envs.episode import (ARM_ID, PENDULUM_ID, disturbance_frequency, make_env, make_vector_env,  # noqa: F401
                           rollout, rollout_batch, rollout_vector)
@@ -30,26 +31,6 @@ __all__ = ["ZeroController", "set_threads", "run_job", "ARM_ID", "PENDULUM_ID", 
 ENGINES = ("analytic", "pybullet", "mujoco")
 BATCHED_ENGINES = ("analytic",)
 DEFAULT_ENGINE = RUN_ENGINE     # the evaluation's physics when none is asked for (envs.engines.RUN_ENGINE)
-
-
-class ZeroController:
-    """An eval-local reference controller: all-zero actions (zero torque) on any env.
-
-    It must fail the pendulum (the pendulum falls onto the ankle stop) and shows
-    on the arm what gravity alone does.
-    """
-
-    kind = "baseline"
-    name = "zero"
-    batched = True     # acts on a batch of observations too (envs.controller.Controller)
-
-    def __init__(self, env):
-        self.act_dim = int(np.prod(env.action_space.shape))
-
-    def predict(self, obs, state=None, episode_start=None, deterministic=True):
-        obs = np.asarray(obs)
-        a = np.zeros(self.act_dim, dtype=np.float32)
-        return (a[None, :].repeat(obs.shape[0], 0) if obs.ndim == 2 else a), state
 
 
 # ------------------------------------------------------------------ jobs (run in worker processes)
