@@ -118,7 +118,8 @@ def test_episode_counts_and_seeds():
 def test_deterministic_whatever_the_workers(smoke):
     """Runs a (2 workers, plots) and b (1 worker, no plots) agree on everything but timing, host and figures."""
     a, b = _strip(smoke["a"]), _strip(smoke["b"])
-    assert a.pop("figures") and b.pop("figures", None) != a.get("figures", 0)
+    fig_a, fig_b = a.pop("figures", None), b.pop("figures", None)
+    assert fig_a and any(k.endswith(".png") for k in fig_a) and not fig_b   # plots in run a only
     assert a == b
 
 
