@@ -57,6 +57,51 @@ def test_terms_sum_to_the_wrappers_reward(name, seed, falls):
     assert ep["discounted_return"] == pytest.approx(float(disc @ np.array(env.rewards)), abs=1e-12)
 
 
+class _StepLog(gym.Wrapper):
+    """Keeps each step's action, env reward and info (under the bonus), to rebuild the reward from its formula."""
+
+    def reset(self, **kw):
+        self.log = []
+        return self.env.reset(**kw)
+
+    def step(self, action):
+        out = self.env.step(action)
+        self.log.append((np.asarray(action, dtype=np.float64).reshape(-1), float(out[1]), bool(out[2]), out[4]))
+        return out
+
+
+def test_reward_is_the_documented_formula():
+    """The wrapper's reward, step by step, against PendulumAliveBonus's docstring formula written out here
+    (every term on; dip-hybrid's randomized episode above, which touches the stop and changes its torque):
+    r' = r + bonus − w1(Δθ1/10°)² − wv(1 − cos θv)/(1 − cos 30°) − w_rate(θ̇1/(60°/s))²
+    − w_wall(max(0, |Δθ1| − wall)/(10° − wall))² − w_dtau((τ_t − τ_{t−1})/τmax)² − w_lqr·min(xᵀPx, cap) − w_action·a²
+    − fall_penalty on the terminating step."""
+    from agents.wrappers import pendulum_lqr_cost_matrix
+    from baselines.pendulum import virtual_state
+    rec = rt.load_recipe(RECIPE, SHORT)
+    kw = dict(rec.bonus_kwargs, **ALL_TERMS)
+    base = _StepLog(gym.make("DoublePendulumBalance-v0", engine="analytic", **rec.env_kwargs))
+    env = rt.TermLog(PendulumAliveBonus(base, **kw))
+    rt.run_episode(env, rt.build_controller("dip-hybrid", env, rec), 700000, rec.gamma)
+    u, P = base.unwrapped, pendulum_lqr_cost_matrix()
+    stop, wall, tau_max = np.radians(10.0), np.radians(kw["wall_deg"]), float(u.torque_limit[0])
+    tau_prev, worst = 0.0, 0.0
+    for (a, r_env, term, info), r in zip(base.log, env.rewards):
+        d1, tv, rate = info["qpos"][0] - np.pi / 2, info["theta_v"], info["qvel"][0]
+        tau = float(np.asarray(info["torque"]).reshape(-1)[0])
+        x = virtual_state(u.nominal_params, np.concatenate([info["qpos"], info["qvel"]]))
+        a = np.clip(a, -1.0, 1.0)
+        want = (r_env + kw["alive_bonus"] - kw["w1"] * (d1 / stop) ** 2
+                - kw["wv"] * (1 - np.cos(tv)) / (1 - np.cos(np.radians(30.0)))
+                - kw["w_rate"] * (rate / np.radians(60.0)) ** 2
+                - kw["w_wall"] * (max(0.0, abs(d1) - wall) / (stop - wall)) ** 2
+                - kw["w_dtau"] * ((tau - tau_prev) / tau_max) ** 2 - kw["w_lqr"] * min(float(x @ P @ x), kw["lqr_cap"])
+                - kw["w_action"] * float(a @ a) - kw["fall_penalty"] * term)
+        worst = max(worst, abs(want - r))
+        tau_prev = tau
+    assert len(base.log) == 200 and worst <= 1e-9, worst
+
+
 def test_cli_refuses_bad_recipe_and_unknown_controller(tmp_path, capsys):
     """A recipe without a pendulum section or without the bonus, and an unknown controller: exit 2, named."""
     no_pen = tmp_path / "arm.yml"
