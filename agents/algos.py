@@ -3,8 +3,8 @@
 ``ALGOS`` maps a short name (the ``--algo`` of ``python -m train``, the ``algo`` of a
 manifest entry or a sweep file) to the class that implements it: PPO, SAC and TD3
 from stable-baselines3, TQC, CrossQ and RecurrentPPO (``ppo-lstm``: PPO with an LSTM in the actor and
-critic, policy ``MlpLstmPolicy``; :data:`RECURRENT`) from sb3-contrib, and, optional, SBX's SAC (``sbx-sac``: the JAX
-implementation of the package ``sbx-rl``, installed by ``make setup-sbx`` from requirements-sbx.txt; not in
+critic, policy ``MlpLstmPolicy``; :data:`RECURRENT`) from sb3-contrib, and, optional, SBX's SAC, TQC and CrossQ (``sbx-sac``, ``sbx-tqc``,
+``sbx-crossq``: the JAX implementations of the package ``sbx-rl``, installed by ``make setup-sbx`` from requirements-sbx.txt; not in
 requirements.txt).  :func:`algo_class` is
 the only place that imports them, so training, sweeps and :class:`agents.policy.Policy`
 agree on what a name means.
@@ -33,12 +33,15 @@ _REGISTRY = {
     "crossq": ("sb3_contrib", "CrossQ"),    # batch-normalised critics, no target nets (Bhatt et al. 2024)
     "ppo-lstm": ("sb3_contrib", "RecurrentPPO"),  # PPO with LSTM actor/critic (on-policy, sequence minibatches)
     "sbx-sac": ("sbx", "SAC"),              # SAC in JAX (optional package sbx-rl)
+    "sbx-tqc": ("sbx", "TQC"),              # TQC in JAX (optional package sbx-rl)
+    "sbx-crossq": ("sbx", "CrossQ"),        # CrossQ in JAX (optional package sbx-rl)
 }
 #: algorithms whose package is not in requirements.txt: short name -> (pip package, how to install it)
-OPTIONAL = {"sbx-sac": ("sbx-rl", "make setup-sbx (pip install -r requirements-sbx.txt)")}
+OPTIONAL = {name: ("sbx-rl", "make setup-sbx (pip install -r requirements-sbx.txt)")
+            for name in ("sbx-sac", "sbx-tqc", "sbx-crossq")}
 ALGOS = tuple(_REGISTRY)
 #: algorithms with a replay buffer (off-policy hyperparameters, replay-buffer checkpoints)
-OFF_POLICY = ("sac", "td3", "tqc", "crossq", "sbx-sac")
+OFF_POLICY = ("sac", "td3", "tqc", "crossq", "sbx-sac", "sbx-tqc", "sbx-crossq")
 #: algorithms whose policy holds a recurrent state (an LSTM's hidden and cell states): their ``predict`` takes
 #: and returns ``state`` and resets the rows whose ``episode_start`` is true (:class:`agents.policy.Policy`)
 RECURRENT = ("ppo-lstm",)

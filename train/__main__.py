@@ -2,7 +2,7 @@
 
 Usage::
 
-    python -m train --algo {ppo,sac,td3,tqc,crossq,ppo-lstm,sbx-sac} --env <id> --seed N [--timesteps T]
+    python -m train --algo {ppo,sac,td3,tqc,crossq,ppo-lstm,sbx-sac,sbx-tqc,sbx-crossq} --env <id> --seed N [--timesteps T]
         [--env-kwargs key:value ...] [--hyperparams key:value ...] [--out DIR] [--resume]
         [--engine {pybullet,mujoco,analytic}] [--vec {batched,single}] [--eval-randomize]
 
@@ -34,8 +34,8 @@ task's baselines.
 
 ``--algo`` is one of :data:`agents.algos.ALGOS`: ppo, sac, td3 (stable-baselines3), tqc, crossq, ppo-lstm
 (sb3-contrib; ppo-lstm: RecurrentPPO, policy ``MlpLstmPolicy``) and
-``sbx-sac`` (SBX's SAC in JAX, an optional package: ``make setup-sbx``; without it the run stops before writing
-anything, naming the package).
+``sbx-sac``, ``sbx-tqc``, ``sbx-crossq`` (SBX's SAC, TQC and CrossQ in JAX, an optional package: ``make
+setup-sbx``; without it the run stops before writing anything, naming the package).
 
 ``--engine`` sets the env kwarg ``engine`` of training and of the periodic evaluation (an agent is trained and
 evaluated on the same physics).  ``--vec`` (else the recipe's ``vec_env``) chooses the training VecEnv:
