@@ -52,8 +52,8 @@ is bit for bit the single env made with ``randomize`` and seeded alike.  Its dra
 step's and reset's ``info["randomization"]``: a dict of arrays (N,) keyed as the single env's flat
 dict, with Gymnasium's ``_key`` masks inside and ``info["_randomization"]`` beside it (Gymnasium's
 form of a dict-valued info).  :meth:`PlanarRobotVectorEnv.set_randomize_fraction` narrows the ranges
-for the batch's next resets (one fraction for every env: a curriculum,
-:func:`envs.randomization.narrow`).
+for the next resets of every env or of the envs of a row mask (a curriculum, :func:`envs.randomization.narrow`;
+each env keeps its own fraction and narrowed spec, ``randomize_fractions``).
 
 Every physical parameter lives per env in a :class:`envs.engines.analytic.ChainBatch` and
 the task's per-env arrays, filled at each env's reset from the plant and disturbance that
@@ -266,6 +266,11 @@ class PlanarRobotVectorEnv(VectorEnv):
         self._obs_noise = [pi.obs_noise for pi in self.protos]                            # (rad, rad/s), per env
         self._lag = [pi.torque_lag_s for pi in self.protos]                               # s, per env
         self._pulse = [pi.pulse for pi in self.protos]                                    # parsed, per env
+        # the curriculum's fraction of each env and the spec its next resets draw from (narrow(spec, f), one
+        # object per distinct fraction in use: the protos may be one object shared by several envs)
+        self._fractions = np.ones(N)
+        self._row_specs = [spec] * N
+        self._narrowed = {1.0: spec}
         # the delay buffer holds the longest delay a draw can give (the spec's upper bound)
         d_max = int(round(_rand.max_delay_s(spec) / self.dt))
         self._delay = np.zeros((N, max(int(self._delay_steps.max()), d_max), self.act_dim))
@@ -325,10 +330,10 @@ class PlanarRobotVectorEnv(VectorEnv):
         ``PlanarRobotEnv._episode_draws``), which also set its noise, delay, lag and pulse for the
         episode; the start is then drawn for them and every per-env array set from them
         (:meth:`_episode_setup`)."""
-        p = self.protos[i]
-        if p._randomize is None:
+        p, spec = self.protos[i], self._row_specs[i]
+        if spec is None:
             return None, None
-        ep = p._episode_draws(self._gens[i], p._randomize)
+        ep = p._episode_draws(self._gens[i], spec)
         self._obs_noise[i] = ep.get("obs_noise", p.obs_noise)
         self._delay_steps[i] = ep.get("delay_steps", p.delay_steps)
         self._lag[i] = ep.get("torque_lag_s", p.torque_lag_s)
@@ -338,18 +343,42 @@ class PlanarRobotVectorEnv(VectorEnv):
         plant = ep["plant"]
         return (None if plant is p.plant_params else plant), ep.get("disturbance")
 
-    def set_randomize_fraction(self, fraction: float) -> None:
-        """Every env's next resets draw from ``randomize`` narrowed by ``fraction`` in [0, 1] (one fraction
-        for the batch; :func:`envs.randomization.narrow`, as the single env's
-        ``set_randomize_fraction``); the episodes under way go on as drawn.
+    def set_randomize_fraction(self, fraction: float, rows=None) -> None:
+        """The next resets of every env (``rows`` None) or of the envs of ``rows`` (a numpy bool mask of shape
+        (N,)) draw from ``randomize`` narrowed by ``fraction`` in [0, 1] (:func:`envs.randomization.narrow`,
+        as the single env's ``set_randomize_fraction``); the other envs keep their fraction, the episodes
+        under way go on as drawn.  The narrowed spec is computed once per distinct fraction in use.
 
         Raises
         ------
         envs.randomization.RandomizationError
-            No ``randomize`` spec, or ``fraction`` not a number in [0, 1].
+            No ``randomize`` spec, ``fraction`` not a number in [0, 1], or ``rows`` not a bool mask of shape (N,).
         """
-        for p in {id(p): p for p in self.protos}.values():
-            p.set_randomize_fraction(fraction)
+        name = self.env_class.env_id
+        if self._randomize_full is None:
+            raise _rand.RandomizationError(f"{name} vector env: set_randomize_fraction needs an env made with "
+                                           f"randomize= (this one has randomize=None)")
+        f = _rand.check_fraction(fraction, "set_randomize_fraction: fraction")
+        if rows is None:
+            mask = self._ones
+        elif (isinstance(rows, np.ndarray) and rows.dtype == np.bool_ and rows.shape == (self.num_envs,)) or (
+                isinstance(rows, (list, tuple)) and len(rows) == self.num_envs
+                and all(isinstance(r, (bool, np.bool_)) for r in rows)):
+            mask = np.asarray(rows, bool)
+        else:
+            raise _rand.RandomizationError(f"{name} vector env: set_randomize_fraction rows must be None (every "
+                                           f"env) or a bool mask of length {self.num_envs}, got {rows!r}"[:300])
+        if not mask.any():
+            return
+        if f not in self._narrowed:
+            self._narrowed[f] = _rand.narrow(self._randomize_full, f, name)
+        self._fractions[mask] = f
+        spec = self._narrowed[f]
+        for i in np.flatnonzero(mask):
+            self._row_specs[i] = spec
+        if len(self._narrowed) > self.num_envs + 1:   # keep only the fractions in use (a ramp sets many)
+            live = set(self._fractions.tolist())
+            self._narrowed = {k: v for k, v in self._narrowed.items() if k in live}
 
     @property
     def randomize_spec(self) -> dict | None:
@@ -357,9 +386,16 @@ class PlanarRobotVectorEnv(VectorEnv):
         return self._randomize_full
 
     @property
+    def randomize_fractions(self) -> np.ndarray:
+        """Each env's curriculum fraction, (N,) (a copy): what its next reset draws with (1.0: the spec itself)."""
+        return self._fractions.copy()
+
+    @property
     def randomize_fraction(self) -> float:
-        """The curriculum's fraction the next resets draw with (1.0: the spec itself)."""
-        return self.proto.randomize_fraction
+        """The curriculum's fraction the next resets draw with (1.0: the spec itself) when every env has the
+        same one; when the envs' fractions differ (a per-row ``set_randomize_fraction``), the largest of them
+        (``randomize_fractions`` has each env's)."""
+        return float(self._fractions.max())
 
     def _episode_setup(self, i: int, phase: float, plant=None, disturbance=None) -> None:
         """Env ``i``'s physical parameters for its new episode, from ``plant`` and ``disturbance``

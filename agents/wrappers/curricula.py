@@ -116,7 +116,8 @@ class ArmPayloadMix(gym.Wrapper):
 
 
 class RandomizationCurriculum(gym.Wrapper):
-    """Training-time curriculum of the ``randomize`` ranges: narrow first, then the recipe's own.
+    """Training-time curriculum of the ``randomize`` ranges: narrow first, then the recipe's own, with an optional
+    share of episodes on the nominal values.
 
     Each reset draws the episode from the env's ``randomize`` spec narrowed by the fraction
     f = start_fraction + (1 − start_fraction) · steps / ramp_steps, ``steps`` this wrapper's steps so
@@ -127,9 +128,20 @@ class RandomizationCurriculum(gym.Wrapper):
     its next resets without being rebuilt, and draws from its own seeded generator as ever: the
     number of draws does not depend on f, so a seeded run repeats exactly.
 
+    The nominal share: with probability ``nominal_share`` a reset draws its episode at fraction 0 instead
+    (every range [c, c], c the nominal value of :func:`~envs.randomization.narrow`: plant scales 1.0, no
+    friction, noise, delay, lag, the disturbance at its ranges' low ends, no push), the others at
+    :meth:`current_fraction`.  The nominal values lie inside the ranges, so the ranges are still never
+    left (the inside / held-out split is unchanged); only how often their centre is drawn changes.  The
+    decision is one ``random()`` per reset from the wrapper's own generator (``default_rng(seed)`` on a
+    seeded reset, ``default_rng(0)`` before one), never the env's, so the env's draw stream is the same
+    whatever the share; with ``nominal_share == 0`` no number is drawn (today's behaviour, bit for bit).
+    :attr:`last_nominal` says whether the current episode was drawn nominal.
+
     An env without ``randomize`` (the in-training evaluation env of ``python -m train``, made on the
-    nominal task) has nothing to narrow: the wrapper passes it through.  A training-only wrapper:
-    :class:`agents.policy.Policy` has nothing to apply; ``EVAL_OFF`` draws from the whole ranges.
+    nominal task) has nothing to narrow: the wrapper passes it through (no decision is drawn,
+    :attr:`last_nominal` stays False).  A training-only wrapper: :class:`agents.policy.Policy` has nothing
+    to apply; ``EVAL_OFF`` draws from the whole ranges, no nominal share.
 
     Parameters
     ----------
@@ -139,27 +151,35 @@ class RandomizationCurriculum(gym.Wrapper):
         The fraction in [0, 1] of the first episodes (0: the nominal values only).
     ramp_steps : int
         Steps (>= 1) over which the fraction grows linearly to 1.
+    nominal_share : float
+        The probability in [0, 1] that an episode is drawn at fraction 0 (the nominal values).
     """
 
-    EVAL_OFF = {"start_fraction": 1.0}   # apply_wrappers(evaluation=True): the recipe's whole ranges
+    #: apply_wrappers(evaluation=True): the recipe's whole ranges, no nominal share
+    EVAL_OFF = {"start_fraction": 1.0, "nominal_share": 0.0}
 
-    def __init__(self, env: gym.Env, start_fraction: float = 0.0, ramp_steps: int = 200_000):
+    def __init__(self, env: gym.Env, start_fraction: float = 0.0, ramp_steps: int = 200_000,
+                 nominal_share: float = 0.0):
         super().__init__(env)
-        self.start_fraction, self.ramp_steps = self.check_kwargs(start_fraction, ramp_steps)
+        self.start_fraction, self.ramp_steps, self.nominal_share = self.check_kwargs(
+            start_fraction, ramp_steps, nominal_share)
         u = env.unwrapped
         if not hasattr(u, "set_randomize_fraction"):
             raise ValueError(f"RandomizationCurriculum wraps an env of this project (envs), not {u!r}")
         self.active = u.randomize_spec is not None
         self._steps = 0
+        self._rng = np.random.default_rng(0)   # the nominal-share decisions (reseeded by a seeded reset)
+        self.last_nominal = False              # the current episode drawn at fraction 0 by the share
 
     @staticmethod
-    def check_kwargs(start_fraction, ramp_steps) -> tuple[float, int]:
-        """(start_fraction, ramp_steps) checked, or an error naming the bad one."""
+    def check_kwargs(start_fraction, ramp_steps, nominal_share=0.0) -> tuple[float, int, float]:
+        """(start_fraction, ramp_steps, nominal_share) checked, or an error naming the bad one."""
         from envs.randomization import check_fraction
         f = check_fraction(start_fraction, "RandomizationCurriculum start_fraction")
         if isinstance(ramp_steps, bool) or not isinstance(ramp_steps, (int, np.integer)) or ramp_steps < 1:
             raise ValueError(f"RandomizationCurriculum ramp_steps must be an int >= 1, got {ramp_steps!r}")
-        return f, int(ramp_steps)
+        share = check_fraction(nominal_share, "RandomizationCurriculum nominal_share")
+        return f, int(ramp_steps), share
 
     @staticmethod
     def fraction_at(steps: int, start_fraction: float, ramp_steps: int) -> float:
@@ -169,12 +189,15 @@ class RandomizationCurriculum(gym.Wrapper):
         return start_fraction + (1.0 - start_fraction) * (steps / ramp_steps)
 
     def current_fraction(self) -> float:
-        """The fraction the next reset draws with."""
+        """The fraction the next reset draws with (unless the nominal share draws it at 0)."""
         return self.fraction_at(self._steps, self.start_fraction, self.ramp_steps)
 
     def reset(self, *, seed=None, options=None):
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
         if self.active:
-            self.env.unwrapped.set_randomize_fraction(self.current_fraction())
+            self.last_nominal = bool(self.nominal_share > 0.0 and self._rng.random() < self.nominal_share)
+            self.env.unwrapped.set_randomize_fraction(0.0 if self.last_nominal else self.current_fraction())
         return self.env.reset(seed=seed, options=options)
 
     def step(self, action):

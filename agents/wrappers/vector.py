@@ -269,28 +269,55 @@ class VectorPendulumStartCurriculum(VectorWrapper):
 
 
 class VectorRandomizationCurriculum(VectorWrapper):
-    """:class:`RandomizationCurriculum` over the batch: one fraction for every env (the vector env's
-    ``set_randomize_fraction``), grown with the batch's step count (each env's), set before the resets the
-    caller asks (``autoreset_mode="disabled"``: every reset of the batched training VecEnv) and, under an
-    autoreset mode, before each step (whose autoresets draw with it).  Env i then draws as the single
-    wrapper over env i does."""
+    """:class:`RandomizationCurriculum` over the batch: the fraction grown with the batch's step count (each
+    env's), set before the resets the caller asks (``autoreset_mode="disabled"``: every reset of the batched
+    training VecEnv) and, under an autoreset mode, before each step (whose autoresets draw with it).  Env i
+    then draws as the single wrapper over env i does -- under an autoreset mode only once the ramp is over
+    (or with ``start_fraction`` 1, as the shipped recipes): during a ramp the batch's step count is not each
+    env's there (next_step counts the step that resets an env, same_step resets before the step is counted),
+    so a ramped fraction can be a step or more behind or ahead of the single wrapper's.
+
+    The nominal share: each env has its own generator for the decisions (seeded with env i's seed, seed + i,
+    by a seeded reset, as :class:`VectorPendulumStartCurriculum`'s), and each env being reset
+    (:func:`reset_rows`) makes one decision, so env i decides exactly as the single wrapper over env i with
+    seed + i; the vector env's fraction is then set per row (``set_randomize_fraction(f, rows)``: 0 for the
+    nominal rows).  :attr:`last_nominal` is each env's (N,) bool.  With ``nominal_share == 0`` no number is
+    drawn and one fraction is set for the whole batch, as before the share.
+
+    Under an autoreset mode (``"next_step"``, ``"same_step"``) the env resets rows inside ``step``, so the
+    decision of an env's next episode is drawn ahead, when it is first needed before a step, and its
+    fraction set for that row then; after the step, the rows that autoreset (next_step: those that ended at
+    the step before; same_step: those that ended in it) take it as their :attr:`last_nominal`.  Each env's
+    generator still makes one decision per episode, in order, so the decisions are the single wrapper's
+    too (an explicit reset of that env takes the decision drawn ahead, or, seeded, reseeds and draws anew,
+    as the single wrapper does).  The stack's wrappers inside this one must not end episodes the env
+    goes on with (they need ``"disabled"`` for that anyway).  Training runs the disabled mode.
+    """
 
     single_cls = RandomizationCurriculum
     EVAL_OFF = RandomizationCurriculum.EVAL_OFF
 
-    def __init__(self, env: VectorEnv, start_fraction: float = 0.0, ramp_steps: int = 200_000):
+    def __init__(self, env: VectorEnv, start_fraction: float = 0.0, ramp_steps: int = 200_000,
+                 nominal_share: float = 0.0):
         super().__init__(env)
-        self.start_fraction, self.ramp_steps = RandomizationCurriculum.check_kwargs(start_fraction, ramp_steps)
+        self.start_fraction, self.ramp_steps, self.nominal_share = RandomizationCurriculum.check_kwargs(
+            start_fraction, ramp_steps, nominal_share)
         u = env.unwrapped
         if not hasattr(u, "set_randomize_fraction"):
             raise ValueError(f"RandomizationCurriculum (batched) wraps a vector env of envs.vector, not {u!r}")
         self.active = u.randomize_spec is not None
         self._auto = env.metadata.get("autoreset_mode") != AutoresetMode.DISABLED
+        self._same_step = env.metadata.get("autoreset_mode") == AutoresetMode.SAME_STEP
         self._steps = 0
-        self._set = None   # the fraction last set
+        self._set = None   # the fraction last set for the whole batch (nominal_share 0)
+        n = env.num_envs
+        self._rngs = [np.random.default_rng(0) for _ in range(n)]   # env i's decisions (its seeded reset)
+        self._ahead = [None] * n             # env i's next decision, drawn ahead (autoreset modes), or None
+        self._ended = np.zeros(n, bool)      # next_step: the envs that ended at the last step (reset by the next)
+        self.last_nominal = np.zeros(n, bool)
 
     def current_fraction(self) -> float:
-        """The fraction the next resets draw with."""
+        """The fraction the next resets draw with (unless the nominal share draws them at 0)."""
         return RandomizationCurriculum.fraction_at(self._steps, self.start_fraction, self.ramp_steps)
 
     def _update(self) -> None:
@@ -299,15 +326,59 @@ class VectorRandomizationCurriculum(VectorWrapper):
             self.env.unwrapped.set_randomize_fraction(f)
             self._set = f
 
+    def _decide(self, i: int) -> bool:
+        """Env i's decision for its next episode (the one drawn ahead, else one ``random()`` now)."""
+        if self._ahead[i] is None:
+            self._ahead[i] = bool(self._rngs[i].random() < self.nominal_share)
+        return self._ahead[i]
+
+    def _set_rows(self, rows: np.ndarray, nominal: np.ndarray) -> None:
+        """The fractions of the envs of ``rows``: 0 for the nominal ones, the curriculum's for the others."""
+        u, f = self.env.unwrapped, self.current_fraction()
+        if (rows & nominal).any():
+            u.set_randomize_fraction(0.0, rows & nominal)
+        if (rows & ~nominal).any():
+            u.set_randomize_fraction(f, rows & ~nominal)
+
     def reset(self, *, seed=None, options=None):
-        self._update()
+        if not self.active:
+            return self.env.reset(seed=seed, options=options)
+        if self.nominal_share == 0.0:
+            self._update()
+            return self.env.reset(seed=seed, options=options)
+        rows = reset_rows(self, options)
+        seeds = _seed_rows(seed, self.num_envs)
+        nominal = np.zeros(self.num_envs, bool)
+        for i in np.flatnonzero(rows):
+            if seeds[i] is not None:
+                self._rngs[i] = np.random.default_rng(seeds[i])
+                self._ahead[i] = None
+            nominal[i] = self._decide(i)
+            self._ahead[i] = None
+        self._set_rows(rows, nominal)
+        self.last_nominal[rows] = nominal[rows]
+        self._ended[rows] = False
         return self.env.reset(seed=seed, options=options)
 
     def step(self, actions):
-        if self._auto:
+        if not self._auto:
+            self._steps += 1
+            return self.env.step(actions)
+        if not self.active or self.nominal_share == 0.0:
             self._update()
+            self._steps += 1
+            return self.env.step(actions)
+        nominal = np.array([self._decide(i) for i in range(self.num_envs)], bool)
+        self._set_rows(np.ones(self.num_envs, bool), nominal)
         self._steps += 1
-        return self.env.step(actions)
+        obs, r, term, trunc, info = self.env.step(actions)
+        ended = np.asarray(term, bool) | np.asarray(trunc, bool)
+        reset = ended if self._same_step else self._ended
+        for i in np.flatnonzero(reset):
+            self.last_nominal[i] = nominal[i]
+            self._ahead[i] = None
+        self._ended = np.zeros(self.num_envs, bool) if self._same_step else ended
+        return obs, r, term, trunc, info
 
 
 #: single-env wrapper class -> a function (vector env, **kwargs) -> its batched form
