@@ -254,3 +254,24 @@ def test_randomization_curriculum_batched_equals_single():
     assert b.venv.unwrapped.randomize_fraction == 0.0 and b.venv.unwrapped.randomize_spec == check_spec(
         doc["env_kwargs"]["randomize"], ARM)
     b.close()
+
+
+def test_nominal_share_batched_equals_single():
+    """The nominal-share recipe (randomized/ppo-mix.yml: share 0.5, the whole ranges) on the batched training
+    VecEnv equals DummyVecEnv over the single stacks, episodes of 0.15 s so that many resets decide; both kinds
+    of episode occur in the batch (30 rows' first decisions at share 0.5: all alike with probability 2e-9)."""
+    doc = yaml.safe_load((ROOT / "agents/hyperparams/randomized/ppo-mix.yml").read_text())[ARM]
+    assert doc["env_wrapper"][0] == {"agents.wrappers.RandomizationCurriculum": {
+        "start_fraction": 1.0, "ramp_steps": 1, "nominal_share": 0.5}}
+    kw = dict(doc["env_kwargs"], episode_s=0.15)
+    ended, truncs = compare(ARM, kw, doc["env_wrapper"], n=3, steps=250)
+    assert ended >= 3 and truncs >= 1, (ended, truncs)
+    b = make_batched_vec_env(ARM, kw, doc["env_wrapper"], 30, 0)
+    b.reset()
+    cur = b.venv
+    while not hasattr(cur, "last_nominal"):
+        cur = cur.env
+    assert 0 < cur.last_nominal.sum() < 30
+    f = b.venv.unwrapped.randomize_fractions
+    assert set(f.tolist()) == {0.0, 1.0} and np.array_equal(f == 0.0, cur.last_nominal)
+    b.close()
