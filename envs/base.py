@@ -325,6 +325,16 @@ class PlanarRobotEnv(gym.Env):
                                            f"(the env has disturbance=None)")
         # what a draw is applied to (a delay, lag or pulse the spec randomizes is replaced outright)
         self._fixed = {"plant": self.plant_params, "disturbance": self.disturbance, "obs_noise": self.obs_noise}
+        # the task's own values as a centre of envs.randomization.narrow (task_centre)
+        c = {"obs_noise.angle": self.obs_noise[0], "obs_noise.rate": self.obs_noise[1],
+             "action_delay_s": float(opts["action_delay_s"]), "torque_lag_s": self.torque_lag_s}
+        if self.disturbance is not None:
+            c.update({"disturbance.amplitude": self.disturbance.amplitude,
+                      "disturbance.frequency_hz": self.disturbance.frequency_hz})
+        fr = tuple(self.plant_params.friction)
+        if len(set(fr)) == 1:   # one friction for every joint: a centre of the one plant_friction range
+            c["plant_friction"] = float(fr[0])
+        self._task_centre = {k: float(v) for k, v in c.items()}
 
     @property
     def randomize_spec(self) -> dict | None:
@@ -332,10 +342,21 @@ class PlanarRobotEnv(gym.Env):
         the full ranges whatever the curriculum's fraction."""
         return self._randomize_full
 
-    def set_randomize_fraction(self, fraction: float) -> None:
+    @property
+    def task_centre(self) -> dict | None:
+        """The task's own values (the env's kwargs: its disturbance's amplitude and frequency, noise, delay,
+        lag, and the plant friction when every joint has the same) as a ``centre`` of
+        :func:`envs.randomization.narrow`: ``set_randomize_fraction(0.0, centre="task")`` draws the
+        episode the env runs without ``randomize`` (each value clipped into its range; a random phase
+        stays random).  None without ``randomize``."""
+        return None if self._randomize_full is None else dict(self._task_centre)
+
+    def set_randomize_fraction(self, fraction: float, centre: Mapping[str, float] | str | None = None) -> None:
         """Draw the next resets' values from ``randomize`` narrowed by ``fraction`` in [0, 1]
-        (:func:`envs.randomization.narrow`: 1 the spec itself, 0 the nominal values); the env is not
-        rebuilt, the current episode goes on as drawn.
+        (:func:`envs.randomization.narrow`: 1 the spec itself, 0 the centres: the plant scales' 1.0 and
+        the other ranges' low ends unless ``centre`` names another value; ``centre="task"``:
+        :attr:`task_centre`, the env's own values); the env is not rebuilt, the current episode goes on
+        as drawn.
 
         Raises
         ------
@@ -346,7 +367,12 @@ class PlanarRobotEnv(gym.Env):
             raise _rand.RandomizationError(f"{self.env_id}: set_randomize_fraction needs an env made with "
                                            f"randomize= (this one has randomize=None)")
         f = _rand.check_fraction(fraction, "set_randomize_fraction: fraction")
-        self._randomize = _rand.narrow(self._randomize_full, f, self.env_id)
+        if isinstance(centre, str):
+            if centre != "task":
+                raise _rand.RandomizationError(f"{self.env_id}: set_randomize_fraction centre must be None, "
+                                               f"'task' or a mapping, got {centre!r}")
+            centre = self._task_centre
+        self._randomize = _rand.narrow(self._randomize_full, f, self.env_id, centre=centre)
         self.randomize_fraction = f
 
     def _episode_draws(self, rng: np.random.Generator, spec) -> dict:

@@ -65,7 +65,7 @@ from __future__ import annotations
 import json
 import math
 import types
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 from gymnasium.utils import seeding
@@ -270,7 +270,8 @@ class PlanarRobotVectorEnv(VectorEnv):
         # object per distinct fraction in use: the protos may be one object shared by several envs)
         self._fractions = np.ones(N)
         self._row_specs = [spec] * N
-        self._narrowed = {1.0: spec}
+        self._row_keys = [(1.0, None)] * N         # (fraction, centre items) of each env's narrowed spec
+        self._narrowed = {(1.0, None): spec}
         # the delay buffer holds the longest delay a draw can give (the spec's upper bound)
         d_max = int(round(_rand.max_delay_s(spec) / self.dt))
         self._delay = np.zeros((N, max(int(self._delay_steps.max()), d_max), self.act_dim))
@@ -343,16 +344,18 @@ class PlanarRobotVectorEnv(VectorEnv):
         plant = ep["plant"]
         return (None if plant is p.plant_params else plant), ep.get("disturbance")
 
-    def set_randomize_fraction(self, fraction: float, rows=None) -> None:
+    def set_randomize_fraction(self, fraction: float, rows=None, centre=None) -> None:
         """The next resets of every env (``rows`` None) or of the envs of ``rows`` (a numpy bool mask of shape
         (N,)) draw from ``randomize`` narrowed by ``fraction`` in [0, 1] (:func:`envs.randomization.narrow`,
-        as the single env's ``set_randomize_fraction``); the other envs keep their fraction, the episodes
-        under way go on as drawn.  The narrowed spec is computed once per distinct fraction in use.
+        as the single env's ``set_randomize_fraction``, ``centre`` too: None, a mapping, or ``"task"``, each
+        env's own values, its single env's ``task_centre``); the other envs keep their fraction, the episodes
+        under way go on as drawn.  The narrowed spec is computed once per distinct (fraction, centre) in use.
 
         Raises
         ------
         envs.randomization.RandomizationError
-            No ``randomize`` spec, ``fraction`` not a number in [0, 1], or ``rows`` not a bool mask of shape (N,).
+            No ``randomize`` spec, ``fraction`` not a number in [0, 1], ``rows`` not a bool mask of shape (N,),
+            or ``centre`` not None, ``"task"`` or a mapping.
         """
         name = self.env_class.env_id
         if self._randomize_full is None:
@@ -368,16 +371,20 @@ class PlanarRobotVectorEnv(VectorEnv):
         else:
             raise _rand.RandomizationError(f"{name} vector env: set_randomize_fraction rows must be None (every "
                                            f"env) or a bool mask of length {self.num_envs}, got {rows!r}"[:300])
+        if not (centre is None or centre == "task" or isinstance(centre, Mapping)):
+            raise _rand.RandomizationError(f"{name} vector env: set_randomize_fraction centre must be None, "
+                                           f"'task' or a mapping, got {centre!r}"[:300])
         if not mask.any():
             return
-        if f not in self._narrowed:
-            self._narrowed[f] = _rand.narrow(self._randomize_full, f, name)
         self._fractions[mask] = f
-        spec = self._narrowed[f]
         for i in np.flatnonzero(mask):
-            self._row_specs[i] = spec
-        if len(self._narrowed) > self.num_envs + 1:   # keep only the fractions in use (a ramp sets many)
-            live = set(self._fractions.tolist())
+            c = self.protos[i]._task_centre if centre == "task" else centre
+            key = (f, None if c is None or f == 1.0 else tuple(sorted(c.items())))
+            if key not in self._narrowed:
+                self._narrowed[key] = _rand.narrow(self._randomize_full, f, name, centre=c)
+            self._row_specs[i], self._row_keys[i] = self._narrowed[key], key
+        if len(self._narrowed) > self.num_envs + 1:   # keep only the specs in use (a ramp sets many)
+            live = set(self._row_keys)
             self._narrowed = {k: v for k, v in self._narrowed.items() if k in live}
 
     @property

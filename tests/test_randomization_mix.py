@@ -15,11 +15,13 @@ ARM = "TwoLinkArmTracking-v0"
 with open("agents/hyperparams/randomized/ppo.yml") as _f:
     SPEC = yaml.safe_load(_f)[ARM]["env_kwargs"]["randomize"]   # the shipped arm ranges
 NAME = "agents.wrappers.RandomizationCurriculum"
-# the draws narrow(spec, 0) does not pin (a random phase stays random; the push's onset, length and torques keep
-# their ranges, its probability is 0): every other key is the nominal value at fraction 0
+# the draws narrow(spec, 0, centre=the task's values) does not pin (a random phase stays random; the push's onset,
+# length and torques keep their ranges, its probability is 0): every other key is the task's own value
 FREE = {"disturbance.phase", "torque_pulse.time_s", "torque_pulse.duration_s", "torque_pulse.torque0",
         "torque_pulse.torque1"}
-NOMINAL = {k: v for k, v in draw(np.random.default_rng(0), narrow(SPEC, 0.0, ARM)).items() if k not in FREE}
+TASK = gym.make(ARM, engine="analytic", randomize=SPEC).unwrapped.task_centre
+NOMINAL = {k: v for k, v in draw(np.random.default_rng(0), narrow(SPEC, 0.0, ARM, centre=TASK)).items()
+           if k not in FREE}
 
 
 def _single(share=None, episode_s=1.0, **kw):
@@ -39,10 +41,14 @@ def _is_nominal(d):
 
 
 def test_nominal_values_are_the_centres():
-    """What fraction 0 draws on the shipped ranges (the nominal task): plant scales 1, no friction, noise, delay,
-    lag or push, the disturbance's amplitude and frequency at their ranges' low ends."""
+    """What a nominal-share episode draws on the shipped ranges: the task itself (the arm's defaults, envs/arm.py:
+    the payload swung 45 deg at 0.5 Hz; nominal plant, no friction, noise, delay, lag or push), not the ranges'
+    low ends (a payload at rest) that fraction 0 alone gives."""
+    assert TASK["disturbance.amplitude"] == 45.0 and TASK["disturbance.frequency_hz"] == 0.5
+    low = draw(np.random.default_rng(0), narrow(SPEC, 0.0, ARM))
+    assert (low["disturbance.amplitude"], low["disturbance.frequency_hz"]) == (0.0, 0.1)
     assert NOMINAL == {"mass1": 1.0, "length1": 1.0, "mass2": 1.0, "length2": 1.0, "plant_friction0": 0.0,
-                       "plant_friction1": 0.0, "disturbance.amplitude": 0.0, "disturbance.frequency_hz": 0.1,
+                       "plant_friction1": 0.0, "disturbance.amplitude": 45.0, "disturbance.frequency_hz": 0.5,
                        "obs_noise.angle": 0.0, "obs_noise.rate": 0.0, "action_delay_s": 0.0, "torque_lag_s": 0.0,
                        "torque_pulse.on": 0.0}
 
@@ -96,7 +102,7 @@ def test_share_half_draws_about_half_the_episodes_nominal():
     # observation noise draws at fraction 0)
     env = gym.make(ARM, engine="analytic", randomize=SPEC, episode_s=1.0)
     for k, (f, d) in enumerate(zip(flags, draws)):
-        env.unwrapped.set_randomize_fraction(0.0 if f else 1.0)
+        env.unwrapped.set_randomize_fraction(0.0, centre="task") if f else env.unwrapped.set_randomize_fraction(1.0)
         assert (env.reset(seed=11) if k == 0 else env.reset())[1]["randomization"] == d
     # share 1: every episode nominal; a quarter: 100 ± 35 (sd √(400·0.25·0.75) = 8.7, 4 sd)
     assert all(_many_resets(1.0, n=20)[0])
@@ -227,12 +233,16 @@ def test_per_row_fraction_in_the_vector_env():
     v = gym.make_vec(ARM, num_envs=3, vectorization_mode="vector_entry_point", autoreset_mode="disabled",
                      randomize=SPEC)
     u = v.unwrapped
-    u.set_randomize_fraction(0.0, np.array([True, False, True]))
+    u.set_randomize_fraction(0.0, np.array([True, False, True]), centre="task")
     assert u.randomize_fractions.tolist() == [0.0, 1.0, 0.0] and u.randomize_fraction == 1.0
     assert u._row_specs[0] is u._row_specs[2] and u._row_specs[1] is u.randomize_spec
     _, info = v.reset(seed=0)
     nom = [all(info["randomization"][k][i] == x for k, x in NOMINAL.items()) for i in range(3)]
     assert nom == [True, False, True]
+    u.set_randomize_fraction(0.0, np.array([False, True, False]))   # no centre: the ranges' low ends
+    _, info = v.reset(seed=1)
+    assert info["randomization"]["disturbance.amplitude"].tolist()[1] == 0.0
+    assert info["randomization"]["disturbance.amplitude"].tolist()[0] == 45.0
     u.set_randomize_fraction(0.5)
     assert u.randomize_fractions.tolist() == [0.5] * 3 and u.randomize_fraction == 0.5
     for f in np.linspace(0, 1, 50):   # a ramp: the cache keeps only the fractions in use
@@ -247,3 +257,14 @@ def test_bad_rows_mask_is_refused(rows):
                      randomize=SPEC)
     with pytest.raises(RandomizationError, match="set_randomize_fraction rows must be None .* bool mask of length 3"):
         v.unwrapped.set_randomize_fraction(0.5, rows)
+
+
+def test_bad_centre_is_refused():
+    env = gym.make(ARM, engine="analytic", randomize=SPEC).unwrapped
+    with pytest.raises(RandomizationError, match="centre must be None, 'task' or a mapping"):
+        env.set_randomize_fraction(0.0, centre="nominal")
+    v = gym.make_vec(ARM, num_envs=2, vectorization_mode="vector_entry_point", autoreset_mode="disabled",
+                     randomize=SPEC)
+    with pytest.raises(RandomizationError, match="centre must be None, 'task' or a mapping"):
+        v.unwrapped.set_randomize_fraction(0.0, centre=3)
+    assert gym.make(ARM, engine="analytic").unwrapped.task_centre is None

@@ -128,9 +128,10 @@ class RandomizationCurriculum(gym.Wrapper):
     its next resets without being rebuilt, and draws from its own seeded generator as ever: the
     number of draws does not depend on f, so a seeded run repeats exactly.
 
-    The nominal share: with probability ``nominal_share`` a reset draws its episode at fraction 0 instead
-    (every range [c, c], c the nominal value of :func:`~envs.randomization.narrow`: plant scales 1.0, no
-    friction, noise, delay, lag, the disturbance at its ranges' low ends, no push), the others at
+    The nominal share: with probability ``nominal_share`` a reset draws its episode on the task itself
+    instead (fraction 0 with the env's ``task_centre``: every range [c, c], c the env's own value, clipped
+    into the range: plant scales 1.0, the env's friction, noise, delay and lag, the disturbance's own
+    amplitude and frequency; no push; a random phase stays random), the others at
     :meth:`current_fraction`.  The nominal values lie inside the ranges, so the ranges are still never
     left (the inside / held-out split is unchanged); only how often their centre is drawn changes.  The
     decision is one ``random()`` per reset from the wrapper's own generator (``default_rng(seed)`` on a
@@ -152,7 +153,7 @@ class RandomizationCurriculum(gym.Wrapper):
     ramp_steps : int
         Steps (>= 1) over which the fraction grows linearly to 1.
     nominal_share : float
-        The probability in [0, 1] that an episode is drawn at fraction 0 (the nominal values).
+        The probability in [0, 1] that an episode is drawn on the task's own values (the nominal task).
     """
 
     #: apply_wrappers(evaluation=True): the recipe's whole ranges, no nominal share
@@ -197,7 +198,10 @@ class RandomizationCurriculum(gym.Wrapper):
             self._rng = np.random.default_rng(seed)
         if self.active:
             self.last_nominal = bool(self.nominal_share > 0.0 and self._rng.random() < self.nominal_share)
-            self.env.unwrapped.set_randomize_fraction(0.0 if self.last_nominal else self.current_fraction())
+            if self.last_nominal:
+                self.env.unwrapped.set_randomize_fraction(0.0, centre="task")
+            else:
+                self.env.unwrapped.set_randomize_fraction(self.current_fraction())
         return self.env.reset(seed=seed, options=options)
 
     def step(self, action):

@@ -280,8 +280,8 @@ class VectorRandomizationCurriculum(VectorWrapper):
     The nominal share: each env has its own generator for the decisions (seeded with env i's seed, seed + i,
     by a seeded reset, as :class:`VectorPendulumStartCurriculum`'s), and each env being reset
     (:func:`reset_rows`) makes one decision, so env i decides exactly as the single wrapper over env i with
-    seed + i; the vector env's fraction is then set per row (``set_randomize_fraction(f, rows)``: 0 for the
-    nominal rows).  :attr:`last_nominal` is each env's (N,) bool.  With ``nominal_share == 0`` no number is
+    seed + i; the vector env's fraction is then set per row (``set_randomize_fraction(f, rows)``: 0 with
+    ``centre="task"``, the task's own values, for the nominal rows).  :attr:`last_nominal` is each env's (N,) bool.  With ``nominal_share == 0`` no number is
     drawn and one fraction is set for the whole batch, as before the share.
 
     Under an autoreset mode (``"next_step"``, ``"same_step"``) the env resets rows inside ``step``, so the
@@ -336,7 +336,7 @@ class VectorRandomizationCurriculum(VectorWrapper):
         """The fractions of the envs of ``rows``: 0 for the nominal ones, the curriculum's for the others."""
         u, f = self.env.unwrapped, self.current_fraction()
         if (rows & nominal).any():
-            u.set_randomize_fraction(0.0, rows & nominal)
+            u.set_randomize_fraction(0.0, rows & nominal, centre="task")
         if (rows & ~nominal).any():
             u.set_randomize_fraction(f, rows & ~nominal)
 

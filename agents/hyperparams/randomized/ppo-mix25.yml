@@ -1,9 +1,9 @@
 # Randomized pure PPO on the arm with a nominal share: agents/hyperparams/randomized/ppo.yml (ppo-rand) unchanged
 # but for agents.wrappers.RandomizationCurriculum first in the stack (the curriculum sits outermost, as in
 # ppo-res-stop.yml), with nominal_share 0.25: a quarter of the training episodes, chosen per reset by the
-# wrapper's own seeded generator, drawn at fraction 0 (envs.randomization.narrow: plant scales 1, no friction,
-# noise, delay, lag or push; the payload's amplitude and frequency at their ranges' low ends, 0 deg and 0.1 Hz:
-# a payload that does not swing, not the nominal task's 45 deg at 0.5 Hz), the rest on the shipped ranges as ppo-rand's
+# wrapper's own seeded generator, drawn on the task itself (fraction 0 with the env's task_centre: nominal
+# plant, no friction, noise, delay, lag or push, the payload swung at the task's 45 deg and 0.5 Hz, its phase
+# random), the rest on the shipped ranges as ppo-rand's
 # (start_fraction 1.0, ramp_steps 1: no ramp).  ppo-rand holds up under held-out conditions but its nominal error
 # (0.13-0.19 deg RMS) is 3-5x that of nominal-only training (0.04 deg); this recipe is the lever between the two.
 # The ranges (the `randomize` block, the arm's shipped ones) and so the inside / held-out split are unchanged:
