@@ -7,7 +7,7 @@
 # (python -m train.reward_terms, docs/pure-agents.md), so a randomized run sees few balanced episodes; the nominal
 # half gives it the balance to learn from, as the arm's ppo-mix.yml gives the arm its accuracy.  The ranges (the
 # `randomize` block) and so the inside / held-out split are unchanged.  Agents trained from this file form the
-# group "ppo-res-mix".
+# group "ppo-res-rand-mix" ("ppo-res-mix" is the arm's residual payload-mix group).
 # `python -m train --algo ppo --env DoublePendulumBalance-v0 --conf-file agents/hyperparams/randomized/ppo-res-mix.yml --seed S`
 DoublePendulumBalance-v0:
   n_envs: 8
