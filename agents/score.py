@@ -26,6 +26,7 @@ import math
 import numpy as np
 
 from envs.episode import PAD_ROWS, _is_batched, make_env, rollout as _rollout, rollout_batch, run_episodes
+from envs.files import write_json_atomic
 from envs.scoring import arm_metrics, judged_window, pendulum_metrics, wrap_deg
 
 #: the committed evaluation seeds of this quick score (training env seeds are 16·seed + i < 160)
@@ -204,8 +205,6 @@ def update_manifest(names, manifest=None, checks_only: bool = False) -> int:
     the agents done so far); nothing else in an entry changes.
     """
     import json
-    import os
-    import tempfile
 
     import agents
     path = agents.MANIFEST if manifest is None else manifest
@@ -216,12 +215,7 @@ def update_manifest(names, manifest=None, checks_only: bool = False) -> int:
         if not checks_only:
             doc["agents"][name]["score"] = score(pol, seeds=EVAL_SEEDS)
         doc["agents"][name]["check"] = new_check
-        fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(path)), suffix=".tmp")
-        with os.fdopen(fd, "w") as f:
-            json.dump(doc, f, indent=1, sort_keys=True)
-            f.write("\n")
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
+        write_json_atomic(path, doc, indent=1, sort_keys=True)
         print(name, json.dumps(new_check), flush=True)
     return 0
 

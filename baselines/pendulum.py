@@ -89,6 +89,7 @@ from bisect import bisect_right
 
 import numpy as np
 
+from envs.files import atomic_write
 from envs.models import virtual_angle, virtual_angles, virtual_link, virtual_link_constants, virtual_links
 from envs.params import PendulumParams
 from envs.episode import make_env, rollout as _rollout
@@ -696,12 +697,7 @@ def main(argv=None) -> int:
           f"{', phase drawn per episode' if a.random_phase and not a.no_disturbance else ''}")
     print(summarize_survey(rows))
     if a.json:
-        import os
-        import tempfile
-        fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(a.json)) or ".", suffix=".tmp")
-        with os.fdopen(fd, "w") as f:
-            json.dump(rows, f, indent=1)
-        os.replace(tmp, a.json)
+        atomic_write(a.json, json.dumps(rows, indent=1))
     return 0
 
 

@@ -15,11 +15,11 @@ from __future__ import annotations
 
 import hashlib
 import math
-import os
 import tempfile
 from pathlib import Path
 from typing import Sequence
 
+from .files import atomic_write
 from .params import ArmParams, Link, PayloadParams, PendulumParams
 
 ASSETS = Path(__file__).resolve().parent / "assets"
@@ -99,17 +99,14 @@ def pendulum_urdf(p: PendulumParams) -> str:
 def write_cached(text: str) -> str:
     """Write URDF text to a content-addressed file in the temp dir; return its path.
 
-    Atomic (write to a temporary name, then rename), so parallel workers agree.
+    Atomic (:func:`envs.files.atomic_write`: a temporary name, then a rename), so parallel workers agree.
     """
     digest = hashlib.sha256(text.encode()).hexdigest()[:16]
     folder = Path(tempfile.gettempdir()) / "dip_arm_testbed_urdf"
     folder.mkdir(parents=True, exist_ok=True)
     path = folder / f"{digest}.urdf"
     if not path.exists():
-        fd, tmp = tempfile.mkstemp(dir=folder, suffix=".tmp")
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
+        atomic_write(path, text)
     return str(path)
 
 

@@ -106,9 +106,8 @@ def pytest_collection_modifyitems(config, items):
     items[:] = first + rest
     path = getattr(config, "workerinput", {}).get(GROUPS_FILE)
     if path:   # an xdist worker: tell the controller's scheduler (every worker collects the same tests)
-        tmp = f"{path}.{config.workerinput['workerid']}"
-        Path(tmp).write_text(json.dumps(groups))
-        os.replace(tmp, path)
+        from envs.files import atomic_write  # not at the top: envs imports numpy, after THREAD_VARS
+        atomic_write(path, json.dumps(groups))
 
 
 # ------------------------------------------------------------------ the controller's side (pytest -n N)

@@ -41,7 +41,9 @@ import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from .run import EVAL_LOG, write_atomic
+from envs.files import write_json_atomic
+
+from .run import EVAL_LOG
 
 __all__ = ["Route", "ROUTES", "REFERENCE", "StudyArgs", "StudyError", "route_command", "read_evals",
            "first_target", "cpu_so_far", "ratios", "run_study", "table", "main", "ENV_ID", "CHILD_ENV"]
@@ -295,7 +297,7 @@ def _run_route(route: Route, a: StudyArgs, say, cpu_limit: float | None = None) 
            "best_balanced_fraction": max((e.get("balanced_fraction", 0.0) for e in evals), default=None),
            "last_balanced_fraction": evals[-1].get("balanced_fraction") if evals else None,
            "load_avg_start": [round(x, 2) for x in load0], "load_avg_end": [round(x, 2) for x in os.getloadavg()]}
-    write_atomic(done, json.dumps(res, indent=1) + "\n")
+    write_json_atomic(done, res, indent=1)
     return res
 
 
@@ -341,7 +343,7 @@ def run_study(a: StudyArgs) -> dict:
                      f"evaluation, and the paper start balanced by that checkpoint",
            "load_avg_start": [round(x, 2) for x in uptime0], "load_avg_end": [round(x, 2) for x in os.getloadavg()],
            "routes": results, "ratios": rat}
-    write_atomic(out / f"study-s{a.seed}.json", json.dumps(doc, indent=1) + "\n")
+    write_json_atomic(out / f"study-s{a.seed}.json", doc, indent=1)
     return doc
 
 

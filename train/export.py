@@ -25,7 +25,6 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import os
 import re
 import shutil
 import sys
@@ -33,6 +32,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import yaml
+
+from envs.files import write_json_atomic
 
 __all__ = ["ExportArgs", "ExportError", "export", "main"]
 
@@ -56,13 +57,6 @@ class ExportArgs:
     sweep: str | None = None
     trial: str | None = None
     no_score: bool = False
-
-
-def _write_atomic(path: Path, doc: dict) -> None:
-    """Write the manifest through a temp file and a rename: an interrupted export never leaves half a file."""
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(doc, indent=1, sort_keys=True) + "\n")
-    os.replace(tmp, path)
 
 
 def trial_run_dir(sweep_dir: Path, trial: str) -> tuple[Path, dict]:
@@ -182,7 +176,7 @@ def export(a: ExportArgs) -> dict:
         doc.setdefault("note", "User agents (python -m train.export); agents.load adds them to the committed "
                                "manifest. Not committed (gitignored).")
     doc["agents"][a.name] = entry
-    _write_atomic(manifest_path, doc)  # files verifiable now
+    write_json_atomic(manifest_path, doc, indent=1, sort_keys=True)  # files verifiable now
     pol = agents.load(a.name, manifest=[agents.MANIFEST, manifest_path] if others else manifest_path)
     if a.no_score:
         print(f"{a.name} -> {manifest_path} (group {group!r}), not scored: python -m agents.score {a.name}")
@@ -191,7 +185,7 @@ def export(a: ExportArgs) -> dict:
     entry["check"] = check(pol)  # what tests/test_agents.py re-checks
     entry["score_command"] = f"python -m agents.score {a.name}"
     doc["agents"][a.name] = entry
-    _write_atomic(manifest_path, doc)
+    write_json_atomic(manifest_path, doc, indent=1, sort_keys=True)
     print(f"{a.name} -> {manifest_path} (group {group!r})", json.dumps(entry["score"]))
     return entry
 

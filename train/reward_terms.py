@@ -44,6 +44,7 @@ import numpy as np
 
 from envs.controller import ZeroController
 from envs.episode import PENDULUM_ID, rollout
+from envs.files import write_json_atomic
 from envs.scoring import pendulum_metrics
 
 __all__ = ["RewardAuditError", "BONUS", "STOP_LEAN_FRAC", "PAIR_MIN_STOP_DIFF", "Recipe", "TermLog",
@@ -465,8 +466,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     print(format_report(result), end="")
     if a.json:
-        from .run import write_atomic
-        write_atomic(Path(a.json), json.dumps(_no_nan(result), indent=1, allow_nan=False) + "\n")
+        write_json_atomic(Path(a.json), _no_nan(result), indent=1, allow_nan=False)
     return 0
 
 

@@ -34,12 +34,14 @@ from typing import Callable
 
 import yaml
 
+from envs.files import atomic_write, json_default, write_json_atomic
+
 from . import config as cfgmod
 
 __all__ = ["TrainArgs", "TrainError", "RunResult", "run_engine", "train", "make_config", "make_envs", "make_model",
            "make_callbacks", "learn", "save", "default_eval_schedule", "eval_command", "check_seed", "steps_run",
            "latest_checkpoint", "save_checkpoint", "choose_vec", "build_vec_env", "ENV_SHORT", "TRAIN_SEED_STRIDE",
-           "EVAL_ENV_SEED_OFFSET", "DEFAULT_VEC", "EVAL_LOG", "write_atomic"]
+           "EVAL_ENV_SEED_OFFSET", "DEFAULT_VEC", "EVAL_LOG"]
 
 ENV_SHORT = {"DoublePendulumBalance-v0": "dip", "TwoLinkArmTracking-v0": "arm"}
 TRAIN_SEED_STRIDE = 16          # training env i (< 16) of seed s is seeded 16·s + i: seeds 0-61 stay below 1000,
@@ -327,23 +329,11 @@ def save_checkpoint(model, run_dir: Path, off_policy: bool) -> int:
 
 
 def _json_default(o):
+    """numpy scalars and arrays as numbers and lists (:func:`envs.files.json_default`), anything else as its str."""
     try:
-        import numpy as np
-        if isinstance(o, np.generic):
-            return o.item()
-        if isinstance(o, np.ndarray):
-            return o.tolist()
-    except ImportError:  # pragma: no cover
-        pass
-    return str(o)
-
-
-def write_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temp file and a rename: an interrupted write never leaves half a file."""
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+        return json_default(o)
+    except TypeError:
+        return str(o)
 
 
 
@@ -556,7 +546,7 @@ def save(args: TrainArgs, model, cfg: dict, run_dir: Path, status: str, session:
         info["best_eval_mean_reward"] = float(ev["results"].mean(axis=1).max())
     except (OSError, KeyError, IndexError):
         pass
-    write_atomic(info_path, json.dumps(info, indent=1, default=_json_default) + "\n")
+    write_json_atomic(info_path, info, indent=1, default=_json_default)
     return info
 
 
@@ -575,7 +565,7 @@ def train(args: TrainArgs) -> RunResult:
     command = args.command or f"train.run.train({args.algo!r}, {args.env!r}, seed={args.seed})"
 
     run_dir.mkdir(parents=True, exist_ok=True)
-    write_atomic(run_dir / "config.yml", yaml.safe_dump(cfg, sort_keys=False))
+    atomic_write(run_dir / "config.yml", yaml.safe_dump(cfg, sort_keys=False))
     with open(run_dir / "command.txt", "a") as f:
         f.write(command + "\n")
 
@@ -589,7 +579,7 @@ def train(args: TrainArgs) -> RunResult:
         cfg["n_timesteps_note"] = (f"{asked} {cfg['n_timesteps']} is run as {end} env steps: {args.algo} stops at the "
                                    f"first whole collection at or past it ({why})")
         print(f"note: {cfg['n_timesteps_note']}", flush=True)
-    write_atomic(run_dir / "config.yml", yaml.safe_dump(cfg, sort_keys=False))
+    atomic_write(run_dir / "config.yml", yaml.safe_dump(cfg, sort_keys=False))
 
     # Ctrl-C / SIGTERM: set a flag that a callback turns into a clean stop at the next env step.  An
     # exception raised asynchronously inside the handler could land in a logger's or writer's critical

@@ -2,11 +2,11 @@
 and the provenance (seeds, records) of every report figure."""
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
+
+from envs.files import atomic_path
 
 from ..stats.aggregates import ARM_ID, PENDULUM_ID
 
@@ -73,18 +73,12 @@ def write_figure(path, agg: dict):
     """Draw :func:`figure` to ``path`` (PNG, atomically); return the path."""
     import matplotlib.pyplot as plt
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     fig = figure(agg)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-", suffix=".png")
-    os.close(fd)
     try:
-        fig.savefig(tmp, dpi=100)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=100)
     finally:
         plt.close(fig)
-        if os.path.exists(tmp):
-            os.remove(tmp)
     return path
 
 

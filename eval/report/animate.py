@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import math
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping, Sequence
@@ -31,11 +30,11 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
+from envs.files import atomic_path
 from envs.models import PlanarChain, arm_chain
 from envs.pendulum import OFF_STOP_MARGIN_DEG as STOP_MARGIN_DEG  # "on the stop": within this of the limit
 
 from envs.scoring import WINDOW_S as BALANCE_WINDOW_S
-from .files import publish
 from ..run.rollout import ARM_ID, PENDULUM_ID, make_env
 
 __all__ = ["PANEL_W", "PANEL_H", "FRAME_S", "AnimationError", "Scene", "scene_for", "frame_indices", "poses",
@@ -354,16 +353,9 @@ def _frames(panels: Sequence[_Panel], idx_per_panel: Sequence[np.ndarray], title
 
 def _write_gif(path, frames: Sequence[Image.Image], frame_ms: int) -> Path:
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix="." + path.stem, suffix=".gif")
-    os.close(fd)
-    try:
+    with atomic_path(path) as tmp:
         frames[0].save(tmp, format="GIF", save_all=True, append_images=list(frames[1:]), duration=frame_ms,
                        loop=0, optimize=False, disposal=1)
-        publish(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
     return path
 
 

@@ -1,61 +1,27 @@
-"""Results files, written atomically: a temporary file in the same folder, then ``os.replace``."""
+"""Results files, written atomically (:mod:`envs.files`: a temporary file in the same folder, then ``os.replace``)."""
 from __future__ import annotations
 
 import csv
 import io
 import json
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
-import numpy as np
+from envs.files import atomic_write, json_default, write_json_atomic
 
-__all__ = ["publish", "write_text", "write_json", "json_default", "csv_text"]
+__all__ = ["write_text", "write_json", "json_default", "csv_text"]
 
 
 # ------------------------------------------------------------------ atomic writes
 
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
-def publish(tmp: str, path) -> None:
-    """chmod the temporary file to what a plain open() would have made (mkstemp makes 0600), then os.replace."""
-    os.chmod(tmp, 0o666 & ~_umask())
-    os.replace(tmp, path)
-
-
 def write_text(path, text: str) -> Path:
-    """Write ``text`` to ``path`` atomically (temporary file in the same folder, then os.replace)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix="." + path.name, suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
-            f.write(text)
-        publish(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-    return path
-
-
-def json_default(o):
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, tuple):
-        return list(o)
-    raise TypeError(f"not JSON serializable: {type(o).__name__}")
+    """Write ``text`` to ``path`` atomically (:func:`envs.files.atomic_write`, UTF-8, line endings as given)."""
+    return atomic_write(path, text)
 
 
 def write_json(path, doc: Any) -> Path:
     """``doc`` as indented JSON (numpy scalars and arrays as numbers and lists; NaN refused), atomically."""
-    return write_text(path, json.dumps(doc, indent=1, default=json_default, allow_nan=False) + "\n")
+    return write_json_atomic(path, doc, indent=1, default=json_default, allow_nan=False)
 
 
 # ------------------------------------------------------------------ CSV

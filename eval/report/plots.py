@@ -1,12 +1,10 @@
 """Figures of an evaluation run (matplotlib, Agg backend); the animations are in :mod:`eval.report.animate`.
 
-Every function writes one file atomically (a temporary file in the same
-folder, then ``os.replace``) and returns its path.
+Every function writes one file atomically (:func:`envs.files.atomic_path`: a temporary file in the
+same folder, then ``os.replace``) and returns its path.
 """
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 from typing import Sequence
 
@@ -16,10 +14,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from envs.files import atomic_path  # noqa: E402
 from envs.scoring import REGION_DEG as UPRIGHT_DEG, STOP_DEV_DEG, WINDOW_S  # noqa: E402  (judged window, bands)
 
 from ..run.rollout import ARM_ID  # noqa: E402
-from .files import publish  # noqa: E402  (the one atomic-publish helper)
 
 __all__ = ["YLIM_PENDULUM", "COLORS", "trajectories", "LOG_DECADES", "use_log_scale", "bars", "heatmaps",
            "criteria_heatmap"]
@@ -35,16 +33,11 @@ def _color(i: int) -> str:
 
 def _save(fig, path: Path) -> Path:
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix="." + path.stem, suffix=path.suffix)
-    os.close(fd)
     try:
-        fig.savefig(tmp, dpi=110, bbox_inches="tight")
-        publish(tmp, path)
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=110, bbox_inches="tight")
     finally:
         plt.close(fig)
-        if os.path.exists(tmp):
-            os.remove(tmp)
     return path
 
 

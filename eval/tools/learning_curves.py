@@ -31,7 +31,7 @@ baselines as horizontal lines; PNGs and ``learning_curves.md`` in DIR.
 ``DIR/<task>_<A>_vs_<B>.md``: both families at every checkpoint they share, each run's final measure,
 and the difference of the final means with a 95 % Welch interval and the Welch t-test's p-value (e.g. one
 recipe trained on single envs and on the batched env).
-All writes are atomic (:func:`eval.report.files.write_text`).
+All writes are atomic (:func:`envs.files.atomic_write`).
 """
 from __future__ import annotations
 
@@ -47,6 +47,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from envs.files import atomic_write
 
 __all__ = ["LOGS_DIR", "BASELINES_CSV", "PEN", "ARM", "MEASURE", "CURVE_FIELDS", "CurveError", "score_row",
            "read_csv", "write_csv", "run_checkpoints", "log_run", "log_baselines", "t_quantile_975", "Curve",
@@ -110,13 +112,12 @@ def read_csv(path: Path) -> list[dict]:
 
 
 def write_csv(path: Path, rows: list[dict], fields) -> None:
-    from ..report.files import write_text
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=list(fields), lineterminator="\n")
     w.writeheader()
     for r in rows:
         w.writerow({k: _fmt(r.get(k)) for k in fields})
-    write_text(path, buf.getvalue())
+    atomic_write(path, buf.getvalue())
 
 
 def run_checkpoints(run_dir: Path) -> list[tuple[int, Path, Path | None]]:
@@ -294,7 +295,6 @@ def draw(curve: Curve, base_rows: list[dict]):
 
 def report(out_dir, logs_dir: Path = LOGS_DIR) -> Path:
     """PNG per (task, family) and ``learning_curves.md`` in ``out_dir`` from the logs alone."""
-    from ..report.files import write_text
     rows, base = load_logs(logs_dir)
     if not rows:
         raise CurveError(f"no curve logs under {logs_dir} (make them with `python -m eval.tools.learning_curves log`)")
@@ -317,9 +317,7 @@ def report(out_dir, logs_dir: Path = LOGS_DIR) -> Path:
         buf = io.BytesIO()
         fig.savefig(buf, format="png")
         plt.close(fig)
-        tmp = out_dir / f".{png}.tmp"
-        tmp.write_bytes(buf.getvalue())
-        tmp.replace(out_dir / png)
+        atomic_write(out_dir / png, buf.getvalue())
         col = MEASURE[c.env_id][0]
         lines += [f"## {c.env_id}: {c.group} ({', '.join(c.members)})", "", f"![{c.group}]({png})", "",
                   f"| env steps | {col} mean | 95 % interval |", "|---|---|---|"]
@@ -327,7 +325,7 @@ def report(out_dir, logs_dir: Path = LOGS_DIR) -> Path:
                   for s, m, lo, hi in zip(c.steps, c.mean, c.lo, c.hi)]
         bl = [f"{b['name']} {b[col]:.4g}" for b in base if b["env_id"] == c.env_id]
         lines += ["", "Baselines: " + (", ".join(bl) if bl else "not logged"), ""]
-    return write_text(out_dir / "learning_curves.md", "\n".join(lines) + "\n")
+    return atomic_write(out_dir / "learning_curves.md", "\n".join(lines) + "\n")
 
 
 def welch(a, b) -> dict:
@@ -352,7 +350,6 @@ def compare(groups, out_dir, env_id: str | None = None, logs_dir: Path = LOGS_DI
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from ..report.files import write_text
     if len(groups) != 2 or groups[0] == groups[1]:
         raise CurveError(f"compare takes two different families, got {list(groups)}")
     rows, base = load_logs(logs_dir)
@@ -397,9 +394,7 @@ def compare(groups, out_dir, env_id: str | None = None, logs_dir: Path = LOGS_DI
     buf = io.BytesIO()
     fig.savefig(buf, format="png")
     plt.close(fig)
-    tmp = out_dir / f".{stem}.png.tmp"
-    tmp.write_bytes(buf.getvalue())
-    tmp.replace(out_dir / f"{stem}.png")
+    atomic_write(out_dir / f"{stem}.png", buf.getvalue())
 
     def cell(c, k):
         if not np.isfinite(c.lo[k]):
@@ -431,7 +426,7 @@ def compare(groups, out_dir, env_id: str | None = None, logs_dir: Path = LOGS_DI
         lines += [f"Difference {b.group} − {a.group}: {w['diff']:.4g}, 95 % Welch interval "
                   f"[{w['lo']:.4g}, {w['hi']:.4g}] ({w['dof']:.1f} degrees of freedom), Welch t-test p = "
                   f"{w['p']:.2g}."]
-    return write_text(out_dir / f"{stem}.md", "\n".join(lines) + "\n")
+    return atomic_write(out_dir / f"{stem}.md", "\n".join(lines) + "\n")
 
 
 @dataclass

@@ -14,7 +14,7 @@
 * Nam & Yi pendulum, Fig. 2-3: drawn by ``eval.tools.pendulum_figures.draw(out_dir)`` when
   that module exists (it is optional here).
 
-Every file is written atomically (temporary file, then ``os.replace``); the list of
+Every file is written atomically (:func:`envs.files.atomic_path`: temporary file, then ``os.replace``); the list of
 files written is printed at the end.
 """
 from __future__ import annotations
@@ -22,7 +22,6 @@ from __future__ import annotations
 import argparse
 import importlib
 import os
-import tempfile
 
 import matplotlib
 
@@ -30,6 +29,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from envs.files import atomic_path  # noqa: E402
 from envs.progress import progress_bar  # noqa: E402
 
 __all__ = ["CONTROLLERS", "REFERENCES", "PAPER_FIGURES", "JOINT_COLORS", "simulate_arm", "draw_arm",
@@ -82,19 +82,9 @@ def _rms(x):
 
 
 def _save(fig, path: str) -> str:
-    directory = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=directory, prefix=".tmp-", suffix=".png")
     try:
-        with os.fdopen(fd, "wb") as f:
+        with atomic_path(path) as tmp, open(tmp, "wb") as f:
             fig.savefig(f, format="png", dpi=110)
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)       # mkstemp creates 0600; give the file normal permissions
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
     finally:
         plt.close(fig)
     return path

@@ -23,8 +23,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import tempfile
 from pathlib import Path
 
 import matplotlib
@@ -32,6 +30,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+from envs.files import atomic_path, atomic_write  # noqa: E402
 
 __all__ = ["SFC_COLOR", "FUZZY_COLOR", "paper_run", "recovery_figure", "snapshot_times", "snapshots_figure",
            "survey_figure", "draw", "main"]
@@ -41,16 +41,11 @@ SFC_COLOR, FUZZY_COLOR = "#cfe8cf", "#f6dcc0"
 
 def _save(fig, path: Path) -> str:
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix="." + path.stem, suffix=".png")
-    os.close(fd)
     try:
-        fig.savefig(tmp, dpi=110, bbox_inches="tight")
-        os.replace(tmp, path)
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=110, bbox_inches="tight")
     finally:
         plt.close(fig)
-        if os.path.exists(tmp):
-            os.remove(tmp)
     return str(path)
 
 
@@ -271,11 +266,7 @@ def main(argv=None) -> int:
         from baselines.pendulum import survey_starts
 
         survey = survey_starts(range(a.survey), tuple(a.controllers.split(",")))
-        Path(a.out).mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=a.out, suffix=".tmp")
-        with os.fdopen(fd, "w") as f:
-            json.dump(survey, f, indent=1)
-        os.replace(tmp, Path(a.out) / "pendulum_survey.json")
+        atomic_write(Path(a.out) / "pendulum_survey.json", json.dumps(survey, indent=1))
     for p in draw(a.out, survey):
         print(p)
     return 0

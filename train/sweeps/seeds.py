@@ -186,7 +186,7 @@ def run_seeds(env_id: str, seed_args: dict[int, dict], timesteps: int, state_pat
     ------
     RuntimeError : a seed's run failed or ended without finishing (its output names it).
     """
-    from ..run import write_atomic
+    from envs.files import write_json_atomic
     state_path = Path(state_path)
     state = json.loads(state_path.read_text()) if state_path.is_file() else None
     means = SeedMeans(env_id, sorted(seed_args), timesteps, state)
@@ -197,7 +197,7 @@ def run_seeds(env_id: str, seed_args: dict[int, dict], timesteps: int, state_pat
 
     def save() -> None:
         state_path.parent.mkdir(parents=True, exist_ok=True)
-        write_atomic(state_path, json.dumps(means.state(), indent=1) + "\n")
+        write_json_atomic(state_path, means.state(), indent=1)
 
     def flush() -> None:
         for m in means.ready():

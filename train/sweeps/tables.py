@@ -2,11 +2,13 @@
 from __future__ import annotations
 
 import csv
+import io
 import json
-import os
 from pathlib import Path
 
 import yaml
+
+from envs.files import atomic_write
 
 from .overrides import apply_overrides, trial_overrides
 from .seeds import trial_info
@@ -77,22 +79,19 @@ def write_results(sw: Sweep, out: Path, grid) -> list[dict]:
     cols = ["rank", "trial_id", "status", "algo", "env_id", "seed", *params, "metric", "best_metric",
             "balanced_fraction", "rms_theta1_deg", "rms_deg", "mean_reward", "timesteps", "wall_time_s", "run_dir",
             "overrides"]
-    tmp = out / "results.csv.tmp"
-    with open(tmp, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=cols)
-        w.writeheader()
-        for r in rows:
-            w.writerow({c: r.get(c, "") if r.get(c) is not None else "" for c in cols})
-    os.replace(tmp, out / "results.csv")
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=cols)
+    w.writeheader()
+    for r in rows:
+        w.writerow({c: r.get(c, "") if r.get(c) is not None else "" for c in cols})
+    atomic_write(out / "results.csv", buf.getvalue())
     md_cols = [c for c in cols if c not in ("run_dir", "overrides")]
     lines = [f"# Sweep {sw.name}", "", f"sweep file `{sw.path.name}` (sha256 {sw.sha256[:12]}), metric `{sw.metric}` "
              f"({sw.mode}), {len(rows)} trials, {len(scored)} finished with a metric.", "",
              "| " + " | ".join(md_cols) + " |", "|" + "---|" * len(md_cols)]
     for r in rows:
         lines.append("| " + " | ".join(_md(r.get(c)) for c in md_cols) + " |")
-    tmp = out / "results.md.tmp"
-    tmp.write_text("\n".join(lines) + "\n")
-    os.replace(tmp, out / "results.md")
+    atomic_write(out / "results.md", "\n".join(lines) + "\n")
     if scored:
         write_best_yml(sw, out, scored[0])
     return rows
@@ -107,9 +106,7 @@ def write_best_yml(sw: Sweep, out: Path, row: dict) -> None:
     header = (f"# {row['algo']} hyperparameters from sweep {sw.name} (sweep file sha256 {sw.sha256[:12]}), "
               f"best trial {row['trial_id']}: {sw.metric} = {row['metric']:.4g}\n"
               f"# train with: python -m train --algo {row['algo']} --env {row['env_id']} --conf-file best.yml\n")
-    tmp = out / "best.yml.tmp"
-    tmp.write_text(header + yaml.safe_dump({row["env_id"]: section}, sort_keys=False))
-    os.replace(tmp, out / "best.yml")
+    atomic_write(out / "best.yml", header + yaml.safe_dump({row["env_id"]: section}, sort_keys=False))
 
 
 def _cell(v):

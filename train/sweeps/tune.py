@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from envs.files import write_json_atomic
 from envs.progress import progress_bar
 
 from ..run import TrainArgs, train
@@ -176,9 +177,7 @@ def prepare_folder(sw: Sweep, out: Path, resume: bool, flag: str = "--resume") -
         meta = {"sha256": sw.sha256, "sweep_file": str(sw.path), "name": sw.name, "kind": sw.kind,
                 "metric": sw.metric, "mode": sw.mode,
                 "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
-        tmp = meta_path.with_name("sweep.json.tmp")
-        tmp.write_text(json.dumps(meta, indent=1) + "\n")
-        os.replace(tmp, meta_path)
+        write_json_atomic(meta_path, meta, indent=1)
         (out / "sweep.yml").write_bytes(sw.path.read_bytes())
 
 
