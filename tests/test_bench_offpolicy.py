@@ -153,7 +153,8 @@ def test_each_evaluation_is_logged_with_its_cpu_and_wall_seconds(tmp_path):
             assert e["eval_cpu_s"] >= prev["eval_cpu_s"]
 
 
-def test_sbx_sac_names_its_missing_package(monkeypatch):
+@pytest.mark.parametrize("algo", ["sbx-sac", "sbx-tqc", "sbx-crossq"])
+def test_sbx_algos_name_their_missing_package(monkeypatch, algo):
     from agents import algos
     from train.run import TrainArgs, TrainError, make_config
     real = importlib.import_module
@@ -163,10 +164,10 @@ def test_sbx_sac_names_its_missing_package(monkeypatch):
             raise ModuleNotFoundError(f"No module named {name!r}", name=name)
         return real(name, *args, **kwargs)
     monkeypatch.setattr(algos.importlib, "import_module", without_sbx)
-    with pytest.raises(algos.MissingPackageError, match="optional package 'sbx-rl'.*make setup-sbx"):
-        algos.algo_class("sbx-sac")
+    with pytest.raises(algos.MissingPackageError, match=f"algo '{algo}' needs the optional package 'sbx-rl'.*make setup-sbx"):
+        algos.algo_class(algo)
     assert isinstance(algos.MissingPackageError("x"), algos.AlgoError)
     assert algos.algo_class("sac").__name__ == "SAC"  # the others unaffected
     with pytest.raises(TrainError, match="sbx-rl"):
-        make_config(TrainArgs(algo="sbx-sac", env=PEN, out="/nonexistent/never-written"))
-    assert "sbx-sac" in algos.ALGOS and "sbx-sac" in algos.OFF_POLICY and "sbx-sac" in cfgmod.ALGOS
+        make_config(TrainArgs(algo=algo, env=PEN, out="/nonexistent/never-written"))
+    assert algo in algos.ALGOS and algo in algos.OFF_POLICY and algo in cfgmod.ALGOS
