@@ -4,15 +4,15 @@ Each write goes to a temporary file in the target's own folder (same file system
 ``os.replace`` is an atomic rename), named ``.<name>.<random>.tmp<suffix>``: hidden, unique per
 writer (two processes writing the same file never share a temporary name), and ending in the
 target's suffix, so writers that pick a format from the file name (matplotlib's ``savefig``,
-``numpy.savez``) see the right one.  Before the rename the temporary file is
+``numpy.savez``) see the right one.  Before the rename the temporary file is given the permissions a
+plain ``open(path, "w")`` would have made (``0o666`` less the umask; ``tempfile.mkstemp`` makes ``0o600``).
 
-* flushed to disk (``os.fsync``): without it, a power loss after the rename can leave the new name
-  pointing at an empty file on ext4 and other delayed-allocation file systems; it costs about
-  0.75 ms per file on this machine's disk (60 kB files, 1.05 ms with it, 0.31 ms without), nothing
-  beside an evaluation's or a training run's work.  The folder itself is not fsynced: after a power
-  loss the rename may be undone, which leaves the old file, still whole;
-* given the permissions a plain ``open(path, "w")`` would have made (``0o666`` less the umask;
-  ``tempfile.mkstemp`` makes ``0o600``).
+The guarantee is against an interrupted or failing process (Ctrl-C, a crash, a full disk), the case a
+resumable run meets: the target is the old file or the new one, whole.  It is not a guarantee against a
+power loss or a kernel crash: the temporary file is not fsynced before the rename (on ext4 a power loss
+right after it can leave the new name on an empty file).  fsync was measured and left out: it cost
+5.7 s of the 36 s of `tests/test_sweep.py`'s two-seed search (a search rewrites its tables and
+``sweep.json`` at every reported result), about 0.75 ms a file on this machine's disk.
 
 On any failure (including ``KeyboardInterrupt``) the temporary file is removed and the old file, if
 there was one, is left as it was.  Missing parent folders are created.
@@ -71,12 +71,7 @@ def _target(path) -> Path:
 
 
 def _publish(tmp: str, path: Path) -> None:
-    """fsync ``tmp``, give it a new file's permissions, rename it to ``path``."""
-    fd = os.open(tmp, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
+    """Give ``tmp`` a new file's permissions and rename it to ``path`` (no fsync: the module's notes)."""
     os.chmod(tmp, _NEW_FILE_MODE & ~umask())
     os.replace(tmp, path)
 
@@ -106,7 +101,7 @@ def atomic_path(path) -> Iterator[Path]:
     Notes
     -----
     If the block raises, the temporary file is removed, ``path`` is left as it was and the exception
-    propagates.  On success the file is fsynced, chmodded to ``0o666`` less the umask and renamed.
+    propagates.  On success the file is chmodded to ``0o666`` less the umask and renamed.
 
     Examples
     --------
