@@ -12,7 +12,7 @@ resumable run meets: the target is the old file or the new one, whole.  It is no
 power loss or a kernel crash: the temporary file is not fsynced before the rename (on ext4 a power loss
 right after it can leave the new name on an empty file).  fsync was measured and left out: it cost
 5.7 s of the 36 s of `tests/test_sweep.py`'s two-seed search (a search rewrites its tables and
-``sweep.json`` at every reported result), about 0.75 ms a file on this machine's disk.
+``sweep.json`` at every reported result; the test timed with and without it).
 
 On any failure (including ``KeyboardInterrupt``) the temporary file is removed and the old file, if
 there was one, is left as it was.  Missing parent folders are created.
