@@ -268,7 +268,6 @@ class PlanarRobotVectorEnv(VectorEnv):
         self._pulse = [pi.pulse for pi in self.protos]                                    # parsed, per env
         # the curriculum's fraction of each env and the spec its next resets draw from (narrow(spec, f), one
         # object per distinct fraction in use: the protos may be one object shared by several envs)
-        self._fractions = np.ones(N)
         self._row_specs = [spec] * N
         self._row_keys = [(1.0, None)] * N         # (fraction, centre items) of each env's narrowed spec
         self._narrowed = {(1.0, None): spec}
@@ -376,7 +375,6 @@ class PlanarRobotVectorEnv(VectorEnv):
                                            f"'task' or a mapping, got {centre!r}"[:300])
         if not mask.any():
             return
-        self._fractions[mask] = f
         for i in np.flatnonzero(mask):
             c = self.protos[i]._task_centre if centre == "task" else centre
             key = (f, None if c is None or f == 1.0 else tuple(sorted(c.items())))
@@ -395,14 +393,14 @@ class PlanarRobotVectorEnv(VectorEnv):
     @property
     def randomize_fractions(self) -> np.ndarray:
         """Each env's curriculum fraction, (N,) (a copy): what its next reset draws with (1.0: the spec itself)."""
-        return self._fractions.copy()
+        return np.array([k[0] for k in self._row_keys])
 
     @property
     def randomize_fraction(self) -> float:
         """The curriculum's fraction the next resets draw with (1.0: the spec itself) when every env has the
         same one; when the envs' fractions differ (a per-row ``set_randomize_fraction``), the largest of them
         (``randomize_fractions`` has each env's)."""
-        return float(self._fractions.max())
+        return float(max(k[0] for k in self._row_keys))
 
     def _episode_setup(self, i: int, phase: float, plant=None, disturbance=None) -> None:
         """Env ``i``'s physical parameters for its new episode, from ``plant`` and ``disturbance``
