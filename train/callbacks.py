@@ -12,7 +12,6 @@
   (``wall_s``) and the CPU seconds spent in the evaluations so far (``eval_cpu_s``) -- what
   ``python -m train.bench_offpolicy`` reads.
 * :class:`SaveBestStats` -- saves the VecNormalize statistics beside a new best model.
-* :class:`PrunedCheckpoint` -- periodic checkpoints keeping only the newest replay buffer.
 * :class:`StopOnFlag` -- a clean stop at the next env step once a flag is set (Ctrl-C / SIGTERM).
 * :class:`Progress` -- a one-line tqdm bar of env steps with the time left, on a terminal only.
 """
@@ -25,26 +24,15 @@ from pathlib import Path
 from typing import Callable
 
 import numpy as np
-from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
+from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 
+from envs.files import atomic_path
 from envs.progress import on_terminal, progress_bar  # noqa: F401  (on_terminal: re-exported)
 
-__all__ = ["TaskEval", "SaveBestStats", "PrunedCheckpoint", "StopOnFlag", "Progress", "on_terminal",
-           "prune_replay_buffers", "task_metrics"]
+__all__ = ["TaskEval", "SaveBestStats", "StopOnFlag", "Progress", "on_terminal",
+           "task_metrics"]
 
 PEN, ARM = "DoublePendulumBalance-v0", "TwoLinkArmTracking-v0"
-
-
-def prune_replay_buffers(run_dir: Path) -> None:
-    """Delete all but the newest replay-buffer checkpoint in ``run_dir/checkpoints``."""
-    import re
-    bufs = []
-    for p in (Path(run_dir) / "checkpoints").glob("rl_model_replay_buffer_*_steps.pkl"):
-        m = re.fullmatch(r"rl_model_replay_buffer_(\d+)_steps\.pkl", p.name)
-        if m:
-            bufs.append((int(m.group(1)), p))
-    for _, p in sorted(bufs)[:-1]:
-        p.unlink()
 
 
 def task_metrics(env_id: str, episodes: list[dict], dt: float, max_steps: int) -> dict:
@@ -166,22 +154,9 @@ class SaveBestStats(BaseCallback):
     def _on_step(self) -> bool:
         vn = self.model.get_vec_normalize_env()
         if vn is not None:
-            vn.save(str(self.run_dir / "best_vecnormalize.pkl"))
+            with atomic_path(self.run_dir / "best_vecnormalize.pkl") as tmp:
+                vn.save(str(tmp))
         return True
-
-
-class PrunedCheckpoint(CheckpointCallback):
-    """CheckpointCallback that keeps only the newest replay buffer (each is tens of MB)."""
-
-    def __init__(self, *args, run_dir: Path, off_policy: bool, **kwargs):
-        super().__init__(*args, **kwargs)
-        self.run_dir, self.off_policy = Path(run_dir), off_policy
-
-    def _on_step(self) -> bool:
-        ok = super()._on_step()
-        if self.off_policy and self.n_calls % self.save_freq == 0:
-            prune_replay_buffers(self.run_dir)
-        return ok
 
 
 class StopOnFlag(BaseCallback):

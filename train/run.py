@@ -24,7 +24,6 @@ import json
 import math
 import os
 import platform
-import re
 import signal
 import threading
 import time
@@ -37,6 +36,7 @@ import yaml
 from envs.files import atomic_write, json_default, write_json_atomic
 
 from . import config as cfgmod
+from .checkpoints import Checkpoints, latest_checkpoint, save_checkpoint, save_final
 
 __all__ = ["TrainArgs", "TrainError", "RunResult", "run_engine", "train", "make_config", "make_envs", "make_model",
            "make_callbacks", "learn", "save", "default_eval_schedule", "eval_command", "check_seed", "steps_run",
@@ -303,31 +303,6 @@ def choose_vec(env_id: str, env_kwargs: dict, wrapper, requested: str | None) ->
     return vec, kw, note
 
 
-def latest_checkpoint(run_dir: Path):
-    """(steps, model zip) of the newest checkpoint in run_dir/checkpoints, or None."""
-    best = None
-    for p in (Path(run_dir) / "checkpoints").glob("rl_model_*_steps.zip"):
-        m = re.fullmatch(r"rl_model_(\d+)_steps\.zip", p.name)
-        if m and (best is None or int(m.group(1)) > best[0]):
-            best = (int(m.group(1)), p)
-    return best
-
-
-def save_checkpoint(model, run_dir: Path, off_policy: bool) -> int:
-    from .callbacks import prune_replay_buffers
-    ck = Path(run_dir) / "checkpoints"
-    ck.mkdir(parents=True, exist_ok=True)
-    n = int(model.num_timesteps)
-    model.save(ck / f"rl_model_{n}_steps.zip")
-    vn = model.get_vec_normalize_env()
-    if vn is not None:
-        vn.save(str(ck / f"rl_model_vecnormalize_{n}_steps.pkl"))
-    if off_policy:
-        model.save_replay_buffer(ck / f"rl_model_replay_buffer_{n}_steps.pkl")
-        prune_replay_buffers(run_dir)
-    return n
-
-
 def _json_default(o):
     """numpy scalars and arrays as numbers and lists (:func:`envs.files.json_default`), anything else as its str."""
     try:
@@ -469,7 +444,7 @@ def make_model(args: TrainArgs, res: dict, venv, ck, run_dir: Path):
 def make_callbacks(args: TrainArgs, cfg: dict, res: dict, eval_env, run_dir: Path, stop: dict):
     """(CallbackList, the TaskEval callback, eval_freq, eval_episodes, save_freq)."""
     from stable_baselines3.common.callbacks import CallbackList
-    from .callbacks import PrunedCheckpoint, Progress, SaveBestStats, StopOnFlag, TaskEval
+    from .callbacks import Progress, SaveBestStats, StopOnFlag, TaskEval
     total, n_envs = cfg["n_timesteps"], res["n_envs"]
     d_freq, d_eps = default_eval_schedule(total, res["episode_steps"])
     eval_freq = args.eval_freq or d_freq
@@ -480,9 +455,7 @@ def make_callbacks(args: TrainArgs, cfg: dict, res: dict, eval_env, run_dir: Pat
                        callback_on_new_best=SaveBestStats(run_dir), n_eval_episodes=eval_episodes,
                        eval_freq=max(eval_freq // n_envs, 1), log_path=str(run_dir),
                        best_model_save_path=str(run_dir / "best"), deterministic=True, verbose=0)
-    ck_cb = PrunedCheckpoint(save_freq=max(save_freq // n_envs, 1), save_path=str(run_dir / "checkpoints"),
-                             name_prefix="rl_model", save_replay_buffer=args.algo in cfgmod.OFF_POLICY,
-                             save_vecnormalize=True, run_dir=run_dir, off_policy=args.algo in cfgmod.OFF_POLICY)
+    ck_cb = Checkpoints(save_freq=max(save_freq // n_envs, 1), run_dir=run_dir, off_policy=args.algo in cfgmod.OFF_POLICY)
     # checkpoint before evaluation: a reported evaluation always has a checkpoint at its step
     cbs = [StopOnFlag(stop), ck_cb, eval_cb]
     if args.progress_bar:
@@ -515,10 +488,7 @@ def save(args: TrainArgs, model, cfg: dict, run_dir: Path, status: str, session:
     """Final model and stats (finished runs), and ``run.json`` (every run), written atomically."""
     import numpy as np
     if status == "finished":
-        model.save(run_dir / "model.zip")
-        vn = model.get_vec_normalize_env()
-        if vn is not None:
-            vn.save(str(run_dir / "vecnormalize.pkl"))
+        save_final(model, run_dir)
         if (run_dir / "best" / "best_model.zip").is_file():
             os.replace(run_dir / "best" / "best_model.zip", run_dir / "best_model.zip")
     if (run_dir / "best").is_dir() and not any((run_dir / "best").iterdir()):
