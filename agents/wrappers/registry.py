@@ -6,12 +6,13 @@ from __future__ import annotations
 import gymnasium as gym
 
 from .curricula import ArmPayloadMix, PendulumStartCurriculum, RandomizationCurriculum
+from .history import HistoryError, ObsActionHistory, check_history_kwargs, history_dim
 from .observations import ArmFineError, ArmTrackingError, PendulumFineObs
 from .priors import ActionScale, ArmComputedTorque, PendulumStateFeedback
 from .rewards import ArmTrackingReward, PendulumAliveBonus
 
 __all__ = ["WRAPPERS", "get_wrapper", "normalize_spec", "apply_wrappers", "obs_transforms", "action_transforms",
-           "raw_obs_dim"]
+           "raw_obs_dim", "split_history"]
 
 
 #: wrapper name (as written in the hyperparameter files) -> class
@@ -27,6 +28,7 @@ WRAPPERS = {
     "agents.wrappers.RandomizationCurriculum": RandomizationCurriculum,
     "agents.wrappers.PendulumFineObs": PendulumFineObs,
     "agents.wrappers.ArmFineError": ArmFineError,
+    "agents.wrappers.ObsActionHistory": ObsActionHistory,
 }
 
 
@@ -76,8 +78,41 @@ def apply_wrappers(env: gym.Env, spec, evaluation: bool = False) -> gym.Env:
     return env
 
 
+def split_history(spec) -> tuple[list, dict | None, list]:
+    """``(inside, kwargs, outside)``: a spec split at its :class:`ObsActionHistory`: the specs (lists of
+    ``{name: kwargs}``) of the wrappers before it in the list and after it, and its checked kwargs
+    ``{"obs_steps", "action_steps"}``; ``(the whole spec, None, [])`` when it has none.
+
+    Raises
+    ------
+    HistoryError
+        The spec has more than one :class:`ObsActionHistory` (one history holds everything two would), or
+        its kwargs are bad.
+    """
+    items = normalize_spec(spec)
+    at = [i for i, (n, _) in enumerate(items) if getattr(get_wrapper(n), "stateful", False)]
+    if not at:
+        return [{n: kw} for n, kw in items], None, []
+    if len(at) > 1:
+        raise HistoryError(f"an env_wrapper spec takes one ObsActionHistory, this one has {len(at)}")
+    i = at[0]
+    o, a = check_history_kwargs(**items[i][1])
+    return ([{n: kw} for n, kw in items[:i]], {"obs_steps": o, "action_steps": a},
+            [{n: kw} for n, kw in items[i + 1:]])
+
+
 def obs_transforms(spec) -> list:
-    """The observation transforms of a wrapper spec, in order (what a Policy applies to raw observations)."""
+    """The observation transforms of a wrapper spec, in order (what a Policy applies to raw observations).
+
+    Raises
+    ------
+    HistoryError
+        The spec holds an :class:`ObsActionHistory`, which is no pure transform: split the spec at it
+        (:func:`split_history`) and take the transforms of each side.
+    """
+    if split_history(spec)[1] is not None:
+        raise HistoryError("this env_wrapper spec holds ObsActionHistory, whose observation has a state: take "
+                           "obs_transforms of each side of split_history(spec)")
     return [get_wrapper(n).transform for n, _ in normalize_spec(spec) if hasattr(get_wrapper(n), "transform")]
 
 
@@ -99,7 +134,26 @@ def action_transforms(spec) -> list:
     return out[::-1]  # the outermost wrapper sees the agent's action first
 
 
-def raw_obs_dim(spec, model_obs_dim: int) -> int:
-    """The env's observation size before the spec's observation wrappers."""
-    obs_wrappers = [get_wrapper(n) for n, _ in normalize_spec(spec) if hasattr(get_wrapper(n), "transform")]
-    return obs_wrappers[0].n_in if obs_wrappers else model_obs_dim
+def raw_obs_dim(spec, model_obs_dim: int, act_dim: int | None = None) -> int:
+    """The env's observation size before the spec's observation wrappers.
+
+    When an :class:`ObsActionHistory` is the first of them, the size is that of its input, ``(n − m·n_a) /
+    (1 + k)`` with ``n`` its output size (the next observation wrapper's input, or ``model_obs_dim``),
+    which needs ``act_dim`` (:math:`n_a`).
+    """
+    obs_wrappers = [(get_wrapper(n), kw) for n, kw in normalize_spec(spec)
+                    if hasattr(get_wrapper(n), "transform") or getattr(get_wrapper(n), "stateful", False)]
+    if not obs_wrappers:
+        return model_obs_dim
+    cls, kw = obs_wrappers[0]
+    if not getattr(cls, "stateful", False):
+        return cls.n_in
+    if act_dim is None:
+        raise HistoryError("raw_obs_dim of a spec that starts with ObsActionHistory needs act_dim")
+    o, a = check_history_kwargs(**kw)
+    n_out = obs_wrappers[1][0].n_in if len(obs_wrappers) > 1 else int(model_obs_dim)
+    d, rest = divmod(n_out - a * int(act_dim), 1 + o)
+    if rest or d < 1 or history_dim(d, int(act_dim), o, a) != n_out:
+        raise HistoryError(f"an observation of {n_out} values is no ObsActionHistory(obs_steps={o}, "
+                           f"action_steps={a}) of a {act_dim}-dim action")
+    return d

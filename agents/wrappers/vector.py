@@ -24,6 +24,8 @@ from gymnasium.vector import AutoresetMode, VectorActionWrapper, VectorEnv, Vect
 from gymnasium.vector.utils import batch_space
 
 from .curricula import ArmPayloadMix, PendulumStartCurriculum, RandomizationCurriculum
+from .history import (HistoryError, ObsActionHistory, check_history_kwargs, check_history_spaces, fresh_history,
+                      history_dim, push, stack_history)
 from .nominal import pendulum_lqr_cost_matrix
 from .observations import ArmFineError, ArmTrackingError, PendulumFineObs
 from .priors import ActionScale, ArmComputedTorque, PendulumStateFeedback
@@ -33,7 +35,7 @@ from .rewards import (ArmTrackingReward, PendulumAliveBonus, check_terminate_deg
 
 __all__ = ["BATCHED", "NOT_BATCHED", "VectorObsTransform", "VectorActionScale", "VectorPrior",
            "VectorArmTrackingReward", "VectorPendulumAliveBonus", "VectorPendulumStartCurriculum",
-           "VectorRandomizationCurriculum",
+           "VectorRandomizationCurriculum", "VectorObsActionHistory",
            "unbatchable", "apply_vector_wrappers", "reset_rows"]
 
 #: single-env wrappers that have no batched form, and why (the run falls back to single envs)
@@ -381,6 +383,50 @@ class VectorRandomizationCurriculum(VectorWrapper):
         return obs, r, term, trunc, info
 
 
+class VectorObsActionHistory(VectorWrapper):
+    """:class:`ObsActionHistory` over the batch: each row's buffers (its previous observations and last
+    actions), updated by the single wrapper's functions (:func:`~agents.wrappers.history.push`,
+    :func:`~agents.wrappers.history.stack_history`) and made fresh for the rows a reset resets
+    (:func:`reset_rows`: every row, or ``options["reset_mask"]``).  Needs ``autoreset_mode="disabled"``
+    (the batched training VecEnv's): under an autoreset mode the env would reset rows inside ``step``,
+    unseen by the buffers."""
+
+    single_cls = ObsActionHistory
+
+    def __init__(self, env: VectorEnv, **kwargs):
+        super().__init__(env)
+        self.obs_steps, self.action_steps = check_history_kwargs(**kwargs)
+        _need_disabled(env, "ObsActionHistory")
+        self.n_obs, self.n_act = check_history_spaces(env.single_observation_space, env.single_action_space)
+        n = history_dim(self.n_obs, self.n_act, self.obs_steps, self.action_steps)
+        self.single_observation_space = spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float32)
+        self.observation_space = batch_space(self.single_observation_space, env.num_envs)
+        self._obs = None
+        self._obs_prev = np.zeros((env.num_envs, self.obs_steps, self.n_obs), np.float32)
+        self._act_prev = np.zeros((env.num_envs, self.action_steps, self.n_act), np.float32)
+
+    def reset(self, *, seed=None, options=None):
+        obs, info = self.env.reset(seed=seed, options=options)
+        rows = reset_rows(self, options)
+        obs = np.asarray(obs, dtype=np.float32).reshape(self.num_envs, self.n_obs)
+        if self._obs is None and not rows.all():
+            raise HistoryError("ObsActionHistory (batched): a partial reset before the first reset of every env")
+        self._obs = obs.copy()   # a partial reset returns every env's observation (the others unchanged)
+        self._obs_prev[rows], self._act_prev[rows] = fresh_history(obs[rows], self.obs_steps, self.action_steps,
+                                                                   self.n_act)
+        return stack_history(self._obs, self._obs_prev, self._act_prev), info
+
+    def step(self, actions):
+        if self._obs is None:
+            raise HistoryError("ObsActionHistory (batched): step() before reset()")
+        a = np.clip(np.asarray(actions, dtype=np.float32).reshape(self.num_envs, self.n_act), -1.0, 1.0)
+        self._act_prev = push(self._act_prev, a)
+        obs, r, term, trunc, info = self.env.step(actions)
+        self._obs_prev = push(self._obs_prev, self._obs)
+        self._obs = np.asarray(obs, dtype=np.float32).reshape(self.num_envs, self.n_obs).copy()
+        return stack_history(self._obs, self._obs_prev, self._act_prev), r, term, trunc, info
+
+
 #: single-env wrapper class -> a function (vector env, **kwargs) -> its batched form
 BATCHED = {
     ArmTrackingError: lambda env: VectorObsTransform(env, ArmTrackingError),
@@ -393,6 +439,7 @@ BATCHED = {
     PendulumAliveBonus: VectorPendulumAliveBonus,
     PendulumStartCurriculum: VectorPendulumStartCurriculum,
     RandomizationCurriculum: VectorRandomizationCurriculum,
+    ObsActionHistory: VectorObsActionHistory,
 }
 
 
