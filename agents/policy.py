@@ -15,6 +15,15 @@ the caller holds it (the one episode loop, :mod:`envs.episode`, passes it back e
 ``episode_start`` true at an episode's first step, which zeroes that row's state), so the :class:`Policy`
 object itself holds no state and row i of a batch is the episode of row i alone.
 
+An agent trained with :class:`agents.wrappers.ObsActionHistory` (its previous observations and last
+actions in the observation) has its history carried the same way: ``state`` is ``(obs_prev, act_prev)``,
+``(n, obs_steps, d)`` and ``(n, action_steps, n_a)`` float32 (the buffers of
+:mod:`agents.wrappers.history`, ``d`` the size of the observation the history wraps), made fresh for the
+rows whose ``episode_start`` is true (the first observation repeated, zero actions, as the wrapper's
+reset), and the action recorded is the one the wrapper saw in training (after the action transforms of
+the wrappers outside it, clipped to [-1, 1]).  A recurrent agent with a history is refused (one ``state``
+per agent).
+
 Security: a stable-baselines3 zip and a VecNormalize pickle execute pickled
 code when loaded.  :func:`agents.load` loads only files whose sha256 matches
 ``agents/trained/manifest.json``; :func:`load_run` (a fresh training run of
@@ -30,7 +39,8 @@ import numpy as np
 import yaml
 
 from .algos import RECURRENT, algo_class
-from .wrappers import action_transforms, normalize_spec, obs_transforms, raw_obs_dim
+from .wrappers import action_transforms, obs_transforms, raw_obs_dim, split_history
+from .wrappers.history import fresh_history, history_dim, push, stack_history
 
 #: env kwargs that change what an observation/action means or when it is taken:
 #: an agent trained with them must be evaluated with the same values.  The other
@@ -103,18 +113,35 @@ class Policy:
         self.env_kwargs = dict(env_kwargs or {})
         self.train_env_kwargs = dict(train_env_kwargs or {})
         self.wrapper_name = wrapper
-        normalize_spec(wrapper)
-        self._transforms = obs_transforms(wrapper)
-        self._action_transforms = action_transforms(wrapper)
+        inside, self.history, outside = split_history(wrapper)   # history: None or its kwargs
+        self._transforms = obs_transforms(inside)           # the whole spec's when it has no history
+        self._outer_transforms = obs_transforms(outside)
+        self._action_transforms = action_transforms(inside)
+        self._outer_action_transforms = action_transforms(outside)
         self.meta = dict(meta or {})
         self.recurrent = algo in RECURRENT
         if self.recurrent != hasattr(getattr(model, "policy", None), "lstm_hidden_state_shape"):
             raise ValueError(f"{name}: algo {algo!r} {'is' if self.recurrent else 'is not'} recurrent but its model "
                              f"{type(getattr(model, 'policy', model)).__name__} {'has no' if self.recurrent else 'has an'}"
                              f" LSTM state")
+        if self.recurrent and self.history is not None:
+            raise ValueError(f"{name}: a recurrent agent ({algo!r}) with agents.wrappers.ObsActionHistory is not "
+                             f"supported: predict's state is the LSTM's (h, c), and the LSTM keeps its own memory")
         n_model = int(model.observation_space.shape[0])
-        self.obs_dim = raw_obs_dim(wrapper, n_model)
         self.act_dim = int(model.action_space.shape[0])
+        self.obs_dim = raw_obs_dim(wrapper, n_model, self.act_dim)
+        self._hist_dim = None   # the size of the observation the history wraps
+        if self.history is not None:
+            seen = np.zeros((1, self.obs_dim), np.float32)
+            for transform in self._transforms:
+                seen = transform(seen)
+            self._hist_dim = int(seen.shape[-1])
+            x = np.zeros((1, history_dim(self._hist_dim, self.act_dim, **self.history)), np.float32)
+            for transform in self._outer_transforms:
+                x = transform(x)
+            if x.shape[-1] != n_model:
+                raise ValueError(f"{name}: its env_wrapper spec gives observations of {x.shape[-1]} values, the "
+                                 f"model expects {n_model}")
         if obs_stats is not None:
             self._mean = np.asarray(obs_stats["mean"], dtype=np.float64)
             self._std = np.sqrt(np.asarray(obs_stats["var"], dtype=np.float64) + float(obs_stats["epsilon"]))
@@ -135,11 +162,15 @@ class Policy:
         return f"Policy({self.name!r}, algo={self.algo!r}, env_id={self.env_id!r}, env_kwargs={self.env_kwargs})"
 
     def reset(self) -> None:
-        """Nothing to reset: MLP agents are stateless, and a recurrent agent's state is held by the caller
-        (passed to and returned by :meth:`predict`, zeroed per row by ``episode_start``)."""
+        """Nothing to reset: MLP agents are stateless, and a recurrent agent's state and a history are held by
+        the caller (passed to and returned by :meth:`predict`, made fresh per row by ``episode_start``)."""
 
     def normalize(self, obs: np.ndarray) -> np.ndarray:
-        """Raw env observation(s) -> the network's input (wrapper, then frozen normalization)."""
+        """Raw env observation(s) -> the network's input (wrapper, then frozen normalization); not for an
+        agent with a history (its input needs the state: :meth:`predict`)."""
+        if self.history is not None:
+            raise ValueError(f"{self.name}: the network's input of an agent with ObsActionHistory depends on the "
+                             f"history: only predict(obs, state, episode_start) gives it")
         x = np.asarray(obs, dtype=np.float32)
         for transform in self._transforms:
             x = transform(x)
@@ -159,6 +190,9 @@ class Policy:
         (``self.recurrent``) reads ``state`` (None: zeros, a fresh episode; else the ``(h, c)`` that the
         previous call returned, for the same number of rows) and ``episode_start`` (a bool, or one per row;
         None: False), zeroes the state of the rows that start an episode, and returns the new ``(h, c)``.
+        An agent with a history (``self.history``) reads ``state`` the same way (None: every row fresh; else
+        the ``(obs_prev, act_prev)`` the previous call returned), makes the rows that start an episode fresh,
+        and returns the buffers with this step's observation and action pushed in.
         """
         obs = np.asarray(obs, dtype=np.float32)
         if obs.ndim not in (1, 2) or obs.shape[-1] != self.obs_dim:
@@ -170,6 +204,8 @@ class Policy:
         seen = obs[None] if single else obs
         for transform in self._transforms:
             seen = transform(seen)
+        if self.history is not None:
+            return self._predict_history(seen, state, episode_start, deterministic, single)
         x = self._normalize_seen(seen)
         if self.recurrent:
             start = self._episode_start(episode_start, x.shape[0])
@@ -181,6 +217,40 @@ class Policy:
         for transform in self._action_transforms:
             action = transform(action, seen)
         return (action[0] if single else action), state
+
+    def _predict_history(self, inner, state, episode_start, deterministic, single):
+        """:meth:`predict` of an agent with :class:`~agents.wrappers.ObsActionHistory`; ``inner`` (n, d) is the
+        observation the history wraps (after the transforms of the wrappers inside it)."""
+        n = inner.shape[0]
+        fresh = fresh_history(inner, self.history["obs_steps"], self.history["action_steps"], self.act_dim)
+        if state is None:
+            obs_prev, act_prev = fresh
+        else:
+            self._check_history_state(state, n)
+            start = self._episode_start(episode_start, n).astype(bool)
+            obs_prev, act_prev = (np.where(start[:, None, None], f, np.asarray(s, np.float32))
+                                  for f, s in zip(fresh, state))
+        seen = stack_history(inner, obs_prev, act_prev)
+        for transform in self._outer_transforms:
+            seen = transform(seen)
+        action, _ = self.model.predict(self._normalize_seen(seen), deterministic=deterministic)
+        action = np.clip(np.asarray(action, dtype=np.float32).reshape(n, self.act_dim), -1.0, 1.0)
+        for transform in self._outer_action_transforms:   # the wrappers outside the history act first
+            action = transform(action, seen)
+        state = (push(obs_prev, inner), push(act_prev, np.clip(action, -1.0, 1.0)))   # the wrapper clips so
+        for transform in self._action_transforms:
+            action = transform(action, inner)
+        return (action[0] if single else action), state
+
+    def _check_history_state(self, state, n: int) -> None:
+        """Refuse a history state that is not ``(obs_prev, act_prev)`` of this agent's shapes for ``n`` rows."""
+        want = ((n, self.history["obs_steps"], self._hist_dim), (n, self.history["action_steps"], self.act_dim))
+        if not (isinstance(state, (tuple, list)) and len(state) == 2 and
+                all(np.shape(s) == w for s, w in zip(state, want))):
+            shapes = [np.shape(s) for s in state] if isinstance(state, (tuple, list)) else type(state).__name__
+            raise ValueError(f"{self.name}: the history state must be (obs_prev, act_prev) of shapes {want}, got "
+                             f"{shapes}: pass the state predict returned for a batch of the same rows, or None at "
+                             f"an episode's start")
 
     def _episode_start(self, episode_start, n: int) -> np.ndarray:
         """``episode_start`` as one float per row (a bool or None broadcast; a wrong length refused)."""

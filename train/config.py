@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from agents.algos import ALGOS, OFF_POLICY  # noqa: F401  (the one registry; re-exported)
+from agents.algos import ALGOS, OFF_POLICY, RECURRENT  # noqa: F401  (the one registry; re-exported)
 
 HYPERPARAMS_DIR = Path(__file__).resolve().parent.parent / "agents" / "hyperparams"
 # zoo keys consumed here, not by the algorithm's constructor
@@ -125,8 +125,11 @@ def resolve(algo: str, hyperparams: dict, n_actions: int) -> dict:
         norm = ast.literal_eval(norm)
     out["normalize"] = (dict(norm) if isinstance(norm, dict) else {}) if norm else None
     wrapper = hp.pop("env_wrapper", None)
-    from agents.wrappers import normalize_spec
+    from agents.wrappers import normalize_spec, split_history
     normalize_spec(wrapper)  # validates names and form
+    if algo in RECURRENT and split_history(wrapper)[1] is not None:
+        raise ValueError(f"{algo} with agents.wrappers.ObsActionHistory is not supported: the recurrent policy's "
+                         f"state is the LSTM's (agents.policy.Policy carries one state per agent)")
     out["env_wrapper"] = wrapper
     vec = hp.pop("vec_env", None)
     if vec is not None and vec not in VEC_ENVS:
