@@ -1,0 +1,46 @@
+# Randomized pure PPO on the arm with a nominal share and an observation/action history:
+# agents/hyperparams/randomized/ppo-mix.yml (ppo-rand-mix) unchanged but for agents.wrappers.ObsActionHistory
+# after ArmFineError (before the reward shaping, which reads the env's info, not the observation).  A memoryless
+# policy cannot tell the randomized action delay (0-25 ms) or torque lag (0-25 ms) from none by one observation,
+# which is what ppo-rand-mix trades its nominal accuracy against; with the last actions in the observation a
+# delayed MDP is Markov again.  At control_hz 200, 25 ms is 5 control steps: action_steps 6 holds every action
+# still in the longest delay line (5) and one more, seen through the lag's first-order response;
+# obs_steps 2 (the two previous observations, 20 values each) lets the network see how the state answered
+# (a rate's change over two steps: the lag's time constant, the plant's acceleration).  The observation is
+# 20 · (1 + 2) + 2 · 6 = 72 values.  Same hyperparameters, ranges, nominal share and in-training evaluation
+# as ppo-mix.yml.  Agents trained from this file form the group "ppo-hist-rand-mix".
+# `python -m train --algo ppo --env TwoLinkArmTracking-v0 --conf-file agents/hyperparams/randomized/ppo-hist-mix.yml --seed S`
+TwoLinkArmTracking-v0:
+  n_envs: 8
+  n_timesteps: !!float 1e6
+  policy: MlpPolicy
+  normalize: '{''norm_obs'': True, ''norm_reward'': True}'
+  env_wrapper:
+  - agents.wrappers.RandomizationCurriculum: {start_fraction: 1.0, ramp_steps: 1, nominal_share: 0.5}
+  - agents.wrappers.ArmTrackingError
+  - agents.wrappers.ArmFineError
+  - agents.wrappers.ObsActionHistory: {obs_steps: 2, action_steps: 6}
+  - agents.wrappers.ArmTrackingReward:
+      sigma_fine_deg: 0.0768204649253981
+      sigma_coarse_deg: 38.06341209673543
+      terminate_deg: 20.0
+      torque_cost: 0.0003677434662105214
+  n_steps: 256
+  batch_size: 256
+  gamma: 0.98
+  gae_lambda: 0.9
+  n_epochs: 5
+  learning_rate: 0.0005176340429875835
+  ent_coef: 0.00022390342721683693
+  clip_range: 0.2
+  policy_kwargs: dict(net_arch=[64, 64], log_std_init=-1.438941647427089)
+  env_kwargs:
+    control_hz: 200.0
+    randomize: &arm_ranges
+      plant: {mass1: [0.7, 1.1], length1: [0.7, 1.1], mass2: [0.7, 1.1], length2: [0.7, 1.1]}
+      plant_friction: [0.0, 12.0]
+      disturbance: {amplitude: [0.0, 56.25], frequency_hz: [0.1, 1.0], phase: random}
+      obs_noise: {angle: [0.0, 0.004], rate: [0.0, 0.04]}
+      action_delay_s: [0.0, 0.025]
+      torque_lag_s: [0.0, 0.025]
+      torque_pulse: {probability: 0.5, time_s: [1.0, 7.0], duration_s: [0.05, 0.15], torque: [[-30.0, 30.0], [-15.0, 15.0]]}
