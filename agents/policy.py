@@ -71,6 +71,62 @@ def _eval_mode_once(model) -> None:
     policy.set_training_mode = set_training_mode
 
 
+def deterministic_actor(model):
+    """The deterministic action of ``model``'s policy as one function ``obs (n, obs_dim) float32 -> (n, act_dim)``,
+    bit for bit what ``model.predict(obs, deterministic=True)`` returns, or None where no such shortcut is known
+    (then :class:`Policy` calls ``model.predict``).
+
+    Known: stable-baselines3's PPO (a diagonal Gaussian without gSDE: the action is its mean ``action_net(latent)``,
+    clipped to the action space), SAC (without gSDE: ``tanh(mu(latent))``, rescaled by ``unscale_action``) and
+    TD3 (``mu(features)``, rescaled), each class matched exactly (a subclass may change the forward pass).  The
+    networks' layers are the same modules run in the same order; what is skipped is the per-call bookkeeping of
+    SB3's ``predict`` (a torch distribution object built only to read its mean, the observation's checks and
+    reshapes): about two thirds of a PPO arm agent's ``predict`` time (cProfile of ``agents.score.check``).
+    """
+    import torch as th
+    from gymnasium import spaces
+    from stable_baselines3 import PPO, SAC, TD3
+    from stable_baselines3.common.distributions import DiagGaussianDistribution, SquashedDiagGaussianDistribution
+    from stable_baselines3.common.policies import ActorCriticPolicy, BaseModel
+    from stable_baselines3.sac.policies import SACPolicy
+    from stable_baselines3.td3.policies import TD3Policy
+
+    policy = getattr(model, "policy", None)
+    space = getattr(model, "action_space", None)
+    if not isinstance(space, spaces.Box) or getattr(policy, "device", None) != th.device("cpu"):
+        return None
+    shape = (-1, *space.shape)
+    if type(model) is PPO and type(policy) is ActorCriticPolicy \
+            and type(policy.action_dist) is DiagGaussianDistribution and not policy.squash_output:
+        low, high = space.low, space.high
+
+        def act(obs):
+            with th.no_grad():
+                x = BaseModel.extract_features(policy, th.as_tensor(obs), policy.pi_features_extractor)
+                mean = policy.action_net(policy.mlp_extractor.forward_actor(x))
+            return np.clip(mean.numpy().reshape(shape), low, high)
+        return act
+    if type(model) is SAC and type(policy) is SACPolicy and not policy.actor.use_sde \
+            and type(policy.actor.action_dist) is SquashedDiagGaussianDistribution and policy.squash_output:
+        actor = policy.actor
+
+        def act(obs):
+            with th.no_grad():
+                x = actor.extract_features(th.as_tensor(obs), actor.features_extractor)
+                a = th.tanh(actor.mu(actor.latent_pi(x)))
+            return policy.unscale_action(a.numpy().reshape(shape))
+        return act
+    if type(model) is TD3 and type(policy) is TD3Policy and policy.squash_output:
+        actor = policy.actor
+
+        def act(obs):
+            with th.no_grad():
+                a = actor.mu(actor.extract_features(th.as_tensor(obs), actor.features_extractor))
+            return policy.unscale_action(a.numpy().reshape(shape))
+        return act
+    return None
+
+
 class Policy:
     """A trained agent: ``predict(obs, state=None, episode_start=None, deterministic=True) -> (action, state)``.
 
@@ -108,6 +164,7 @@ class Policy:
         self._action_transforms = action_transforms(wrapper)
         self.meta = dict(meta or {})
         self.recurrent = algo in RECURRENT
+        self._act = None if self.recurrent else deterministic_actor(model)
         if self.recurrent != hasattr(getattr(model, "policy", None), "lstm_hidden_state_shape"):
             raise ValueError(f"{name}: algo {algo!r} {'is' if self.recurrent else 'is not'} recurrent but its model "
                              f"{type(getattr(model, 'policy', model)).__name__} {'has no' if self.recurrent else 'has an'}"
@@ -175,6 +232,8 @@ class Policy:
             start = self._episode_start(episode_start, x.shape[0])
             self._check_state(state, x.shape[0])
             action, state = self.model.predict(x, state=state, episode_start=start, deterministic=deterministic)
+        elif deterministic and self._act is not None:
+            action = self._act(x)   # model.predict's deterministic action, bit for bit (deterministic_actor)
         else:
             action, _ = self.model.predict(x, deterministic=deterministic)
         action = np.clip(np.asarray(action, dtype=np.float32).reshape(x.shape[0], self.act_dim), -1.0, 1.0)

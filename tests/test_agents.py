@@ -149,3 +149,33 @@ def test_agent_episode_does_not_depend_on_its_batch():
     two = rollout_batch([mk(), mk()], pol, list(EVAL_SEEDS[:2]))[0][1]["qpos"]
     three = rollout_batch([mk(), mk(), mk()], pol, list(EVAL_SEEDS[:3]))[0][1]["qpos"]
     assert np.array_equal(alone, two) and np.array_equal(alone, three)
+
+
+def test_deterministic_actor_is_model_predict_bit_for_bit():
+    """agents.policy.deterministic_actor, the shortcut Policy.predict takes for PPO, SAC and TD3: the same
+    float32 actions as SB3's ``model.predict(deterministic=True)``, bit for bit, for one committed agent of each
+    algorithm on batches of 1, 3 and 8 observations (wide enough to reach the clip and the tanh's tails); a
+    model it does not know (here PPO with gSDE, RecurrentPPO) gets None, so Policy calls model.predict."""
+    import gymnasium as gym
+    from stable_baselines3 import PPO
+
+    import envs  # noqa: F401
+    from agents.policy import deterministic_actor
+    from sb3_contrib import RecurrentPPO
+    rng = np.random.default_rng(0)
+    first = {}
+    for name in NAMES:
+        first.setdefault(agents.entry(name)["algo"], name)
+    assert {"ppo", "sac", "td3"} <= set(first)
+    for algo in ("ppo", "sac", "td3"):
+        pol = agents.load(first[algo])
+        act = deterministic_actor(pol.model)
+        assert act is not None and pol._act is not None, algo
+        for rows in (1, 3, 8):
+            x = (3.0 * rng.standard_normal((rows, pol.model.observation_space.shape[0]))).astype(np.float32)
+            want, _ = pol.model.predict(x, deterministic=True)
+            got = act(x)
+            assert got.dtype == want.dtype and np.array_equal(got, want), (algo, rows)
+    env = gym.make(PEN)
+    assert deterministic_actor(PPO("MlpPolicy", env, use_sde=True, n_steps=64, device="cpu")) is None
+    assert deterministic_actor(RecurrentPPO("MlpLstmPolicy", env, n_steps=64, device="cpu")) is None
