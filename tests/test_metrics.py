@@ -1,10 +1,14 @@
 """envs.scoring (via eval.stats.metrics's re-export) on synthetic traces with known answers, and the intervals."""
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from eval.stats import metrics as M
+
+ROOT = Path(__file__).resolve().parent.parent
 
 
 def _arm_trace(T=4.0, dt=0.005, err=None, tau=(3.0, 4.0), qd=(1.0, 2.0), act=(1.0, 0.5), f=0.5):
@@ -204,6 +208,38 @@ def test_criterion_intervals():
     assert o["ci_low"] < o["mean"] < o["ci_high"]
     assert o["ci_high"] - o["ci_low"] == pytest.approx(3.92 * math.sqrt(0.21 / 10) / 2, rel=0.2)
     assert M.criterion_intervals(conds) == out                     # seeded
+
+
+def test_probability_of_improvement_is_rliables_bit_for_bit():
+    """eval.stats.aggregates.probability_of_improvement_rliable, the point estimate the aggregates report: the very
+    float rliable.metrics.probability_of_improvement returns (==, not approx), on 30 random matrices of 1-11
+    runs and tasks (coarse values: ties inside and across the samples; some with equal columns) and on one
+    agent-baseline pair of each robot of the committed leaderboard; a NaN goes to rliable itself."""
+    from rliable import metrics as rm
+
+    from eval.stats import aggregates as A
+    rng = np.random.default_rng(1)
+    cases = []
+    for i in range(30):
+        nx, ny, m = rng.integers(1, 12, size=3)
+        k = int(rng.integers(2, 6))
+        x, y = rng.integers(0, k, size=(nx, m)) / (k - 1), rng.integers(0, k, size=(ny, m)) / (k - 1)
+        if i % 3 == 0:
+            x, y = rng.random((nx, m)), rng.random((ny, m))
+        if i % 10 == 0:
+            y = x.copy()
+        cases.append((x, y))
+    doc = json.loads((ROOT / "docs" / "data" / "leaderboard-robustness.json").read_text())
+    for task in (A.PENDULUM_ID, A.ARM_ID):
+        sc, _, kind, _ = A.score_matrices(doc, task)
+        agent = next(u for u in sc if kind[u] == "agent")
+        cases += [(sc[agent], sc[b]) for b in sc if kind[b] == "baseline"][:1]   # as eval.stats.aggregates.compute pairs them
+    assert len(cases) == 32
+    for x, y in cases:
+        want, got = rm.probability_of_improvement(x, y), A.probability_of_improvement_rliable(x, y)
+        assert got == want and type(got) is type(want), (x, y, got, want)
+    x = np.array([[0.0, np.nan], [1.0, 0.5]])
+    assert np.isnan(A.probability_of_improvement_rliable(x, x[:1])) and np.isnan(rm.probability_of_improvement(x, x[:1]))
 
 
 def test_aggregates_match_rliable():

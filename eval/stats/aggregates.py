@@ -35,8 +35,9 @@ probability of improvement, performance profile) and writes their report section
 The bootstrap is rliable's algorithm re-implemented here (:func:`stratified_bootstrap`,
 :func:`independent_bootstrap`, :func:`performance_profile`) with a seeded
 generator: ``rliable.library`` imports ``arch``, whose 7.2 release fails to import
-under the pinned pandas 3; ``rliable.metrics`` (IQM, probability of improvement)
-is used as is.  The same doc gives the same intervals.
+under the pinned pandas 3; ``rliable.metrics``' IQM is used as is, its
+probability of improvement in an exact form (:func:`probability_of_improvement_rliable`: the same numbers
+without scipy's per-task call).  The same doc gives the same intervals.
 """
 from __future__ import annotations
 
@@ -57,7 +58,8 @@ REPS = 2000
 SEED = 0
 TAU = {PENDULUM_ID: np.linspace(0.0, 1.0, 41), ARM_ID: np.logspace(-2, 2, 41)}
 
-__all__ = ["compute", "attach", "robustness_intervals", "iqm", "probability_of_improvement", "stratified_bootstrap",
+__all__ = ["compute", "attach", "robustness_intervals", "iqm", "probability_of_improvement",
+           "probability_of_improvement_rliable", "stratified_bootstrap",
            "independent_bootstrap", "improvement", "performance_profile", "score_matrices", "AggregateError"]
 
 
@@ -131,6 +133,34 @@ def probability_of_improvement(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     d = x[..., :, None, :] - y[..., None, :, :]
     p = (d > 0).mean(axis=(-3, -2)) + 0.5 * (d == 0).mean(axis=(-3, -2))
     return p.mean(axis=-1)
+
+
+def probability_of_improvement_rliable(x: np.ndarray, y: np.ndarray) -> float:
+    """rliable's ``probability_of_improvement(x, y)`` (runs × tasks each), bit for bit, without scipy's per-task call.
+
+    rliable takes per task scipy's Mann-Whitney ``U`` of x over y (``alternative="greater"``; 0.5 where the two
+    columns are equal), divides it by ``n_x n_y`` and averages over tasks (``np.mean`` of the list).  ``U`` is
+    here the count of pairs with x > y plus half the pairs with x = y: an integer or half-integer, exact in
+    float64, as scipy's rank-sum form ``R_1 − n_x (n_x + 1) / 2`` is (its average ranks are halves, their sums
+    exact), so the division and the mean see the same numbers (tests/test_metrics.py compares the two).  Scores
+    that are not all finite go to rliable itself (scipy's NaN handling).  About half the CPU time of a
+    leaderboard rebuild was scipy's ``mannwhitneyu`` (cProfile of ``python -m eval.tools.leaderboard --check``).
+    """
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+        from rliable import metrics as rm
+        return rm.probability_of_improvement(x, y)
+    nx, ny = x.shape[0], y.shape[0]
+    probs = []
+    for task in range(x.shape[1]):
+        a, b = x[:, task], y[:, task]
+        if np.array_equal(a, b):
+            probs.append(0.5)
+            continue
+        d = a[:, None] - b[None, :]
+        u = float(np.count_nonzero(d > 0)) + 0.5 * float(np.count_nonzero(d == 0))
+        probs.append(np.float64(u) / (nx * ny))
+    return np.mean(probs)
 
 
 def _pct(stats, confidence):
@@ -230,7 +260,7 @@ def compute(doc: dict, reps: int = REPS, seed: int = SEED) -> dict[str, Any]:
             continue
         res: dict[str, Any] = {"normalization": norm, "task_labels": labels,
                                "scores": {u: m.tolist() for u, m in scores.items()}, "kind": kind}
-        # point estimates from rliable itself; intervals from the vectorized bootstrap (same statistic,
+        # point estimates rliable's (the probability of improvement bit for bit in its exact form); intervals from the vectorized bootstrap (same statistic,
         # tests/test_metrics.py checks they agree)
         res["iqm"] = {u: _ci(rm.aggregate_iqm(m), stratified_bootstrap(m, None, reps, seed, task_bootstrap=True)[1])
                       for u, m in scores.items()}
@@ -238,7 +268,7 @@ def compute(doc: dict, reps: int = REPS, seed: int = SEED) -> dict[str, Any]:
         bases = [u for u in scores if kind[u] == "baseline" and u != "zero"]
         res["probability_of_improvement"] = {
             f"{a} > {b}": dict(improvement(scores[a], scores[b], reps, seed),
-                               mean=float(rm.probability_of_improvement(scores[a], scores[b])))
+                               mean=float(probability_of_improvement_rliable(scores[a], scores[b])))
             for a in agents_ for b in bases}
         tau = TAU[task]
         profiles = {}
