@@ -81,7 +81,8 @@ def deterministic_actor(model):
     TD3 (``mu(features)``, rescaled), each class matched exactly (a subclass may change the forward pass).  The
     networks' layers are the same modules run in the same order; what is skipped is the per-call bookkeeping of
     SB3's ``predict`` (a torch distribution object built only to read its mean, the observation's checks and
-    reshapes): about two thirds of a PPO arm agent's ``predict`` time (cProfile of ``agents.score.check``).
+    reshapes): about half of a PPO arm agent's :meth:`Policy.predict` time (a padded 32-row call, one thread:
+    256 against 489 µs; docs/testing.md).
     """
     import torch as th
     from gymnasium import spaces
