@@ -269,14 +269,20 @@ class Policy:
             start = self._episode_start(episode_start, x.shape[0])
             self._check_state(state, x.shape[0])
             action, state = self.model.predict(x, state=state, episode_start=start, deterministic=deterministic)
-        elif deterministic and self._act is not None:
-            action = self._act(x)   # model.predict's deterministic action, bit for bit (deterministic_actor)
         else:
-            action, _ = self.model.predict(x, deterministic=deterministic)
+            action = self._feedforward(x, deterministic)
         action = np.clip(np.asarray(action, dtype=np.float32).reshape(x.shape[0], self.act_dim), -1.0, 1.0)
         for transform in self._action_transforms:
             action = transform(action, seen)
         return (action[0] if single else action), state
+
+    def _feedforward(self, x: np.ndarray, deterministic: bool) -> np.ndarray:
+        """A feed-forward agent's action(s) for network input ``x``: model.predict's deterministic action, bit for
+        bit, from the actor's layers where :func:`deterministic_actor` has them, else ``model.predict``."""
+        if deterministic and self._act is not None:
+            return self._act(x)
+        action, _ = self.model.predict(x, deterministic=deterministic)
+        return action
 
     def _predict_history(self, inner, state, episode_start, deterministic, single):
         """:meth:`predict` of an agent with :class:`~agents.wrappers.ObsActionHistory`; ``inner`` (n, d) is the
@@ -293,7 +299,7 @@ class Policy:
         seen = stack_history(inner, obs_prev, act_prev)
         for transform in self._outer_transforms:
             seen = transform(seen)
-        action, _ = self.model.predict(self._normalize_seen(seen), deterministic=deterministic)
+        action = self._feedforward(self._normalize_seen(seen), deterministic)
         action = np.clip(np.asarray(action, dtype=np.float32).reshape(n, self.act_dim), -1.0, 1.0)
         for transform in self._outer_action_transforms:   # the wrappers outside the history act first
             action = transform(action, seen)
