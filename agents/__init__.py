@@ -145,7 +145,7 @@ def verify(name: str, manifest=None) -> dict[str, Path]:
     return paths
 
 
-def load(name: str, env=None, manifest=None) -> Policy:
+def load(name: str, env=None, manifest=None, *, full: bool = False) -> Policy:
     """Load agent ``name`` after checking its files' sha256 against its manifest.
 
     Parameters
@@ -154,12 +154,16 @@ def load(name: str, env=None, manifest=None) -> Policy:
     env : optional env; if given, checked to be the agent's task at its control rate.
     manifest : None, a manifest path or a list of them (see the module docstring); files are
         relative to the folder of the manifest that lists the agent.
+    full : build the whole stable-baselines3 model, optimizers included (to train or save it); by default
+        only what acts is built, the same weights and actions without the optimizers'
+        cost (:func:`agents.policy.load_model`).
     """
     paths = verify(name, manifest)  # before anything is unpickled
     e = entry(name, manifest)
     pol = build_policy(paths["model"], paths.get("vecnormalize"), name=name, algo=e["algo"], seed=e["seed"],
                        env_id=e["env_id"], env_kwargs=e.get("env_kwargs", {}),
-                       train_env_kwargs=e.get("train_env_kwargs", {}), wrapper=e.get("env_wrapper"), meta=e)
+                       train_env_kwargs=e.get("train_env_kwargs", {}), wrapper=e.get("env_wrapper"), meta=e,
+                       full=full)
     if env is not None:
         pol.check_env(env)
     return pol

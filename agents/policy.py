@@ -372,12 +372,107 @@ def _custom_objects():
             "exploration_schedule": lambda _: 0.0}
 
 
-def build_policy(model_path: Path, stats_path: Path | None, *, name: str, algo: str, seed: int, env_id: str,
-                 env_kwargs: dict, train_env_kwargs: dict, wrapper: str | None, meta: dict | None = None) -> Policy:
-    """Load the model zip (and stats pickle) and wrap them; errors become ValueError naming the file."""
+class InferenceOnlyError(AttributeError):
+    """A model loaded for inference only (:func:`load_model`) was asked for its optimizer (to train or save it).
+
+    An ``AttributeError``, so ``getattr(optimizer, name, default)`` (``copy``, ``pickle``) still works."""
+
+
+class _NoOptimizer:
+    """The policy's ``optimizer_class`` on an inference-only load: takes the optimizer's arguments and holds
+    nothing, so building the policy builds no ``torch.optim`` optimizer (the first one built in a process
+    imports ``torch._dynamo``: about 2 CPU s).  Any use of it (training, saving) raises
+    :class:`InferenceOnlyError`."""
+
+    def __init__(self, params, **kwargs):
+        del params, kwargs
+
+    def __getattr__(self, name):
+        raise InferenceOnlyError(f"this model was loaded for inference only (agents.policy.load_model): its policy "
+                                 f"has no optimizer (asked for {name!r}); load it with full=True to train or save it")
+
+
+def _inference_classes() -> dict:
+    """The algorithm classes :func:`load_model` builds for inference -> whether their ``_setup_model`` passes
+    ``use_sde`` to the policy (on-policy) or leaves it in ``policy_kwargs`` (off-policy); each class matched
+    exactly (a subclass may set its model up differently)."""
+    from sb3_contrib import RecurrentPPO
+    from stable_baselines3 import PPO, SAC, TD3
+    return {PPO: True, RecurrentPPO: True, SAC: False, TD3: False}
+
+
+def load_model(model_path: str | Path, algo: str, *, full: bool = False):
+    """A stable-baselines3 / sb3-contrib model zip as the algorithm object, built to act (or, ``full``, to train).
+
+    ``full=False`` (the default) for PPO, RecurrentPPO (``ppo-lstm``), SAC and TD3: the steps of SB3's
+    ``BaseAlgorithm.load`` and of the class's ``_setup_model`` that make the policy (the zip's data, the
+    learning-rate schedule, ``set_random_seed(seed)``, then ``policy_class(observation_space, action_space,
+    lr_schedule, **policy_kwargs)`` on the CPU, ``use_sde`` passed as the class passes it), with the policy's
+    ``optimizer_class`` replaced by an inert stand-in, then the zip's ``policy`` state dict loaded strictly (every
+    key, every shape) and its other torch variables (SAC's entropy coefficient) set.  The networks are the same
+    modules with the same weights, built after the same seeding, so the actions are bit for bit those of
+    ``cls.load`` (tests/test_loadfast.py) and the global random generators end in the same state; what is
+    skipped is every ``torch.optim`` optimizer and its saved state (SAC's entropy-coefficient Adam included),
+    the rollout or replay buffer and, with them, the import of ``torch._dynamo`` that the first optimizer of a
+    process costs (about 2 CPU s).  Such a model acts (``predict``, the policy's layers, an LSTM's state) but
+    cannot train or be saved: its optimizers raise :class:`InferenceOnlyError`.
+
+    ``full=True``, and every other algorithm (TQC, CrossQ, the JAX ones of SBX), is ``cls.load`` itself.
+    Either way the schedules are not unpickled (:func:`_custom_objects`).  Loading executes pickled code:
+    check the file first (:func:`agents.verify`).
+    """
     cls = algo_class(algo)
+    on_policy = _inference_classes().get(cls)
+    if full or on_policy is None:
+        return cls.load(str(model_path), device="cpu", custom_objects=_custom_objects())
+    from stable_baselines3.common.save_util import load_from_zip_file
+    from stable_baselines3.common.vec_env.patch_gym import _convert_space
+
+    data, params, variables = load_from_zip_file(str(model_path), device="cpu", custom_objects=_custom_objects())
+    if not data or not params:
+        raise ValueError(f"{model_path}: no {'data' if not data else 'parameters'} in the zip")
+    modules = sorted(k for k in params if not k.endswith("optimizer"))
+    if modules != ["policy"]:
+        raise ValueError(f"{model_path}: the zip's networks are {modules}, a {cls.__name__} model saves ['policy']")
+    for key in ("observation_space", "action_space", "policy_class"):
+        if key not in data:
+            raise ValueError(f"{model_path}: the zip's data has no {key!r}")
+        if key != "policy_class":
+            data[key] = _convert_space(data[key])
+    policy_kwargs = dict(data.get("policy_kwargs") or {})
+    policy_kwargs.pop("device", None)   # as BaseAlgorithm.load: the stored device is replaced by ours, and
+    arch = policy_kwargs.get("net_arch")   # an old zip's [dict(pi=..., vf=...)] read as the dict
+    if arch and isinstance(arch, list) and isinstance(arch[0], dict):
+        policy_kwargs["net_arch"] = arch[0]
+    data["policy_kwargs"] = policy_kwargs
+    model = cls(policy=data["policy_class"], env=None, device="cpu", _init_setup_model=False)
+    model.__dict__.update(data)
+    model._setup_lr_schedule()
+    model.set_random_seed(model.seed)    # as _setup_model, before the networks' initial weights are drawn
+    kwargs = {**policy_kwargs, "optimizer_class": _NoOptimizer}
+    if on_policy:
+        kwargs["use_sde"] = model.use_sde
+    model.policy = model.policy_class(model.observation_space, model.action_space, model.lr_schedule,
+                                      **kwargs).to(model.device)
+    model.policy.load_state_dict(params["policy"], strict=True)
+    for name, value in (variables or {}).items():
+        if value is not None:
+            setattr(model, name, value)
+    if hasattr(model, "_create_aliases"):   # SAC, TD3: model.actor, model.critic, ...
+        model._create_aliases()
+    if model.use_sde:
+        model.policy.reset_noise()
+    return model
+
+
+def build_policy(model_path: Path, stats_path: Path | None, *, name: str, algo: str, seed: int, env_id: str,
+                 env_kwargs: dict, train_env_kwargs: dict, wrapper: str | None, meta: dict | None = None,
+                 full: bool = False) -> Policy:
+    """Load the model zip (:func:`load_model`: built to act unless ``full``) and the stats pickle and wrap them;
+    errors become ValueError naming the file (an unknown algo name: :class:`agents.algos.AlgoError`)."""
+    algo_class(algo)   # an unknown name or a missing optional package, said as such
     try:
-        model = cls.load(str(model_path), device="cpu", custom_objects=_custom_objects())
+        model = load_model(model_path, algo, full=full)
     except Exception as e:  # a zip that passed its check but still fails: say which
         raise ValueError(f"agent {name!r}: cannot load model {model_path}: {type(e).__name__}: {e}") from e
     stats = None
@@ -391,13 +486,14 @@ def build_policy(model_path: Path, stats_path: Path | None, *, name: str, algo: 
                   train_env_kwargs=train_env_kwargs, wrapper=wrapper, meta=meta)
 
 
-def load_run(run_dir: str | Path, which: str = "final") -> Policy:
+def load_run(run_dir: str | Path, which: str = "final", *, full: bool = False) -> Policy:
     """A Policy from a training run folder of ``python -m train`` (no sha256 check: your own files).
 
     Parameters
     ----------
     run_dir : the run folder (holds ``config.yml``, ``model.zip``, ``vecnormalize.pkl``).
     which : ``"final"`` (model.zip) or ``"best"`` (best_model.zip of the in-training evaluation).
+    full : build the whole model (optimizers too, to train on) rather than only what acts (:func:`load_model`).
     """
     run_dir = Path(run_dir)
     cfg_path = run_dir / "config.yml"
@@ -416,4 +512,4 @@ def load_run(run_dir: str | Path, which: str = "final") -> Policy:
     return build_policy(model_path, stats_path if cfg.get("normalize") is not None else None,
                         name=cfg.get("name", run_dir.name), algo=cfg["algo"], seed=cfg["seed"],
                         env_id=cfg["env_id"], env_kwargs=interface_kwargs(cfg["env_kwargs"]),
-                        train_env_kwargs=cfg["env_kwargs"], wrapper=cfg.get("env_wrapper"), meta=cfg)
+                        train_env_kwargs=cfg["env_kwargs"], wrapper=cfg.get("env_wrapper"), meta=cfg, full=full)
