@@ -411,7 +411,7 @@ def load_model(model_path: str | Path, algo: str, *, full: bool = False):
     ``optimizer_class`` replaced by an inert stand-in, then the zip's ``policy`` state dict loaded strictly (every
     key, every shape) and its other torch variables (SAC's entropy coefficient) set.  The networks are the same
     modules with the same weights, built after the same seeding, so the actions are bit for bit those of
-    ``cls.load`` (tests/test_loadfast.py) and the global random generators end in the same state; what is
+    ``cls.load`` (tests/test_inference_load.py) and the global random generators end in the same state; what is
     skipped is every ``torch.optim`` optimizer and its saved state (SAC's entropy-coefficient Adam included),
     the rollout or replay buffer and, with them, the import of ``torch._dynamo`` that the first optimizer of a
     process costs (about 2 CPU s).  Such a model acts (``predict``, the policy's layers, an LSTM's state) but
@@ -455,9 +455,11 @@ def load_model(model_path: str | Path, algo: str, *, full: bool = False):
     model.policy = model.policy_class(model.observation_space, model.action_space, model.lr_schedule,
                                       **kwargs).to(model.device)
     model.policy.load_state_dict(params["policy"], strict=True)
-    for name, value in (variables or {}).items():
+    for name, value in (variables or {}).items():   # SAC's entropy coefficient: log_ent_coef or ent_coef_tensor
         if value is not None:
             setattr(model, name, value)
+    if getattr(model, "log_ent_coef", None) is not None:   # learned: its optimizer (Adam) inert as well
+        model.ent_coef_optimizer = _NoOptimizer([model.log_ent_coef])
     if hasattr(model, "_create_aliases"):   # SAC, TD3: model.actor, model.critic, ...
         model._create_aliases()
     if model.use_sde:
