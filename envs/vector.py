@@ -39,6 +39,12 @@ whatever N and however episodes are split into batches.  ``reset(seed=s)`` seeds
 ``reset(options={"qpos": ..., "qvel": ...})`` takes one env's values (for every env) or one row
 per env.  Autoresets draw random starts (no options), as Gymnasium's own vector envs do.
 
+The compiled loops are built once per machine, not per process: numba's on-disk cache (``__pycache__``
+beside this file, or ``NUMBA_CACHE_DIR``; numba writes it whatever ``PYTHONDONTWRITEBYTECODE`` says), its
+index keyed also by the files of the step terms compiled into them; a process that finds no writable cache
+directory compiles them, as without a cache.  The C library's ``pow`` that the rewards' ``square`` calls is
+reached by a symbol of its own, which keeps LLVM from folding ``pow(x, 2.0)`` into ``x * x`` (:func:`_square`).
+
 A diverging episode (a non-finite state or a rate beyond ``envs.base.DIVERGED_RATE``) ends
 that env alone: terminated, ``info["diverged"]`` True.
 
@@ -62,9 +68,12 @@ the one place where per-episode parameters plug in.
 """
 from __future__ import annotations
 
+import inspect
 import json
 import math
+import os
 import types
+from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
@@ -107,72 +116,133 @@ def batch_key(env_id: str, kwargs: dict) -> str:
     return json.dumps(shared, sort_keys=True, default=repr)
 
 
-def _jit_scalar(fn, **deps):
-    """``fn`` compiled by numba with its global helpers ``deps`` replaced by compiled ones (one source)."""
-    from numba import njit
-    g = dict(fn.__globals__)
-    g.update(deps)
-    clone = types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__, fn.__closure__)
-    return njit(clone)
-
+#: the symbol under which the compiled kernels call the C library's ``pow`` (:func:`_square`): a name LLVM does
+#: not know as a library function, so that it cannot rewrite ``pow(x, 2.0)`` as ``x * x`` as it does ``pow``'s;
+#: bound in every process to the address of libm's ``pow`` (the function Python's float ``**`` calls)
+_POW_SYMBOL = "envs_vector_libm_pow"
 
 _LOOPS: dict[str, Any] = {}
 
 
+def _compiled_sources(fn) -> list[str]:
+    """The source files numba compiles into a kernel of ``fn``: ``fn``'s and, recursively, those of every
+    Python function or numba dispatcher it calls by a global name (numba's own cache is keyed by ``fn``'s
+    file alone).  Sorted paths."""
+    from numba.core.dispatcher import Dispatcher
+    files, seen, todo = set(), set(), [fn]
+    while todo:
+        f = todo.pop()
+        f = f.py_func if isinstance(f, Dispatcher) else f
+        if id(f) in seen:
+            continue
+        seen.add(id(f))
+        files.add(inspect.getsourcefile(f))
+        todo += [v for v in map(f.__globals__.get, f.__code__.co_names)
+                 if isinstance(v, (Dispatcher, types.FunctionType))]
+    return sorted(files)
+
+
+def _cache(py_func):
+    """numba's on-disk cache of ``py_func`` (``cache=True``: beside its source in ``__pycache__``, or under
+    ``NUMBA_CACHE_DIR``), its index keyed also by the contents of every file of :func:`_compiled_sources`, so
+    that an edit of a function it compiles in from another file compiles it again; None where numba finds no
+    writable place for it (the kernel is then compiled in every process, as without a cache)."""
+    import hashlib
+    from numba.core.caching import FunctionCache
+
+    stamp = tuple((os.path.basename(f), hashlib.sha256(Path(f).read_bytes()).hexdigest())
+                  for f in _compiled_sources(py_func))
+
+    class SourcesCache(FunctionCache):
+        def _index_key(self, sig, codegen):
+            return super()._index_key(sig, codegen) + (stamp,)
+    try:
+        return SourcesCache(py_func)
+    except RuntimeError:   # "cannot cache function ...: no locator available" (no writable cache directory)
+        return None
+
+
+def _jit_scalar(fn, cache: bool = False, **deps):
+    """``fn`` compiled by numba with its global helpers ``deps`` replaced by compiled ones (one source);
+    ``cache``: kept on disk between processes (:func:`_cache`)."""
+    from numba import njit
+    g = dict(fn.__globals__)
+    g.update(deps)
+    clone = types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__, fn.__closure__)
+    clone.__qualname__ = fn.__qualname__
+    kernel = njit(clone)
+    if cache:
+        kernel._cache = _cache(clone) or kernel._cache   # what njit(cache=True) sets, keyed by the sources too
+    return kernel
+
+
 def _square():
-    """:func:`envs.base.square` compiled: the C library's ``pow(x, 2.0)`` called as Python calls it
-    (numba would turn ``x ** 2`` into ``x * x``, and LLVM ``pow(x, 2.0)`` too)."""
+    """:func:`envs.base.square` compiled: the C library's ``pow(x, 2.0)``, the very function Python's
+    ``x ** 2`` calls (numba would turn ``x ** 2`` into ``x * x``, and LLVM ``pow(x, 2.0)`` too), called
+    by the symbol :data:`_POW_SYMBOL`, which this binds to libm's ``pow``.  A numba intrinsic: the kernels
+    that call it hold no address, so numba can cache them; a kernel loaded from the cache finds the symbol
+    bound here (the loops call this before they are built)."""
     if "square" not in _LOOPS:
         import ctypes
         import ctypes.util
-        from numba import njit
+        import llvmlite.binding as llvm
+        from llvmlite import ir
+        from numba import types as nbt
+        from numba.core import cgutils
+        from numba.extending import intrinsic
         libm = ctypes.CDLL(ctypes.util.find_library("m"))
-        c_pow = libm.pow
-        c_pow.argtypes, c_pow.restype = (ctypes.c_double, ctypes.c_double), ctypes.c_double
+        llvm.add_symbol(_POW_SYMBOL, ctypes.cast(libm.pow, ctypes.c_void_p).value)
 
-        @njit
-        def square(x):
-            return c_pow(x, 2.0)
+        @intrinsic
+        def square(typingctx, x):
+            if not isinstance(x, (nbt.Float, nbt.Integer)):
+                return None
+
+            def codegen(context, builder, signature, args):
+                d = ir.DoubleType()
+                c_pow = cgutils.get_or_insert_function(builder.module, ir.FunctionType(d, [d, d]), _POW_SYMBOL)
+                return builder.call(c_pow, [args[0], ir.Constant(d, 2.0)])
+            return nbt.float64(nbt.float64), codegen
         _LOOPS["square"] = square
     return _LOOPS["square"]
 
 
-def _pendulum_loop():
-    """The compiled per-env loop over :func:`envs.pendulum.step_terms`."""
-    if "pendulum" not in _LOOPS:
-        from numba import njit
-        terms = _jit_scalar(pendulum_step_terms, virtual_angle=_jit_scalar(virtual_angle), square=_square())
+def _pendulum_rows(q, qd, a, C, stop_dev, upright_dev, stop_penalty, torque_cost, out_f, out_b):
+    """The per-env loop over :func:`envs.pendulum.step_terms` (compiled by :func:`_pendulum_loop`)."""
+    for e in range(q.shape[0]):
+        d1, tv, tvd, on, up, r = pendulum_step_terms(q[e, 0], q[e, 1], q[e, 2], qd[e, 1], qd[e, 2], a[e],
+                                                     C[e, 0], C[e, 1], C[e, 2], stop_dev[e], upright_dev,
+                                                     stop_penalty, torque_cost)
+        out_f[e, 0] = d1
+        out_f[e, 1] = tv
+        out_f[e, 2] = tvd
+        out_f[e, 3] = r
+        out_b[e, 0] = on
+        out_b[e, 1] = up
 
-        @njit
-        def loop(q, qd, a, C, stop_dev, upright_dev, stop_penalty, torque_cost, out_f, out_b):
-            for e in range(q.shape[0]):
-                d1, tv, tvd, on, up, r = terms(q[e, 0], q[e, 1], q[e, 2], qd[e, 1], qd[e, 2], a[e],
-                                               C[e, 0], C[e, 1], C[e, 2], stop_dev[e], upright_dev,
-                                               stop_penalty, torque_cost)
-                out_f[e, 0] = d1
-                out_f[e, 1] = tv
-                out_f[e, 2] = tvd
-                out_f[e, 3] = r
-                out_b[e, 0] = on
-                out_b[e, 1] = up
-        _LOOPS["pendulum"] = loop
+
+def _arm_rows(q, ref, a, sigma, torque_cost, out):
+    """The per-env loop over :func:`envs.arm.step_terms` (compiled by :func:`_arm_loop`)."""
+    for e in range(q.shape[0]):
+        e0, e1, r = arm_step_terms(q[e, 0], q[e, 1], ref[e, 0], ref[e, 1], a[e, 0], a[e, 1], sigma, torque_cost)
+        out[e, 0] = e0
+        out[e, 1] = e1
+        out[e, 2] = r
+
+
+def _pendulum_loop():
+    """:func:`_pendulum_rows` compiled (cached on disk)."""
+    if "pendulum" not in _LOOPS:
+        terms = _jit_scalar(pendulum_step_terms, virtual_angle=_jit_scalar(virtual_angle), square=_square())
+        _LOOPS["pendulum"] = _jit_scalar(_pendulum_rows, cache=True, pendulum_step_terms=terms)
     return _LOOPS["pendulum"]
 
 
 def _arm_loop():
-    """The compiled per-env loop over :func:`envs.arm.step_terms`."""
+    """:func:`_arm_rows` compiled (cached on disk)."""
     if "arm" not in _LOOPS:
-        from numba import njit
         terms = _jit_scalar(arm_step_terms, square=_square())
-
-        @njit
-        def loop(q, ref, a, sigma, torque_cost, out):
-            for e in range(q.shape[0]):
-                e0, e1, r = terms(q[e, 0], q[e, 1], ref[e, 0], ref[e, 1], a[e, 0], a[e, 1], sigma, torque_cost)
-                out[e, 0] = e0
-                out[e, 1] = e1
-                out[e, 2] = r
-        _LOOPS["arm"] = loop
+        _LOOPS["arm"] = _jit_scalar(_arm_rows, cache=True, arm_step_terms=terms)
     return _LOOPS["arm"]
 
 
