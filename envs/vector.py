@@ -40,9 +40,9 @@ whatever N and however episodes are split into batches.  ``reset(seed=s)`` seeds
 per env.  Autoresets draw random starts (no options), as Gymnasium's own vector envs do.
 
 The compiled loops are built once per machine, not per process: numba's on-disk cache (``__pycache__``
-beside this file, or ``NUMBA_CACHE_DIR``; numba writes it whatever ``PYTHONDONTWRITEBYTECODE`` says), its
-index keyed also by the files of the step terms compiled into them; a process that finds no writable cache
-directory compiles them, as without a cache.  The C library's ``pow`` that the rewards' ``square`` calls is
+beside this file, or ``NUMBA_CACHE_DIR``: :func:`envs.engines.jit.cached_njit`), its index keyed also by
+the files of the step terms compiled into them; a process that finds no writable cache directory compiles
+them, as without a cache.  The C library's ``pow`` that the rewards' ``square`` calls is
 reached by a symbol of its own, which keeps LLVM from folding ``pow(x, 2.0)`` into ``x * x`` (:func:`_square`).
 
 A diverging episode (a non-finite state or a rate beyond ``envs.base.DIVERGED_RATE``) ends
@@ -68,12 +68,9 @@ the one place where per-episode parameters plug in.
 """
 from __future__ import annotations
 
-import inspect
 import json
 import math
-import os
 import types
-from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
@@ -86,6 +83,7 @@ from .arm import step_terms as arm_step_terms
 from . import randomization as _rand
 from .base import DIVERGED_RATE, noisy
 from .engines import EngineError
+from .engines.jit import cached_njit
 from .models import virtual_angle
 from .params import PayloadParams
 from .pendulum import DoublePendulumBalanceEnv
@@ -124,56 +122,16 @@ _POW_SYMBOL = "envs_vector_libm_pow"
 _LOOPS: dict[str, Any] = {}
 
 
-def _compiled_sources(fn) -> list[str]:
-    """The source files numba compiles into a kernel of ``fn``: ``fn``'s and, recursively, those of every
-    Python function or numba dispatcher it calls by a global name (numba's own cache is keyed by ``fn``'s
-    file alone).  Sorted paths."""
-    from numba.core.dispatcher import Dispatcher
-    files, seen, todo = set(), set(), [fn]
-    while todo:
-        f = todo.pop()
-        f = f.py_func if isinstance(f, Dispatcher) else f
-        if id(f) in seen:
-            continue
-        seen.add(id(f))
-        files.add(inspect.getsourcefile(f))
-        todo += [v for v in map(f.__globals__.get, f.__code__.co_names)
-                 if isinstance(v, (Dispatcher, types.FunctionType))]
-    return sorted(files)
-
-
-def _cache(py_func):
-    """numba's on-disk cache of ``py_func`` (``cache=True``: beside its source in ``__pycache__``, or under
-    ``NUMBA_CACHE_DIR``), its index keyed also by the contents of every file of :func:`_compiled_sources`, so
-    that an edit of a function it compiles in from another file compiles it again; None where numba finds no
-    writable place for it (the kernel is then compiled in every process, as without a cache)."""
-    import hashlib
-    from numba.core.caching import FunctionCache
-
-    stamp = tuple((os.path.basename(f), hashlib.sha256(Path(f).read_bytes()).hexdigest())
-                  for f in _compiled_sources(py_func))
-
-    class SourcesCache(FunctionCache):
-        def _index_key(self, sig, codegen):
-            return super()._index_key(sig, codegen) + (stamp,)
-    try:
-        return SourcesCache(py_func)
-    except RuntimeError:   # "cannot cache function ...: no locator available" (no writable cache directory)
-        return None
-
-
 def _jit_scalar(fn, cache: bool = False, **deps):
     """``fn`` compiled by numba with its global helpers ``deps`` replaced by compiled ones (one source);
-    ``cache``: kept on disk between processes (:func:`_cache`)."""
+    ``cache``: kept on disk between processes (:func:`envs.engines.jit.cached_njit`, its index keyed by the
+    files of ``fn`` and of every function compiled into it)."""
     from numba import njit
     g = dict(fn.__globals__)
     g.update(deps)
     clone = types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__, fn.__closure__)
     clone.__qualname__ = fn.__qualname__
-    kernel = njit(clone)
-    if cache:
-        kernel._cache = _cache(clone) or kernel._cache   # what njit(cache=True) sets, keyed by the sources too
-    return kernel
+    return cached_njit(clone) if cache else njit(clone)
 
 
 def _square():

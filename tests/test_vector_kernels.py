@@ -1,16 +1,20 @@
-"""The vector envs' compiled kernels (envs/vector.py): the C library's ``pow`` bit for bit, cached on disk."""
+"""The compiled kernels: the vector envs' (envs/vector.py) call the C library's ``pow`` bit for bit; every
+kernel is cached on disk (envs/engines/jit.py)."""
 import json
 import math
 import os
+import shutil
 import subprocess
 import sys
 import types
 from pathlib import Path
 
 import numpy as np
+import pytest
 from numba import njit
 
 from envs import vector
+from envs.engines import jit
 from envs.arm import step_terms as arm_terms
 from envs.pendulum import step_terms as pendulum_terms
 
@@ -90,10 +94,12 @@ def test_loops_equal_python_step_terms_bit_for_bit():
 
 
 def test_kernels_compile_in_sources():
-    """The cache of each loop is keyed by every file numba compiles into it, not only by envs/vector.py."""
-    names = {loop: [os.path.basename(f) for f in vector._compiled_sources(loop.py_func)]
-             for loop in (vector._pendulum_loop(), vector._arm_loop())}
-    assert list(names.values()) == [["models.py", "pendulum.py", "vector.py"], ["arm.py", "vector.py"]]
+    """The cache of each kernel is keyed by every file numba compiles into it (the loops': not only
+    envs/vector.py)."""
+    from envs.engines import analytic
+    names = [[os.path.basename(f) for f in jit.compiled_sources(k)]
+             for k in (vector._pendulum_loop(), vector._arm_loop(), analytic.control_step)]
+    assert names == [["models.py", "pendulum.py", "vector.py"], ["arm.py", "vector.py"], ["analytic.py"]]
 
 
 _PROCESS = """
@@ -112,27 +118,40 @@ print(json.dumps({"numbers": [x.hex() for x in np.concatenate([f.ravel(), b.rave
 """
 
 
-def _process(cache_dir):
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(cache_dir), PYTHONPATH=os.pathsep.join(
-        [str(ROOT)] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]))
-    p = subprocess.run([sys.executable, "-c", _PROCESS], cwd=ROOT, env=env, capture_output=True, text=True,
+def _process(src):
+    """The loops built and called once in a new process importing ``envs`` from ``src``, numba's default
+    cache place (no NUMBA_CACHE_DIR): the numbers (hex) and each loop's [cache hits, misses, cache path]."""
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    env["PYTHONPATH"] = str(src)
+    p = subprocess.run([sys.executable, "-c", _PROCESS], cwd=src, env=env, capture_output=True, text=True,
                        timeout=300)
     assert p.returncode == 0, p.stderr[-2000:]
     return json.loads(p.stdout.strip().splitlines()[-1])
 
 
+def _hits_misses(run):
+    return {k: v[:2] for k, v in run["stats"].items()}
+
+
 def test_second_process_loads_the_kernels_from_the_cache(tmp_path):
-    """A process with an empty cache compiles both loops and writes them (numba's stats: one miss each; the
-    index files beside), the next loads them (one hit each, no miss: nothing compiled), same numbers."""
+    """In a copy of envs/: a process with no cache compiles both loops and writes them beside the source
+    (numba's stats: one miss each; the index files in envs/__pycache__), the next loads them (one hit each,
+    no miss: nothing compiled; the same numbers), and after an edit of envs/pendulum.py (a file compiled
+    into the pendulum's loop, not the loop's own) the pendulum's loop is compiled again, the arm's loaded."""
+    shutil.copytree(ROOT / "envs", tmp_path / "envs", ignore=shutil.ignore_patterns("__pycache__"))
     first = _process(tmp_path)
-    assert {k: v[:2] for k, v in first["stats"].items()} == {"pendulum": [0, 1], "arm": [0, 1]}
-    cache_path = Path(first["stats"]["pendulum"][2])
-    assert cache_path.is_relative_to(tmp_path)
-    assert sorted(p.name.split("-")[0] for p in cache_path.glob("*.nbi")) == ["vector._arm_rows",
-                                                                             "vector._pendulum_rows"]
+    assert _hits_misses(first) == {"pendulum": [0, 1], "arm": [0, 1]}
+    cache = tmp_path / "envs" / "__pycache__"
+    assert {Path(v[2]) for v in first["stats"].values()} == {cache}
+    assert sorted(p.name.split("-")[0] for p in cache.glob("*.nbi")) == ["vector._arm_rows", "vector._pendulum_rows"]
     second = _process(tmp_path)
-    assert {k: v[:2] for k, v in second["stats"].items()} == {"pendulum": [1, 0], "arm": [1, 0]}
+    assert _hits_misses(second) == {"pendulum": [1, 0], "arm": [1, 0]}
     assert second["numbers"] == first["numbers"]
+    with open(tmp_path / "envs" / "pendulum.py", "a") as f:
+        f.write("\n# an edit\n")
+    third = _process(tmp_path)
+    assert _hits_misses(third) == {"pendulum": [0, 1], "arm": [1, 0]}
+    assert third["numbers"] == first["numbers"]
 
 
 def _twice(x):
@@ -146,5 +165,7 @@ def test_no_writable_cache_compiles(monkeypatch):
     def read_only(self):
         raise PermissionError(f"read-only: {self.get_cache_path()}")
     monkeypatch.setattr(caching._CacheLocator, "ensure_cache_path", read_only)
-    kernel = vector._jit_scalar(_twice, cache=True)
+    kernel = jit.cached_njit(_twice)
     assert kernel(1.5) == 3.0 and kernel.stats.cache_path is None and not kernel.stats.cache_hits
+    with pytest.raises(TypeError, match="'cache' is not an option"):
+        jit.cached_njit(_twice, cache=True)

@@ -10,8 +10,8 @@ every ``mj_step``), the first-order torque lag per sub-step and the torque pulse
 M from the links' CoM Jacobians, N + G by the recursive Newton–Euler pass of
 :func:`envs.models.rnea` written out in scalar code.
 
-Compiled with numba's ``error_model="numpy"``: a blown-up state gives inf/NaN (which the envs
-flag as diverged), never an exception.  The kernel is a loop over envs of scalar code: each env's numbers depend on its own
+Compiled with numba's ``error_model="numpy"``, cached on disk (:func:`envs.engines.jit.cached_njit`): a
+blown-up state gives inf/NaN (which the envs flag as diverged), never an exception.  The kernel is a loop over envs of scalar code: each env's numbers depend on its own
 inputs only, bit for bit the same whatever N and however episodes are split into
 batches.  Every physical parameter is an array over the batch (:class:`ChainBatch`):
 link masses, lengths, CoMs, inertias, friction, g, the stop, the servo's law and
@@ -36,9 +36,8 @@ import math
 from typing import Sequence
 
 import numpy as np
-from numba import njit
-
 from .base import ChainSpec, EngineError, World
+from .jit import cached_njit
 
 __all__ = ["AnalyticWorld", "ChainBatch", "control_step", "SERVO_POSITION", "SERVO_TORQUE", "SERVO_FIELDS",
            "stop_constants", "invweight0"]
@@ -59,7 +58,7 @@ def stop_constants(physics_dt: float) -> np.ndarray:
     return np.array((STOP_TIMECONST_STEPS * physics_dt, STOP_DAMPRATIO) + tuple(STOP_SOLIMP), float)
 
 
-@njit(cache=True, error_model="numpy")
+@cached_njit(error_model="numpy")
 def _impedance(r, d0, dmax, width, mid, power):
     """MuJoCo's solimp impedance d(r) in (0, 1) of the violation |r| (getimpedance)."""
     x = abs(r) / width
@@ -74,7 +73,7 @@ def _impedance(r, d0, dmax, width, mid, power):
     return d0 + y * (dmax - d0)
 
 
-@njit(cache=True, error_model="numpy")
+@cached_njit(error_model="numpy")
 def _accel(n, q0, q1, q2, v0, v1, v2, u0, u1, u2, lk, fr, g, has_lim, lim, stop):
     """(q̈0, q̈1, q̈2) of one chain: M⁻¹(τ − N − G − F q̇) plus the soft stop on joint 0 (q̈2 = 0 if n = 2).
 
@@ -181,7 +180,7 @@ def _accel(n, q0, q1, q2, v0, v1, v2, u0, u1, u2, lk, fr, g, has_lim, lim, stop)
     return a0, a1, a2
 
 
-@njit(cache=True, error_model="numpy")
+@cached_njit(error_model="numpy")
 def _rk4(n, q, qd, u0, u1, u2, lk, fr, g, has_lim, lim, stop, dt):
     """One RK4 step of one chain under constant torques (u0, u1, u2), in place on the rows q, qd."""
     x0, x1, x2 = q[0], q[1], (q[2] if n == 3 else 0.0)
@@ -207,7 +206,7 @@ def _rk4(n, q, qd, u0, u1, u2, lk, fr, g, has_lim, lim, stop, dt):
         qd[2] = y2 + s * (k1a2 + 2.0 * k2a2 + 2.0 * k3a2 + k4a2)
 
 
-@njit(cache=True, error_model="numpy")
+@cached_njit(error_model="numpy")
 def control_step(q, qd, tau_act, t, tau_cmd, mask, links, fric, g, has_lim, lim, stop,
                  dj, servo, lag_alpha, general, pulse, act, n_sub, dt, applied):
     """One control step of every env ``e`` with ``mask[e]``: ``n_sub`` RK4 sub-steps of ``dt``.
