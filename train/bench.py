@@ -9,8 +9,8 @@ Builds the training of ``python -m train`` for the recipe (its hyperparameters, 
 VecNormalize; no periodic evaluation, no checkpoints) three ways -- ``n_envs`` single PyBullet envs in a
 DummyVecEnv (what ``python -m train`` runs by default on the recipe), single analytic envs, and the batched env
 (:class:`train.vec_env.BatchedVecEnv` on :mod:`envs.vector`) -- and runs ``model.learn(timesteps)`` on each, the
-three interleaved, ``repeats`` times after a warm-up learn() of one rollout each (numba compiles the vector env's
-loops at their first call), on one core (torch one thread).  Times are CPU seconds
+three interleaved, ``repeats`` times after a warm-up learn() of one rollout each (numba loads the vector env's
+loops from its cache, or compiles them, at their first call), on one core (torch one thread).  Times are CPU seconds
 (``time.process_time``, less distorted by other load than wall time); each row is its best repeat.
 
 Per row: env steps per CPU second, and where the time goes -- ``env``: the VecEnv's ``step`` (VecNormalize and
@@ -152,7 +152,7 @@ def main(argv=None) -> int:
     if a.timesteps < 1 or a.repeats < 1:
         p.error("--timesteps and --repeats must be >= 1")
     best: dict[str, dict] = {}
-    for label, vec, engine in MODES:  # warm-up: numba compiles the vector env's loops once per process
+    for label, vec, engine in MODES:  # warm-up: numba's first call of the vector env's loops, once per process
         bench_mode(a.algo, a.env, a.conf_file, vec, engine, 1)
     bar = progress_bar(a.repeats * len(MODES), "bench-train", unit="learn", quiet=a.quiet)  # envs.progress
     say = print if bar.disable else (lambda line: bar.write(line, file=sys.stdout))
