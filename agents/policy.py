@@ -42,6 +42,9 @@ from .algos import RECURRENT, algo_class
 from .wrappers import action_transforms, obs_transforms, raw_obs_dim, split_history
 from .wrappers.history import fresh_history, history_dim, push, stack_history
 
+__all__ = ["INTERFACE_KEYS", "InferenceOnlyError", "Policy", "build_policy", "deterministic_actor", "interface_kwargs",
+           "load_model", "load_run", "read_obs_stats", "sha256_of"]
+
 #: env kwargs that change what an observation/action means or when it is taken:
 #: an agent trained with them must be evaluated with the same values.  The other
 #: training kwargs (reward shaping, episode length, start distribution,
@@ -156,6 +159,17 @@ class Policy:
     wrapper : str, dict, list or None
         The training ``env_wrapper`` spec (:mod:`agents.wrappers`); its observation
         transforms are applied to raw observations, reward-only wrappers ignored.
+
+    Notes
+    -----
+    :func:`agents.load`, :func:`load_run` and :func:`build_policy` give a Policy whose model is built to act
+    (:func:`load_model`): the weights, actions and random state of stable-baselines3's ``load`` bit for bit,
+    without its torch optimizers, the first of which imports ``torch._dynamo`` in every process; ``full=True``
+    gives the whole model (to train or save it).  Measured on the 2-core machine, two trainings running at
+    niceness 5, before and after, interleaved (docs/testing.md): ``agents.load('ppo-tuned-arm-s0')`` itself
+    2.1-3.4 CPU s before, 0.06-0.36 after (``sac-arm-s0``, ``td3-dip-s0`` too); ``python -c "import agents;
+    agents.load('ppo-tuned-arm-s0')"`` 8.8 CPU s (median of 5) against 5.4; ``python -m agents.score
+    ppo-tuned-arm-s0`` 56.6 CPU s (median of 3) against 53.5, the same output.
     """
 
     kind = "agent"
