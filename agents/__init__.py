@@ -156,7 +156,7 @@ def load(name: str, env=None, manifest=None, *, full: bool = False) -> Policy:
         relative to the folder of the manifest that lists the agent.
     full : build the whole stable-baselines3 model, optimizers included (to train or save it); by default
         only what acts is built, the same weights and actions without the optimizers'
-        cost (:func:`agents.policy.load_model`).
+        cost (:func:`agents.inference.load_model`).
     """
     paths = verify(name, manifest)  # before anything is unpickled
     e = entry(name, manifest)

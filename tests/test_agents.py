@@ -152,7 +152,7 @@ def test_agent_episode_does_not_depend_on_its_batch():
 
 
 def test_deterministic_actor_is_model_predict_bit_for_bit():
-    """agents.policy.deterministic_actor, the shortcut Policy.predict takes for PPO, SAC and TD3: the same
+    """agents.inference.deterministic_actor, the shortcut Policy.predict takes for PPO, SAC and TD3: the same
     float32 actions as SB3's ``model.predict(deterministic=True)``, bit for bit, for one committed agent of each
     algorithm on batches of 1, 3 and 8 observations (wide enough to reach the clip and the tanh's tails); a
     model it does not know (here PPO with gSDE, RecurrentPPO) gets None, so Policy calls model.predict."""
@@ -160,7 +160,7 @@ def test_deterministic_actor_is_model_predict_bit_for_bit():
     from stable_baselines3 import PPO
 
     import envs  # noqa: F401
-    from agents.policy import deterministic_actor
+    from agents.inference import deterministic_actor
     from sb3_contrib import RecurrentPPO
     rng = np.random.default_rng(0)
     first = {}

@@ -1,4 +1,4 @@
-"""Agents loaded to act (:func:`agents.policy.load_model`, the default of :func:`agents.load`) against the whole
+"""Agents loaded to act (:func:`agents.inference.load_model`, the default of :func:`agents.load`) against the whole
 stable-baselines3 load (``full=True``, SB3's ``cls.load``): the same weights, the same actions bit for bit over a
 batch and over an episode, the same global random state, no torch optimizer and no ``torch._dynamo`` import.
 
@@ -22,7 +22,8 @@ import agents
 import agents.wrappers
 import envs  # noqa: F401  (registers the ids)
 from agents.algos import algo_class
-from agents.policy import InferenceOnlyError, build_policy, load_model
+from agents.inference import InferenceOnlyError, load_model
+from agents.policy import build_policy
 from agents.score import EVAL_SEEDS
 from envs.episode import make_env, rollout
 
