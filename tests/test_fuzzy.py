@@ -97,19 +97,22 @@ def test_output_continuous(defuzz):
     Measured (centroid, 2001 points): largest jump 0.39° (θ2 swept in 0.025° steps
     near the universe edge, where an outer set's clipped area grows from zero:
     a slope of about 16°/°); 0.16° for θ1 in 0.01° steps.  Bound 0.5°; with twice
-    the points the largest jump halves (measured ratio 0.50-0.51).
+    the points the largest jump halves (measured ratio 0.50-0.51).  The sweeps go through
+    :meth:`FuzzyReference.rows`, equal to the scalar call bit for bit (tests/test_baselines_batched.py).
     """
     f = FuzzyReference(defuzz=defuzz)
+    a, b = np.radians(np.linspace(-10.0, 10.0, 101)), np.radians(np.linspace(25.0, -25.0, 101))
+    assert np.array_equal(f.rows(a, b), [f(x, y) for x, y in zip(a, b)])   # the batch form is the scalar call
     jumps = {}
     for n in (2001, 4001):
         worst = 0.0
         for fixed in np.radians([-20.0, -7.0, 0.0, 3.3, 16.0]):
             x = np.linspace(-math.radians(10.0), math.radians(10.0), n)
-            y = np.degrees([f(a, fixed) for a in x])
+            y = np.degrees(f.rows(x, np.full(n, fixed)))
             worst = max(worst, np.max(np.abs(np.diff(y))))
         for fixed in np.radians([-8.0, -2.5, 0.0, 4.0, 9.0]):
             x = np.linspace(-math.radians(25.0), math.radians(25.0), n)
-            y = np.degrees([f(fixed, b) for b in x])
+            y = np.degrees(f.rows(np.full(n, fixed), x))
             worst = max(worst, np.max(np.abs(np.diff(y))))
         jumps[n] = worst
     assert jumps[2001] < 0.5
