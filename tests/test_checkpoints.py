@@ -67,3 +67,41 @@ def test_final_save_is_whole_or_keeps_the_old_files(tmp_path, monkeypatch):
         save_final(model, tmp_path)
     assert (tmp_path / "model.zip").read_bytes() == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["model.zip", "vecnormalize.pkl"]
+
+
+def test_in_training_evaluation_files_are_whole_or_kept(tmp_path, monkeypatch):
+    """TaskEval's best model and SB3's evaluations.npz: a save that dies leaves the previous file, whole."""
+    import gymnasium as gym
+    import numpy as np
+    from stable_baselines3.common.logger import configure
+    from stable_baselines3.common.monitor import Monitor
+    import envs  # noqa: F401  (registers the tasks)
+    from train.callbacks import TaskEval
+    pen = "DoublePendulumBalance-v0"
+    make = lambda: gym.make(pen, engine="analytic", episode_s=0.2)  # noqa: E731  (10 control steps)
+    model = PPO("MlpPolicy", DummyVecEnv([make]), n_steps=64, batch_size=64, seed=0, device="cpu")
+    model.set_logger(configure(None, []))
+    cb = TaskEval(DummyVecEnv([lambda: Monitor(make())]), seed=0, env_id=pen, n_eval_episodes=1, eval_freq=1, log_path=str(tmp_path),
+                  best_model_save_path=str(tmp_path / "best"), deterministic=True, verbose=0)
+    cb.init_callback(model)
+    assert cb.on_step()                                   # the first evaluation is a new best: both files
+    best, npz = tmp_path / "best" / "best_model.zip", tmp_path / "evaluations.npz"
+    first = best.read_bytes()
+    assert len(np.load(npz)["results"]) == 1
+
+    def dying(path, *a, **k):
+        with open(str(path) if str(path).endswith((".zip", ".npz")) else f"{path}.npz", "wb") as f:
+            f.write(b"PK\x03\x04 partial")                 # a partial file, then the process "dies"
+        raise KeyboardInterrupt
+
+    cb.best_mean_reward = -np.inf                          # the next evaluation is a new best again
+    monkeypatch.setattr(PPO, "save", dying)
+    with pytest.raises(KeyboardInterrupt):
+        cb.on_step()
+    assert best.read_bytes() == first and PPO.load(best, device="cpu").num_timesteps == model.num_timesteps
+    assert len(np.load(npz)["results"]) == 2               # renamed over the old one before the model's save
+    monkeypatch.setattr(np, "savez", dying)
+    with pytest.raises(KeyboardInterrupt):
+        cb.on_step()
+    assert len(np.load(npz)["results"]) == 2               # the dying np.savez never touched evaluations.npz
+    assert sorted(p.name for p in (tmp_path / "best").iterdir()) == ["best_model.zip"]

@@ -10,7 +10,10 @@
   with the training process's CPU seconds (``cpu_s``, ``time.process_time``: imports and set-up
   included; ``cpu_start_s``: the same when training started), the wall seconds since training started
   (``wall_s``) and the CPU seconds spent in the evaluations so far (``eval_cpu_s``) -- what
-  ``python -m train.bench_offpolicy`` reads.
+  ``python -m train.bench_offpolicy`` reads.  Its two files are written whole or not at all
+  (:func:`envs.files.atomic_path`): the best model (``best_model.zip`` in ``best_model_save_path``) and
+  SB3's ``evaluations.npz`` (in ``log_path``), which ``EvalCallback`` itself writes in place, so that a kill
+  during a save kept the previous file neither.
 * :class:`SaveBestStats` -- saves the VecNormalize statistics beside a new best model.
 * :class:`StopOnFlag` -- a clean stop at the next env step once a flag is set (Ctrl-C / SIGTERM).
 * :class:`Progress` -- a one-line tqdm bar of env steps with the time left, on a terminal only.
@@ -86,7 +89,16 @@ class TaskEval(EvalCallback):
 
     def __init__(self, eval_env, *, seed: int, env_id: str, on_eval: Callable[[dict], None] | None = None,
                  log_file: str | Path | None = None, **kwargs):
+        best_dir = kwargs.pop("best_model_save_path", None)
+        # the best model is saved here, atomically, not by EvalCallback (which writes the zip in place)
+        self.best_model_file = None if best_dir is None else Path(best_dir) / "best_model.zip"
         super().__init__(eval_env, **kwargs)
+        # EvalCallback np.savez-es to self.log_path + ".npz" in place: point it at a temporary name, renamed
+        # over evaluations.npz after each evaluation
+        self.npz_file = None
+        if self.log_path is not None:
+            self.npz_file = Path(self.log_path + ".npz")
+            self.log_path = str(self.npz_file.with_name("." + self.npz_file.stem + ".partial"))
         self.seed, self.env_id, self.on_eval = int(seed), env_id, on_eval
         self.log_file = None if log_file is None else Path(log_file)
         self.eval_time_s = 0.0
@@ -122,7 +134,14 @@ class TaskEval(EvalCallback):
         self.eval_env.seed(self.seed)
         self._traces, self._episodes = {}, []
         t0, c0 = time.perf_counter(), time.process_time()
+        best0 = self.best_mean_reward
         ok = super()._on_step()
+        if self.npz_file is not None and Path(self.log_path + ".npz").is_file():
+            Path(self.log_path + ".npz").replace(self.npz_file)
+        if self.best_model_file is not None and self.best_mean_reward > best0:
+            self.best_model_file.parent.mkdir(parents=True, exist_ok=True)
+            with atomic_path(self.best_model_file) as tmp:   # tmp ends in ".zip": SB3 adds no suffix
+                self.model.save(tmp)
         dt_eval = time.perf_counter() - t0
         self.eval_time_s += dt_eval
         self.eval_cpu_s += time.process_time() - c0
