@@ -18,6 +18,7 @@ Tokens
 """
 from __future__ import annotations
 
+import hashlib
 import importlib
 import importlib.util
 import os
@@ -79,7 +80,9 @@ def load_factory(spec: str) -> Callable:
     target, func = _split(spec)
     if _is_file_target(target):
         p = Path(target)
-        modname = "eval_plugin_" + p.stem
+        # one module per file (its absolute path's digest in the name): two plug-in files of one name, in one
+        # evaluation or in one process, are two modules, not the first one imported
+        modname = f"eval_plugin_{p.stem}_{hashlib.sha256(str(p).encode()).hexdigest()[:12]}"
         if modname in sys.modules:
             mod = sys.modules[modname]
         elif p.is_file():

@@ -40,7 +40,7 @@ from envs.progress import progress_bar
 
 from .controllers import EvalError
 from .plan import describe_job
-from .rollout import ARM_ID, PENDULUM_ID, run_job, set_threads
+from .rollout import ARM_ID, PENDULUM_ID, forget_policies, run_job, set_threads
 
 __all__ = ["Executor", "LocalExecutor", "RayExecutor", "JobsFailed", "make_executor", "EXECUTORS",
            "KILL_ENV"]
@@ -147,10 +147,13 @@ class LocalExecutor(Executor):
         try:
             if self.workers <= 1:
                 set_threads()
-                for j in _longest_first(jobs):
-                    jid, res, secs = run_job(j)
-                    out[jid] = (res, secs)
-                    bar.update(len(res))
+                try:
+                    for j in _longest_first(jobs):
+                        jid, res, secs = run_job(j)
+                        out[jid] = (res, secs)
+                        bar.update(len(res))
+                finally:
+                    forget_policies()   # the agents loaded in the caller's process: not kept past this run
             else:
                 self._pool_map(jobs, out, bar)
         finally:

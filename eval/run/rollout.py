@@ -24,8 +24,8 @@ from envs.episode import (ARM_ID, PENDULUM_ID, disturbance_frequency, make_env, 
                           rollout, rollout_batch, rollout_vector)
 from envs.scoring import episode_metrics
 
-__all__ = ["ZeroController", "set_threads", "run_job", "ARM_ID", "PENDULUM_ID", "make_env", "rollout", "rollout_batch",
-           "disturbance_frequency", "BATCHED_ENGINES", "ENGINES", "DEFAULT_ENGINE"]
+__all__ = ["ZeroController", "set_threads", "run_job", "forget_policies", "ARM_ID", "PENDULUM_ID", "make_env",
+           "rollout", "rollout_batch", "disturbance_frequency", "BATCHED_ENGINES", "ENGINES", "DEFAULT_ENGINE"]
 
 #: the engines a job can run on; those with a vector env (envs.vector) run a job as one batch
 ENGINES = ("analytic", "pybullet", "mujoco")
@@ -34,7 +34,17 @@ DEFAULT_ENGINE = RUN_ENGINE     # the evaluation's physics when none is asked fo
 
 
 # ------------------------------------------------------------------ jobs (run in worker processes)
-_POLICIES: dict = {}
+_POLICIES: dict = {}   # agent name or run folder -> its loaded Policy, for the jobs of one worker process
+
+
+def forget_policies() -> None:
+    """Drop the agents the jobs of this process loaded (:func:`run_job` keeps them by name for the next job).
+
+    A worker process ends with its evaluation; a run in the caller's own process (one local worker) calls
+    this when its jobs are done, so that a later evaluation in the same process loads its agents afresh
+    rather than reusing a same-named agent of another manifest or run folder.
+    """
+    _POLICIES.clear()
 
 
 def set_threads(force: bool = False) -> None:
