@@ -1,5 +1,6 @@
 """The smoke-suite runs that several test files read (their fixtures are in tests/conftest.py, session-scoped,
-so the runs are made once per test session, on one worker): the real ``python -m eval`` command, with
+so the runs are made once per test session, on one worker): the ``python -m eval`` command's own entry, run
+in the test's process (:func:`tests.cli.run_here`; the 2-worker run's spawned workers start fresh), with
 throw-away agents for the agent path.
 
 The agents are untrained PPO models saved in a temporary folder with their own manifest
@@ -10,21 +11,14 @@ from __future__ import annotations
 
 import hashlib
 import json
-import subprocess
-import sys
 from pathlib import Path
 
-__all__ = ["ROOT", "SMOKE_CONTROLLERS", "run_eval", "sha256_of", "make_fake_agents", "run_smoke"]
+from tests.cli import ROOT, eval_here
 
-ROOT = Path(__file__).resolve().parent.parent
+__all__ = ["ROOT", "SMOKE_CONTROLLERS", "sha256_of", "make_fake_agents", "run_smoke"]
+
 #: the smoke runs' controllers: two baselines, zero, and the throw-away agents of :func:`make_fake_agents`
 SMOKE_CONTROLLERS = ["dip-hybrid", "zero", "arm-mvc", "fake-ppo"]
-
-
-def run_eval(*args, timeout=300):
-    """``python -m eval ARGS`` from the project root, its output captured."""
-    return subprocess.run([sys.executable, "-m", "eval", *map(str, args)], cwd=ROOT, capture_output=True,
-                          text=True, timeout=timeout)
 
 
 def sha256_of(p):
@@ -58,12 +52,12 @@ def run_smoke(out: Path, man: Path) -> dict:
     Returns each run's results.json by key, and ``dir``, the folder holding the runs."""
     runs = {}
     for key, workers, extra in (("a", 2, []), ("b", 1, ["--no-plots"])):
-        p = run_eval("--suite", "smoke", "--out", out / key, "--workers", workers, "--controllers",
-                     *SMOKE_CONTROLLERS, "--agents-manifest", man, "--quiet", *extra)
+        p = eval_here("--suite", "smoke", "--out", out / key, "--workers", workers, "--controllers",
+                      *SMOKE_CONTROLLERS, "--agents-manifest", man, "--quiet", *extra)
         assert p.returncode == 0, p.stderr[-3000:]
         runs[key] = json.loads((out / key / "results.json").read_text())
-    p = run_eval("--suite", "smoke", "--out", out / "pybullet", "--workers", 1, "--controllers", "dip-hybrid", "zero",
-                 "arm-mvc", "--engine", "pybullet", "--no-plots", "--quiet")
+    p = eval_here("--suite", "smoke", "--out", out / "pybullet", "--workers", 1, "--controllers", "dip-hybrid", "zero",
+                  "arm-mvc", "--engine", "pybullet", "--no-plots", "--quiet")
     assert p.returncode == 0, p.stderr[-3000:]
     runs["pybullet"] = json.loads((out / "pybullet" / "results.json").read_text())
     runs["dir"] = out

@@ -4,18 +4,15 @@ A 10⁶ N·m torque pulse for 0.1 s at t = 0.5 s throws both robots' joints past
 (200 rad/s) within a step; the nominal smoke run beside it diverges nowhere.
 """
 import json
-import subprocess
-import sys
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+from tests.cli import eval_here
+
 PULSE = 'torque_pulse={"time_s": 0.5, "duration_s": 0.1, "torque": [1e6, 1e6]}'
 
 
 def _run(out, *extra):
-    p = subprocess.run([sys.executable, "-m", "eval", "--suite", "smoke", "--controllers", "arm-mvc", "dip-hybrid",
-                        "--out", str(out), "--workers", "1", "--no-plots", "--quiet", *extra], cwd=ROOT,
-                       capture_output=True, text=True, timeout=600)
+    p = eval_here("--suite", "smoke", "--controllers", "arm-mvc", "dip-hybrid", "--out", out, "--workers", 1,
+                  "--no-plots", "--quiet", *extra)
     assert p.returncode == 0, p.stderr[-3000:]
     return json.loads((out / "results.json").read_text()), (out / "report.md").read_text()
 

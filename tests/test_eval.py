@@ -1,4 +1,5 @@
-"""The evaluation pipeline through the real command (``python -m eval``): schema, sane numbers,
+"""The evaluation pipeline through the real command (``python -m eval``: its own entry, in this process,
+:func:`tests.cli.eval_here`): schema, sane numbers,
 determinism, workers=1 vs workers=2, and failing fast on bad input.
 
 The agent path is exercised with throw-away agents (untrained PPO models saved by this
@@ -15,7 +16,8 @@ import pytest
 
 from eval.run import suites as S
 from eval.run.rollout import ARM_ID, PENDULUM_ID, make_env
-from tests.smoke_runs import SMOKE_CONTROLLERS, run_eval, sha256_of as _sha
+from tests.cli import eval_here
+from tests.smoke_runs import SMOKE_CONTROLLERS, sha256_of as _sha
 
 ROOT = Path(__file__).resolve().parent.parent
 CONTROLLERS = SMOKE_CONTROLLERS
@@ -129,8 +131,8 @@ def test_workers_do_not_change_numbers(smoke):
 
 
 def test_user_condition(tmp_path):
-    p = run_eval("--suite", "smoke", "--out", tmp_path, "--workers", 1, "--controllers", "arm-mvc", "zero",
-                 "--condition", "episode_s=1.0", "disturbance.frequency_hz=1.5", "--no-plots", "--quiet")
+    p = eval_here("--suite", "smoke", "--out", tmp_path, "--workers", 1, "--controllers", "arm-mvc", "zero",
+                  "--condition", "episode_s=1.0", "disturbance.frequency_hz=1.5", "--no-plots", "--quiet")
     assert p.returncode == 0, p.stderr[-2000:]
     doc = json.loads((tmp_path / "results.json").read_text())
     for r in doc["records"]:
@@ -160,8 +162,8 @@ def test_user_condition(tmp_path):
 ])
 def test_bad_input_fails_before_running(tmp_path, args, message):
     out = tmp_path / "out"
-    p = run_eval(*args, "--out", out, "--controllers", "zero") if "--controllers" not in args else \
-        run_eval(*args, "--out", out)
+    p = eval_here(*args, "--out", out, "--controllers", "zero") if "--controllers" not in args else \
+        eval_here(*args, "--out", out)
     assert p.returncode == 2
     assert message in p.stderr, p.stderr[-2000:]
     assert not out.exists()
@@ -175,18 +177,43 @@ def test_tampered_or_unreadable_model_stops(tmp_path, fake_agents):
         (bad / e["files"]["model"]["path"]).write_bytes((fake_agents / e["files"]["model"]["path"]).read_bytes())
     doc["agents"]["fake-ppo-dip-s1"]["files"]["model"]["sha256"] = "0" * 64
     (bad / "manifest.json").write_text(json.dumps(doc))
-    p = run_eval("--suite", "smoke", "--out", tmp_path / "o1", "--controllers", "fake-ppo", "--agents-manifest",
-                 bad / "manifest.json")
+    p = eval_here("--suite", "smoke", "--out", tmp_path / "o1", "--controllers", "fake-ppo", "--agents-manifest",
+                  bad / "manifest.json")
     assert p.returncode == 2 and "fake-ppo-dip-s1" in p.stderr and "sha256" in p.stderr, p.stderr[-2000:]
     assert not (tmp_path / "o1").exists()
     # a file whose sha256 matches the manifest but that is not a model
     (bad / "fake-ppo-dip-s1.zip").write_bytes(b"not a zip")
     doc["agents"]["fake-ppo-dip-s1"]["files"]["model"]["sha256"] = _sha(bad / "fake-ppo-dip-s1.zip")
     (bad / "manifest.json").write_text(json.dumps(doc))
-    p = run_eval("--suite", "smoke", "--out", tmp_path / "o2", "--controllers", "fake-ppo", "--agents-manifest",
-                 bad / "manifest.json")
+    p = eval_here("--suite", "smoke", "--out", tmp_path / "o2", "--controllers", "fake-ppo", "--agents-manifest",
+                  bad / "manifest.json")
     assert p.returncode == 2 and "cannot load model" in p.stderr, p.stderr[-2000:]
     assert not (tmp_path / "o2").exists()
+
+
+def test_a_later_run_in_one_process_loads_its_own_agents(tmp_path, fake_agents):
+    """Two evaluations in one process (one local worker each): the second loads the agent its manifest names,
+    not the same-named agent the first one loaded (eval.run.rollout keeps a process's loaded agents by name
+    only until its run's jobs are done)."""
+    doc = json.loads((fake_agents / "manifest.json").read_text())
+    other = tmp_path / "other"
+    other.mkdir()
+    e = dict(doc["agents"]["fake-ppo-dip-s1"])        # the name fake-ppo-dip-s0 for the seed-1 network
+    (other / e["files"]["model"]["path"]).write_bytes((fake_agents / e["files"]["model"]["path"]).read_bytes())
+    (other / "manifest.json").write_text(json.dumps({"agents": {"fake-ppo-dip-s0": e}}))
+    args = ["--suite", "smoke", "--workers", 1, "--condition", "episode_s=0.5", "--no-plots", "--quiet"]
+    metrics = {}
+    for key, man, names in (("first", fake_agents, ["fake-ppo-dip-s0", "fake-ppo-dip-s1"]),
+                            ("second", other, ["fake-ppo-dip-s0"])):
+        p = eval_here(*args, "--out", tmp_path / key, "--controllers", *names, "--agents-manifest",
+                      man / "manifest.json")
+        assert p.returncode == 0, p.stderr[-2000:]
+        recs = json.loads((tmp_path / key / "results.json").read_text())["records"]
+        metrics[key] = {r["controller"]: r["metrics"] for r in recs}
+    # the two untrained networks act differently (else this test could not tell them apart) ...
+    assert metrics["first"]["fake-ppo-dip-s0"] != metrics["first"]["fake-ppo-dip-s1"]
+    # ... and the second run scored the seed-1 network it was given
+    assert metrics["second"]["fake-ppo-dip-s0"] == metrics["first"]["fake-ppo-dip-s1"]
 
 
 def test_suites_are_valid_env_kwargs():

@@ -5,6 +5,10 @@ unreachable cluster refused before any job starts.
 The cluster is ``ray.cluster_utils.Cluster`` with two nodes of one CPU each on this machine (so the
 jobs really spread over two raylets, and the driver attaches to it as to a remote cluster: the
 project's packages are shipped as runtime_env py_modules); it is started once for the module.
+
+The runs on the local executor without a killed worker (the reference numbers) call the command's entry in
+this process (:func:`tests.cli.eval_here`); what starts or attaches to Ray, and the runs whose worker the
+test hook kills, stay real ``python -m eval`` processes.
 """
 import json
 import subprocess
@@ -12,6 +16,8 @@ import sys
 from pathlib import Path
 
 import pytest
+
+from tests.cli import eval_here
 
 ROOT = Path(__file__).resolve().parent.parent
 # the smoke suite's two scenarios and its condition (the default disturbance) with 2 s episodes on both tasks
@@ -24,6 +30,7 @@ SHORT = ["--suite", "smoke", "--controllers", "zero", "arm-mvc", "dip-hybrid", "
 
 
 def run_eval(*args, env=None, timeout=300):
+    """``python -m eval ARGS`` as a process of its own (Ray, killed workers)."""
     import os
     e = dict(os.environ, **(env or {}))
     return subprocess.run([sys.executable, "-m", "eval", *map(str, args)], cwd=ROOT, capture_output=True,
@@ -47,7 +54,7 @@ def cluster():
 @pytest.fixture(scope="module")
 def local_smoke(tmp_path_factory):
     out = tmp_path_factory.mktemp("local")
-    p = run_eval(*SMOKE, "--out", out, "--workers", 2)
+    p = eval_here(*SMOKE, "--out", out, "--workers", 2)
     assert p.returncode == 0, p.stderr[-3000:]
     return json.loads((out / "results.json").read_text())
 
@@ -69,7 +76,7 @@ def test_two_node_cluster_gives_the_local_numbers_despite_a_killed_worker(cluste
 
 
 def test_killed_local_worker_is_retried(tmp_path):
-    ref = run_eval(*SHORT, "--out", tmp_path / "ref", "--workers", 1)
+    ref = eval_here(*SHORT, "--out", tmp_path / "ref", "--workers", 1)
     assert ref.returncode == 0, ref.stderr[-3000:]
     marker = tmp_path / "marker"
     p = run_eval(*SHORT, "--out", tmp_path / "out", "--workers", 2, env={"EVAL_TEST_KILL_JOB": f"1:once:{marker}"})

@@ -1,16 +1,13 @@
 """Bring your own controller or agent: plug-in specs, run folders and the Controller Protocol.
 
-Through the real command (``python -m eval``): a plug-in file outside the packages, run in
-two worker processes, must give the numbers of the same controller run in this process; the
-committed example (examples/pd_controller.py) must track within a band explained below; a
-training run folder must score exactly as the committed agent whose files it holds.
+Through the real command (``python -m eval``'s own entry, in this process: :func:`tests.cli.eval_here`): a
+plug-in file outside the packages, run in two worker processes, must give the numbers of the same controller
+run in this process; the committed example (examples/pd_controller.py) must track within a band explained
+below; a training run folder must score exactly as the committed agent whose files it holds.
 """
 import json
 import shutil
-import subprocess
-import sys
 import textwrap
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -19,13 +16,7 @@ import yaml
 from envs.controller import Controller
 from eval.stats.metrics import episode_metrics
 from eval.run.rollout import ARM_ID, PENDULUM_ID, ZeroController, make_env, rollout
-
-ROOT = Path(__file__).resolve().parent.parent
-
-
-def run_eval(*args, timeout=300):
-    return subprocess.run([sys.executable, "-m", "eval", *map(str, args)], cwd=ROOT, capture_output=True,
-                          text=True, timeout=timeout)
+from tests.cli import eval_here
 
 
 def test_every_controller_implements_the_protocol():
@@ -44,8 +35,8 @@ def test_every_controller_implements_the_protocol():
 
 
 def test_example_pd_controller_via_the_cli(tmp_path):
-    p = run_eval("--suite", "smoke", "--out", tmp_path, "--controllers", "examples/pd_controller.py:make_controller",
-                 "--episodes", "1", "--workers", "1", "--no-plots", "--quiet")
+    p = eval_here("--suite", "smoke", "--out", tmp_path, "--controllers", "examples/pd_controller.py:make_controller",
+                  "--episodes", "1", "--workers", "1", "--no-plots", "--quiet")
     assert p.returncode == 0, p.stderr[-3000:]
     recs = json.loads((tmp_path / "results.json").read_text())["records"]
     assert [(r["task"], r["controller"], r["kind"]) for r in recs] == [(ARM_ID, "arm-pd", "plugin")]
@@ -90,8 +81,8 @@ def test_plugin_file_in_two_workers_matches_in_process(tmp_path):
     out = tmp_path / "out"
     # the paper suite's arm: 4 conditions = 4 jobs over 2 worker processes; its pendulum
     # scenarios are dropped (the factory raises there, and declares no env_ids)
-    p = run_eval("--suite", "paper", "--out", out, "--controllers", f"{f}:make", "--episodes", "1",
-                 "--workers", "2", "--no-plots", "--quiet")
+    p = eval_here("--suite", "paper", "--out", out, "--controllers", f"{f}:make", "--episodes", "1",
+                  "--workers", "2", "--no-plots", "--quiet")
     assert p.returncode == 0, p.stderr[-3000:]
     doc = json.loads((out / "results.json").read_text())
     assert any("plug-in not run on DoublePendulumBalance-v0" in n for n in doc["notes"])
@@ -134,7 +125,7 @@ def test_bad_plugin_fails_before_running(tmp_path, case):
     src, message = BAD[case]
     f = tmp_path / f"{case}.py"
     f.write_text(src)
-    p = run_eval("--suite", "smoke", "--out", tmp_path / "out", "--controllers", f"{f}:make", "--quiet")
+    p = eval_here("--suite", "smoke", "--out", tmp_path / "out", "--controllers", f"{f}:make", "--quiet")
     assert p.returncode == 2 and message in p.stderr, p.stderr[-2000:]
     assert not (tmp_path / "out").exists()
 
@@ -164,6 +155,21 @@ def test_controller_without_a_name_is_named_after_its_spec(tmp_path):
     assert spec_name("my_pkg.sub.ctrl:make") == "ctrl.make"
 
 
+def test_two_plugin_files_of_one_name_are_two_modules(tmp_path):
+    """ctrl.py in two folders: each spec builds its own file's controller (in one process, as in one run)."""
+    from eval.run.controllers import build_plugin
+    env = make_env(ARM_ID)
+    names = []
+    for sub in ("first", "second"):
+        f = tmp_path / sub / "ctrl.py"
+        f.parent.mkdir()
+        f.write_text(f"class C:\n    name = {sub!r}\n    def predict(self, obs, state=None, episode_start=None, "
+                     "deterministic=True):\n        return obs[:2] * 0.0, state\ndef make(env):\n    return C()\n")
+        names.append(build_plugin(f"{f}:make", env).name)
+    env.close()
+    assert names == ["first", "second"]
+
+
 def test_run_folder_scores_as_the_committed_agent(tmp_path):
     """A run folder holding ppo-arm-s0's files gives ppo-arm-s0's numbers, next to it in the report."""
     import agents
@@ -177,8 +183,8 @@ def test_run_folder_scores_as_the_committed_agent(tmp_path):
         "normalize": e["normalize"], "env_wrapper": e["env_wrapper"]}))
     (run / "run.json").write_text(json.dumps({"seed": 7, "status": "finished"}))
     out = tmp_path / "out"
-    p = run_eval("--suite", "smoke", "--out", out, "--controllers", run, "ppo-arm-s0", "--episodes", "1",
-                 "--workers", "1", "--no-plots", "--quiet")
+    p = eval_here("--suite", "smoke", "--out", out, "--controllers", run, "ppo-arm-s0", "--episodes", "1",
+                  "--workers", "1", "--no-plots", "--quiet")
     assert p.returncode == 0, p.stderr[-3000:]
     assert "WITHOUT a sha256 check" in p.stderr
     doc = json.loads((out / "results.json").read_text())

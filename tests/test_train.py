@@ -18,6 +18,7 @@ import pytest
 import yaml
 
 import agents
+from tests.cli import train_here
 from train import config as cfgmod
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -35,30 +36,13 @@ SMALL = {"ppo": ["n_envs:2", "n_steps:64", "batch_size:64", "n_epochs:2"],
 
 
 def run_train(*args, check=True):
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    p = subprocess.run([sys.executable, "-m", "train", *args], cwd=ROOT, env=env, capture_output=True, text=True,
-                       timeout=300)
+    """``python -m train ARGS`` in this process (:func:`tests.cli.train_here`); a failed run raises with its
+    output unless ``check`` is false."""
+    p = train_here(*args)
     if check and p.returncode != 0:
         raise AssertionError(f"python -m train {' '.join(args)} failed ({p.returncode}):\n{p.stdout[-2000:]}\n"
                              f"{p.stderr[-4000:]}")
     return p
-
-
-def train_here(capsys, *args):
-    """``python -m train ARGS`` in this process: the CLI's own entry (train.__main__.main) without a new
-    interpreter's imports (about 5 CPU s a run), its signal handlers put back after; stdout and stderr
-    captured.  A refused run raises SystemExit with the message, as the command exits with it."""
-    from types import SimpleNamespace
-    from train.__main__ import main
-    handlers = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
-    capsys.readouterr()
-    try:
-        rc = main(list(args))
-    finally:
-        for s, h in handlers.items():
-            signal.signal(s, h)
-    out = capsys.readouterr()
-    return SimpleNamespace(returncode=rc, stdout=out.out, stderr=out.err)
 
 
 def base_args(algo, env_id, out, timesteps):
@@ -112,9 +96,9 @@ def _check_rounding_note_and_eval_command(p, out, env_id, asked, run_as):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("algo,env_id,interrupt", [("ppo", ARM, False), ("td3", PEN, False), ("sac", PEN, True)])
-def test_train_resume_reload(tmp_path, capsys, algo, env_id, interrupt):
-    """Train through the CLI (SAC: stopped by Ctrl-C), check the run folder, resume it (the CLI's entry in
-    this process), reload it."""
+def test_train_resume_reload(tmp_path, algo, env_id, interrupt):
+    """Train through the CLI (its entry in this process; SAC: a process of its own, stopped by Ctrl-C), check
+    the run folder, resume it, reload it."""
     out = tmp_path / "run"
     if interrupt:
         interrupt_train(*base_args(algo, env_id, out, 100000))
@@ -151,7 +135,7 @@ def test_train_resume_reload(tmp_path, capsys, algo, env_id, interrupt):
     assert cfg["policy_env_kwargs"] == {"control_hz": cfg["env_kwargs"]["control_hz"]}
 
     # resume to a larger total: continues from the newest checkpoint (with the replay buffer for SAC/TD3)
-    p = train_here(capsys, *base_args(algo, env_id, out, n + 300), "--resume")
+    p = train_here(*base_args(algo, env_id, out, n + 300), "--resume")
     assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
     assert "resuming" in p.stdout, p.stdout
     if algo != "ppo":
@@ -418,7 +402,7 @@ def test_progress_bar_only_on_a_terminal(monkeypatch):
 
 
 @pytest.mark.slow
-def test_batched_run_records_its_vec_env_and_resumes(tmp_path, capsys):
+def test_batched_run_records_its_vec_env_and_resumes(tmp_path):
     """python -m train --vec batched (a whole number of rollouts: no rounding note): config.yml says batched on the analytic engine (the periodic evaluation on
     the same physics), the run resumes on it, and a resume that asks for other envs is refused."""
     out = tmp_path / "run"
@@ -431,12 +415,12 @@ def test_batched_run_records_its_vec_env_and_resumes(tmp_path, capsys):
     assert (cfg["vec_env"], cfg["engine"], cfg["env_kwargs"]["engine"]) == ("batched", "analytic", "analytic")
     assert cfg["eval_env_kwargs"]["engine"] == "analytic" and "engine" not in cfg["policy_env_kwargs"]
     n = json.loads((out / "run.json").read_text())["num_timesteps"]
-    p = train_here(capsys, *base_args("ppo", ARM, out, n + 256), "--resume")
+    p = train_here(*base_args("ppo", ARM, out, n + 256), "--resume")
     info = json.loads((out / "run.json").read_text())
     assert p.returncode == 0 and "resuming" in p.stdout
     assert info["num_timesteps"] >= n + 256 and len(info["sessions"]) == 2
-    with pytest.raises(SystemExit, match="trained with --vec batched, not single"):
-        train_here(capsys, *base_args("ppo", ARM, out, n + 512), "--resume", "--vec", "single")
+    p = train_here(*base_args("ppo", ARM, out, n + 512), "--resume", "--vec", "single")
+    assert p.returncode == 1 and "trained with --vec batched, not single" in p.stderr, p.stderr[-2000:]
 
 
 def test_engine_is_recorded_and_checked(tmp_path):
