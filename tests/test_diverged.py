@@ -5,6 +5,8 @@ A 10⁶ N·m torque pulse for 0.1 s at t = 0.5 s throws both robots' joints past
 """
 import json
 
+import pytest
+
 from tests.cli import eval_here
 
 PULSE = 'torque_pulse={"time_s": 0.5, "duration_s": 0.1, "torque": [1e6, 1e6]}'
@@ -17,6 +19,8 @@ def _run(out, *extra):
     return json.loads((out / "results.json").read_text()), (out / "report.md").read_text()
 
 
+# the run blows the simulation up on purpose: numpy's overflow warning in the diverging steps is expected
+@pytest.mark.filterwarnings("ignore:overflow encountered:RuntimeWarning")
 def test_diverged_episodes_are_counted_and_reported(tmp_path):
     doc, report = _run(tmp_path / "pulse", "--condition", PULSE)
     recs = {r["controller"]: r for r in doc["records"]}
