@@ -16,7 +16,11 @@ As the interpreter would:
   session-scoped fixture and on a pytest-xdist worker alike, where ``capsys`` does not); what the command's
   own worker processes (eval's spawned pool) print goes to the test process's streams, as it is not
   asserted;
-* the working directory is the project root (the subprocess runs had ``cwd=ROOT``).
+* the working directory is the project root (the subprocess runs had ``cwd=ROOT``);
+* a run that does not finish within ``timeout`` seconds (600 by default, the longest the subprocess calls
+  allowed) is stopped there and :class:`subprocess.TimeoutExpired` raised, as ``subprocess.run(timeout=...)``
+  does: a real-time timer (``SIGALRM``) raises an exception that no ``except Exception`` of the command can
+  swallow, in the main thread (where pytest and its xdist workers run tests; elsewhere no timer is set).
 
 Restored after the run, so that nothing of it reaches another test: the working directory, ``os.environ``
 (``env`` sets variables for the run only), ``sys.path``, the signal handlers (``python -m train`` installs
@@ -36,16 +40,43 @@ import os
 import random
 import signal
 import sys
+import threading
 import traceback
 import warnings
 from pathlib import Path
-from subprocess import CompletedProcess
+from subprocess import CompletedProcess, TimeoutExpired
 
 import numpy as np
 
 __all__ = ["ROOT", "run_here", "eval_here", "train_here"]
 
 ROOT = Path(__file__).resolve().parent.parent
+#: seconds a command run in process may take (the subprocess calls' longest timeout)
+TIMEOUT_S = 600.0
+
+
+class _Timeout(BaseException):
+    """Raised in the command by the timer: a BaseException, so that the command's own ``except Exception``
+    (eval's and train's error reporting) cannot turn it into an exit status."""
+
+
+@contextlib.contextmanager
+def _deadline(seconds: float | None):
+    """A real-time timer that raises :class:`_Timeout` after ``seconds`` (main thread only; None: none)."""
+    if seconds is None or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def fire(signum, frame):
+        raise _Timeout
+
+    old = signal.signal(signal.SIGALRM, fire)
+    signal.setitimer(signal.ITIMER_REAL, float(seconds))
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0.0)
+        signal.signal(signal.SIGALRM, old)
 
 
 def _entry(module: str):
@@ -114,7 +145,7 @@ def _restored(env: dict | None):
                 plt.close(n)
 
 
-def run_here(module: str, *args, env: dict | None = None) -> CompletedProcess:
+def run_here(module: str, *args, env: dict | None = None, timeout: float | None = TIMEOUT_S) -> CompletedProcess:
     """``python -m module ARGS`` from the project root, in this process; its output captured.
 
     Parameters
@@ -125,24 +156,35 @@ def run_here(module: str, *args, env: dict | None = None) -> CompletedProcess:
         The command's arguments (each passed through ``str``, as the subprocess calls did).
     env : dict, optional
         Environment variables set for the run only.
+    timeout : float or None
+        Seconds the run may take (:data:`TIMEOUT_S`); None: no limit.
 
     Returns
     -------
     subprocess.CompletedProcess
         ``args`` (the command line it stands for), ``returncode``, ``stdout``, ``stderr`` (str).
+
+    Raises
+    ------
+    subprocess.TimeoutExpired
+        The run took longer than ``timeout`` (its output so far attached).
     """
     argv = [str(a) for a in args]
+    cmd = [sys.executable, "-m", module, *argv]
     main = _entry(module)   # imported before the state is saved: what a module sets on import stays
     out, err = io.StringIO(), io.StringIO()
-    with _restored(env), contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        try:
-            rc = _exit_status(main(argv))
-        except SystemExit as e:
-            rc = _exit_status(e.code)
-        except Exception:   # what the interpreter does with an uncaught exception
-            traceback.print_exc()
-            rc = 1
-    return CompletedProcess([sys.executable, "-m", module, *argv], rc, out.getvalue(), err.getvalue())
+    try:
+        with _restored(env), contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), _deadline(timeout):
+            try:
+                rc = _exit_status(main(argv))
+            except SystemExit as e:
+                rc = _exit_status(e.code)
+            except Exception:   # what the interpreter does with an uncaught exception
+                traceback.print_exc()
+                rc = 1
+    except _Timeout:
+        raise TimeoutExpired(cmd, timeout, output=out.getvalue(), stderr=err.getvalue()) from None
+    return CompletedProcess(cmd, rc, out.getvalue(), err.getvalue())
 
 
 def eval_here(*args, env: dict | None = None) -> CompletedProcess:
