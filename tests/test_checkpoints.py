@@ -89,19 +89,26 @@ def test_in_training_evaluation_files_are_whole_or_kept(tmp_path, monkeypatch):
     first = best.read_bytes()
     assert len(np.load(npz)["results"]) == 1
 
-    def dying(path, *a, **k):
-        with open(str(path) if str(path).endswith((".zip", ".npz")) else f"{path}.npz", "wb") as f:
-            f.write(b"PK\x03\x04 partial")                 # a partial file, then the process "dies"
+    def partial(path):
+        with open(path, "wb") as f:                        # a partial file, then the process "dies"
+            f.write(b"PK\x03\x04 partial")
         raise KeyboardInterrupt
 
+    def dying_save(self, path, *a, **k):                   # PPO.save(self, path)
+        partial(path)
+
+    def dying_savez(file, *a, **k):                        # np.savez(file) adds ".npz" to a name without it
+        partial(file if str(file).endswith(".npz") else f"{file}.npz")
+
     cb.best_mean_reward = -np.inf                          # the next evaluation is a new best again
-    monkeypatch.setattr(PPO, "save", dying)
+    monkeypatch.setattr(PPO, "save", dying_save)
     with pytest.raises(KeyboardInterrupt):
         cb.on_step()
     assert best.read_bytes() == first and PPO.load(best, device="cpu").num_timesteps == model.num_timesteps
     assert len(np.load(npz)["results"]) == 2               # renamed over the old one before the model's save
-    monkeypatch.setattr(np, "savez", dying)
+    monkeypatch.setattr(np, "savez", dying_savez)
     with pytest.raises(KeyboardInterrupt):
         cb.on_step()
     assert len(np.load(npz)["results"]) == 2               # the dying np.savez never touched evaluations.npz
-    assert sorted(p.name for p in (tmp_path / "best").iterdir()) == ["best_model.zip"]
+    assert sorted(p.name for p in (tmp_path / "best").iterdir()) == ["best_model.zip"]   # no partial zip left
+    assert (tmp_path / ".evaluations.partial.npz").read_bytes().endswith(b"partial")    # the savez's own file
