@@ -33,6 +33,7 @@ def _check_drawn(logs_dir):
     curves = lc.aggregate(rows)
     assert curves
     raw = [r for p in sorted(logs_dir.glob("*/curve.csv")) for r in _raw(p)]
+    import matplotlib.pyplot as plt
     raw_base = _raw(logs_dir / lc.BASELINES_CSV) if (logs_dir / lc.BASELINES_CSV).is_file() else []
     for c in curves:
         col = lc.MEASURE[c.env_id][0]
@@ -41,7 +42,8 @@ def _check_drawn(logs_dir):
         steps = sorted(set.intersection(*({int(r["steps"]) for r in mine if r["name"] == n} for n in names)))
         y = np.array([[float(next(r[col] for r in mine if r["name"] == n and int(r["steps"]) == s)) for s in steps]
                       for n in names])
-        _, data = lc.draw(c, base)
+        fig, data = lc.draw(c, base)
+        plt.close(fig)   # the report closes its figures; so does the test
         x_drawn, y_drawn = data["mean"]
         np.testing.assert_array_equal(x_drawn, steps)
         np.testing.assert_allclose(y_drawn, y.mean(axis=0), rtol=1e-12)
