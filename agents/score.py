@@ -85,17 +85,7 @@ def score(policy, env_id: str | None = None, env_kwargs: dict | None = None, see
                 traces = run_episodes(lambda: make_env(env_id, dict(kw, start=start)), policy, ss)
                 out[start] = _pendulum_summary([pendulum_metrics(tr) for tr in traces])
     elif env_id == "TwoLinkArmTracking-v0":
-        if _is_batched(policy) and len(seeds) <= PAD_ROWS:
-            # the episodes in one lockstep batch, one predict a step for all of them: the same traces as one
-            # by one (every predict is padded to PAD_ROWS rows either way)
-            envs_ = [make_env(env_id, kw) for _ in seeds]
-            try:
-                traces = rollout_batch(envs_, policy, seeds)[0]
-            finally:
-                for e in envs_:
-                    e.close()
-        else:
-            traces = run_episodes(lambda: make_env(env_id, kw), policy, seeds)
+        traces = run_episodes(lambda: make_env(env_id, kw), policy, seeds)   # lockstep for a batched policy
         ms = [arm_metrics(tr) for tr in traces]
         per = np.array([[m["rms_error_j1_deg"], m["rms_error_j2_deg"]] for m in ms])
         both = np.array([m["rms_error_deg"] for m in ms])
