@@ -98,7 +98,7 @@ def test_output_continuous(defuzz):
     near the universe edge, where an outer set's clipped area grows from zero:
     a slope of about 16°/°); 0.16° for θ1 in 0.01° steps.  Bound 0.5°; with twice
     the points the largest jump halves (measured ratio 0.50-0.51).  The sweeps go through
-    :meth:`FuzzyReference.rows`, equal to the scalar call bit for bit (tests/test_baselines_batched.py).
+    :meth:`FuzzyReference.rows`, first asserted equal to the scalar call bit for bit on 101 points.
     """
     f = FuzzyReference(defuzz=defuzz)
     a, b = np.radians(np.linspace(-10.0, 10.0, 101)), np.radians(np.linspace(25.0, -25.0, 101))
