@@ -438,3 +438,22 @@ def test_engine_is_recorded_and_checked(tmp_path):
         run_engine("mujoco", "pybullet")
     with pytest.raises(TrainError, match="valid engines"):
         run_engine("bullet", None)
+
+
+def test_versions_record_the_optional_algorithms_packages_where_installed(monkeypatch):
+    """An SBX or sb3-contrib agent's record names the JAX / contrib versions it trained on; absent ones are left out."""
+    import importlib.metadata as md
+
+    from train.run import OPTIONAL_PACKAGES, versions
+
+    def fake(pkg):
+        if pkg in ("jax", "flax"):
+            raise md.PackageNotFoundError(pkg)
+        return f"v-{pkg}"
+
+    monkeypatch.setattr(md, "version", fake)
+    got = versions()
+    assert got["sbx-rl"] == "v-sbx-rl" and got["jaxlib"] == "v-jaxlib" and got["sb3-contrib"] == "v-sb3-contrib"
+    assert "jax" not in got and "flax" not in got
+    assert got["stable-baselines3"] == "v-stable-baselines3"         # the required packages as before
+    assert set(OPTIONAL_PACKAGES) - {"jax", "flax"} <= set(got)

@@ -202,6 +202,10 @@ def steps_run(model, total: int) -> tuple[int, str | None]:
     return end, (None if end == total else why)
 
 
+#: Packages of the optional algorithms (``--algo tqc|crossq|ppo-lstm``, ``sbx-*``), in a run's versions when installed.
+OPTIONAL_PACKAGES = ("sb3-contrib", "sbx-rl", "jax", "jaxlib", "flax", "optax")
+
+
 def versions() -> dict:
     from importlib.metadata import version
     out = {"python": platform.python_version()}
@@ -210,6 +214,11 @@ def versions() -> dict:
             out[pkg] = version(pkg)
         except Exception:  # pragma: no cover
             out[pkg] = None
+    for pkg in OPTIONAL_PACKAGES:  # recorded where installed: the sb3-contrib and SBX (JAX) algorithms train on them
+        try:
+            out[pkg] = version(pkg)
+        except Exception:
+            pass
     return out
 
 
