@@ -10,6 +10,9 @@ Copies the run's model zip and VecNormalize stats beside the target manifest
 :func:`agents.score.score` on the committed evaluation seeds, and writes its
 manifest entry (files and sha256, the command that reproduces it, wall time,
 timesteps, env steps/s, hardware, versions, score; schema in docs/manifest.md).
+A run trained with SBX's SAC (``--algo sbx-sac``) is written as stable-baselines3's
+SAC (:mod:`train.convert`, checked on probe observations), so that the agent loads
+without JAX; its entry's ``converted_from`` names the trained zip's sha256.
 
 By default the entry goes to the **user manifest** ``agents/user/manifest.json``
 (gitignored; ``--manifest PATH`` for another), which :mod:`agents` adds to the
@@ -140,7 +143,17 @@ def export(a: ExportArgs) -> dict:
     out = manifest_path.parent
     out.mkdir(parents=True, exist_ok=True)
     files = {"model": {"path": f"{a.name}.zip"}}
-    shutil.copyfile(src_model, out / files["model"]["path"])
+    algo, converted = cfg["algo"], None
+    if algo == "sbx-sac":  # committed as SB3's SAC, loadable without JAX (train.convert)
+        from .convert import ConvertError, sbx_sac_to_sb3
+        try:
+            converted = sbx_sac_to_sb3(str(src_model), str(out / files["model"]["path"]))
+        except ConvertError as e:
+            raise ExportError(str(e)) from None
+        converted["model_sha256"] = sha256_of(src_model)
+        algo = "sac"
+    else:
+        shutil.copyfile(src_model, out / files["model"]["path"])
     if cfg.get("normalize") is not None:
         files["vecnormalize"] = {"path": f"{a.name}_vecnormalize.pkl"}
         shutil.copyfile(src_stats, out / files["vecnormalize"]["path"])
@@ -149,7 +162,7 @@ def export(a: ExportArgs) -> dict:
         v["bytes"] = (out / v["path"]).stat().st_size
     cmds = [s["command"] for s in info["sessions"]]
     entry = {
-        "algo": cfg["algo"], "group": group, "env_id": cfg["env_id"], "seed": cfg["seed"],
+        "algo": algo, "group": group, "env_id": cfg["env_id"], "seed": cfg["seed"],
         "env_kwargs": interface_kwargs(cfg["env_kwargs"]), "train_env_kwargs": cfg["env_kwargs"],
         "randomize": cfg["env_kwargs"].get("randomize"),  # the training ranges (None: the nominal task only)
         "env_wrapper": cfg.get("env_wrapper"), "normalize": cfg.get("normalize"),
@@ -162,6 +175,8 @@ def export(a: ExportArgs) -> dict:
         "env_steps_per_cpu_s": info.get("env_steps_per_cpu_s"), "hardware": info["hardware"], "versions": info["versions"],
         "note": a.note,
     }
+    if converted is not None:
+        entry["converted_from"] = converted  # the trained model's algorithm and sha256, the check's largest gap
     if sweep_row is not None:
         sweep_meta = json.loads((Path(a.sweep) / "sweep.json").read_text()) if (Path(a.sweep) / "sweep.json").is_file() \
             else {}

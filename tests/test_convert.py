@@ -1,0 +1,131 @@
+"""train.convert: SBX SAC's networks copied into stable-baselines3's SAC, checked against the flax forward pass.
+
+The layer mapping is tested without JAX: random parameter trees shaped as SBX's (``Dense_i`` kernels ``(in, out)``,
+the critics stacked on a leading axis) against a numpy forward pass written from sbx.common.policies; the end-to-end
+conversion of a real SBX model runs where sbx-rl is installed (``make setup-sbx``).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from gymnasium import spaces
+
+from train.convert import ACTION_TOL, ConvertError, probe_observations, sac_state_dict, sb3_sac_from_state
+
+OBS, ACT, HID = 5, 2, [8, 6]
+
+
+def _dense(rng, n_in, n_out, stack=None):
+    shape = (n_in, n_out) if stack is None else (stack, n_in, n_out)
+    return {"kernel": rng.standard_normal(shape).astype(np.float32) * 0.5,
+            "bias": rng.standard_normal(shape[:-2] + (n_out,)).astype(np.float32) * 0.1}
+
+
+def _trees(seed=0, n_critics=2):
+    rng = np.random.default_rng(seed)
+    dims = [OBS, *HID]
+    actor = {f"Dense_{i}": _dense(rng, dims[i], dims[i + 1]) for i in range(len(HID))}
+    actor[f"Dense_{len(HID)}"] = _dense(rng, HID[-1], ACT)          # mean
+    actor[f"Dense_{len(HID) + 1}"] = _dense(rng, HID[-1], ACT)      # log std
+
+    def critic():
+        qd = [OBS + ACT, *HID, 1]
+        return {"VmapContinuousCritic_0": {f"Dense_{i}": _dense(rng, qd[i], qd[i + 1], n_critics)
+                                           for i in range(len(qd) - 1)}}
+    return {"params": actor}, {"params": critic()}, {"params": critic()}
+
+
+def _mlp(x, layers, relu_last=False):
+    for i, (k, b) in enumerate(layers):
+        x = x @ k + b
+        if i < len(layers) - 1 or relu_last:
+            x = np.maximum(x, 0.0)
+    return x
+
+
+def _flax_action(actor, obs):
+    """SquashedGaussianActor's mode: tanh of the mean head over the ReLU hidden layers."""
+    a = actor["params"]
+    hidden = [(a[f"Dense_{i}"]["kernel"], a[f"Dense_{i}"]["bias"]) for i in range(len(HID))]
+    h = _mlp(obs.astype(np.float64), hidden, relu_last=True)
+    m = a[f"Dense_{len(HID)}"]
+    return np.tanh(h @ m["kernel"] + m["bias"])
+
+
+def _flax_q(critic, obs, act, q):
+    c = critic["params"]["VmapContinuousCritic_0"]
+    layers = [(c[f"Dense_{i}"]["kernel"][q], c[f"Dense_{i}"]["bias"][q]) for i in range(len(HID) + 1)]
+    return _mlp(np.concatenate([obs, act], -1).astype(np.float64), layers)
+
+
+def _model(trees, log_ent=-1.5):
+    obs_space = spaces.Box(-np.inf, np.inf, (OBS,), np.float32)
+    act_space = spaces.Box(-1.0, 1.0, (ACT,), np.float32)
+    return sb3_sac_from_state(sac_state_dict(*trees), obs_space, act_space, HID, HID, log_ent), obs_space
+
+
+def test_converted_actor_and_critics_compute_the_flax_networks():
+    import torch as th
+    trees = _trees()
+    model, obs_space = _model(trees)
+    obs = probe_observations(obs_space, 256, seed=1)
+    got, _ = model.predict(obs, deterministic=True)
+    want = _flax_action(trees[0], obs)
+    assert np.max(np.abs(got - want)) < ACTION_TOL
+    act = np.random.default_rng(2).uniform(-1, 1, (256, ACT)).astype(np.float32)
+    with th.no_grad():
+        qs = model.critic(th.as_tensor(obs), th.as_tensor(act))
+        qt = model.critic_target(th.as_tensor(obs), th.as_tensor(act))
+    for q in range(2):
+        assert np.max(np.abs(qs[q].numpy() - _flax_q(trees[1], obs, act, q))) < 1e-4
+        assert np.max(np.abs(qt[q].numpy() - _flax_q(trees[2], obs, act, q))) < 1e-4
+    assert abs(float(model.log_ent_coef.detach()) - (-1.5)) < 1e-7
+    # the critics are two different networks, each copied into its own slot
+    assert np.max(np.abs(qs[0].numpy() - qs[1].numpy())) > 1e-3
+
+
+def test_a_swapped_or_transposed_mapping_would_fail():
+    """The check has teeth: the mean and log-std heads swapped give other actions."""
+    actor, qf, qt = _trees(seed=3)
+    a = actor["params"]
+    swapped = {"params": {**a, f"Dense_{len(HID)}": a[f"Dense_{len(HID) + 1}"],
+                          f"Dense_{len(HID) + 1}": a[f"Dense_{len(HID)}"]}}
+    model, obs_space = _model((swapped, qf, qt))
+    obs = probe_observations(obs_space, 64, seed=4)
+    got, _ = model.predict(obs, deterministic=True)
+    assert np.max(np.abs(got - _flax_action(actor, obs))) > 0.1
+
+
+def test_other_architectures_are_refused_by_name():
+    actor, qf, qt = _trees()
+    with_norm = {"params": {**actor["params"], "LayerNorm_0": {"scale": np.ones(8, np.float32)}}}
+    with pytest.raises(ConvertError, match="Dense_0"):
+        sac_state_dict(with_norm, qf, qt)
+    with pytest.raises(ConvertError, match="VmapContinuousCritic_0"):
+        sac_state_dict(actor, {"params": {"SimbaCritic_0": {}}}, qt)
+    wide = _trees()
+    model_state = sac_state_dict(*wide)
+    obs_space = spaces.Box(-np.inf, np.inf, (OBS,), np.float32)
+    with pytest.raises(ConvertError, match="shape"):
+        sb3_sac_from_state(model_state, obs_space, spaces.Box(-1.0, 1.0, (ACT,), np.float32), HID, [8, 7], -1.0)
+
+
+def test_a_real_sbx_model_converts_within_tolerance(tmp_path):
+    pytest.importorskip("sbx", reason="sbx-rl is optional (make setup-sbx)")
+    import gymnasium as gym
+    from sbx import SAC as SbxSAC
+    from stable_baselines3 import SAC
+
+    from train.convert import sbx_sac_to_sb3
+    src = SbxSAC("MlpPolicy", gym.make("Pendulum-v1"), policy_kwargs={"net_arch": [16, 16]}, seed=0, learning_starts=10)
+    src.learn(200)
+    src.save(tmp_path / "sbx.zip")
+    rec = sbx_sac_to_sb3(str(tmp_path / "sbx.zip"), str(tmp_path / "sb3.zip"))
+    assert rec["max_abs_action_diff"] <= ACTION_TOL
+    dst = SAC.load(tmp_path / "sb3.zip", device="cpu")
+    obs = probe_observations(src.observation_space, 128, seed=5)
+    a1, _ = src.predict(obs, deterministic=True)
+    a2, _ = dst.predict(obs, deterministic=True)
+    assert np.max(np.abs(a1 - a2)) <= ACTION_TOL * 2          # Pendulum's actions are in [-2, 2]
+    with pytest.raises(ConvertError, match=".zip"):
+        sbx_sac_to_sb3(str(tmp_path / "sbx.zip"), str(tmp_path / "no-suffix"))
