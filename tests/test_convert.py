@@ -6,6 +6,8 @@ conversion of a real SBX model runs where sbx-rl is installed (``make setup-sbx`
 """
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from gymnasium import spaces
@@ -129,3 +131,34 @@ def test_a_real_sbx_model_converts_within_tolerance(tmp_path):
     assert np.max(np.abs(a1 - a2)) <= ACTION_TOL * 2          # Pendulum's actions are in [-2, 2]
     with pytest.raises(ConvertError, match=".zip"):
         sbx_sac_to_sb3(str(tmp_path / "sbx.zip"), str(tmp_path / "no-suffix"))
+
+
+def test_an_sbx_sac_run_exports_as_sb3_sac_and_acts_as_trained(tmp_path):
+    """python -m train --algo sbx-sac, then python -m train.export: the entry is algo sac with converted_from (the
+    trained zip's sha256), and the exported agent's actions are the SBX run's within the tolerance."""
+    pytest.importorskip("sbx", reason="sbx-rl is optional (make setup-sbx)")
+    import json
+
+    import agents
+    from agents.policy import sha256_of
+    from train.__main__ import main
+    from train.export import main as export_main
+    out = tmp_path / "run"
+    assert main(["--algo", "sbx-sac", "--env", "DoublePendulumBalance-v0", "--seed", "3", "--out", str(out),
+                 "--conf-file", str(Path(__file__).resolve().parents[1] / "agents" / "hyperparams" / "tuned" / "sac.yml"),
+                 "--timesteps", "300", "--hyperparams", "learning_starts:100", "--eval-freq", "300",
+                 "--eval-episodes", "1", "--save-freq", "300", "--env-kwargs", "episode_s:2.0",
+                 "--no-progress-bar"]) == 0
+    manifest = tmp_path / "user" / "manifest.json"
+    assert export_main([str(out), "--name", "sbx-dip-s3", "--manifest", str(manifest), "--no-score"]) == 0
+    entry = json.loads(manifest.read_text())["agents"]["sbx-dip-s3"]
+    assert entry["algo"] == "sac" and "--algo sbx-sac" in entry["command"]
+    conv = entry["converted_from"]
+    assert conv["algo"] == "sbx-sac" and conv["model_sha256"] == sha256_of(out / "model.zip")
+    assert 0 <= conv["max_abs_action_diff"] <= ACTION_TOL
+    exported, trained = agents.load("sbx-dip-s3", manifest=manifest), agents.load_run(out)
+    obs = (2.0 * np.random.default_rng(6).standard_normal((64, exported.obs_dim))).astype(np.float32)
+    a1, _ = exported.predict(obs)
+    a2, _ = trained.predict(obs)
+    assert type(exported.model).__module__.startswith("stable_baselines3")
+    assert np.max(np.abs(a1 - a2)) <= 4 * ACTION_TOL
