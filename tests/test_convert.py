@@ -113,13 +113,12 @@ def test_other_architectures_are_refused_by_name():
 
 
 def test_a_real_sbx_model_converts_within_tolerance(tmp_path):
-    pytest.importorskip("sbx", reason="sbx-rl is optional (make setup-sbx)")
+    sbx = pytest.importorskip("sbx", reason="sbx-rl is optional (make setup-sbx)")
     import gymnasium as gym
-    from sbx import SAC as SbxSAC
     from stable_baselines3 import SAC
 
     from train.convert import sbx_sac_to_sb3
-    src = SbxSAC("MlpPolicy", gym.make("Pendulum-v1"), policy_kwargs={"net_arch": [16, 16]}, seed=0, learning_starts=10)
+    src = sbx.SAC("MlpPolicy", gym.make("Pendulum-v1"), policy_kwargs={"net_arch": [16, 16]}, seed=0, learning_starts=10)
     src.learn(200)
     src.save(tmp_path / "sbx.zip")
     rec = sbx_sac_to_sb3(str(tmp_path / "sbx.zip"), str(tmp_path / "sb3.zip"))
