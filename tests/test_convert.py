@@ -86,7 +86,7 @@ def test_converted_actor_and_critics_compute_the_flax_networks():
     assert np.max(np.abs(qs[0].numpy() - qs[1].numpy())) > 1e-3
 
 
-def test_a_swapped_or_transposed_mapping_would_fail():
+def test_a_swapped_mapping_would_fail():
     """The check has teeth: the mean and log-std heads swapped give other actions."""
     actor, qf, qt = _trees(seed=3)
     a = actor["params"]
@@ -127,7 +127,7 @@ def test_a_real_sbx_model_converts_within_tolerance(tmp_path):
     obs = probe_observations(src.observation_space, 128, seed=5)
     a1, _ = src.predict(obs, deterministic=True)
     a2, _ = dst.predict(obs, deterministic=True)
-    assert np.max(np.abs(a1 - a2)) <= ACTION_TOL * 2          # Pendulum's actions are in [-2, 2]
+    assert np.max(np.abs(a1 - a2)) <= ACTION_TOL * 2          # the tolerance is in [-1, 1]; Pendulum's torque is ±2
     with pytest.raises(ConvertError, match=".zip"):
         sbx_sac_to_sb3(str(tmp_path / "sbx.zip"), str(tmp_path / "no-suffix"))
 

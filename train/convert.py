@@ -22,12 +22,14 @@ the SBX run itself).  Other SBX algorithms (TQC, CrossQ: other critics, batch no
 """
 from __future__ import annotations
 
+import gymnasium as gym
 import numpy as np
 
 __all__ = ["ConvertError", "sac_state_dict", "sbx_sac_to_sb3"]
 
-#: The largest |action difference| (in the action space's units, here [-1, 1]) a conversion may show on its probe
-#: observations: float32 matmuls in XLA and in torch differ in their last bits (measured about 1e-7), not more.
+#: The largest |action difference| a conversion may show on its probe observations, in the policy's squashed
+#: units ([-1, 1], before rescaling to the action space): float32 matmuls in XLA and in torch differ in their last
+#: bits (measured 0.7-1.1e-6 on the shipped agents), not more.
 ACTION_TOL = 1e-5
 
 
@@ -77,23 +79,18 @@ def sac_state_dict(actor_params: dict, qf_params: dict, qf_target_params: dict) 
     return out
 
 
-class _Spaces:
+class _SpacesOnly(gym.Env):
     """A gymnasium env with the model's spaces and nothing else: what SB3 needs to build a SAC model."""
 
-    def __new__(cls, observation_space, action_space):
-        import gymnasium as gym
+    def __init__(self, observation_space, action_space):
+        self.observation_space, self.action_space = observation_space, action_space
 
-        class SpacesOnly(gym.Env):
-            def __init__(self):
-                self.observation_space, self.action_space = observation_space, action_space
+    def reset(self, *, seed=None, options=None):  # pragma: no cover - never stepped
+        super().reset(seed=seed)
+        return self.observation_space.sample(), {}
 
-            def reset(self, *, seed=None, options=None):  # pragma: no cover - never stepped
-                super().reset(seed=seed)
-                return self.observation_space.sample(), {}
-
-            def step(self, action):  # pragma: no cover - never stepped
-                raise RuntimeError("a conversion's placeholder env is not stepped")
-        return SpacesOnly()
+    def step(self, action):  # pragma: no cover - never stepped
+        raise RuntimeError("a conversion's placeholder env is not stepped")
 
 
 def sb3_sac_from_state(state: dict[str, np.ndarray], observation_space, action_space, net_arch_pi: list[int],
@@ -103,7 +100,7 @@ def sb3_sac_from_state(state: dict[str, np.ndarray], observation_space, action_s
     from stable_baselines3 import SAC
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    env = DummyVecEnv([lambda: _Spaces(observation_space, action_space)])
+    env = DummyVecEnv([lambda: _SpacesOnly(observation_space, action_space)])
     model = SAC("MlpPolicy", env, policy_kwargs={"net_arch": {"pi": list(net_arch_pi), "qf": list(net_arch_qf)}},
                 buffer_size=1, learning_starts=0, ent_coef="auto" if log_ent_coef is not None else 0.0,
                 device="cpu", seed=seed)
@@ -127,8 +124,7 @@ def probe_observations(observation_space, n: int = 512, seed: int = 0) -> np.nda
     clipped to a bounded space's box."""
     rng = np.random.default_rng(seed)
     x = rng.standard_normal((n, *observation_space.shape)).astype(np.float32) * 2.0
-    low, high = observation_space.low, observation_space.high
-    return np.clip(x, np.where(np.isfinite(low), low, -np.inf), np.where(np.isfinite(high), high, np.inf))
+    return np.clip(x, observation_space.low, observation_space.high)
 
 
 def sbx_sac_to_sb3(src_zip: str, dst_zip: str, *, n_probe: int = 512) -> dict:
@@ -153,9 +149,9 @@ def sbx_sac_to_sb3(src_zip: str, dst_zip: str, *, n_probe: int = 512) -> dict:
     dst = sb3_sac_from_state(state, src.observation_space, src.action_space, pol.net_arch_pi, pol.net_arch_qf,
                              log_ent)
     obs = probe_observations(src.observation_space, n_probe)
-    a_src, _ = src.predict(obs, deterministic=True)
-    a_dst, _ = dst.predict(obs, deterministic=True)
-    diff = float(np.max(np.abs(np.asarray(a_src, dtype=np.float64) - np.asarray(a_dst, dtype=np.float64))))
+    a_src, a_dst = (dst.policy.scale_action(np.asarray(m.predict(obs, deterministic=True)[0], dtype=np.float64))
+                    for m in (src, dst))  # both back in [-1, 1]: the tolerance does not depend on the torque range
+    diff = float(np.max(np.abs(a_src - a_dst)))
     if not diff <= ACTION_TOL:
         raise ConvertError(f"{src_zip}: the converted model's actions differ by up to {diff:.3g} "
                            f"(tolerance {ACTION_TOL:g}) on {n_probe} probe observations; nothing written")

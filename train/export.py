@@ -145,11 +145,13 @@ def export(a: ExportArgs) -> dict:
     files = {"model": {"path": f"{a.name}.zip"}}
     algo, converted = cfg["algo"], None
     if algo == "sbx-sac":  # committed as SB3's SAC, loadable without JAX (train.convert)
+        from agents.algos import AlgoError
+
         from .convert import ConvertError, sbx_sac_to_sb3
         try:
             converted = sbx_sac_to_sb3(str(src_model), str(out / files["model"]["path"]))
-        except ConvertError as e:
-            raise ExportError(str(e)) from None
+        except (ConvertError, AlgoError) as e:  # AlgoError: sbx-rl, which reads the trained zip, is not installed
+            raise ExportError(f"{run}: {e}") from None
         converted["model_sha256"] = sha256_of(src_model)
         algo = "sac"
     else:

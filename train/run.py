@@ -207,7 +207,7 @@ OPTIONAL_PACKAGES = ("sb3-contrib", "sbx-rl", "jax", "jaxlib", "flax", "optax")
 
 
 def versions() -> dict:
-    from importlib.metadata import version
+    from importlib.metadata import PackageNotFoundError, version
     out = {"python": platform.python_version()}
     for pkg in ("torch", "stable-baselines3", "gymnasium", "pybullet", "numpy"):
         try:
@@ -217,7 +217,7 @@ def versions() -> dict:
     for pkg in OPTIONAL_PACKAGES:  # recorded where installed: the sb3-contrib and SBX (JAX) algorithms train on them
         try:
             out[pkg] = version(pkg)
-        except Exception:
+        except PackageNotFoundError:
             pass
     return out
 
