@@ -161,3 +161,30 @@ def test_an_sbx_sac_run_exports_as_sb3_sac_and_acts_as_trained(tmp_path):
     a2, _ = trained.predict(obs)
     assert type(exported.model).__module__.startswith("stable_baselines3")
     assert np.max(np.abs(a1 - a2)) <= 4 * ACTION_TOL
+
+
+def test_exporting_an_sbx_run_without_sbx_is_a_clear_error(tmp_path, monkeypatch):
+    """Without sbx-rl the trained zip cannot be read: python -m train.export stops naming the run and the package,
+    and writes nothing (here an SB3 SAC run relabelled sbx-sac, the reader made to fail as a missing sbx-rl does)."""
+    import yaml
+
+    import train.convert
+    from agents.algos import MissingPackageError
+    from train.__main__ import main
+    from train.export import ExportArgs, ExportError, export
+    out = tmp_path / "run"
+    assert main(["--algo", "sac", "--env", "DoublePendulumBalance-v0", "--seed", "3", "--out", str(out),
+                 "--conf-file", str(Path(__file__).resolve().parents[1] / "agents" / "hyperparams" / "tuned" / "sac.yml"),
+                 "--timesteps", "200", "--hyperparams", "learning_starts:100", "--eval-freq", "200",
+                 "--eval-episodes", "1", "--save-freq", "200", "--env-kwargs", "episode_s:2.0",
+                 "--no-progress-bar"]) == 0
+    cfg = yaml.safe_load((out / "config.yml").read_text())
+    (out / "config.yml").write_text(yaml.safe_dump({**cfg, "algo": "sbx-sac"}))
+
+    def no_sbx(src, dst, **kw):
+        raise MissingPackageError("--algo sbx-sac needs the optional package sbx-rl: make setup-sbx")
+    monkeypatch.setattr(train.convert, "sbx_sac_to_sb3", no_sbx)
+    user = tmp_path / "user"
+    with pytest.raises(ExportError, match=r"run: .*sbx-rl"):
+        export(ExportArgs(run_dir=str(out), name="x-s3", manifest=str(user / "manifest.json"), no_score=True))
+    assert not (user / "manifest.json").exists() and not (user / "x-s3.zip").exists()
