@@ -181,6 +181,16 @@ def test_tiny_sweep_interrupted_resumes_and_exports(tmp_path, ray_2cpu):
                 first = Path(f).parent
         time.sleep(0.2)
     assert first is not None, (tmp_path / "log1").read_text()[-3000:]
+    # the tables are rewritten as each trial ends: the first trial's row is there before the sweep stops
+    live = []
+    while time.time() < deadline and proc.poll() is None and not any(r["status"] == "finished" for r in live):
+        if (out / "results.csv").is_file():
+            live = list(__import__("csv").DictReader(open(out / "results.csv")))
+        time.sleep(0.1)
+    assert [r["trial_id"] for r in live if r["status"] == "finished"] == [first.name], live
+    assert float(next(r for r in live if r["status"] == "finished")["metric"]) <= 1.0
+    assert all(r["status"] in ("finished", "unfinished") for r in live), live
+    assert (out / "best.yml").is_file()
     proc.send_signal(signal.SIGINT)  # Tune saves the experiment state and returns
     assert proc.wait(timeout=240) == 130, (tmp_path / "log1").read_text()[-3000:]
     rows = list(__import__("csv").DictReader(open(out / "results.csv")))

@@ -1,4 +1,9 @@
-"""A sweep's tables: ``results.csv``, ``results.md`` (one row per trial) and ``best.yml``, from Tune's saved state."""
+"""A sweep's tables: ``results.csv``, ``results.md`` (one row per trial) and ``best.yml``.
+
+Written at the end of a sweep from Tune's saved state (:func:`write_results`), and while it runs each time a
+trial ends (:func:`write_live_results`, called by :func:`train.sweeps.tune.run_sweep`'s trial callback): a
+sweep that is still running, or was stopped without Tune saving its state, has the table of every trial that
+ended so far, the others listed ``unfinished``."""
 from __future__ import annotations
 
 import csv
@@ -14,7 +19,7 @@ from .overrides import apply_overrides, trial_overrides
 from .seeds import trial_info
 from .spec import Sweep
 
-__all__ = ["saved_trial_status", "write_results", "write_best_yml"]
+__all__ = ["saved_trial_status", "write_results", "write_live_results", "write_tables", "write_best_yml"]
 
 
 def saved_trial_status(tune_dir: Path) -> dict:
@@ -36,10 +41,29 @@ def saved_trial_status(tune_dir: Path) -> dict:
 
 def write_results(sw: Sweep, out: Path, grid) -> list[dict]:
     """results.csv, results.md and best.yml from Tune's ResultGrid and the trials' run folders."""
+    # after Ctrl-C the in-memory trials read TERMINATED; the saved experiment state keeps the ones that were
+    # running as RUNNING, and those are what --resume continues
+    return write_tables(sw, out, grid._experiment_analysis.trials, saved_trial_status(out / "tune"))
+
+
+def write_live_results(sw: Sweep, out: Path, trials, ended=None, error: bool = False) -> list[dict]:
+    """The tables of a running sweep, from Tune's in-memory ``trials``.
+
+    ``ended`` is the trial whose end is being reported (Tune calls its callbacks before it sets the trial's
+    status): TERMINATED, or ERROR with ``error``.  Trials still running or pending are ``unfinished``.
+    """
+    tune_status = {t.trial_id: t.status for t in trials}
+    if ended is not None:
+        tune_status[ended.trial_id] = "ERROR" if error else "TERMINATED"
+    return write_tables(sw, out, trials, tune_status)
+
+
+def write_tables(sw: Sweep, out: Path, trials, tune_status: dict) -> list[dict]:
+    """results.csv, results.md and best.yml of ``trials`` (Tune Trial objects: id, config, last result), each
+    trial's Tune status taken from ``tune_status`` (``{trial_id: status}``) where it is there."""
     rows = []
     params = sorted(set(sw.grid) | set(sw.search) | set(sw.fixed))
-    saved = saved_trial_status(out / "tune")
-    for t in grid._experiment_analysis.trials:  # Trial objects: id, config, status, last result
+    for t in trials:
         cfg = t.config or {}
         run_dir = out / "trials" / t.trial_id
         if "seeds" in cfg:  # a trial over several tuning seeds: its seed folders together
@@ -48,9 +72,7 @@ def write_results(sw: Sweep, out: Path, grid) -> list[dict]:
             info = json.loads((run_dir / "run.json").read_text()) if (run_dir / "run.json").is_file() else {}
         ov = trial_overrides(cfg) if cfg else {}
         m = t.last_result or {}
-        # after Ctrl-C the in-memory trials read TERMINATED; the saved experiment state keeps the ones that were
-        # running as RUNNING, and those are what --resume continues
-        t_status = saved.get(t.trial_id, t.status)
+        t_status = tune_status.get(t.trial_id, t.status)
         if t_status == "ERROR":
             status = "error"
         elif info.get("status") == "finished" and info.get("num_timesteps", 0) >= sw.timesteps:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import os
 import socket
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -16,7 +17,7 @@ from ..run import TrainArgs, train
 from .load import load_sweep
 from .overrides import apply_overrides, env_kwargs_diff, hyperparams_diff, train_command, trial_overrides
 from .spec import PROJECT_ROOT, Sweep, SweepArgs, SweepError, objective
-from .tables import write_results
+from .tables import write_live_results, write_results
 
 __all__ = ["n_trials", "trial_cpus", "objective", "run_trial", "trial_args", "param_space", "check_ray_address", "prepare_folder", "init_ray", "run_sweep"]
 
@@ -219,23 +220,32 @@ def n_trials(sw: Sweep) -> int:
     return int(sw.num_samples) * n
 
 
-def _trial_bar(total: int, quiet: bool):
-    """A Ray Tune callback drawing trials done / total with the time left (:func:`envs.progress.progress_bar`)."""
+def _trial_callback(sw: Sweep, out: Path, total: int, quiet: bool):
+    """A Ray Tune callback: a bar of trials done / total with the time left (:func:`envs.progress.progress_bar`),
+    and the sweep's tables rewritten each time a trial ends (:func:`train.sweeps.tables.write_live_results`)."""
     from ray.tune import Callback
 
-    class TrialBar(Callback):
+    class TrialCallback(Callback):
         def __init__(self):
             self.bar = progress_bar(total, "sweep", unit="trial", quiet=quiet, smoothing=0.0)
 
-        def on_trial_complete(self, iteration, trials, trial, **info):
+        def _ended(self, trials, trial, error: bool) -> None:
             self.bar.update()
+            try:
+                write_live_results(sw, out, trials, ended=trial, error=error)
+            except (OSError, ValueError, KeyError) as e:  # the sweep goes on; the final tables are written at its end
+                print(f"warning: the tables of {out} were not rewritten after trial {trial.trial_id}: {e}",
+                      file=sys.stderr, flush=True)
+
+        def on_trial_complete(self, iteration, trials, trial, **info):
+            self._ended(trials, trial, error=False)
 
         def on_trial_error(self, iteration, trials, trial, **info):
-            self.bar.update()
+            self._ended(trials, trial, error=True)
 
         def on_experiment_end(self, trials, **info):
             self.bar.close()
-    return TrialBar()
+    return TrialCallback()
 
 
 def run_sweep(args: SweepArgs) -> tuple[Path, list[dict]]:
@@ -287,7 +297,7 @@ def run_sweep(args: SweepArgs) -> tuple[Path, list[dict]]:
                 tune_cfg = tune.TuneConfig(metric=sw.metric, mode=sw.mode, scheduler=scheduler,
                                            num_samples=sw.num_samples, max_concurrent_trials=sw.max_concurrent,
                                            trial_dirname_creator=_trial_dirname)
-            bar = _trial_bar(n_trials(sw), args.quiet)
+            bar = _trial_callback(sw, out, n_trials(sw), args.quiet)
             run_cfg = tune.RunConfig(name="tune", storage_path=str(out), verbose=1 if bar.bar.disable else 0,
                                      callbacks=[bar],
                                      checkpoint_config=tune.CheckpointConfig(num_to_keep=1),
