@@ -335,6 +335,15 @@ class PlanarRobotEnv(gym.Env):
         if len(set(fr)) == 1:   # one friction for every joint: a centre of the one plant_friction range
             c["plant_friction"] = float(fr[0])
         self._task_centre = {k: float(v) for k, v in c.items()}
+        # the env's own value of every flat draw key: what a one-factor episode runs with where it draws nothing
+        nu = {f"plant_friction{j}": float(x) for j, x in enumerate(fr)}
+        nu.update({k: v for k, v in self._task_centre.items() if k != "plant_friction"})
+        pulse = self.pulse
+        nu["torque_pulse.on"] = 0.0 if pulse is None else 1.0
+        t0, t1, tq = (0.0, 0.0, np.zeros(self.n_robot_joints)) if pulse is None else pulse
+        nu.update({"torque_pulse.time_s": float(t0), "torque_pulse.duration_s": float(t1 - t0),
+                   **{f"torque_pulse.torque{j}": float(x) for j, x in enumerate(tq)}})
+        self._neutral = nu
 
     @property
     def randomize_spec(self) -> dict | None:
@@ -382,7 +391,7 @@ class PlanarRobotEnv(gym.Env):
         The one rule, for the single env (:meth:`_randomize_episode`) and the vector env's rows."""
         fixed = self._fixed
         n_fr = len(fixed["plant"].friction)
-        draws = _rand.draw(rng, spec, n_friction=n_fr)
+        draws = _rand.draw(rng, spec, n_friction=n_fr, neutral=self._neutral)
         kw = _rand.episode_kwargs(spec, draws, n_friction=n_fr)
         plant = fixed["plant"]
         factors = _rand.plant_factors(plant, draws, self.env_id)

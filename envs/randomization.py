@@ -35,6 +35,7 @@ left out, and a quantity left out keeps the env kwarg's value)
                             ``duration_s``: [lo, hi] (lo > 0), ``torque``: one [lo, hi]
                             N·m per robot joint}: with probability p an episode gets a
                             push (torques drawn per joint, signed ranges allowed)
+``one_factor``              true / false (default false): one factor at a time (below)
 ==========================  ==========================================================
 
 Draws (:func:`draw`), in this order: the plant scales in the order of
@@ -45,6 +46,20 @@ per joint, ``disturbance.amplitude``, ``disturbance.frequency_hz``,
 ``torque_pulse.time_s``, ``torque_pulse.duration_s``, ``torque_pulse.torque<j>``
 (drawn even when the pulse is off, so the stream does not depend on p).  Only
 the keys the spec names are drawn.
+
+One factor at a time (``one_factor: true``).  By default an episode applies every draw at once.  With
+``one_factor`` it applies one: after the draws above (the same number, in the same order), two more uniforms
+pick one of the robustness criteria the spec randomizes (:data:`CRITERIA`, the names of the robustness
+suite's criteria, each equally likely) and, within it, one unit (a plant criterion: one link's scale; the
+others: the whole group, e.g. both joints' friction, both noise levels, the push with its probability; either
+disturbance criterion draws the amplitude and the frequency together, as the suite's grid varies them).
+Every other draw is replaced by the env's own value (``neutral``: the plant scale 1.0, the env kwargs'
+friction, disturbance, noise, delay, lag and push), so the draws in the info are the values the episode runs
+with; the disturbance's random phase is drawn in every episode (a nuisance, not a criterion).  The choice is
+in the info too: ``one_factor.criterion`` (the index in :data:`CRITERIA`) and ``one_factor.unit``.  This is
+the distribution of the robustness suite's conditions, which perturb one quantity each; :func:`covers`
+reads it so (a condition is inside when one unit's range covers it and everything else is the training
+value).
 
 The same two functions serve the vector envs (:mod:`envs.vector`): env i of a batch draws
 ``draw(rng_i, spec)`` at each of its resets (autoresets included) from its own generator, in the
@@ -75,11 +90,15 @@ from typing import Any, Mapping
 
 import numpy as np
 
-__all__ = ["RandomizationError", "SPEC_KEYS", "CENTRE_KEYS", "check_spec", "plant_scales", "draw",
-           "episode_kwargs", "plant_factors", "covers", "narrow", "check_fraction", "max_delay_s"]
+__all__ = ["RandomizationError", "SPEC_KEYS", "CENTRE_KEYS", "CRITERIA", "check_spec", "plant_scales", "draw",
+           "episode_kwargs", "plant_factors", "covers", "narrow", "check_fraction", "max_delay_s", "units",
+           "restrict"]
 
 SPEC_KEYS = ("plant", "plant_friction", "disturbance", "obs_noise", "action_delay_s", "torque_lag_s",
-             "torque_pulse")
+             "torque_pulse", "one_factor")
+#: the robustness criteria a ``one_factor`` episode picks from, in this order (the robustness suite's names)
+CRITERIA = ("disturbance amplitude", "disturbance frequency", "masses", "lengths", "inertias", "friction",
+            "measurement noise", "action delay", "torque lag", "torque pulse")
 DISTURBANCE_KEYS = ("amplitude", "frequency_hz", "phase")
 NOISE_KEYS = ("angle", "rate")
 PULSE_KEYS = ("probability", "time_s", "duration_s", "torque")
@@ -184,7 +203,66 @@ def check_spec(spec: Mapping[str, Any] | None, env_id: str) -> dict | None:
             "probability": prob, "time_s": _range(p["time_s"], "torque_pulse.time_s", low=0.0),
             "duration_s": _range(p["duration_s"], "torque_pulse.duration_s", positive=True),
             "torque": tuple(_range(t, f"torque_pulse.torque[{j}]") for j, t in enumerate(torque))}
+    if "one_factor" in spec:
+        if not isinstance(spec["one_factor"], bool):
+            raise RandomizationError(f"randomize one_factor: expected true or false, got {spec['one_factor']!r}")
+        if spec["one_factor"]:
+            if not units(out):
+                raise RandomizationError("randomize one_factor: the spec randomizes no criterion to pick from "
+                                         "(a random disturbance phase alone is not one)")
+            out["one_factor"] = True
     return out
+
+
+def _unit_of(key: str) -> tuple[str, str] | None:
+    """(criterion, unit) of a flat draw key; None for the disturbance phase (drawn in every episode)."""
+    if key == "disturbance.phase":
+        return None
+    for kind, crit in (("mass", "masses"), ("length", "lengths"), ("inertia", "inertias")):
+        if key.startswith(kind) and key[len(kind):].isdigit():
+            return crit, key
+    if key.startswith("plant_friction"):
+        return "friction", "plant_friction"
+    head = key.split(".")[0]
+    return {"disturbance.amplitude": ("disturbance amplitude", "disturbance"),
+            "disturbance.frequency_hz": ("disturbance frequency", "disturbance"),
+            "obs_noise": ("measurement noise", "obs_noise"), "action_delay_s": ("action delay", key),
+            "torque_lag_s": ("torque lag", key), "torque_pulse": ("torque pulse", "torque_pulse")}.get(
+        key if key.startswith("disturbance.") else head)
+
+
+def units(spec: Mapping[str, Any] | None) -> dict[str, list[str]]:
+    """{criterion: [unit, ...]} that a checked spec randomizes, criteria in :data:`CRITERIA` order, units in
+    draw order (a plant criterion: one unit per link's scale, ``"mass1"``; the others one unit each)."""
+    found: dict[str, list[str]] = {}
+    if not spec:
+        return found
+    for key in _draw_keys(spec):
+        cu = _unit_of(key)
+        if cu is not None and cu[1] not in found.setdefault(cu[0], []):
+            found[cu[0]].append(cu[1])
+    return {c: found[c] for c in CRITERIA if found.get(c)}
+
+
+def restrict(spec: Mapping[str, Any], unit: str) -> dict:
+    """The checked spec with one unit's ranges only (and a random phase, drawn in every episode): the
+    all-at-once spec whose draws are what a ``one_factor`` episode of that unit can run with."""
+    out: dict[str, Any] = {}
+    if spec.get("disturbance", {}).get("phase") == "random":
+        out["disturbance"] = {"phase": "random"}
+    if unit in spec.get("plant", {}):
+        out["plant"] = {unit: spec["plant"][unit]}
+    elif unit in spec:
+        out[unit] = spec[unit]
+    else:
+        raise RandomizationError(f"restrict: {unit!r} is not a unit of this spec; valid: "
+                                 f"{[u for us in units(spec).values() for u in us]}")
+    return out
+
+
+def _draw_keys(spec: Mapping[str, Any]) -> list[str]:
+    """The flat keys :func:`draw` returns for a checked spec, in order (without the one-factor choice)."""
+    return list(draw(np.random.default_rng(0), {k: v for k, v in spec.items() if k != "one_factor"}))
 
 
 def max_delay_s(spec: Mapping[str, Any] | None) -> float:
@@ -263,13 +341,16 @@ def narrow(spec: Mapping[str, Any] | None, fraction: float, env_id: str,
                         for k, r in value.items()}
         elif key == "torque_pulse":
             out[key] = dict(value, probability=value["probability"] * f)
+        elif key == "one_factor":
+            out[key] = value
         else:
             out[key] = _shrink(value, centre.get(key, value[0]), f)
     return out
 
 
 # --------------------------------------------------------------------------------------------- the draws
-def draw(rng: np.random.Generator, spec: Mapping[str, Any] | None, n_friction: int = 2) -> dict[str, float]:
+def draw(rng: np.random.Generator, spec: Mapping[str, Any] | None, n_friction: int = 2,
+         neutral: Mapping[str, float] | None = None) -> dict[str, float]:
     """One episode's draws from a checked spec (:func:`check_spec`), in the fixed order of the module docstring.
 
     Parameters
@@ -277,6 +358,8 @@ def draw(rng: np.random.Generator, spec: Mapping[str, Any] | None, n_friction: i
     rng : the env's generator (``env.np_random``); one ``uniform`` call per drawn value.
     spec : a spec returned by :func:`check_spec` (or None: no draws, {}).
     n_friction : joints with plant friction (pendulum 2: f1, f2; arm 2).
+    neutral : with ``one_factor``, the env's own value of every flat key (what the draws of the units not
+        picked are replaced by; a plant scale's is 1.0 and may be left out).  Required then.
 
     Returns
     -------
@@ -312,6 +395,25 @@ def draw(rng: np.random.Generator, spec: Mapping[str, Any] | None, n_friction: i
         out["torque_pulse.duration_s"] = u(p["duration_s"])
         for j, r in enumerate(p["torque"]):
             out[f"torque_pulse.torque{j}"] = u(r)
+    if spec.get("one_factor"):
+        groups = units(spec)
+        crits = list(groups)
+        c = crits[min(int(rng.uniform() * len(crits)), len(crits) - 1)]
+        us = groups[c]
+        unit = us[min(int(rng.uniform() * len(us)), len(us) - 1)]
+        neutral = dict(neutral or {})
+        for key in out:
+            cu = _unit_of(key)
+            if cu is None or cu[1] == unit:
+                continue
+            if key in neutral:
+                out[key] = float(neutral[key])
+            elif cu[0] in ("masses", "lengths", "inertias"):
+                out[key] = 1.0
+            else:
+                raise RandomizationError(f"one_factor draw: no neutral value for {key!r} (the env's own value)")
+        out["one_factor.criterion"] = float(CRITERIA.index(c))
+        out["one_factor.unit"] = float(us.index(unit))
     return out
 
 
@@ -439,6 +541,9 @@ def covers(ranges: Mapping[str, Any] | None, env_kwargs: Mapping[str, Any], env_
     from .params import ArmParams, PendulumParams
     from .pendulum import PENDULUM_DISTURBANCE_DEFAULTS
     spec = check_spec(ranges, env_id) or {}
+    if spec.get("one_factor"):  # one unit at a time: inside one unit's ranges, everything else the training value
+        return any(covers(restrict(spec, u), env_kwargs, env_id, train_kwargs)
+                   for us in units(spec).values() for u in us)
     train = {k: v for k, v in dict(train_kwargs or {}).items() if k != "randomize"}
     cond = dict(env_kwargs)
     for key in ("params", "friction", "torque_limit"):

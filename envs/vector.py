@@ -309,7 +309,8 @@ class PlanarRobotVectorEnv(VectorEnv):
                             and not (spec and "obs_noise" in spec))
         # the draws of each env's episode, (N, K) in draw order (K = 0 without randomize)
         self._draw_keys = list(_rand.draw(np.random.default_rng(0), spec,
-                                          n_friction=len(proto.plant_params.friction)))
+                                          n_friction=len(proto.plant_params.friction),
+                                          neutral=proto._neutral if spec else None))
         self._draws = np.zeros((N, len(self._draw_keys)))
         self._ones = np.ones(N, bool)
         self._started = False

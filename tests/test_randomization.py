@@ -239,7 +239,8 @@ def test_disturbance_randomized_without_disturbance_refused():
 def test_randomized_recipes_of_a_task_share_its_ranges():
     """One training distribution per task (the protocol's inside / held-out split depends on it)."""
     for env_id, rows in _recipes().items():
-        specs = {yaml.safe_dump(kw["randomize"]) for _, kw in rows}
+        # drawn all at once or one factor at a time: the same ranges
+        specs = {yaml.safe_dump({k: v for k, v in kw["randomize"].items() if k != "one_factor"}) for _, kw in rows}
         assert len(specs) == 1, (env_id, [name for name, _ in rows])
 
 
@@ -331,3 +332,80 @@ def test_generalization_summary_splits_a_robustness_run(tmp_path):
     assert row["inside_overall"] == 1.0 and row["held_out_overall"] == 0.0 and row["gap"] == 1.0
     assert row["inside_error_ratio_median"] == 1.0 and row["held_out_error_ratio_median"] == pytest.approx(3.0)
     assert "| x | agent | 1 | 0 | 1 |" in markdown({ARM: [row]})
+
+
+# ------------------------------------------------------------------------------------ one factor at a time
+@pytest.mark.parametrize("env_id", [ARM, PEND])
+def test_one_factor_applies_one_unit_and_the_env_values_elsewhere(env_id):
+    """``one_factor``: every episode moves one unit (one link's scale, or one other criterion) off the env's own
+    values, the env runs with exactly the values in the info (none left over from an earlier episode), the
+    criteria come about equally often, and the drawn value is the all-at-once draw of the same stream."""
+    from envs.randomization import CRITERIA, units
+    from eval.run.suites import NOMINAL_CRITERIA
+    spec = check_spec(dict(FULL[env_id], one_factor=True), env_id)
+    groups = units(spec)
+    assert set(CRITERIA) == set(NOMINAL_CRITERIA) | {"inertias"}  # the robustness suite's criteria, named alike
+    assert list(groups) == [c for c in CRITERIA if c != "inertias" or env_id == PEND]
+    env = gym.make(env_id, randomize=spec, engine="analytic")
+    u = env.unwrapped
+    neutral = dict(u._neutral)
+    counts = dict.fromkeys(groups, 0)
+    _, info = env.reset(seed=5)
+    for _ in range(300):
+        d = info["randomization"]
+        crit = CRITERIA[int(d["one_factor.criterion"])]
+        unit = groups[crit][int(d["one_factor.unit"])]
+        counts[crit] += 1
+        for k, v in d.items():
+            if k.startswith("one_factor.") or k == "disturbance.phase":
+                continue
+            own = neutral.get(k, 1.0)
+            in_unit = k == unit or k.startswith(unit + ".") or (unit == "plant_friction" and k.startswith(unit))
+            if not in_unit:
+                assert v == own, (crit, k, v, own)
+        # what the env runs with is the info's draws
+        assert u.delay_steps == int(round(d["action_delay_s"] / u.dt)) and u.torque_lag_s == d["torque_lag_s"]
+        assert u.obs_noise == (d["obs_noise.angle"], d["obs_noise.rate"])
+        assert (u.disturbance.amplitude, u.disturbance.frequency_hz) == (d["disturbance.amplitude"],
+                                                                         d["disturbance.frequency_hz"])
+        assert tuple(u.plant_params.friction) == (d["plant_friction0"], d["plant_friction1"])
+        assert (u.pulse is not None) == bool(d["torque_pulse.on"])
+        _, info = env.reset()
+    env.close()
+    # binomial(300, 1/k) for k = 9-10 criteria: mean 30-33, sd <= 5.5; 4 sd below the mean is >= 8
+    assert min(counts.values()) >= 8, counts
+    # the same stream as all at once: the picked unit's value is the all-at-once draw of the same generator
+    rng_a, rng_b = np.random.default_rng(9), np.random.default_rng(9)
+    all_at_once = draw(rng_a, {k: v for k, v in spec.items() if k != "one_factor"}, neutral=None)
+    one = draw(rng_b, spec, neutral=neutral)
+    crit = CRITERIA[int(one["one_factor.criterion"])]
+    unit = groups[crit][int(one["one_factor.unit"])]
+    picked = [k for k in all_at_once if k == unit or k.startswith(unit)]
+    assert picked and all(one[k] == all_at_once[k] for k in picked)
+    assert one["disturbance.phase"] == all_at_once["disturbance.phase"]
+
+
+@pytest.mark.parametrize("env_id", [ARM, PEND])
+def test_one_factor_ranges_split_the_robustness_conditions_alike_and_refuse_combinations(env_id):
+    """The suite's conditions move one quantity each, so the one-factor ranges split them as the all-at-once
+    ranges do; a condition that moves two quantities is inside all at once but not one at a time."""
+    train = _shipped(env_id)
+    one = dict(train["randomize"], one_factor=True)
+    sc = next(s for s in get_suite("robustness")["scenarios"] if s["env_id"] == env_id)
+    for cond in sc["conditions"]:
+        kw = merge_kwargs(sc["base"], cond["kwargs"])
+        assert covers(one, kw, env_id, train_kwargs=train) == covers(train["randomize"], kw, env_id,
+                                                                     train_kwargs=train), cond["name"]
+    both = merge_kwargs(sc["base"], {"plant_error": {"m1": 0.8} if env_id == ARM else {"m1": 0.8, "I1": 0.8},
+                                     "action_delay_s": 0.01})
+    assert covers(train["randomize"], both, env_id, train_kwargs=train)
+    assert not covers(one, both, env_id, train_kwargs=train)
+
+
+@pytest.mark.parametrize("spec,words", [
+    ({"action_delay_s": [0.0, 0.02], "one_factor": "yes"}, "one_factor: expected true or false"),
+    ({"disturbance": {"phase": "random"}, "one_factor": True}, "no criterion to pick from"),
+])
+def test_bad_one_factor_specs_refused_by_name(spec, words):
+    with pytest.raises(RandomizationError, match=words):
+        check_spec(spec, PEND)

@@ -270,3 +270,17 @@ def test_randomization_curriculum_ramps_and_is_training_only():
             RandomizationCurriculum(gym.make(env_id, engine="analytic", randomize=spec), **bad)
     with pytest.raises(ValueError, match="wraps an env of this project"):
         RandomizationCurriculum(gym.make("CartPole-v1"))
+
+
+@pytest.mark.parametrize("env_id", envs.ENV_IDS)
+def test_one_factor_vector_env_equals_single_envs_bit_for_bit(env_id):
+    """One factor at a time in the vector env: row i equals single env i bit for bit (draws, choice and
+    episode), and each episode moved one unit off the env's own values."""
+    spec = dict(SPECS[env_id], one_factor=True)
+    resets, episodes = _run(env_id, {"randomize": spec, "episode_s": 0.15}, 3, 100)
+    assert resets == 9
+    chosen = {(e["one_factor.criterion"], e["one_factor.unit"]) for e in episodes}
+    assert len(chosen) >= 5  # 12 episodes over 8-9 criteria and 10-12 units: several different picks
+    for e in episodes:
+        moved = {k for k in ("mass1", "length2", "inertia2", "length3") if k in e and e[k] != 1.0}
+        assert len(moved) <= 1, e

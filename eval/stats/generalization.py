@@ -49,10 +49,16 @@ def shipped_ranges(env_id: str, folder: Path = RANGES_DIR) -> tuple[dict, dict]:
             found.append((path.name, doc[env_id]["env_kwargs"]))
     if not found:
         raise ValueError(f"no randomized recipe for {env_id!r} in {folder}")
-    specs = {json.dumps(kw["randomize"], sort_keys=True) for _, kw in found}
+    # the ranges, whether drawn all at once or one factor at a time (one_factor): the suite's conditions move
+    # one quantity each (the disturbance's amplitude and frequency together), so both split them alike
+    specs = {json.dumps(_ranges_only(kw["randomize"]), sort_keys=True) for _, kw in found}
     if len(specs) > 1:
         raise ValueError(f"{env_id}: the randomized recipes {[n for n, _ in found]} train on different ranges")
-    return found[0][1]["randomize"], found[0][1]
+    return _ranges_only(found[0][1]["randomize"]), found[0][1]
+
+
+def _ranges_only(spec: dict) -> dict:
+    return {k: v for k, v in spec.items() if k != "one_factor"}
 
 
 def split(env_id: str, conditions: list[dict], base: dict, folder: Path = RANGES_DIR) -> dict[str, bool]:
