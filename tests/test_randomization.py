@@ -27,7 +27,8 @@ def _recipes():
 
 
 def _shipped(env_id):
-    return _recipes()[env_id][0][1]
+    """The env kwargs of a task's first recipe that draws all at once (every recipe shares its ranges)."""
+    return next(kw for _, kw in _recipes()[env_id] if not kw["randomize"].get("one_factor"))
 
 
 FULL = {ARM: _shipped(ARM)["randomize"], PEND: _shipped(PEND)["randomize"]}
