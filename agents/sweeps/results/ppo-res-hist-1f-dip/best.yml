@@ -1,0 +1,115 @@
+# ppo hyperparameters from sweep ppo-res-hist-1f-dip-optuna (sweep file sha256 734b99af204b), best trial b41545e8: score = 0.8484
+# train with: python -m train --algo ppo --env DoublePendulumBalance-v0 --conf-file best.yml
+DoublePendulumBalance-v0:
+  n_envs: 8
+  n_timesteps: 600000.0
+  policy: MlpPolicy
+  normalize: '{''norm_obs'': True, ''norm_reward'': True}'
+  env_wrapper:
+  - agents.wrappers.RandomizationCurriculum:
+      start_fraction: 1.0
+      ramp_steps: 1
+      nominal_share: 0.5
+  - agents.wrappers.PendulumStartCurriculum:
+      start_deg:
+      - 2.0
+      - 5.0
+      full_deg:
+      - 10.0
+      - 30.0
+      ramp_steps: 50000
+  - agents.wrappers.PendulumStateFeedback:
+      scale: 1.0
+      gate: 4.122116705145822
+      blend: true
+  - agents.wrappers.ObsActionHistory:
+      obs_steps: 3
+      action_steps: 3
+  - agents.wrappers.PendulumAliveBonus:
+      alive_bonus: 1.4730977034757329
+      w1: 1.3158499405222952
+      wv: 0.5
+      w_rate: 0.1
+      w_wall: 0.2867065748180928
+      wall_deg: 5.0
+      w_dtau: 1.8893378340991678
+  n_steps: 256
+  batch_size: 256
+  gamma: 0.98
+  gae_lambda: 0.9
+  n_epochs: 10
+  learning_rate: 0.000258817021493792
+  ent_coef: 1.2620948285169304e-08
+  clip_range: 0.2
+  policy_kwargs: dict(net_arch=[256, 256], log_std_init=-0.834760308904124)
+  env_kwargs:
+    control_hz: 50.0
+    episode_s: 10.0
+    terminate_fall_deg: 45.0
+    randomize:
+      plant:
+        mass1:
+        - 0.7
+        - 1.1
+        length1:
+        - 0.7
+        - 1.1
+        inertia1:
+        - 0.7
+        - 1.1
+        mass2:
+        - 0.7
+        - 1.1
+        length2:
+        - 0.7
+        - 1.1
+        inertia2:
+        - 0.7
+        - 1.1
+        mass3:
+        - 0.7
+        - 1.1
+        length3:
+        - 0.7
+        - 1.1
+        inertia3:
+        - 0.7
+        - 1.1
+      plant_friction:
+      - 0.0
+      - 0.012
+      disturbance:
+        amplitude:
+        - 0.0
+        - 30.0
+        frequency_hz:
+        - 0.1
+        - 1.0
+        phase: random
+      obs_noise:
+        angle:
+        - 0.0
+        - 0.004
+        rate:
+        - 0.0
+        - 0.04
+      action_delay_s:
+      - 0.0
+      - 0.025
+      torque_lag_s:
+      - 0.0
+      - 0.025
+      torque_pulse:
+        probability: 0.5
+        time_s:
+        - 3.0
+        - 9.0
+        duration_s:
+        - 0.05
+        - 0.15
+        torque:
+        - - -0.12
+          - 0.12
+        - - 0.0
+          - 0.0
+      one_factor: true
