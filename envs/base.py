@@ -337,7 +337,8 @@ class PlanarRobotEnv(gym.Env):
             c["plant_friction"] = float(fr[0])
         self._task_centre = {k: float(v) for k, v in c.items()}
         # the env's own value of every flat draw key: what a one-factor episode runs with where it draws nothing
-        nu = {f"plant_friction{j}": float(x) for j, x in enumerate(fr)}
+        nu = dict.fromkeys(_rand.plant_scales(self.env_id), 1.0)
+        nu.update({f"plant_friction{j}": float(x) for j, x in enumerate(fr)})
         nu.update({k: v for k, v in self._task_centre.items() if k != "plant_friction"})
         pulse = self.pulse
         nu["torque_pulse.on"] = 0.0 if pulse is None else 1.0

@@ -234,10 +234,13 @@ def _unit_of(key: str) -> tuple[str, str] | None:
 def units(spec: Mapping[str, Any] | None) -> dict[str, list[str]]:
     """{criterion: [unit, ...]} that a checked spec randomizes, criteria in :data:`CRITERIA` order, units in
     draw order (a plant criterion: one unit per link's scale, ``"mass1"``; the others one unit each)."""
+    return _groups(_draw_keys(spec)) if spec else {}
+
+
+def _groups(keys) -> dict[str, list[str]]:
+    """{criterion: [unit, ...]} of flat draw keys (:func:`units`)."""
     found: dict[str, list[str]] = {}
-    if not spec:
-        return found
-    for key in _draw_keys(spec):
+    for key in keys:
         cu = _unit_of(key)
         if cu is not None and cu[1] not in found.setdefault(cu[0], []):
             found[cu[0]].append(cu[1])
@@ -359,7 +362,7 @@ def draw(rng: np.random.Generator, spec: Mapping[str, Any] | None, n_friction: i
     spec : a spec returned by :func:`check_spec` (or None: no draws, {}).
     n_friction : joints with plant friction (pendulum 2: f1, f2; arm 2).
     neutral : with ``one_factor``, the env's own value of every flat key (what the draws of the units not
-        picked are replaced by; a plant scale's is 1.0 and may be left out).  Required then.
+        picked are replaced by; a plant scale's is 1.0).  Required then.
 
     Returns
     -------
@@ -396,7 +399,7 @@ def draw(rng: np.random.Generator, spec: Mapping[str, Any] | None, n_friction: i
         for j, r in enumerate(p["torque"]):
             out[f"torque_pulse.torque{j}"] = u(r)
     if spec.get("one_factor"):
-        groups = units(spec)
+        groups = _groups(out)  # the keys just drawn: no second draw to find them
         crits = list(groups)
         c = crits[min(int(rng.uniform() * len(crits)), len(crits) - 1)]
         us = groups[c]
@@ -408,8 +411,6 @@ def draw(rng: np.random.Generator, spec: Mapping[str, Any] | None, n_friction: i
                 continue
             if key in neutral:
                 out[key] = float(neutral[key])
-            elif cu[0] in ("masses", "lengths", "inertias"):
-                out[key] = 1.0
             else:
                 raise RandomizationError(f"one_factor draw: no neutral value for {key!r} (the env's own value)")
         out["one_factor.criterion"] = float(CRITERIA.index(c))
