@@ -140,14 +140,9 @@ def test_an_sbx_sac_run_exports_as_sb3_sac_and_acts_as_trained(tmp_path):
 
     import agents
     from agents.policy import sha256_of
-    from train.__main__ import main
     from train.export import main as export_main
     out = tmp_path / "run"
-    assert main(["--algo", "sbx-sac", "--env", "DoublePendulumBalance-v0", "--seed", "3", "--out", str(out),
-                 "--conf-file", str(Path(__file__).resolve().parents[1] / "agents" / "hyperparams" / "tuned" / "sac.yml"),
-                 "--timesteps", "300", "--hyperparams", "learning_starts:100", "--eval-freq", "300",
-                 "--eval-episodes", "1", "--save-freq", "300", "--env-kwargs", "episode_s:2.0",
-                 "--no-progress-bar"]) == 0
+    _train_tiny("sbx-sac", out, 300)
     manifest = tmp_path / "user" / "manifest.json"
     assert export_main([str(out), "--name", "sbx-dip-s3", "--manifest", str(manifest), "--no-score"]) == 0
     entry = json.loads(manifest.read_text())["agents"]["sbx-dip-s3"]
@@ -170,14 +165,9 @@ def test_exporting_an_sbx_run_without_sbx_is_a_clear_error(tmp_path, monkeypatch
 
     import train.convert
     from agents.algos import MissingPackageError
-    from train.__main__ import main
     from train.export import ExportArgs, ExportError, export
     out = tmp_path / "run"
-    assert main(["--algo", "sac", "--env", "DoublePendulumBalance-v0", "--seed", "3", "--out", str(out),
-                 "--conf-file", str(Path(__file__).resolve().parents[1] / "agents" / "hyperparams" / "tuned" / "sac.yml"),
-                 "--timesteps", "200", "--hyperparams", "learning_starts:100", "--eval-freq", "200",
-                 "--eval-episodes", "1", "--save-freq", "200", "--env-kwargs", "episode_s:2.0",
-                 "--no-progress-bar"]) == 0
+    _train_tiny("sac", out, 200)
     cfg = yaml.safe_load((out / "config.yml").read_text())
     (out / "config.yml").write_text(yaml.safe_dump({**cfg, "algo": "sbx-sac"}))
 
@@ -188,3 +178,13 @@ def test_exporting_an_sbx_run_without_sbx_is_a_clear_error(tmp_path, monkeypatch
     with pytest.raises(ExportError, match=r"run: .*sbx-rl"):
         export(ExportArgs(run_dir=str(out), name="x-s3", manifest=str(user / "manifest.json"), no_score=True))
     assert not (user / "manifest.json").exists() and not (user / "x-s3.zip").exists()
+
+
+def _train_tiny(algo: str, out: Path, steps: int) -> None:
+    """A few hundred steps of sac-tuned-dip's recipe with ``algo`` into ``out`` (python -m train's entry)."""
+    from train.__main__ import main
+    conf = Path(__file__).resolve().parents[1] / "agents" / "hyperparams" / "tuned" / "sac.yml"
+    assert main(["--algo", algo, "--env", "DoublePendulumBalance-v0", "--seed", "3", "--out", str(out),
+                 "--conf-file", str(conf), "--timesteps", str(steps), "--hyperparams", "learning_starts:100",
+                 "--eval-freq", str(steps), "--eval-episodes", "1", "--save-freq", str(steps),
+                 "--env-kwargs", "episode_s:2.0", "--no-progress-bar"]) == 0
