@@ -9,7 +9,8 @@ import numpy as np
 
 __all__ = ["ARM_READINGS", "PENDULUM_LAMBDA", "arm_design_params", "damping_and_frequency", "arm_target_poles",
            "pole_placement_pd", "decoupling_pid", "closed_loop_system", "closed_loop_matrix", "ecc_closed_loop_matrix",
-           "pendulum_linearization", "acker", "pendulum_sfc_gain", "pendulum_sfc_gain_table", "nfc_dbar", "nfc_dbar_rows"]
+           "pendulum_linearization", "acker", "pendulum_sfc_gain", "pendulum_sfc_gain_table", "spectral_abscissa", "common_gain_search", "nfc_dbar",
+           "nfc_dbar_rows"]
 
 # ===================================================================== manipulator
 # (Han & Hong: eqs. 17, 18, 24, 30)
@@ -502,6 +503,88 @@ def pendulum_sfc_gain_table(params, lam=PENDULUM_LAMBDA, friction=True, step_deg
     grid = np.linspace(0.0, _math.pi, n)
     table = np.vstack([pendulum_sfc_gain(params, th, lam, friction) for th in grid])
     return grid, table
+
+
+def spectral_abscissa(A, B, K) -> float:
+    """The largest real part of the eigenvalues of ``A − B K`` (1/s): below 0 the linear loop is stable.
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+    B : array_like, shape (n,) or (n, 1)
+    K : array_like, shape (n,) or (1, n)
+        Gain of ``u = −K x``.
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    ValueError
+        On shapes that do not fit together.
+    """
+    A = _square("A", A)
+    n = A.shape[0]
+    B = np.asarray(B, dtype=float).reshape(-1, 1)
+    K = np.asarray(K, dtype=float).reshape(1, -1)
+    if B.shape[0] != n or K.shape[1] != n:
+        raise ValueError(f"A is {n}x{n}: B needs {n} rows and K {n} columns, got B {B.shape}, K {K.shape}")
+    return float(np.linalg.eigvals(A - B @ K).real.max())
+
+
+def common_gain_search(systems, bounds, seed=0, maxiter=300, popsize=30):
+    """Search one static gain for several linear plants at once (simultaneous stabilization).
+
+    Minimizes the worst :func:`spectral_abscissa` over ``systems`` with SciPy's differential evolution
+    over the box ``bounds``.  A result below 0 is a gain that stabilizes every plant (a certificate: check
+    it with :func:`spectral_abscissa`); a result above 0 means that the search found none in the box, which
+    is evidence, not a proof, that none exists there.  A memoryless controller's linearization at the
+    equilibrium is such a gain, so a set of plants no gain holds is one that a controller without memory
+    (or a model of the plant) cannot hold near upright either.
+
+    Parameters
+    ----------
+    systems : sequence of (A, B)
+        The plants, each ``ẋ = A x + B u`` of the same state size n (e.g. :func:`pendulum_linearization`
+        of each plant).
+    bounds : sequence of (low, high), length n
+        The box searched, one interval per gain entry.
+    seed : int, default 0
+        Seed of the search (the result is a deterministic function of it).
+    maxiter, popsize : int
+        Differential evolution's generations and population multiplier.
+
+    Returns
+    -------
+    K : ndarray, shape (n,)
+        The best gain found.
+    worst : float
+        Its worst spectral abscissa over ``systems`` (1/s).
+
+    Raises
+    ------
+    ValueError
+        On no systems, systems of different sizes, or bounds that do not match them.
+    """
+    mats = [(_square("A", A), np.asarray(B, dtype=float).reshape(-1, 1)) for A, B in systems]
+    if not mats:
+        raise ValueError("systems: at least one (A, B) is needed")
+    n = mats[0][0].shape[0]
+    if any(A.shape[0] != n or B.shape[0] != n for A, B in mats):
+        raise ValueError(f"systems: every (A, B) must have {n} states, as the first")
+    bounds = [tuple(float(v) for v in b) for b in bounds]
+    if len(bounds) != n or any(len(b) != 2 or not b[0] < b[1] for b in bounds):
+        raise ValueError(f"bounds: {n} intervals (low, high) with low < high expected, got {bounds!r}")
+    from scipy.optimize import differential_evolution   # here: making a baseline does not import SciPy
+
+    def worst(k):
+        k = k.reshape(1, n)
+        return max(float(np.linalg.eigvals(A - B @ k).real.max()) for A, B in mats)
+
+    res = differential_evolution(worst, bounds, seed=int(seed), maxiter=int(maxiter), popsize=int(popsize),
+                                 tol=1e-12, polish=False)
+    return np.asarray(res.x, dtype=float), float(res.fun)
 
 
 def nfc_dbar(d11, d12, d22, form="spec"):

@@ -1,0 +1,105 @@
+"""The pendulum's plant errors against the paper's gain (eval.tools.plant_margins, baselines.design).
+
+Numbers measured with ``python -m eval.tools.plant_margins`` (docs/pure-agents.md, "Why lengths"): the paper's
+gain has its four poles at -7.5 on the nominal plant and loses stability on the four link-1 and link-2 length
+errors (+1.41 to +17.88 1/s); no static gain in ± 10 × the paper's holds the nominal plant with both of link
+1's or of link 2's length errors (the search's best +2.03 and +1.11), while one holds the nominal plant with
+one of them (-2.14 with this budget).
+"""
+import numpy as np
+import pytest
+
+from baselines.design import common_gain_search, pendulum_linearization, pendulum_sfc_gain, spectral_abscissa
+from eval.tools import plant_margins as pm
+from tests.cli import run_here
+
+
+@pytest.fixture(scope="module")
+def lengths():
+    conds = {c["name"]: c for c in pm.conditions(["lengths"])}
+    lin, K0 = {}, None
+    for name, c in conds.items():
+        env = pm.make_env(pm.PENDULUM_ID, c["kwargs"])
+        u = env.unwrapped
+        lin[name] = pendulum_linearization(u.plant_params, 0.0)
+        if name == "nominal":
+            K0 = pendulum_sfc_gain(u.nominal_params, 0.0).ravel()
+        env.close()
+    return conds, lin, K0
+
+
+def test_the_conditions_are_the_suites(lengths):
+    conds, _, _ = lengths
+    assert list(conds) == ["nominal", "length1-x0.75", "length1-x1.25", "length2-x0.75", "length2-x1.25",
+                           "length3-x0.75", "length3-x1.25"]
+    assert conds["length1-x1.25"]["kwargs"]["plant_error"] == {"l1": 1.25, "lc1": 1.25, "I1": 1.5625}
+    assert conds["nominal"]["kwargs"]["start"] == "random"     # the scenario's base is merged in
+
+
+def test_paper_gain_margins_on_the_length_errors(lengths):
+    conds, _, _ = lengths
+    m = {n: pm.margins(c) for n, c in conds.items()}
+    # four poles at -lambda (a 4-fold pole: numerically perturbed by about eps ** (1/4))
+    assert m["nominal"]["paper_gain"] == pytest.approx(-7.5, abs=0.02)
+    assert all(r["plant_gain"] == pytest.approx(-7.5, abs=0.02) for r in m.values())
+    for n in ("length1-x0.75", "length1-x1.25", "length2-x0.75", "length2-x1.25"):
+        assert m[n]["paper_gain"] > 1.0, n               # measured +2.53, +16.28, +17.88, +1.41
+    assert m["length1-x1.25"]["paper_gain"] == pytest.approx(16.28, abs=0.05)
+    for n in ("length3-x0.75", "length3-x1.25"):
+        assert m[n]["paper_gain"] < -2.0, n              # measured -2.20, -2.33
+
+
+def test_one_gain_holds_one_length_error_but_not_both(lengths):
+    _, lin, K0 = lengths
+    box = [(-10 * abs(k), 10 * abs(k)) for k in K0]
+    K, worst = common_gain_search([lin["nominal"], lin["length1-x1.25"]], box, maxiter=100, popsize=15)
+    assert worst < -1.0                                  # measured -2.14: a certificate, checked directly
+    assert max(spectral_abscissa(*lin[n], K) for n in ("nominal", "length1-x1.25")) == pytest.approx(worst)
+    _, worst = common_gain_search([lin["nominal"], lin["length2-x0.75"], lin["length2-x1.25"]], box,
+                                  maxiter=100, popsize=15)
+    assert worst > 0.8                                   # measured +1.11 (link 1's: the next test)
+
+
+def test_knowing_the_plant_restores_the_balance_near_upright(lengths):
+    conds, _, _ = lengths
+    r = pm.episodes(conds["length1-x1.25"], 4, start_deg=(1.0, 2.0))
+    assert r["nominal_model"] == 0                       # the loop is unstable (+16.3 1/s): no episode holds
+    assert r["plant_model"] >= 2                         # measured 7/10 on the first ten seeds
+
+
+def test_bad_arguments_are_refused_by_name():
+    with pytest.raises(ValueError, match="B needs 4 rows"):
+        spectral_abscissa(np.eye(4), np.ones(3), np.ones(4))
+    with pytest.raises(ValueError, match="bounds: 4 intervals"):
+        common_gain_search([(np.eye(4), np.ones(4))], [(-1, 1)] * 3)
+    with pytest.raises(ValueError, match="at least one"):
+        common_gain_search([], [(-1, 1)] * 4)
+    with pytest.raises(pm.PlantMarginsError, match="'friction'"):
+        pm.conditions(["friction"])
+    r = run_here("eval.tools.plant_margins", "--episodes", "-1")
+    assert r.returncode == 2 and "--episodes must be in [0, 100]" in r.stderr
+    r = run_here("eval.tools.plant_margins", "--criteria", "noise", "--episodes", "0")
+    assert r.returncode == 2 and "not plant-error criteria" in r.stderr
+
+
+def test_every_controller_of_the_leaderboard_fails_link_1_and_2_lengths():
+    """The claim of docs/pure-agents.md ("Why lengths"), read from the committed leaderboard run."""
+    names = [c["name"] for c in pm.conditions(["lengths"])]
+    table = pm.results_table("docs/data/leaderboard-robustness.json", names)
+    assert len(table) >= 10 and "dip-hybrid-predicted" in table
+    for ctrl, row in table.items():
+        assert all(row[n] == 0.0 for n in ("length1-x0.75", "length1-x1.25", "length2-x0.75", "length2-x1.25")), ctrl
+    assert max(row["length3-x0.75"] for row in table.values()) == 1.0
+    with pytest.raises(pm.PlantMarginsError, match="no pendulum record"):
+        pm.results_table("docs/data/leaderboard-robustness.json", ["no-such-condition"])
+    r = run_here("eval.tools.plant_margins", "--episodes", "0", "--results", "/nonexistent.json")
+    assert r.returncode == 2 and "not a readable results.json" in r.stderr
+
+
+def test_group_search_reports_the_largest_held_subsets():
+    conds = [c for c in pm.conditions(["lengths"]) if c["name"] in ("nominal", "length1-x0.75", "length1-x1.25")]
+    rows = pm.group_search(conds, maxiter=60, popsize=10)
+    got = {r["set"]: r["worst_abscissa"] for r in rows}
+    assert list(got) == ["length1, both errors", "all", "all but length1-x0.75", "all but length1-x1.25"]
+    assert got["all"] > 1.0 and got["all but length1-x0.75"] < 0 and got["all but length1-x1.25"] < 0
+    assert rows[-1]["plants"] == ["nominal", "length1-x0.75"]
