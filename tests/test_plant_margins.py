@@ -103,3 +103,25 @@ def test_group_search_reports_the_largest_held_subsets():
     assert list(got) == ["length1, both errors", "all", "all but length1-x0.75", "all but length1-x1.25"]
     assert got["all"] > 1.0 and got["all but length1-x0.75"] < 0 and got["all but length1-x1.25"] < 0
     assert rows[-1]["plants"] == ["nominal", "length1-x0.75"]
+
+
+def test_where_the_paper_gain_holds_one_link():
+    """Walked out from 1 in steps of 0.01: link 1's length within x 0.91-1.07 (measured; the shipped ranges
+    draw [0.7, 1.1]), link 1's mass within x 0.80-1.26 (so x 0.75 is outside, as its +0.57 1/s says)."""
+    assert pm.stable_interval("lengths", 1) == (0.91, 1.07)
+    assert pm.stable_interval("masses", 1) == (0.80, 1.26)
+    assert pm.stable_interval("lengths", 3, step=0.1) == (0.7, 1.5)     # link 3: stable to the walk's end
+
+
+def test_pendulum_plant_error_scales_as_the_module_docstring_says():
+    from envs.params import PendulumParams
+    from eval.run.suites import pendulum_plant_error
+    p = PendulumParams()
+    assert pendulum_plant_error("lengths", 2, 1.25) == {"l2": 1.25, "lc2": 1.25, "I2": 1.5625}
+    assert pendulum_plant_error("masses", 3, 0.75) == {"m3": 0.75, "I3": 0.75}
+    f = pendulum_plant_error("inertias", 1, 0.75)["I1"]        # the inertia about the CoM scaled by 0.75
+    assert p.I1 * f - p.m1 * p.lc1**2 == pytest.approx(0.75 * (p.I1 - p.m1 * p.lc1**2), rel=1e-9)
+    for bad, match in ((("friction", 1, 1.0), "criterion 'friction'"), (("masses", 4, 1.0), "link 4"),
+                       (("masses", 1, 0.0), "factor 0.0")):
+        with pytest.raises(ValueError, match=match):
+            pendulum_plant_error(*bad)

@@ -90,7 +90,7 @@ from envs.params import PendulumParams
 from .rollout import ARM_ID, PENDULUM_ID
 
 __all__ = ["SEEDS_FILE", "DICT_KEYS", "ARM_SUCCESS", "PEND_AMP", "ARM_AMP", "AMP_SCALES", "FREQS", "DEFAULT_FREQ",
-           "PLANT_FACTORS", "NOISE", "DELAYS", "LAGS", "eval_seeds", "merge_kwargs", "parse_value",
+           "PLANT_FACTORS", "PENDULUM_PLANT_ERRORS", "pendulum_plant_error", "NOISE", "DELAYS", "LAGS", "eval_seeds", "merge_kwargs", "parse_value",
            "parse_conditions", "condition_name", "condition", "NOMINAL_CRITERIA", "OFF_DEFAULT", "PAPER_EPISODES",
            "ROBUST_EPISODES", "QUICK_EPISODES", "SUITE_NAMES", "get_suite", "arm_threshold"]
 
@@ -208,20 +208,38 @@ def condition(name: str, kwargs: Mapping[str, Any] | None = None, criteria=(), g
     return {"name": name, "kwargs": dict(kwargs or {}), "criteria": list(criteria), "grid": [list(g) for g in grid]}
 
 
+#: the pendulum's plant-error criteria and the quantity each scales
+PENDULUM_PLANT_ERRORS = {"masses": "mass", "lengths": "length", "inertias": "inertia"}
+
+
+def pendulum_plant_error(criterion: str, link: int, factor: float) -> dict:
+    """The ``plant_error`` of the pendulum's link ``link`` (1-3) scaled by ``factor`` for ``criterion`` (a key of
+    :data:`PENDULUM_PLANT_ERRORS`), as the robustness suite's conditions scale it (the module docstring):
+    masses m_i and the joint inertia by f; lengths l_i, lc_i by f and the joint inertia by f²; inertias the
+    inertia about the CoM by f (the joint inertia's factor (m·lc² + f·I_com) / I)."""
+    if criterion not in PENDULUM_PLANT_ERRORS:
+        raise ValueError(f"criterion {criterion!r}: one of {list(PENDULUM_PLANT_ERRORS)}")
+    if link not in (1, 2, 3):
+        raise ValueError(f"link {link!r}: 1, 2 or 3")
+    f = float(factor)
+    if not (math.isfinite(f) and f > 0):
+        raise ValueError(f"factor {factor!r}: a finite number > 0")
+    if criterion == "masses":
+        return {f"m{link}": f, f"I{link}": f}
+    if criterion == "lengths":
+        return {f"l{link}": f, f"lc{link}": f, f"I{link}": f * f}
+    p = PendulumParams()
+    m, lc, I = getattr(p, f"m{link}"), getattr(p, f"lc{link}"), getattr(p, f"I{link}")
+    return {f"I{link}": round((m * lc**2 + f * (I - m * lc**2)) / I, 12)}
+
+
 def _pendulum_plant_errors():
     """Pendulum plant-error conditions: masses, lengths, inertias (see the module docstring)."""
-    p = PendulumParams()
     out = []
     for i in (1, 2, 3):
-        m, lc, I = getattr(p, f"m{i}"), getattr(p, f"lc{i}"), getattr(p, f"I{i}")
-        i_com = I - m * lc**2
         for f in PLANT_FACTORS:
-            tag = f"x{f:g}"
-            out.append(condition(f"mass{i}-{tag}", {"plant_error": {f"m{i}": f, f"I{i}": f}}, ["masses"]))
-            out.append(condition(f"length{i}-{tag}", {"plant_error": {f"l{i}": f, f"lc{i}": f, f"I{i}": f * f}},
-                             ["lengths"]))
-            fi = (m * lc**2 + f * i_com) / I
-            out.append(condition(f"inertia{i}-{tag}", {"plant_error": {f"I{i}": round(fi, 12)}}, ["inertias"]))
+            for crit, what in PENDULUM_PLANT_ERRORS.items():
+                out.append(condition(f"{what}{i}-x{f:g}", {"plant_error": pendulum_plant_error(crit, i, f)}, [crit]))
     return out
 
 

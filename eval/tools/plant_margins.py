@@ -12,6 +12,8 @@ inertias; :mod:`eval.run.suites`) it prints, from the same env kwargs the suite 
 * ``episodes``: ``dip-sfc`` built on the nominal model and on the simulated plant, balanced
   episodes of ``--episodes`` from near-upright starts (``--start-deg``, default Δθ1 ±1°, θ2 ±2°) and
   from the suite's random starts, on the suite's seeds (eval/seeds.json) with the disturbance on;
+* ``stable within``: per criterion and link, the factors around 1 within which the paper's gain keeps
+  the plant's linearized loop stable (:func:`stable_interval`);
 * ``--results PATH`` (a ``python -m eval --suite robustness`` results.json, e.g. the leaderboard's
   docs/data/leaderboard-robustness.json): every controller's success on the same conditions;
 * ``one static gain``: :func:`baselines.design.common_gain_search` over the nominal plant and, per
@@ -43,11 +45,12 @@ from envs.files import write_json_atomic
 from envs.scoring import pendulum_metrics
 
 from ..run.rollout import PENDULUM_ID
-from ..run.suites import eval_seeds, get_suite, merge_kwargs
+from ..run.suites import PENDULUM_PLANT_ERRORS, eval_seeds, get_suite, merge_kwargs, pendulum_plant_error
 
-__all__ = ["PlantMarginsError", "conditions", "margins", "episodes", "group_search", "results_table", "main"]
+__all__ = ["PlantMarginsError", "conditions", "margins", "stable_interval", "episodes", "group_search", "results_table",
+           "main"]
 
-CRITERIA = ("masses", "lengths", "inertias")
+CRITERIA = tuple(PENDULUM_PLANT_ERRORS)      # masses, lengths, inertias
 
 
 class PlantMarginsError(ValueError):
@@ -89,6 +92,26 @@ def margins(cond: dict) -> dict:
     A, B = pendulum_linearization(plant, 0.0)
     return {"paper_gain": spectral_abscissa(A, B, pendulum_sfc_gain(nominal, 0.0)),
             "plant_gain": spectral_abscissa(A, B, pendulum_sfc_gain(plant, 0.0))}
+
+
+def stable_interval(criterion: str, link: int, step: float = 0.01, limit: float = 0.5) -> tuple[float, float]:
+    """The factors (low, high) around 1 within which the paper's gain keeps the linearized loop of the plant
+    stable, scaling link ``link`` as the suite's ``criterion`` does (:func:`eval.run.suites.pendulum_plant_error`):
+    walked out from 1 in ``step`` until the first unstable factor or ``1 ± limit`` (then that bound)."""
+    _, nominal, _ = _params({})
+    K0 = pendulum_sfc_gain(nominal, 0.0)
+
+    def stable(f):
+        plant = _params({"plant_error": pendulum_plant_error(criterion, link, f)})[0]
+        return spectral_abscissa(*pendulum_linearization(plant, 0.0), K0) < 0
+
+    ends = []
+    for sign in (-1, 1):
+        k = 0
+        while k * step < limit - 1e-12 and stable(1.0 + sign * (k + 1) * step):
+            k += 1
+        ends.append(round(1.0 + sign * k * step, 10))
+    return ends[0], ends[1]
 
 
 def episodes(cond: dict, n: int, start_deg=None) -> dict:
@@ -220,6 +243,12 @@ def main(argv=None) -> int:
             ep = "– | – | – | –"
         rows.append(r)
         print(f"| {c['name']} | {r['paper_gain']:+.2f} | {r['plant_gain']:+.2f} | {ep} |", flush=True)
+    print("\nWhere the paper's gain keeps each plant stable (the factor of one link, scaled as the suite does; "
+          "walked out from 1 in steps of 0.01):\n\n| criterion | link 1 | link 2 | link 3 |\n|---|---|---|---|")
+    intervals = {}
+    for crit in a.criteria:
+        intervals[crit] = [stable_interval(crit, i) for i in (1, 2, 3)]
+        print(f"| {crit} | " + " | ".join(f"× {lo:.2f}-{hi:.2f}" for lo, hi in intervals[crit]) + " |")
     groups = group_search(conds, a.bound, a.seed)
     print(f"\nOne static gain for the nominal plant and a set of plant errors (box ± {a.bound:g} × |paper gain|; "
           "below 0: a gain that holds them all):\n\n"
@@ -237,7 +266,8 @@ def main(argv=None) -> int:
     wall, cpu = time.time() - t0, time.process_time() - c0
     print(f"\n{wall:.0f} s wall, {cpu:.0f} CPU s")
     if a.json:
-        write_json_atomic(a.json, {"args": vars(a), "conditions": rows, "groups": groups, "results": table})
+        write_json_atomic(a.json, {"args": vars(a), "conditions": rows, "intervals": intervals, "groups": groups,
+                                    "results": table})
     return 0
 
 
