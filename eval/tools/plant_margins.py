@@ -36,7 +36,6 @@ import math
 import sys
 import time
 
-import numpy as np
 
 from baselines.design import common_gain_search, pendulum_linearization, pendulum_sfc_gain, spectral_abscissa
 from baselines.pendulum import StateFeedback
@@ -117,13 +116,13 @@ def stable_interval(criterion: str, link: int, step: float = 0.01, limit: float 
 def episodes(cond: dict, n: int, start_deg=None) -> dict:
     """Balanced episodes of ``n`` (the first ``n`` evaluation seeds) for dip-sfc on the nominal model and on
     the simulated plant; from ``start_deg`` = (Δθ1, θ2) half-ranges in deg, or the suite's starts (None)."""
+    if n == 0:
+        return {"nominal_model": 0, "plant_model": 0}
     kw = dict(cond["kwargs"])
     if start_deg is not None:
         kw["start_range_deg"] = tuple(float(v) for v in start_deg)
     plant, nominal, limit = _params(kw)
     out = {}
-    if n == 0:
-        return {"nominal_model": 0, "plant_model": 0}
     for label, model in (("nominal_model", nominal), ("plant_model", plant)):
         vec = make_vector_env(PENDULUM_ID, [kw] * n)     # the n episodes as one batch, as eval runs them
         try:
