@@ -36,7 +36,6 @@ import math
 import sys
 import time
 
-
 from baselines.design import common_gain_search, pendulum_linearization, pendulum_sfc_gain, spectral_abscissa
 from baselines.pendulum import StateFeedback
 from envs.episode import make_env, make_vector_env, rollout_vector
