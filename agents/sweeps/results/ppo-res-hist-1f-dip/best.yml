@@ -1,4 +1,4 @@
-# ppo hyperparameters from sweep ppo-res-hist-1f-dip-optuna (sweep file sha256 734b99af204b), best trial 50f61ae7: score = 0.8703
+# ppo hyperparameters from sweep ppo-res-hist-1f-dip-optuna (sweep file sha256 734b99af204b), best trial 2c663430: score = 0.8728
 # train with: python -m train --algo ppo --env DoublePendulumBalance-v0 --conf-file best.yml
 DoublePendulumBalance-v0:
   n_envs: 8
@@ -20,30 +20,30 @@ DoublePendulumBalance-v0:
       ramp_steps: 50000
   - agents.wrappers.PendulumStateFeedback:
       scale: 1.0
-      gate: 4.465529303714517
+      gate: 4.2932974314097105
       blend: true
   - agents.wrappers.ObsActionHistory:
       obs_steps: 3
       action_steps: 3
   - agents.wrappers.PendulumAliveBonus:
-      alive_bonus: 4.902086020011543
-      w1: 1.726026350545961
+      alive_bonus: 2.1236821419747844
+      w1: 1.1755698130881926
       wv: 0.5
       w_rate: 0.1
-      w_wall: 0.023428168370003943
+      w_wall: 0.011938204733480007
       wall_deg: 5.0
-      w_dtau: 0.7199561289567278
-  n_steps: 1024
-  batch_size: 128
-  gamma: 0.99
-  gae_lambda: 0.98
-  n_epochs: 20
-  learning_rate: 0.0007335065866990144
-  ent_coef: 0.00010879145712532267
+      w_dtau: 1.3025188030429353
+  n_steps: 256
+  batch_size: 256
+  gamma: 0.98
+  gae_lambda: 0.9
+  n_epochs: 10
+  learning_rate: 0.0002071707688741078
+  ent_coef: 1.578070507779101e-05
   clip_range: 0.2
-  policy_kwargs: dict(net_arch=[256, 256], log_std_init=-1.3617985227708134)
+  policy_kwargs: dict(net_arch=[256, 256], log_std_init=-1.2640729092532434)
   env_kwargs:
-    control_hz: 100.0
+    control_hz: 50.0
     episode_s: 10.0
     terminate_fall_deg: 45.0
     randomize:
