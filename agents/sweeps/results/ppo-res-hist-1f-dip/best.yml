@@ -1,4 +1,4 @@
-# ppo hyperparameters from sweep ppo-res-hist-1f-dip-optuna (sweep file sha256 734b99af204b), best trial 2c663430: score = 0.8728
+# ppo hyperparameters from sweep ppo-res-hist-1f-dip-optuna (sweep file sha256 734b99af204b), best trial 2ddb3501: score = 0.8738
 # train with: python -m train --algo ppo --env DoublePendulumBalance-v0 --conf-file best.yml
 DoublePendulumBalance-v0:
   n_envs: 8
@@ -20,28 +20,28 @@ DoublePendulumBalance-v0:
       ramp_steps: 50000
   - agents.wrappers.PendulumStateFeedback:
       scale: 1.0
-      gate: 4.2932974314097105
+      gate: 4.333291766723548
       blend: true
   - agents.wrappers.ObsActionHistory:
       obs_steps: 3
       action_steps: 3
   - agents.wrappers.PendulumAliveBonus:
-      alive_bonus: 2.1236821419747844
-      w1: 1.1755698130881926
+      alive_bonus: 1.6183930138326303
+      w1: 1.2108316124463054
       wv: 0.5
       w_rate: 0.1
-      w_wall: 0.011938204733480007
+      w_wall: 0.32488852014045844
       wall_deg: 5.0
-      w_dtau: 1.3025188030429353
+      w_dtau: 0.7491495966310715
   n_steps: 256
   batch_size: 256
-  gamma: 0.98
+  gamma: 0.995
   gae_lambda: 0.9
-  n_epochs: 10
-  learning_rate: 0.0002071707688741078
-  ent_coef: 1.578070507779101e-05
+  n_epochs: 5
+  learning_rate: 0.000495049039709866
+  ent_coef: 3.499230375294904e-06
   clip_range: 0.2
-  policy_kwargs: dict(net_arch=[256, 256], log_std_init=-1.2640729092532434)
+  policy_kwargs: dict(net_arch=[256, 256], log_std_init=-1.0834497802847618)
   env_kwargs:
     control_hz: 50.0
     episode_s: 10.0
