@@ -90,7 +90,8 @@ from envs.params import PendulumParams
 from .rollout import ARM_ID, PENDULUM_ID
 
 __all__ = ["SEEDS_FILE", "DICT_KEYS", "ARM_SUCCESS", "PEND_AMP", "ARM_AMP", "AMP_SCALES", "FREQS", "DEFAULT_FREQ",
-           "PLANT_FACTORS", "PENDULUM_PLANT_ERRORS", "pendulum_plant_error", "NOISE", "DELAYS", "LAGS", "eval_seeds", "merge_kwargs", "parse_value",
+           "PLANT_FACTORS", "PENDULUM_PLANT_ERRORS", "pendulum_plant_error", "NOISE", "DELAYS", "LAGS", "eval_seeds",
+           "merge_kwargs", "parse_value",
            "parse_conditions", "condition_name", "condition", "NOMINAL_CRITERIA", "OFF_DEFAULT", "PAPER_EPISODES",
            "ROBUST_EPISODES", "QUICK_EPISODES", "SUITE_NAMES", "get_suite", "arm_threshold"]
 

@@ -167,9 +167,12 @@ def group_search(conds: list[dict], bound: float = 10.0, seed: int = 0, maxiter:
         rows.append(_row(lin, K0, box, crit, "all", every, seed, budget))
         if rows[-1]["worst_abscissa"] < 0:
             continue
-        for drop in (1, 2):
-            held = [r for r in (_row(lin, K0, box, crit, f"all but {', '.join(d)}", [n for n in every if n not in d],
-                                     seed, budget) for d in itertools.combinations(every, drop)) if r["worst_abscissa"] < 0]
+        for drop in (1, 2):                             # the largest held subsets: drop one, then two
+            held = []
+            for d in itertools.combinations(every, drop):
+                r = _row(lin, K0, box, crit, f"all but {', '.join(d)}", [n for n in every if n not in d], seed, budget)
+                if r["worst_abscissa"] < 0:
+                    held.append(r)
             rows += held
             if held:
                 break
@@ -217,15 +220,11 @@ def main(argv=None) -> int:
     t0, c0 = time.time(), time.process_time()
     try:
         conds = conditions(a.criteria)
-    except PlantMarginsError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    n = a.episodes
-    try:
         table = results_table(a.results, [c["name"] for c in conds]) if a.results else None
     except PlantMarginsError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    n = a.episodes
     print(f"| condition | paper gain: max Re λ (1/s) | plant gain | dip-sfc nominal model, "
           f"start ±({a.start_deg[0]:g}°, {a.start_deg[1]:g}°) | plant model | nominal model, suite starts "
           f"| plant model |\n|---|---|---|---|---|---|---|")
