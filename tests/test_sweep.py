@@ -272,6 +272,54 @@ def test_saved_state_decides_unfinished_vs_pruned(tmp_path):
     assert saved_trial_status(tune_dir) == {}   # unreadable newest state: fall back to Tune's own statuses
 
 
+def test_tables_after_ctrl_c_take_the_ended_trials_over_a_stale_saved_state(tmp_path):
+    """The case a real Ctrl-C produced: Tune's saved state, a few minutes old, lists as RUNNING a trial the
+    scheduler pruned since and lacks a trial started since; the in-memory trials all read TERMINATED.  The
+    trials the live callback saw end decide: pruned stays pruned, the one running at Ctrl-C is unfinished (with
+    the steps it reported, although one seed never wrote run.json)."""
+    from types import SimpleNamespace as NS
+
+    from train.sweeps.tables import ENDED_FILE, ended_trials, write_live_results, write_results
+    doc = dict(BASE, seeds=[20, 21], timesteps=300, num_samples=3, metric="score", mode="max", eval_freq=100,
+               scheduler={"type": "asha", "grace_period": 100, "reduction_factor": 3},
+               search={"learning_rate": {"loguniform": [1e-4, 1e-3]}})
+    sw, out = load_sweep(write(tmp_path, doc)), tmp_path / "sweep"
+    (out / "tune").mkdir(parents=True)
+    cfg = {"algo": "ppo", "env_id": PEN, "seeds": [20, 21], "learning_rate": 3e-4}
+
+    def trial(tid, steps, status="RUNNING"):
+        return NS(trial_id=tid, config=cfg, status=status, metric_analysis={},
+                  last_result={"score": 0.5, "timesteps": steps, "balanced_fraction": 0.5})
+
+    for tid, steps in (("done", 300), ("pruned", 100), ("running", 200)):
+        for seed in (20, 21):
+            d = out / "trials" / tid / f"seed-{seed}"
+            d.mkdir(parents=True)
+            if tid != "running" or seed == 20:  # seed 21 of the running trial was stopped before its run.json
+                st = "finished" if tid == "done" else "interrupted"
+                (d / "run.json").write_text(json.dumps({"status": st, "num_timesteps": steps}))
+    live = [trial("done", 300), trial("pruned", 100), trial("running", 200)]
+    write_live_results(sw, out, live, ended=live[1])      # ASHA stops "pruned" at 100 steps
+    live[1].status = "TERMINATED"
+    write_live_results(sw, out, live, ended=live[0])      # "done" completes
+    assert ended_trials(out) == {"done": "TERMINATED", "pruned": "TERMINATED"}
+    stale = [[json.dumps({"trial_id": "pruned", "status": "RUNNING"}), "{}"]]
+    (out / "tune" / "experiment_state-2026-01-01_00-00-00.json").write_text(json.dumps({"trial_data": stale}))
+    after_ctrl_c = [trial(t, n, "TERMINATED") for t, n in (("done", 300), ("pruned", 100), ("running", 200))]
+    grid = NS(_experiment_analysis=NS(trials=after_ctrl_c))
+    rows = {r["trial_id"]: r for r in write_results(sw, out, grid)}
+    assert rows["done"]["status"] == "finished" and rows["done"]["rank"] == 1
+    assert rows["pruned"]["status"] == "pruned" and rows["pruned"]["timesteps"] == 100
+    assert rows["running"]["status"] == "unfinished" and rows["running"]["timesteps"] == 200
+    # without ended.json (a folder from before it) the saved state decides: the stale RUNNING reads unfinished
+    (out / ENDED_FILE).unlink()
+    rows = {r["trial_id"]: r for r in write_results(sw, out, grid)}
+    assert rows["pruned"]["status"] == "unfinished"
+    (out / ENDED_FILE).write_text('{"done": "FINISHED"}')
+    with pytest.raises(ValueError, match="ended.json is not a"):
+        write_results(sw, out, grid)
+
+
 @pytest.mark.slow
 @pytest.mark.ray
 def test_tiny_search_over_two_tuning_seeds_reports_their_mean(tmp_path):

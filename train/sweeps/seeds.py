@@ -131,7 +131,8 @@ def _finished(run: Path, timesteps: int) -> dict | None:
 
 def trial_info(run_dir: Path, seeds: list[int], timesteps: int) -> dict:
     """A trial's run.json-like summary over its seed folders (results tables): ``status`` finished when every
-    seed finished, ``num_timesteps`` the fewest steps of a seed, ``wall_time_s`` the sum of the seeds'."""
+    seed finished, ``num_timesteps`` the fewest steps of a seed (None when a seed has no run.json),
+    ``wall_time_s`` the sum of the seeds'."""
     infos = []
     for s in seeds:
         p = seed_dir(run_dir, s) / "run.json"
@@ -139,8 +140,11 @@ def trial_info(run_dir: Path, seeds: list[int], timesteps: int) -> dict:
     if not any(infos):
         return {}
     fin = all(_finished(seed_dir(run_dir, s), timesteps) for s in seeds)
+    # a seed stopped before it wrote run.json has no count: then none for the trial (the tables show the steps
+    # it reported instead)
+    steps = [int(i["num_timesteps"]) for i in infos if i.get("num_timesteps") is not None]
     return {"status": "finished" if fin else "unfinished",
-            "num_timesteps": min(int(i.get("num_timesteps", 0)) for i in infos),
+            "num_timesteps": min(steps) if len(steps) == len(infos) else None,
             "wall_time_s": round(sum(float(i.get("wall_time_s") or 0.0) for i in infos), 2)}
 
 

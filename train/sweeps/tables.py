@@ -3,7 +3,14 @@
 Written at the end of a sweep from Tune's saved state (:func:`write_results`), and while it runs each time a
 trial ends (:func:`write_live_results`, called by :func:`train.sweeps.tune.run_sweep`'s trial callback): a
 sweep that is still running, or was stopped without Tune saving its state, has the table of every trial that
-ended so far, the others listed ``unfinished``."""
+ended so far, the others listed ``unfinished``.
+
+Which trials ended is kept in the sweep folder's ``ended.json`` (:data:`ENDED_FILE`), written by the live
+callback as each trial ends.  At the end of a sweep that file decides, not Tune's saved experiment state:
+Tune saves that state every few minutes, so after a Ctrl-C it can list as running a trial the scheduler
+stopped since, or lack a trial started since; and the in-memory trials all read TERMINATED after a Ctrl-C.
+A trial missing from ``ended.json`` did not end: it is ``unfinished`` and ``--resume`` continues it.  Sweep
+folders written before ``ended.json`` existed fall back to the saved state."""
 from __future__ import annotations
 
 import csv
@@ -19,7 +26,9 @@ from .overrides import apply_overrides, trial_overrides
 from .seeds import trial_info
 from .spec import Sweep
 
-__all__ = ["saved_trial_status", "write_results", "write_live_results", "write_tables", "write_best_yml"]
+ENDED_FILE = "ended.json"
+
+__all__ = ["ENDED_FILE", "ended_trials", "saved_trial_status", "write_results", "write_live_results", "write_tables", "write_best_yml"]
 
 
 def saved_trial_status(tune_dir: Path) -> dict:
@@ -39,11 +48,34 @@ def saved_trial_status(tune_dir: Path) -> dict:
         return {}
 
 
+def ended_trials(out: Path) -> dict | None:
+    """{trial_id: "TERMINATED" | "ERROR"} of the trials that ended, from ``out/ended.json``; None without one."""
+    p = Path(out) / ENDED_FILE
+    if not p.is_file():
+        return None
+    try:
+        doc = json.loads(p.read_text())
+    except ValueError as e:
+        raise ValueError(f"{p} is not JSON ({e}); delete it to fall back to Tune's saved state") from None
+    if not isinstance(doc, dict) or not all(v in ("TERMINATED", "ERROR") for v in doc.values()):
+        raise ValueError(f"{p} is not a {{trial_id: TERMINATED | ERROR}} map")
+    return doc
+
+
+def _record_ended(out: Path, trial_id: str, status: str) -> dict:
+    ended = ended_trials(out) or {}
+    ended[trial_id] = status
+    atomic_write(Path(out) / ENDED_FILE, json.dumps(ended, indent=1, sort_keys=True) + "\n")
+    return ended
+
+
 def write_results(sw: Sweep, out: Path, grid) -> list[dict]:
     """results.csv, results.md and best.yml from Tune's ResultGrid and the trials' run folders."""
-    # after Ctrl-C the in-memory trials read TERMINATED; the saved experiment state keeps the ones that were
-    # running as RUNNING, and those are what --resume continues
-    return write_tables(sw, out, grid._experiment_analysis.trials, saved_trial_status(out / "tune"))
+    trials = grid._experiment_analysis.trials
+    ended = ended_trials(out)
+    if ended is None:  # a sweep folder from before ended.json: Tune's saved state, RUNNING for unfinished
+        return write_tables(sw, out, trials, saved_trial_status(out / "tune"))
+    return write_tables(sw, out, trials, {t.trial_id: ended.get(t.trial_id, "RUNNING") for t in trials})
 
 
 def write_live_results(sw: Sweep, out: Path, trials, ended=None, error: bool = False) -> list[dict]:
@@ -55,6 +87,7 @@ def write_live_results(sw: Sweep, out: Path, trials, ended=None, error: bool = F
     tune_status = {t.trial_id: t.status for t in trials}
     if ended is not None:
         tune_status[ended.trial_id] = "ERROR" if error else "TERMINATED"
+        tune_status.update(_record_ended(out, ended.trial_id, tune_status[ended.trial_id]))
     return write_tables(sw, out, trials, tune_status)
 
 
@@ -90,7 +123,7 @@ def write_tables(sw: Sweep, out: Path, trials, tune_status: dict) -> list[dict]:
                "metric": m.get(sw.metric), "best_metric": best,
                "balanced_fraction": m.get("balanced_fraction"), "rms_theta1_deg": m.get("rms_theta1_deg"),
                "rms_deg": m.get("rms_deg"), "mean_reward": m.get("mean_reward"),
-               "timesteps": info.get("num_timesteps", m.get("timesteps")), "wall_time_s": info.get("wall_time_s"),
+               "timesteps": info.get("num_timesteps") or m.get("timesteps"), "wall_time_s": info.get("wall_time_s"),
                "run_dir": str(run_dir), "overrides": json.dumps(ov, sort_keys=True)}
         rows.append(row)
     scored = [r for r in rows if isinstance(r["metric"], (int, float)) and r["status"] == "finished"]
