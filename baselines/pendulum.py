@@ -458,11 +458,22 @@ class SwitchingController(Controller):
     def act_rows(self, obs):
         """:meth:`act` on a batch (n, 6); afterwards ``mode`` is an (n,) array of ``MODES`` strings,
         ``theta2d``, ``last_tau`` (n,) floats and ``switches`` (n,) ints."""
-        o = _columns(obs)
+        old = self._mode_rows
+        new, tau, theta2d = self.step_rows(_columns(obs), old)
+        self.switches = self.switches + ((old != _UNSET) & (new != old))
+        self._mode_rows = new
+        self.mode = np.asarray(MODES)[new]
+        self.theta2d, self.last_tau = theta2d, tau
+        return (tau / self.torque_limit)[:, None]
+
+    def step_rows(self, o, old):
+        """One control step of a batch that leaves the controller's state alone: the observation columns
+        ``o`` (six (n,) arrays) and the rows' mode codes ``old`` (int8, -1 unset, 0 fuzzy, 1 SFC) in;
+        the new mode codes, τ2 (n,) N·m and θ2d (n,) rad (NaN in SFC) out.  :mod:`baselines.adaptive`
+        runs several of these controllers, one per candidate model, on the rows of one mode state."""
         x = self.sfc._states(o)
         upper = x[:, 2] if self.switch_angles == "virtual" else _wrap(o[1])
         dev = np.maximum(np.abs(x[:, 0]), np.abs(upper))
-        old = self._mode_rows
         if self.entry == "box":
             inside = dev < self.enter
         else:   # the 2 s prediction only on the rows whose other condition holds (as the scalar `and`)
@@ -474,8 +485,6 @@ class SwitchingController(Controller):
         new = np.where(old == _UNSET, np.where(inside, _SFC, _FUZZY), old)
         new = np.where((old == _FUZZY) & inside, _SFC, new)
         new = np.where((old == _SFC) & (dev > self.exit), _FUZZY, new).astype(np.int8)
-        self.switches = self.switches + ((old != _UNSET) & (new != old))
-        self._mode_rows = new
         tau, theta2d = np.empty(len(new)), np.full(len(new), math.nan)
         s = np.flatnonzero(new == _SFC)
         if s.size:
@@ -486,9 +495,7 @@ class SwitchingController(Controller):
             second = _wrap(of[1]) if self.fuzzy_input == "theta2" else xf[:, 2]
             theta2d[f] = self.fuzzy.rows(xf[:, 0], second)
             tau[f] = self.nfc._torque(of, virtual_links(self.params, of[2], of[5]), xf, theta2d[f])
-        self.mode = np.asarray(MODES)[new]
-        self.theta2d, self.last_tau = theta2d, tau
-        return (tau / self.torque_limit)[:, None]
+        return new, tau, theta2d
 
     def act(self, obs):
         o = _obs_floats(obs)

@@ -1,0 +1,120 @@
+"""baselines.adaptive (dip-hybrid-adaptive, not the paper's): the passive row it fits is the analytic model's
+joint-1 equation; it identifies a plant inside its candidates from the motion; on the nominal plant it is
+dip-hybrid-predicted bit for bit; the batch and scalar forms agree; bad arguments are refused by name."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import baselines
+from baselines.adaptive import (DEFAULT_SCALES, AdaptiveError, candidate_params, inertia_features, inertia_weights,
+                                make_adaptive, passive_row_features, passive_row_weights, scale_grid)
+from envs.episode import make_env, make_vector_env, rollout, rollout_vector
+from envs.models import pendulum_chain
+from envs.params import PendulumParams
+from envs.scoring import pendulum_metrics
+
+PEN = "DoublePendulumBalance-v0"
+TUNING_SEEDS = list(range(3000, 3010))   # the controller's tuning seeds (module docstring), not eval/seeds.json's
+
+
+def test_passive_row_is_the_analytic_models_joint_1_equation():
+    """W @ F is joint 1's inverse dynamics (friction included) and V @ G its M11, for any candidate and state."""
+    rng = np.random.default_rng(0)
+    nominal = PendulumParams()
+    cands = [candidate_params(nominal, s) for s in ({"length1": 1.0}, {"length1": 0.7, "length2": 1.1},
+                                                    {"mass1": 0.8, "length2": 0.75, "inertia3": 1.3})]
+    W, V = passive_row_weights(cands), inertia_weights(cands)
+    q = rng.uniform(-1, 1, (3, 8)) + np.array([[np.pi / 2], [0], [0]])
+    qd, qdd = rng.normal(size=(3, 8)), 5 * rng.normal(size=(3, 8))
+    r, m11 = W @ passive_row_features(q, qd, qdd, nominal.g), V @ inertia_features(q)
+    for i, p in enumerate(cands):
+        chain = pendulum_chain(p)
+        for k in range(8):
+            assert r[i, k] == pytest.approx(chain.inverse_dynamics(q[:, k], qd[:, k], qdd[:, k])[0], abs=1e-12)
+            assert m11[i, k] == pytest.approx(chain.mass_matrix(q[:, k])[0, 0], rel=1e-12)
+
+
+def _model_scales(ctrl, trace):
+    return ctrl.candidates[int(np.atleast_1d(trace["model"][-1])[0])]
+
+
+def test_identifies_a_length_inside_its_candidates_and_stays_nominal_on_the_nominal_plant():
+    env = make_env(PEN)
+    try:
+        ada, ref = baselines.make("dip-hybrid-adaptive", env), baselines.make("dip-hybrid-predicted", env)
+        tr, _ = rollout(env, ada, TUNING_SEEDS[0], attrs=("model",))
+        tr_ref, _ = rollout(env, ref, TUNING_SEEDS[0])
+        # the nominal model predicts the nominal plant best at every sample: it never moves, and then it is
+        # dip-hybrid-predicted exactly
+        assert _model_scales(ada, tr) == {k: 1.0 for k in ada.candidates[0]}
+        assert np.array_equal(tr["torque"], tr_ref["torque"])
+    finally:
+        env.close()
+    env = make_env(PEN, {"plant_error": {"l1": 0.8, "lc1": 0.8, "I1": 0.64}})   # link 1 × 0.8, a candidate
+    try:
+        ada = baselines.make("dip-hybrid-adaptive", env)
+        tr, _ = rollout(env, ada, TUNING_SEEDS[0], attrs=("model", "model_switches"))
+        assert _model_scales(ada, tr) == {"mass1": 1.0, "length1": 0.8, "mass2": 1.0, "length2": 1.0}
+        first = [int(np.atleast_1d(m)[0]) for m in tr["model"][:3]]
+        assert first[0] == ada.start_model and first[1] == first[2] != ada.start_model   # from the first sample
+        assert int(np.atleast_1d(tr["model_switches"][-1])[0]) == 1
+    finally:
+        env.close()
+
+
+def test_balances_a_plant_the_nominal_design_loses():
+    """Link 2 × 1.25, outside the candidates (× 0.7-1.1) and held out for the randomized agents: the nominal
+    design balances none of 10 tuning seeds; the adaptive one, on its nearest candidate, 10 (measured 20/20 on
+    seeds 3000-3019; the bound leaves two failures)."""
+    kw = {"plant_error": {"l2": 1.25, "lc2": 1.25, "I2": 1.5625}}
+    env = make_env(PEN, kw)
+    try:
+        got = {}
+        for name in ("dip-hybrid-predicted", "dip-hybrid-adaptive"):
+            vec = make_vector_env(PEN, [kw] * len(TUNING_SEEDS))
+            try:
+                tr = rollout_vector(vec, baselines.make(name, env), TUNING_SEEDS)
+            finally:
+                vec.close()
+            got[name] = sum(bool(pendulum_metrics(t)["success"]) for t in tr)
+    finally:
+        env.close()
+    assert got["dip-hybrid-predicted"] <= 1 and got["dip-hybrid-adaptive"] >= 8, got
+
+
+def test_batch_and_scalar_forms_agree():
+    env = make_env(PEN, {"plant_error": {"m2": 0.75, "I2": 0.75}})
+    try:
+        a, b = make_adaptive(env), make_adaptive(env)
+        obs, _ = env.reset(seed=TUNING_SEEDS[1])
+        for k in range(200):
+            u1, _ = a.predict(obs, episode_start=k == 0)
+            u2, _ = b.predict(np.stack([obs, obs]), episode_start=np.full(2, k == 0))
+            assert np.array_equal(u1, u2[0]) and np.array_equal(u2[0], u2[1])
+            assert a.model == int(b.model[0]) and a.mode == str(b.mode[0])
+            obs, *_ = env.step(u1)
+    finally:
+        env.close()
+
+
+def test_candidates_and_bad_arguments():
+    assert len(scale_grid()) == 625 and set(scale_grid()[0]) == set(DEFAULT_SCALES)
+    assert scale_grid({"length1": (0.7, 1.1)}, 0.05)[-1] == {"length1": 1.1}
+    env = make_env(PEN)
+    try:
+        for kw, match in (({"scales": {"lenght1": (0.7, 1.1)}}, "unknown plant scale 'lenght1'"),
+                          ({"scales": {"length1": (1.1, 0.7)}}, r"0 < lo <= hi"),
+                          ({"scales": {"length1": 0.9}}, r"must be \(lo, hi\)"),
+                          ({"scales": {}}, "at least one plant scale"),
+                          ({"step": 0.0}, "step must be"),
+                          ({"step": 0.001}, "at most 4096"),
+                          ({"switch_ratio": 1.5}, "switch_ratio"),
+                          ({"forget_s": -1.0}, "forget_s"),
+                          ({"base": "lqr"}, "base must be")):
+            with pytest.raises(AdaptiveError, match=match):
+                make_adaptive(env, **kw)
+        with pytest.raises(TypeError, match=r"unknown keyword argument\(s\) \['gain'\]"):
+            make_adaptive(env, gain=1.0)
+    finally:
+        env.close()
