@@ -4,8 +4,7 @@ Nam & Yi design every part of their controller on one model: the gain (eq. 11), 
 dynamics (eqs. 12-14) and, in ``dip-hybrid-predicted``, the linearized loop that decides the switch.  The
 testbed measures (``python -m eval.tools.plant_margins``, docs/pure-agents.md "Why lengths") that the
 paper's gain is unstable once link 1's length is off by more than about 9 % or link 2's by more than about
-10 %, while the same design on the true plant holds it: what the lengths need is the plant's model, not
-another gain.  The controller here supplies that model online, the classical way: a bank of candidate
+10 %, while the same design on the true plant holds it near upright.  The controller here supplies that model online, the classical way: a bank of candidate
 models, the one whose prediction fits the measured motion best chosen at each step, and the controller
 designed on it applied (multiple-model adaptive control; e.g. Narendra & Balakrishnan, IEEE TAC 1997).
 
@@ -19,15 +18,20 @@ i, α_i its absolute angular acceleration, × the planar cross product).  It is 
 measured motion (the products of the links' directions with their accelerations, the accelerations, the
 gravity terms, θ̇1) with weights that depend only on the model, so every candidate is scored with one
 matrix product.  Neither the commanded torque nor the actuator enters: a delayed or lagging motor, or the
-torque limit, does not bias the fit.  The residual is divided by the candidate's M11(q) (the ankle's
-inertia), so it is the error of the predicted ankle acceleration: the same units for every candidate,
-and sensor noise weighs on each alike.  Between two observations, q̈ is the change of the measured rates
+torque limit, does not bias the fit.  Between two observations, q̈ is the change of the measured rates
 over the control period and q, q̇ the midpoint.
 
-Choice.  Each row keeps J_i = Σ_k λ^(N−k) e_i,k², λ = exp(−dt / ``forget_s``), over the samples with link
-1 off the stop at both ends (``stop_margin_deg``).  It starts on the candidate nearest the nominal model
-and moves to the best one when that one's J is below ``switch_ratio`` times the current one's (hysteresis:
-no chattering between two near-equal fits).
+Choice.  The features are smoothed by a first-order low-pass filter (``filter_s``; any weighted sum of
+samples is zero for the true model, so filtering keeps the equation and averages the noise that
+differencing the measured rates adds).  Each row keeps J_i = Σ_k λ^(N−k) ē_i,k², λ = exp(−dt /
+``forget_s``), over the samples with link 1 off the stop at both ends (``stop_margin_deg``), ē_i the
+filtered residual over the norm of the candidate's joint-1 row of the mass matrix (M11, M12, M13): white
+noise on the three joints' accelerations then weighs on every candidate alike, and no candidate wins by
+being insensitive to it.  It starts on the candidate nearest the nominal model.  It moves to the best
+one when (a) at least ``min_samples`` samples were fitted, (b) the best J is below ``evidence`` times the
+median candidate's (the data single it out: under noise alone every J is about the same) and (c) below
+``switch_ratio`` times the current one's (hysteresis).  A candidate other than the nominal one whose J no
+longer stands out by (b) hands back to the nominal one.
 
 Control.  The candidate's own controller, built on its parameters exactly as the nominal one is built on
 the nominal parameters: ``base="hybrid"`` (default) the switching controller with ``entry="predicted"``
@@ -44,12 +48,13 @@ Choices where nothing is given (no paper describes this controller):
   the agents.  The scales are :mod:`envs.randomization`'s plant scales
   (:func:`envs.randomization.plant_factors`: a longer link is l, lc × f and its inertia about the CoM × f²,
   its mass unchanged; a heavier one m and the joint inertia × f).  ``scales`` and ``step`` take others.
-  On the tuning seeds (below), of 260 episodes on the nominal plant and the suite's 12 mass and length
-  conditions, lengths alone in steps of 0.05 (81 models) balanced 124, the four scales in steps of 0.1
-  159, dip-hybrid-predicted 77 (``python -m eval.tools.adaptive_fit``).
-* ``forget_s`` = 0.2 s and ``switch_ratio`` = 0.8 are not tuned on the suite: on seeds 3000-3019 (the
-  tuning seeds, apart from eval/seeds.json's 1000-1099) ``forget_s`` 0.1, 0.2 and 0.5 s balanced 162, 159
-  and 163 of those 260 episodes, so the fit is not sensitive to it.
+  Lengths alone (81 models in steps of 0.05) were tried first: they cannot tell a lighter link from a
+  shorter one, and the mass errors stayed where the nominal design leaves them.
+* ``forget_s`` = 0.2 s, ``filter_s`` = 0.05 s, ``evidence`` = 0.2, ``min_samples`` = 10 (50 ms at 200 Hz)
+  and ``switch_ratio`` = 0.8 were set on seeds 3000-3009 (the tuning seeds, apart from eval/seeds.json's
+  1000-1099), never on the suite's seeds: without (a) and (b) the first noisy samples picked a wrong
+  candidate that the episode then kept, and the suite's measurement-noise conditions fell from 16/30
+  (dip-hybrid-predicted) to 1/30; with them 15/30, while the mass and length conditions kept their gain.
 * Candidates' controllers are built when a row first chooses them (about 0.3 s each) and shared by every
   instance of the process (:func:`member`).
 """
@@ -68,7 +73,7 @@ from .base import Controller, fresh
 from .pendulum import _SFC, _UNSET, MODES, StateFeedback, SwitchingController, _check_limit, _check_params, _columns
 
 __all__ = ["AdaptiveError", "DEFAULT_SCALES", "SCALE_STEP", "passive_row_features", "passive_row_weights",
-           "inertia_features", "inertia_weights", "candidate_params", "scale_grid", "member",
+           "inertia_features", "mass_row_weights", "candidate_params", "scale_grid", "member",
            "AdaptiveController", "make_adaptive", "ADAPTIVE_KWARGS"]
 
 ENV_ID = "DoublePendulumBalance-v0"
@@ -140,15 +145,26 @@ def passive_row_weights(params) -> np.ndarray:
 
 
 def inertia_features(q) -> np.ndarray:
-    """cos(φ_j − φ_k) for the 9 pairs and 1, (10, n): M11(q) = V @ G (:func:`inertia_weights`)."""
+    """cos(φ_j − φ_k) for the 9 pairs and 1, (10, n): joint 1's row of the mass matrix is linear in them
+    (:func:`mass_row_weights`)."""
     phi = np.cumsum(np.asarray(q, dtype=np.float64), axis=0)
     return np.stack([np.cos(phi[j] - phi[k]) for j, k in _PAIRS] + [np.ones_like(phi[0])])
 
 
-def inertia_weights(params) -> np.ndarray:
-    """The weights of :func:`inertia_features`: M11 (kg·m², the ankle's inertia of the whole chain), (M, 10)."""
+def mass_row_weights(params) -> np.ndarray:
+    """The weights of :func:`inertia_features` for M11, M12, M13 (kg·m², joint 1's row of the mass matrix:
+    ∂r/∂q̈_k), (3, M, 10).
+
+    The passive row's coefficient of link k's absolute acceleration α_k is Σ_j W_jk cos(φ_j − φ_k) + I_ck,
+    and α_k = q̈_1 + ... + q̈_k, so M1k is the sum of those coefficients over the links k..3.
+    """
     W = passive_row_weights(params)
-    return np.concatenate([W[:, :9], W[:, 9:12].sum(axis=1, keepdims=True)], axis=1)
+    per_link = np.zeros((3, W.shape[0], 10))
+    for col, (j, k) in enumerate(_PAIRS):
+        per_link[k, :, col] = W[:, col]
+    for k in range(3):
+        per_link[k, :, 9] = W[:, 9 + k]
+    return np.stack([per_link[k:].sum(axis=0) for k in range(3)])
 
 
 # ------------------------------------------------------------------- candidates
@@ -213,8 +229,14 @@ class AdaptiveController(Controller):
         Grid step of the scales.
     forget_s : float, default 0.2
         s, time constant of the fit's exponential forgetting.
+    filter_s : float, default 0
+        s, time constant of the first-order low-pass filter on the features (0: none).
     switch_ratio : float in (0, 1], default 0.8
         Move to the best candidate when its J is below this times the current one's.
+    evidence : float in (0, 1], default 0.2
+        ... and below this times the median candidate's J.
+    min_samples : int, default 10
+        ... and at least this many samples were fitted.
     stop_margin_deg : float, default 9.0
         Samples with |θ1 − 90°| at or beyond this (near the ±10° stop) are not fitted.
     base : {"hybrid", "sfc"}
@@ -226,25 +248,33 @@ class AdaptiveController(Controller):
 
     name = "dip-hybrid-adaptive"
 
-    def __init__(self, params, torque_limit, dt, scales=None, step=SCALE_STEP, forget_s=0.2, switch_ratio=0.8,
-                 stop_margin_deg=9.0, base="hybrid"):
+    def __init__(self, params, torque_limit, dt, scales=None, step=SCALE_STEP, forget_s=0.2, filter_s=0.05,
+                 switch_ratio=0.8, evidence=0.2, min_samples=10, stop_margin_deg=9.0, base="hybrid"):
         super().__init__(obs_dim=6, act_dim=1)
         _check_params(params)
         self.torque_limit = _check_limit(torque_limit)
         for name, v in (("dt", dt), ("forget_s", forget_s), ("stop_margin_deg", stop_margin_deg)):
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise AdaptiveError(f"{name} must be a finite number > 0, got {v!r}")
+        if not (isinstance(filter_s, (int, float)) and math.isfinite(filter_s) and filter_s >= 0):
+            raise AdaptiveError(f"filter_s must be a finite number >= 0, got {filter_s!r}")
         if not (isinstance(switch_ratio, (int, float)) and 0 < switch_ratio <= 1):
             raise AdaptiveError(f"switch_ratio must be in (0, 1], got {switch_ratio!r}")
         if base not in ("hybrid", "sfc"):
             raise AdaptiveError(f"base must be 'hybrid' or 'sfc', got {base!r}")
         self.params, self.dt, self.base = params, float(dt), base
         self.forget = math.exp(-float(dt) / float(forget_s))
+        self.smooth = math.exp(-float(dt) / float(filter_s)) if filter_s > 0 else 0.0
+        if not (isinstance(evidence, (int, float)) and 0 < evidence <= 1):
+            raise AdaptiveError(f"evidence must be in (0, 1], got {evidence!r}")
+        if not (isinstance(min_samples, int) and min_samples >= 1):
+            raise AdaptiveError(f"min_samples must be an int >= 1, got {min_samples!r}")
+        self.evidence, self.min_samples = float(evidence), int(min_samples)
         self.switch_ratio, self.stop_margin = float(switch_ratio), math.radians(stop_margin_deg)
         self.candidates = scale_grid(scales, step)
         self.candidate_params = [candidate_params(params, c) for c in self.candidates]
         self.W = passive_row_weights(self.candidate_params)
-        self.V = inertia_weights(self.candidate_params)
+        self.V = mass_row_weights(self.candidate_params)      # (3, M, 10): M11, M12, M13
         # start on the candidate nearest the nominal model (every scale 1)
         dist = [sum((v - 1.0) ** 2 for v in c.values()) for c in self.candidates]
         self.start_model = int(np.argmin(dist))
@@ -259,6 +289,9 @@ class AdaptiveController(Controller):
         M = len(self.candidates)
         self._prev = fresh(getattr(self, "_prev", None), rows, n, value=math.nan, shape=(6,))
         self.J = fresh(getattr(self, "J", None), rows, n, shape=(M,))
+        self._count = fresh(getattr(self, "_count", None), rows, n, value=0, dtype=np.int64)
+        self._Fbar = fresh(getattr(self, "_Fbar", None), rows, n, shape=(16,))
+        self._Gbar = fresh(getattr(self, "_Gbar", None), rows, n, shape=(10,))
         self._model = fresh(getattr(self, "_model", None), rows, n, value=self.start_model, dtype=np.int64)
         self._mode_rows = fresh(getattr(self, "_mode_rows", None), rows, n, value=_UNSET, dtype=np.int8)
         self._switches = fresh(getattr(self, "_switches", None), rows, n, value=0, dtype=np.int64)
@@ -270,28 +303,43 @@ class AdaptiveController(Controller):
         self.theta2d, self.last_tau = self._theta2d.copy(), self._tau.copy()
 
     # -- identification ------------------------------------------------------------
-    def fit_errors(self, prev, obs) -> tuple[np.ndarray, np.ndarray]:
-        """The candidates' predicted-ankle-acceleration errors between two observations (rad/s²), (n, M),
-        and the rows where the sample counts (both ends off the stop), (n,) bool."""
+    def samples(self, prev, obs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The features of the passive row and of M11 between two observations, (n, 16) and (n, 10), and the
+        rows where the sample counts (both ends off the stop), (n,) bool."""
         q0, qd0, q1, qd1 = prev[:, :3].T, prev[:, 3:].T, obs[:, :3].T, obs[:, 3:].T
         q, qd, qdd = 0.5 * (q0 + q1), 0.5 * (qd0 + qd1), (qd1 - qd0) / self.dt
         F = passive_row_features(q, qd, qdd, self.params.g)
         G = inertia_features(q)
-        e = (self.W @ F) / (self.V @ G)
         ok = np.isfinite(prev[:, 0]) & (np.abs(prev[:, 0] - math.pi / 2) < self.stop_margin) & (
             np.abs(obs[:, 0] - math.pi / 2) < self.stop_margin)
-        return e.T, ok
+        return F.T, G.T, ok
+
+    def fit_errors(self, Fbar, Gbar) -> np.ndarray:
+        """The candidates' residuals on (filtered) features, each over the norm of the candidate's joint-1 row
+        of the mass matrix, (n, M), rad/s² (module docstring)."""
+        m1 = Gbar @ self.V.transpose(0, 2, 1)          # (3, n, M)
+        return (Fbar @ self.W.T) / np.sqrt((m1 ** 2).sum(axis=0))
 
     def _identify(self, obs) -> None:
-        e, ok = self.fit_errors(self._prev, obs)
+        F, G, ok = self.samples(self._prev, obs)
         if ok.any():
             r = np.flatnonzero(ok)
-            self.J[r] = self.forget * self.J[r] + e[r] ** 2
-            best = np.argmin(self.J[r], axis=1)
-            cur = self._model[r]
-            jr = self.J[r]
-            move = jr[np.arange(len(r)), best] < self.switch_ratio * jr[np.arange(len(r)), cur]
-            new = np.where(move, best, cur)
+            b = self.smooth
+            self._Fbar[r] = b * self._Fbar[r] + (1 - b) * F[r]
+            self._Gbar[r] = b * self._Gbar[r] + (1 - b) * G[r]
+            e = self.fit_errors(self._Fbar[r], self._Gbar[r])
+            self.J[r] = self.forget * self.J[r] + e ** 2
+            self._count[r] += 1
+            jr, cur = self.J[r], self._model[r]
+            i = np.arange(len(r))
+            best = np.argmin(jr, axis=1)
+            typical = np.median(jr, axis=1)
+            jb, jc = jr[i, best], jr[i, cur]
+            evident = (jb < self.evidence * typical) & (self._count[r] >= self.min_samples)
+            new = np.where(evident & (jb < self.switch_ratio * jc), best, cur)
+            # a candidate other than the nominal one is kept only while its fit stands out
+            fade = (new == cur) & (cur != self.start_model) & ~(jc < self.evidence * typical)
+            new = np.where(fade, self.start_model, new)
             self._model_switches[r] += (new != cur)
             self._model[r] = new
         self._prev = obs.copy()
@@ -333,7 +381,7 @@ class AdaptiveController(Controller):
 
 
 # ------------------------------------------------------------------- factories
-ADAPTIVE_KWARGS = ("scales", "step", "forget_s", "switch_ratio", "stop_margin_deg", "base")
+ADAPTIVE_KWARGS = ("scales", "step", "forget_s", "filter_s", "switch_ratio", "evidence", "min_samples", "stop_margin_deg", "base")
 
 
 def make_adaptive(env, **kw) -> AdaptiveController:

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import baselines
-from baselines.adaptive import (DEFAULT_SCALES, AdaptiveError, candidate_params, inertia_features, inertia_weights,
+from baselines.adaptive import (DEFAULT_SCALES, AdaptiveError, candidate_params, inertia_features, mass_row_weights,
                                 make_adaptive, passive_row_features, passive_row_weights, scale_grid)
 from envs.episode import make_env, make_vector_env, rollout, rollout_vector
 from envs.models import pendulum_chain
@@ -19,20 +19,21 @@ TUNING_SEEDS = list(range(3000, 3010))   # the controller's tuning seeds (module
 
 
 def test_passive_row_is_the_analytic_models_joint_1_equation():
-    """W @ F is joint 1's inverse dynamics (friction included) and V @ G its M11, for any candidate and state."""
+    """W @ F is joint 1's inverse dynamics (friction included) and V @ G its row of the mass matrix, for any
+    candidate and state."""
     rng = np.random.default_rng(0)
     nominal = PendulumParams()
     cands = [candidate_params(nominal, s) for s in ({"length1": 1.0}, {"length1": 0.7, "length2": 1.1},
                                                     {"mass1": 0.8, "length2": 0.75, "inertia3": 1.3})]
-    W, V = passive_row_weights(cands), inertia_weights(cands)
+    W, V = passive_row_weights(cands), mass_row_weights(cands)
     q = rng.uniform(-1, 1, (3, 8)) + np.array([[np.pi / 2], [0], [0]])
     qd, qdd = rng.normal(size=(3, 8)), 5 * rng.normal(size=(3, 8))
-    r, m11 = W @ passive_row_features(q, qd, qdd, nominal.g), V @ inertia_features(q)
+    r, m1 = W @ passive_row_features(q, qd, qdd, nominal.g), V @ inertia_features(q)    # (M, 8), (3, M, 8)
     for i, p in enumerate(cands):
         chain = pendulum_chain(p)
         for k in range(8):
             assert r[i, k] == pytest.approx(chain.inverse_dynamics(q[:, k], qd[:, k], qdd[:, k])[0], abs=1e-12)
-            assert m11[i, k] == pytest.approx(chain.mass_matrix(q[:, k])[0, 0], rel=1e-12)
+            assert m1[:, i, k] == pytest.approx(chain.mass_matrix(q[:, k])[0], rel=1e-12)
 
 
 def _model_scales(ctrl, trace):
@@ -56,8 +57,9 @@ def test_identifies_a_length_inside_its_candidates_and_stays_nominal_on_the_nomi
         ada = baselines.make("dip-hybrid-adaptive", env)
         tr, _ = rollout(env, ada, TUNING_SEEDS[0], attrs=("model", "model_switches"))
         assert _model_scales(ada, tr) == {"mass1": 1.0, "length1": 0.8, "mass2": 1.0, "length2": 1.0}
-        first = [int(np.atleast_1d(m)[0]) for m in tr["model"][:3]]
-        assert first[0] == ada.start_model and first[1] == first[2] != ada.start_model   # from the first sample
+        models = [int(np.atleast_1d(m)[0]) for m in tr["model"]]
+        # no choice before min_samples (10) samples; then the right candidate at once, and kept
+        assert set(models[:10]) == {ada.start_model} and set(models[10:]) == {models[-1]}
         assert int(np.atleast_1d(tr["model_switches"][-1])[0]) == 1
     finally:
         env.close()
@@ -111,6 +113,9 @@ def test_candidates_and_bad_arguments():
                           ({"step": 0.001}, "at most 4096"),
                           ({"switch_ratio": 1.5}, "switch_ratio"),
                           ({"forget_s": -1.0}, "forget_s"),
+                          ({"filter_s": -1.0}, "filter_s"),
+                          ({"evidence": 0.0}, "evidence"),
+                          ({"min_samples": 0}, "min_samples"),
                           ({"base": "lqr"}, "base must be")):
             with pytest.raises(AdaptiveError, match=match):
                 make_adaptive(env, **kw)
@@ -118,3 +123,16 @@ def test_candidates_and_bad_arguments():
             make_adaptive(env, gain=1.0)
     finally:
         env.close()
+
+
+def test_fit_tool_refuses_bad_input_by_name(capsys):
+    from eval.tools.adaptive_fit import main
+    for argv, match in ((["--first-seed", "990"], "evaluation seeds"), (["--episodes", "0"], "--episodes"),
+                        (["--kwargs", "[1]"], "JSON object")):
+        with pytest.raises(SystemExit) as e:
+            main(argv)
+        assert e.value.code == 2 and match in capsys.readouterr().err
+    assert main(["--kwargs", '{"gain": 1}', "--episodes", "1"]) == 2
+    assert "unknown keyword argument(s) ['gain']" in capsys.readouterr().err
+    assert main(["--criteria", "heights", "--episodes", "1"]) == 2
+    assert "heights" in capsys.readouterr().err
