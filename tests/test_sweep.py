@@ -311,6 +311,14 @@ def test_tables_after_ctrl_c_take_the_ended_trials_over_a_stale_saved_state(tmp_
     assert rows["done"]["status"] == "finished" and rows["done"]["rank"] == 1
     assert rows["pruned"]["status"] == "pruned" and rows["pruned"]["timesteps"] == 100
     assert rows["running"]["status"] == "unfinished" and rows["running"]["timesteps"] == 200
+    # a folder whose ended.json started after some trials ended: those take the saved state's TERMINATED
+    (out / ENDED_FILE).write_text('{"done": "TERMINATED"}')
+    older = [[json.dumps({"trial_id": "pruned", "status": "TERMINATED"}), "{}"]]
+    newer = out / "tune" / "experiment_state-2026-01-01_00-00-01.json"
+    newer.write_text(json.dumps({"trial_data": older}))
+    rows = {r["trial_id"]: r for r in write_results(sw, out, grid)}
+    assert [rows[t]["status"] for t in ("done", "pruned", "running")] == ["finished", "pruned", "unfinished"]
+    newer.unlink()
     # without ended.json (a folder from before it) the saved state decides: the stale RUNNING reads unfinished
     (out / ENDED_FILE).unlink()
     rows = {r["trial_id"]: r for r in write_results(sw, out, grid)}

@@ -9,8 +9,9 @@ Which trials ended is kept in the sweep folder's ``ended.json`` (:data:`ENDED_FI
 callback as each trial ends.  At the end of a sweep that file decides, not Tune's saved experiment state:
 Tune saves that state every few minutes, so after a Ctrl-C it can list as running a trial the scheduler
 stopped since, or lack a trial started since; and the in-memory trials all read TERMINATED after a Ctrl-C.
-A trial missing from ``ended.json`` did not end: it is ``unfinished`` and ``--resume`` continues it.  Sweep
-folders written before ``ended.json`` existed fall back to the saved state."""
+A trial missing from ``ended.json`` takes the saved state's status (it may have ended before the folder had
+an ``ended.json``), and ``unfinished`` where that has none: ``--resume`` continues it.  Sweep folders with
+no ``ended.json`` take the saved state alone."""
 from __future__ import annotations
 
 import csv
@@ -72,10 +73,13 @@ def _record_ended(out: Path, trial_id: str, status: str) -> dict:
 def write_results(sw: Sweep, out: Path, grid) -> list[dict]:
     """results.csv, results.md and best.yml from Tune's ResultGrid and the trials' run folders."""
     trials = grid._experiment_analysis.trials
-    ended = ended_trials(out)
+    ended, saved = ended_trials(out), saved_trial_status(out / "tune")
     if ended is None:  # a sweep folder from before ended.json: Tune's saved state, RUNNING for unfinished
-        return write_tables(sw, out, trials, saved_trial_status(out / "tune"))
-    return write_tables(sw, out, trials, {t.trial_id: ended.get(t.trial_id, "RUNNING") for t in trials})
+        return write_tables(sw, out, trials, saved)
+    # ended.json first; a trial it lacks either ended before the folder had one (the saved state has it) or
+    # did not end (RUNNING: a trial running at Ctrl-C reads TERMINATED in memory, so memory is not asked)
+    return write_tables(sw, out, trials, {t.trial_id: ended.get(t.trial_id, saved.get(t.trial_id, "RUNNING"))
+                                          for t in trials})
 
 
 def write_live_results(sw: Sweep, out: Path, trials, ended=None, error: bool = False) -> list[dict]:
