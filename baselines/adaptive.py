@@ -55,8 +55,9 @@ Choices where nothing is given (no paper describes this controller):
   1000-1099), never on the suite's seeds: without (a) and (b) the first noisy samples picked a wrong
   candidate that the episode then kept, and the suite's measurement-noise conditions fell from 16/30
   (dip-hybrid-predicted) to 1/30; with them 15/30, while the mass and length conditions kept their gain.
-* Candidates' controllers are built when a row first chooses them (about 0.3 s each) and shared by every
-  instance of the process (:func:`member`).
+* Candidates' controllers are built when a row first chooses them and shared by every instance of the
+  process (:func:`member`); their gain tables are designed entry by entry as the gains are needed
+  (``StateFeedback(lazy_table=True)``, the same gains bit for bit).
 """
 from __future__ import annotations
 
@@ -207,8 +208,8 @@ def candidate_params(nominal: PendulumParams, scales: dict) -> PendulumParams:
 def member(params: PendulumParams, torque_limit: float, base: str):
     """The controller of one candidate (shared by every adaptive controller of the process)."""
     if base == "hybrid":
-        return SwitchingController(params, torque_limit, entry="predicted")
-    return StateFeedback(params, torque_limit)
+        return SwitchingController(params, torque_limit, entry="predicted", sfc={"lazy_table": True})
+    return StateFeedback(params, torque_limit, lazy_table=True)
 
 
 # -------------------------------------------------------------------- controller

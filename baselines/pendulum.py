@@ -211,12 +211,15 @@ class StateFeedback(Controller):
         See the module docstring.
     step_deg : float, default 0.5
         Grid spacing of the gain table (gain_mode="table").
+    lazy_table : bool, default False
+        Design each table entry the first time a gain needs it (the same gains bit for bit; for the
+        candidates of :mod:`baselines.adaptive`, most of which see a few |θ3| only).
     """
 
     name = "dip-sfc"
 
     def __init__(self, params, torque_limit, lam=PENDULUM_LAMBDA, friction=True, gain_mode="table",
-                 step_deg=0.5):
+                 step_deg=0.5, lazy_table=False):
         super().__init__(obs_dim=6, act_dim=1)
         _check_params(params)
         if gain_mode not in ("table", "online", "fixed"):
@@ -224,7 +227,18 @@ class StateFeedback(Controller):
         self.params, self.torque_limit = params, _check_limit(torque_limit)
         self.lam, self.friction, self.gain_mode = float(lam), bool(friction), gain_mode
         self.K0 = pendulum_sfc_gain(params, 0.0, lam, friction)
-        if gain_mode == "table":
+        self._lazy = bool(lazy_table) and gain_mode == "table"
+        if self._lazy:
+            # the same grid and entries, each designed the first time a gain needs it (baselines.adaptive's
+            # candidates: most are visited at a few |θ3| only); bit-identical to the full table
+            if not (isinstance(step_deg, (int, float)) and math.isfinite(step_deg) and 0 < step_deg <= 180):
+                raise ValueError(f"step_deg must be in (0, 180] degrees, got {step_deg!r}")
+            self.grid = np.linspace(0.0, math.pi, int(math.ceil(180.0 / step_deg)) + 1)
+            self.table = np.full((len(self.grid), 4), np.nan)
+            self._slopes = np.full((len(self.grid) - 1, 4), np.nan)
+            self._filled = np.zeros(len(self.grid), dtype=bool)
+            self._grid_list = self.grid.tolist()
+        elif gain_mode == "table":
             self.grid, self.table = pendulum_sfc_gain_table(params, lam, friction, step_deg)
             # np.interp's own arithmetic, all four columns at once (bit-identical, tests/test_speed_equivalence.py)
             self._grid_list = self.grid.tolist()
@@ -245,13 +259,34 @@ class StateFeedback(Controller):
         the end values outside the grid and on a grid point, else slope·(a − x_j) + y_j)."""
         g = self._grid_list
         if a >= g[-1]:
+            if self._lazy:
+                self._fill(np.array([len(g) - 1]))
             return self.table[-1]
         if a <= g[0]:
+            if self._lazy:
+                self._fill(np.array([0]))
             return self.table[0]
         j = bisect_right(g, a) - 1
+        if self._lazy:
+            self._fill(np.array([j, j + 1]))
         if g[j] == a:
             return self.table[j]
         return self._slopes[j] * (a - g[j]) + self.table[j]
+
+    def _fill(self, idx) -> None:
+        """Design the lazy table's entries ``idx`` (and the slopes between filled neighbours) not yet designed:
+        the same calls and arithmetic as :func:`baselines.design.pendulum_sfc_gain_table` and ``__init__``."""
+        idx = np.unique(np.clip(idx, 0, len(self.grid) - 1))
+        new = idx[~self._filled[idx]]
+        if not new.size:
+            return
+        for i in new:
+            self.table[i] = pendulum_sfc_gain(self.params, self.grid[i], self.lam, self.friction)[0]
+        self._filled[new] = True
+        js = np.unique(np.concatenate([new - 1, new]))
+        js = js[(js >= 0) & (js < len(self.grid) - 1)]
+        js = js[self._filled[js] & self._filled[js + 1]]
+        self._slopes[js] = (self.table[js + 1] - self.table[js]) / (self.grid[js + 1] - self.grid[js])[:, None]
 
     def gains(self, theta3) -> np.ndarray:
         """The gain rows k(θ3) for an array of θ3, shape (..., 4) (what :meth:`gain` gives per entry, bit
@@ -268,6 +303,8 @@ class StateFeedback(Controller):
         g = self.grid
         j = np.clip(np.searchsorted(g, a, side="right") - 1, 0, len(g) - 2)   # bisect_right − 1, inside
         k = np.where((a >= g[-1]), len(g) - 1, np.where(a <= g[0], 0, j))
+        if self._lazy:
+            self._fill(np.concatenate([j, j + 1, k]))
         exact = (a >= g[-1]) | (a <= g[0]) | (g[j] == a)
         between = self._slopes[j] * (a - g[j])[:, None] + self.table[j]
         return np.where(exact[:, None], self.table[k], between)

@@ -136,3 +136,16 @@ def test_fit_tool_refuses_bad_input_by_name(capsys):
     assert "unknown keyword argument(s) ['gain']" in capsys.readouterr().err
     assert main(["--criteria", "heights", "--episodes", "1"]) == 2
     assert "heights" in capsys.readouterr().err
+
+
+def test_lazy_gain_table_gives_the_full_tables_gains_bit_for_bit():
+    from baselines.pendulum import StateFeedback
+    p = candidate_params(PendulumParams(), {"length1": 0.8, "mass2": 1.1})
+    full, lazy = StateFeedback(p, 2.0), StateFeedback(p, 2.0, lazy_table=True)
+    assert not lazy._filled.any()
+    th = np.random.default_rng(1).uniform(-0.9, 0.9, 200)
+    edge = np.array([0.0, np.pi, -np.pi, 4.0, full.grid[7]])       # the ends, past the end, a grid point
+    assert np.array_equal(lazy.gains(th), full.gains(th)) and np.array_equal(lazy.gains(edge), full.gains(edge))
+    lazy2 = StateFeedback(p, 2.0, lazy_table=True)
+    assert all(np.array_equal(lazy2.gain(t), full.gain(t)) for t in np.concatenate([th[:50], edge]))
+    assert 0 < lazy._filled.sum() < len(full.grid) // 2        # only the entries the gains needed
