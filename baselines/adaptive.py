@@ -334,7 +334,7 @@ class AdaptiveController(Controller):
             jr, cur = self.J[r], self._model[r]
             i = np.arange(len(r))
             best = np.argmin(jr, axis=1)
-            typical = np.median(jr, axis=1)
+            typical = self._median(jr)
             jb, jc = jr[i, best], jr[i, cur]
             evident = (jb < self.evidence * typical) & (self._count[r] >= self.min_samples)
             new = np.where(evident & (jb < self.switch_ratio * jc), best, cur)
@@ -344,6 +344,16 @@ class AdaptiveController(Controller):
             self._model_switches[r] += (new != cur)
             self._model[r] = new
         self._prev = obs.copy()
+
+    @staticmethod
+    def _median(J) -> np.ndarray:
+        """``np.median(J, axis=1)`` (the same values) by one partial sort of the middle entries."""
+        M = J.shape[1]
+        k = M // 2
+        if M % 2:
+            return np.partition(J, k, axis=1)[:, k]
+        part = np.partition(J, (k - 1, k), axis=1)
+        return (part[:, k - 1] + part[:, k]) / 2
 
     # -- control -------------------------------------------------------------------
     def act_rows(self, obs):

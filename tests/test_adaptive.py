@@ -149,3 +149,12 @@ def test_lazy_gain_table_gives_the_full_tables_gains_bit_for_bit():
     lazy2 = StateFeedback(p, 2.0, lazy_table=True)
     assert all(np.array_equal(lazy2.gain(t), full.gain(t)) for t in np.concatenate([th[:50], edge]))
     assert 0 < lazy._filled.sum() < len(full.grid) // 2        # only the entries the gains needed
+
+
+def test_median_is_numpys():
+    from baselines.adaptive import AdaptiveController
+    rng = np.random.default_rng(0)
+    for M in (625, 624, 81, 2, 1):
+        J = rng.random((16, M))
+        J[:, ::7] = J[:, :1]                                   # ties
+        assert np.array_equal(AdaptiveController._median(J), np.median(J, axis=1)), M
