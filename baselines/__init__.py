@@ -25,8 +25,9 @@ _REGISTRY = {
                              "linearized loop to predict staying off the stop (entry='predicted')",
                              {"entry": "predicted"}),
     "dip-hybrid-adaptive": ("baselines.adaptive", "make_adaptive", "DoublePendulumBalance-v0",
-                            "NOT the paper's: dip-hybrid-predicted on the candidate model (link lengths x 0.7-1.1) "
-                            "that best predicts the passive ankle's motion, chosen online (multiple-model adaptive)"),
+                            "NOT the paper's: dip-hybrid-predicted on the candidate model (masses and lengths of links "
+                            "1-2 x 0.7-1.1) that best fits the passive ankle's motion, chosen online "
+                            "(multiple-model adaptive)"),
 }
 
 
