@@ -9,8 +9,8 @@ import numpy as np
 
 __all__ = ["ARM_READINGS", "PENDULUM_LAMBDA", "arm_design_params", "damping_and_frequency", "arm_target_poles",
            "pole_placement_pd", "decoupling_pid", "closed_loop_system", "closed_loop_matrix", "ecc_closed_loop_matrix",
-           "pendulum_linearization", "acker", "pendulum_sfc_gain", "pendulum_sfc_gain_table", "spectral_abscissa", "common_gain_search", "nfc_dbar",
-           "nfc_dbar_rows"]
+           "pendulum_linearization", "acker", "pendulum_sfc_gain", "pendulum_sfc_gain_table", "pendulum_sfc_gain_grid",
+           "spectral_abscissa", "common_gain_search", "nfc_dbar", "nfc_dbar_rows"]
 
 # ===================================================================== manipulator
 # (Han & Hong: eqs. 17, 18, 24, 30)
@@ -497,12 +497,22 @@ def pendulum_sfc_gain_table(params, lam=PENDULUM_LAMBDA, friction=True, step_deg
         On bad arguments (see :func:`pendulum_sfc_gain`) or a step outside (0, 180].
     """
     _check_pendulum_args(params, 0.0, lam)
-    if not (isinstance(step_deg, (int, float)) and _math.isfinite(step_deg) and 0 < step_deg <= 180):
-        raise ValueError(f"step_deg must be in (0, 180] degrees, got {step_deg!r}")
-    n = int(_math.ceil(180.0 / step_deg)) + 1
-    grid = np.linspace(0.0, _math.pi, n)
+    grid = pendulum_sfc_gain_grid(step_deg)
     table = np.vstack([pendulum_sfc_gain(params, th, lam, friction) for th in grid])
     return grid, table
+
+
+def pendulum_sfc_gain_grid(step_deg=0.5) -> np.ndarray:
+    """The |θ3| grid of :func:`pendulum_sfc_gain_table`, rad, from 0 to π in steps of at most ``step_deg``.
+
+    Raises
+    ------
+    ValueError
+        For a step outside (0, 180] degrees.
+    """
+    if not (isinstance(step_deg, (int, float)) and _math.isfinite(step_deg) and 0 < step_deg <= 180):
+        raise ValueError(f"step_deg must be in (0, 180] degrees, got {step_deg!r}")
+    return np.linspace(0.0, _math.pi, int(_math.ceil(180.0 / step_deg)) + 1)
 
 
 def spectral_abscissa(A, B, K) -> float:

@@ -97,7 +97,7 @@ from envs.scoring import WINDOW_S, pendulum_metrics
 
 from .base import Controller, OneEnv, fresh
 from .design import (PENDULUM_LAMBDA, nfc_dbar, nfc_dbar_rows, pendulum_linearization, pendulum_sfc_gain,
-                     pendulum_sfc_gain_table)
+                     pendulum_sfc_gain_grid, pendulum_sfc_gain_table)
 from .fuzzy import (DEFAULT_HALF_CENTRES, DEFAULT_OUTPUT_RANGE_DEG, DEFAULT_THETA1_RANGE_DEG,
                     DEFAULT_THETA2_RANGE_DEG, FuzzyReference)
 
@@ -231,9 +231,7 @@ class StateFeedback(Controller):
         if self._lazy:
             # the same grid and entries, each designed the first time a gain needs it (baselines.adaptive's
             # candidates: most are visited at a few |θ3| only); bit-identical to the full table
-            if not (isinstance(step_deg, (int, float)) and math.isfinite(step_deg) and 0 < step_deg <= 180):
-                raise ValueError(f"step_deg must be in (0, 180] degrees, got {step_deg!r}")
-            self.grid = np.linspace(0.0, math.pi, int(math.ceil(180.0 / step_deg)) + 1)
+            self.grid = pendulum_sfc_gain_grid(step_deg)
             self.table = np.full((len(self.grid), 4), np.nan)
             self._slopes = np.full((len(self.grid) - 1, 4), np.nan)
             self._filled = np.zeros(len(self.grid), dtype=bool)
@@ -276,10 +274,10 @@ class StateFeedback(Controller):
     def _fill(self, idx) -> None:
         """Design the lazy table's entries ``idx`` (and the slopes between filled neighbours) not yet designed:
         the same calls and arithmetic as :func:`baselines.design.pendulum_sfc_gain_table` and ``__init__``."""
-        idx = np.unique(np.clip(idx, 0, len(self.grid) - 1))
-        new = idx[~self._filled[idx]]
+        new = idx[~self._filled[idx]]        # the indices are inside the grid (the callers' own)
         if not new.size:
             return
+        new = np.unique(new)
         for i in new:
             self.table[i] = pendulum_sfc_gain(self.params, self.grid[i], self.lam, self.friction)[0]
         self._filled[new] = True
