@@ -93,7 +93,8 @@ __all__ = ["SEEDS_FILE", "DICT_KEYS", "ARM_SUCCESS", "PEND_AMP", "ARM_AMP", "AMP
            "PLANT_FACTORS", "PENDULUM_PLANT_ERRORS", "pendulum_plant_error", "NOISE", "DELAYS", "LAGS", "eval_seeds",
            "merge_kwargs", "parse_value",
            "parse_conditions", "condition_name", "condition", "NOMINAL_CRITERIA", "OFF_DEFAULT", "PAPER_EPISODES",
-           "ROBUST_EPISODES", "QUICK_EPISODES", "SUITE_NAMES", "get_suite", "arm_threshold"]
+           "ROBUST_EPISODES", "QUICK_EPISODES", "SUITE_NAMES", "get_suite", "scenario_criteria",
+           "scenario_conditions", "arm_threshold"]
 
 SEEDS_FILE = Path(__file__).resolve().parent.parent / "seeds.json"   # eval/seeds.json: results.json names it
 
@@ -389,6 +390,37 @@ def get_suite(name: str) -> dict:
     if name not in suites:
         raise ValueError(f"unknown suite {name!r}; valid suites: {sorted(suites)}")
     return suites[name]
+
+
+def scenario_criteria(suite: str, env_id: str) -> list[str]:
+    """The criteria of ``suite``'s scenario for ``env_id``, in the order its conditions name them."""
+    return list(dict.fromkeys(k for c in _scenario(suite, env_id)["conditions"] for k in c["criteria"]))
+
+
+def scenario_conditions(suite: str, env_id: str, criteria) -> list[dict]:
+    """The conditions of ``suite``'s scenario for ``env_id`` that belong to one of ``criteria``, and the
+    nominal one, in the suite's order: each ``{"name", "criterion"}`` (the first of ``criteria`` it belongs
+    to; None for the nominal one) and ``"kwargs"``, the scenario's base merged in.  ValueError naming the
+    valid criteria for one the scenario does not have."""
+    sc = _scenario(suite, env_id)
+    valid = scenario_criteria(suite, env_id)
+    bad = [c for c in criteria if c not in valid]
+    if bad:
+        raise ValueError(f"criteria {bad}: not criteria of the {suite} suite's {env_id} scenario; valid: {valid}")
+    out = []
+    for c in sc["conditions"]:
+        crit = [k for k in c["criteria"] if k in criteria]
+        if c["name"] == "nominal" or crit:
+            out.append({"name": c["name"], "criterion": None if c["name"] == "nominal" else crit[0],
+                        "kwargs": merge_kwargs(sc["base"], c["kwargs"])})
+    return out
+
+
+def _scenario(suite: str, env_id: str) -> dict:
+    found = [s for s in get_suite(suite)["scenarios"] if s["env_id"] == env_id]
+    if not found:
+        raise ValueError(f"the {suite} suite has no {env_id} scenario")
+    return found[0]
 
 
 def arm_threshold(nominal_rms_deg: float, spec: Mapping = ARM_SUCCESS) -> float:

@@ -33,7 +33,7 @@ from envs.files import write_json_atomic
 from envs.scoring import pendulum_metrics
 
 from ..run.rollout import PENDULUM_ID
-from ..run.suites import get_suite, merge_kwargs
+from ..run.suites import scenario_conditions, scenario_criteria
 
 __all__ = ["AdaptiveFitError", "criteria", "conditions", "fit_table", "main"]
 
@@ -42,29 +42,18 @@ class AdaptiveFitError(ValueError):
     """A bad argument of the tool (named in the message)."""
 
 
-def _scenario():
-    return next(s for s in get_suite("robustness")["scenarios"] if s["env_id"] == PENDULUM_ID)
-
-
 def criteria() -> list[str]:
     """The robustness suite's pendulum criteria."""
-    return list(dict.fromkeys(k for c in _scenario()["conditions"] for k in c["criteria"]))
+    return scenario_criteria("robustness", PENDULUM_ID)
 
 
 def conditions(names) -> list[dict]:
     """The suite's pendulum conditions of the criteria ``names`` (the nominal one first), each ``{"name",
-    "criterion", "kwargs"}`` with the scenario's base merged in."""
-    valid = criteria()
-    bad = [n for n in names if n not in valid]
-    if bad:
-        raise AdaptiveFitError(f"criteria {bad}: not criteria of the robustness suite's pendulum; valid: {valid}")
-    sc, out = _scenario(), []
-    for c in sc["conditions"]:
-        crit = [k for k in c["criteria"] if k in names]
-        if c["name"] == "nominal" or crit:
-            out.append({"name": c["name"], "criterion": crit[0] if crit else None,
-                        "kwargs": merge_kwargs(sc["base"], c["kwargs"])})
-    return out
+    "criterion", "kwargs"}`` (:func:`eval.run.suites.scenario_conditions`)."""
+    try:
+        return scenario_conditions("robustness", PENDULUM_ID, list(names))
+    except ValueError as exc:
+        raise AdaptiveFitError(str(exc)) from None
 
 
 def _balanced(kwargs: dict, controller, seeds, attrs=()) -> tuple[int, list[dict]]:

@@ -43,7 +43,7 @@ from envs.files import write_json_atomic
 from envs.scoring import pendulum_metrics
 
 from ..run.rollout import PENDULUM_ID
-from ..run.suites import PENDULUM_PLANT_ERRORS, eval_seeds, get_suite, merge_kwargs, pendulum_plant_error
+from ..run.suites import PENDULUM_PLANT_ERRORS, eval_seeds, pendulum_plant_error, scenario_conditions
 
 __all__ = ["PlantMarginsError", "conditions", "margins", "stable_interval", "episodes", "group_search", "results_table",
            "main"]
@@ -55,24 +55,13 @@ class PlantMarginsError(ValueError):
     """A bad argument of the tool (named in the message)."""
 
 
-def _scenario():
-    return next(s for s in get_suite("robustness")["scenarios"] if s["env_id"] == PENDULUM_ID)
-
-
 def conditions(criteria=CRITERIA) -> list[dict]:
     """The suite's pendulum conditions of ``criteria`` (the nominal one first), each ``{"name", "criterion",
-    "kwargs"}`` with the scenario's base merged in."""
+    "kwargs"}`` with the scenario's base merged in (:func:`eval.run.suites.scenario_conditions`)."""
     bad = sorted(set(criteria) - set(CRITERIA))
     if bad:
         raise PlantMarginsError(f"criteria {bad}: not plant-error criteria of the pendulum; valid: {list(CRITERIA)}")
-    sc = _scenario()
-    out = []
-    for c in sc["conditions"]:
-        crit = [k for k in c["criteria"] if k in criteria]
-        if c["name"] == "nominal" or (crit and "plant_error" in c["kwargs"]):
-            out.append({"name": c["name"], "criterion": None if c["name"] == "nominal" else crit[0],
-                        "kwargs": merge_kwargs(sc["base"], c["kwargs"])})
-    return out
+    return scenario_conditions("robustness", PENDULUM_ID, list(criteria))
 
 
 def _params(kwargs):
