@@ -52,9 +52,11 @@ Choices where nothing is given (no paper describes this controller):
   shorter one, and the mass errors stayed where the nominal design leaves them.
 * ``forget_s`` = 0.2 s, ``filter_s`` = 0.05 s, ``evidence`` = 0.2, ``min_samples`` = 10 (50 ms at 200 Hz)
   and ``switch_ratio`` = 0.8 were set on seeds 3000-3009 (the tuning seeds, apart from eval/seeds.json's
-  1000-1099), never on the suite's seeds: without (a) and (b) the first noisy samples picked a wrong
-  candidate that the episode then kept, and the suite's measurement-noise conditions fell from 16/30
-  (dip-hybrid-predicted) to 1/30; with them 15/30, while the mass and length conditions kept their gain.
+  1000-1099), never on the suite's seeds: with the gates open (``evidence`` 1, ``min_samples`` 1, no
+  filter) the first noisy samples pick a wrong candidate that the episode then keeps, and the suite's
+  measurement-noise conditions fall from 16/30 (dip-hybrid-predicted) to 0/30; with the defaults 15/30,
+  while the mass and length conditions keep their gain (``python -m eval.tools.adaptive_fit --criteria
+  "measurement noise" --episodes 10 [--kwargs '{"evidence": 1.0, "min_samples": 1, "filter_s": 0.0}']``).
 * Candidates' controllers are built when a row first chooses them and shared by every instance of the
   process (:func:`member`); their gain tables are designed entry by entry as the gains are needed
   (``StateFeedback(lazy_table=True)``, the same gains bit for bit).
