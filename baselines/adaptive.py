@@ -375,9 +375,9 @@ class AdaptiveController(Controller):
         self._switches = self._switches + ((old != _UNSET) & (new != old))
         self._mode_rows, self._theta2d, self._tau = new, theta2d, tau
         self.mode = np.asarray(MODES)[new]
-        self.model, self.switches, self.model_switches = self._model.copy(), self._switches.copy(), \
-            self._model_switches.copy()
-        self.theta2d, self.last_tau = theta2d.copy(), tau.copy()
+        # _model and _model_switches change in place at the next step: what is read after this one is a copy
+        self.model, self.model_switches = self._model.copy(), self._model_switches.copy()
+        self.switches, self.theta2d, self.last_tau = self._switches, theta2d, tau
         return (tau / self.torque_limit)[:, None]
 
     def act(self, obs):
