@@ -59,7 +59,10 @@ Choices where nothing is given (no paper describes this controller):
   "measurement noise" --episodes 10 [--kwargs '{"evidence": 1.0, "min_samples": 1, "filter_s": 0.0}']``).
 * Candidates' controllers are built when a row first chooses them and shared by every instance of the
   process (:func:`member`); their gain tables are designed entry by entry as the gains are needed
-  (``StateFeedback(lazy_table=True)``, the same gains bit for bit).
+  (``StateFeedback(lazy_table=True)``, the same gains bit for bit).  A batch runs one switching step for
+  all its rows, each row with its own candidate's constants, gains and capture prediction
+  (:class:`CandidateRows`), not one step per candidate: the robustness suite's batches mix conditions, so
+  its rows hold many candidates at once.  Each row is its candidate's controller bit for bit.
 """
 from __future__ import annotations
 
@@ -69,14 +72,20 @@ import math
 
 import numpy as np
 
+from types import SimpleNamespace
+
+from envs.models import virtual_link_body_constants, virtual_link_constants, virtual_links_rows
 from envs.params import PendulumParams
 from envs.randomization import plant_factors
 
 from .base import Controller, fresh
-from .pendulum import _SFC, _UNSET, MODES, StateFeedback, SwitchingController, _check_limit, _check_params, _columns
+from .pendulum import (_SFC, _UNSET, MODES, StateFeedback, SwitchingController, _check_limit, _check_params,
+                       _columns, _wrap, capture_predictions, gain_table_index, gain_table_rows,
+                       state_feedback_torques, virtual_states)
 
 __all__ = ["AdaptiveError", "DEFAULT_SCALES", "SCALE_STEP", "passive_row_features", "passive_row_weights",
            "inertia_features", "mass_row_weights", "candidate_params", "scale_grid", "member",
+           "CandidateRows", "candidate_rows",
            "AdaptiveController", "make_adaptive", "ADAPTIVE_KWARGS"]
 
 ENV_ID = "DoublePendulumBalance-v0"
@@ -214,6 +223,96 @@ def member(params: PendulumParams, torque_limit: float, base: str):
     return StateFeedback(params, torque_limit, lazy_table=True)
 
 
+class CandidateRows:
+    """The candidates' controllers as arrays over the candidates, for one switching step with a model per
+    row (:meth:`SwitchingController.switch_rows`): a batch whose rows chose different candidates runs
+    once per step, not once per candidate.
+
+    Each row's numbers are its candidate's :func:`member` bit for bit: the constants are the member's
+    floats, the gain-table entries and the 2 s capture prediction are copied from the member the first time
+    a row needs them (the member designs them), and what follows is the same element-wise arithmetic
+    (tests/test_adaptive.py).  The switch, its thresholds and the fuzzy reference are the same for every
+    candidate and are the first candidate's.
+    """
+
+    def __init__(self, params: tuple, torque_limit: float, base: str):
+        self.params, self.torque_limit, self.base = tuple(params), float(torque_limit), base
+        if len({p.g for p in self.params}) != 1:
+            raise AdaptiveError("the candidates must share g")
+        M = len(self.params)
+        self.C = np.array([virtual_link_constants(p) for p in self.params]).T            # (3, M)
+        self.body = np.array([virtual_link_body_constants(p) for p in self.params]).T    # (5, M)
+        L1 = [p.links()[0] for p in self.params]
+        self.L1 = {k: np.array([getattr(L, k) for L in L1]) for k in ("mass", "com", "inertia_com", "length")}
+        self.friction = np.array([tuple(p.friction) for p in self.params]).T              # (2, M)
+        self.g = self.params[0].g
+        first = self.member(0)
+        self.switch = first if base == "hybrid" else None
+        sfc = first.sfc if base == "hybrid" else first
+        self.grid = sfc.grid
+        self.table = np.full((M, len(self.grid), 4), np.nan)
+        self.slopes = np.full((M, len(self.grid) - 1, 4), np.nan)
+        self.filled = np.zeros((M, len(self.grid)), dtype=bool)
+        if base == "hybrid":
+            self.predict_lim = first._predict_lim
+            self.predict = np.full((M,) + first._predict_rows.shape, np.nan)
+            self.predicted = np.zeros(M, dtype=bool)
+
+    def member(self, m: int):
+        return member(self.params[m], self.torque_limit, self.base)
+
+    def states(self, m, o) -> np.ndarray:
+        """x (n, 4) of rows with the candidates ``m`` (n,)."""
+        return virtual_states(self.C[0][m], self.C[1][m], self.C[2][m], o)
+
+    def gains(self, m, theta3) -> np.ndarray:
+        """Each row's candidate's gain at its θ3, (n, 4) (:meth:`StateFeedback.gains`)."""
+        a = np.abs(_wrap(theta3))
+        j, k, exact = gain_table_index(self.grid, a)
+        mm, jj = np.concatenate([m, m, m]), np.concatenate([j, j + 1, k])
+        missing = ~self.filled[mm, jj]
+        if missing.any():
+            for c in np.unique(mm[missing]):
+                sfc = self.member(c).sfc if self.base == "hybrid" else self.member(c)
+                sfc._fill(jj[mm == c])
+                self.table[c], self.slopes[c], self.filled[c] = sfc.table, sfc._slopes, sfc._filled
+        return gain_table_rows(self.grid, a, j, k, exact, self.table[m, j], self.table[m, k], self.slopes[m, j])
+
+    def sfc_torques(self, m, o, x) -> np.ndarray:
+        return state_feedback_torques(self.gains(m, o[2]), x)
+
+    def captures(self, m, x) -> np.ndarray:
+        """Each row's candidate's 2 s capture prediction (:meth:`SwitchingController.predicted_captures`)."""
+        missing = ~self.predicted[m]
+        if missing.any():
+            for c in np.unique(m[missing]):
+                self.predict[c], self.predicted[c] = self.member(c)._predict_rows, True
+        return capture_predictions(self.predict[m], self.predict_lim, x)
+
+    def compensate(self, m, o, x, theta2d) -> np.ndarray:
+        """Each row's candidate's compensator torque towards θ2d (:class:`NonlinearCompensator`)."""
+        v = virtual_links_rows(self.C[:, m], self.body[:, m], o[2], o[5])
+        model = SimpleNamespace(g=self.g, friction=(self.friction[0][m], self.friction[1][m]))
+        L1 = SimpleNamespace(**{k: a[m] for k, a in self.L1.items()})
+        return self.switch.nfc.torque_of(model, L1, o, v, x, theta2d)
+
+    def step(self, model, o, old):
+        """The new mode codes, τ2 and θ2d of a batch whose row i runs candidate ``model[i]``."""
+        if self.base == "sfc":
+            return np.full(len(model), _SFC, dtype=np.int8), self.sfc_torques(model, o, self.states(model, o)), \
+                np.full(len(model), math.nan)
+        return self.switch.switch_rows(
+            o, old, lambda o: self.states(model, o), lambda rows, x: self.captures(model[rows], x),
+            lambda rows, o, x: self.sfc_torques(model[rows], o, x),
+            lambda rows, o, x, td: self.compensate(model[rows], o, x, td))
+
+
+@functools.lru_cache(maxsize=16)
+def candidate_rows(params: tuple, torque_limit: float, base: str) -> CandidateRows:
+    """The :class:`CandidateRows` of a bank (shared by every adaptive controller of the process)."""
+    return CandidateRows(params, torque_limit, base)
+
+
 # -------------------------------------------------------------------- controller
 class AdaptiveController(Controller):
     """Multiple-model adaptive control: the candidate that predicts the ankle best, its controller applied.
@@ -281,6 +380,7 @@ class AdaptiveController(Controller):
         # start on the candidate nearest the nominal model (every scale 1)
         dist = [sum((v - 1.0) ** 2 for v in c.values()) for c in self.candidates]
         self.start_model = int(np.argmin(dist))
+        self._rows = candidate_rows(tuple(self.candidate_params), self.torque_limit, base)
         self.reset()
 
     # -- state -------------------------------------------------------------------
@@ -361,17 +461,8 @@ class AdaptiveController(Controller):
     def act_rows(self, obs):
         self._identify(obs)
         o = _columns(obs)
-        n = obs.shape[0]
         old = self._mode_rows
-        new, tau, theta2d = old.copy(), np.empty(n), np.full(n, math.nan)
-        for m in np.unique(self._model):
-            r = np.flatnonzero(self._model == m)
-            ctrl = member(self.candidate_params[m], self.torque_limit, self.base)
-            orows = [c[r] for c in o]
-            if self.base == "hybrid":
-                new[r], tau[r], theta2d[r] = ctrl.step_rows(orows, old[r])
-            else:
-                new[r], tau[r] = _SFC, ctrl._torques(orows, ctrl._states(orows))
+        new, tau, theta2d = self._rows.step(self._model, o, old)
         self._switches = self._switches + ((old != _UNSET) & (new != old))
         self._mode_rows, self._theta2d, self._tau = new, theta2d, tau
         self.mode = np.asarray(MODES)[new]

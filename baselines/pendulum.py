@@ -103,7 +103,8 @@ from .fuzzy import (DEFAULT_HALF_CENTRES, DEFAULT_OUTPUT_RANGE_DEG, DEFAULT_THET
 
 __all__ = ["StateFeedback", "NonlinearCompensator", "SwitchingController", "make_sfc", "make_hybrid",
            "virtual_state", "virtual_dynamics", "rollout", "balance_metrics", "survey_starts", "summarize_survey",
-           "SURVEY", "MODES"]
+           "SURVEY", "MODES", "gain_table_index", "gain_table_rows", "state_feedback_torques",
+           "capture_predictions", "virtual_states"]
 
 HALF_PI = math.pi / 2
 
@@ -192,6 +193,42 @@ def _virtual_dynamics(params, L1, v, th1, th2, w1, w2, coriolis_form):
     cent = w1 * w1 if coriolis_form == "exact" else wv * wv
     n2 = -h * cent + f2 * w2 + g2
     return d11, d12, d22, n1, n2
+
+
+def gain_table_index(grid, a):
+    """Where the (n,) array ``a`` of |θ3| falls in a gain table's ``grid``: the interval j (bisect_right − 1,
+    inside the grid), the entry k an end or grid value takes, and which entries take it (``exact``)."""
+    j = np.clip(np.searchsorted(grid, a, side="right") - 1, 0, len(grid) - 2)
+    k = np.where((a >= grid[-1]), len(grid) - 1, np.where(a <= grid[0], 0, j))
+    exact = (a >= grid[-1]) | (a <= grid[0]) | (grid[j] == a)
+    return j, k, exact
+
+
+def gain_table_rows(grid, a, j, k, exact, table_j, table_k, slopes_j):
+    """The gains at ``a`` from :func:`gain_table_index`'s j, k, exact and the table's rows at them (one table,
+    or each row's own: :mod:`baselines.adaptive`): ``np.interp``'s arithmetic, all four columns, (n, 4)."""
+    between = slopes_j * (a - grid[j])[:, None] + table_j
+    return np.where(exact[:, None], table_k, between)
+
+
+def state_feedback_torques(gains, x):
+    """τ2 = −k x per row from gains (n, 4) and states (n, 4), (n,) N·m (stacked products: each row bit for
+    bit the scalar ``-k @ x``)."""
+    return (-gains[:, None, :] @ x[:, :, None])[:, 0, 0]
+
+
+def capture_predictions(predict_rows, limits, x) -> np.ndarray:
+    """:meth:`SwitchingController.predicted_captures` from the 2 s transition rows ``predict_rows``
+    ((1, 201, 2, 4) for one model, (n, 201, 2, 4) for a model per row) and the limits (2,): (n,) bool."""
+    peaks = np.max(np.abs((predict_rows @ x[:, None, :, None])[..., 0]), axis=1)
+    return np.all(peaks < limits, axis=1)
+
+
+def virtual_states(C1, C2, C3, o) -> np.ndarray:
+    """x (eqs. 4, 9), (n, 4), from a batch's observation columns ``o`` and the virtual-link constants
+    (floats, or (n,) arrays for a model per row: the same element-wise arithmetic)."""
+    t2n, t2n_dot = virtual_angles(C1, C2, C3, o[2], o[5])
+    return _state_vector(o[0], o[1], o[3], o[4], t2n, t2n_dot)
 
 
 class StateFeedback(Controller):
@@ -298,14 +335,10 @@ class StateFeedback(Controller):
 
     def _table_gains(self, a: np.ndarray) -> np.ndarray:
         """:meth:`_table_gain` for an (n,) array of |θ3|: the same cases and arithmetic per entry, (n, 4)."""
-        g = self.grid
-        j = np.clip(np.searchsorted(g, a, side="right") - 1, 0, len(g) - 2)   # bisect_right − 1, inside
-        k = np.where((a >= g[-1]), len(g) - 1, np.where(a <= g[0], 0, j))
+        j, k, exact = gain_table_index(self.grid, a)
         if self._lazy:
             self._fill(np.concatenate([j, j + 1, k]))
-        exact = (a >= g[-1]) | (a <= g[0]) | (g[j] == a)
-        between = self._slopes[j] * (a - g[j])[:, None] + self.table[j]
-        return np.where(exact[:, None], self.table[k], between)
+        return gain_table_rows(self.grid, a, j, k, exact, self.table[j], self.table[k], self._slopes[j])
 
     def _state(self, o) -> np.ndarray:
         """x (eqs. 4, 9) from the observation as Python floats; θ2n, θ̇2n by envs.models.virtual_angle."""
@@ -315,9 +348,7 @@ class StateFeedback(Controller):
 
     def _states(self, o) -> np.ndarray:
         """:meth:`_state` for a batch's observation columns ``o`` (six (n,) arrays): x, (n, 4)."""
-        C1, C2, C3 = self._C
-        t2n, t2n_dot = virtual_angles(C1, C2, C3, o[2], o[5])
-        return _state_vector(o[0], o[1], o[3], o[4], t2n, t2n_dot)
+        return virtual_states(*self._C, o)
 
     def torque(self, obs) -> float:
         o = _obs_floats(obs)
@@ -328,7 +359,7 @@ class StateFeedback(Controller):
 
     def _torques(self, o, x) -> np.ndarray:
         """:meth:`_torque` for a batch: τ2 = −k(θ3) x per row, (n,) N·m (stacked products, bit-identical)."""
-        return (-self.gains(o[2])[:, None, :] @ x[:, :, None])[:, 0, 0]
+        return state_feedback_torques(self.gains(o[2]), x)
 
     def reset(self) -> None:
         self.last_tau = 0.0
@@ -384,8 +415,13 @@ class NonlinearCompensator:
         """:meth:`torque` from the observation as floats, its virtual link ``v`` and state ``x``; for a
         batch, the observation columns (n,) arrays, ``v`` from :func:`envs.models.virtual_links`, x (n, 4),
         ``theta_d`` (n,): τ2 (n,)."""
-        d11, d12, d22, n1, n2 = _virtual_dynamics(self.params, self._L1, v, o[0], o[1], o[3], o[4],
-                                                  self.coriolis_form)
+        return self.torque_of(self.params, self._L1, o, v, x, theta_d, theta_d_dot, theta_d_ddot)
+
+    def torque_of(self, params, L1, o, v, x, theta_d, theta_d_dot=0.0, theta_d_ddot=0.0):
+        """:meth:`_torque` with this compensator's gains (ζ, ωn, the readings) on the model ``params``
+        (g, friction) and link 1 ``L1`` given apart; for a batch their fields may be (n,) arrays, one model
+        per row (:mod:`baselines.adaptive`), each row as the scalar path on its own model bit for bit."""
+        d11, d12, d22, n1, n2 = _virtual_dynamics(params, L1, v, o[0], o[1], o[3], o[4], self.coriolis_form)
         xv, xvd = (x[2], x[3]) if x.ndim == 1 else (x[:, 2], x[:, 3])    # θv, θ̇v
         e, edot = theta_d - xv, theta_d_dot - xvd
         U = theta_d_ddot + 2 * self.zeta * self.omega_n * edot + self.omega_n ** 2 * e
@@ -473,8 +509,7 @@ class SwitchingController(Controller):
 
     def predicted_captures(self, x) -> np.ndarray:
         """:meth:`predicted_capture` for a batch x (n, 4): (n,) bool."""
-        peaks = np.max(np.abs((self._predict_rows[None] @ x[:, None, :, None])[..., 0]), axis=1)
-        return np.all(peaks < self._predict_lim, axis=1)
+        return capture_predictions(self._predict_rows[None], self._predict_lim, x)
 
     def reset(self) -> None:
         self.mode = None
@@ -504,9 +539,20 @@ class SwitchingController(Controller):
     def step_rows(self, o, old):
         """One control step of a batch that leaves the controller's state alone: the observation columns
         ``o`` (six (n,) arrays) and the rows' mode codes ``old`` (int8, -1 unset, 0 fuzzy, 1 SFC) in;
-        the new mode codes, τ2 (n,) N·m and θ2d (n,) rad (NaN in SFC) out.  :mod:`baselines.adaptive`
-        runs several of these controllers, one per candidate model, on the rows of one mode state."""
-        x = self.sfc._states(o)
+        the new mode codes, τ2 (n,) N·m and θ2d (n,) rad (NaN in SFC) out."""
+        return self.switch_rows(o, old, self.sfc._states, lambda rows, x: self.predicted_captures(x),
+                                lambda rows, o, x: self.sfc._torques(o, x), self._compensate_rows)
+
+    def _compensate_rows(self, rows, o, x, theta2d):
+        return self.nfc._torque(o, virtual_links(self.params, o[2], o[5]), x, theta2d)
+
+    def switch_rows(self, o, old, states, captures, sfc_torques, nfc_torques):
+        """:meth:`step_rows` with the model-dependent parts given: ``states(o)`` the virtual-link states
+        x (n, 4); ``captures(rows, x[rows])`` the 2 s prediction; ``sfc_torques(rows, o[rows], x[rows])``
+        and ``nfc_torques(rows, o[rows], x[rows], θ2d[rows])`` the two controllers' τ2 (``rows`` the
+        batch's row indices).  The switch (its angles, thresholds and entry) and the fuzzy reference are
+        this controller's.  :mod:`baselines.adaptive` runs it with a model per row."""
+        x = states(o)
         upper = x[:, 2] if self.switch_angles == "virtual" else _wrap(o[1])
         dev = np.maximum(np.abs(x[:, 0]), np.abs(upper))
         if self.entry == "box":
@@ -516,20 +562,20 @@ class SwitchingController(Controller):
             inside = np.zeros(len(dev), dtype=bool)
             rows = np.flatnonzero(need)
             if rows.size:
-                inside[rows] = self.predicted_captures(x[rows])
+                inside[rows] = captures(rows, x[rows])
         new = np.where(old == _UNSET, np.where(inside, _SFC, _FUZZY), old)
         new = np.where((old == _FUZZY) & inside, _SFC, new)
         new = np.where((old == _SFC) & (dev > self.exit), _FUZZY, new).astype(np.int8)
         tau, theta2d = np.empty(len(new)), np.full(len(new), math.nan)
         s = np.flatnonzero(new == _SFC)
         if s.size:
-            tau[s] = self.sfc._torques([c[s] for c in o], x[s])
+            tau[s] = sfc_torques(s, [c[s] for c in o], x[s])
         f = np.flatnonzero(new == _FUZZY)
         if f.size:
             of, xf = [c[f] for c in o], x[f]
             second = _wrap(of[1]) if self.fuzzy_input == "theta2" else xf[:, 2]
             theta2d[f] = self.fuzzy.rows(xf[:, 0], second)
-            tau[f] = self.nfc._torque(of, virtual_links(self.params, of[2], of[5]), xf, theta2d[f])
+            tau[f] = nfc_torques(f, of, xf, theta2d[f])
         return new, tau, theta2d
 
     def act(self, obs):

@@ -280,7 +280,8 @@ def virtual_link(p: PendulumParams, theta3: float, theta3_dot: float = 0.0) -> V
     """
     C1, C2, C3 = virtual_link_constants(p)
     theta2n, theta2n_dot = virtual_angle(C1, C2, C3, theta3, theta3_dot)
-    l2n, m, inertia_com = _virtual_link_body(p, C1, C2, C3, np.cos(theta3), np.sin(theta3), float)
+    l2n, m, inertia_com = _virtual_link_body(virtual_link_body_constants(p), C1, C2, C3, np.cos(theta3),
+                                             np.sin(theta3), float)
     return VirtualLink(theta2n, theta2n_dot, l2n, m, float(inertia_com))
 
 
@@ -291,22 +292,39 @@ def virtual_links(p: PendulumParams, theta3, theta3_dot) -> VirtualLink:
     call bit for bit (θ2n through ``math.atan2`` per entry: numpy's ``arctan2`` differs from it by
     an ulp on about 7 % of arguments).
     """
+    return virtual_links_rows(virtual_link_constants(p), virtual_link_body_constants(p), theta3, theta3_dot)
+
+
+def virtual_links_rows(constants, body, theta3, theta3_dot) -> VirtualLink:
+    """:func:`virtual_links` from the models' constants, which may differ from row to row: ``constants``
+    C1, C2, C3 (:func:`virtual_link_constants`) and ``body`` (:func:`virtual_link_body_constants`), each
+    entry a float or an (n,) array (one model per row, as :mod:`baselines.adaptive` runs them).  Each row
+    equals :func:`virtual_link` on its own model bit for bit: the constants are the scalar path's floats,
+    and what follows is the same element-wise arithmetic."""
     theta3 = np.asarray(theta3, dtype=np.float64)
-    C1, C2, C3 = virtual_link_constants(p)
+    C1, C2, C3 = constants
     theta2n, theta2n_dot = virtual_angles(C1, C2, C3, theta3, theta3_dot)
-    l2n, m, inertia_com = _virtual_link_body(p, C1, C2, C3, np.cos(theta3), np.sin(theta3), np.asarray)
+    l2n, m, inertia_com = _virtual_link_body(body, C1, C2, C3, np.cos(theta3), np.sin(theta3), np.asarray)
     return VirtualLink(theta2n, theta2n_dot, l2n, m, inertia_com)
 
 
-def _virtual_link_body(p, C1, C2, C3, c, s, kind):
-    """l2n (eq. 5), m2 + m3 and the combined inertia about the combined CoM, from c = cos θ3, s = sin θ3
-    (``kind`` float or np.asarray).  l2n² is ``pow(l2n, 2)`` for both (numpy's array ``** 2`` is l2n·l2n,
-    which differs from ``pow`` by an ulp on about 0.1 % of arguments)."""
+def virtual_link_body_constants(p: PendulumParams) -> tuple[float, float, float, float, float]:
+    """The parts of eq. (5) and of the combined inertia that do not depend on θ3, as floats: m2 + m3,
+    l2² + lc3², 2·l2·lc3, I2 (about joint 2) + I3 (about its CoM), m3."""
     L1, L2, L3 = p.links()
-    m = L2.mass + L3.mass
+    return (L2.mass + L3.mass, L2.length**2 + L3.com**2, 2 * L2.length * L3.com,
+            L2.inertia_joint + L3.inertia_com, L3.mass)
+
+
+def _virtual_link_body(body, C1, C2, C3, c, s, kind):
+    """l2n (eq. 5), m2 + m3 and the combined inertia about the combined CoM, from c = cos θ3, s = sin θ3
+    (``kind`` float or np.asarray) and ``body`` (:func:`virtual_link_body_constants`).  l2n² is
+    ``pow(l2n, 2)`` for both (numpy's array ``** 2`` is l2n·l2n, which differs from ``pow`` by an ulp on
+    about 0.1 % of arguments)."""
+    m, r3_const, r3_cos, inertia_const, m3 = body
     l2n = kind(np.hypot(C2 + C3 * c, C1 * s) / m)
-    r3_sq = L2.length**2 + L3.com**2 + 2 * L2.length * L3.com * c
-    inertia_joint = L2.inertia_joint + L3.inertia_com + L3.mass * r3_sq
+    r3_sq = r3_const + r3_cos * c
+    inertia_joint = inertia_const + m3 * r3_sq
     return l2n, m, inertia_joint - m * (l2n ** 2 if kind is float else np.float_power(l2n, 2))
 
 

@@ -158,3 +158,33 @@ def test_median_is_numpys():
         J = rng.random((16, M))
         J[:, ::7] = J[:, :1]                                   # ties
         assert np.array_equal(AdaptiveController._median(J), np.median(J, axis=1)), M
+
+
+@pytest.mark.parametrize("base", ["hybrid", "sfc"])
+def test_one_step_over_every_rows_candidate_is_each_candidates_controller_bit_for_bit(base):
+    """CandidateRows.step (a model per row, one switching step for the batch) against each row's own member
+    controller stepped on that row alone: modes, torques and fuzzy references equal bit for bit, with every
+    mode present and some 2 s captures predicted (so every branch of the switch is compared)."""
+    from baselines.adaptive import CandidateRows, member
+    from baselines.pendulum import _columns
+    nominal = PendulumParams()
+    params = tuple(candidate_params(nominal, c) for c in scale_grid(step=0.2))     # 81 candidates
+    rows = CandidateRows(params, 2.0, base)
+    rng = np.random.default_rng(7)
+    n = 400
+    spread = np.where(rng.random(n) < 0.5, 0.01, 0.2)[:, None]   # half near upright: captures predicted
+    obs = np.concatenate([np.full((n, 1), np.pi / 2), np.zeros((n, 2)), np.zeros((n, 3))], axis=1)
+    obs += spread * rng.uniform(-1, 1, (n, 6)) * np.array([1, 2, 3, 5, 5, 5])
+    model = rng.integers(0, len(params), n)
+    old = rng.integers(-1, 2, n).astype(np.int8)
+    new, tau, theta2d = rows.step(model, _columns(obs), old)
+    for i in range(n):
+        ctrl = member(params[model[i]], 2.0, base)
+        o = _columns(obs[i:i + 1])
+        if base == "hybrid":
+            m, t, td = ctrl.step_rows(o, old[i:i + 1])
+        else:
+            m, t, td = [1], ctrl._torques(o, ctrl._states(o)), [np.nan]
+        assert (new[i], tau[i]) == (m[0], t[0]) and np.array_equal(theta2d[i], td[0], equal_nan=True), i
+    if base == "hybrid":
+        assert set(new.tolist()) == {0, 1} and ((old != 1) & (new == 1)).sum() >= 20   # SFC entered by prediction
