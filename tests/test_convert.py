@@ -1,8 +1,10 @@
-"""train.convert: SBX SAC's networks copied into stable-baselines3's SAC, checked against the flax forward pass.
+"""train.convert: SBX SAC's and TQC's networks copied into stable-baselines3's SAC and sb3-contrib's TQC, checked
+against the flax forward pass.
 
-The layer mapping is tested without JAX: random parameter trees shaped as SBX's (``Dense_i`` kernels ``(in, out)``,
-the critics stacked on a leading axis) against a numpy forward pass written from sbx.common.policies; the end-to-end
-conversion of a real SBX model runs where sbx-rl is installed (``make setup-sbx``).
+The layer mapping is tested without JAX: random parameter trees shaped as SBX's (``Dense_i`` kernels ``(in, out)``;
+SAC's critics stacked on a leading axis, TQC's two quantile critics one tree each) against a numpy forward pass
+written from sbx.common.policies; the end-to-end conversion of a real SBX model runs where sbx-rl is installed
+(``make setup-sbx``).
 """
 from __future__ import annotations
 
@@ -12,9 +14,11 @@ import numpy as np
 import pytest
 from gymnasium import spaces
 
-from train.convert import ACTION_TOL, ConvertError, probe_observations, sac_state_dict, sb3_sac_from_state
+from train.convert import (ACTION_TOL, CRITIC_TOL, ConvertError, probe_actions, probe_observations, sac_state_dict,
+                           sb3_sac_from_state, sb3_tqc_from_state, tqc_state_dict)
 
 OBS, ACT, HID = 5, 2, [8, 6]
+N_QUANTILES, DROP = 7, 3
 
 
 def _dense(rng, n_in, n_out, stack=None):
@@ -35,6 +39,18 @@ def _trees(seed=0, n_critics=2):
         return {"VmapContinuousCritic_0": {f"Dense_{i}": _dense(rng, qd[i], qd[i + 1], n_critics)
                                            for i in range(len(qd) - 1)}}
     return {"params": actor}, {"params": critic()}, {"params": critic()}
+
+
+def _tqc_trees(seed=0):
+    """SBX TQC's trees: the SAC actor, and two ContinuousCritic trees (no stacked axis) of N_QUANTILES outputs each,
+    for the critics and for their targets."""
+    rng = np.random.default_rng(seed)
+    actor, _, _ = _trees(seed)
+    qd = [OBS + ACT, *HID, N_QUANTILES]
+
+    def critic():
+        return {"params": {f"Dense_{i}": _dense(rng, qd[i], qd[i + 1]) for i in range(len(qd) - 1)}}
+    return actor, [critic(), critic()], [critic(), critic()]
 
 
 def _mlp(x, layers, relu_last=False):
@@ -86,6 +102,47 @@ def test_converted_actor_and_critics_compute_the_flax_networks():
     assert np.max(np.abs(qs[0].numpy() - qs[1].numpy())) > 1e-3
 
 
+def _flax_quantiles(critic, obs, act):
+    c = critic["params"]
+    layers = [(c[f"Dense_{i}"]["kernel"], c[f"Dense_{i}"]["bias"]) for i in range(len(HID) + 1)]
+    return _mlp(np.concatenate([obs, act], -1).astype(np.float64), layers)
+
+
+def test_converted_tqc_computes_the_flax_actor_and_quantile_critics():
+    """tqc_state_dict into sb3-contrib's TQC: the actions, each critic's and target critic's quantiles (critic i in
+    slot i), the entropy coefficient and the truncation carried."""
+    import torch as th
+    actor, qfs, qts = _tqc_trees()
+    obs_space = spaces.Box(-np.inf, np.inf, (OBS,), np.float32)
+    model = sb3_tqc_from_state(tqc_state_dict(actor, qfs, qts), obs_space, spaces.Box(-1.0, 1.0, (ACT,), np.float32),
+                               HID, HID, -0.7, n_quantiles=N_QUANTILES, top_quantiles_to_drop_per_net=DROP)
+    obs, act = probe_observations(obs_space, 256, seed=1), probe_actions(model.action_space, 256, seed=2)
+    got, _ = model.predict(obs, deterministic=True)
+    assert np.max(np.abs(got - _flax_action(actor, obs))) < ACTION_TOL
+    with th.no_grad():
+        qs = model.critic(th.as_tensor(obs), th.as_tensor(act)).numpy()
+        qt = model.critic_target(th.as_tensor(obs), th.as_tensor(act)).numpy()
+    assert qs.shape == qt.shape == (256, 2, N_QUANTILES)
+    for q in range(2):
+        assert np.max(np.abs(qs[:, q] - _flax_quantiles(qfs[q], obs, act))) < 1e-4
+        assert np.max(np.abs(qt[:, q] - _flax_quantiles(qts[q], obs, act))) < 1e-4
+    assert np.max(np.abs(qs[:, 0] - qs[:, 1])) > 1e-3 and np.max(np.abs(qs - qt)) > 1e-3
+    assert abs(float(model.log_ent_coef.detach()) - (-0.7)) < 1e-7
+    assert model.top_quantiles_to_drop_per_net == DROP and model.critic.n_quantiles == N_QUANTILES
+
+
+def test_tqc_trees_of_other_networks_are_refused_by_name():
+    actor, qfs, qts = _tqc_trees()
+    with pytest.raises(ConvertError, match="Dense_0"):
+        tqc_state_dict(actor, [qfs[0], {"params": {**qfs[1]["params"], "LayerNorm_0": {}}}], qts)
+    with pytest.raises(ConvertError, match="target critics"):
+        tqc_state_dict(actor, qfs, qts[:1])
+    obs_space = spaces.Box(-np.inf, np.inf, (OBS,), np.float32)
+    with pytest.raises(ConvertError, match="shape"):  # another n_quantiles than the trees have
+        sb3_tqc_from_state(tqc_state_dict(actor, qfs, qts), obs_space, spaces.Box(-1.0, 1.0, (ACT,), np.float32),
+                           HID, HID, None, n_quantiles=N_QUANTILES + 1, top_quantiles_to_drop_per_net=DROP)
+
+
 def test_a_swapped_mapping_would_fail():
     """The check has teeth: the mean and log-std heads swapped give other actions."""
     actor, qf, qt = _trees(seed=3)
@@ -132,9 +189,77 @@ def test_a_real_sbx_model_converts_within_tolerance(tmp_path):
         sbx_sac_to_sb3(str(tmp_path / "sbx.zip"), str(tmp_path / "no-suffix"))
 
 
-def test_an_sbx_sac_run_exports_as_sb3_sac_and_acts_as_trained(tmp_path):
-    """python -m train --algo sbx-sac, then python -m train.export: the entry is algo sac with converted_from (the
-    trained zip's sha256), and the exported agent's actions are the SBX run's within the tolerance."""
+def test_a_real_sbx_tqc_converts_within_tolerance(tmp_path, monkeypatch):
+    """A few hundred steps of SBX's TQC (a constant entropy coefficient, 5 quantiles, 1 dropped per net) into
+    sb3-contrib's TQC: its actions and every critic's and target's quantiles are SBX's within the tolerances; the
+    critic check has teeth (the two critics swapped are refused, nothing written)."""
+    sbx = pytest.importorskip("sbx", reason="sbx-rl is optional (make setup-sbx)")
+    import gymnasium as gym
+    import torch as th
+    from sb3_contrib import TQC
+
+    from train.convert import sbx_tqc_to_sb3
+    src = sbx.TQC("MlpPolicy", gym.make("Pendulum-v1"), policy_kwargs={"net_arch": [16, 16], "n_quantiles": 5},
+                  top_quantiles_to_drop_per_net=1, ent_coef=0.05, seed=0, learning_starts=10)
+    src.learn(200)
+    src.save(tmp_path / "sbx.zip")
+    rec = sbx_tqc_to_sb3(str(tmp_path / "sbx.zip"), str(tmp_path / "sb3.zip"))
+    assert rec["algo"] == "sbx-tqc" and rec["max_abs_action_diff"] <= ACTION_TOL
+    assert rec["max_abs_critic_diff"] <= CRITIC_TOL * rec["critic_scale"] and rec["critic_scale"] >= 1.0
+    assert rec["log_ent_coef"] is None and rec["ent_coef"] == pytest.approx(0.05)
+    dst = TQC.load(tmp_path / "sb3.zip", device="cpu")
+    assert (dst.top_quantiles_to_drop_per_net, dst.critic.n_quantiles, dst.critic.n_critics) == (1, 5, 2)
+    assert float(dst.ent_coef_tensor) == pytest.approx(0.05)
+    obs, act = probe_observations(src.observation_space, 128, seed=5), probe_actions(src.action_space, 128, seed=6)
+    a1, _ = src.predict(obs, deterministic=True)
+    a2, _ = dst.predict(obs, deterministic=True)
+    assert np.max(np.abs(a1 - a2)) <= ACTION_TOL * 2          # the tolerance is in [-1, 1]; Pendulum's torque is ±2
+    pol = src.policy
+    with th.no_grad():
+        for states, net in (("params", dst.critic), ("target_params", dst.critic_target)):
+            want = np.stack([np.asarray(pol.qf.apply(getattr(s, states), obs, act)) for s in (pol.qf1_state,
+                                                                                               pol.qf2_state)], 1)
+            got = net(th.as_tensor(obs), th.as_tensor(act)).numpy()
+            assert got.shape == want.shape == (128, 2, 5)
+            assert np.max(np.abs(got - want)) <= CRITIC_TOL * max(1.0, np.max(np.abs(want)))
+
+    import train.convert
+
+    def swapped(*trees):
+        st = tqc_state_dict(*trees)
+        return {k.replace("qf0", "qfX").replace("qf1", "qf0").replace("qfX", "qf1"): v for k, v in st.items()}
+    monkeypatch.setattr(train.convert, "tqc_state_dict", swapped)
+    with pytest.raises(ConvertError, match="critics differ"):
+        sbx_tqc_to_sb3(str(tmp_path / "sbx.zip"), str(tmp_path / "swapped.zip"))
+    assert not (tmp_path / "swapped.zip").exists()
+
+
+@pytest.mark.parametrize("policy, kwargs, policy_kwargs, named", [
+    ("MlpPolicy", {"use_sde": True}, {}, "gSDE"),
+    ("MlpPolicy", {}, {"layer_norm": True}, "layer norm"),
+    ("MlpPolicy", {}, {"dropout_rate": 0.01}, "dropout"),
+    ("MlpPolicy", {}, {"n_critics": 3}, "n_critics=3"),
+    ("SimbaPolicy", {}, {}, "actor SimbaSquashedGaussianActor, critic SimbaContinuousCritic"),
+])
+def test_a_non_plain_sbx_tqc_is_refused_by_name(tmp_path, policy, kwargs, policy_kwargs, named):
+    """Untrained SBX TQCs with what sb3-contrib's TQC does not have: refused naming it, nothing written."""
+    sbx = pytest.importorskip("sbx", reason="sbx-rl is optional (make setup-sbx)")
+    import gymnasium as gym
+
+    from train.convert import sbx_tqc_to_sb3
+    sbx.TQC(policy, gym.make("Pendulum-v1"), policy_kwargs={"net_arch": [8], **policy_kwargs}, seed=0,
+            **kwargs).save(tmp_path / "s.zip")
+    with pytest.raises(ConvertError, match=named):
+        sbx_tqc_to_sb3(str(tmp_path / "s.zip"), str(tmp_path / "d.zip"))
+    assert not (tmp_path / "d.zip").exists()
+
+
+@pytest.mark.parametrize("algo, committed, package", [("sbx-sac", "sac", "stable_baselines3.sac"),
+                                                      ("sbx-tqc", "tqc", "sb3_contrib.tqc")])
+def test_an_sbx_run_exports_as_sb3_and_acts_as_trained(tmp_path, algo, committed, package):
+    """python -m train --algo sbx-sac / sbx-tqc, then python -m train.export: the entry is algo sac / tqc with
+    converted_from (the trained zip's sha256, the check's gaps), and the exported agent, an SB3 / sb3-contrib model,
+    acts as the SBX run within the tolerance."""
     pytest.importorskip("sbx", reason="sbx-rl is optional (make setup-sbx)")
     import json
 
@@ -142,25 +267,28 @@ def test_an_sbx_sac_run_exports_as_sb3_sac_and_acts_as_trained(tmp_path):
     from agents.policy import sha256_of
     from train.export import main as export_main
     out = tmp_path / "run"
-    _train_tiny("sbx-sac", out, 300)
+    _train_tiny(algo, out, 300)
     manifest = tmp_path / "user" / "manifest.json"
     assert export_main([str(out), "--name", "sbx-dip-s3", "--manifest", str(manifest), "--no-score"]) == 0
     entry = json.loads(manifest.read_text())["agents"]["sbx-dip-s3"]
-    assert entry["algo"] == "sac" and "--algo sbx-sac" in entry["command"]
+    assert entry["algo"] == committed and f"--algo {algo}" in entry["command"]
     conv = entry["converted_from"]
-    assert conv["algo"] == "sbx-sac" and conv["model_sha256"] == sha256_of(out / "model.zip")
+    assert conv["algo"] == algo and conv["model_sha256"] == sha256_of(out / "model.zip")
     assert 0 <= conv["max_abs_action_diff"] <= ACTION_TOL
+    assert 0 <= conv["max_abs_critic_diff"] <= CRITIC_TOL * conv["critic_scale"]
     exported, trained = agents.load("sbx-dip-s3", manifest=manifest), agents.load_run(out)
     obs = (2.0 * np.random.default_rng(6).standard_normal((64, exported.obs_dim))).astype(np.float32)
     a1, _ = exported.predict(obs)
     a2, _ = trained.predict(obs)
-    assert type(exported.model).__module__.startswith("stable_baselines3")
+    assert type(exported.model).__module__.startswith(package)
     assert np.max(np.abs(a1 - a2)) <= 4 * ACTION_TOL
 
 
-def test_exporting_an_sbx_run_without_sbx_is_a_clear_error(tmp_path, monkeypatch):
+@pytest.mark.parametrize("algo, converter", [("sbx-sac", "sbx_sac_to_sb3"), ("sbx-tqc", "sbx_tqc_to_sb3")])
+def test_exporting_an_sbx_run_without_sbx_is_a_clear_error(tmp_path, monkeypatch, algo, converter):
     """Without sbx-rl the trained zip cannot be read: python -m train.export stops naming the run and the package,
-    and writes nothing (here an SB3 SAC run relabelled sbx-sac, the reader made to fail as a missing sbx-rl does)."""
+    and writes nothing (here an SB3 SAC run relabelled sbx-sac / sbx-tqc, the reader made to fail as a missing
+    sbx-rl does)."""
     import yaml
 
     import train.convert
@@ -169,11 +297,11 @@ def test_exporting_an_sbx_run_without_sbx_is_a_clear_error(tmp_path, monkeypatch
     out = tmp_path / "run"
     _train_tiny("sac", out, 200)
     cfg = yaml.safe_load((out / "config.yml").read_text())
-    (out / "config.yml").write_text(yaml.safe_dump({**cfg, "algo": "sbx-sac"}))
+    (out / "config.yml").write_text(yaml.safe_dump({**cfg, "algo": algo}))
 
     def no_sbx(src, dst, **kw):
-        raise MissingPackageError("--algo sbx-sac needs the optional package sbx-rl: make setup-sbx")
-    monkeypatch.setattr(train.convert, "sbx_sac_to_sb3", no_sbx)
+        raise MissingPackageError(f"--algo {algo} needs the optional package sbx-rl: make setup-sbx")
+    monkeypatch.setattr(train.convert, converter, no_sbx)
     user = tmp_path / "user"
     with pytest.raises(ExportError, match=r"run: .*sbx-rl"):
         export(ExportArgs(run_dir=str(out), name="x-s3", manifest=str(user / "manifest.json"), no_score=True))

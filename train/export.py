@@ -10,9 +10,12 @@ Copies the run's model zip and VecNormalize stats beside the target manifest
 :func:`agents.score.score` on the committed evaluation seeds, and writes its
 manifest entry (files and sha256, the command that reproduces it, wall time,
 timesteps, env steps/s, hardware, versions, score; schema in docs/manifest.md).
-A run trained with SBX's SAC (``--algo sbx-sac``) is written as stable-baselines3's
-SAC (:mod:`train.convert`, checked on probe observations), so that the agent loads
-without JAX; its entry's ``converted_from`` names the trained zip's sha256.
+A run trained with SBX's SAC or TQC (``--algo sbx-sac``, ``--algo sbx-tqc``) is written
+as stable-baselines3's SAC or sb3-contrib's TQC (:mod:`train.convert`, its actions and
+critics checked on probe inputs), so that the agent loads without JAX: the entry's
+``algo`` is ``sac`` or ``tqc`` (:data:`train.convert.CONVERTED`), its ``command`` keeps
+the ``--algo`` trained with, and its ``converted_from`` names the trained zip's sha256
+and the check's largest differences.
 
 By default the entry goes to the **user manifest** ``agents/user/manifest.json``
 (gitignored; ``--manifest PATH`` for another), which :mod:`agents` adds to the
@@ -37,6 +40,8 @@ from pathlib import Path
 import yaml
 
 from envs.files import write_json_atomic
+
+from .convert import CONVERTED, ConvertError, sbx_to_sb3
 
 __all__ = ["ExportArgs", "ExportError", "export", "main"]
 
@@ -144,16 +149,14 @@ def export(a: ExportArgs) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     files = {"model": {"path": f"{a.name}.zip"}}
     algo, converted = cfg["algo"], None
-    if algo == "sbx-sac":  # committed as SB3's SAC, loadable without JAX (train.convert)
+    if algo in CONVERTED:  # committed as SB3's SAC / sb3-contrib's TQC, loadable without JAX (train.convert)
         from agents.algos import AlgoError
-
-        from .convert import ConvertError, sbx_sac_to_sb3
         try:
-            converted = sbx_sac_to_sb3(str(src_model), str(out / files["model"]["path"]))
+            converted = sbx_to_sb3(algo, str(src_model), str(out / files["model"]["path"]))
         except (ConvertError, AlgoError) as e:  # AlgoError: sbx-rl, which reads the trained zip, is not installed
             raise ExportError(f"{run}: {e}") from None
         converted["model_sha256"] = sha256_of(src_model)
-        algo = "sac"
+        algo = CONVERTED[algo]
     else:
         shutil.copyfile(src_model, out / files["model"]["path"])
     if cfg.get("normalize") is not None:
@@ -178,7 +181,7 @@ def export(a: ExportArgs) -> dict:
         "note": a.note,
     }
     if converted is not None:
-        entry["converted_from"] = converted  # the trained model's algorithm and sha256, the check's largest gap
+        entry["converted_from"] = converted  # the trained model's algorithm and sha256, the check's largest gaps
     if sweep_row is not None:
         sweep_meta = json.loads((Path(a.sweep) / "sweep.json").read_text()) if (Path(a.sweep) / "sweep.json").is_file() \
             else {}
