@@ -52,7 +52,11 @@ A progress bar (episodes done / total, time left) on a terminal, none with ``--q
 """
 from __future__ import annotations
 
-import argparse
+from .threads import one_thread_per_process
+
+one_thread_per_process()    # before numpy is imported (eval.threads): one BLAS thread per process and worker
+
+import argparse  # noqa: E402  (after the thread settings, on purpose)
 import datetime as _dt
 import os
 import sys

@@ -12,7 +12,7 @@ one worker together (the scheduler below).  The rules, set here:
   (``ray.cluster_utils.Cluster``, ``python -m train.sweep``); they share the group ``ray``, so that no
   two clusters compete for this machine's ports and CPUs.
 * **One thread per process.**  ``OMP_NUM_THREADS``, ``MKL_NUM_THREADS`` and ``OPENBLAS_NUM_THREADS`` are
-  1 (unless set), as in eval's workers (``eval.run.executors.THREAD_VARS``) and in training
+  1 (unless set), as in ``python -m eval`` and its workers (:mod:`eval.threads`) and in training
   (``train --threads``): with a worker per core, torch's second thread only spins (measured: scoring
   sac-tuned-arm-s0 on 3 episodes took 12.4 CPU s with two torch threads, 1.7 with one, the same numbers).
 * **Ray's workers at the suite's priority.**  ``RAY_worker_niceness`` is 0 (unless set): Ray starts its
@@ -37,9 +37,9 @@ from pathlib import Path
 
 # before anything imports torch or numpy: the workers pytest-xdist starts, and every command a test
 # runs, inherit these
-THREAD_VARS = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
-for _k, _v in THREAD_VARS.items():
-    os.environ.setdefault(_k, _v)
+from eval.threads import one_thread_per_process  # noqa: E402  (eval.threads imports nothing)
+
+one_thread_per_process()
 # Ray's task / trial processes at the priority of the rest of the suite (Ray's default: niceness 15); the
 # raylets that every Ray of a test starts read it from their environment
 os.environ.setdefault("RAY_worker_niceness", "0")

@@ -40,6 +40,7 @@ from envs.progress import progress_bar
 
 from .controllers import EvalError
 from .plan import describe_job
+from ..threads import THREAD_VARS
 from .rollout import ARM_ID, PENDULUM_ID, forget_policies, run_job, set_threads
 
 __all__ = ["Executor", "LocalExecutor", "RayExecutor", "JobsFailed", "make_executor", "EXECUTORS",
@@ -49,7 +50,6 @@ EXECUTORS = ("local", "ray")
 KILL_ENV = "EVAL_TEST_KILL_JOB"
 ROOT = Path(__file__).resolve().parents[2]      # the checkout
 PACKAGES = ("envs", "baselines", "agents", "eval")       # what a Ray worker on another node needs
-THREAD_VARS = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
 
 
 class JobsFailed(EvalError):
