@@ -52,9 +52,9 @@ A progress bar (episodes done / total, time left) on a terminal, none with ``--q
 """
 from __future__ import annotations
 
-from .threads import one_thread_per_process
+from .run.threads import one_thread_per_process
 
-one_thread_per_process()    # before numpy is imported (eval.threads): one BLAS thread per process and worker
+one_thread_per_process()    # before numpy is imported (eval.run.threads): one BLAS thread per process and worker
 
 import argparse  # noqa: E402  (after the thread settings, on purpose)
 import datetime as _dt

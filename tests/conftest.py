@@ -12,7 +12,7 @@ one worker together (the scheduler below).  The rules, set here:
   (``ray.cluster_utils.Cluster``, ``python -m train.sweep``); they share the group ``ray``, so that no
   two clusters compete for this machine's ports and CPUs.
 * **One thread per process.**  ``OMP_NUM_THREADS``, ``MKL_NUM_THREADS`` and ``OPENBLAS_NUM_THREADS`` are
-  1 (unless set), as in ``python -m eval`` and its workers (:mod:`eval.threads`) and in training
+  1 (unless set), as in ``python -m eval`` and its workers (:mod:`eval.run.threads`) and in training
   (``train --threads``): with a worker per core, torch's second thread only spins (measured: scoring
   sac-tuned-arm-s0 on 3 episodes took 12.4 CPU s with two torch threads, 1.7 with one, the same numbers).
 * **Ray's workers at the suite's priority.**  ``RAY_worker_niceness`` is 0 (unless set): Ray starts its
@@ -37,7 +37,7 @@ from pathlib import Path
 
 # before anything imports torch or numpy: the workers pytest-xdist starts, and every command a test
 # runs, inherit these
-from eval.threads import one_thread_per_process  # noqa: E402  (eval.threads imports nothing)
+from eval.run.threads import one_thread_per_process  # noqa: E402  (eval.run.threads imports nothing)
 
 one_thread_per_process()
 # Ray's task / trial processes at the priority of the rest of the suite (Ray's default: niceness 15); the

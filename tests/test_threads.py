@@ -1,4 +1,4 @@
-"""eval.threads: ``python -m eval`` runs one BLAS thread per process unless the user set otherwise, set before
+"""eval.run.threads: ``python -m eval`` runs one BLAS thread per process unless the user set otherwise, set before
 numpy is imported (fresh interpreters import eval's CLI module and report the environment they run with)."""
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import os
 import subprocess
 import sys
 
-from eval.threads import THREAD_VARS
+from eval.run.threads import THREAD_VARS
 
 _PROBE = ("import json, os, sys; import eval.__main__; "
           "print(json.dumps({'env': {k: os.environ.get(k) for k in %r}}))" % (tuple(THREAD_VARS),))
@@ -28,8 +28,8 @@ def test_eval_sets_one_thread_first_and_keeps_a_users_setting():
 
 
 def test_the_settings_come_before_numpy():
-    # eval.threads imports nothing, and eval/__main__.py calls it before its first import of the project
-    code = "import sys; import eval.threads; print('numpy' in sys.modules)"
+    # eval.run.threads imports nothing, and eval/__main__.py calls it before its first import of the project
+    code = "import sys; import eval.run.threads; print('numpy' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
     src = open(os.path.join(os.path.dirname(__file__), "..", "eval", "__main__.py"), encoding="utf-8").read()

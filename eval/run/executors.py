@@ -40,7 +40,7 @@ from envs.progress import progress_bar
 
 from .controllers import EvalError
 from .plan import describe_job
-from ..threads import THREAD_VARS
+from .threads import THREAD_VARS
 from .rollout import ARM_ID, PENDULUM_ID, forget_policies, run_job, set_threads
 
 __all__ = ["Executor", "LocalExecutor", "RayExecutor", "JobsFailed", "make_executor", "EXECUTORS",

@@ -1,4 +1,4 @@
-"""Speed benchmark: one BLAS thread per process (what ``python -m eval`` sets, :mod:`eval.threads`) against
+"""Speed benchmark: one BLAS thread per process (what ``python -m eval`` sets, :mod:`eval.run.threads`) against
 numpy's default of a thread per core.
 
 ``python -m eval.tools.bench_threads [--controller NAME] [--rows N] [--episode-s S] [--repeats R]``
