@@ -194,20 +194,28 @@ def run(args: EvalArgs) -> int:
     doc = document(args, suite, units, records, notes)
     doc["executor"] = exec_info
     doc["host"] = host_info()
-    t_rep, c_rep = time.time(), time.process_time()
+    t_rep, c_rep = time.time(), _cpu_with_children()
     doc["timing"] = {"started_utc": started, "workers": args.workers, "prepare_s": round(t_prep, 2),
                      "run_s": round(t_run, 2), "episodes": n_ep, "jobs": len(jobs),
                      "cpu_s_in_jobs": round(float(sum(s for _, s in done)), 2), "prepare_cpu_s": round(c_prep, 2)}
     if getattr(executor, "startup_s", None) is not None:
         doc["timing"]["executor_startup_s"] = round(executor.startup_s, 2)
     write_json(out / "results.json", doc)  # first: the numbers survive a failing plot
-    report.write_all(out, doc, showcase, plots=not args.no_plots)
+    report.write_all(out, doc, showcase, plots=not args.no_plots, workers=args.workers)
     doc["timing"]["report_s"] = round(time.time() - t_rep, 2)
-    doc["timing"]["report_cpu_s"] = round(time.process_time() - c_rep, 2)   # the parent's CPU (plots, GIFs)
+    # the parent's CPU (plots) and its GIF processes' (eval.report.animate.render_gifs)
+    doc["timing"]["report_cpu_s"] = round(_cpu_with_children() - c_rep, 2)
     doc["timing"]["wall_s"] = round(time.time() - t_start, 2)
     write_json(out / "results.json", doc)
     print(f"wrote {out / 'report.md'} ({doc['timing']['wall_s']:.1f} s)", file=sys.stderr)
     return 0
+
+
+def _cpu_with_children() -> float:
+    """CPU seconds of this process and of its children that have ended (the report's GIF processes)."""
+    import resource
+    ch = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return time.process_time() + ch.ru_utime + ch.ru_stime
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -246,3 +246,24 @@ def test_make_setup_makes_the_project_importable_anywhere(tmp_path):
     assert after.returncode == 0, after.stderr[-2000:]
     path, shape = after.stdout.strip().splitlines()[-1].rsplit(" ", 1)[0], after.stdout.strip().split()[-1]
     assert Path(path).resolve() == ROOT / "envs" / "__init__.py" and shape == "(6,)"
+
+
+def test_render_gifs_writes_the_same_files_whatever_the_workers(tmp_path, pendulum_episode, arm_episode):
+    def short(tr, n):
+        return {k: (v[:n] if isinstance(v, np.ndarray) and len(v) == len(tr["time"]) else v) for k, v in tr.items()}
+    (pkw, ptr), (akw, atr) = pendulum_episode, arm_episode
+    pen, arm = A.scene_for(PENDULUM_ID, pkw), A.scene_for(ARM_ID, akw)
+
+    def tasks(d):
+        return [("episode", (d / "p.gif", pen, short(ptr, 101), "dip-sfc", "c"), {"note": "seed 1"}),
+                ("episode", (d / "a.gif", arm, short(atr, 101), "zero", "c"), {}),
+                ("side_by_side", (d / "s.gif", pen, [{"trace": short(ptr, 101), "controller": "x"},
+                                                     {"trace": short(ptr, 41), "controller": "y"}], "c"),
+                 {"title": "t"})]
+    one, two = tmp_path / "one", tmp_path / "two"
+    paths1, paths2 = A.render_gifs(tasks(one), workers=1), A.render_gifs(tasks(two), workers=2)
+    assert [p.name for p in paths1] == [p.name for p in paths2] == ["p.gif", "a.gif", "s.gif"]
+    for a, b in zip(paths1, paths2):
+        assert a.read_bytes() == b.read_bytes() and Image.open(a).n_frames > 3, a.name
+    with pytest.raises(A.AnimationError, match="unknown GIF kind"):
+        A.render_gifs([("movie", (), {})])

@@ -14,6 +14,7 @@ Public functions
 :func:`poses`            the world points drawn at one sample (links, ghost)
 :func:`episode_gif`      one controller's episode as a GIF
 :func:`side_by_side_gif` several episodes of one scenario side by side, one time axis
+:func:`render_gifs`      a report's GIFs, in several processes
 
 Frame size: each panel is :data:`PANEL_W` × :data:`PANEL_H` pixels (480 × 480);
 a side-by-side GIF is the panels in a row.  Frames are played in real time
@@ -38,7 +39,7 @@ from envs.scoring import WINDOW_S as BALANCE_WINDOW_S
 from ..run.rollout import ARM_ID, PENDULUM_ID, make_env
 
 __all__ = ["PANEL_W", "PANEL_H", "FRAME_S", "AnimationError", "Scene", "scene_for", "frame_indices", "poses",
-           "episode_gif", "side_by_side_gif"]
+           "episode_gif", "side_by_side_gif", "render_gifs"]
 
 PANEL_W, PANEL_H = 480, 480          # px per panel
 SS = 2                               # supersampling factor (drawn at SS×, reduced: smooth lines)
@@ -386,3 +387,31 @@ def side_by_side_gif(path, scene: Scene, episodes: Sequence[Mapping], condition:
     idx0 = frame_indices(t_ref, frame_s)
     idxs = [np.minimum(np.searchsorted(p.t, t_ref[idx0] - 1e-9), len(p.t) - 1) for p in panels]
     return _write_gif(path, _frames(panels, idxs, title or None), int(round(1000 * frame_s)))
+
+
+_RENDER = {"episode": episode_gif, "side_by_side": side_by_side_gif}
+
+
+def _render_one(task) -> Path:
+    kind, args, kwargs = task
+    return _RENDER[kind](*args, **kwargs)
+
+
+def render_gifs(tasks: Sequence[tuple[str, tuple, dict]], workers: int = 1) -> list[Path]:
+    """Write the GIFs of ``tasks``, each ``(kind, args, kwargs)`` of :func:`episode_gif` (kind ``"episode"``) or
+    :func:`side_by_side_gif` (``"side_by_side"``), in up to ``workers`` processes ('spawn'); returns their paths
+    in order.
+
+    A GIF costs about 1.6 CPU s (200 frames of the pendulum or 160 of the arm) and a report has one per
+    controller and scenario, so they are most of a report's time; they are drawn apart from each other, and
+    each file is the same bytes whatever the worker count (the same code on the same trace; tested)."""
+    tasks = list(tasks)
+    bad = sorted({t[0] for t in tasks} - set(_RENDER))
+    if bad:
+        raise AnimationError(f"unknown GIF kind(s) {bad}; known: {sorted(_RENDER)}")
+    if workers <= 1 or len(tasks) <= 1:
+        return [_render_one(t) for t in tasks]
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+    with ProcessPoolExecutor(min(int(workers), len(tasks)), mp_context=mp.get_context("spawn")) as pool:
+        return list(pool.map(_render_one, tasks))

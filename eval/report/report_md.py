@@ -70,9 +70,11 @@ def _label(r):
     return f"{r['controller']} ({r['kind']})"
 
 
-def write_all(out: Path, doc: dict, showcase: dict, plots: bool = True) -> None:
-    """results.csv, report.md, plots/*.png, gifs/*.gif (results.json is written by the caller)."""
+def write_all(out: Path, doc: dict, showcase: dict, plots: bool = True, workers: int = 1) -> None:
+    """results.csv, report.md, plots/*.png, gifs/*.gif (results.json is written by the caller); the GIFs in
+    up to ``workers`` processes (:func:`eval.report.animate.render_gifs`: the same files whatever the count)."""
     out = Path(out)
+    gif_tasks: list = []
     out.mkdir(parents=True, exist_ok=True)
     records = doc["records"]
     write_text(out / "results.csv", csv_text(records))
@@ -123,7 +125,7 @@ def write_all(out: Path, doc: dict, showcase: dict, plots: bool = True) -> None:
                 p = P.heatmaps(out / "plots" / f"{scen}_heatmap.png",
                                f"{scen}: success rate over disturbance amplitude × frequency", amps, freqs, grids)
                 figs[scen].append(str(p.relative_to(out)))
-            gifs[scen], compare[scen] = _animations(out, scen, env_id, recs, ctrls, showcase)
+            gifs[scen], compare[scen] = _animations(out, scen, env_id, recs, ctrls, showcase, gif_tasks)
         robust = doc.get("robustness") or []
         if robust:
             figs["_robustness"] = [str(p.relative_to(out)) for p in _criteria_heatmaps(out, doc, P)
@@ -131,6 +133,9 @@ def write_all(out: Path, doc: dict, showcase: dict, plots: bool = True) -> None:
         if (doc.get("aggregates") or {}).get("tasks"):  # eval.stats.aggregates (rliable)
             figs["_aggregates"] = [str(AG.write_figure(out / "plots" / "aggregates.png",
                                                        doc["aggregates"]).relative_to(out))]
+        if gif_tasks:
+            from . import animate as A
+            A.render_gifs(gif_tasks, workers)
     doc["figures"] = AG.figure_sources(doc, figs, showcase)  # provenance: seeds and records of every figure
     text = report_text(doc, scen_order, figs, gifs, compare)
     write_text(out / "report.md", text)
@@ -166,8 +171,9 @@ def best_of(recs, kind: str, condition: str, env_id: str):
     return min(cand, key=key)["controller"]
 
 
-def _animations(out, scen, env_id, recs, ctrls, showcase):
-    """One GIF per controller with a showcase trace, and best baseline vs best agent side by side."""
+def _animations(out, scen, env_id, recs, ctrls, showcase, tasks):
+    """One GIF per controller with a showcase trace, and best baseline vs best agent side by side: their
+    paths, and their drawing appended to ``tasks`` (:func:`eval.report.animate.render_gifs`)."""
     from . import animate as A
     scenes: dict[str, Any] = {}
 
@@ -187,8 +193,9 @@ def _animations(out, scen, env_id, recs, ctrls, showcase):
         sh = showcase.get((scen, c))
         if sh is None or "trace" not in sh:
             continue
-        p = A.episode_gif(out / "gifs" / f"{scen}_{c}.gif", scene(sh["condition"]), sh["trace"], c,
-                          sh["condition"], note=note(c, sh))
+        p = out / "gifs" / f"{scen}_{c}.gif"
+        tasks.append(("episode", (p, scene(sh["condition"]), sh["trace"], c, sh["condition"]),
+                      {"note": note(c, sh)}))
         gifs.append((c, str(p.relative_to(out))))
     compare = None
     shown = [showcase[(scen, c)] for c in ctrls if (scen, c) in showcase]
@@ -201,8 +208,8 @@ def _animations(out, scen, env_id, recs, ctrls, showcase):
                     "note": f"best {k}: {main} {_fmt(_record(recs, cond, c)['metrics'][main], main)}\n"
                             + note(c, showcase[(scen, c)])}
                    for c, k in zip(pair, ("baseline", "agent"))]
-            p = A.side_by_side_gif(out / "gifs" / f"{scen}_best-baseline-vs-best-agent.gif", scene(cond), eps, cond,
-                                   title=f"{scen}: best baseline vs best agent")
+            p = out / "gifs" / f"{scen}_best-baseline-vs-best-agent.gif"
+            tasks.append(("side_by_side", (p, scene(cond), eps, cond), {"title": f"{scen}: best baseline vs best agent"}))
             compare = (f"{pair[0]} vs {pair[1]}", str(p.relative_to(out)))
     return gifs, compare
 
