@@ -44,7 +44,12 @@ Modules (docs/layout.md): :mod:`eval.run.prepare` (the checks, then
 :mod:`eval.run.provenance`, :mod:`eval.report.report_md` (files).
 
 Exit status: 0 done; 2 bad input or an unreachable cluster (nothing ran); 3 jobs
-failed even after their retries (nothing written).
+failed even after their retries (results.json not written); 130 interrupted (Ctrl-C).
+
+An interrupted run resumes: each job's results are kept in ``DIR/partial/`` as the job ends
+(:mod:`eval.run.journal`), and the same command again runs only the jobs that are missing, with the
+same numbers; a changed argument, controller or code runs a job again.  The folder is removed once
+results.json is written.
 
 Output in DIR (each file written atomically): ``results.json``,
 ``results.csv``, ``report.md``, ``report.html`` (the same, one static page), ``plots/*.png``, ``gifs/*.gif``.
@@ -68,6 +73,7 @@ from .report.files import write_json
 from .run import suites as S
 from .run.controllers import EvalError, agents_module, manifest_arg
 from .run.executors import EXECUTORS, make_executor
+from .run.journal import PARTIAL_DIR, Journal
 from .run.prepare import EvalArgs, prepare
 from .run.rollout import DEFAULT_ENGINE, ENGINES
 from .run.provenance import git_info, host_info, versions
@@ -171,23 +177,40 @@ def run(args: EvalArgs) -> int:
         print(f"python -m eval: error: {e}", file=sys.stderr)
         return 2
     out = Path(args.out)
+    journal = Journal(out, jobs)
+    before = journal.load()   # the jobs an interrupted run of the same command finished (eval.run.journal)
+    todo = [j for j in jobs if j["id"] not in before]
     n_ep = sum(len(j["episodes"]) for j in jobs)
     ctrl_desc = {e: [u["key"] for u in us] for e, us in units.items()}
     where = "on " + (f"the Ray cluster at {executor.address}" if getattr(executor, "address", None) else
                      f"{args.workers} {'Ray CPU(s)' if args.executor == 'ray' else 'worker(s)'}")
     print(f"suite {suite['name']}: {n_ep} episodes in {len(jobs)} jobs {where}; controllers {ctrl_desc}",
           file=sys.stderr)
-    for n in notes:
+    for n in notes + journal.notes:
         print(f"note: {n}", file=sys.stderr)
+    if before:
+        print(f"note: resuming: {len(before)} of {len(jobs)} jobs ({sum(len(r) for r, _ in before.values())} "
+              f"episodes) finished by an interrupted run of this command are read from {out / PARTIAL_DIR}",
+              file=sys.stderr)
     t_prep, c_prep = time.time() - t_start, time.process_time() - c_start
     try:
-        done = executor.map(jobs, progress=not args.quiet)
+        ran = executor.map(todo, progress=not args.quiet, on_done=journal.save) if todo else []
         exec_info = executor.describe()
-    except EvalError as e:  # jobs that failed (eval.run.executors.JobsFailed): nothing is written
+    except EvalError as e:  # jobs that failed (eval.run.executors.JobsFailed): results.json is not written
         print(f"python -m eval: error: {e}", file=sys.stderr)
+        kept = len(journal.load())
+        if kept:
+            print(f"note: {kept} of {len(jobs)} jobs finished and are kept in {out / PARTIAL_DIR}: the same "
+                  "command again runs only the others", file=sys.stderr)
         return 3
+    except KeyboardInterrupt:
+        print(f"\npython -m eval: interrupted; the jobs that finished are kept in {out / PARTIAL_DIR}: the same "
+              "command again runs only the others", file=sys.stderr)
+        return 130
     finally:
         executor.close()
+    done_by_id = {**before, **{j["id"]: r for j, r in zip(todo, ran)}}
+    done = [done_by_id[j["id"]] for j in jobs]
     t_run = time.time() - t_start - t_prep
     results = {j["id"]: res for j, (res, _) in zip(jobs, done)}
     records, showcase = aggregate(suite, units, slots, jobs, results, stratified=args.bootstrap == "stratified")
@@ -200,6 +223,8 @@ def run(args: EvalArgs) -> int:
                      "cpu_s_in_jobs": round(float(sum(s for _, s in done)), 2), "prepare_cpu_s": round(c_prep, 2)}
     if getattr(executor, "startup_s", None) is not None:
         doc["timing"]["executor_startup_s"] = round(executor.startup_s, 2)
+    if before:  # their CPU seconds (in cpu_s_in_jobs) were spent by the interrupted run
+        doc["timing"]["resumed_jobs"] = len(before)
     write_json(out / "results.json", doc)  # first: the numbers survive a failing plot
     report.write_all(out, doc, showcase, plots=not args.no_plots, workers=args.workers)
     doc["timing"]["report_s"] = round(time.time() - t_rep, 2)
@@ -207,6 +232,7 @@ def run(args: EvalArgs) -> int:
     doc["timing"]["report_cpu_s"] = round(_cpu_with_children() - c_rep, 2)
     doc["timing"]["wall_s"] = round(time.time() - t_start, 2)
     write_json(out / "results.json", doc)
+    journal.clear()   # results.json holds every job now
     print(f"wrote {out / 'report.md'} ({doc['timing']['wall_s']:.1f} s)", file=sys.stderr)
     return 0
 

@@ -118,7 +118,9 @@ class Executor:
         """Acquire the workers (may raise EvalError: e.g. an unreachable cluster)."""
         return self
 
-    def map(self, jobs: Sequence[dict], progress: bool = True) -> list[tuple[list[dict], float]]:
+    def map(self, jobs: Sequence[dict], progress: bool = True, on_done=None) -> list[tuple[list[dict], float]]:
+        """``[(results, seconds)]`` in the order of ``jobs``; ``on_done(job, results, seconds)``, if given, is
+        called in this process as each job ends (:class:`eval.run.journal.Journal` keeps it on disk)."""
         raise NotImplementedError
 
     def close(self) -> None:
@@ -140,9 +142,11 @@ class LocalExecutor(Executor):
 
     name = "local"
 
-    def map(self, jobs, progress=True):
+    def map(self, jobs, progress=True, on_done=None):
         jobs = _with_test_hook(jobs)
         out: dict[int, tuple] = {}
+        by_id = {j["id"]: j for j in jobs}
+        finished = (lambda jid, res, secs: on_done(by_id[jid], res, secs)) if on_done else (lambda *a: None)
         bar = _bar(jobs, progress)
         try:
             if self.workers <= 1:
@@ -151,19 +155,20 @@ class LocalExecutor(Executor):
                     for j in _longest_first(jobs):
                         jid, res, secs = run_job(j)
                         out[jid] = (res, secs)
+                        finished(jid, res, secs)
                         bar.update(len(res))
                 finally:
                     forget_policies()   # the agents loaded in the caller's process: not kept past this run
             else:
-                self._pool_map(jobs, out, bar)
+                self._pool_map(jobs, out, bar, finished)
         finally:
             bar.close()
         return [out[j["id"]] for j in jobs]
 
-    def _pool_map(self, jobs, out, bar):
+    def _pool_map(self, jobs, out, bar, finished):
         import multiprocessing as mp
         ctx = mp.get_context("spawn")
-        lost = self._run_pool(ctx, self.workers, _longest_first(jobs), out, bar)
+        lost = self._run_pool(ctx, self.workers, _longest_first(jobs), out, bar, finished)
         if lost:
             # a dead worker breaks the whole pool: which of its jobs killed it is unknown, so each
             # unfinished job runs again alone (one process each), up to max_retries times
@@ -172,14 +177,14 @@ class LocalExecutor(Executor):
         failed = []
         for j in lost:
             for _ in range(self.max_retries):
-                if not self._run_pool(ctx, 1, [j], out, bar):
+                if not self._run_pool(ctx, 1, [j], out, bar, finished):
                     break
             else:
                 failed.append((j, f"its worker died on each of {self.max_retries + 1} attempt(s)"))
         if failed:
             raise JobsFailed(failed, self.name)
 
-    def _run_pool(self, ctx, n, jobs, out, bar) -> list[dict]:
+    def _run_pool(self, ctx, n, jobs, out, bar, finished) -> list[dict]:
         """Run ``jobs`` on a pool of ``n`` processes; return those lost to a dead worker."""
         lost = []
         with ProcessPoolExecutor(n, mp_context=ctx, initializer=set_threads) as pool:
@@ -197,6 +202,7 @@ class LocalExecutor(Executor):
                     except Exception as e:  # raised inside the job: a bug, not retried
                         raise JobsFailed([(j, f"{type(e).__name__}: {e}")], self.name) from e
                     out[jid] = (res, secs)
+                    finished(jid, res, secs)
                     bar.update(len(res))
         return sorted(lost, key=lambda j: j["id"])
 
@@ -308,7 +314,7 @@ class RayExecutor(Executor):
             d["nodes"] = sum(1 for n in self._ray.nodes() if n.get("Alive"))
         return d
 
-    def map(self, jobs, progress=True):
+    def map(self, jobs, progress=True, on_done=None):
         ray = self._ray
         from ray import exceptions as rex
         jobs = _with_test_hook(jobs)
@@ -336,6 +342,8 @@ class RayExecutor(Executor):
                         failed.append((j, f"{type(e).__name__}: {e}"))
                         continue
                     out[jid] = (res, secs)
+                    if on_done:
+                        on_done(j, res, secs)
                     bar.update(len(res))
         finally:
             bar.close()
