@@ -35,7 +35,8 @@ context, default the number of CPUs) or ``ray`` (Ray tasks on the cluster at
 CPUs; docs/cluster.md).  Each job is self-contained (its own envs, seeds and
 controller), and results are ordered by job, so the numbers do not depend on
 the executor or ``--workers``.  Jobs whose worker died are run again
-(``--retries``); if any still fails, nothing is written.
+(``--retries``); if any still fails, results.json is not written (the finished jobs are kept for a
+rerun, below).
 
 Modules (docs/layout.md): :mod:`eval.run.prepare` (the checks, then
 :mod:`eval.run.controllers`: what ``--controllers`` means, and

@@ -1,5 +1,5 @@
 """The executors (eval.run.executors) through the real command: the same numbers on the local pool and on a
-two-node Ray cluster, lost workers retried, jobs that keep dying reported with nothing written, and an
+two-node Ray cluster, lost workers retried, jobs that keep dying reported with no results written, and an
 unreachable cluster refused before any job starts.
 
 The cluster is ``ray.cluster_utils.Cluster`` with two nodes of one CPU each on this machine (so the
@@ -91,11 +91,14 @@ def test_job_that_always_dies_fails_and_writes_nothing(cluster, tmp_path):
     p = run_eval(*SHORT, "--out", tmp_path / "out", "--executor", "ray", "--ray-address", cluster,
                  "--retries", 1, env={"EVAL_TEST_KILL_JOB": f"2:always:{tmp_path / 'marker'}"})
     assert p.returncode == 3, p.stderr[-3000:]
-    assert "1 job(s) failed" in p.stderr and "nothing was written" in p.stderr, p.stderr[-3000:]
+    assert "1 job(s) failed" in p.stderr and "results.json was not written" in p.stderr, p.stderr[-3000:]
     # the job is named by scenario, controller and seeds (job 2: the pendulum's zero)
     assert "job 2 (pendulum-paper-start × zero, seeds [1000])" in p.stderr, p.stderr[-3000:]
     assert "its worker died on each of 2 attempt(s)" in p.stderr, p.stderr[-3000:]
-    assert not (tmp_path / "out").exists()
+    # no results and no report; the other jobs are kept for a rerun (eval.run.journal, tests/test_journal.py)
+    assert sorted(q.name for q in (tmp_path / "out").iterdir()) == ["partial"]
+    kept = list((tmp_path / "out" / "partial").glob("job-*.pkl"))
+    assert len(kept) == 3 and f"3 of 4 jobs finished and are kept in" in p.stderr, p.stderr[-3000:]
 
 
 def test_unreachable_cluster_is_an_error_before_any_job(tmp_path):

@@ -16,7 +16,8 @@ A worker that dies (killed process, lost node) costs only the jobs it was
 running: they are run again, up to ``max_retries`` times (Ray: the tasks'
 ``max_retries``; local: each job of the broken pool again in a process of its own).  Jobs that
 still fail raise :class:`JobsFailed`, which names each (scenario, controller,
-seeds); the caller then writes nothing.  An exception raised inside a job (a
+seeds); the caller then writes no results (python -m eval keeps the jobs that finished,
+:mod:`eval.run.journal`, so that the same command resumes).  An exception raised inside a job (a
 bug, not a lost worker) is not retried.
 
 Test hook: ``EVAL_TEST_KILL_JOB="<job id>:<once|always>:<marker folder>"`` makes
@@ -58,7 +59,8 @@ class JobsFailed(EvalError):
     def __init__(self, failed: list[tuple[dict, str]], executor: str):
         self.failed = failed
         lines = [f"  {describe_job(j)}: {msg}" for j, msg in failed]
-        super().__init__(f"{len(failed)} job(s) failed on the {executor} executor; nothing was written:\n"
+        super().__init__(f"{len(failed)} job(s) failed on the {executor} executor; results.json was not "
+                         "written:\n"
                          + "\n".join(lines))
 
 
