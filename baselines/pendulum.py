@@ -219,8 +219,16 @@ def state_feedback_torques(gains, x):
 
 def capture_predictions(predict_rows, limits, x) -> np.ndarray:
     """:meth:`SwitchingController.predicted_captures` from the 2 s transition rows ``predict_rows``
-    ((1, 201, 2, 4) for one model, (n, 201, 2, 4) for a model per row) and the limits (2,): (n,) bool."""
-    peaks = np.max(np.abs((predict_rows @ x[:, None, :, None])[..., 0]), axis=1)
+    ((1, 201, 2, 4) for one model, (n, 201, 2, 4) for a model per row) and the limits (2,): (n,) bool.
+
+    The products are ``numpy.einsum``'s sum over the four states in order, the same floats as the stacked
+    ``predict_rows @ x`` it replaced and as the scalar path's ``(201, 2, 4) @ x`` (tests/test_speed_equivalence.py),
+    at about a quarter of the stacked product's CPU (201 tiny matrix products a row)."""
+    if predict_rows.shape[0] == 1:
+        y = np.einsum("tij,nj->nti", predict_rows[0], x)
+    else:
+        y = np.einsum("ntij,nj->nti", predict_rows, x)
+    peaks = np.max(np.abs(y), axis=1)
     return np.all(peaks < limits, axis=1)
 
 

@@ -121,6 +121,37 @@ def _hybrid_reference_act(ctrl, obs):
     return np.array([tau / ctrl.torque_limit])
 
 
+def test_capture_predictions_equal_the_matrix_products_they_replaced():
+    """baselines.pendulum.capture_predictions (einsum) gives the floats of the stacked ``predict_rows @ x`` it
+    replaced and of the scalar path's ``(201, 2, 4) @ x`` (SwitchingController.predicted_capture), bit for bit:
+    one model for the batch and a model per row, on the controller's own transition rows and on random rows
+    spanning eight decades."""
+    from baselines import pendulum as P
+    from envs.models import PendulumParams
+
+    def old(rows, lim, x):
+        return np.max(np.abs((rows @ x[:, None, :, None])[..., 0]), axis=1)
+
+    sw = P.SwitchingController(PendulumParams(), 2.0, entry="predicted")
+    rng = np.random.default_rng(5)
+    cases = [(sw._predict_rows[None], rng.standard_normal((64, 4)) * [0.2, 0.05, 2.0, 0.5])]
+    for k in range(12):
+        n = int(rng.integers(1, 80))
+        m = 1 if k % 3 == 0 else n
+        rows = rng.standard_normal((m, 201, 2, 4)) * 10.0 ** rng.uniform(-4, 4, (m, 201, 2, 4))
+        cases.append((rows, rng.standard_normal((n, 4)) * 10.0 ** rng.uniform(-4, 3, (n, 4))))
+    lim = np.array([math.radians(9.5), 0.3])
+    for rows, x in cases:
+        want = old(rows, lim, x)
+        y = (np.einsum("tij,nj->nti", rows[0], x) if rows.shape[0] == 1 else np.einsum("ntij,nj->nti", rows, x))
+        got = np.max(np.abs(y), axis=1)
+        assert np.array_equal(got, want)
+        assert np.array_equal(P.capture_predictions(rows, lim, x), np.all(want < lim, axis=1))
+        if rows.shape[0] == 1:   # the scalar path, one state at a time
+            for i in range(min(len(x), 8)):
+                assert np.array_equal(np.max(np.abs(rows[0] @ x[i]), axis=0), want[i])
+
+
 def test_pendulum_baselines_equal_reference_formulas():
     from baselines.pendulum import StateFeedback, SwitchingController, virtual_state
     from envs.params import PendulumParams
