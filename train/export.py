@@ -43,7 +43,7 @@ from envs.files import write_json_atomic
 
 from .convert import CONVERTED, ConvertError, sbx_to_sb3
 
-__all__ = ["ExportArgs", "ExportError", "export", "main"]
+__all__ = ["ExportArgs", "ExportError", "export", "put_entry", "main"]
 
 
 class ExportError(ValueError):
@@ -85,6 +85,27 @@ def trial_run_dir(sweep_dir: Path, trial: str) -> tuple[Path, dict]:
             raise ExportError(f"{table}: no trial {trial!r}; trials: {[r['trial_id'] for r in rows]}")
         row = match[0]
     return Path(row["run_dir"]), row
+
+
+def put_entry(manifest_path: Path, name: str, entry: dict, top: dict | None = None) -> None:
+    """Write one agent's entry (and the top-level fields ``top``) into the manifest, keeping every other entry.
+
+    The file is read again under an exclusive lock (``<manifest>.lock``, ``fcntl.flock``) and written
+    atomically before the lock is released, so that exports running at the same time (the seeds of a group,
+    each scored for about a minute between reading the manifest and writing it) add their entries instead of
+    the last one to finish dropping the others'."""
+    import fcntl
+    manifest_path = Path(manifest_path)
+    manifest_path.parent.mkdir(parents=True, exist_ok=True)
+    with open(manifest_path.with_name(manifest_path.name + ".lock"), "a") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            doc = json.loads(manifest_path.read_text()) if manifest_path.is_file() else {"agents": {}}
+            doc.update(top or {})
+            doc.setdefault("agents", {})[name] = entry
+            write_json_atomic(manifest_path, doc, indent=1, sort_keys=True)
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
 
 
 def export(a: ExportArgs) -> dict:
@@ -195,8 +216,8 @@ def export(a: ExportArgs) -> dict:
     else:
         doc.setdefault("note", "User agents (python -m train.export); agents.load adds them to the committed "
                                "manifest. Not committed (gitignored).")
-    doc["agents"][a.name] = entry
-    write_json_atomic(manifest_path, doc, indent=1, sort_keys=True)  # files verifiable now
+    top = {k: doc[k] for k in ("eval_seeds", "security", "note") if k in doc}
+    put_entry(manifest_path, a.name, entry, top)  # files verifiable now
     pol = agents.load(a.name, manifest=[agents.MANIFEST, manifest_path] if others else manifest_path)
     if a.no_score:
         print(f"{a.name} -> {manifest_path} (group {group!r}), not scored: python -m agents.score {a.name}")
@@ -204,8 +225,7 @@ def export(a: ExportArgs) -> dict:
     entry["score"] = score(pol, seeds=EVAL_SEEDS)
     entry["check"] = check(pol)  # what tests/test_agents.py re-checks
     entry["score_command"] = f"python -m agents.score {a.name}"
-    doc["agents"][a.name] = entry
-    write_json_atomic(manifest_path, doc, indent=1, sort_keys=True)
+    put_entry(manifest_path, a.name, entry, top)
     print(f"{a.name} -> {manifest_path} (group {group!r})", json.dumps(entry["score"]))
     return entry
 
