@@ -56,7 +56,7 @@ def test_shipped_sweep_files_are_valid():
         tasks.add((sw.algos[0], sw.env_ids[0]))
     assert tasks >= {(a, e) for a in ("ppo", "sac", "td3") for e in (PEN, ARM)}
     # the randomized groups' searches: 24 trials, two tuning seeds, the objective on the randomized task
-    for name in ("ppo-rand-arm", "ppo-res-rand-dip", "ppo-res-hist-1f-dip"):
+    for name in ("ppo-rand-arm", "ppo-res-rand-dip", "ppo-res-hist-1f-dip", "sac-hist-1f-dip"):
         sw = load_sweep(ROOT / "agents" / "sweeps" / f"{name}.yml")
         assert sw.num_samples >= 24 and sw.seeds == [20, 21] and sw.multi_seed and sw.eval_randomize, name
         assert "randomized" in sw.conf_file, name

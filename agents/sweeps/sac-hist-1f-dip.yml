@@ -6,7 +6,7 @@
 # What it searches: mostly the recipe's training distribution and memory (the nominal share, the history
 # lengths), since sac-hist-1f-mix and td3-hist-1f-mix, two algorithms on one recipe, reached the same overall
 # score and gap (0.70; docs/pure-agents.md), and ppo-res-hist-1f-dip's search of learning settings found nothing
-# above its centre; then SAC's learning rate, discount, batch and the shaping's two main weights.
+# above its centre; then SAC's learning rate, discount, batch, the control rate and the shaping's two main weights.
 # Objective as ppo-res-hist-1f-dip.yml's: the balanced fraction on the recipe's one-factor randomized draws minus
 # RMS(theta1 - 90 deg)/100, averaged over the tuning seeds 20 and 21 (apart from eval/seeds.json and agents.score's
 # seeds).  No held-out condition is drawn.
@@ -34,6 +34,7 @@ search:
   env_wrapper.ObsActionHistory.action_steps: {choice: [2, 3, 5, 8]}
   learning_rate: {loguniform: [3.0e-4, 2.0e-3]}
   gamma: {choice: [0.99, 0.995, 0.998]}
+  env_kwargs.control_hz: {choice: [50.0, 100.0]}
   batch_size: {choice: [256, 512]}
   env_wrapper.PendulumAliveBonus.alive_bonus: {uniform: [1.0, 3.0]}
   env_wrapper.PendulumAliveBonus.w_wall: {uniform: [0.5, 3.0]}
