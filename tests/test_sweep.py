@@ -43,8 +43,15 @@ BASE = {"algo": "ppo", "env_id": PEN, "seeds": [0], "timesteps": 2000}
 
 def test_shipped_sweep_files_are_valid():
     """Every shipped file loads and validates (keys, Optuna space, overrides, trial configs built)."""
+    import importlib.util
+    has_sbx = importlib.util.find_spec("sbx") is not None
     tasks = set()
     for path in SHIPPED:
+        if not has_sbx and "algo: sbx-" in path.read_text():
+            # an SBX search without sbx-rl (make test's set-up): refused before anything runs, naming the package
+            with pytest.raises(SweepError, match="needs the optional package 'sbx-rl'.*make setup-sbx"):
+                load_sweep(path)
+            continue
         sw = load_sweep(path)
         # at least 6 trials: the SAC files were sized to 6 for the session that ran them (their tables carry the sha256)
         assert sw.kind == "search" and sw.num_samples >= 6 and sw.scheduler["type"] == "asha", path.name
@@ -56,7 +63,7 @@ def test_shipped_sweep_files_are_valid():
         tasks.add((sw.algos[0], sw.env_ids[0]))
     assert tasks >= {(a, e) for a in ("ppo", "sac", "td3") for e in (PEN, ARM)}
     # the randomized groups' searches: 24 trials, two tuning seeds, the objective on the randomized task
-    for name in ("ppo-rand-arm", "ppo-res-rand-dip", "ppo-res-hist-1f-dip", "sac-hist-1f-dip"):
+    for name in ("ppo-rand-arm", "ppo-res-rand-dip", "ppo-res-hist-1f-dip") + (("sac-hist-1f-dip",) if has_sbx else ()):
         sw = load_sweep(ROOT / "agents" / "sweeps" / f"{name}.yml")
         assert sw.num_samples >= 24 and sw.seeds == [20, 21] and sw.multi_seed and sw.eval_randomize, name
         assert "randomized" in sw.conf_file, name
