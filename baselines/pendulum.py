@@ -222,8 +222,7 @@ def capture_predictions(predict_rows, limits, x) -> np.ndarray:
     ((1, 201, 2, 4) for one model, (n, 201, 2, 4) for a model per row) and the limits (2,): (n,) bool.
 
     The products are ``numpy.einsum``'s sum over the four states in order, the same floats as the stacked
-    ``predict_rows @ x`` it replaced and as the scalar path's ``(201, 2, 4) @ x`` (tests/test_speed_equivalence.py),
-    at about a quarter of the stacked product's CPU (201 tiny matrix products a row)."""
+    ``predict_rows @ x`` it replaced and as the scalar path's ``(201, 2, 4) @ x`` (tests/test_speed_equivalence.py)."""
     if predict_rows.shape[0] == 1:
         y = np.einsum("tij,nj->nti", predict_rows[0], x)
     else:

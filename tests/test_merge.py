@@ -113,7 +113,7 @@ def test_runs_that_disagree_are_refused_by_name(committed, spoil, message):
     base = _part(committed, {"arm-mvc", "arm-ecc", "dip-sfc", "dip-hybrid"})
     add = _part(committed, {"ppo-res", "sac", "ppo-rand"})
     spoil(add)
-    with pytest.raises(MergeError, match=None) as e:
+    with pytest.raises(MergeError) as e:
         merge([("base", base), ("added", add)])
     assert message in str(e.value), str(e.value)
 
