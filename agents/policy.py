@@ -24,6 +24,12 @@ reset), and the action recorded is the one the wrapper saw in training (after th
 the wrappers outside it, clipped to [-1, 1]).  A recurrent agent with a history is refused (one ``state``
 per agent).
 
+An agent trained with :class:`agents.wrappers.BaselinePrior` (a classical baseline inside the agent, the
+network adding a residual) has the baseline carried the same way: ``state`` is a :class:`PriorState`, the
+baseline controller in its batch form (one row per row of the batch, started by ``episode_start``) and the
+state of the rest (None, the LSTM's or the history's); ``state=None`` builds a fresh baseline.  The baseline
+is the innermost wrapper (it sees the raw observation and gives the env action last).
+
 Security: a stable-baselines3 zip and a VecNormalize pickle execute pickled
 code when loaded.  :func:`agents.load` loads only files whose sha256 matches
 ``agents/trained/manifest.json``; :func:`load_run` (a fresh training run of
@@ -40,10 +46,11 @@ import yaml
 
 from .algos import RECURRENT, algo_class
 from .inference import InferenceOnlyError, deterministic_actor, load_model  # noqa: F401  (re-exported)
-from .wrappers import action_transforms, obs_transforms, raw_obs_dim, split_history
+from .wrappers import action_transforms, get_wrapper, normalize_spec, obs_transforms, raw_obs_dim, split_history
+from .wrappers.priors import BaselinePrior, PriorError
 from .wrappers.history import fresh_history, history_dim, push, stack_history
 
-__all__ = ["INTERFACE_KEYS", "Policy", "build_policy", "interface_kwargs",
+__all__ = ["INTERFACE_KEYS", "Policy", "PriorState", "baseline_prior", "build_policy", "interface_kwargs",
            "load_run", "read_obs_stats", "sha256_of"]
 
 #: env kwargs that change what an observation/action means or when it is taken:
@@ -83,6 +90,43 @@ def _eval_mode_once(model) -> None:
             original(mode)
             current[0] = bool(mode)
     policy.set_training_mode = set_training_mode
+
+
+class PriorState:
+    """The ``state`` of an agent with a :class:`~agents.wrappers.BaselinePrior`: ``controller``, the baseline
+    holding one row per row of the batch, and ``inner``, the state of the rest of the agent (None, an LSTM's
+    ``(h, c)``, a history's ``(obs_prev, act_prev)``)."""
+
+    __slots__ = ("controller", "inner")
+
+    def __init__(self, controller, inner=None):
+        self.controller, self.inner = controller, inner
+
+    def __repr__(self):
+        return f"PriorState({getattr(self.controller, 'name', self.controller)!r}, rows={getattr(self.controller, 'rows', None)})"
+
+
+def baseline_prior(spec) -> dict | None:
+    """The checked kwargs ``{"controller", "scale"}`` of the spec's :class:`~agents.wrappers.BaselinePrior`, or None.
+
+    Raises
+    ------
+    PriorError
+        More than one, or a wrapper inside it (before it in the list) that transforms observations or actions
+        or holds a history: the baseline must see the raw observation and give the env its action last.
+    """
+    items = normalize_spec(spec)
+    at = [i for i, (n, _) in enumerate(items) if getattr(get_wrapper(n), "carries_controller", False)]
+    if not at:
+        return None
+    if len(at) > 1:
+        raise PriorError(f"an env_wrapper spec takes one BaselinePrior, this one has {len(at)}")
+    for name, _ in items[:at[0]]:
+        cls = get_wrapper(name)
+        if hasattr(cls, "transform") or hasattr(cls, "transform_action") or getattr(cls, "stateful", False):
+            raise PriorError(f"BaselinePrior must be the innermost wrapper that touches observations or actions; "
+                             f"{name} is inside it (list it after BaselinePrior)")
+    return BaselinePrior.check_kwargs(**items[at[0]][1])
 
 
 class Policy:
@@ -134,6 +178,8 @@ class Policy:
         self._action_transforms = action_transforms(inside)
         self._outer_action_transforms = action_transforms(outside)
         self.meta = dict(meta or {})
+        self.prior = baseline_prior(wrapper)   # None, or the BaselinePrior's kwargs
+        self._prior_env = None
         self.recurrent = algo in RECURRENT
         self._act = None if self.recurrent else deterministic_actor(model)
         if self.recurrent != hasattr(getattr(model, "policy", None), "lstm_hidden_state_shape"):
@@ -200,6 +246,42 @@ class Policy:
         return x.astype(np.float32)
 
     def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        """Action(s) in [−1, 1] and the state (:meth:`predict_network`); an agent with a
+        :class:`~agents.wrappers.BaselinePrior` adds its baseline's action, the baseline carried in a
+        :class:`PriorState` (None: a fresh one, every row started)."""
+        if self.prior is None:
+            return self.predict_network(obs, state, episode_start, deterministic)
+        if state is not None and not isinstance(state, PriorState):
+            raise ValueError(f"{self.name}: the state of an agent with BaselinePrior is the PriorState predict "
+                             f"returned (or None at an episode's start), got {type(state).__name__}")
+        action, inner = self.predict_network(obs, None if state is None else state.inner, episode_start,
+                                             deterministic)
+        raw = np.asarray(obs, dtype=np.float32)
+        single = raw.ndim == 1
+        raw = raw[None] if single else raw
+        n = raw.shape[0]
+        controller = None if state is None else state.controller
+        if controller is None or getattr(controller, "rows", None) != n:
+            if controller is not None and not np.all(self._episode_start(episode_start, n)):
+                raise ValueError(f"{self.name}: the baseline prior holds {controller.rows} rows, got {n}; a batch "
+                                 f"of another size must start every row")
+            controller = BaselinePrior.make_controller(self.prior["controller"], self._make_prior_env())
+            start = np.ones(n, bool)
+        else:
+            start = self._episode_start(episode_start, n).astype(bool)
+        prior, _ = controller.predict(raw, episode_start=start)
+        a = BaselinePrior.combine(prior, np.asarray(action, np.float32).reshape(n, self.act_dim), self.prior["scale"])
+        return (a[0] if single else a), PriorState(controller, inner)
+
+    def _make_prior_env(self):
+        """The env the baseline prior is built for (its nominal model and control period): the task with this
+        agent's interface kwargs, made once."""
+        if self._prior_env is None:
+            from envs.episode import make_env
+            self._prior_env = make_env(self.env_id, {**self.env_kwargs, "engine": "analytic"})
+        return self._prior_env
+
+    def predict_network(self, obs, state=None, episode_start=None, deterministic=True):
         """Action(s) in [−1, 1] for observation(s) of shape ``(obs_dim,)`` or ``(n, obs_dim)``, and the state.
 
         An MLP agent ignores ``episode_start`` and returns ``state`` as given.  A recurrent agent

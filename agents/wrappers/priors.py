@@ -8,7 +8,12 @@ import numpy as np
 
 from .nominal import nominal_arm, pendulum_lqr_cost_matrix
 
-__all__ = ["ActionScale", "PriorWrapper", "ArmComputedTorque", "PendulumStateFeedback"]
+__all__ = ["ActionScale", "PriorWrapper", "ArmComputedTorque", "PendulumStateFeedback", "BaselinePrior",
+           "PriorError"]
+
+
+class PriorError(ValueError):
+    """Bad kwargs of a prior wrapper, or an env it cannot take."""
 
 
 class ActionScale(gym.ActionWrapper):
@@ -244,3 +249,89 @@ class PendulumStateFeedback(PriorWrapper):
         if blend:  # hand-over: the network's share fades where the prior's grows
             a = a * (1.0 - g).reshape(obs.shape[:-1] + (1,))
         return np.clip(prior + scale * a, -1.0, 1.0).astype(np.float32)
+
+
+class BaselinePrior(gym.Wrapper):
+    """A classical baseline of :mod:`baselines` inside the agent, with its state; the network adds a residual.
+
+    ``env action = clip(b + scale · a, −1, 1)``, ``b`` the baseline's action on the env's raw observation
+    (``baselines.make(controller, env)``: it reads the *nominal* model and the control period from the env,
+    never the randomized plant) and ``a`` the network's action clipped to [−1, 1].  Unlike the stateless
+    priors above (:class:`PendulumStateFeedback`: a fixed gain), the baseline keeps a state across the
+    episode: ``dip-hybrid-adaptive``'s bank of 625 candidate plants and its filtered fit errors, its choice,
+    its switching mode.  That is the point of this prior: on the pendulum four of the six length errors need
+    a controller that identifies the plant (docs/pure-agents.md, "Why lengths"), which a memoryless gain
+    cannot do and the adaptive baseline does; the network is left what the baseline lacks (the delay, the
+    lag, the disturbance's larger amplitudes).
+
+    The baseline sees every observation of the episode, from its first (``episode_start`` at the first step
+    after a reset), in its batch form with one row here, with one row per env in the batched form
+    (:class:`agents.wrappers.vector.VectorBaselinePrior`), and with one row per evaluated episode in
+    :class:`agents.policy.Policy`, which carries the baseline as the ``state`` of ``predict`` (its rows are
+    the episodes of the batch; the baselines' batch form is row for row their scalar form,
+    tests/test_baselines_batched.py).  It must be the innermost wrapper that touches observations or
+    actions (only curricula, which change the env's draws, may be inside it), so that it sees the raw
+    observation and sends the env the final action.
+
+    Parameters
+    ----------
+    env : gym.Env
+        An env of the baseline's task.
+    controller : str
+        A baseline name of :func:`baselines.names` for the env's task.
+    scale : float
+        The residual's range as a fraction of the torque limit, in (0, 2] (2: the network can turn any
+        baseline action into any other).
+    """
+
+    #: the Policy carries this wrapper's baseline as predict's state (:class:`agents.policy.PriorState`)
+    carries_controller = True
+
+    def __init__(self, env: gym.Env, controller: str = "dip-hybrid-adaptive", scale: float = 0.5):
+        super().__init__(env)
+        self.kw = self.check_kwargs(controller=controller, scale=scale)
+        self.controller = self.make_controller(self.kw["controller"], env)
+        self._obs = None
+        self._start = True
+
+    @staticmethod
+    def check_kwargs(controller: str = "dip-hybrid-adaptive", scale: float = 0.5) -> dict:
+        import baselines
+        if not isinstance(controller, str) or controller not in baselines.names():
+            raise PriorError(f"BaselinePrior controller must be a baseline name, one of {baselines.names()}; "
+                             f"got {controller!r}")
+        if isinstance(scale, bool) or not isinstance(scale, (int, float, np.integer, np.floating)) \
+                or not (np.isfinite(float(scale)) and 0 < float(scale) <= 2):
+            raise PriorError(f"BaselinePrior scale must be in (0, 2], got {scale!r}")
+        return {"controller": controller, "scale": float(scale)}
+
+    @staticmethod
+    def make_controller(name: str, env):
+        """The baseline ``name`` for ``env`` (a single env, or a vector env's prototype), refused by name when it
+        runs on another task."""
+        import baselines
+        u = getattr(env, "unwrapped", env)
+        if baselines.env_id_of(name) != getattr(u, "env_id", None):
+            raise PriorError(f"BaselinePrior controller {name!r} runs on {baselines.env_id_of(name)}, not on "
+                             f"{getattr(u, 'env_id', env)!r}")
+        return baselines.make(name, u)
+
+    @staticmethod
+    def combine(prior: np.ndarray, action: np.ndarray, scale: float) -> np.ndarray:
+        """The env action(s) for the baseline's action(s) ``prior`` and the network's ``action``, both ``(..., n_a)``."""
+        a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
+        return np.clip(np.asarray(prior, dtype=np.float64) + float(scale) * a, -1.0, 1.0).astype(np.float32)
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self._obs, self._start = obs, True
+        return obs, info
+
+    def step(self, action):
+        if self._obs is None:
+            raise RuntimeError("BaselinePrior: step() before reset()")
+        prior, _ = self.controller.predict(np.asarray(self._obs, np.float32)[None], episode_start=np.array([self._start]))
+        self._start = False
+        obs, r, term, trunc, info = self.env.step(self.combine(prior[0], action, self.kw["scale"]))
+        self._obs = obs
+        return obs, r, term, trunc, info

@@ -8,7 +8,7 @@ import gymnasium as gym
 from .curricula import ArmPayloadMix, PendulumStartCurriculum, RandomizationCurriculum
 from .history import HistoryError, ObsActionHistory, check_history_kwargs, history_dim
 from .observations import ArmFineError, ArmTrackingError, PendulumFineObs
-from .priors import ActionScale, ArmComputedTorque, PendulumStateFeedback
+from .priors import ActionScale, ArmComputedTorque, BaselinePrior, PendulumStateFeedback
 from .rewards import ArmTrackingReward, PendulumAliveBonus
 
 __all__ = ["WRAPPERS", "get_wrapper", "normalize_spec", "apply_wrappers", "obs_transforms", "action_transforms",
@@ -29,6 +29,7 @@ WRAPPERS = {
     "agents.wrappers.PendulumFineObs": PendulumFineObs,
     "agents.wrappers.ArmFineError": ArmFineError,
     "agents.wrappers.ObsActionHistory": ObsActionHistory,
+    "agents.wrappers.BaselinePrior": BaselinePrior,
 }
 
 

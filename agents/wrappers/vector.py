@@ -28,12 +28,12 @@ from .history import (HistoryError, ObsActionHistory, check_history_kwargs, chec
                       history_dim, push, stack_history)
 from .nominal import pendulum_lqr_cost_matrix
 from .observations import ArmFineError, ArmTrackingError, PendulumFineObs
-from .priors import ActionScale, ArmComputedTorque, PendulumStateFeedback
+from .priors import ActionScale, ArmComputedTorque, BaselinePrior, PendulumStateFeedback
 from .registry import get_wrapper, normalize_spec
 from .rewards import (ArmTrackingReward, PendulumAliveBonus, check_terminate_deg, pendulum_bonus_sum,
                       pendulum_bonus_terms)
 
-__all__ = ["BATCHED", "NOT_BATCHED", "VectorObsTransform", "VectorActionScale", "VectorPrior",
+__all__ = ["BATCHED", "NOT_BATCHED", "VectorObsTransform", "VectorActionScale", "VectorPrior", "VectorBaselinePrior",
            "VectorArmTrackingReward", "VectorPendulumAliveBonus", "VectorPendulumStartCurriculum",
            "VectorRandomizationCurriculum", "VectorObsActionHistory",
            "unbatchable", "apply_vector_wrappers", "reset_rows"]
@@ -138,6 +138,34 @@ class VectorPrior(VectorWrapper):
         if self._obs is None:
             raise RuntimeError(f"{self.single_cls.__name__} (batched): step() before reset()")
         obs, r, term, trunc, info = self.env.step(self.single_cls.transform_action(actions, self._obs, **self.kw))
+        self._obs = obs
+        return obs, r, term, trunc, info
+
+
+class VectorBaselinePrior(VectorWrapper):
+    """:class:`BaselinePrior` over the batch: one baseline in its batch form, one row per env, each row started at
+    the first step after that env's reset (a partial reset starts only its rows)."""
+
+    def __init__(self, env: VectorEnv, controller: str = "dip-hybrid-adaptive", scale: float = 0.5):
+        super().__init__(env)
+        self.single_cls = BaselinePrior
+        self.kw = BaselinePrior.check_kwargs(controller=controller, scale=scale)
+        self.controller = BaselinePrior.make_controller(self.kw["controller"], env.unwrapped.proto)
+        self._obs = None
+        self._start = np.ones(env.num_envs, bool)
+
+    def reset(self, *, seed=None, options=None):
+        obs, info = self.env.reset(seed=seed, options=options)
+        self._start = self._start | reset_rows(self.env, options)
+        self._obs = obs   # a partial reset returns every env's observation (the others unchanged)
+        return obs, info
+
+    def step(self, actions):
+        if self._obs is None:
+            raise RuntimeError("BaselinePrior (batched): step() before reset()")
+        prior, _ = self.controller.predict(np.asarray(self._obs, np.float32), episode_start=self._start.copy())
+        self._start[:] = False
+        obs, r, term, trunc, info = self.env.step(BaselinePrior.combine(prior, actions, self.kw["scale"]))
         self._obs = obs
         return obs, r, term, trunc, info
 
@@ -440,6 +468,7 @@ BATCHED = {
     PendulumStartCurriculum: VectorPendulumStartCurriculum,
     RandomizationCurriculum: VectorRandomizationCurriculum,
     ObsActionHistory: VectorObsActionHistory,
+    BaselinePrior: VectorBaselinePrior,
 }
 
 
