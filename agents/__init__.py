@@ -101,7 +101,8 @@ def groups(env_id: str | None = None, manifest=None) -> dict[str, list[str]]:
 
     A family is the manifest entry's ``group``: the algorithm for plain agents,
     ``<algo>-res`` for residual agents whose policy adds to a model-based prior
-    (:class:`agents.wrappers.ArmComputedTorque`, :class:`agents.wrappers.PendulumStateFeedback`).
+    (:class:`agents.wrappers.ArmComputedTorque`, :class:`agents.wrappers.PendulumStateFeedback`,
+    :class:`agents.wrappers.BaselinePrior`).
 
     With ``env_id=None`` the groups span both envs; pass an env id to compare on one task.
     """

@@ -6,7 +6,8 @@ the :class:`~agents.policy.Policy` can apply it to the raw env observation that
 the evaluation feeds it, exactly as the training env did; the one stateful
 observation wrapper, :class:`~agents.wrappers.history.ObsActionHistory` (the
 last observations and actions), has its buffers carried per row by the Policy's
-``state``.  rl-baselines3-zoo can use them too (``env_wrapper: agents.wrappers.ArmTrackingError``): every
+``state``, and so has the one stateful prior, :class:`~agents.wrappers.priors.BaselinePrior` (a baseline
+controller with its state: :class:`agents.policy.PriorState`).  rl-baselines3-zoo can use them too (``env_wrapper: agents.wrappers.ArmTrackingError``): every
 wrapper is named ``agents.wrappers.<Class>`` in the hyperparameter files, the
 sweeps and the agent manifests, whichever module below holds it.
 

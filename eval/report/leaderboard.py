@@ -5,7 +5,8 @@ One table per task (:func:`tables`, drawn by :func:`markdown`):
 * one row per controller unit, its **family** (:func:`family`): ``classical`` (the papers'
   controllers), ``pure`` (an agent acting alone), ``pure randomized`` (trained under the
   ``randomize`` ranges of its manifest entry), ``residual`` (its action added to a model-based
-  prior, :class:`agents.wrappers.ArmComputedTorque` / :class:`agents.wrappers.PendulumStateFeedback`),
+  prior, :class:`agents.wrappers.ArmComputedTorque` / :class:`agents.wrappers.PendulumStateFeedback`, or a
+  baseline with its state, :class:`agents.wrappers.BaselinePrior`),
   ``other`` (plug-ins, run folders not in a manifest);
 * per criterion the success fraction with its 95 % interval (Wilson, or for an agent group the
   hull with the two-stage bootstrap: :func:`eval.stats.metrics.criterion_intervals`); on the arm,
@@ -43,7 +44,7 @@ __all__ = ["FAMILIES", "PRIORS", "LeaderboardError", "family", "mark_split", "in
 
 FAMILIES = ("classical", "pure", "pure randomized", "residual", "residual randomized", "other")
 #: wrappers whose presence in an agent's env_wrapper makes it residual (its action adds to this prior)
-PRIORS = ("agents.wrappers.ArmComputedTorque", "agents.wrappers.PendulumStateFeedback")
+PRIORS = ("agents.wrappers.ArmComputedTorque", "agents.wrappers.PendulumStateFeedback", "agents.wrappers.BaselinePrior")
 TASK_SHORT = {AGG.ARM_ID: "arm", AGG.PENDULUM_ID: "pendulum"}
 TASK_TITLE = {AGG.ARM_ID: "two-link arm (Han & Hong)", AGG.PENDULUM_ID: "double inverted pendulum (Nam & Yi)"}
 BEGIN = "<!-- leaderboard:begin"
