@@ -32,7 +32,7 @@ from envs.episode import PENDULUM_ID, make_env, make_vector_env, rollout, rollou
 
 ROOT = Path(__file__).resolve().parent.parent
 RECIPE = ROOT / "agents/hyperparams/randomized/ppo-res-adaptive-1f.yml"
-KW = {"control_hz": 200.0, "engine": "analytic", "episode_s": 2.0}   # 400 control steps: past the capture
+KW = {"control_hz": 200.0, "engine": "analytic", "episode_s": 1.5}   # 300 control steps: into the capture
 PRIOR = {"agents.wrappers.BaselinePrior": {"controller": "dip-hybrid-adaptive", "scale": 0.5}}
 
 

@@ -155,7 +155,8 @@ def export(a: ExportArgs) -> dict:
     doc = agents.read_manifest(manifest_path) if manifest_path.is_file() else {"agents": {}}
     if a.name in doc["agents"] and not a.replace:
         raise ExportError(f"agent {a.name!r} is already in {manifest_path}: pass --replace to overwrite it")
-    has_prior = any(getattr(get_wrapper(n), "needs_obs", False) for n, _ in normalize_spec(cfg.get("env_wrapper")))
+    has_prior = any(getattr(get_wrapper(n), "needs_obs", False) or getattr(get_wrapper(n), "carries_controller", False)
+                    for n, _ in normalize_spec(cfg.get("env_wrapper")))
     if a.committed:
         group = a.group or (f"{cfg['algo']}-res" if has_prior else cfg["algo"])
     else:
