@@ -42,7 +42,7 @@ def test_manifest_entries_complete():
         assert name == f"{group}-{agents.ENV_SHORT[e['env_id']]}-s{e['seed']}"
         if "-res" in group:  # a residual agent: its prior is in its wrapper spec, so the Policy applies it
             spec = json.dumps(e["env_wrapper"])
-            assert "ArmComputedTorque" in spec or "PendulumStateFeedback" in spec, name
+            assert any(w in spec for w in ("ArmComputedTorque", "PendulumStateFeedback", "BaselinePrior")), name
         for key in ("command", "wall_time_s", "timesteps", "env_steps_per_s", "hardware", "versions", "score",
                     "check", "env_kwargs"):
             assert key in e, f"{name}: manifest lacks {key}"
