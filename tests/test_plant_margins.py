@@ -85,13 +85,23 @@ def test_bad_arguments_are_refused_by_name():
 def test_every_controller_of_the_leaderboard_fails_link_1_and_2_lengths():
     """The claim of docs/pure-agents.md ("Why lengths"), read from the committed leaderboard run: every
     controller that does not identify the plant fails all four; the one that does (dip-hybrid-adaptive,
-    "Identifying the plant") holds link 2 × 1.25 in every episode and link 1 × 0.75 in none."""
+    "Identifying the plant") holds link 2 × 1.25 in every episode and link 1 × 0.75 in none, and the residuals
+    over it ("Over the adaptive baseline": agents whose BaselinePrior is dip-hybrid-adaptive) hold part of every
+    one of the four, link 1 × 0.75 included."""
+    import json
+
+    import agents
     names = [c["name"] for c in pm.conditions(["lengths"])]
     table = pm.results_table("docs/data/leaderboard-robustness.json", names)
     assert len(table) >= 10 and "dip-hybrid-predicted" in table
+    over_adaptive = {g for g, members in agents.groups().items()
+                     if '"controller": "dip-hybrid-adaptive"' in json.dumps(agents.entry(members[0])["env_wrapper"])}
+    assert {"ppo-res-adaptive-1f-mix", "ppo-res-adaptive-1f-50hz"} <= over_adaptive
     four = ("length1-x0.75", "length1-x1.25", "length2-x0.75", "length2-x1.25")
     for ctrl, row in table.items():
-        if ctrl != "dip-hybrid-adaptive":
+        if ctrl in over_adaptive:
+            assert all(row[n] > 0.0 for n in four), ctrl
+        elif ctrl != "dip-hybrid-adaptive":
             assert all(row[n] == 0.0 for n in four), ctrl
     ada = table["dip-hybrid-adaptive"]
     assert ada["length2-x1.25"] == 1.0 and ada["length1-x0.75"] == 0.0 and 0 < ada["length1-x1.25"] < 0.5
