@@ -128,7 +128,8 @@ def test_candidates_and_bad_arguments():
 def test_fit_tool_refuses_bad_input_by_name(capsys):
     from eval.tools.adaptive_fit import main
     for argv, match in ((["--first-seed", "990"], "evaluation seeds"), (["--episodes", "0"], "--episodes"),
-                        (["--kwargs", "[1]"], "JSON object")):
+                        (["--kwargs", "[1]"], "JSON object"), (["--control-hz", "0"], "--control-hz"),
+                        (["--control-hz", "2000"], "--control-hz")):
         with pytest.raises(SystemExit) as e:
             main(argv)
         assert e.value.code == 2 and match in capsys.readouterr().err

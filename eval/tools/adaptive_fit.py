@@ -15,7 +15,8 @@ Where the oracle fails too, the design itself (poles, compensator, switch) does 
 identification can help; where the oracle balances and the adaptive controller does not, the candidates or
 the fit are short.  The seeds are the adaptive controller's tuning seeds (``--first-seed``, default 3000),
 apart from eval/seeds.json: its defaults were chosen with this command, never on the suite's seeds.
-``--json PATH`` writes the table (atomically); bad arguments exit with status 2.
+``--control-hz HZ`` runs every episode at that control rate instead of the env's 200 Hz (the residuals train at
+50 Hz).  ``--json PATH`` writes the table (atomically); bad arguments exit with status 2.
 """
 from __future__ import annotations
 
@@ -66,12 +67,14 @@ def _balanced(kwargs: dict, controller, seeds, attrs=()) -> tuple[int, list[dict
 
 
 def fit_table(criteria=("masses", "lengths"), episodes: int = 20, first_seed: int = 3000,
-              adaptive_kwargs: dict | None = None, progress=None) -> list[dict]:
+              adaptive_kwargs: dict | None = None, progress=None, env_kwargs: dict | None = None) -> list[dict]:
     """One row per condition: balanced episodes of the three controllers, the adaptive one's usual final
-    candidate and the CPU seconds of each controller's batch."""
+    candidate and the CPU seconds of each controller's batch; ``env_kwargs`` (e.g. ``control_hz``) on top of every
+    condition's."""
     seeds = list(range(first_seed, first_seed + episodes))
     rows = []
     for c in conditions(criteria):
+        c = dict(c, kwargs={**c["kwargs"], **(env_kwargs or {})})
         env = make_env(PENDULUM_ID, c["kwargs"])
         try:
             u = env.unwrapped
@@ -109,8 +112,11 @@ def main(argv=None) -> int:
     p.add_argument("--episodes", type=int, default=20, help="episodes per condition and controller (1-1000)")
     p.add_argument("--first-seed", type=int, default=3000, help="seeds FIRST.. (default 3000, the tuning seeds)")
     p.add_argument("--kwargs", default="{}", help="JSON keyword arguments of dip-hybrid-adaptive")
+    p.add_argument("--control-hz", type=float, default=None, help="control rate of every episode, Hz (default the env's)")
     p.add_argument("--json", default=None, help="also write the rows here")
     a = p.parse_args(argv)
+    if a.control_hz is not None and not 0 < a.control_hz <= 1000:
+        p.error(f"--control-hz must be in (0, 1000] Hz, got {a.control_hz}")
     if not 1 <= a.episodes <= 1000:
         p.error(f"--episodes must be in [1, 1000], got {a.episodes}")
     if 1000 <= a.first_seed + a.episodes and a.first_seed < 1100:
@@ -125,7 +131,8 @@ def main(argv=None) -> int:
     print(f"| condition | dip-hybrid-predicted | dip-hybrid-adaptive | its usual final candidate | oracle "
           f"(design on the plant) |\n|---|---|---|---|---|", flush=True)
     try:
-        rows = fit_table(a.criteria, a.episodes, a.first_seed, kw, progress=lambda r: print(_line(r), flush=True))
+        rows = fit_table(a.criteria, a.episodes, a.first_seed, kw, progress=lambda r: print(_line(r), flush=True),
+                         env_kwargs=None if a.control_hz is None else {"control_hz": a.control_hz})
     except (AdaptiveFitError, AdaptiveError, TypeError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

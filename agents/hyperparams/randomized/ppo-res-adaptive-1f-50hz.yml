@@ -7,7 +7,7 @@
 # holds the length errors as no other controller does but loses the 20 ms delay, the 20 ms lag and the push that the
 # 50 Hz residuals hold (docs/pure-agents.md, "Over the adaptive baseline"); this run tells the rate from the prior.
 # At 50 Hz dip-hybrid-adaptive alone balances fewer length errors (on the suite's nominal and six length conditions,
-# 10 evaluation seeds: 1.00 / 0.00 0.20 0.10 0.20 1.00 0.00, against 1.00 / 0.30 0.20 0.20 1.00 1.00 0.10 at 200 Hz).
+# tuning seeds 3000-3009: 10 / 0 2 1 0 10 0 of 10, against 10 / 0 1 2 10 8 0 at 200 Hz; python -m eval.tools.adaptive_fit --criteria lengths --episodes 10 [--control-hz 50]).
 # Chosen before training; untuned.  The ranges are the pendulum's shipped ones, unchanged.
 # Agents trained from this file form the group "ppo-res-adaptive-1f-50hz".
 # `python -m train --algo ppo --env DoublePendulumBalance-v0 --conf-file agents/hyperparams/randomized/ppo-res-adaptive-1f-50hz.yml --seed S`

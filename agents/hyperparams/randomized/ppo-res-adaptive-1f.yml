@@ -8,8 +8,9 @@
 # lag.  The prior keeps its state across an episode; agents.policy.Policy carries it at evaluation time.
 # What follows from the prior, chosen before training, untuned:
 # * control at 200 Hz, the env's default and the rate dip-hybrid-adaptive is designed and scored at (on the
-#   suite's nominal and six length conditions, 10 evaluation seeds, it balances 1.00 / 0.30 0.20 0.20 1.00 1.00
-#   0.10 at 200 Hz and 1.00 / 0.00 0.20 0.10 0.20 1.00 0.00 at the residuals' 50 Hz);
+#   suite's nominal and six length conditions, on its tuning seeds 3000-3009, it balances 10 / 0 1 2 10 8 0 of 10
+#   at 200 Hz and 10 / 0 2 1 0 10 0 at the residuals' 50 Hz: python -m eval.tools.adaptive_fit --criteria lengths --episodes 10 [--control-hz 50];
+#   the rate was first chosen on a reading of the same kind on 10 evaluation seeds, outside the project's commands);
 # * the 50 Hz recipe's horizons kept in seconds: gamma 0.99 -> 0.9975 and gae_lambda 0.95 -> 0.987 (x^(1/4)), the
 #   start curriculum's ramp 50k -> 200k steps, the history 6 actions (30 ms, the largest trained delay 25 ms plus
 #   one step) and 3 observations;
