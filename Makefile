@@ -19,7 +19,7 @@ export PYTHONDONTWRITEBYTECODE :=
 WARM_A := $(PY) -c 'import torch, torch._dynamo, stable_baselines3, sb3_contrib, rl_zoo3, tensorboard, numba, gymnasium, pybullet, mujoco'
 WARM_B := $(PY) -c 'import scipy.stats, scipy.signal, ray, ray.tune, ray.cluster_utils, optuna, rliable.metrics, matplotlib.pyplot, imageio, pandas, yaml, control, selenium.webdriver, pytest, xdist'
 
-.PHONY: setup setup-sbx test browser demo leaderboard leaderboard-check bench bench-executors bench-train figures clean
+.PHONY: setup setup-sbx test test-agents browser demo leaderboard leaderboard-check bench bench-executors bench-train figures clean
 
 $(STAMP): requirements.txt
 	python3 -m venv $(VENV)
@@ -49,6 +49,10 @@ setup-sbx: $(STAMP)
 test: $(STAMP) browser
 	# every test, one pytest-xdist worker per core (tests/conftest.py: what shares a worker, what starts first)
 	$(PY) -m pytest -q -n $(TEST_JOBS)
+
+# every committed agent re-scored against its manifest record (make test re-scores the first seed of each group)
+test-agents: $(STAMP)
+	$(PY) -m pytest -q -n $(TEST_JOBS) tests/test_agents.py --all-agents
 
 # headless Chromium for tests/test_report_html.py (Debian's chromium + chromium-driver; skipped where not installable)
 browser:

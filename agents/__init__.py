@@ -100,9 +100,8 @@ def groups(env_id: str | None = None, manifest=None) -> dict[str, list[str]]:
     """Agents grouped by family, one entry per training seed: ``{"ppo": [...], "ppo-res": [...], "sac": [...]}``.
 
     A family is the manifest entry's ``group``: the algorithm for plain agents,
-    ``<algo>-res`` for residual agents whose policy adds to a model-based prior
-    (:class:`agents.wrappers.ArmComputedTorque`, :class:`agents.wrappers.PendulumStateFeedback`,
-    :class:`agents.wrappers.BaselinePrior`).
+    ``<algo>-res`` for residual agents whose policy adds to a prior (a wrapper whose class says ``is_prior``:
+    :func:`agents.wrappers.has_prior`).
 
     With ``env_id=None`` the groups span both envs; pass an env id to compare on one task.
     """

@@ -53,6 +53,13 @@ RAY_GROUP = "ray"
 GROUPS_FILE = "test_groups_file"
 
 
+def pytest_addoption(parser):
+    parser.addoption("--all-agents", action="store_true", default=False,
+                     help="re-score every committed agent (tests/test_agents.py); without it, the first training seed of "
+                          "each group is re-scored and every agent's files are checked against their sha256 "
+                          "(make test-agents passes it)")
+
+
 @pytest.fixture(scope="session")
 def fake_agents(tmp_path_factory):
     """A manifest with untrained PPO agents (:func:`tests.smoke_runs.make_fake_agents`)."""

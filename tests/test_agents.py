@@ -1,5 +1,11 @@
 """The committed agents: manifest integrity, sha256 refusal, and their recorded scores still reached.
 
+Every committed agent's files are checked against their sha256 and its manifest entry for completeness.
+The first training seed of each group is re-scored (``make test``); ``make test-agents`` (pytest's
+``--all-agents``) re-scores every agent.  Each seed of a group runs the same code on the same env, so a change
+to the envs or the policy code that breaks one group's agents fails on its first seed; re-scoring the 106
+committed agents costs about 1.5-3.5 CPU s each at 50 Hz and 20 s each for the residuals over the adaptive
+baseline at 200 Hz, which put ``make test`` over its 5 minutes.
 Each agent is re-scored as its manifest entry's ``check`` record was measured when it was recorded
 (:func:`agents.score.check`: the first :data:`~agents.score.N_CHECK` committed evaluation seeds, plus the
 paper's start for the pendulum, on the engine named in the record's ``env_kwargs``) and must do at least as
@@ -19,6 +25,8 @@ import agents
 from agents.score import EVAL_SEEDS, N_CHECK, score
 
 NAMES = agents.names()
+#: the first training seed of each group: re-scored by make test (every agent with --all-agents)
+FIRST_SEEDS = frozenset(members[0] for members in agents.groups().values())
 RMS_TOL_DEG = 0.1
 # Relative part of the RMS tolerance: numbers measured on one x86-64 CPU are repeated by another only to the
 # last bits (torch's and numba's kernels pick other vector paths), and an agent that does not solve its task
@@ -41,8 +49,7 @@ def test_manifest_entries_complete():
         assert group == e["algo"] or group.startswith(f"{e['algo']}-"), (name, group)  # e.g. ppo, ppo-res, ppo-res-mix
         assert name == f"{group}-{agents.ENV_SHORT[e['env_id']]}-s{e['seed']}"
         if "-res" in group:  # a residual agent: its prior is in its wrapper spec, so the Policy applies it
-            spec = json.dumps(e["env_wrapper"])
-            assert any(w in spec for w in ("ArmComputedTorque", "PendulumStateFeedback", "BaselinePrior")), name
+            assert agents.wrappers.has_prior(e["env_wrapper"]), name
         for key in ("command", "wall_time_s", "timesteps", "env_steps_per_s", "hardware", "versions", "score",
                     "check", "env_kwargs"):
             assert key in e, f"{name}: manifest lacks {key}"
@@ -60,9 +67,24 @@ def test_groups_and_names():
         agents.load("ppo-dip-s99")
 
 
+def test_every_committed_agents_files_match_their_sha256():
+    for name in NAMES:
+        paths = agents.verify(name)   # raises on a missing file or another sha256
+        assert set(paths) == {"model", "vecnormalize"} and all(p.is_file() for p in paths.values()), name
+
+
+def test_first_seeds_cover_every_group():
+    """make test re-scores one agent of every group, the one of its lowest training seed."""
+    for group, members in agents.groups().items():
+        first = [n for n in members if n in FIRST_SEEDS]
+        assert first == [min(members, key=lambda n: agents.entry(n)["seed"])], group
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", NAMES)
-def test_committed_agent_reaches_recorded_score(name):
+def test_committed_agent_reaches_recorded_score(name, request):
+    if name not in FIRST_SEEDS and not request.config.getoption("--all-agents"):
+        pytest.skip("not its group's first seed: make test-agents (--all-agents) re-scores every agent")
     pol = agents.load(name)  # checks sha256 first
     e = agents.entry(name)
     assert (pol.kind, pol.algo, pol.seed, pol.env_id) == ("agent", e["algo"], e["seed"], e["env_id"])

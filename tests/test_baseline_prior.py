@@ -27,7 +27,7 @@ import yaml
 import baselines
 import envs  # noqa: F401
 from agents.policy import Policy, PriorState, baseline_prior
-from agents.wrappers import BaselinePrior, PriorError, apply_wrappers
+from agents.wrappers import WRAPPERS, BaselinePrior, PriorError, apply_wrappers, has_prior, is_prior
 from envs.episode import PENDULUM_ID, make_env, make_vector_env, rollout, rollout_vector
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -130,3 +130,21 @@ def test_refusals():
         pol.predict(np.zeros((3, pol.obs_dim), np.float32), state, episode_start=[True, False, True])
     with pytest.raises(RuntimeError, match="before reset"):
         BaselinePrior(env).step(np.zeros(1, np.float32))
+
+
+def test_one_definition_of_a_prior():
+    """A prior is what its class says (``is_prior``); the leaderboard's family, train.export's default group and
+    the manifest test read it through has_prior."""
+    priors = sorted(n for n in WRAPPERS if is_prior(n))
+    assert priors == ["agents.wrappers.ArmComputedTorque", "agents.wrappers.BaselinePrior",
+                      "agents.wrappers.PendulumStateFeedback"]
+    assert has_prior([{"agents.wrappers.RandomizationCurriculum": {}}, "agents.wrappers.BaselinePrior"])
+    assert not has_prior(["agents.wrappers.ArmTrackingError", {"agents.wrappers.ActionScale": {"scale": 0.5}}])
+    assert not has_prior(None)
+    with pytest.raises(ValueError, match="unknown env_wrapper 'agents.wrappers.Nope'"):
+        has_prior(["agents.wrappers.Nope"])
+    from eval.report.leaderboard import family
+    import agents
+    for name, e in agents.read_manifest(agents.MANIFEST)["agents"].items():
+        fam = family({"kind": "agent", "members": [name], "key": name})
+        assert fam.startswith("residual") == ("-res" in e.get("group", e["algo"])), (name, fam)

@@ -4,6 +4,7 @@ import json
 
 import pytest
 
+import baselines
 from eval.__main__ import run
 from eval.run import plan as plan_mod
 from eval.run import suites as S
@@ -12,16 +13,20 @@ from eval.tools import vector_check
 
 # a committed agent beside the baselines (agents go through the padded batched predict)
 AGENTS = ["ppo-dip-s0"]
+# every baseline but dip-hybrid-adaptive, whose 625 candidates at 200 Hz cost 11.5 CPU s here, as much as the six
+# others together; its batch form equals its scalar form row for row on every condition kind in
+# tests/test_baselines_batched.py, and the vector job's path is the same for every baseline
+BASELINES = [n for n in baselines.names() if n != "dip-hybrid-adaptive"]
 
 
 def test_vector_jobs_give_the_single_env_episodes():
-    """Every baseline (and zero) on the paper suite's scenarios, one episode per condition (a vector job then
+    """Every baseline but dip-hybrid-adaptive (BASELINES) and zero on the paper suite's scenarios, one episode per condition (a vector job then
     spans the scenario's two conditions), and one agent: the metrics of each episode from the vector env
     equal those of the single analytic env (scalar baselines through OneEnv; the agent through
     envs.episode.rollout_batch) to the issue's 1e-6 relative, every verdict the same (measured: equal to the
     last bit, max rel 0; the full suite's check is in docs/engines.md).  Episodes of 5 s (the paper's are
     8 s and 20 s) keep it quick: 2.5 periods of the default disturbance, every condition as in the suite."""
-    res = vector_check.compare("paper", ["baselines", "zero"] + AGENTS, episodes=1, episode_s=5.0)
+    res = vector_check.compare("paper", BASELINES + ["zero"] + AGENTS, episodes=1, episode_s=5.0)
     assert res["ok"], res["rows"]
     assert {r["controller"] for r in res["rows"]} >= {"arm-ecc", "arm-mvc", "arm-mvc-scheduled", "dip-sfc",
                                                      "dip-hybrid", "dip-hybrid-predicted", "zero", *AGENTS}

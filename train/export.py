@@ -113,7 +113,7 @@ def export(a: ExportArgs) -> dict:
     import agents
     from agents.policy import interface_kwargs, sha256_of
     from agents.score import EVAL_SEEDS, check, score
-    from agents.wrappers import get_wrapper, normalize_spec
+    from agents.wrappers import has_prior
 
     if not re.fullmatch(r"[A-Za-z0-9][A-Za-z0-9_.-]*", a.name or ""):
         raise ExportError(f"--name {a.name!r}: use letters, digits, '-', '_', '.'")
@@ -155,10 +155,9 @@ def export(a: ExportArgs) -> dict:
     doc = agents.read_manifest(manifest_path) if manifest_path.is_file() else {"agents": {}}
     if a.name in doc["agents"] and not a.replace:
         raise ExportError(f"agent {a.name!r} is already in {manifest_path}: pass --replace to overwrite it")
-    has_prior = any(getattr(get_wrapper(n), "needs_obs", False) or getattr(get_wrapper(n), "carries_controller", False)
-                    for n, _ in normalize_spec(cfg.get("env_wrapper")))
+    residual = has_prior(cfg.get("env_wrapper"))
     if a.committed:
-        group = a.group or (f"{cfg['algo']}-res" if has_prior else cfg["algo"])
+        group = a.group or (f"{cfg['algo']}-res" if residual else cfg["algo"])
     else:
         group = a.group or re.sub(r"-s\d+$", "", a.name)
         committed_groups = {e.get("group", e["algo"]) for e in committed_doc["agents"].values()}

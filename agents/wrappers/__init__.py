@@ -24,12 +24,13 @@ from .history import HistoryError, ObsActionHistory
 from .nominal import nominal_arm, pendulum_lqr_cost_matrix
 from .observations import ArmFineError, ArmTrackingError, PendulumFineObs
 from .priors import ActionScale, ArmComputedTorque, BaselinePrior, PendulumStateFeedback, PriorError, PriorWrapper
-from .registry import (WRAPPERS, action_transforms, apply_wrappers, get_wrapper, normalize_spec, obs_transforms,
+from .registry import (WRAPPERS, action_transforms, apply_wrappers, get_wrapper, has_prior, is_prior, normalize_spec,
+                       obs_transforms,
                        raw_obs_dim, split_history)
 from .rewards import ArmTrackingReward, PendulumAliveBonus
 
 __all__ = ["ArmTrackingError", "PendulumFineObs", "ArmFineError", "PendulumAliveBonus", "ArmTrackingReward",
            "ActionScale", "PriorWrapper", "BaselinePrior", "PriorError", "ArmComputedTorque", "PendulumStateFeedback", "PendulumStartCurriculum",
            "ArmPayloadMix", "RandomizationCurriculum", "ObsActionHistory", "HistoryError", "pendulum_lqr_cost_matrix",
-           "nominal_arm", "WRAPPERS", "get_wrapper", "normalize_spec", "apply_wrappers", "obs_transforms",
+           "nominal_arm", "WRAPPERS", "get_wrapper", "is_prior", "has_prior", "normalize_spec", "apply_wrappers", "obs_transforms",
            "action_transforms", "raw_obs_dim", "split_history"]

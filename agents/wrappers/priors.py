@@ -50,6 +50,9 @@ class PriorWrapper(gym.Wrapper):
     """
 
     needs_obs = True
+    #: a controller inside the agent, the network adding a residual (the one definition of a prior: the
+    #: leaderboard's "residual" family, train.export's default group, tests/test_agents.py read it)
+    is_prior = True
 
     def __init__(self, env: gym.Env):
         super().__init__(env)
@@ -286,6 +289,8 @@ class BaselinePrior(gym.Wrapper):
 
     #: the Policy carries this wrapper's baseline as predict's state (:class:`agents.policy.PriorState`)
     carries_controller = True
+    #: a controller inside the agent (:attr:`PriorWrapper.is_prior`)
+    is_prior = True
 
     def __init__(self, env: gym.Env, controller: str = "dip-hybrid-adaptive", scale: float = 0.5):
         super().__init__(env)

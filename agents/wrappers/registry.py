@@ -11,7 +11,7 @@ from .observations import ArmFineError, ArmTrackingError, PendulumFineObs
 from .priors import ActionScale, ArmComputedTorque, BaselinePrior, PendulumStateFeedback
 from .rewards import ArmTrackingReward, PendulumAliveBonus
 
-__all__ = ["WRAPPERS", "get_wrapper", "normalize_spec", "apply_wrappers", "obs_transforms", "action_transforms",
+__all__ = ["WRAPPERS", "get_wrapper", "is_prior", "has_prior", "normalize_spec", "apply_wrappers", "obs_transforms", "action_transforms",
            "raw_obs_dim", "split_history"]
 
 
@@ -40,6 +40,18 @@ def get_wrapper(name: str | None):
     if name not in WRAPPERS:
         raise ValueError(f"unknown env_wrapper {name!r}; valid: {sorted(WRAPPERS)}")
     return WRAPPERS[name]
+
+
+def is_prior(name: str) -> bool:
+    """Whether the wrapper named ``name`` is a prior: a controller inside the agent, the network adding a
+    residual (the class attribute ``is_prior``: :class:`~agents.wrappers.priors.PriorWrapper`'s model priors and
+    :class:`~agents.wrappers.priors.BaselinePrior`).  Raises ValueError for a name the registry does not know."""
+    return bool(getattr(get_wrapper(name), "is_prior", False))
+
+
+def has_prior(spec) -> bool:
+    """Whether a wrapper spec (a zoo ``env_wrapper`` value) holds a prior (:func:`is_prior`): the agent is residual."""
+    return any(is_prior(n) for n, _ in normalize_spec(spec))
 
 
 def normalize_spec(spec) -> list[tuple[str, dict]]:

@@ -39,12 +39,10 @@ from ..stats import aggregates as AGG
 from ..stats.generalization import split as generalization_split
 from ..stats.records import robustness_summary
 
-__all__ = ["FAMILIES", "PRIORS", "LeaderboardError", "family", "mark_split", "inputs", "tables", "markdown", "sentences",
+__all__ = ["FAMILIES", "LeaderboardError", "family", "mark_split", "inputs", "tables", "markdown", "sentences",
            "generalization_sentence", "BEGIN", "END", "provenance", "readme_block", "replace_block", "check_block"]
 
 FAMILIES = ("classical", "pure", "pure randomized", "residual", "residual randomized", "other")
-#: wrappers whose presence in an agent's env_wrapper makes it residual (its action adds to this prior)
-PRIORS = ("agents.wrappers.ArmComputedTorque", "agents.wrappers.PendulumStateFeedback", "agents.wrappers.BaselinePrior")
 TASK_SHORT = {AGG.ARM_ID: "arm", AGG.PENDULUM_ID: "pendulum"}
 TASK_TITLE = {AGG.ARM_ID: "two-link arm (Han & Hong)", AGG.PENDULUM_ID: "double inverted pendulum (Nam & Yi)"}
 BEGIN = "<!-- leaderboard:begin"
@@ -58,22 +56,12 @@ class LeaderboardError(ValueError):
 
 
 # ------------------------------------------------------------------ families
-def _wrapper_names(spec) -> list[str]:
-    if spec is None:
-        return []
-    items = spec if isinstance(spec, list) else [spec]
-    out = []
-    for it in items:
-        out += [it] if isinstance(it, str) else list(it) if isinstance(it, dict) else []
-    return out
-
-
 def family(unit: dict, manifest=None) -> str:
     """The family of a controller unit (``{"key", "kind", "members"}`` as in results.json's ``controllers``).
 
     An agent's family comes from the manifest entry of its first member: ``randomize`` in its
     ``train_env_kwargs`` / ``env_kwargs`` (or a top-level ``randomize`` block) makes it randomized, a
-    prior among its wrappers (:data:`PRIORS`) residual.  An agent the manifest does not know is ``other``.
+    prior among its wrappers (:func:`agents.wrappers.has_prior`, the wrappers' own ``is_prior``) residual.  An agent the manifest does not know is ``other``.
     """
     if unit["kind"] == "baseline":
         return "classical"
@@ -87,7 +75,7 @@ def family(unit: dict, manifest=None) -> str:
     if e is None:
         return "other"
     randomized = any("randomize" in (e.get(k) or {}) for k in ("train_env_kwargs", "env_kwargs")) or "randomize" in e
-    residual = any(w in PRIORS for w in _wrapper_names(e.get("env_wrapper")))
+    residual = agents.wrappers.has_prior(e.get("env_wrapper"))
     return ("residual" if residual else "pure") + (" randomized" if randomized else "")
 
 
