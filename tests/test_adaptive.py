@@ -41,28 +41,27 @@ def _model_scales(ctrl, trace):
 
 
 def test_identifies_a_length_inside_its_candidates_and_stays_nominal_on_the_nominal_plant():
+    """One batch of two rows (the batch form is the scalar form row for row: test_batch_and_scalar_forms_agree,
+    tests/test_baselines_batched.py): the nominal plant and link 1 x 0.8, a candidate."""
+    link1 = {"plant_error": {"l1": 0.8, "lc1": 0.8, "I1": 0.64}}
     env = make_env(PEN)
-    try:
-        ada, ref = baselines.make("dip-hybrid-adaptive", env), baselines.make("dip-hybrid-predicted", env)
-        tr, _ = rollout(env, ada, TUNING_SEEDS[0], attrs=("model",))
-        tr_ref, _ = rollout(env, ref, TUNING_SEEDS[0])
-        # the nominal model predicts the nominal plant best at every sample: it never moves, and then it is
-        # dip-hybrid-predicted exactly
-        assert _model_scales(ada, tr) == {k: 1.0 for k in ada.candidates[0]}
-        assert np.array_equal(tr["torque"], tr_ref["torque"])
-    finally:
-        env.close()
-    env = make_env(PEN, {"plant_error": {"l1": 0.8, "lc1": 0.8, "I1": 0.64}})   # link 1 × 0.8, a candidate
+    vec = make_vector_env(PEN, [{}, link1])
+    ref_vec = make_vector_env(PEN, [{}])
     try:
         ada = baselines.make("dip-hybrid-adaptive", env)
-        tr, _ = rollout(env, ada, TUNING_SEEDS[0], attrs=("model", "model_switches"))
+        nominal, tr = rollout_vector(vec, ada, [TUNING_SEEDS[0]] * 2, attrs=("model", "model_switches"))
+        (tr_ref,) = rollout_vector(ref_vec, baselines.make("dip-hybrid-predicted", env), [TUNING_SEEDS[0]])
+        # the nominal model predicts the nominal plant best at every sample: it never moves, and then it is
+        # dip-hybrid-predicted exactly
+        assert _model_scales(ada, nominal) == {k: 1.0 for k in ada.candidates[0]}
+        assert np.array_equal(nominal["torque"], tr_ref["torque"])
         assert _model_scales(ada, tr) == {"mass1": 1.0, "length1": 0.8, "mass2": 1.0, "length2": 1.0}
         models = [int(np.atleast_1d(m)[0]) for m in tr["model"]]
         # no choice before min_samples (10) samples; then the right candidate at once, and kept
         assert set(models[:10]) == {ada.start_model} and set(models[10:]) == {models[-1]}
         assert int(np.atleast_1d(tr["model_switches"][-1])[0]) == 1
     finally:
-        env.close()
+        env.close(), vec.close(), ref_vec.close()
 
 
 def test_balances_a_plant_the_nominal_design_loses():
