@@ -35,6 +35,9 @@ class Controller:
     name = "controller"
     kind = "baseline"
     batched = True     # predict also takes (n, obs_dim) batches, state per row (envs.controller.Controller)
+    # row i's action is the same bit for bit at any batch size (the batch form equals the scalar form row
+    # for row: tests/test_baselines_batched.py, at 8 rows and at 1), so the episode loop does not pad
+    rows_independent = True
 
     def __init__(self, obs_dim: int, act_dim: int):
         self.obs_dim, self.act_dim = int(obs_dim), int(act_dim)
@@ -123,8 +126,9 @@ class OneEnv:
     """A baseline driven one env at a time on its scalar form (``batched = False``).
 
     :mod:`envs.episode` runs a ``batched`` controller's single episode as a
-    padded batch (``PAD_ROWS`` copies of the observation) and records its
-    attributes as they are after ``predict`` (per-row arrays in batch form).
+    batch of one row (baselines are ``rows_independent``: not padded) and
+    records its attributes as they are after ``predict`` (per-row arrays in
+    batch form).
     Wrapping the controller runs its scalar form instead: the same actions (the
     two forms are bit-identical, tests/test_baselines_batched.py), today's cost
     per step, and ``mode`` etc. recorded as the scalar values.  Every other

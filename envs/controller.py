@@ -18,6 +18,11 @@ A controller that can act on several episodes at once sets the class attribute
 ``batched = True`` (trained agents and the papers' baselines do: a baseline holds
 its state per batch row and resets the rows whose ``episode_start`` is true); the
 others are run one env at a time.
+The episode loop pads every batch to a multiple of ``envs.episode.PAD_ROWS`` rows, because a
+network's float32 products round differently at different batch sizes.  A batched controller whose
+row i's action is the same bit for bit at any batch size (float64 array code, row by row: the papers'
+baselines, the zero controller) sets ``rows_independent = True`` and is given its rows unpadded; one
+that does not say so is padded.
 ``kind`` is ``"baseline"`` or ``"agent"`` (how reports group it), ``name`` its
 display name.
 
@@ -73,6 +78,7 @@ class ZeroController:
     kind = "baseline"
     name = "zero"
     batched = True     # acts on a batch of observations too
+    rows_independent = True   # each row's zeros alone: no padding (module docstring)
 
     def __init__(self, env):
         self.act_dim = int(np.prod(env.action_space.shape))

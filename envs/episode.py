@@ -166,7 +166,7 @@ class Recorder:
 
 
 #: rows of every batched ``predict`` call: a batch is padded to a multiple of this (with copies of its last
-#: observation) and the padding's actions dropped.  A network's float32 matrix products round differently
+#: observation) and the padding's actions dropped, unless its controller declares ``rows_independent``.  A network's float32 matrix products round differently
 #: for different batch sizes (measured: a 2-row and a 4-row batch of the same observations differ by 1e-7,
 #: which the chaotic pendulum grows to 0.5 rad within an episode), so without it an episode's numbers would
 #: depend on how many episodes shared its batch.
@@ -177,9 +177,17 @@ def _is_batched(controller) -> bool:
     return bool(getattr(controller, "batched", False) or getattr(controller, "kind", None) == "agent")
 
 
+def _pad_rows(controller) -> int:
+    """The multiple a batch of ``controller``'s is padded to: 1 (no padding) for a controller that declares
+    ``rows_independent = True`` (each row's action the same bit for bit at any batch size:
+    :mod:`envs.controller`), else :data:`PAD_ROWS`."""
+    return 1 if getattr(controller, "rows_independent", False) is True else PAD_ROWS
+
+
 def _padded_predict(policy, obs, state, start: bool):
     n = len(obs)
-    rows = -(-n // PAD_ROWS) * PAD_ROWS
+    pad = _pad_rows(policy)
+    rows = -(-n // pad) * pad
     x = obs if rows == n else np.concatenate([obs, np.repeat(obs[-1:], rows - n, axis=0)])
     a, state = policy.predict(x, state=state, episode_start=np.full(rows, start), deterministic=True)
     return np.asarray(a)[:n], state

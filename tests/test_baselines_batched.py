@@ -9,6 +9,10 @@ run twice on single ``gym.make`` envs:
 * one controller object on all 8 rows in lockstep, ``episode_start`` true for row i on its first step
   and again mid-way, where row i's env is reset to a second episode (rows restart at different steps).
 
+The same run on a batch of one row (row 2 alone, its restart included) is asserted equal too: the episode
+loop gives a baseline its rows unpadded (``rows_independent``), so its numbers must not depend on the
+batch size.
+
 Asserted: the float64 torque of every step (``last_torque`` / ``last_tau``) to 1e-9 relative (the
 contract) and, measured, bit for bit; the float32 actions identical; the switching controller's per-step
 mode sequence identical, with both modes and at least one switch present.  Bit-identity is what the batch
@@ -89,20 +93,21 @@ def _scalar_run(name, kw, env_id):
     return out
 
 
-def _batch_run(name, kw, env_id):
-    """All rows in lockstep on one controller; row i restarts (episode_start) at step RESTART[i]."""
-    envs_ = _envs(env_id)
+def _batch_run(name, kw, env_id, rows=tuple(range(B))):
+    """The rows ``rows`` in lockstep on one controller; row i restarts (episode_start) at step RESTART[i]."""
+    envs_ = [e for i, e in enumerate(_envs(env_id)) if i in rows]
     ctrl = baselines.make(name, envs_[0], **kw)
-    obs = np.stack([env.reset(seed=_seeds(i)[0])[0] for i, env in enumerate(envs_)])
+    obs = np.stack([env.reset(seed=_seeds(i)[0])[0] for i, env in zip(rows, envs_)])
+    n = len(rows)
     acts, taus, modes = [], [], []
     for k in range(STEPS):
-        start = np.array([k == 0 or k == RESTART[i] for i in range(B)])
-        for i in np.flatnonzero(start & (k > 0)):
-            obs[i] = envs_[i].reset(seed=_seeds(int(i))[1])[0]
+        start = np.array([k == 0 or k == RESTART[i] for i in rows])
+        for j in np.flatnonzero(start & (k > 0)):
+            obs[j] = envs_[j].reset(seed=_seeds(rows[j])[1])[0]
         a, _ = ctrl.predict(obs, episode_start=start)
-        assert a.shape == (B, envs_[0].action_space.shape[0]) and a.dtype == np.float32
+        assert a.shape == (n, envs_[0].action_space.shape[0]) and a.dtype == np.float32
         acts.append(a)
-        taus.append(np.array(_torque(ctrl), dtype=np.float64).reshape(B, -1))
+        taus.append(np.array(_torque(ctrl), dtype=np.float64).reshape(n, -1))
         modes.append(None if getattr(ctrl, "mode", None) is None else list(ctrl.mode))
         obs = np.stack([env.step(a[i])[0] for i, env in enumerate(envs_)])
     for env in envs_:
@@ -124,6 +129,10 @@ def test_batch_equals_scalar(name, kw):
         if env_id == PENDULUM_ID and name != "dip-sfc":
             assert [m[i] for m in modes] == m_s, (name, i)
     assert worst <= 1e-9, worst
+    # a batch of one row (the episode loop's single episode: baselines are rows_independent, not padded)
+    # is the same too, so row i's action does not depend on the batch size
+    a1, t1, _ = _batch_run(name, kw, env_id, rows=(2,))
+    assert np.array_equal(t1[:, 0], scalar[2][1]) and np.array_equal(a1[:, 0], scalar[2][0]), name
     # the episodes are not trivial: the torques vary, and the switching controller switches
     assert np.std(taus) > 1e-3
     if env_id == PENDULUM_ID and name != "dip-sfc" and not kw:    # (a variant may stay in one mode for 2 s)
