@@ -19,7 +19,7 @@ export PYTHONDONTWRITEBYTECODE :=
 WARM_A := $(PY) -c 'import torch, torch._dynamo, stable_baselines3, sb3_contrib, rl_zoo3, tensorboard, numba, gymnasium, pybullet, mujoco'
 WARM_B := $(PY) -c 'import scipy.stats, scipy.signal, ray, ray.tune, ray.cluster_utils, optuna, rliable.metrics, matplotlib.pyplot, imageio, pandas, yaml, control, selenium.webdriver, pytest, xdist'
 
-.PHONY: setup setup-sbx test test-ray test-all test-agents browser demo leaderboard leaderboard-check bench bench-executors bench-train figures clean
+.PHONY: setup setup-sbx test test-full test-all test-agents browser demo leaderboard leaderboard-check bench bench-executors bench-train figures clean
 
 $(STAMP): requirements.txt
 	python3 -m venv $(VENV)
@@ -47,16 +47,17 @@ setup-sbx: $(STAMP)
 	$(PIP) check
 
 test: $(STAMP) browser
-	# every test but the Ray-cluster ones (make test-ray), one pytest-xdist worker per core (tests/conftest.py:
-	# what shares a worker, what starts first); docs/testing.md
-	$(PY) -m pytest -q -n $(TEST_JOBS) -m "not ray"
+	# every test but those marked ray or full (make test-full), one pytest-xdist worker per core
+	# (tests/conftest.py: what shares a worker, what starts first); docs/testing.md
+	$(PY) -m pytest -q -n $(TEST_JOBS) -m "not ray and not full"
 
-# the tests that start a Ray cluster or a local Ray (Tune searches, the two-node executor): one at a time
-test-ray: $(STAMP)
-	$(PY) -m pytest -q -m ray
+# the tests make test leaves out: those that start a Ray cluster or a local Ray (Tune searches, the two-node
+# executor; one at a time) and the end-to-end runs marked full
+test-full: $(STAMP)
+	$(PY) -m pytest -q -n $(TEST_JOBS) -m "ray or full"
 
-# what CI runs (.ci/run): make test, then the Ray tests and every committed agent's re-score
-test-all: test test-ray test-agents
+# what CI runs (.ci/run): make test, make test-full and every committed agent's re-score
+test-all: test test-full test-agents
 
 # every committed agent re-scored against its manifest record (make test re-scores the first seed of each group)
 test-agents: $(STAMP)

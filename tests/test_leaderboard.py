@@ -146,12 +146,15 @@ def test_writes_the_docs_and_the_readme_block(tmp_path):
 
 def test_check_passes_on_the_readme_and_catches_a_changed_number(tmp_path, capsys):
     assert tool.main(["--check"]) == 0        # the README's own block, against the file it names
+    # a changed number is caught: a README block written from the small test file (one rebuild of it, not a
+    # second one of the README's results file, which costs 7.5 CPU s), one overall score changed
     readme = tmp_path / "README.md"
-    shutil.copy(ROOT / "README.md", readme)
+    readme.write_text("# x\n\n<!-- leaderboard:begin results=none -->\n<!-- leaderboard:end -->\n")
+    assert tool.main([str(DATA), "--docs", str(tmp_path / "lb.md"), "--readme", str(readme)]) == 0
     text = readme.read_text()
     i = text.index("| classical | dip-hybrid |")
     line = text[i:text.index("\n", i)]
-    m = re.search(r"\*\*(\d\.\d\d) \[", line)            # its overall score, whatever the run behind the block
+    m = re.search(r"\*\*(\d\.\d\d)", line)            # its overall score
     good = m.group(1)
     wrong = f"{float(good) + 0.01:.2f}"
     bad = line[:m.start(1)] + wrong + line[m.end(1):]
@@ -160,6 +163,7 @@ def test_check_passes_on_the_readme_and_catches_a_changed_number(tmp_path, capsy
     assert tool.main(["--check", "--readme", str(readme)]) == 1
     err = capsys.readouterr().err
     named = re.search(r"leaderboard:begin results=(\S+) -->", text).group(1)
+    assert named == "tests/data/leaderboard_results.json"
     assert "'dip-hybrid'" in err and f"{wrong} where {named} gives {good}" in err
 
 

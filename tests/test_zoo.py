@@ -32,6 +32,7 @@ _ZooLoader.add_constructor("tag:yaml.org,2002:python/object/apply:collections.Or
 
 
 @pytest.mark.slow
+@pytest.mark.full   # rl_zoo3's own training loop on the project's yml: make test-full
 def test_rl_zoo3_trains_the_yml_task(tmp_path):
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     cmd = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", PEN, "-n", "1000", "--gym-packages", "envs",
