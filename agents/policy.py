@@ -44,6 +44,8 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from envs.episode import PAD_ROWS
+
 from .algos import RECURRENT, algo_class
 from .inference import InferenceOnlyError, deterministic_actor, load_model  # noqa: F401  (re-exported)
 from .wrappers import action_transforms, get_wrapper, normalize_spec, obs_transforms, raw_obs_dim, split_history
@@ -181,6 +183,9 @@ class Policy:
         self.prior = baseline_prior(wrapper)   # None, or the BaselinePrior's kwargs
         self._prior_env = None
         self.recurrent = algo in RECURRENT
+        # a feed-forward agent pads its network's input itself (_feedforward), so its rows do not depend on the
+        # batch size; a recurrent one is padded by the episode loop (its LSTM state is per row)
+        self.rows_independent = not self.recurrent
         self._act = None if self.recurrent else deterministic_actor(model)
         if self.recurrent != hasattr(getattr(model, "policy", None), "lstm_hidden_state_shape"):
             raise ValueError(f"{name}: algo {algo!r} {'is' if self.recurrent else 'is not'} recurrent but its model "
@@ -318,11 +323,21 @@ class Policy:
 
     def _feedforward(self, x: np.ndarray, deterministic: bool) -> np.ndarray:
         """A feed-forward agent's action(s) for network input ``x``: model.predict's deterministic action, bit for
-        bit, from the actor's layers where :func:`agents.inference.deterministic_actor` has them, else ``model.predict``."""
+        bit, from the actor's layers where :func:`agents.inference.deterministic_actor` has them, else ``model.predict``.
+
+        The network sees ``x`` padded to a multiple of :data:`envs.episode.PAD_ROWS` rows (copies of its last row;
+        their actions dropped): its float32 products round differently at other batch sizes, and padded here the
+        agent's rows are the same at any batch size, so the episode loop gives them unpadded
+        (``rows_independent``) and what is computed per row outside the network (a baseline prior, the history)
+        runs on the real rows only."""
+        n = x.shape[0]
+        rows = -(-n // PAD_ROWS) * PAD_ROWS
+        if rows != n:
+            x = np.concatenate([x, np.repeat(x[-1:], rows - n, axis=0)])
         if deterministic and self._act is not None:
-            return self._act(x)
+            return np.asarray(self._act(x))[:n]
         action, _ = self.model.predict(x, deterministic=deterministic)
-        return action
+        return np.asarray(action)[:n]
 
     def _predict_history(self, inner, state, episode_start, deterministic, single):
         """:meth:`predict` of an agent with :class:`~agents.wrappers.ObsActionHistory`; ``inner`` (n, d) is the

@@ -70,7 +70,7 @@ def score(policy, env_id: str | None = None, env_kwargs: dict | None = None, see
     if env_id == "DoublePendulumBalance-v0":
         if _is_batched(policy) and len(seeds) < PAD_ROWS:
             # the paper's start and the random starts in one lockstep batch: one predict a step instead of
-            # two, the same traces (every predict is padded to PAD_ROWS rows either way)
+            # two, the same traces (the network's input is padded to PAD_ROWS rows either way)
             envs_ = [make_env(env_id, dict(kw, start="paper"))] + [make_env(env_id, dict(kw, start="random"))
                                                                    for _ in seeds]
             try:

@@ -20,9 +20,10 @@ its state per batch row and resets the rows whose ``episode_start`` is true); th
 others are run one env at a time.
 The episode loop pads every batch to a multiple of ``envs.episode.PAD_ROWS`` rows, because a
 network's float32 products round differently at different batch sizes.  A batched controller whose
-row i's action is the same bit for bit at any batch size (float64 array code, row by row: the papers'
-baselines, the zero controller) sets ``rows_independent = True`` and is given its rows unpadded; one
-that does not say so is padded.
+row i's action is the same bit for bit at any batch size sets ``rows_independent = True`` and is given
+its rows unpadded: the papers' baselines and the zero controller (float64 array code, row by row) and
+a feed-forward trained agent (:class:`agents.policy.Policy` pads its network's input itself); one that
+does not say so (a recurrent agent, a plug-in) is padded.
 ``kind`` is ``"baseline"`` or ``"agent"`` (how reports group it), ``name`` its
 display name.
 

@@ -248,7 +248,7 @@ def rollout(env: gym.Env, controller, seed: int | None, render: bool = False, re
     state = [None]
 
     def act(obs, start):
-        if _is_batched(controller):  # the same padded batch as in rollout_batch: the same numbers
+        if _is_batched(controller):  # the same batch (padded or not) as in rollout_batch: the same numbers
             a, state[0] = _padded_predict(controller, obs, state[0], start)
             return a
         a, state[0] = controller.predict(obs[0], state=state[0], episode_start=np.array([start]),
@@ -287,7 +287,7 @@ def rollout_vector(vec_env, controller, seeds: Sequence[int], options: Mapping |
     vec_env : an :mod:`envs.vector` env made with ``autoreset_mode="disabled"`` and ``num_envs ==
         len(seeds)`` (:func:`make_vector_env`); env i runs the episode of ``seeds[i]``
     controller : ``batched = True`` (a paper baseline, a trained agent): one ``predict`` per control
-        step for the batch, padded to :data:`PAD_ROWS` rows (as :func:`rollout` pads), with one
+        step for the batch, padded to :data:`PAD_ROWS` rows unless ``rows_independent`` (as :func:`rollout`), with one
         ``episode_start`` per row (all true at the first step)
     seeds : one per env
     options : reset options, for every env or one row per env (``qpos``/``qvel``)

@@ -22,6 +22,7 @@ import numpy as np
 import pytest
 
 import agents
+from agents.algos import RECURRENT
 from agents.score import EVAL_SEEDS, N_CHECK, score
 
 NAMES = agents.names()
@@ -161,11 +162,15 @@ def test_diagnose_tells_the_plain_agents_failure_from_dip_sfc():
 
 
 def test_agent_episode_does_not_depend_on_its_batch():
-    """envs.episode pads every batched predict to PAD_ROWS rows: an agent's episode is the same alone, in a
-    batch of 2 and in a batch of 3 (without the padding a 2- and a 4-row batch differed by 0.5 rad: float32
-    products round differently per batch size and the pendulum is chaotic)."""
-    from envs.episode import make_env, rollout, rollout_batch
+    """A feed-forward agent pads its network's input to PAD_ROWS rows itself (agents.policy.Policy._feedforward;
+    so it is rows_independent and the episode loop does not pad it), a recurrent one is padded by envs.episode:
+    an agent's episode is the same alone, in a batch of 2 and in a batch of 3 (without the padding a 2- and a
+    4-row batch differed by 0.5 rad: float32 products round differently per batch size and the pendulum is
+    chaotic)."""
+    from envs.episode import PAD_ROWS, _pad_rows, make_env, rollout, rollout_batch
     pol = agents.load("ppo-dip-s0")
+    lstm = agents.load(next(n for n in agents.names() if agents.entry(n)["algo"] in RECURRENT))
+    assert (_pad_rows(pol), _pad_rows(lstm)) == (1, PAD_ROWS)
     mk = lambda: make_env(PEN, dict(pol.env_kwargs, episode_s=6.0))  # noqa: E731
     alone = rollout(mk(), pol, EVAL_SEEDS[1])[0]["qpos"]
     two = rollout_batch([mk(), mk()], pol, list(EVAL_SEEDS[:2]))[0][1]["qpos"]

@@ -41,6 +41,8 @@ def _doc(out):
     return d
 
 
+@pytest.mark.full   # three paper-quick runs (about 24 CPU s): make test-full; make test keeps tests/test_eval.py's
+#                    1- and 2-worker smoke runs and tests/test_agents.py's agent alone and in a batch
 def test_results_do_not_depend_on_batch_size_or_workers(tmp_path, monkeypatch):
     """paper-quick (2 episodes per condition) with batches of 128 on 1 and 2 workers and of 3 on 1 worker: the
     same results.json (timing and provenance aside), though the plans differ.  Its scenarios run 5 s episodes

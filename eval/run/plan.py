@@ -10,7 +10,7 @@ controller's episodes of one task, across its scenarios, conditions and seeds, g
 share (:func:`envs.vector.batch_key`: the env kwargs outside the per-env keys, which include the
 agent's interface kwargs and the nominal model) and cut into batches of at most ``VECTOR_BATCH``
 in plan order.  An episode's numbers do not depend on its batch (each env of a vector env is the
-single env bit for bit; predictions are padded to ``envs.episode.PAD_ROWS`` rows), so neither
+single env bit for bit; networks' inputs are padded to ``envs.episode.PAD_ROWS`` rows), so neither
 ``--workers`` nor the batch size changes a result.  On PyBullet and MuJoCo the jobs run the single
 envs: a baseline's episodes of one condition per job, an agent's in chunks of ``AGENT_CHUNK``.
 """

@@ -97,8 +97,8 @@ def run_job(job: dict) -> tuple[int, list[dict], float]:
     engines baselines run their episodes one after another on one env (their
     scalar form, :class:`baselines.base.OneEnv`); agents all the
     job's episodes in lockstep, one env each (:func:`envs.episode.rollout_batch`;
-    its padded batches make an episode's numbers independent of the batch it ran
-    in).  Measured side by side (docs/statistics.md, Speed): rounds of 5
+    its networks' padded inputs make an episode's numbers independent of the batch it
+    ran in).  Measured side by side (docs/statistics.md, Speed): rounds of 5
     episodes on reused envs cost 6 % more CPU than one round of 10 fresh envs,
     so envs are not reused between rounds.
     """
