@@ -4,6 +4,8 @@
 # A run whose RUN_DIR/run.json says "finished" is skipped; one with a config.yml but not finished is continued
 # with --resume (from its newest checkpoint).  Logs: runs/queue/<run name>.log; the queue's own: runs/queue/queue.log.
 # PYTHON (default /work/main/.venv/bin/python or python) runs the trainings from the current directory.
+# Under autogroup scheduling nice ranks only within a session: to yield to other sessions, also write the
+# niceness to /proc/<pid>/autogroup (docs/sweeps.md, "Running a search beside other work").
 set -u
 queue=${1:?usage: train/queue.sh QUEUE_FILE}
 py=${PYTHON:-python}
