@@ -166,7 +166,8 @@ class Recorder:
 
 
 #: rows of every batched ``predict`` call: a batch is padded to a multiple of this (with copies of its last
-#: observation) and the padding's actions dropped, unless its controller declares ``rows_independent``.  A network's float32 matrix products round differently
+#: observation) and the padding's actions dropped, unless its controller declares ``rows_independent``
+#: (:func:`_pad_rows`).  A network's float32 matrix products round differently
 #: for different batch sizes (measured: a 2-row and a 4-row batch of the same observations differ by 1e-7,
 #: which the chaotic pendulum grows to 0.5 rad within an episode), so without it an episode's numbers would
 #: depend on how many episodes shared its batch.

@@ -95,7 +95,11 @@ def _scalar_run(name, kw, env_id):
 
 def _batch_run(name, kw, env_id, rows=tuple(range(B))):
     """The rows ``rows`` in lockstep on one controller; row i restarts (episode_start) at step RESTART[i]."""
-    envs_ = [e for i, e in enumerate(_envs(env_id)) if i in rows]
+    every = _envs(env_id)
+    envs_ = [every[i] for i in rows]
+    for i, e in enumerate(every):
+        if i not in rows:
+            e.close()
     ctrl = baselines.make(name, envs_[0], **kw)
     obs = np.stack([env.reset(seed=_seeds(i)[0])[0] for i, env in zip(rows, envs_)])
     n = len(rows)
