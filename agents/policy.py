@@ -44,7 +44,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from envs.episode import PAD_ROWS
+from envs.episode import PAD_ROWS, pad_batch
 
 from .algos import RECURRENT, algo_class
 from .inference import InferenceOnlyError, deterministic_actor, load_model  # noqa: F401  (re-exported)
@@ -331,9 +331,7 @@ class Policy:
         (``rows_independent``) and what is computed per row outside the network (a baseline prior, the history)
         runs on the real rows only."""
         n = x.shape[0]
-        rows = -(-n // PAD_ROWS) * PAD_ROWS
-        if rows != n:
-            x = np.concatenate([x, np.repeat(x[-1:], rows - n, axis=0)])
+        x = pad_batch(x, PAD_ROWS)
         if deterministic and self._act is not None:
             return np.asarray(self._act(x))[:n]
         action, _ = self.model.predict(x, deterministic=deterministic)

@@ -37,7 +37,7 @@ from .pendulum import PENDULUM_DISTURBANCE_DEFAULTS
 from .scoring import FALL_DEG
 
 __all__ = ["ARM_ID", "PENDULUM_ID", "EpisodeError", "make_env", "make_vector_env", "disturbance_frequency",
-           "Recorder", "rollout", "rollout_batch", "rollout_vector", "run_episodes"]
+           "Recorder", "PAD_ROWS", "pad_batch", "rollout", "rollout_batch", "rollout_vector", "run_episodes"]
 
 ARM_ID = "TwoLinkArmTracking-v0"
 PENDULUM_ID = "DoublePendulumBalance-v0"
@@ -185,12 +185,18 @@ def _pad_rows(controller) -> int:
     return 1 if getattr(controller, "rows_independent", False) is True else PAD_ROWS
 
 
+def pad_batch(x: np.ndarray, multiple: int = PAD_ROWS) -> np.ndarray:
+    """``x`` (n, ...) padded to a multiple of ``multiple`` rows with copies of its last row (``x`` itself when
+    n already is one); the caller drops the padding's outputs (``[:n]``)."""
+    n = len(x)
+    rows = -(-n // multiple) * multiple
+    return x if rows == n else np.concatenate([x, np.repeat(x[-1:], rows - n, axis=0)])
+
+
 def _padded_predict(policy, obs, state, start: bool):
     n = len(obs)
-    pad = _pad_rows(policy)
-    rows = -(-n // pad) * pad
-    x = obs if rows == n else np.concatenate([obs, np.repeat(obs[-1:], rows - n, axis=0)])
-    a, state = policy.predict(x, state=state, episode_start=np.full(rows, start), deterministic=True)
+    x = pad_batch(obs, _pad_rows(policy))
+    a, state = policy.predict(x, state=state, episode_start=np.full(len(x), start), deterministic=True)
     return np.asarray(a)[:n], state
 
 

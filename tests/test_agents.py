@@ -4,7 +4,7 @@ Every committed agent's files are checked against their sha256 and its manifest 
 The first training seed of each group is re-scored (``make test``); ``make test-agents`` (pytest's
 ``--all-agents``) re-scores every agent.  Each seed of a group runs the same code on the same env, so a change
 to the envs or the policy code that breaks one group's agents fails on its first seed; re-scoring the 109
-committed agents costs about 1.5-3.5 CPU s each at 50 Hz and 20 s each for the residuals over the adaptive
+committed agents costs about 1.5-3.5 CPU s each at 50 Hz and 11-15 s each for the residuals over the adaptive
 baseline at 200 Hz, which put ``make test`` over its 5 minutes.
 Each agent is re-scored as its manifest entry's ``check`` record was measured when it was recorded
 (:func:`agents.score.check`: the first :data:`~agents.score.N_CHECK` committed evaluation seeds, plus the

@@ -40,7 +40,7 @@ def _part(doc, keep):
     return o
 
 
-@pytest.mark.full   # three real robustness runs (about 30 CPU s); the merge itself: the committed file's tests below
+@pytest.mark.full   # three real robustness runs (their fixture about 20 s); the merge itself: the committed file's tests below
 def test_two_runs_merged_give_the_joint_runs_leaderboard(runs):
     docs = {k: json.loads(runs[k].read_text()) for k in ("a", "b", "joint")}
     m = merge([("a", docs["a"]), ("b", docs["b"])])
@@ -56,7 +56,7 @@ def test_two_runs_merged_give_the_joint_runs_leaderboard(runs):
     assert {x["controller"] for x in tab["rows"]} == {"arm-mvc", "arm-ecc", AGENT}
 
 
-@pytest.mark.full   # three real robustness runs (about 30 CPU s); the merge itself: the committed file's tests below
+@pytest.mark.full   # three real robustness runs (their fixture about 20 s); the merge itself: the committed file's tests below
 def test_the_tool_merges_and_check_reads_the_merged_file(runs, tmp_path):
     readme = tmp_path / "README.md"
     readme.write_text("# x\n\n<!-- leaderboard:begin results=none -->\n<!-- leaderboard:end -->\n")

@@ -89,17 +89,14 @@ def test_every_controller_of_the_leaderboard_fails_link_1_and_2_lengths():
     over it ("Over the adaptive baseline": agents whose BaselinePrior is dip-hybrid-adaptive) hold part of every
     one of the four, link 1 × 0.75 included."""
     import agents
-    from agents.wrappers import BaselinePrior, normalize_spec
-
-    def prior_controller(spec):   # the baseline of a BaselinePrior in a wrapper spec (its default when not named)
-        return next((BaselinePrior.check_kwargs(**kw)["controller"] for n, kw in normalize_spec(spec)
-                     if n == "agents.wrappers.BaselinePrior"), None)
+    from agents.policy import baseline_prior   # a spec's BaselinePrior kwargs, its defaults filled in (or None)
 
     names = [c["name"] for c in pm.conditions(["lengths"])]
     table = pm.results_table("docs/data/leaderboard-robustness.json", names)
     assert len(table) >= 10 and "dip-hybrid-predicted" in table
     over_adaptive = {g for g, members in agents.groups().items()
-                     if prior_controller(agents.entry(members[0])["env_wrapper"]) == "dip-hybrid-adaptive"}
+                     if (baseline_prior(agents.entry(members[0])["env_wrapper"]) or {}).get("controller")
+                     == "dip-hybrid-adaptive"}
     assert {"ppo-res-adaptive-1f-mix", "ppo-res-adaptive-1f-50hz"} <= over_adaptive
     four = ("length1-x0.75", "length1-x1.25", "length2-x0.75", "length2-x1.25")
     for ctrl, row in table.items():
