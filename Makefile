@@ -59,7 +59,7 @@ test-full: $(STAMP)
 # what CI runs (.ci/run): make test, make test-full and every committed agent's re-score
 test-all: test test-full test-agents
 
-# every committed agent re-scored against its manifest record (make test re-scores the first seed of each group)
+# every committed agent re-scored against its manifest record (make test re-scores one agent of each code path)
 test-agents: $(STAMP)
 	$(PY) -m pytest -q -n $(TEST_JOBS) tests/test_agents.py --all-agents
 

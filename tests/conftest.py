@@ -55,8 +55,8 @@ GROUPS_FILE = "test_groups_file"
 
 def pytest_addoption(parser):
     parser.addoption("--all-agents", action="store_true", default=False,
-                     help="re-score every committed agent (tests/test_agents.py); without it, the first training seed of "
-                          "each group is re-scored and every agent's files are checked against their sha256 "
+                     help="re-score every committed agent (tests/test_agents.py); without it, one agent of each code path "
+                          "(tests/test_agents.py's code_path) is re-scored and every agent's files are checked against their sha256 "
                           "(make test-agents passes it)")
 
 

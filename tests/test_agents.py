@@ -1,11 +1,14 @@
 """The committed agents: manifest integrity, sha256 refusal, and their recorded scores still reached.
 
 Every committed agent's files are checked against their sha256 and its manifest entry for completeness.
-The first training seed of each group is re-scored (``make test``); ``make test-agents`` (pytest's
-``--all-agents``) re-scores every agent.  Each seed of a group runs the same code on the same env, so a change
-to the envs or the policy code that breaks one group's agents fails on its first seed; re-scoring the 109
-committed agents costs about 1.5-3.5 CPU s each at 50 Hz and 11-15 s each for the residuals over the adaptive
-baseline at 200 Hz, which put ``make test`` over its 5 minutes.
+``make test`` re-scores one agent of every *code path* (:func:`code_path`: the task, the algorithm, the env
+kwargs, the observation normalization and the wrappers the Policy runs at inference), the lowest training seed
+of the first group, by name, that takes it; ``make test-agents`` (pytest's ``--all-agents``) re-scores every
+agent.  The seeds of a group, and the groups of one code path, differ only in their weights and constants: a
+change to the envs or the policy code that breaks an agent breaks every agent of its path, so it fails on the
+one re-scored (the weights themselves are checked against their sha256 in every run).  Re-scoring the committed
+agents costs about 1.5-3.5 CPU s each at 50 Hz and 11-22 s each for the residuals over the adaptive baseline
+at 200 Hz, which put ``make test`` over its 5 minutes.
 Each agent is re-scored as its manifest entry's ``check`` record was measured when it was recorded
 (:func:`agents.score.check`: the first :data:`~agents.score.N_CHECK` committed evaluation seeds, plus the
 paper's start for the pendulum, on the engine named in the record's ``env_kwargs``) and must do at least as
@@ -23,11 +26,30 @@ import pytest
 
 import agents
 from agents.algos import RECURRENT
+from agents.policy import baseline_prior
 from agents.score import EVAL_SEEDS, N_CHECK, score
 
 NAMES = agents.names()
-#: the first training seed of each group: re-scored by make test (every agent with --all-agents)
-FIRST_SEEDS = frozenset(members[0] for members in agents.groups().values())
+TASKS = ("DoublePendulumBalance-v0", "TwoLinkArmTracking-v0")
+
+
+def code_path(name: str) -> tuple:
+    """What re-scoring agent ``name`` runs: its task, algorithm (a recurrent one is its own), env kwargs and
+    observation normalization, and, by class, the wrappers of its spec that its Policy applies at inference
+    (observation and action transforms, the history, a prior); reward shaping and training curricula are left
+    out, as the Policy leaves them out."""
+    e = agents.entry(name)
+    runs = [n.rsplit(".", 1)[-1] for n, kw in agents.wrappers.normalize_spec(e.get("env_wrapper"))
+            if any(hasattr(agents.wrappers.get_wrapper(n), a) for a in ("transform", "transform_action"))
+            or getattr(agents.wrappers.get_wrapper(n), "stateful", False) or baseline_prior([{n: kw}]) is not None]
+    return (e["env_id"], e["algo"], json.dumps(e["env_kwargs"], sort_keys=True), json.dumps(e.get("normalize")),
+            tuple(runs))
+
+
+#: the lowest training seed of each group on each task (a group name can span both tasks)
+FIRST_SEEDS = [members[0] for env_id in TASKS for members in agents.groups(env_id).values()]
+#: one agent per code path, re-scored by make test (every agent with --all-agents)
+RESCORED = frozenset({code_path(n): n for n in sorted(FIRST_SEEDS, reverse=True)}.values())
 RMS_TOL_DEG = 0.1
 # Relative part of the RMS tolerance: numbers measured on one x86-64 CPU are repeated by another only to the
 # last bits (torch's and numba's kernels pick other vector paths), and an agent that does not solve its task
@@ -74,18 +96,29 @@ def test_every_committed_agents_files_match_their_sha256():
         assert set(paths) == {"model", "vecnormalize"} and all(p.is_file() for p in paths.values()), name
 
 
-def test_first_seeds_cover_every_group():
-    """make test re-scores one agent of every group, the one of its lowest training seed."""
-    for group, members in agents.groups().items():
-        first = [n for n in members if n in FIRST_SEEDS]
-        assert first == [min(members, key=lambda n: agents.entry(n)["seed"])], group
+def test_rescored_agents_cover_every_code_path():
+    """make test re-scores one agent of every code path of every group on each task (the lowest training seed
+    of the first group, by name, on that path), and a group's seeds all run one path."""
+    assert {code_path(n) for n in RESCORED} == {code_path(n) for n in NAMES}
+    assert len(RESCORED) == len({code_path(n) for n in NAMES}) and RESCORED <= set(FIRST_SEEDS)
+    for env_id in TASKS:
+        for group, members in agents.groups(env_id).items():
+            assert {code_path(n) for n in members} == {code_path(members[0])}, group
+    # the paths kept apart: the recurrent agent, the history, a prior, the rate (the two adaptive residuals)
+    assert code_path("ppo-lstm-rand-mix-arm-s0") != code_path("ppo-rand-mix-arm-s0")
+    assert code_path("ppo-hist-rand-mix-arm-s0") != code_path("ppo-rand-mix-arm-s0")
+    assert code_path("ppo-res-adaptive-1f-mix-dip-s0") != code_path("ppo-res-adaptive-1f-50hz-dip-s0")
+    assert code_path("ppo-res-dip-s0") != code_path("ppo-dip-s0")
+    # and joined: training-only wrappers (a nominal share, the reward) do not split a path
+    assert code_path("ppo-rand-mix-arm-s0") == code_path("ppo-rand-arm-s0")
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", NAMES)
 def test_committed_agent_reaches_recorded_score(name, request):
-    if name not in FIRST_SEEDS and not request.config.getoption("--all-agents"):
-        pytest.skip("not its group's first seed: make test-agents (--all-agents) re-scores every agent")
+    if name not in RESCORED and not request.config.getoption("--all-agents"):
+        pytest.skip("its code path is re-scored on another agent: make test-agents (--all-agents) re-scores every "
+                    "agent")
     pol = agents.load(name)  # checks sha256 first
     e = agents.entry(name)
     assert (pol.kind, pol.algo, pol.seed, pol.env_id) == ("agent", e["algo"], e["seed"], e["env_id"])
