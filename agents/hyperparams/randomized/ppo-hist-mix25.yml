@@ -1,0 +1,44 @@
+# Randomized pure PPO on the arm with an observation/action history and a quarter of its episodes nominal:
+# agents/hyperparams/randomized/ppo-hist-mix.yml (ppo-hist-rand-mix, nominal share 0.5) with nominal_share 0.25,
+# as ppo-mix25.yml is to ppo-mix.yml.  Why: of the history recipes, half nominal keeps the nominal accuracy on
+# five seeds of five and holds the 20 ms delay and the 40 ms lag on one; none nominal (ppo-hist.yml,
+# ppo-hist-rand) holds them on two seeds of three and loses the accuracy (0.22-0.29 deg).  Without the history,
+# a quarter kept the accuracy on three seeds of three (ppo-rand-mix25, 0.046-0.057 deg).  This recipe is the
+# point between, chosen before training from those results (none of them tuned on the evaluation seeds);
+# untuned otherwise.  The ranges and so the inside / held-out split are the arm's shipped ones, unchanged.
+# Agents trained from this file form the group "ppo-hist-rand-mix25".
+# `python -m train --algo ppo --env TwoLinkArmTracking-v0 --conf-file agents/hyperparams/randomized/ppo-hist-mix25.yml --seed S`
+TwoLinkArmTracking-v0:
+  n_envs: 8
+  n_timesteps: !!float 1e6
+  policy: MlpPolicy
+  normalize: '{''norm_obs'': True, ''norm_reward'': True}'
+  env_wrapper:
+  - agents.wrappers.RandomizationCurriculum: {start_fraction: 1.0, ramp_steps: 1, nominal_share: 0.25}
+  - agents.wrappers.ArmTrackingError
+  - agents.wrappers.ArmFineError
+  - agents.wrappers.ObsActionHistory: {obs_steps: 2, action_steps: 6}
+  - agents.wrappers.ArmTrackingReward:
+      sigma_fine_deg: 0.0768204649253981
+      sigma_coarse_deg: 38.06341209673543
+      terminate_deg: 20.0
+      torque_cost: 0.0003677434662105214
+  n_steps: 256
+  batch_size: 256
+  gamma: 0.98
+  gae_lambda: 0.9
+  n_epochs: 5
+  learning_rate: 0.0005176340429875835
+  ent_coef: 0.00022390342721683693
+  clip_range: 0.2
+  policy_kwargs: dict(net_arch=[64, 64], log_std_init=-1.438941647427089)
+  env_kwargs:
+    control_hz: 200.0
+    randomize: &arm_ranges
+      plant: {mass1: [0.7, 1.1], length1: [0.7, 1.1], mass2: [0.7, 1.1], length2: [0.7, 1.1]}
+      plant_friction: [0.0, 12.0]
+      disturbance: {amplitude: [0.0, 56.25], frequency_hz: [0.1, 1.0], phase: random}
+      obs_noise: {angle: [0.0, 0.004], rate: [0.0, 0.04]}
+      action_delay_s: [0.0, 0.025]
+      torque_lag_s: [0.0, 0.025]
+      torque_pulse: {probability: 0.5, time_s: [1.0, 7.0], duration_s: [0.05, 0.15], torque: [[-30.0, 30.0], [-15.0, 15.0]]}
