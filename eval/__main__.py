@@ -3,7 +3,7 @@
 Usage::
 
     python -m eval --suite {smoke,paper,robustness} --out DIR [--controllers NAME ...]
-                   [--workers N] [--condition KEY=VALUE ...] [--episodes N]
+                   [--workers N] [--condition KEY=VALUE ...] [--episodes N] [--seed-offset K]
                    [--executor {local,ray}] [--ray-address HOST:PORT] [--retries N]
                    [--engine {analytic,pybullet,mujoco}]
 
@@ -18,6 +18,12 @@ scenario's conditions by one of your own, merged on top of the scenario's base
 kwargs (values are JSON or Python literals; ``disturbance.frequency_hz=1.5``
 sets one key of a dict kwarg); scenarios whose env does not take the keys are
 dropped with a note.
+
+``--episodes N`` runs N episodes per condition on the first N committed evaluation seeds
+(``eval/seeds.json``); ``--seed-offset K`` starts at the K-th instead (seeds K .. K+N-1 of the list), for a
+confirmation run on seeds that no earlier result was read on, e.g. of a recipe chosen after the suite's own
+seeds were seen (docs/statistics.md, "Evaluation seeds").  Every record names its seeds, so the leaderboard
+refuses to merge such a run with one on other seeds.
 
 ``--engine`` chooses the physics of every episode: ``analytic`` (the default,
 ``envs.engines.RUN_ENGINE``: each job is one batch of a vector env,
@@ -96,6 +102,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--condition", nargs="+", action="extend", default=None, metavar="KEY=VALUE",
                    help="evaluate under these env kwargs instead of the suite's conditions")
     p.add_argument("--episodes", type=int, default=None, help="episodes per condition (default: the suite's)")
+    p.add_argument("--seed-offset", type=int, default=0, metavar="K",
+                   help="start at the K-th committed evaluation seed (default 0): a confirmation run on other seeds")
     p.add_argument("--bootstrap", choices=("two-stage", "stratified"), default="two-stage",
                    help="interval resampling for agent groups (see eval.stats.metrics.metric_interval)")
     p.add_argument("--agents-manifest", action="append", default=None, metavar="PATH",

@@ -142,6 +142,21 @@ def test_user_condition(tmp_path):
     assert {r["task"] for r in doc["records"]} == {ARM_ID, PENDULUM_ID}
 
 
+def test_seed_offset_runs_the_later_committed_seeds(tmp_path):
+    """--seed-offset K: each condition's episodes on seeds K.. of eval/seeds.json (a confirmation run), and
+    the arm's episode on seed 1007 differs from the one on 1000 (the payload's random phase)."""
+    from eval.run.suites import eval_seeds
+    docs = {}
+    for k in (0, 7):
+        p = eval_here("--suite", "smoke", "--out", tmp_path / str(k), "--controllers", "arm-mvc", "--episodes", 2,
+                      "--seed-offset", k, "--no-plots", "--quiet")
+        assert p.returncode == 0, p.stderr[-2000:]
+        docs[k] = json.loads((tmp_path / str(k) / "results.json").read_text())
+    (r0,), (r7,) = docs[0]["records"], docs[7]["records"]
+    assert r0["eval_seeds"] == eval_seeds()[:2] and r7["eval_seeds"] == eval_seeds()[7:9] == docs[7]["seeds"]
+    assert r0["per_episode"]["rms_error_deg"] != r7["per_episode"]["rms_error_deg"]
+
+
 @pytest.mark.parametrize("args, message", [
     (["--suite", "nope"], "unknown suite 'nope'; valid suites: ['paper', 'paper-quick', 'robustness', 'smoke']"),
     (["--suite", "smoke", "--controllers", "dip-hybird"], "unknown controller 'dip-hybird'"),
@@ -159,6 +174,9 @@ def test_user_condition(tmp_path):
     (["--suite", "smoke", "--controllers", "builtins:repr"], "str has no predict("),
     (["--suite", "smoke", "--controllers", "/nonexistent/ctrl.py:make"], "no such file '/nonexistent/ctrl.py'"),
     (["--suite", "smoke", "--executor", "local", "--ray-address", "127.0.0.1:1"], "--ray-address needs --executor ray"),
+    (["--suite", "smoke", "--seed-offset", "-1"], "--seed-offset must be an integer in 0..99"),
+    (["--suite", "smoke", "--seed-offset", "100"], "--seed-offset must be an integer in 0..99"),
+    (["--suite", "robustness", "--seed-offset", "95"], "--seed-offset 95 with 10 episodes per condition needs seeds 95..104"),
 ])
 def test_bad_input_fails_before_running(tmp_path, args, message):
     out = tmp_path / "out"

@@ -25,6 +25,7 @@ class EvalArgs:
     workers: int = dataclasses.field(default_factory=lambda: os.cpu_count() or 1)
     condition: list[str] | None = None
     episodes: int | None = None
+    seed_offset: int = 0           # --seed-offset: the first committed evaluation seed used
     bootstrap: str = "two-stage"
     agents_manifest: list[str] | None = None
     no_plots: bool = False
@@ -55,6 +56,10 @@ def prepare(args: EvalArgs, notes: list[str]):
         raise EvalError("--ray-address needs --executor ray")
     if args.episodes is not None and not 1 <= args.episodes <= len(S.eval_seeds()):
         raise EvalError(f"--episodes must be in 1..{len(S.eval_seeds())} (the committed seeds), got {args.episodes}")
+    if isinstance(args.seed_offset, bool) or not isinstance(args.seed_offset, int) or not \
+            0 <= args.seed_offset < len(S.eval_seeds()):
+        raise EvalError(f"--seed-offset must be an integer in 0..{len(S.eval_seeds()) - 1} (an index into the "
+                        f"committed seeds), got {args.seed_offset!r}")
     engine = DEFAULT_ENGINE if args.engine is None else args.engine
     if engine not in ENGINES:
         raise EvalError(f"--engine {engine!r}: valid engines are {list(ENGINES)}")
@@ -75,6 +80,12 @@ def prepare(args: EvalArgs, notes: list[str]):
     if not any(units.values()):
         raise EvalError("no controller to evaluate (" + "; ".join(notes) + ")")
     check_env_kwargs(suite, agent_kwargs, units)
-    seeds = S.eval_seeds()
+    seeds = S.eval_seeds()[args.seed_offset:]
+    most = max((int(args.episodes if args.episodes is not None else sc["episodes"]) for sc in suite["scenarios"]),
+               default=0)
+    if most > len(seeds):
+        raise EvalError(f"--seed-offset {args.seed_offset} with {most} episodes per condition needs seeds "
+                        f"{args.seed_offset}..{args.seed_offset + most - 1} of the {len(S.eval_seeds())} committed "
+                        f"ones (eval/seeds.json): lower --seed-offset or --episodes")
     jobs, slots = plan(suite, units, agent_kwargs, seeds, args.episodes, manifest)
     return suite, units, jobs, slots
