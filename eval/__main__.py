@@ -22,7 +22,7 @@ dropped with a note.
 ``--episodes N`` runs N episodes per condition on the first N committed evaluation seeds
 (``eval/seeds.json``); ``--seed-offset K`` starts at the K-th instead (seeds K .. K+N-1 of the list), for a
 confirmation run on seeds that no earlier result was read on, e.g. of a recipe chosen after the suite's own
-seeds were seen (docs/statistics.md, "Evaluation seeds").  Every record names its seeds, so the leaderboard
+seeds were seen (docs/statistics.md, "How many episodes, and why").  Every record names its seeds, so the leaderboard
 refuses to merge such a run with one on other seeds.
 
 ``--engine`` chooses the physics of every episode: ``analytic`` (the default,
