@@ -73,6 +73,13 @@ def prepare(args: EvalArgs, notes: list[str]):
             raise EvalError(f"--engine {args.engine} and --condition engine={user_kw['engine']} disagree: "
                             "give one of them")
         apply_user_condition(suite, user_kw, notes)
+    # the seeds the episodes need, checked before any controller is loaded
+    most = max((int(args.episodes if args.episodes is not None else sc["episodes"]) for sc in suite["scenarios"]),
+               default=0)
+    if args.seed_offset + most > len(S.eval_seeds()):
+        raise EvalError(f"--seed-offset {args.seed_offset} with {most} episodes per condition needs seeds "
+                        f"{args.seed_offset}..{args.seed_offset + most - 1} of the {len(S.eval_seeds())} committed "
+                        f"ones (eval/seeds.json): lower --seed-offset or --episodes")
     manifest = manifest_arg(args.agents_manifest)
     env_ids = sorted({sc["env_id"] for sc in suite["scenarios"]})
     units = resolve_controllers(args.controllers, env_ids, suite["name"], manifest, notes)
@@ -81,11 +88,5 @@ def prepare(args: EvalArgs, notes: list[str]):
         raise EvalError("no controller to evaluate (" + "; ".join(notes) + ")")
     check_env_kwargs(suite, agent_kwargs, units)
     seeds = S.eval_seeds()[args.seed_offset:]
-    most = max((int(args.episodes if args.episodes is not None else sc["episodes"]) for sc in suite["scenarios"]),
-               default=0)
-    if most > len(seeds):
-        raise EvalError(f"--seed-offset {args.seed_offset} with {most} episodes per condition needs seeds "
-                        f"{args.seed_offset}..{args.seed_offset + most - 1} of the {len(S.eval_seeds())} committed "
-                        f"ones (eval/seeds.json): lower --seed-offset or --episodes")
     jobs, slots = plan(suite, units, agent_kwargs, seeds, args.episodes, manifest)
     return suite, units, jobs, slots
