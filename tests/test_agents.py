@@ -1,7 +1,7 @@
 """The committed agents: manifest integrity, sha256 refusal, and their recorded scores still reached.
 
 Every committed agent's files are checked against their sha256 and its manifest entry for completeness.
-``make test`` re-scores one agent of every *code path* (:func:`code_path`: the task, the algorithm, the env
+``make test`` re-scores one agent of every *code path* (:func:`code_path`: the task, the engine, the algorithm, the env
 kwargs, the observation normalization and the wrappers the Policy runs at inference), the lowest training seed
 of the first group, by name, that takes it; ``make test-agents`` (pytest's ``--all-agents``) re-scores every
 agent.  The seeds of a group, and the groups of one code path, differ only in their weights and constants: a
@@ -34,16 +34,17 @@ TASKS = ("DoublePendulumBalance-v0", "TwoLinkArmTracking-v0")
 
 
 def code_path(name: str) -> tuple:
-    """What re-scoring agent ``name`` runs: its task, algorithm (a recurrent one is its own), env kwargs and
-    observation normalization, and, by class, the wrappers of its spec that its Policy applies at inference
+    """What re-scoring agent ``name`` runs: its task, the engine of its check record, algorithm (a recurrent one
+    is its own), env kwargs and observation normalization, and, by class, the wrappers of its spec that its Policy applies at inference
     (observation and action transforms, the history, a prior); reward shaping and training curricula are left
     out, as the Policy leaves them out."""
     e = agents.entry(name)
     runs = [n.rsplit(".", 1)[-1] for n, kw in agents.wrappers.normalize_spec(e.get("env_wrapper"))
             if any(hasattr(agents.wrappers.get_wrapper(n), a) for a in ("transform", "transform_action"))
             or getattr(agents.wrappers.get_wrapper(n), "stateful", False) or baseline_prior([{n: kw}]) is not None]
-    return (e["env_id"], e["algo"], json.dumps(e["env_kwargs"], sort_keys=True), json.dumps(e.get("normalize")),
-            tuple(runs))
+    engine = e["check"]["env_kwargs"].get("engine", "pybullet")   # the physics its check record was measured on
+    return (e["env_id"], engine, e["algo"], json.dumps(e["env_kwargs"], sort_keys=True),
+            json.dumps(e.get("normalize")), tuple(runs))
 
 
 #: the lowest training seed of each group on each task (a group name can span both tasks)
