@@ -29,6 +29,7 @@ This package imports ``envs`` and, for the residual agents' priors, ``baselines`
 """
 from __future__ import annotations
 
+import copy
 import json
 from pathlib import Path
 
@@ -71,11 +72,34 @@ def read_manifest(manifest: str | Path | None = None) -> dict:
     return doc
 
 
+#: the last parsed version of each manifest path: (its bytes, the parsed doc). The committed manifest is ~650 kB
+#: of JSON, ~20 ms a parse, and entry(), names() and groups() each read it; reading the bytes and comparing them
+#: costs well under a millisecond, so any change to the file is seen
+_PARSED: dict[str, tuple[bytes, dict]] = {}
+
+
+def _read_cached(path: Path) -> dict:
+    """:func:`read_manifest` of ``path``, parsed once per content of the file; read-only to its callers."""
+    try:
+        raw = path.read_bytes()
+    except OSError:
+        return read_manifest(path)
+    key = str(path.resolve())
+    hit = _PARSED.get(key)
+    if hit is None or hit[0] != raw:
+        doc = read_manifest(path)
+        if path.read_bytes() != raw:          # rewritten while it was parsed: parse again next time
+            return doc
+        _PARSED[key] = (raw, doc)
+    return _PARSED[key][1]
+
+
 def _merged(manifest=None) -> tuple[dict[str, dict], dict[str, Path]]:
-    """({name: entry}, {name: manifest path}) over the manifests ``manifest=`` stands for."""
+    """({name: entry}, {name: manifest path}) over the manifests ``manifest=`` stands for (the entries are the
+    cache's: :func:`entry` hands out copies)."""
     agents_, source = {}, {}
     for path in manifest_paths(manifest):
-        for name, e in read_manifest(path)["agents"].items():
+        for name, e in _read_cached(path)["agents"].items():
             if name in agents_:
                 raise ValueError(f"agent {name!r} is defined twice: in {source[name]} and in {path}")
             agents_[name], source[name] = e, path
@@ -117,7 +141,7 @@ def entry(name: str, manifest=None) -> dict:
     agents_ = _merged(manifest)[0]
     if name not in agents_:
         raise ValueError(f"unknown agent {name!r}; agents: {sorted(agents_)}")
-    return agents_[name]
+    return copy.deepcopy(agents_[name])
 
 
 def verify(name: str, manifest=None) -> dict[str, Path]:

@@ -2,7 +2,7 @@
 
 Usage::
 
-    python -m eval --suite {smoke,paper,robustness} --out DIR [--controllers NAME ...]
+    python -m eval --suite {smoke,paper,paper-quick,robustness,robustness-fresh} --out DIR [--controllers NAME ...]
                    [--workers N] [--condition KEY=VALUE ...] [--episodes N] [--seed-offset K]
                    [--executor {local,ray}] [--ray-address HOST:PORT] [--retries N]
                    [--engine {analytic,pybullet,mujoco}]
@@ -13,7 +13,7 @@ algorithm on each task), single agents (``ppo-dip-s0``), or ``all`` /
 ``baselines`` / ``agents``, a plug-in ``package.module:function`` or
 ``path/to/file.py:function`` (a factory ``function(env) -> controller``), or a
 training run folder of ``python -m train`` (docs/controllers.md).  Default: every available baseline and agent group,
-plus ``zero`` except in the robustness suite.  ``--condition`` replaces each
+plus ``zero`` except in the robustness suites (``robustness``, ``robustness-fresh``).  ``--condition`` replaces each
 scenario's conditions by one of your own, merged on top of the scenario's base
 kwargs (values are JSON or Python literals; ``disturbance.frequency_hz=1.5``
 sets one key of a dict kwarg); scenarios whose env does not take the keys are

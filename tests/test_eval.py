@@ -107,7 +107,7 @@ def test_reported_interval_recomputes_from_stored_episodes(smoke):
 
 def test_episode_counts_and_seeds():
     """paper: >= 30 seeded episodes per stochastic condition (deterministic ones: 1); robustness >= 10."""
-    need = {"paper": 30, "robustness": 10}
+    need = {"paper": 30, "robustness": 10, "robustness-fresh": 10}
     for name, n in need.items():
         for sc in S.get_suite(name)["scenarios"]:
             assert sc["episodes"] >= (n if sc["stochastic"] else 1), (name, sc["name"])
@@ -158,7 +158,7 @@ def test_seed_offset_runs_the_later_committed_seeds(tmp_path):
 
 
 @pytest.mark.parametrize("args, message", [
-    (["--suite", "nope"], "unknown suite 'nope'; valid suites: ['paper', 'paper-quick', 'robustness', 'smoke']"),
+    (["--suite", "nope"], "unknown suite 'nope'; valid suites: ['paper', 'paper-quick', 'robustness', 'robustness-fresh', 'smoke']"),
     (["--suite", "smoke", "--controllers", "dip-hybird"], "unknown controller 'dip-hybird'"),
     (["--suite", "smoke", "--condition", "no_such_knob=1"], "no environment of suite 'smoke' accepts it"),
     (["--suite", "smoke", "--condition", "obs_noise=-1"], "obs_noise"),

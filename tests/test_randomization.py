@@ -11,7 +11,7 @@ import envs  # noqa: F401  (registers the ids)
 from envs.models import arm_chain
 from envs.params import ArmParams, PendulumParams
 from envs.randomization import RandomizationError, check_spec, covers, draw, plant_factors, plant_scales
-from eval.run.suites import get_suite, merge_kwargs
+from eval.run.suites import NOMINAL_CRITERIA, get_suite, merge_kwargs
 
 ARM, PEND = "TwoLinkArmTracking-v0", "DoublePendulumBalance-v0"
 RECIPES = Path(__file__).resolve().parent.parent / "agents" / "hyperparams" / "randomized"
@@ -282,6 +282,24 @@ def test_shipped_ranges_split_the_robustness_conditions(env_id):
     assert none_inside == set()  # the suite's random phase is outside a fixed-phase training
 
 
+@pytest.mark.parametrize("env_id", [ARM, PEND])
+def test_the_fresh_suite_is_held_out_and_new(env_id):
+    """robustness-fresh (docs/statistics.md, "A second held-out set"): one condition per criterion of the
+    robustness suite (inertias aside), each held out of the shipped ranges and at a level the robustness suite
+    does not run; the nominal condition, inside, counts for no criterion."""
+    train = _shipped(env_id)
+    fresh = next(s for s in get_suite("robustness-fresh")["scenarios"] if s["env_id"] == env_id)
+    robust = next(s for s in get_suite("robustness")["scenarios"] if s["env_id"] == env_id)
+    assert fresh["base"] == robust["base"] and fresh["episodes"] == robust["episodes"]
+    inside = {c["name"] for c in fresh["conditions"]
+              if covers(train["randomize"], merge_kwargs(fresh["base"], c["kwargs"]), env_id, train_kwargs=train)}
+    assert inside == {"nominal"}
+    crit = [k for c in fresh["conditions"] for k in c["criteria"]]
+    assert sorted(crit) == sorted(set(crit)) == sorted(set(NOMINAL_CRITERIA))   # one condition each
+    old = [merge_kwargs(robust["base"], c["kwargs"]) for c in robust["conditions"]]
+    assert not any(merge_kwargs(fresh["base"], c["kwargs"]) in old for c in fresh["conditions"] if c["criteria"])
+
+
 def test_covers_edges():
     r = {"action_delay_s": [0.0, 0.025], "disturbance": {"amplitude": [0.0, 30.0], "phase": "random"}}
     assert covers(r, {"action_delay_s": 0.025}, PEND)
@@ -333,6 +351,19 @@ def test_generalization_summary_splits_a_robustness_run(tmp_path):
     assert row["inside_overall"] == 1.0 and row["held_out_overall"] == 0.0 and row["gap"] == 1.0
     assert row["inside_error_ratio_median"] == 1.0 and row["held_out_error_ratio_median"] == pytest.approx(3.0)
     assert "| x | agent | 1 | 0 | 1 |" in markdown({ARM: [row]})
+    # a robustness-fresh run (its results.json names the suite): nominal inside, the nine others held out
+    fresh = next(s for s in get_suite("robustness-fresh")["scenarios"] if s["env_id"] == ARM)
+    (tmp_path / "results.json").write_text('{"suite": "robustness-fresh"}')
+    with open(tmp_path / "results.csv", "w") as f:
+        f.write(",".join(fields) + "\n")
+        for c in fresh["conditions"]:
+            f.write(f"{ARM},{fresh['name']},x,agent,{c['name']},10,{0.5 if c['criteria'] else 1.0},0.2\n")
+    (row,) = summarize(tmp_path)[ARM]
+    assert (row["inside_conditions"], row["held_out_conditions"]) == (1, 9)
+    assert row["held_out_overall"] == 0.5 and row["inside_overall"] is None and "gap" not in row
+    (tmp_path / "results.json").write_text('{"suite": "paper"}')
+    with pytest.raises(ValueError, match="a 'paper' run; the inside / held-out split is of the"):
+        summarize(tmp_path)
 
 
 # ------------------------------------------------------------------------------------ one factor at a time
@@ -342,7 +373,6 @@ def test_one_factor_applies_one_unit_and_the_env_values_elsewhere(env_id):
     values, the env runs with exactly the values in the info (none left over from an earlier episode), the
     criteria come about equally often, and the drawn value is the all-at-once draw of the same stream."""
     from envs.randomization import CRITERIA, units
-    from eval.run.suites import NOMINAL_CRITERIA
     spec = check_spec(dict(FULL[env_id], one_factor=True), env_id)
     groups = units(spec)
     assert set(CRITERIA) == set(NOMINAL_CRITERIA) | {"inertias"}  # the robustness suite's criteria, named alike

@@ -269,7 +269,7 @@ def resolve_controllers(tokens: list[str] | None, env_ids: list[str], suite_name
     all_agents = {n: e for e in env_ids for g in groups.get(e, {}).values() for n in g}
     explicit = tokens is not None and len(tokens) > 0
     if not explicit:
-        tokens = ["baselines", "agents"] + ([] if suite_name == "robustness" else ["zero"])
+        tokens = ["baselines", "agents"] + ([] if suite_name in ("robustness", "robustness-fresh") else ["zero"])
     units: dict[str, list[dict]] = {e: [] for e in env_ids}
     seen = set()
 

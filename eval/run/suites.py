@@ -62,6 +62,15 @@ Suites
     etc. are env kwargs; the friction sweep uses ``plant_friction`` (the plant's friction only: controllers
     keep their nominal model's).
 
+``robustness-fresh``
+    A second held-out set (docs/statistics.md, "A second held-out set"): on the robustness suite's base, the
+    nominal condition and one condition per criterion (:data:`FRESH_ARM`, :data:`FRESH_PENDULUM`), each
+    beyond every shipped training range and between or past the robustness suite's levels: action delay and
+    torque lag 30 ms, the disturbance at 3 Hz and at 1.75 × its amplitude, link-1 length × 1.2, link-2 mass
+    × 1.2, friction (arm 15 N·m·s/rad, pendulum 0.015), noise (0.006, 0.06), a push (arm (75, 37) N·m,
+    pendulum 0.15 N·m).  The nominal condition sets the arm's success threshold and counts for no criterion,
+    so the overall score is the mean over the nine held-out criteria.
+
 Episode counts (docs/statistics.md gives the reasons and the interval widths they buy)
     ``paper``: 30 seeded episodes per stochastic condition, 1 per deterministic one;
     ``paper-quick``: 10; ``robustness``: :data:`ROBUST_EPISODES` = 10 per condition.
@@ -93,7 +102,7 @@ __all__ = ["SEEDS_FILE", "DICT_KEYS", "ARM_SUCCESS", "PEND_AMP", "ARM_AMP", "AMP
            "PLANT_FACTORS", "PENDULUM_PLANT_ERRORS", "pendulum_plant_error", "NOISE", "DELAYS", "LAGS", "eval_seeds",
            "merge_kwargs", "parse_value",
            "parse_conditions", "condition_name", "condition", "NOMINAL_CRITERIA", "OFF_DEFAULT", "PAPER_EPISODES",
-           "ROBUST_EPISODES", "QUICK_EPISODES", "SUITE_NAMES", "get_suite", "scenario_criteria",
+           "ROBUST_EPISODES", "QUICK_EPISODES", "FRESH_ARM", "FRESH_PENDULUM", "SUITE_NAMES", "get_suite", "scenario_criteria",
            "scenario_conditions", "arm_threshold"]
 
 SEEDS_FILE = Path(__file__).resolve().parent.parent / "seeds.json"   # eval/seeds.json: results.json names it
@@ -308,6 +317,41 @@ def _robust_arm():
     return conds
 
 
+#: the robustness-fresh suite's conditions, per task: (name, env kwargs, criterion); each beyond the shipped
+#: training ranges (docs/statistics.md, "A second held-out set"), between or past the robustness suite's levels,
+#: fixed before any controller ran them on the pendulum (the arm's were probed first with ``--condition``,
+#: docs/pure-agents.md) and never used for tuning
+FRESH_ARM = (
+    ("delay-30ms", {"action_delay_s": 0.03}, "action delay"),
+    ("lag-30ms", {"torque_lag_s": 0.03}, "torque lag"),
+    ("freq-3Hz", {"disturbance": {"frequency_hz": 3.0}}, "disturbance frequency"),
+    ("amp-1.75x", {"disturbance": {"amplitude": 1.75 * ARM_AMP}}, "disturbance amplitude"),
+    ("length1-x1.2", {"plant_error": {"l1": 1.2}}, "lengths"),
+    ("mass2-x1.2", {"plant_error": {"m2": 1.2}}, "masses"),
+    ("friction-15", {"plant_friction": [15.0, 15.0]}, "friction"),
+    ("noise-0.006-0.06", {"obs_noise": [0.006, 0.06]}, "measurement noise"),
+    ("pulse-75-37Nm", {"torque_pulse": {"time_s": 3.0, "duration_s": 0.1, "torque": [75.0, 37.0]}}, "torque pulse"),
+)
+FRESH_PENDULUM = (
+    ("delay-30ms", {"action_delay_s": 0.03}, "action delay"),
+    ("lag-30ms", {"torque_lag_s": 0.03}, "torque lag"),
+    ("freq-3Hz", {"disturbance": {"amplitude": PEND_AMP, "frequency_hz": 3.0}}, "disturbance frequency"),
+    ("amp-1.75x", {"disturbance": {"amplitude": 1.75 * PEND_AMP, "frequency_hz": DEFAULT_FREQ}},
+     "disturbance amplitude"),
+    ("length1-x1.2", {"plant_error": pendulum_plant_error("lengths", 1, 1.2)}, "lengths"),
+    ("mass2-x1.2", {"plant_error": pendulum_plant_error("masses", 2, 1.2)}, "masses"),
+    ("friction-0.015", {"plant_friction": [0.015, 0.015]}, "friction"),
+    ("noise-0.006-0.06", {"obs_noise": [0.006, 0.06]}, "measurement noise"),
+    ("pulse-0.15Nm", {"torque_pulse": {"time_s": 12.0, "duration_s": 0.1, "torque": [0.15, 0.0]}}, "torque pulse"),
+)
+
+
+def _fresh(table) -> list[dict]:
+    """The nominal condition (the arm's success threshold is relative to it; it counts for no criterion here)
+    and one condition per criterion from ``table``."""
+    return [condition("nominal", {}, [])] + [condition(n, kw, [c]) for n, kw, c in table]
+
+
 OFF_DEFAULT = [condition("disturbance-off", {"disturbance": None}), condition("disturbance-default", {"disturbance": "default"})]
 
 
@@ -378,10 +422,27 @@ def _suites() -> dict[str, dict]:
                  "stochastic": True, "showcase": "nominal", "conditions": _robust_pendulum()},
             ],
         },
+        "robustness-fresh": {
+            "name": "robustness-fresh",
+            "description": "a second held-out set: one condition per robustness criterion, each beyond every "
+                           "shipped training range and between or past the robustness suite's own levels "
+                           "(30 ms delay and lag, 3 Hz, 1.75 x amplitude, link-1 length and link-2 mass x 1.2, "
+                           "friction, noise, a push), and the nominal condition; the robustness suite's base, "
+                           f"{ROBUST_EPISODES} seeded episodes per condition",
+            "arm_success": dict(ARM_SUCCESS),
+            "scenarios": [
+                {"name": "arm-robustness-fresh", "env_id": ARM_ID,
+                 "base": {"reference": "cosine", "disturbance": {"phase": "random"}}, "episodes": ROBUST_EPISODES,
+                 "stochastic": True, "showcase": "nominal", "conditions": _fresh(FRESH_ARM)},
+                {"name": "pendulum-robustness-fresh", "env_id": PENDULUM_ID,
+                 "base": {"start": "random", "disturbance": {"phase": "random"}}, "episodes": ROBUST_EPISODES,
+                 "stochastic": True, "showcase": "nominal", "conditions": _fresh(FRESH_PENDULUM)},
+            ],
+        },
     }
 
 
-SUITE_NAMES = ("smoke", "paper", "paper-quick", "robustness")
+SUITE_NAMES = ("smoke", "paper", "paper-quick", "robustness", "robustness-fresh")
 
 
 def get_suite(name: str) -> dict:

@@ -4,7 +4,8 @@ Usage::
 
     python -m eval.stats.generalization RUN_DIR [--out FILE]
 
-``RUN_DIR`` is a ``python -m eval --suite robustness`` output folder (its ``results.csv``).  Each
+``RUN_DIR`` is a ``python -m eval --suite robustness`` (or ``robustness-fresh``) output folder (its
+``results.csv``; the suite is the one its ``results.json`` names).  Each
 condition of a task is *inside* or *held out* by :func:`envs.randomization.covers` against the task's
 shipped training ranges (the ``randomize`` block of ``agents/hyperparams/randomized/*.yml``, one per
 task: docs/statistics.md, "Generalization: inside and held-out conditions").  Every controller of the
@@ -28,11 +29,12 @@ from pathlib import Path
 
 import yaml
 
+from envs.files import atomic_write
 from envs.randomization import covers
 
 from ..run.suites import get_suite
 
-__all__ = ["RANGES_DIR", "shipped_ranges", "split", "summarize", "main"]
+__all__ = ["RANGES_DIR", "SPLIT_SUITES", "shipped_ranges", "split", "summarize", "main"]
 
 RANGES_DIR = Path(__file__).resolve().parents[2] / "agents" / "hyperparams" / "randomized"
 
@@ -76,13 +78,14 @@ def summarize(run_dir: str | Path) -> dict[str, list[dict]]:
         raise ValueError(f"{run_dir}: no results.csv (not a python -m eval output folder)")
     with open(path, newline="") as f:
         rows = list(csv.DictReader(f))
+    suite = _suite_of(Path(run_dir))
     out: dict[str, list[dict]] = {}
-    for sc in get_suite("robustness")["scenarios"]:
+    for sc in get_suite(suite)["scenarios"]:
         inside = split(sc["env_id"], sc["conditions"], sc["base"])
         crit = {c["name"]: c["criteria"] for c in sc["conditions"]}
         mine = [r for r in rows if r["scenario"] == sc["name"]]
         if mine and any(r["condition"] not in inside for r in mine):
-            raise ValueError(f"{path}: conditions other than the robustness suite's (a --condition run?)")
+            raise ValueError(f"{path}: conditions other than the {suite} suite's (a --condition run?)")
         for ctrl in dict.fromkeys(r["controller"] for r in mine):
             rs = {r["condition"]: r for r in mine if r["controller"] == ctrl}
             row = {"controller": ctrl, "kind": next(iter(rs.values()))["kind"]}
@@ -109,6 +112,21 @@ def summarize(run_dir: str | Path) -> dict[str, list[dict]]:
     return out
 
 
+#: the suites whose conditions carry robustness criteria, and so an inside / held-out split
+SPLIT_SUITES = ("robustness", "robustness-fresh")
+
+
+def _suite_of(run_dir: Path) -> str:
+    """The suite a run folder's results.json names (``robustness`` for a folder without one); ValueError for a
+    suite with no robustness criteria."""
+    path = run_dir / "results.json"
+    suite = json.loads(path.read_text()).get("suite", "robustness") if path.is_file() else "robustness"
+    if suite not in SPLIT_SUITES:
+        raise ValueError(f"{run_dir}: a {suite!r} run; the inside / held-out split is of the {list(SPLIT_SUITES)} "
+                         "suites' runs")
+    return suite
+
+
 def _fmt(v) -> str:
     return "" if v is None else f"{v:.3g}" if isinstance(v, float) else str(v)
 
@@ -133,7 +151,7 @@ def markdown(summary: dict[str, list[dict]]) -> str:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m eval.stats.generalization", description=__doc__.split("\n\n")[0])
-    p.add_argument("run_dir", help="a python -m eval --suite robustness output folder")
+    p.add_argument("run_dir", help="a python -m eval --suite robustness (or robustness-fresh) output folder")
     p.add_argument("--out", default=None, help="also write the markdown here")
     a = p.parse_args(argv)
     try:
@@ -142,7 +160,7 @@ def main(argv=None) -> int:
         raise SystemExit(f"python -m eval.stats.generalization: {e}") from None
     print(text)
     if a.out:
-        Path(a.out).write_text(text + "\n")
+        atomic_write(a.out, text + "\n")
     return 0
 
 
