@@ -40,7 +40,7 @@ from ..stats.generalization import split as generalization_split
 from ..stats.records import robustness_summary
 
 __all__ = ["FAMILIES", "LeaderboardError", "family", "mark_split", "inputs", "tables", "markdown", "sentences",
-           "generalization_sentence", "BEGIN", "END", "provenance", "readme_block", "replace_block", "check_block"]
+           "generalization_sentence", "BEGIN", "END", "provenance", "readme_block", "blocks", "replace_block", "check_block"]
 
 FAMILIES = ("classical", "pure", "pure randomized", "residual", "residual randomized", "other")
 TASK_SHORT = {AGG.ARM_ID: "arm", AGG.PENDULUM_ID: "pendulum"}
@@ -522,23 +522,55 @@ def provenance(doc: dict) -> str:
     return f"merged from {len(runs)} runs: " + "; ".join(parts)
 
 
-def replace_block(text: str, block: str) -> str:
-    """``text`` with its leaderboard block (begin marker to end marker) replaced by ``block``."""
-    i, j = text.find(BEGIN), text.find(END)
-    if i < 0 or j < i:
+_SUITE_RE = re.compile(r"\(suite `([^`]+)`")
+
+
+def blocks(text: str) -> list[dict]:
+    """The leaderboard blocks of ``text``, in order: each ``{"start", "end"}`` (offsets, markers included),
+    ``"results"`` (the path its begin marker names, or None) and ``"suite"`` (the suite its head line names,
+    or None for a placeholder block).  LeaderboardError for a begin marker without its end marker."""
+    out, pos = [], 0
+    while (i := text.find(BEGIN, pos)) >= 0:
+        j = text.find(END, i)
+        if j < 0:
+            raise LeaderboardError(f"the leaderboard block at line {text[:i].count(chr(10)) + 1} has no end marker "
+                                   f"{END}")
+        m, s = _BEGIN_RE.match(text, i), _SUITE_RE.search(text, i, j)
+        out.append({"start": i, "end": j + len(END), "results": m.group(1) if m else None,
+                    "suite": s.group(1) if s else None})
+        pos = j + len(END)
+    return out
+
+
+def replace_block(text: str, block: str, suite: str | None = None) -> str:
+    """``text`` with one leaderboard block (begin marker to end marker) replaced by ``block``: the block of
+    ``suite`` (the suite its head line names), else the first placeholder block (markers with nothing between
+    them that names a suite); with ``suite=None``, the first block.  A README holds one block per suite."""
+    found = blocks(text)
+    if not found:
         raise LeaderboardError(f"no leaderboard block ({BEGIN} ... {END}) in the file")
-    return text[:i] + block + text[j + len(END):]
+    if suite is None:
+        b = found[0]
+    else:
+        b = next((b for b in found if b["suite"] == suite), None) or next((b for b in found if b["suite"] is None),
+                                                                            None)
+        if b is None:
+            raise LeaderboardError(f"no leaderboard block of suite {suite!r} in the file (its blocks: "
+                                   f"{[b['suite'] for b in found]}); add the two markers `{BEGIN} results=none -->` "
+                                   f"and `{END}` where it should go")
+    return text[:b["start"]] + block + text[b["end"]:]
 
 
-def check_block(text: str, load) -> tuple[str, str | None]:
-    """Check every number of ``text``'s leaderboard block against the results its begin marker names.
+def check_block(text: str, load, start: int = 0) -> tuple[str, str | None]:
+    """Check every number of ``text``'s leaderboard block (the first at or after offset ``start``) against the
+    results its begin marker names.
 
     ``load(path) -> doc`` reads a results file.  Returns ``(results path, None)`` when every number
     matches, else ``(results path, message)`` naming the first mismatch (line, the number printed, the
     number the results give).
     """
-    m = _BEGIN_RE.search(text)
-    j = text.find(END)
+    m = _BEGIN_RE.search(text, start)
+    j = text.find(END, m.start()) if m else -1
     if m is None or j < m.start():
         raise LeaderboardError(f"no leaderboard block ({BEGIN} results=PATH --> ... {END}) in the file")
     path = m.group(1)

@@ -7,13 +7,15 @@ Usage::
     python -m eval.tools.leaderboard RESULTS MORE_RESULTS ... --save-inputs FILE
     python -m eval.tools.leaderboard --check [--readme README.md]
 
-``RESULTS`` is a ``python -m eval --suite robustness`` output folder (its ``results.json``) or a
-results file.  Writes the tables of :mod:`eval.report.leaderboard` to ``--docs`` and between the
-README's markers ``<!-- leaderboard:begin results=PATH -->`` / ``<!-- leaderboard:end -->`` (the
-begin marker names the results file, relative to the repository root).  ``--save-inputs FILE``
+``RESULTS`` is a ``python -m eval --suite robustness`` (or ``robustness-fresh``) output folder (its
+``results.json``) or a results file.  Writes the tables of :mod:`eval.report.leaderboard` to ``--docs``
+(default ``docs/leaderboard.md``; another suite's ``docs/leaderboard-SUITE.md``) and between the README's
+markers ``<!-- leaderboard:begin results=PATH -->`` / ``<!-- leaderboard:end -->`` of the results' suite
+(the begin marker names the results file, relative to the repository root; the README holds one block per
+suite, and a new suite's block starts as the two markers with nothing between them).  ``--save-inputs FILE``
 first writes the part of the results the leaderboard reads (small enough to commit) and names that
 file in the README instead.  ``--check`` rebuilds the README's tables from the results the block
-names and exits 1 at the first number that differs (``make leaderboard-check``).
+names, every block in turn, and exits 1 at the first number that differs (``make leaderboard-check``).
 
 Exit status: 0 written / matching; 1 a mismatch (``--check``); 2 bad input.
 """
@@ -25,8 +27,8 @@ import sys
 from pathlib import Path
 
 from ..report.files import write_text
-from ..report.leaderboard import (LeaderboardError, check_block, inputs, markdown, provenance, readme_block,
-                                  replace_block, tables)
+from ..report.leaderboard import (LeaderboardError, blocks, check_block, inputs, markdown, provenance,
+                                  readme_block, replace_block, tables)
 from ..report.merge import merge
 
 __all__ = ["ROOT", "load", "main"]
@@ -62,7 +64,8 @@ def main(argv=None) -> int:
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("results", nargs="*", help="robustness run folder or results.json; several: merged "
                                                "(eval.report.merge; needs --save-inputs)")
-    ap.add_argument("--docs", default=str(ROOT / "docs" / "leaderboard.md"), help="the full page (default docs/leaderboard.md)")
+    ap.add_argument("--docs", default=None, help="the full page (default docs/leaderboard.md for the robustness "
+                                                 "suite, docs/leaderboard-SUITE.md for another)")
     ap.add_argument("--readme", default=str(ROOT / "README.md"), help="the README holding the markers")
     ap.add_argument("--save-inputs", default=None, metavar="FILE", help="write the leaderboard's inputs there first")
     ap.add_argument("--check", action="store_true", help="check the README's numbers against the results it names")
@@ -72,11 +75,17 @@ def main(argv=None) -> int:
         if a.check:
             if not readme.is_file():
                 raise LeaderboardError(f"{readme}: no such file")
-            path, bad = check_block(readme.read_text(), load)
-            if bad:
-                print(f"leaderboard --check: {readme}: {bad}", file=sys.stderr)
-                return 1
-            print(f"leaderboard --check: every number of {readme}'s leaderboard matches {path}")
+            text = readme.read_text()
+            found = blocks(text)
+            if not found:
+                raise LeaderboardError(f"{readme}: no leaderboard block")
+            for b in found:      # every block, each against the results it names
+                path, bad = check_block(text, load, start=b["start"])
+                if bad:
+                    print(f"leaderboard --check: {readme}: {bad}", file=sys.stderr)
+                    return 1
+                print(f"leaderboard --check: every number of {readme}'s leaderboard of suite `{b['suite']}` "
+                      f"matches {path}")
             return 0
         if not a.results:
             ap.error("RESULTS is required (or --check)")
@@ -92,17 +101,24 @@ def main(argv=None) -> int:
         if a.save_inputs:
             doc = inputs(doc)
             src = Path(a.save_inputs)
-            write_text(src, json.dumps(doc, separators=(",", ":"), sort_keys=True) + "\n")  # compact: committed
         tabs = tables(doc)
         cmd = "make leaderboard RESULTS=" + _rel(src)
-        page = ["# Robustness leaderboard", "",
+        suite = doc.get("suite")
+        docs = Path(a.docs) if a.docs else ROOT / "docs" / ("leaderboard.md" if suite == "robustness"
+                                                            else f"leaderboard-{suite}.md")
+        title = "# Robustness leaderboard" + ("" if suite == "robustness" else f": the `{suite}` suite")
+        page = [title, "",
                 f"Generated by `{cmd}` (`python -m eval.tools.leaderboard`) from `{_rel(src)}`: suite "
                 f"`{doc.get('suite')}`, {provenance(doc)}. Never edited by "
                 "hand; `make leaderboard-check` verifies the README's copy.", "", markdown(tabs, heading="##")]
-        write_text(Path(a.docs), "\n".join(page))
+        if readme.is_file():     # the README's block of this suite, found before anything is written
+            new_readme = replace_block(readme.read_text(), readme_block(doc, _rel(src), cmd), suite)
+        if a.save_inputs:
+            write_text(src, json.dumps(doc, separators=(",", ":"), sort_keys=True) + "\n")  # compact: committed
+        write_text(docs, "\n".join(page))
         if readme.is_file():
-            write_text(readme, replace_block(readme.read_text(), readme_block(doc, _rel(src), cmd)))
-        print(f"wrote {a.docs}" + (f" and the leaderboard block of {readme}" if readme.is_file() else ""))
+            write_text(readme, new_readme)
+        print(f"wrote {_rel(docs)}" + (f" and the leaderboard block of {readme}" if readme.is_file() else ""))
         return 0
     except LeaderboardError as e:
         print(f"python -m eval.tools.leaderboard: error: {e}", file=sys.stderr)
