@@ -5,6 +5,8 @@ The controllers in :mod:`baselines.arm` and :mod:`baselines.pendulum` run these 
 """
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 __all__ = ["ARM_READINGS", "PENDULUM_LAMBDA", "arm_design_params", "damping_and_frequency", "arm_target_poles",
@@ -497,6 +499,19 @@ def pendulum_sfc_gain_table(params, lam=PENDULUM_LAMBDA, friction=True, step_deg
         On bad arguments (see :func:`pendulum_sfc_gain`) or a step outside (0, 180].
     """
     _check_pendulum_args(params, 0.0, lam)
+    pendulum_sfc_gain_grid(step_deg)   # its check, before the cache
+    try:
+        grid, table = _gain_table(params, float(lam), bool(friction), step_deg)
+    except TypeError:   # an unhashable params-like object: designed each time
+        grid, table = _gain_table.__wrapped__(params, float(lam), bool(friction), step_deg)
+    return grid.copy(), table.copy()
+
+
+@functools.lru_cache(maxsize=64)
+def _gain_table(params, lam, friction, step_deg):
+    """:func:`pendulum_sfc_gain_table`'s grid and table, designed once per process and set of arguments (every
+    dip-sfc / dip-hybrid construction on one plant designs the same 361 gains, about 0.6 CPU s; the
+    callers get copies, so the numbers are the same bit for bit)."""
     grid = pendulum_sfc_gain_grid(step_deg)
     table = np.vstack([pendulum_sfc_gain(params, th, lam, friction) for th in grid])
     return grid, table
