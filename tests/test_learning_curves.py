@@ -27,8 +27,9 @@ def _raw(path):
         return list(csv.DictReader(f))
 
 
-def _check_drawn(logs_dir):
-    """Every family's drawn mean / interval / baselines equal what the CSVs say, recomputed here."""
+def _check_drawn(logs_dir, layout=True):
+    """Every family's drawn mean / interval / baselines equal what the CSVs say, recomputed here (``layout``:
+    passed to ``lc.draw``; its tight_layout places the axes and changes no drawn point)."""
     rows, base = lc.load_logs(logs_dir)
     curves = lc.aggregate(rows)
     assert curves
@@ -42,7 +43,7 @@ def _check_drawn(logs_dir):
         steps = sorted(set.intersection(*({int(r["steps"]) for r in mine if r["name"] == n} for n in names)))
         y = np.array([[float(next(r[col] for r in mine if r["name"] == n and int(r["steps"]) == s)) for s in steps]
                       for n in names])
-        fig, data = lc.draw(c, base)
+        fig, data = lc.draw(c, base, layout=layout)
         plt.close(fig)   # the report closes its figures; so does the test
         x_drawn, y_drawn = data["mean"]
         np.testing.assert_array_equal(x_drawn, steps)
@@ -66,7 +67,9 @@ def _check_drawn(logs_dir):
 def test_committed_curves_plot_the_logged_evaluations():
     if not any(lc.LOGS_DIR.glob("*/curve.csv")):
         pytest.fail(f"no committed learning-curve logs under {lc.LOGS_DIR}")
-    _check_drawn(lc.LOGS_DIR)
+    # the 30 committed families without tight_layout (8.4 of its 11.7 CPU s, cProfile); the synthetic test below
+    # draws with it, as report() does
+    _check_drawn(lc.LOGS_DIR, layout=False)
 
 
 def test_synthetic_curves_mean_interval_and_report(tmp_path):

@@ -255,8 +255,11 @@ def aggregate(rows: list[dict]) -> list[Curve]:
     return curves
 
 
-def draw(curve: Curve, base_rows: list[dict]):
-    """The figure of one family's curve; returns (fig, {"mean": (x, y), "lo": ..., "hi": ..., baseline: y})."""
+def draw(curve: Curve, base_rows: list[dict], layout: bool = True):
+    """The figure of one family's curve; returns (fig, {"mean": (x, y), "lo": ..., "hi": ..., baseline: y}).
+
+    ``layout=False`` leaves out the figure's ``tight_layout`` (most of a figure's cost; it moves the axes
+    in the figure, not what is drawn in them), for a caller that reads the drawn data and saves nothing."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -288,7 +291,8 @@ def draw(curve: Curve, base_rows: list[dict]):
     ax.set_title(f"{curve.env_id}: {curve.group}")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
-    fig.tight_layout()
+    if layout:
+        fig.tight_layout()
     data = {k: (np.asarray(v.get_xdata(), float), np.asarray(v.get_ydata(), float)) for k, v in drawn.items()}
     return fig, data
 
