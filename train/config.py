@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import ast
 import copy
+import functools
 from pathlib import Path
 from typing import Any
 
@@ -46,7 +47,13 @@ def load_hyperparams(algo: str, env_id: str, path: str | Path | None = None) -> 
     if not path.is_file():
         raise FileNotFoundError(f"hyperparameter file {path} not found")
     with open(path) as f:
-        doc = yaml.safe_load(f) or {}
+        text = f.read()
+    try:
+        doc = _parse_yaml(text)
+    except yaml.YAMLError:   # parsed from the file again, so that the error names it
+        with open(path) as f:
+            yaml.safe_load(f)
+        raise
     if env_id not in doc:
         envs_in = sorted(k for k in doc if k != "env_kwargs")
         raise ValueError(f"{path.name} has no hyperparameters for {env_id!r}; it has: {envs_in}")
@@ -57,6 +64,14 @@ def load_hyperparams(algo: str, env_id: str, path: str | Path | None = None) -> 
         raise ValueError(f"{path.name}: env kwargs of {env_id!r} given twice (top-level env_kwargs and inside "
                          f"its section); keep the section's (rl_zoo3 reads only that one)")
     return hp, dict(copy.deepcopy(inner if inner is not None else top) or {})
+
+
+@functools.lru_cache(maxsize=64)
+def _parse_yaml(text: str) -> dict:
+    """A hyperparameter file's document, parsed once per content (a sweep's trial configs read their base yml
+    once each: 566 parses for the shipped sweep files, most of their validation's time).  Shared: read, never
+    mutated (:func:`load_hyperparams` returns deep copies)."""
+    return yaml.safe_load(text) or {}
 
 
 def parse_value(text: str) -> Any:
