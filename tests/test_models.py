@@ -83,14 +83,28 @@ def engine_vs_rk4(physics_hz, torques, q0, friction=(0.0, 0.0), **engine_kw):
     env = gym.make("TwoLinkArmTracking-v0", disturbance=None, control_hz=100.0, physics_hz=physics_hz,
                    friction=friction, torque_limit=(250.0, 120.0), **engine_kw).unwrapped
     env.reset(seed=0, options={"qpos": q0, "qvel": [0.0, 0.0]})
-    chain = arm_chain(env.plant_params)
-    q, qd = np.array(q0, float), np.zeros(2)
     for tau in torques:
         env.step(np.asarray(tau) / env.torque_limit)
-        q, qd = chain.rk4(q, qd, tau, dt=1e-4, steps=100)  # "exact": RK4 at 10 kHz
-    err = np.max(np.abs(env.q - q))
+    err = np.max(np.abs(env.q - _rk4_reference(env.plant_params, q0, torques)))
     env.close()
     return err
+
+
+_RK4_REFERENCE = {}
+
+
+def _rk4_reference(params, q0, torques):
+    """The angles of the model after ``torques`` from ``q0`` at rest, "exact": RK4 at 10 kHz.  The same for
+    every engine and rate a test compares, so computed once per process for its arguments (1.4 CPU s each,
+    most of a convergence test's time)."""
+    key = (params, tuple(map(float, q0)), tuple(np.asarray(t, float).tobytes() for t in torques))
+    if key not in _RK4_REFERENCE:
+        chain = arm_chain(params)
+        q, qd = np.array(q0, float), np.zeros(2)
+        for tau in torques:
+            q, qd = chain.rk4(q, qd, tau, dt=1e-4, steps=100)
+        _RK4_REFERENCE[key] = q
+    return _RK4_REFERENCE[key].copy()
 
 
 @pytest.mark.parametrize("kind", ["torque-free", "random-torque", "friction"])
