@@ -1,5 +1,6 @@
 """The README's leaderboard blocks, one per suite (eval.report.leaderboard.blocks / replace_block, and the
 tool's --check over every block)."""
+import copy
 import json
 
 import pytest
@@ -76,3 +77,35 @@ def test_the_default_page_is_named_by_the_suite(tmp_path, monkeypatch):
     page = (tmp_path / "docs" / "leaderboard-robustness-fresh.md").read_text()
     assert page.startswith("# Robustness leaderboard: the `robustness-fresh` suite")
     assert not (tmp_path / "docs" / "leaderboard.md").exists()
+
+
+def test_replace_takes_a_group_from_the_later_run():
+    """eval.report.merge.merge(replace=True): a controller that a later run holds too (a group re-scored with
+    more training seeds) comes from that run, its earlier records dropped; without it, refused by name."""
+    from eval.report.merge import MergeError, merge
+    full = json.loads((tool.ROOT / "tests" / "data" / "leaderboard_results.json").read_text())
+
+    def part(keep, tag=None):
+        d = copy.deepcopy(full)
+        d["records"] = [r for r in d["records"] if r["controller"] in keep]
+        d["controllers"] = {t: [u for u in us if u["key"] in keep] for t, us in d["controllers"].items()}
+        if tag:   # the re-scored run: another start time, and its records told apart
+            d["timing"] = dict(d["timing"], started_utc=tag)
+            for r in d["records"]:
+                r["metrics"]["success_rate"]["mean"] = 0.123
+        return d
+    base, again = part({"arm-mvc", "sac", "dip-sfc"}), part({"sac"}, tag="2027-01-01T00:00:00+00:00")
+    with pytest.raises(MergeError, match="'sac' .* is in both base and again.*--replace"):
+        merge([("base", base), ("again", again)])
+    m = merge([("base", base), ("again", again)], replace=True)
+    sac = [r for r in m["records"] if r["controller"] == "sac"]
+    assert sac and all(r["metrics"]["success_rate"]["mean"] == 0.123 for r in sac)
+    assert len(sac) == sum(r["controller"] == "sac" for r in base["records"])     # replaced, not added
+    assert [u["key"] for us in m["controllers"].values() for u in us].count("sac") == len(
+        [t for t, us in base["controllers"].items() if any(u["key"] == "sac" for u in us)])
+    first, second = m["merged_from"]
+    assert all("sac" not in ks for ks in first["controllers"].values())
+    assert second["replaced"] and all(ks == ["sac"] for ks in second["replaced"].values())
+    # a run left with nothing is dropped from the provenance
+    m2 = merge([("base", part({"sac"})), ("again", again)], replace=True)
+    assert len(m2["merged_from"]) == 1 and m2["merged_from"][0]["timing"]["started_utc"].startswith("2027")

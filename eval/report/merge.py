@@ -11,7 +11,8 @@ What must agree, or :class:`MergeError` names it: the suite (name and descriptio
 rule, the generalization split per task, and per task every condition (scenario, name, criteria, grid,
 inside or held out, engine) with its evaluation seeds; the library versions (``versions``: another
 numpy or torch could move the numbers, so runs made with different ones are not joined).  A controller
-may appear in one run only.  The commits may differ: each run's commit, start time, timing and
+may appear in one run only, unless ``replace`` takes it from the later run (a group re-scored with more
+training seeds).  The commits may differ: each run's commit, start time, timing and
 controllers are kept in ``merged_from``, and the leaderboard's header names them all
 (:func:`eval.report.leaderboard.provenance`).
 """
@@ -64,7 +65,18 @@ def _task_conditions(per_ctrl: dict[str, dict], label: str) -> dict[tuple, dict]
     return first[1] if first else {}
 
 
-def merge(docs: Iterable[tuple[str, dict]]) -> dict:
+def _drop(out: dict, merged_from: list[dict], task: str, ctrl: str) -> None:
+    """Remove controller ``ctrl`` of ``task`` from a merge in progress: its records, its unit and its name in
+    the source run that held it."""
+    out["records"] = [r for r in out["records"] if not (r["task"] == task and r["controller"] == ctrl)]
+    out["controllers"][task] = [u for u in out["controllers"].get(task, []) if u["key"] != ctrl]
+    for src in merged_from:
+        keys = (src.get("controllers") or {}).get(task)
+        if keys and ctrl in keys:
+            src["controllers"][task] = [k for k in keys if k != ctrl]
+
+
+def merge(docs: Iterable[tuple[str, dict]], replace: bool = False) -> dict:
     """Leaderboard inputs (:func:`eval.report.leaderboard.inputs`) of several robustness runs joined into one.
 
     Parameters
@@ -73,6 +85,10 @@ def merge(docs: Iterable[tuple[str, dict]]) -> dict:
         Each ``doc`` a ``python -m eval --suite robustness`` results doc, its leaderboard inputs, or an
         earlier merge; ``label`` names it in errors (its path).  The first is the base: its fields are
         kept, the others' records and controllers are added after its own.
+    replace : bool
+        A controller that an earlier run holds too is taken from the later run and the earlier one's records
+        of it are dropped (a group re-scored with more training seeds; each dropped controller is named in
+        its new run's ``merged_from`` entry, ``"replaced"``).  Without it such a controller is refused.
 
     Returns
     -------
@@ -84,7 +100,7 @@ def merge(docs: Iterable[tuple[str, dict]]) -> dict:
     ------
     MergeError
         Fewer than two runs, or runs that disagree on what :data:`SAME` lists, the generalization split,
-        a task's conditions or their evaluation seeds, or that share a controller.
+        a task's conditions or their evaluation seeds, or that share a controller (without ``replace``).
     """
     docs = [(str(label), inputs(d)) for label, d in docs]
     if len(docs) < 2:
@@ -119,17 +135,27 @@ def merge(docs: Iterable[tuple[str, dict]]) -> dict:
                 raise MergeError(f"{label} and {base_label} ran {t} differently: {what} (episodes, seeds, criteria "
                                  "and the split must agree)")
             conds.setdefault(t, mine)
+        replaced: dict[str, list[str]] = {}
+        for t, pc in _conditions(d).items():
             for c in pc:
                 if (t, c) in owner:
-                    raise MergeError(f"controller {c!r} ({t}) is in both {owner[(t, c)]} and {label}: a controller "
-                                     "joins a leaderboard from one run")
+                    if not replace:
+                        raise MergeError(f"controller {c!r} ({t}) is in both {owner[(t, c)]} and {label}: a "
+                                         "controller joins a leaderboard from one run (--replace takes the later "
+                                         "run's)")
+                    _drop(out, merged_from, t, c)
+                    replaced.setdefault(t, []).append(c)
                 owner[(t, c)] = label
         out["records"] += d["records"]
         for t, us in (d.get("controllers") or {}).items():
             out.setdefault("controllers", {}).setdefault(t, []).extend(us)
         for t, status in (d.get("generalization") or {}).items():
             out.setdefault("generalization", {}).setdefault(t, status)
-        merged_from += sources(d)
+        new_sources = sources(d)
+        if replaced:
+            new_sources[-1]["replaced"] = replaced
+        merged_from += new_sources
+    merged_from = [m for m in merged_from if any((m.get("controllers") or {}).values())]   # runs left with none
     out["seeds"] = sorted({s for r in out["records"] for s in r["eval_seeds"]})
     out["merged_from"] = merged_from
     for k in ("git", "timing"):  # per run in merged_from; a single value would name one run only

@@ -4,7 +4,7 @@ Usage::
 
     python -m eval.tools.leaderboard RESULTS [--docs docs/leaderboard.md] [--readme README.md]
                                      [--save-inputs FILE]
-    python -m eval.tools.leaderboard RESULTS MORE_RESULTS ... --save-inputs FILE
+    python -m eval.tools.leaderboard RESULTS MORE_RESULTS ... --save-inputs FILE [--replace]
     python -m eval.tools.leaderboard --check [--readme README.md]
 
 ``RESULTS`` is a ``python -m eval --suite robustness`` (or ``robustness-fresh``) output folder (its
@@ -16,6 +16,8 @@ suite, and a new suite's block starts as the two markers with nothing between th
 first writes the part of the results the leaderboard reads (small enough to commit) and names that
 file in the README instead.  ``--check`` rebuilds the README's tables from the results the block
 names, every block in turn, and exits 1 at the first number that differs (``make leaderboard-check``).
+``--replace``: in a merge, a controller that a later results file holds too is taken from it, the earlier
+file's records of it dropped (a group re-scored with more training seeds).
 
 Exit status: 0 written / matching; 1 a mismatch (``--check``); 2 bad input.
 """
@@ -69,6 +71,8 @@ def main(argv=None) -> int:
     ap.add_argument("--readme", default=str(ROOT / "README.md"), help="the README holding the markers")
     ap.add_argument("--save-inputs", default=None, metavar="FILE", help="write the leaderboard's inputs there first")
     ap.add_argument("--check", action="store_true", help="check the README's numbers against the results it names")
+    ap.add_argument("--replace", action="store_true", help="in a merge, a controller of a later results file "
+                    "replaces the same controller of an earlier one (a group re-scored with more training seeds)")
     a = ap.parse_args(argv)
     readme = Path(a.readme)
     try:
@@ -93,8 +97,11 @@ def main(argv=None) -> int:
             if not a.save_inputs:
                 raise LeaderboardError("merging several results needs --save-inputs FILE: the README's block names "
                                        "the one file it was made from")
-            doc = merge([(r, load(r)) for r in a.results])  # every input read before --save-inputs is written
+            doc = merge([(r, load(r)) for r in a.results], replace=a.replace)  # every input read first
         else:
+            if a.replace:
+                raise LeaderboardError("--replace takes effect in a merge: give the earlier results first, then "
+                                       "the run whose controllers replace theirs")
             doc = load(a.results[0])
         src = Path(a.results[0])
         src = src / "results.json" if src.is_dir() else src
