@@ -30,8 +30,9 @@ SMALL = {"ppo": ["n_envs:2", "n_steps:64", "batch_size:64", "n_epochs:2"],
          "td3": ["learning_starts:100", "buffer_size:5000", "gradient_steps:2"],
          "tqc": ["learning_starts:100", "buffer_size:5000", "gradient_steps:2"],
          # CrossQ's yml critics ([512, 512], batch 256) cost 26 CPU s for 300 steps; the test checks the run's
-         # plumbing (class, step count, load, predict shapes), which narrow networks go through the same way
-         "crossq": ["learning_starts:100", "buffer_size:5000", "gradient_steps:2", "batch_size:64",
+         # plumbing (class, step count, load, predict shapes), which narrow networks go through the same way;
+         # one gradient step per env step, as its yml (2 cost 2 CPU s more, cProfile)
+         "crossq": ["learning_starts:100", "buffer_size:5000", "batch_size:64",
                     "policy_kwargs:dict(net_arch=dict(pi=[64, 64], qf=[64, 64]))"]}
 
 
