@@ -109,3 +109,15 @@ def test_replace_takes_a_group_from_the_later_run():
     # a run left with nothing is dropped from the provenance
     m2 = merge([("base", part({"sac"})), ("again", again)], replace=True)
     assert len(m2["merged_from"]) == 1 and m2["merged_from"][0]["timing"]["started_utc"].startswith("2027")
+
+
+def test_a_run_without_classical_controllers_names_no_reference():
+    """A leaderboard of agents alone (a group's seeds as controllers): no 'P(> None)', '(reference)' or
+    '(None)' in its tables."""
+    full = json.loads((tool.ROOT / "tests" / "data" / "leaderboard_results.json").read_text())
+    keep = {"sac", "ppo-res", "ppo-rand"}
+    full["records"] = [r for r in full["records"] if r["controller"] in keep]
+    full["controllers"] = {t: [u for u in us if u["key"] in keep] for t, us in full["controllers"].items()}
+    text = L.markdown(L.tables(full))
+    assert "None" not in text and "(reference)" not in text
+    assert "P(>): not computed, no classical controller in the run" in text and "| P(> best classical) |" in text

@@ -396,12 +396,13 @@ def markdown(tabs: list[dict], source: str | None = None, heading: str = "###", 
               f"{len(t['criteria'])} criteria, {eps} episode(s) per condition and training seed. Success fraction "
               "[95 % interval] per criterion" + (" and, after ×, the error ratio (the criterion's mean RMS error / "
                                                  "the nominal one)" if arm else "")
-              + f"; overall = mean over criteria; IQM of the normalized score ({t['normalization']}); "
-              f"P(> {t['best_classical']}) = probability of improvement over the best classical controller"
+              + f"; overall = mean over criteria; IQM of the normalized score ({t['normalization'] or 'not computed: its reference controller is not in the run'}); "
+              + (f"P(> {t['best_classical']}) = probability of improvement over the best classical controller"
+                 if t["best_classical"] else "P(>): not computed, no classical controller in the run")
               + ("; inside / held out = the overall score over the conditions inside the randomized recipes' "
                  "training ranges / outside them (eval.stats.generalization), gap = inside − held out"
                  if t["split"] else "") + ".", ""]
-        head = ["family", "controller", "overall", "IQM", f"P(> {t['best_classical']})"] \
+        head = ["family", "controller", "overall", "IQM", f"P(> {t['best_classical'] or 'best classical'})"] \
             + (["inside", "held out", "gap"] if t["split"] else []) + t["criteria"]
         L += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         for x in t["rows"]:
@@ -411,7 +412,7 @@ def markdown(tabs: list[dict], source: str | None = None, heading: str = "###", 
             elif x["iqm"] is not None and x["iqm"]["ci_low"] == x["iqm"]["ci_high"]:
                 iqm += " ‡"
             cells = [x["family"], x["controller"] + (f" ({x['runs']} seeds)" if x["runs"] > 1 else ""),
-                     _overall(x), iqm, _poi(x["improvement"])]
+                     _overall(x), iqm, _poi(x["improvement"]) if t["best_classical"] else "–"]
             if t["split"]:
                 sp = x["split"] or {}
                 cells += [_opt(sp.get("inside")), _opt(sp.get("held_out")), _opt(sp.get("gap"))]
@@ -481,10 +482,11 @@ def _generalization_table(t: dict) -> list[str]:
     """The inside / held-out table of one task: each side's overall score with its interval and P(> best classical)
     on the success criterion itself, and the gap."""
     b = t["best_classical"]
+    name = b or "best classical, none in the run"
     L = [f"Inside the training ranges and held out ({TASK_SHORT[t['task']]}): each side's overall score [95 % "
-         f"interval], P(> {b}) on that side's conditions (success per condition and training seed), gap = inside "
+         f"interval], P(> {name}) on that side's conditions (success per condition and training seed), gap = inside "
          f"− held out. " + (generalization_sentence(t) or ""), "",
-         f"| family | controller | inside | P(> {b}) inside | held out | P(> {b}) held out | gap |",
+         f"| family | controller | inside | P(> {b or '–'}) inside | held out | P(> {b or '–'}) held out | gap |",
          "|---|---|---|---|---|---|---|"]
     for x in sorted(t["rows"], key=lambda x: -((x.get("split") or {}).get("held_out") or 0.0)):
         sp, ci, pi = x.get("split") or {}, x.get("split_ci") or {}, x.get("split_improvement") or {}
