@@ -30,6 +30,7 @@ This package imports ``envs`` and, for the residual agents' priors, ``baselines`
 from __future__ import annotations
 
 import copy
+import functools
 import json
 from pathlib import Path
 
@@ -67,31 +68,33 @@ def read_manifest(manifest: str | Path | None = None) -> dict:
             doc = json.load(f)
     except (OSError, json.JSONDecodeError) as e:
         raise ValueError(f"cannot read agent manifest {path}: {e}") from e
+    return _checked(doc, path)
+
+
+def _checked(doc, path) -> dict:
     if not isinstance(doc, dict) or not isinstance(doc.get("agents"), dict):
         raise ValueError(f"agent manifest {path} has no 'agents' mapping")
     return doc
 
 
-#: the last parsed version of each manifest path: (its bytes, the parsed doc). The committed manifest is ~650 kB
-#: of JSON, ~20 ms a parse, and entry(), names() and groups() each read it; reading the bytes and comparing them
-#: costs well under a millisecond, so any change to the file is seen
-_PARSED: dict[str, tuple[bytes, dict]] = {}
-
-
 def _read_cached(path: Path) -> dict:
-    """:func:`read_manifest` of ``path``, parsed once per content of the file; read-only to its callers."""
+    """:func:`read_manifest` of ``path``, parsed once per content of the file (the committed manifest is ~650 kB of
+    JSON, ~20 ms a parse, and entry(), names() and groups() each read it); read-only to its callers."""
     try:
         raw = path.read_bytes()
     except OSError:
         return read_manifest(path)
-    key = str(path.resolve())
-    hit = _PARSED.get(key)
-    if hit is None or hit[0] != raw:
-        doc = read_manifest(path)
-        if path.read_bytes() != raw:          # rewritten while it was parsed: parse again next time
-            return doc
-        _PARSED[key] = (raw, doc)
-    return _PARSED[key][1]
+    return _parse_manifest(str(path), raw)
+
+
+@functools.lru_cache(maxsize=16)
+def _parse_manifest(path: str, raw: bytes) -> dict:
+    """The manifest document of ``raw``, the bytes read from ``path``; checked as :func:`read_manifest` checks it."""
+    try:
+        doc = json.loads(raw)
+    except json.JSONDecodeError as e:
+        raise ValueError(f"cannot read agent manifest {path}: {e}") from e
+    return _checked(doc, path)
 
 
 def _merged(manifest=None) -> tuple[dict[str, dict], dict[str, Path]]:
