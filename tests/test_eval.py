@@ -108,6 +108,7 @@ def test_reported_interval_recomputes_from_stored_episodes(smoke):
 def test_episode_counts_and_seeds():
     """paper: >= 30 seeded episodes per stochastic condition (deterministic ones: 1); robustness >= 10."""
     need = {"paper": 30, "robustness": 10, "robustness-fresh": 10}
+    assert S.robustness_suites() == ("robustness", "robustness-fresh")   # the suites whose conditions have criteria
     for name, n in need.items():
         for sc in S.get_suite(name)["scenarios"]:
             assert sc["episodes"] >= (n if sc["stochastic"] else 1), (name, sc["name"])

@@ -31,6 +31,8 @@ import numpy as np
 from envs.controller import ControllerError, check_controller
 from envs.episode import make_env
 
+from . import suites as S
+
 __all__ = ["EvalError", "resolve_controllers", "check_controllers", "is_plugin_spec", "absolute_spec",
            "load_factory", "build_plugin", "spec_name", "check_plugin", "is_run_folder", "manifest_arg"]
 
@@ -269,7 +271,7 @@ def resolve_controllers(tokens: list[str] | None, env_ids: list[str], suite_name
     all_agents = {n: e for e in env_ids for g in groups.get(e, {}).values() for n in g}
     explicit = tokens is not None and len(tokens) > 0
     if not explicit:
-        tokens = ["baselines", "agents"] + ([] if suite_name in ("robustness", "robustness-fresh") else ["zero"])
+        tokens = ["baselines", "agents"] + ([] if suite_name in S.robustness_suites() else ["zero"])
     units: dict[str, list[dict]] = {e: [] for e in env_ids}
     seen = set()
 

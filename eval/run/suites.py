@@ -102,7 +102,7 @@ __all__ = ["SEEDS_FILE", "DICT_KEYS", "ARM_SUCCESS", "PEND_AMP", "ARM_AMP", "AMP
            "PLANT_FACTORS", "PENDULUM_PLANT_ERRORS", "pendulum_plant_error", "NOISE", "DELAYS", "LAGS", "eval_seeds",
            "merge_kwargs", "parse_value",
            "parse_conditions", "condition_name", "condition", "NOMINAL_CRITERIA", "OFF_DEFAULT", "PAPER_EPISODES",
-           "ROBUST_EPISODES", "QUICK_EPISODES", "FRESH_ARM", "FRESH_PENDULUM", "SUITE_NAMES", "get_suite", "scenario_criteria",
+           "ROBUST_EPISODES", "QUICK_EPISODES", "FRESH_ARM", "FRESH_PENDULUM", "SUITE_NAMES", "robustness_suites", "get_suite", "scenario_criteria",
            "scenario_conditions", "arm_threshold"]
 
 SEEDS_FILE = Path(__file__).resolve().parent.parent / "seeds.json"   # eval/seeds.json: results.json names it
@@ -443,6 +443,13 @@ def _suites() -> dict[str, dict]:
 
 
 SUITE_NAMES = ("smoke", "paper", "paper-quick", "robustness", "robustness-fresh")
+
+
+def robustness_suites() -> tuple[str, ...]:
+    """The suites whose conditions count for robustness criteria (``robustness``, ``robustness-fresh``): scored per
+    criterion, split inside / held out, run without ``zero`` by default."""
+    return tuple(n for n, s in _suites().items()
+                 if any(c["criteria"] for sc in s["scenarios"] for c in sc["conditions"]))
 
 
 def get_suite(name: str) -> dict:

@@ -32,9 +32,9 @@ import yaml
 from envs.files import atomic_write
 from envs.randomization import covers
 
-from ..run.suites import get_suite
+from ..run.suites import get_suite, robustness_suites
 
-__all__ = ["RANGES_DIR", "SPLIT_SUITES", "shipped_ranges", "split", "summarize", "main"]
+__all__ = ["RANGES_DIR", "shipped_ranges", "split", "summarize", "main"]
 
 RANGES_DIR = Path(__file__).resolve().parents[2] / "agents" / "hyperparams" / "randomized"
 
@@ -112,18 +112,14 @@ def summarize(run_dir: str | Path) -> dict[str, list[dict]]:
     return out
 
 
-#: the suites whose conditions carry robustness criteria, and so an inside / held-out split
-SPLIT_SUITES = ("robustness", "robustness-fresh")
-
-
 def _suite_of(run_dir: Path) -> str:
     """The suite a run folder's results.json names (``robustness`` for a folder without one); ValueError for a
     suite with no robustness criteria."""
     path = run_dir / "results.json"
     suite = json.loads(path.read_text()).get("suite", "robustness") if path.is_file() else "robustness"
-    if suite not in SPLIT_SUITES:
-        raise ValueError(f"{run_dir}: a {suite!r} run; the inside / held-out split is of the {list(SPLIT_SUITES)} "
-                         "suites' runs")
+    if suite not in robustness_suites():
+        raise ValueError(f"{run_dir}: a {suite!r} run; the inside / held-out split is of the "
+                         f"{list(robustness_suites())} suites' runs")
     return suite
 
 
