@@ -392,11 +392,12 @@ def markdown(tabs: list[dict], source: str | None = None, heading: str = "###", 
     for t in tabs:
         arm = t["task"] == AGG.ARM_ID
         eps = "/".join(map(str, t["episodes"]))
+        norm = t["normalization"] or "not computed: its reference controller is not in the run"
         L += [f"{heading} {TASK_TITLE[t['task']]}: `{t['task']}`, engine {t['engine']}", "",
               f"{len(t['criteria'])} criteria, {eps} episode(s) per condition and training seed. Success fraction "
               "[95 % interval] per criterion" + (" and, after ×, the error ratio (the criterion's mean RMS error / "
                                                  "the nominal one)" if arm else "")
-              + f"; overall = mean over criteria; IQM of the normalized score ({t['normalization'] or 'not computed: its reference controller is not in the run'}); "
+              + f"; overall = mean over criteria; IQM of the normalized score ({norm}); "
               + (f"P(> {t['best_classical']}) = probability of improvement over the best classical controller"
                  if t["best_classical"] else "P(>): not computed, no classical controller in the run")
               + ("; inside / held out = the overall score over the conditions inside the randomized recipes' "
