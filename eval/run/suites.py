@@ -94,9 +94,8 @@ import math
 from pathlib import Path
 from typing import Any, Mapping
 
+from envs.episode import ARM_ID, PENDULUM_ID
 from envs.params import PendulumParams
-
-from .rollout import ARM_ID, PENDULUM_ID
 
 __all__ = ["SEEDS_FILE", "DICT_KEYS", "ARM_SUCCESS", "PEND_AMP", "ARM_AMP", "AMP_SCALES", "FREQS", "DEFAULT_FREQ",
            "PLANT_FACTORS", "PENDULUM_PLANT_ERRORS", "pendulum_plant_error", "NOISE", "DELAYS", "LAGS", "eval_seeds",
