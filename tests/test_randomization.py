@@ -1,4 +1,5 @@
 """Per-episode randomization (envs.randomization) and the generalization protocol's inside / held-out split."""
+import functools
 from pathlib import Path
 
 import gymnasium as gym
@@ -12,16 +13,19 @@ from envs.models import arm_chain
 from envs.params import ArmParams, PendulumParams
 from envs.randomization import RandomizationError, check_spec, covers, draw, plant_factors, plant_scales
 from eval.run.suites import NOMINAL_CRITERIA, get_suite, merge_kwargs
+from train.config import SAFE_LOADER, load_yaml
 
 ARM, PEND = "TwoLinkArmTracking-v0", "DoublePendulumBalance-v0"
 RECIPES = Path(__file__).resolve().parent.parent / "agents" / "hyperparams" / "randomized"
 
 
+@functools.lru_cache(maxsize=1)
 def _recipes():
-    """{env id: [(file name, env kwargs)]} of the shipped randomized recipes."""
+    """{env id: [(file name, env kwargs)]} of the shipped randomized recipes (read once per process: shared,
+    not mutated)."""
     out = {}
     for path in sorted(RECIPES.glob("*.yml")):
-        for env_id, section in yaml.safe_load(path.read_text()).items():
+        for env_id, section in load_yaml(path).items():
             out.setdefault(env_id, []).append((path.name, section["env_kwargs"]))
     return out
 
@@ -32,6 +36,21 @@ def _shipped(env_id):
 
 
 FULL = {ARM: _shipped(ARM)["randomize"], PEND: _shipped(PEND)["randomize"]}
+
+
+def test_the_fast_yaml_parser_reads_the_recipes_as_the_python_one(tmp_path):
+    """train.config parses yml with libyaml's parser (SAFE_LOADER) under PyYAML's safe constructor: every
+    shipped randomized recipe gives the document the pure-Python SafeLoader gives, types included (``!!float
+    1.5e5``, nested lists, ``random``), and a file that does not parse still names itself in the error."""
+    assert SAFE_LOADER is yaml.CSafeLoader   # PyYAML's wheels carry libyaml; without it the test would compare one parser
+    for path in sorted(RECIPES.glob("*.yml")):
+        text = path.read_text()
+        fast, slow = yaml.load(text, Loader=SAFE_LOADER), yaml.load(text, Loader=yaml.SafeLoader)
+        assert fast == slow and repr(fast) == repr(slow), path.name
+    bad = tmp_path / "broken.yml"
+    bad.write_text("TwoLinkArmTracking-v0:\n  n_envs: [1, 2\n")
+    with pytest.raises(yaml.YAMLError, match="broken.yml"):
+        load_yaml(bad)
 
 
 def _rollout(env_id, seed, n_episodes=3, steps=40, **kw):

@@ -46,32 +46,43 @@ def load_hyperparams(algo: str, env_id: str, path: str | Path | None = None) -> 
     path = Path(path) if path is not None else HYPERPARAMS_DIR / f"{algo}.yml"
     if not path.is_file():
         raise FileNotFoundError(f"hyperparameter file {path} not found")
-    with open(path) as f:
-        text = f.read()
-    try:
-        doc = _parse_yaml(text)
-    except yaml.YAMLError:   # parsed from the file again, so that the error names it
-        with open(path) as f:
-            yaml.safe_load(f)
-        raise
+    doc = load_yaml(path)
     if env_id not in doc:
         envs_in = sorted(k for k in doc if k != "env_kwargs")
         raise ValueError(f"{path.name} has no hyperparameters for {env_id!r}; it has: {envs_in}")
-    hp = copy.deepcopy(dict(doc[env_id]))
+    hp = dict(doc[env_id])
     top = (doc.get("env_kwargs") or {}).get(env_id)
     inner = hp.pop("env_kwargs", None)
     if top is not None and inner is not None:
         raise ValueError(f"{path.name}: env kwargs of {env_id!r} given twice (top-level env_kwargs and inside "
                          f"its section); keep the section's (rl_zoo3 reads only that one)")
-    return hp, dict(copy.deepcopy(inner if inner is not None else top) or {})
+    return hp, dict((inner if inner is not None else top) or {})
 
 
-@functools.lru_cache(maxsize=64)
+#: libyaml's parser under PyYAML's safe constructor (the same documents, parsed about ten times faster than the
+#: pure-Python parser; tests/test_randomization.py compares the two on the shipped recipes); the pure-Python one where
+#: PyYAML was built without libyaml
+SAFE_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+@functools.lru_cache(maxsize=128)
 def _parse_yaml(text: str) -> dict:
     """A hyperparameter file's document, parsed once per content (a sweep's trial configs read their base yml
     once each: 566 parses for the shipped sweep files, most of their validation's time).  Shared: read, never
-    mutated (:func:`load_hyperparams` returns deep copies)."""
-    return yaml.safe_load(text) or {}
+    mutated (:func:`load_hyperparams` and :func:`load_yaml` return deep copies)."""
+    return yaml.load(text, Loader=SAFE_LOADER) or {}
+
+
+def load_yaml(path: str | Path) -> dict:
+    """A yml file's whole document (a copy), parsed once per content (:func:`_parse_yaml`); a file that does not
+    parse raises the parser's error naming the file."""
+    text = Path(path).read_text()
+    try:
+        return copy.deepcopy(_parse_yaml(text))
+    except yaml.YAMLError:   # parsed from the file again, so that the error names it
+        with open(path) as f:
+            yaml.safe_load(f)
+        raise
 
 
 def parse_value(text: str) -> Any:

@@ -81,7 +81,7 @@ def load_sweep(path: str | Path, validate_trials: bool = True) -> Sweep:
         raise SweepError(f"sweep file {path} not found")
     data = path.read_bytes()
     try:
-        raw = yaml.safe_load(data) or {}
+        raw = yaml.load(data, Loader=cfgmod.SAFE_LOADER) or {}
     except yaml.YAMLError as e:
         raise SweepError(f"{path}: not valid YAML: {e}") from None
     if not isinstance(raw, dict):
