@@ -37,16 +37,35 @@ N_CHECK = 3
 CHECK_ENGINE = "analytic"
 
 
-def _pendulum_summary(eps: list[dict]) -> dict:
-    rms1 = [e["rms_theta1_deg"] for e in eps]
-    return {"episodes": len(eps), "success_rate": float(np.mean([e["success"] for e in eps])),
+#: the per-episode values a record of :func:`score` keeps with ``per_episode=True`` (as :func:`check` does), one
+#: list each beside ``seed``, in the order of the seeds; the record's aggregates follow from them (:func:`aggregates`)
+EPISODE_KEYS = {"DoublePendulumBalance-v0": ("success", "rms_theta1_deg", "rms_theta_v_deg", "region12_frac",
+                                             "on_stop_frac"),
+                "TwoLinkArmTracking-v0": ("rms_error_deg", "rms_error_j1_deg", "rms_error_j2_deg")}
+
+
+def _columns(env_id: str, seeds, metrics: list[dict]) -> dict:
+    """The per-episode values of :data:`EPISODE_KEYS` (and ``seed``) of the episodes ``metrics``, one list each."""
+    return {"seed": [int(s) for s in seeds], **{k: [float(m[k]) for m in metrics] for k in EPISODE_KEYS[env_id]}}
+
+
+def _pendulum_summary(cols: dict) -> dict:
+    rms1 = cols["rms_theta1_deg"]
+    return {"episodes": len(rms1), "success_rate": float(np.mean(cols["success"])),
             "rms_theta1_deg_mean": float(np.mean(rms1)), "rms_theta1_deg_max": float(np.max(rms1)),
-            "rms_theta_v_deg_mean": float(np.mean([e["rms_theta_v_deg"] for e in eps])),
-            "region12_frac_mean": float(np.mean([e["region12_frac"] for e in eps])),
-            "on_stop_fraction_mean": float(np.mean([e["on_stop_frac"] for e in eps]))}
+            "rms_theta_v_deg_mean": float(np.mean(cols["rms_theta_v_deg"])),
+            "region12_frac_mean": float(np.mean(cols["region12_frac"])),
+            "on_stop_fraction_mean": float(np.mean(cols["on_stop_frac"]))}
 
 
-def score(policy, env_id: str | None = None, env_kwargs: dict | None = None, seeds=EVAL_SEEDS) -> dict:
+def _arm_summary(cols: dict) -> dict:
+    both = cols["rms_error_deg"]
+    return {"episodes": len(both), "rms_deg": float(np.mean(both)), "rms_deg_max": float(np.max(both)),
+            "rms_joint_deg": [float(np.mean(cols["rms_error_j1_deg"])), float(np.mean(cols["rms_error_j2_deg"]))]}
+
+
+def score(policy, env_id: str | None = None, env_kwargs: dict | None = None, seeds=EVAL_SEEDS,
+          per_episode: bool = False) -> dict:
     """Score ``policy`` on its task with the default disturbance.
 
     Parameters
@@ -55,6 +74,9 @@ def score(policy, env_id: str | None = None, env_kwargs: dict | None = None, see
     env_id : defaults to ``policy.env_id``.
     env_kwargs : extra env kwargs merged on top of ``policy.env_kwargs``.
     seeds : evaluation episode seeds.
+    per_episode : also keep each episode's values (:data:`EPISODE_KEYS` and its ``seed``, one list each) as
+        ``per_episode`` beside the aggregates they give: in ``paper`` and ``random`` for the pendulum, at the top
+        for the arm.
 
     Returns
     -------
@@ -78,21 +100,60 @@ def score(policy, env_id: str | None = None, env_kwargs: dict | None = None, see
             finally:
                 for e in envs_:
                     e.close()
-            out["paper"] = _pendulum_summary([pendulum_metrics(traces[0])])
-            out["random"] = _pendulum_summary([pendulum_metrics(tr) for tr in traces[1:]])
+            parts = {"paper": (seeds[:1], traces[:1]), "random": (seeds, traces[1:])}
         else:
-            for start, ss in (("paper", seeds[:1]), ("random", seeds)):
-                traces = run_episodes(lambda: make_env(env_id, dict(kw, start=start)), policy, ss)
-                out[start] = _pendulum_summary([pendulum_metrics(tr) for tr in traces])
+            parts = {start: (ss, run_episodes(lambda: make_env(env_id, dict(kw, start=start)), policy, ss))
+                     for start, ss in (("paper", seeds[:1]), ("random", seeds))}
+        for start, (ss, traces) in parts.items():
+            cols = _columns(env_id, ss, [pendulum_metrics(tr) for tr in traces])
+            out[start] = dict(_pendulum_summary(cols), **({"per_episode": cols} if per_episode else {}))
     elif env_id == "TwoLinkArmTracking-v0":
         traces = run_episodes(lambda: make_env(env_id, kw), policy, seeds)   # lockstep for a batched policy
-        ms = [arm_metrics(tr) for tr in traces]
-        per = np.array([[m["rms_error_j1_deg"], m["rms_error_j2_deg"]] for m in ms])
-        both = np.array([m["rms_error_deg"] for m in ms])
-        out.update(episodes=len(seeds), rms_deg=float(np.mean(both)), rms_deg_max=float(np.max(both)),
-                   rms_joint_deg=[float(x) for x in per.mean(axis=0)])
+        cols = _columns(env_id, seeds, [arm_metrics(tr) for tr in traces])
+        out.update(_arm_summary(cols), **({"per_episode": cols} if per_episode else {}))
     else:
         raise ValueError(f"no score for env {env_id!r}")
+    return out
+
+
+def aggregates(record: dict) -> dict:
+    """The aggregates that the per-episode values of ``record`` (a :func:`score` record with ``per_episode``, e.g.
+    a manifest entry's ``check``) give, laid out as in the record: pendulum ``{"paper": ..., "random": ...}``, arm
+    the top-level ones.  Equal to the record's own aggregates unless the record was edited (or was written
+    by another formula).
+
+    Raises
+    ------
+    ValueError
+        The record has no per-episode values (one written before :func:`check` kept them), or they do not
+        match its ``seeds``.
+    """
+    env_id = record.get("env_id")
+    parts = {"DoublePendulumBalance-v0": ("paper", "random"), "TwoLinkArmTracking-v0": (None,)}.get(env_id)
+    if parts is None:
+        raise ValueError(f"no score for env {env_id!r}")
+    first, last, n = record["seeds"]
+    keys = ("seed",) + EPISODE_KEYS[env_id]
+    out = {}
+    for part in parts:
+        sub = record if part is None else record[part]
+        where = f"{env_id} record" + ("" if part is None else f" ({part!r} start)")
+        cols = sub.get("per_episode")
+        if cols is None:
+            raise ValueError(f"{where} has no per-episode values (per_episode): it was written before "
+                             "agents.score.check kept them")
+        ends = [first, first, 1] if part == "paper" else [first, last, n]
+        seeds = cols.get("seed") or [None]
+        if set(cols) != set(keys) or any(len(cols[k]) != len(seeds) for k in keys) \
+                or [seeds[0], seeds[-1], len(seeds)] != ends:
+            raise ValueError(f"{where}: per_episode must hold {list(keys)} for {ends[2]} seeds from {ends[0]} to "
+                             f"{ends[1]} (the record's seeds {record['seeds']}); it holds "
+                             f"{ {k: len(v) for k, v in cols.items()} }, seeds {cols.get('seed')}")
+        agg = (_arm_summary if part is None else _pendulum_summary)(cols)
+        if part is None:
+            out.update(agg)
+        else:
+            out[part] = agg
     return out
 
 
@@ -100,15 +161,18 @@ def check(policy) -> dict:
     """The manifest's ``check`` record of ``policy`` (what tests/test_agents.py re-measures and compares):
     :func:`score` on the first :data:`N_CHECK` evaluation seeds on the :data:`CHECK_ENGINE` engine, about half
     the CPU time of PyBullet's (measured: 13.3 against 28.4 CPU s for 8 committed agents of both tasks, twice).
-    The engine is in the record's ``env_kwargs``."""
-    return score(policy, env_kwargs={"engine": CHECK_ENGINE}, seeds=EVAL_SEEDS[:N_CHECK])
+    The engine is in the record's ``env_kwargs``; each episode's values are in its ``per_episode`` lists (so that
+    ``make test`` can re-score one episode of each start against them, and :func:`aggregates` re-derives the
+    record's aggregates)."""
+    return score(policy, env_kwargs={"engine": CHECK_ENGINE}, seeds=EVAL_SEEDS[:N_CHECK], per_episode=True)
 
 
 def diagnose(policy, env_id: str | None = None, env_kwargs: dict | None = None, seeds=EVAL_SEEDS[:3],
-             window: int = 15) -> list[dict]:
+             window: int = 15, starts=("paper", "random")) -> list[dict]:
     """Per-episode diagnostics behind agents/README.md's account of how controllers fail.
 
-    Pendulum (the paper's start, then ``seeds``), over the last 10 s: ``max_dev1_deg``
+    Pendulum (the paper's start, with the first of ``seeds``, then the random starts of ``seeds``; ``starts``
+    keeps one of them), over the last 10 s: ``max_dev1_deg``
     (max |θ1 − 90°|), ``stop_steps``, ``torque_rms`` and ``mean_dtau`` (mean |Δτ|
     between steps, N·m), ``max_lqr_cost`` (xᵀPx,
     :func:`agents.wrappers.pendulum_lqr_cost_matrix`), and ``before_touch``: rows
@@ -125,7 +189,12 @@ def diagnose(policy, env_id: str | None = None, env_kwargs: dict | None = None, 
     rows = []
     if env_id == "DoublePendulumBalance-v0":
         P = pendulum_lqr_cost_matrix()
+        unknown = set(starts) - {"paper", "random"}
+        if unknown:
+            raise ValueError(f"starts: {sorted(unknown)}; the pendulum's are 'paper' and 'random'")
         for start, ss in (("paper", [int(seeds[0])]), ("random", [int(s) for s in seeds])):
+            if start not in starts:
+                continue
             env = make_env(env_id, dict(kw, start=start))
             for seed in ss:
                 tr, _ = _rollout(env, policy, seed)

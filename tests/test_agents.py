@@ -12,14 +12,21 @@ at 200 Hz, which put ``make test`` over its 5 minutes.
 Each agent is re-scored as its manifest entry's ``check`` record was measured when it was recorded
 (:func:`agents.score.check`: the first :data:`~agents.score.N_CHECK` committed evaluation seeds, plus the
 paper's start for the pendulum, on the engine named in the record's ``env_kwargs``) and must do at least as
-well (rollouts are deterministic, so on an unchanged env the numbers repeat exactly; the tolerances only
-absorb harmless floating-point drift).  A change to the envs that breaks an agent fails here.
+well: success not lower, RMS within the tolerances (rollouts are deterministic, so on an unchanged env the
+numbers repeat exactly; the tolerances only absorb harmless floating-point drift).  ``make test`` re-scores
+the first episode of each start (the pendulum: the paper's start and the first random start; the arm: the
+first seed) against the record's per-episode values; ``--all-agents`` re-scores the whole check against its
+aggregates.  An episode's numbers do not depend on the others run beside it (the agents pad their batches:
+``test_agent_episode_does_not_depend_on_its_batch``).  Every record's aggregates must be what its
+per-episode values give (:func:`agents.score.aggregates`); a record without them (a user manifest written
+before they were kept) is re-scored whole, with a warning.  A change to the envs that breaks an agent fails here.
 The full 20-seed score is in the manifest (``score``), reproduced by ``python -m agents.score NAME``.
 """
 from __future__ import annotations
 
 import json
 import shutil
+import warnings
 
 import numpy as np
 import pytest
@@ -27,7 +34,7 @@ import pytest
 import agents
 from agents.algos import RECURRENT
 from agents.policy import baseline_prior
-from agents.score import EVAL_SEEDS, N_CHECK, score
+from agents.score import EVAL_SEEDS, N_CHECK, aggregates, score
 
 NAMES = agents.names()
 TASKS = ("DoublePendulumBalance-v0", "TwoLinkArmTracking-v0")
@@ -116,10 +123,81 @@ def test_rescored_agents_cover_every_code_path():
     assert code_path("ppo-rand-mix-arm-s0") == code_path("ppo-rand-arm-s0")
 
 
+def _without_episodes(rec: dict) -> dict:
+    """A check record's aggregates alone (its per-episode lists dropped)."""
+    return {k: _without_episodes(v) if isinstance(v, dict) else v for k, v in rec.items() if k != "per_episode"}
+
+
+def test_check_records_aggregates_follow_from_their_episodes():
+    """Every check record's aggregates are what its per-episode values give (agents.score.aggregates): what
+    make test re-scores, an agent's first episodes, is compared with those values.  A committed record must
+    have them; a user agent's record from before they were kept gets a warning (its re-score then runs the
+    whole check)."""
+    committed = set(agents.read_manifest()["agents"])
+    for name in NAMES:
+        rec = agents.entry(name)["check"]
+        try:
+            agg = aggregates(rec)
+        except ValueError as err:
+            if name in committed:
+                raise AssertionError(f"{name}: {err}") from err
+            warnings.warn(f"{name}: {err}")
+            continue
+        stored = {k: v for k, v in _without_episodes(rec).items() if k not in ("env_id", "env_kwargs", "seeds")}
+        assert agg == stored, name
+
+
+def rescored_seeds(name: str, rec: dict, all_agents: bool) -> list[int]:
+    """The evaluation seeds test_committed_agent_reaches_recorded_score re-scores agent ``name`` on: the check's
+    :data:`~agents.score.N_CHECK` with ``--all-agents``, else the first (for the pendulum: the paper's start and
+    the first random start), compared with the record's per-episode values; a record without them (a user
+    manifest written before they were kept) gets the whole check and a warning."""
+    if all_agents:
+        return list(EVAL_SEEDS[:N_CHECK])
+    try:
+        aggregates(rec)
+    except ValueError as err:
+        warnings.warn(f"{name}: {err}; re-scoring its whole check instead of its first episodes (re-export the "
+                      "agent, python -m train.export, or re-measure a committed one: python -m agents.score "
+                      "--update-manifest --checks-only NAME)")
+        return list(EVAL_SEEDS[:N_CHECK])
+    return list(EVAL_SEEDS[:1])
+
+
+def test_rescored_seeds_fall_back_to_the_whole_check_without_episodes():
+    rec = agents.entry(sorted(RESCORED)[0])["check"]
+    assert rescored_seeds("x", rec, all_agents=False) == [EVAL_SEEDS[0]]
+    assert rescored_seeds("x", rec, all_agents=True) == list(EVAL_SEEDS[:N_CHECK])
+    with pytest.warns(UserWarning, match="no per-episode values.*re-scoring its whole check"):
+        assert rescored_seeds("x", _without_episodes(rec), all_agents=False) == list(EVAL_SEEDS[:N_CHECK])
+    pen = agents.entry(next(n for n in NAMES if agents.entry(n)["env_id"] == PEN))["check"]
+    short = json.loads(json.dumps(pen))
+    del short["random"]["per_episode"]["rms_theta1_deg"][-1]
+    with pytest.raises(ValueError, match="'random' start.*per_episode must hold"):
+        aggregates(short)
+    edited = json.loads(json.dumps(pen))
+    edited["random"]["rms_theta1_deg_mean"] *= 0.5
+    assert aggregates(edited)["random"] != _without_episodes(edited)["random"]
+
+
+def _assert_reaches(got: dict, rec: dict, env_id: str, where) -> None:
+    """``got`` does at least as well as ``rec`` (both aggregates, or both one episode's values): the success rate
+    not lower, the RMS within the tolerances."""
+    if env_id == PEN:
+        ok, rms = ("success_rate", "rms_theta1_deg_mean") if "success_rate" in rec else ("success", "rms_theta1_deg")
+        assert got[ok] >= rec[ok], (where, got, rec)
+        tol = RMS_TOL_DEG
+    else:
+        rms, tol = ("rms_deg" if "rms_deg" in rec else "rms_error_deg"), RMS_TOL_DEG * 0.1
+    r = rec[rms]
+    assert got[rms] <= r + max(tol, RMS_REL_TOL * r), (where, got, rec)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", NAMES)
 def test_committed_agent_reaches_recorded_score(name, request):
-    if name not in RESCORED and not request.config.getoption("--all-agents"):
+    all_agents = request.config.getoption("--all-agents")
+    if name not in RESCORED and not all_agents:
         pytest.skip("its code path is re-scored on another agent: make test-agents (--all-agents) re-scores every "
                     "agent")
     pol = agents.load(name)  # checks sha256 first
@@ -128,15 +206,18 @@ def test_committed_agent_reaches_recorded_score(name, request):
     assert pol.env_kwargs == e["env_kwargs"]
     rec = e["check"]
     assert rec["seeds"] == [EVAL_SEEDS[0], EVAL_SEEDS[N_CHECK - 1], N_CHECK]
-    got = score(pol, env_kwargs={"engine": rec["env_kwargs"].get("engine", "pybullet")}, seeds=EVAL_SEEDS[:N_CHECK])
-    if pol.env_id == "DoublePendulumBalance-v0":
-        for start in ("paper", "random"):
-            assert got[start]["success_rate"] >= rec[start]["success_rate"], (start, got[start], rec[start])
-            r = rec[start]["rms_theta1_deg_mean"]
-            assert got[start]["rms_theta1_deg_mean"] <= r + max(RMS_TOL_DEG, RMS_REL_TOL * r), start
-    else:
-        r = rec["rms_deg"]
-        assert got["rms_deg"] <= r + max(RMS_TOL_DEG * 0.1, RMS_REL_TOL * r), (got, rec)
+    seeds = rescored_seeds(name, rec, all_agents)
+    engine = {"engine": rec["env_kwargs"].get("engine", "pybullet")}
+    got = score(pol, env_kwargs=engine, seeds=seeds, per_episode=True)
+    parts = ("paper", "random") if pol.env_id == PEN else (None,)
+    for part in parts:
+        g, r = (got, rec) if part is None else (got[part], rec[part])
+        if len(seeds) == N_CHECK:
+            _assert_reaches(g, r, pol.env_id, part)
+        else:  # the first episode against its recorded values
+            g, r = ({k: v[0] for k, v in x["per_episode"].items()} for x in (g, r))
+            assert g["seed"] == r["seed"] == EVAL_SEEDS[0], (part, g, r)
+            _assert_reaches(g, r, pol.env_id, (part, "first episode"))
 
 
 def test_tampered_file_is_refused(tmp_path):
@@ -188,9 +269,9 @@ def test_diagnose_tells_the_plain_agents_failure_from_dip_sfc():
 
     import baselines
     from agents.score import diagnose
-    (sfc,) = diagnose(baselines.make("dip-sfc", gym.make(PEN)), PEN, seeds=[900000])[:1]
+    (sfc,) = diagnose(baselines.make("dip-sfc", gym.make(PEN)), PEN, seeds=[900000], starts=("paper",))
     assert sfc["stop_steps"] == 0 and sfc["torque_rms"] < 0.1 and sfc["max_lqr_cost"] < 0.6 and not sfc["before_touch"]
-    (ppo,) = diagnose(agents.load("ppo-dip-s0"), seeds=[900000])[:1]
+    (ppo,) = diagnose(agents.load("ppo-dip-s0"), seeds=[900000], starts=("paper",))
     assert ppo["stop_steps"] > 0 and ppo["torque_rms"] > 0.5 and ppo["mean_dtau"] > 0.5
     assert min(row[3] for row in ppo["before_touch"][:-1]) > 5.0
     (arm,) = diagnose(agents.load("ppo-res-arm-s0"), seeds=[900000])
