@@ -12,7 +12,7 @@ state is a bank of candidate plants and their filtered fit errors):
 * bad specs, kwargs and states are refused by name.
 
 The batched training form (VectorBaselinePrior) against the single-env stack is
-tests/test_train_vec.py's, which takes every shipped recipe, ppo-res-adaptive-1f.yml included.
+tests/test_train_vec.py's, which takes one recipe per stack shape, ppo-res-adaptive-1f.yml at both its rates included.
 """
 from __future__ import annotations
 

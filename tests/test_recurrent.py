@@ -67,7 +67,9 @@ def test_recipe_is_ppo_res_with_an_lstm_policy():
 
 
 def test_ppo_lstm_trains_batched_resumes_exports_and_loads(tmp_path):
-    """python -m train --algo ppo-lstm on the batched env: 256 steps, resumed to 512 from its checkpoint;
+    """python -m train --algo ppo-lstm on the batched env: 256 steps with a checkpoint and an evaluation (the
+    recurrent policy in the periodic evaluation) at 256, resumed to 512 from its checkpoint without one (a
+    1,000-step episode of the LSTM and its prior, most of the test's cost, and nothing asserted reads it);
     the run loads through agents.load_run (and after python -m train.export through agents.load) as a
     recurrent Policy whose state has the recipe's LSTM shape."""
     from train.__main__ import main
@@ -78,8 +80,8 @@ def test_ppo_lstm_trains_batched_resumes_exports_and_loads(tmp_path):
     assert main([*base, "--timesteps", "256"]) == 0
     cfg = yaml.safe_load((out / "config.yml").read_text())
     assert (cfg["algo"], cfg["vec_env"], cfg["policy"]) == ("ppo-lstm", "batched", "MlpLstmPolicy")
-    assert (out / "checkpoints" / "rl_model_256_steps.zip").is_file()
-    assert main([*base, "--timesteps", "512", "--resume"]) == 0
+    assert (out / "checkpoints" / "rl_model_256_steps.zip").is_file() and (out / "evaluations.npz").is_file()
+    assert main([*base, "--timesteps", "512", "--resume", "--eval-freq", "1000000"]) == 0
     info = json.loads((out / "run.json").read_text())
     assert info["num_timesteps"] == 512 and [s["env_steps"] for s in info["sessions"]] == [256, 256]
     pol = agents.load_run(out)

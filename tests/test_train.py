@@ -2,6 +2,14 @@
 
 Each algorithm trains for a few hundred steps (a few seconds) in a temp folder;
 speed belongs to benchmarks, so nothing here is timed.
+
+A periodic evaluation is one whole task episode (1,000 steps on the pendulum, 800 on the arm), more than the
+few hundred training steps of a run here and most of a short run's cost.  So a run evaluates (``--eval-freq
+200``) where a test reads the evaluation or covers its path: the first sessions of the PPO and TD3 runs (their
+``evaluations.npz``) and the batched run's resumed session (the one evaluation after a resume).  The other
+sessions, the Ctrl-C'd SAC process, the same-seed runs and the TQC and CrossQ runs are given :data:`NO_EVAL`:
+nothing they assert reads an evaluation, and its code (TaskEval over the model's ``predict``) is the one the
+evaluating runs go through.
 """
 from __future__ import annotations
 
@@ -25,14 +33,20 @@ ROOT = Path(__file__).resolve().parent.parent
 PEN, ARM = "DoublePendulumBalance-v0", "TwoLinkArmTracking-v0"
 FAST = ["--eval-freq", "200", "--save-freq", "200", "--eval-episodes", "1", "--no-progress-bar",
         "--env-kwargs", "episode_s:2.0"]
+#: given after FAST: no periodic evaluation in the session (its first is due past the session's end)
+NO_EVAL = ["--eval-freq", "1000000"]
+# the off-policy runs take minibatches of 64 (the ymls: 256), the same updates on smaller matrices
 SMALL = {"ppo": ["n_envs:2", "n_steps:64", "batch_size:64", "n_epochs:2"],
-         "sac": ["learning_starts:100", "buffer_size:5000", "gradient_steps:2"],
-         "td3": ["learning_starts:100", "buffer_size:5000", "gradient_steps:2"],
-         "tqc": ["learning_starts:100", "buffer_size:5000", "gradient_steps:2"],
+         "sac": ["learning_starts:100", "buffer_size:5000", "gradient_steps:2", "batch_size:64"],
+         "td3": ["learning_starts:100", "buffer_size:5000", "gradient_steps:2", "batch_size:64"],
+         # TQC's quantile critics as its yml (2 critics of 25 quantiles) on the narrow networks
+         "tqc": ["learning_starts:100", "buffer_size:5000", "gradient_steps:2", "batch_size:64",
+                 "policy_kwargs:dict(net_arch=[64, 64], n_critics=2, n_quantiles=25)"],
          # CrossQ's yml critics ([512, 512], batch 256) cost 26 CPU s for 300 steps; the test checks the run's
          # plumbing (class, step count, load, predict shapes), which narrow networks go through the same way;
-         # one gradient step per env step, as its yml (2 cost 2 CPU s more, cProfile)
-         "crossq": ["learning_starts:100", "buffer_size:5000", "batch_size:64",
+         # one gradient step per env step, as its yml (2 cost 2 CPU s more, cProfile), from step 200: 100
+         # updates, 33 of them the actor's (policy_delay 3)
+         "crossq": ["learning_starts:200", "buffer_size:5000", "batch_size:64",
                     "policy_kwargs:dict(net_arch=dict(pi=[64, 64], qf=[64, 64]))"]}
 
 
@@ -99,10 +113,17 @@ def _check_rounding_note_and_eval_command(p, out, env_id, asked, run_as):
 @pytest.mark.parametrize("algo,env_id,interrupt", [("ppo", ARM, False), ("td3", PEN, False), ("sac", PEN, True)])
 def test_train_resume_reload(tmp_path, algo, env_id, interrupt):
     """Train through the CLI (its entry in this process; SAC: a process of its own, stopped by Ctrl-C), check
-    the run folder, resume it, reload it."""
+    the run folder, resume it, reload it.
+
+    TD3 trains 300 steps (304: whole train_freq rounds) and PPO 200 (256: two whole rollouts), each with a
+    checkpoint and an evaluation at 200; SAC is stopped once its checkpoint at 200 exists and checkpoints
+    where it stopped (no evaluation: the interrupt, the files and the exit status are what is asserted).
+    The resume goes on from the newest checkpoint (PPO and TD3: the one at 200, before the first session's
+    end; SAC: the interrupted one), with the replay buffer for SAC and TD3, past learning_starts (100), to 64
+    steps beyond the first session's end, without an evaluation (:data:`NO_EVAL`)."""
     out = tmp_path / "run"
     if interrupt:
-        interrupt_train(*base_args(algo, env_id, out, 100000))
+        interrupt_train(*base_args(algo, env_id, out, 100000), *NO_EVAL)
         info = json.loads((out / "run.json").read_text())
         assert info["status"] == "interrupted"
         n = info["num_timesteps"]
@@ -111,12 +132,13 @@ def test_train_resume_reload(tmp_path, algo, env_id, interrupt):
         assert (out / "checkpoints" / f"rl_model_replay_buffer_{n}_steps.pkl").is_file()
         assert not (out / "model.zip").exists()
     else:
-        p = run_train(*base_args(algo, env_id, out, 300))
+        asked = 200 if algo == "ppo" else 300
+        p = run_train(*base_args(algo, env_id, out, asked))
         import baselines
         cmd = f"python -m eval --suite paper --controllers {out} {' '.join(baselines.names(env_id))} --out runs/eval-run"
         assert cmd in p.stdout, p.stdout
         if algo == "ppo":
-            _check_rounding_note_and_eval_command(p, out, env_id, 300, 384)
+            _check_rounding_note_and_eval_command(p, out, env_id, 200, 256)
         n = json.loads((out / "run.json").read_text())["num_timesteps"]
         for f in ("model.zip", "vecnormalize.pkl", "evaluations.npz"):
             assert (out / f).is_file(), f"run folder lacks {f}: {sorted(p.name for p in out.iterdir())}"
@@ -136,14 +158,14 @@ def test_train_resume_reload(tmp_path, algo, env_id, interrupt):
     assert cfg["policy_env_kwargs"] == {"control_hz": cfg["env_kwargs"]["control_hz"]}
 
     # resume to a larger total: continues from the newest checkpoint (with the replay buffer for SAC/TD3)
-    p = train_here(*base_args(algo, env_id, out, n + 300), "--resume")
+    p = train_here(*base_args(algo, env_id, out, n + 64), "--resume", *NO_EVAL)
     assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
     assert "resuming" in p.stdout, p.stdout
     if algo != "ppo":
         assert "with its replay buffer" in p.stdout
     info = json.loads((out / "run.json").read_text())
-    assert len(info["sessions"]) == 2 and info["num_timesteps"] >= n + 300 and info["status"] == "finished"
-    assert info["sessions"][1]["env_steps"] < n + 300  # continued, not restarted
+    assert len(info["sessions"]) == 2 and info["num_timesteps"] >= n + 64 and info["status"] == "finished"
+    assert info["sessions"][1]["env_steps"] < n + 64  # continued, not restarted
     assert (out / "model.zip").is_file() and (out / "vecnormalize.pkl").is_file()
 
     pol = agents.load_run(out)
@@ -176,12 +198,14 @@ def test_existing_run_is_not_overwritten(tmp_path):
 
 
 def test_same_seed_same_run(tmp_path):
-    """Two runs with one seed give identical networks (in-process, through the CLI's main)."""
+    """Two runs with one seed give identical networks (in-process, through the CLI's main): 256 steps, 156 of
+    them past learning_starts, with a checkpoint at 200; no periodic evaluation (deterministic actions on its
+    own seeded env: no input to the training)."""
     from train.__main__ import main
     import torch
     for name in ("a", "b"):
         args = ["--algo", "td3", "--env", PEN, "--seed", "5", "--timesteps", "250", "--out", str(tmp_path / name),
-                *FAST, "--hyperparams", *SMALL["td3"]]
+                *FAST, *NO_EVAL, "--hyperparams", *SMALL["td3"]]
         assert main(args) == 0
     pa, pb = agents.load_run(tmp_path / "a"), agents.load_run(tmp_path / "b")
     for (ka, va), (kb, vb) in zip(pa.model.policy.state_dict().items(), pb.model.policy.state_dict().items()):
@@ -370,13 +394,15 @@ def test_train_refuses_seeds_that_touch_evaluation_seeds(tmp_path):
 
 @pytest.mark.parametrize("algo", ["tqc", "crossq"])
 def test_sb3_contrib_algos_train_and_load(tmp_path, algo):
-    """TQC and CrossQ (sb3-contrib) go through the same run, export-free load and predict as sb3's."""
+    """TQC and CrossQ (sb3-contrib) go through the same run, export-free load and predict as sb3's: 300 steps
+    with a checkpoint at 200 and updates past learning_starts, no periodic evaluation (TaskEval calls the
+    model's predict, which every collection step past learning_starts calls too, and the Policy's below)."""
     from train.__main__ import main
     from agents.algos import AlgoError, algo_class
     out = tmp_path / algo
     conf = ROOT / "agents" / "hyperparams" / "pure" / f"{algo}.yml"
     assert main(["--algo", algo, "--env", ARM, "--seed", "4", "--timesteps", "300", "--out", str(out),
-                 "--conf-file", str(conf), *FAST, "--hyperparams", *SMALL[algo]]) == 0
+                 "--conf-file", str(conf), *FAST, *NO_EVAL, "--hyperparams", *SMALL[algo]]) == 0
     pol = agents.load_run(out)
     assert pol.algo == algo and type(pol.model) is algo_class(algo)
     assert 300 <= pol.model.num_timesteps < 300 + 8  # whole train_freq rounds (tqc: 8)
@@ -405,10 +431,12 @@ def test_progress_bar_only_on_a_terminal(monkeypatch):
 @pytest.mark.slow
 def test_batched_run_records_its_vec_env_and_resumes(tmp_path):
     """python -m train --vec batched (a whole number of rollouts: no rounding note): config.yml says batched on the analytic engine (the periodic evaluation on
-    the same physics), the run resumes on it, and a resume that asks for other envs is refused."""
+    the same physics), the run resumes on it (from the checkpoint at 200 past 384: two rollouts; the first
+    session does not evaluate, the resumed one does: the one evaluation after a resume here), and a resume
+    that asks for other envs is refused."""
     out = tmp_path / "run"
     args = base_args("ppo", ARM, out, 256)
-    p = run_train(*args, "--vec", "batched")
+    p = run_train(*args, "--vec", "batched", *NO_EVAL)
     assert p.returncode == 0 and "finished:" in p.stdout     # the default engine (RUN_ENGINE) is already analytic
     cfg = yaml.safe_load((out / "config.yml").read_text())
     # 256 steps are two whole PPO rollouts (64 × 2): no rounding note
@@ -416,10 +444,11 @@ def test_batched_run_records_its_vec_env_and_resumes(tmp_path):
     assert (cfg["vec_env"], cfg["engine"], cfg["env_kwargs"]["engine"]) == ("batched", "analytic", "analytic")
     assert cfg["eval_env_kwargs"]["engine"] == "analytic" and "engine" not in cfg["policy_env_kwargs"]
     n = json.loads((out / "run.json").read_text())["num_timesteps"]
-    p = train_here(*base_args("ppo", ARM, out, n + 256), "--resume")
+    p = train_here(*base_args("ppo", ARM, out, n + 128), "--resume")
     info = json.loads((out / "run.json").read_text())
     assert p.returncode == 0 and "resuming" in p.stdout
-    assert info["num_timesteps"] >= n + 256 and len(info["sessions"]) == 2
+    assert info["num_timesteps"] >= n + 128 and len(info["sessions"]) == 2
+    assert info["sessions"][1]["eval_time_s"] > 0     # the resumed session evaluated
     p = train_here(*base_args("ppo", ARM, out, n + 512), "--resume", "--vec", "single")
     assert p.returncode == 1 and "trained with --vec batched, not single" in p.stderr, p.stderr[-2000:]
 

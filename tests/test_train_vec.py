@@ -6,9 +6,16 @@ the same observations, rewards, dones, terminal observations, time-limit flags a
 same seeds and actions; measured: bit for bit on every shipped recipe below (the bounds allow float32 round-off,
 1e-5 on values of order 1-100, since the batched formulas are array code: numpy's SIMD exp/cos may round a
 last bit differently from the scalar ones).
+
+The recipes' stacks are compared one per *shape* (:func:`stack_shape`): recipes whose stacks differ only in
+numbers (reward weights, ranges, ramp lengths, history lengths) run the same batched and single code, so the
+first of each shape in file order stands for the others (27 of the 36 distinct stacks at this writing);
+:func:`test_sampled_stacks_cover_every_shipped_stack` reads the recipe files again and asserts that every
+shape is compared.
 """
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import gymnasium as gym
@@ -26,27 +33,60 @@ from train.vec_env import BatchedVecEnv, VecEnvError, make_batched_vec_env
 ROOT = Path(__file__).resolve().parent.parent
 PEN, ARM = "DoublePendulumBalance-v0", "TwoLinkArmTracking-v0"
 TOL = 1e-5  # float32 observations and rewards of order 1-100: a few ulps
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)   # libyaml's parser where built: the same documents
 
 
 def shipped_stacks():
     """(recipe file, env id, env_wrapper spec, env kwargs) of every shipped recipe, one per distinct stack."""
     out, seen = [], set()
     for path in sorted((ROOT / "agents" / "hyperparams").rglob("*.yml")):
-        doc = yaml.safe_load(path.read_text()) or {}
+        doc = yaml.load(path.read_text(), Loader=_LOADER) or {}
         for env_id in (PEN, ARM):
             if env_id not in doc:
                 continue
             spec = doc[env_id].get("env_wrapper")
             kw = dict(doc[env_id].get("env_kwargs") or (doc.get("env_kwargs") or {}).get(env_id) or {})
-            key = (env_id, yaml.safe_dump(spec), yaml.safe_dump(kw))
+            key = (env_id, json.dumps(spec, sort_keys=True), json.dumps(kw, sort_keys=True))
             if key not in seen:
                 seen.add(key)
                 out.append((str(path.relative_to(ROOT)), env_id, spec, kw))
     return out
 
 
+def _blank(x):
+    """``x`` with every number (not a bool) replaced by ``"#"``: its structure, names and other values kept."""
+    if isinstance(x, dict):
+        return {k: _blank(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_blank(v) for v in x]
+    return "#" if isinstance(x, (int, float)) and not isinstance(x, bool) else x
+
+
+def stack_shape(env_id, spec, kw) -> tuple:
+    """What decides the code a stack runs: the env; its wrappers in order with their option names and
+    non-numeric values (a prior's controller, ``blend``, ``terminate_deg: null``, ``phase: random``); the env
+    kwargs' names and non-numeric values, with the randomization's factors and their keys; and the control rate
+    (the step of every kernel and of a prior's model).  Other numbers (weights, ranges, ramp and history
+    lengths) are blanked: they change values, not the code path."""
+    kw = dict(kw)
+    rate = kw.pop("control_hz", None)
+    return (env_id, json.dumps(_blank(spec), sort_keys=True), json.dumps(_blank(kw), sort_keys=True), rate)
+
+
+def sample_by_shape(stacks):
+    """The first stack of each :func:`stack_shape`, in the order given."""
+    out, seen = [], set()
+    for s in stacks:
+        key = stack_shape(*s[1:])
+        if key not in seen:
+            seen.add(key)
+            out.append(s)
+    return out
+
+
 STACKS = shipped_stacks()
 BATCHABLE = [s for s in STACKS if unbatchable(s[2]) is None]
+SAMPLED = sample_by_shape(BATCHABLE)
 
 
 def dummy(env_id, kw, spec, n, seed):
@@ -92,25 +132,65 @@ def test_every_tuned_pure_and_randomized_stack_batches():
     assert any(unbatchable(s[2]) for s in STACKS)  # ppo-mix's ArmPayloadMix: the fallback exists for a reason
 
 
-@pytest.mark.parametrize("path,env_id,spec,kw", BATCHABLE, ids=[f"{p}:{e[:3]}" for p, e, _, _ in BATCHABLE])
+def test_sampled_stacks_cover_every_shipped_stack():
+    """Every batchable stack of every shipped recipe (the files read again here) has its shape among the
+    compared stacks, once each; the shape keeps what selects code (a class, an option's name, a controller's
+    name, the rate) and drops what does not (a number)."""
+    sampled = {stack_shape(*s[1:]) for s in SAMPLED}
+    assert len(sampled) == len(SAMPLED)
+    n = 0
+    for path in sorted((ROOT / "agents" / "hyperparams").rglob("*.yml")):
+        doc = yaml.load(path.read_text(), Loader=_LOADER) or {}
+        for env_id in (PEN, ARM):
+            if env_id not in doc:
+                continue
+            spec = doc[env_id].get("env_wrapper")
+            kw = dict(doc[env_id].get("env_kwargs") or (doc.get("env_kwargs") or {}).get(env_id) or {})
+            if unbatchable(spec) is None:
+                n += 1
+                assert stack_shape(env_id, spec, kw) in sampled, (path, env_id)
+    assert n >= len(BATCHABLE) > len(SAMPLED)
+    # what the shape tells apart and what it does not
+    sfc = [{"agents.wrappers.PendulumStateFeedback": {"scale": 1.0, "gate": 3.0, "blend": True}}]
+    kw = {"control_hz": 50.0}
+    assert stack_shape(PEN, sfc, kw) == stack_shape(
+        PEN, [{"agents.wrappers.PendulumStateFeedback": {"scale": 0.5, "gate": 4.3, "blend": True}}], kw)
+    for other in ([{"agents.wrappers.PendulumStateFeedback": {"scale": 1.0, "gate": 3.0, "blend": False}}],
+                  [{"agents.wrappers.PendulumStateFeedback": {"scale": 1.0, "blend": True}}],
+                  [{"agents.wrappers.BaselinePrior": {"controller": "dip-sfc", "scale": 1.0}}]):
+        assert stack_shape(PEN, other, kw) != stack_shape(PEN, sfc, kw)
+    assert stack_shape(PEN, sfc, {"control_hz": 200.0}) != stack_shape(PEN, sfc, kw)
+    assert stack_shape(PEN, sfc, dict(kw, stop_penalty=3.0)) != stack_shape(PEN, sfc, kw)
+    names = {(e, p) for p, e, _, _ in SAMPLED}   # the adaptive prior at both its rates
+    assert {(PEN, "agents/hyperparams/randomized/ppo-res-adaptive-1f-50hz.yml"),
+            (PEN, "agents/hyperparams/randomized/ppo-res-adaptive-1f.yml")} <= names
+
+
+@pytest.mark.parametrize("path,env_id,spec,kw", SAMPLED, ids=[f"{p}:{e[:3]}" for p, e, _, _ in SAMPLED])
 def test_batched_stack_equals_dummy_vec_env(path, env_id, spec, kw):
-    """Same seeds, same actions: the batched stack is DummyVecEnv over the single wrappers, episode ends included."""
+    """Same seeds, same actions: the batched stack is DummyVecEnv over the single wrappers, episode ends
+    included: 3 envs for three episodes of 0.15 s and 5 steps more (8 steps an episode at 50 Hz, 30 at 200 Hz),
+    so that each env ends at least 3 episodes and each reset draws its randomization again."""
     kw = dict(kw, episode_s=0.15)  # short episodes: time-limit ends within the test
-    ended, truncs = compare(env_id, kw, spec)
-    assert ended >= 3 and truncs >= 1, (ended, truncs)
+    probe = gym.make(env_id, engine="analytic", **kw)
+    steps = 3 * probe.unwrapped.max_steps + 5
+    probe.close()
+    ended, truncs = compare(env_id, kw, spec, steps=steps)
+    assert ended >= 9 and truncs >= 1, (ended, truncs)
 
 
 def test_training_only_terminations_and_stats():
-    """ArmTrackingReward's terminate_deg ends episodes the env goes on with; a tight band ends many early."""
+    """ArmTrackingReward's terminate_deg ends episodes the env goes on with; a tight band ends many early
+    (150 steps of 4 envs: about 100 ends on the arm, 20 on the pendulum)."""
     spec = ["agents.wrappers.ArmTrackingError",
             {"agents.wrappers.ArmTrackingReward": {"terminate_deg": 2.0, "sigma_fine_deg": 0.5}}]
-    ended, truncs = compare(ARM, {"control_hz": 200.0}, spec, n=4, steps=300)
-    assert ended >= 8 and truncs == 0  # 1.5 s into an 8 s episode: every end is the band's
+    ended, truncs = compare(ARM, {"control_hz": 200.0}, spec, n=4, steps=150)
+    assert ended >= 8 and truncs == 0  # 0.75 s into an 8 s episode: every end is the band's
     spec = [{"agents.wrappers.PendulumAliveBonus": {"terminate_on_touch": True, "touch_grace_s": 0.0,
                                                     "fall_penalty": 5.0, "w_dtau": 1.0, "w_action": 0.1,
                                                     "w_lqr": 0.2, "w_wall": 1.0, "w_rate": 0.1}},
             {"agents.wrappers.ActionScale": {"scale": 0.8}}]
-    ended, _ = compare(PEN, {"terminate_fall_deg": 30.0}, spec, n=4, steps=300)
+    ended, _ = compare(PEN, {"terminate_fall_deg": 30.0}, spec, n=4, steps=150)
     assert ended >= 4
 
 
