@@ -603,9 +603,12 @@ def common_gain_search(systems, bounds, seed=0, maxiter=300, popsize=30):
         raise ValueError(f"bounds: {n} intervals (low, high) with low < high expected, got {bounds!r}")
     from scipy.optimize import differential_evolution   # here: making a baseline does not import SciPy
 
+    As, Bs = np.stack([A for A, _ in mats]), np.stack([B for _, B in mats])     # (m, n, n), (m, n, 1)
+
     def worst(k):
-        k = k.reshape(1, n)
-        return max(float(np.linalg.eigvals(A - B @ k).real.max()) for A, B in mats)
+        # one eigvals call for the stack: each plant's A - B k and its eigenvalues as one call per plant
+        # gives them (the same LAPACK routine per matrix; B k has one product per entry), bit for bit
+        return float(np.linalg.eigvals(As - Bs @ k.reshape(1, n)).real.max())
 
     res = differential_evolution(worst, bounds, seed=int(seed), maxiter=int(maxiter), popsize=int(popsize),
                                  tol=1e-12, polish=False)

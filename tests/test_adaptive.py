@@ -9,7 +9,7 @@ import pytest
 import baselines
 from baselines.adaptive import (DEFAULT_SCALES, AdaptiveError, candidate_params, inertia_features, mass_row_weights,
                                 make_adaptive, passive_row_features, passive_row_weights, scale_grid)
-from envs.episode import make_env, make_vector_env, rollout, rollout_vector
+from envs.episode import make_env, make_vector_env, rollout_vector
 from envs.models import pendulum_chain
 from envs.params import PendulumParams
 from envs.scoring import pendulum_metrics
@@ -40,48 +40,65 @@ def _model_scales(ctrl, trace):
     return ctrl.candidates[int(np.atleast_1d(trace["model"][-1])[0])]
 
 
-def test_identifies_a_length_inside_its_candidates_and_stays_nominal_on_the_nominal_plant():
-    """One batch of two rows (the batch form is the scalar form row for row: test_batch_and_scalar_forms_agree,
-    tests/test_baselines_batched.py): the nominal plant and link 1 x 0.8, a candidate."""
-    link1 = {"plant_error": {"l1": 0.8, "lc1": 0.8, "I1": 0.64}}
-    env = make_env(PEN)
-    vec = make_vector_env(PEN, [{}, link1])
-    ref_vec = make_vector_env(PEN, [{}])
-    try:
-        ada = baselines.make("dip-hybrid-adaptive", env)
-        nominal, tr = rollout_vector(vec, ada, [TUNING_SEEDS[0]] * 2, attrs=("model", "model_switches"))
-        (tr_ref,) = rollout_vector(ref_vec, baselines.make("dip-hybrid-predicted", env), [TUNING_SEEDS[0]])
-        # the nominal model predicts the nominal plant best at every sample: it never moves, and then it is
-        # dip-hybrid-predicted exactly
-        assert _model_scales(ada, nominal) == {k: 1.0 for k in ada.candidates[0]}
-        assert np.array_equal(nominal["torque"], tr_ref["torque"])
-        assert _model_scales(ada, tr) == {"mass1": 1.0, "length1": 0.8, "mass2": 1.0, "length2": 1.0}
-        models = [int(np.atleast_1d(m)[0]) for m in tr["model"]]
-        # no choice before min_samples (10) samples; then the right candidate at once, and kept
-        assert set(models[:10]) == {ada.start_model} and set(models[10:]) == {models[-1]}
-        assert int(np.atleast_1d(tr["model_switches"][-1])[0]) == 1
-    finally:
-        env.close(), vec.close(), ref_vec.close()
+LINK1 = {"plant_error": {"l1": 0.8, "lc1": 0.8, "I1": 0.64}}          # link 1 x 0.8: a candidate
+LINK2 = {"plant_error": {"l2": 1.25, "lc2": 1.25, "I2": 1.5625}}      # link 2 x 1.25: outside them (x 0.7-1.1)
 
 
-def test_balances_a_plant_the_nominal_design_loses():
-    """Link 2 × 1.25, outside the candidates (× 0.7-1.1) and held out for the randomized agents: the nominal
-    design balances none of 10 tuning seeds; the adaptive one, on its nearest candidate, 10 (measured 20/20 on
-    seeds 3000-3019; the bound leaves two failures)."""
-    kw = {"plant_error": {"l2": 1.25, "lc2": 1.25, "I2": 1.5625}}
-    env = make_env(PEN, kw)
-    try:
-        got = {}
-        for name in ("dip-hybrid-predicted", "dip-hybrid-adaptive"):
-            vec = make_vector_env(PEN, [kw] * len(TUNING_SEEDS))
-            try:
-                tr = rollout_vector(vec, baselines.make(name, env), TUNING_SEEDS)
-            finally:
-                vec.close()
-            got[name] = sum(bool(pendulum_metrics(t)["success"]) for t in tr)
-    finally:
-        env.close()
-    assert got["dip-hybrid-predicted"] <= 1 and got["dip-hybrid-adaptive"] >= 8, got
+@pytest.fixture(scope="module")
+def episodes():
+    """The two tests below in one batch per controller (their 20 s episodes as the suite runs them): the
+    baselines are ``rows_independent``, so a row's episode is the same bit for bit in any batch
+    (tests/test_baselines_batched.py), and a batch costs little more per row than one row (measured, 20 s
+    at 200 Hz: dip-hybrid-adaptive 6.4 CPU s on 1 row, 9.0 on 12; dip-hybrid-predicted 5.8 and 6.5), so
+    the two tests share 2 rollouts instead of running 4 (in one process: 30-37 CPU s for the 4, 23 for the 2).
+
+    dip-hybrid-adaptive: the nominal plant and link 1 x 0.8 on the first tuning seed, then link 2 x 1.25 on
+    the 10 tuning seeds; dip-hybrid-predicted: the nominal plant on the first seed, then link 2 x 1.25 on
+    the 10.  Returns ({controller: traces}, the adaptive controller)."""
+    rows = {"dip-hybrid-adaptive": [({}, TUNING_SEEDS[0]), (LINK1, TUNING_SEEDS[0])],
+            "dip-hybrid-predicted": [({}, TUNING_SEEDS[0])]}
+    out, ada = {}, None
+    for name, first in rows.items():
+        kws, seeds = zip(*(first + [(LINK2, s) for s in TUNING_SEEDS]))
+        vec = make_vector_env(PEN, kws)
+        try:
+            ctrl = baselines.make(name, vec.unwrapped.proto)      # built on the nominal model (any row's)
+            ada = ctrl if name == "dip-hybrid-adaptive" else ada
+            out[name] = rollout_vector(vec, ctrl, list(seeds),
+                                       attrs=("model", "model_switches") if ctrl is ada else ())
+        finally:
+            vec.close()
+    return out, ada
+
+
+def test_identifies_a_length_inside_its_candidates_and_stays_nominal_on_the_nominal_plant(episodes):
+    """The nominal plant and link 1 x 0.8, a candidate, in the batch form (which is the scalar form row for
+    row: test_batch_and_scalar_forms_agree, tests/test_baselines_batched.py)."""
+    got, ada = episodes
+    nominal, tr = got["dip-hybrid-adaptive"][:2]
+    tr_ref = got["dip-hybrid-predicted"][0]
+    # the nominal model predicts the nominal plant best at every sample: it never moves, and then it is
+    # dip-hybrid-predicted exactly
+    assert _model_scales(ada, nominal) == {k: 1.0 for k in ada.candidates[0]}
+    assert len(nominal["torque"]) == 4000 and np.array_equal(nominal["torque"], tr_ref["torque"])   # 20 s
+    assert _model_scales(ada, tr) == {"mass1": 1.0, "length1": 0.8, "mass2": 1.0, "length2": 1.0}
+    models = [int(np.atleast_1d(m)[0]) for m in tr["model"]]
+    # no choice before min_samples (10) samples; then the right candidate at once, and kept
+    assert set(models[:10]) == {ada.start_model} and set(models[10:]) == {models[-1]}
+    assert int(np.atleast_1d(tr["model_switches"][-1])[0]) == 1
+
+
+def test_balances_a_plant_the_nominal_design_loses(episodes):
+    """Link 2 x 1.25, outside the candidates (x 0.7-1.1) and held out for the randomized agents, 20 s
+    episodes (the suite's: the judged window is the last 10 s): the nominal design balances none of the 10
+    tuning seeds; the adaptive one, on its nearest candidate, 8 (measured 8 of 10, the bound: seeds 3004
+    and 3008 fail, their last excursion at 10.6 and 11.6 s, just inside the window; 18 of 20 on seeds
+    3000-3019, where the nominal design holds none)."""
+    got, _ = episodes
+    n = {name: sum(bool(pendulum_metrics(t)["success"]) for t in traces[-len(TUNING_SEEDS):])
+         for name, traces in got.items()}
+    assert all(len(t["torque"]) == 4000 for traces in got.values() for t in traces)       # 20 s at 200 Hz
+    assert n["dip-hybrid-predicted"] <= 1 and n["dip-hybrid-adaptive"] >= 8, n
 
 
 def test_batch_and_scalar_forms_agree():

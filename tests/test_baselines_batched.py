@@ -3,7 +3,9 @@
 For each controller of ``baselines.names()`` (and option variants that take other code paths: anti-windup,
 the printed gains, the weighted defuzzification, the joint switch angle, the other entry rules), B = 8
 different episodes (seeds, random and paper starts, disturbance phases, plant errors, measurement noise) are
-run twice on single ``gym.make`` envs:
+run twice on single ``gym.make`` envs of the analytic engine (``engine="analytic"``: the subject is the
+controller, which reads only the observation, not the physics; on PyBullet, ``gym.make``'s default, the same
+events happened at about the same steps, switches and model changes, and cost more CPU, below):
 
 * the scalar form, one episode at a time, on one controller object (reset by ``episode_start``);
 * one controller object on all 8 rows in lockstep, ``episode_start`` true for row i on its first step
@@ -14,11 +16,20 @@ loop gives a baseline its rows unpadded (``rows_independent``), so its numbers m
 batch size.
 
 Asserted: the float64 torque of every step (``last_torque`` / ``last_tau``) to 1e-9 relative (the
-contract) and, measured, bit for bit; the float32 actions identical; the switching controller's per-step
-mode sequence identical, with both modes and at least one switch present.  Bit-identity is what the batch
-code is built for (elementwise numpy ops in the scalar code's order, ``math.atan2`` per entry, stacked
-matmul whose per-row products equal numpy's one-vector ``@``), and what the chaotic pendulum needs: one ulp
-of torque changes a paper-start recovery verdict.
+contract) and, measured, bit for bit; the float32 actions identical; the switching controllers' per-step
+mode sequence (and dip-hybrid-adaptive's chosen model) identical, with both modes, a switch and a switch
+in a second episode present (and a change of model).  Bit-identity is what the batch code is built for
+(elementwise numpy ops in the scalar code's order, ``math.atan2`` per entry, stacked matmul whose per-row
+products equal numpy's one-vector ``@``), and what the chaotic pendulum needs: one ulp of torque changes a
+paper-start recovery verdict.
+
+Runs of 200 control steps (1 s; they were 300 on PyBullet): every kind of event the 300 had is inside
+them, and asserted. Measured (switches, not counting restarts): dip-hybrid switches both ways in rows 0, 4
+and 7 (row 4 again after its restart at step 80, at 109 and 118), dip-hybrid-predicted and -adaptive
+capture in rows 0, 2 (after its restart at 19, at 90), 6 and 7, dip-hybrid-adaptive's model moves in rows
+3, 5 and 7; the weighted variant with the box+predicted entry stays in the fuzzy mode, as it did in 300
+PyBullet steps.  The 13 cases' CPU in one process, twice each: 41.8 and 39.5 s on PyBullet at 300 steps,
+35.7 and 30.7 on the analytic engine at 300, 24.6 and 22.2 at 200.
 """
 from __future__ import annotations
 
@@ -34,8 +45,8 @@ from baselines.base import OneEnv
 from envs.episode import ARM_ID, PENDULUM_ID
 
 B = 8
-STEPS = 300                                       # control steps per row (1.5 s at 5 ms)
-RESTART = (None, None, 29, 70, 120, 170, 222, 271)  # the step at which row i starts its second episode
+STEPS = 200                                       # control steps per row (1 s at 5 ms)
+RESTART = (None, None, 19, 47, 80, 113, 148, 181)   # the step at which row i starts its second episode
 
 #: per row: env kwargs (the rows differ in start, disturbance phase, plant error, noise)
 ARM_ROWS = [{}, {"obs_noise": (1e-3, 1e-2)}, {"plant_error": {"m1": 1.2, "l1": 1.05}},
@@ -64,7 +75,7 @@ def _torque(ctrl):
 
 def _envs(env_id):
     rows = ARM_ROWS if env_id == ARM_ID else PEN_ROWS
-    return [gym.make(env_id, disable_env_checker=True, **kw) for kw in rows]
+    return [gym.make(env_id, disable_env_checker=True, engine="analytic", **kw) for kw in rows]
 
 
 def _seeds(i):
@@ -72,13 +83,14 @@ def _seeds(i):
 
 
 def _scalar_run(name, kw, env_id):
-    """Each row's two episodes with one scalar controller, one at a time: actions, torques, modes per step."""
+    """Each row's two episodes with one scalar controller, one at a time: actions, torques, modes and models
+    (dip-hybrid-adaptive's candidate; None for the others) per step."""
     envs_ = _envs(env_id)
     ctrl = baselines.make(name, envs_[0], **kw)
     out = []
     for i, env in enumerate(envs_):
         obs, _ = env.reset(seed=_seeds(i)[0])
-        acts, taus, modes = [], [], []
+        acts, taus, modes, models = [], [], [], []
         for k in range(STEPS):
             start = k == 0 or k == RESTART[i]
             if k == RESTART[i]:
@@ -87,8 +99,9 @@ def _scalar_run(name, kw, env_id):
             acts.append(a)
             taus.append(np.array(_torque(ctrl), dtype=np.float64).reshape(-1))
             modes.append(getattr(ctrl, "mode", None))
+            models.append(getattr(ctrl, "model", None))
             obs, *_ = env.step(a)
-        out.append((np.array(acts), np.array(taus), modes))
+        out.append((np.array(acts), np.array(taus), modes, models))
         env.close()
     return out
 
@@ -103,7 +116,7 @@ def _batch_run(name, kw, env_id, rows=tuple(range(B))):
     ctrl = baselines.make(name, envs_[0], **kw)
     obs = np.stack([env.reset(seed=_seeds(i)[0])[0] for i, env in zip(rows, envs_)])
     n = len(rows)
-    acts, taus, modes = [], [], []
+    acts, taus, modes, models = [], [], [], []
     for k in range(STEPS):
         start = np.array([k == 0 or k == RESTART[i] for i in rows])
         for j in np.flatnonzero(start & (k > 0)):
@@ -113,37 +126,47 @@ def _batch_run(name, kw, env_id, rows=tuple(range(B))):
         acts.append(a)
         taus.append(np.array(_torque(ctrl), dtype=np.float64).reshape(n, -1))
         modes.append(None if getattr(ctrl, "mode", None) is None else list(ctrl.mode))
+        models.append(None if getattr(ctrl, "model", None) is None else [int(m) for m in ctrl.model])
         obs = np.stack([env.step(a[i])[0] for i, env in enumerate(envs_)])
     for env in envs_:
         env.close()
-    return np.array(acts), np.array(taus), modes
+    return np.array(acts), np.array(taus), modes, models
 
 
 @pytest.mark.parametrize("name,kw", CASES, ids=[f"{n}{'-' + '-'.join(kw) if kw else ''}" for n, kw in CASES])
 def test_batch_equals_scalar(name, kw):
     env_id = baselines.env_id_of(name)
     scalar = _scalar_run(name, kw, env_id)
-    acts, taus, modes = _batch_run(name, kw, env_id)
+    acts, taus, modes, models = _batch_run(name, kw, env_id)
     worst = 0.0
-    for i, (a_s, t_s, m_s) in enumerate(scalar):
+    for i, (a_s, t_s, m_s, c_s) in enumerate(scalar):
         t_b = taus[:, i]
         worst = max(worst, float(np.max(np.abs(t_b - t_s) / np.maximum(np.abs(t_s), 1e-6))))
         assert np.array_equal(t_b, t_s), (name, i, np.max(np.abs(t_b - t_s)))   # measured: bit-identical
         assert np.array_equal(acts[:, i], a_s), (name, i)
         if env_id == PENDULUM_ID and name != "dip-sfc":
             assert [m[i] for m in modes] == m_s, (name, i)
+        if name == "dip-hybrid-adaptive":
+            assert [c[i] for c in models] == c_s, (name, i)
     assert worst <= 1e-9, worst
     # a batch of one row (the episode loop's single episode: baselines are rows_independent, not padded)
     # is the same too, so row i's action does not depend on the batch size
-    a1, t1, _ = _batch_run(name, kw, env_id, rows=(2,))
+    a1, t1, _, _ = _batch_run(name, kw, env_id, rows=(2,))
     assert np.array_equal(t1[:, 0], scalar[2][1]) and np.array_equal(a1[:, 0], scalar[2][0]), name
-    # the episodes are not trivial: the torques vary, and the switching controller switches
+    # the episodes are not trivial: the torques vary, and the switching controller switches (within an
+    # episode, not at a restart; and again in a second episode: the per-row restart of the switch's state)
     assert np.std(taus) > 1e-3
+
+    def changes(seq, i, after=0):
+        return [k for k in range(max(1, after + 1), STEPS) if k != RESTART[i] and seq[k] != seq[k - 1]]
+
     if env_id == PENDULUM_ID and name != "dip-sfc" and not kw:    # (a variant may stay in one mode for 2 s)
         flat = [m for ms in modes for m in ms]
         assert set(flat) == {"sfc", "fuzzy"}, set(flat)
-        assert any(m_s[k] != m_s[k - 1] for _, _, m_s in scalar for k in range(1, STEPS)
-                   if k not in RESTART)
+        assert any(changes(m_s, i) for i, (_, _, m_s, _) in enumerate(scalar))
+        assert any(changes(m_s, i, RESTART[i]) for i, (_, _, m_s, _) in enumerate(scalar) if RESTART[i])
+    if name == "dip-hybrid-adaptive":                  # the identification moves off the nominal model
+        assert any(changes(c_s, i) for i, (_, _, _, c_s) in enumerate(scalar))
 
 
 def test_per_row_state_and_attributes():

@@ -4,7 +4,7 @@ Numbers measured with ``python -m eval.tools.plant_margins`` (docs/pure-agents.m
 gain has its four poles at -7.5 on the nominal plant and loses stability on the four link-1 and link-2 length
 errors (+1.41 to +17.88 1/s); no static gain in ± 10 × the paper's holds the nominal plant with both of link
 1's or of link 2's length errors (the search's best +2.03 and +1.11), while one holds the nominal plant with
-one of them (-2.14 with this budget).
+one of them (-1.93 with the test's budget, the group search's: maxiter 60, popsize 10).
 """
 import numpy as np
 import pytest
@@ -28,6 +28,16 @@ def lengths():
     return conds, lin, K0
 
 
+@pytest.fixture(scope="module")
+def link1_groups():
+    """:func:`eval.tools.plant_margins.group_search` over the nominal plant and link 1's two length errors
+    (maxiter 60, popsize 10), shared by the two tests below: its row of the nominal plant with link 1 x 1.25
+    (-1.93) is the certificate test_one_gain_holds_one_length_error_but_not_both searched for on its own
+    before (the same plants and box, maxiter 100 and popsize 15: -2.14)."""
+    conds = [c for c in pm.conditions(["lengths"]) if c["name"] in ("nominal", "length1-x0.75", "length1-x1.25")]
+    return pm.group_search(conds, maxiter=60, popsize=10)
+
+
 def test_the_conditions_are_the_suites(lengths):
     conds, _, _ = lengths
     assert list(conds) == ["nominal", "length1-x0.75", "length1-x1.25", "length2-x0.75", "length2-x1.25",
@@ -49,11 +59,13 @@ def test_paper_gain_margins_on_the_length_errors(lengths):
         assert m[n]["paper_gain"] < -2.0, n              # measured -2.20, -2.33
 
 
-def test_one_gain_holds_one_length_error_but_not_both(lengths):
+def test_one_gain_holds_one_length_error_but_not_both(lengths, link1_groups):
     _, lin, K0 = lengths
     box = [(-10 * abs(k), 10 * abs(k)) for k in K0]
-    K, worst = common_gain_search([lin["nominal"], lin["length1-x1.25"]], box, maxiter=100, popsize=15)
-    assert worst < -1.0                                  # measured -2.14: a certificate, checked directly
+    one = next(r for r in link1_groups if r["set"] == "all but length1-x0.75")     # the box above, ± 10 x |K0|
+    assert one["plants"] == ["nominal", "length1-x1.25"]
+    K, worst = np.array(one["gain"]), one["worst_abscissa"]
+    assert worst < -1.0                                  # measured -1.93: a certificate, checked directly
     assert max(spectral_abscissa(*lin[n], K) for n in ("nominal", "length1-x1.25")) == pytest.approx(worst)
     _, worst = common_gain_search([lin["nominal"], lin["length2-x0.75"], lin["length2-x1.25"]], box,
                                   maxiter=100, popsize=15)
@@ -61,10 +73,17 @@ def test_one_gain_holds_one_length_error_but_not_both(lengths):
 
 
 def test_knowing_the_plant_restores_the_balance_near_upright(lengths):
+    """dip-sfc on link 1 x 1.25 from near upright, the first 4 evaluation seeds, in 5 s episodes (the suite's
+    are 20 s; with 5 s the judged window is the whole episode): the verdicts are those of 20 s episodes, seed
+    for seed (measured on the first ten seeds: 0/10 and 7/10 either way).  On 20 s the nominal model's
+    episodes leave the balance (the stop or a fall) within 0.25 s, the plant model's three failures within
+    0.14 s, and its held episodes never come near the stop nor fall in the 20 s.  The two rollouts: about 6
+    CPU s on 20 s, 1.3 on 5 s."""
     conds, _, _ = lengths
-    r = pm.episodes(conds["length1-x1.25"], 4, start_deg=(1.0, 2.0))
+    c = conds["length1-x1.25"]
+    r = pm.episodes(dict(c, kwargs=dict(c["kwargs"], episode_s=5.0)), 4, start_deg=(1.0, 2.0))
     assert r["nominal_model"] == 0                       # the loop is unstable (+16.3 1/s): no episode holds
-    assert r["plant_model"] >= 2                         # measured 7/10 on the first ten seeds
+    assert r["plant_model"] >= 2                         # measured 2/4 (7/10 on the first ten seeds)
 
 
 def test_bad_arguments_are_refused_by_name():
@@ -113,9 +132,8 @@ def test_every_controller_of_the_leaderboard_fails_link_1_and_2_lengths():
     assert r.returncode == 2 and "not a readable results.json" in r.stderr
 
 
-def test_group_search_reports_the_largest_held_subsets():
-    conds = [c for c in pm.conditions(["lengths"]) if c["name"] in ("nominal", "length1-x0.75", "length1-x1.25")]
-    rows = pm.group_search(conds, maxiter=60, popsize=10)
+def test_group_search_reports_the_largest_held_subsets(link1_groups):
+    rows = link1_groups
     got = {r["set"]: r["worst_abscissa"] for r in rows}
     assert list(got) == ["length1, both errors", "all", "all but length1-x0.75", "all but length1-x1.25"]
     assert got["all"] > 1.0 and got["all but length1-x0.75"] < 0 and got["all but length1-x1.25"] < 0
