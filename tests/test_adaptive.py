@@ -102,7 +102,7 @@ def test_balances_a_plant_the_nominal_design_loses(episodes):
 
 
 def test_batch_and_scalar_forms_agree():
-    env = make_env(PEN, {"plant_error": {"m2": 0.75, "I2": 0.75}})
+    env = make_env(PEN, {"plant_error": {"m2": 0.75, "I2": 0.75}, "engine": "analytic"})   # the controller's test
     try:
         a, b = make_adaptive(env), make_adaptive(env)
         obs, _ = env.reset(seed=TUNING_SEEDS[1])

@@ -19,7 +19,7 @@ def lengths():
     conds = {c["name"]: c for c in pm.conditions(["lengths"])}
     lin, K0 = {}, None
     for name, c in conds.items():
-        env = pm.make_env(pm.PENDULUM_ID, c["kwargs"])
+        env = pm.make_env(pm.PENDULUM_ID, dict(c["kwargs"], engine="analytic"))      # as pm's own _params
         u = env.unwrapped
         lin[name] = pendulum_linearization(u.plant_params, 0.0)
         if name == "nominal":

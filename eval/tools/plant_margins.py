@@ -65,7 +65,9 @@ def conditions(criteria=CRITERIA) -> list[dict]:
 
 
 def _params(kwargs):
-    env = make_env(PENDULUM_ID, kwargs)
+    # the analytic engine's env (the suite's engine, eval's default) unless the kwargs name one: the parameters
+    # come from the kwargs alone, and it is built in about 1.5 ms against PyBullet's 15
+    env = make_env(PENDULUM_ID, {"engine": "analytic", **kwargs})
     try:
         u = env.unwrapped
         return u.plant_params, u.nominal_params, float(u.torque_limit[0])
