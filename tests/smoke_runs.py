@@ -25,9 +25,27 @@ def sha256_of(p):
     return hashlib.sha256(Path(p).read_bytes()).hexdigest()
 
 
+class _NoOptimizer:
+    """The optimizer of an agent that is saved untrained: it holds nothing (its saved state: ``{}``).  torch's
+    first real optimizer in a process imports ``torch._dynamo`` (2.3 CPU s, measured), which nothing else of
+    the smoke runs' tests needs: the evaluation loads agents without their optimizers
+    (:func:`agents.inference.load_model`)."""
+
+    def __init__(self, params, **kwargs):
+        del params, kwargs
+
+    def state_dict(self) -> dict:
+        return {}
+
+
 def make_fake_agents(d: Path) -> Path:
     """Untrained PPO agents (group ``fake-ppo``: two seeds on the pendulum, one on the arm) and their
-    ``manifest.json`` in the folder ``d``; returns ``d``."""
+    ``manifest.json`` in the folder ``d``; returns ``d``.
+
+    Each is stable-baselines3's PPO, built and saved as ``PPO("MlpPolicy", env, seed=s, ...)`` would be, with the
+    same weights (the optimizer is built after them and draws nothing: ``policy.pth`` byte for byte) and the same
+    saved data (but the object addresses in its printed reprs), with a policy optimizer that holds nothing
+    (:class:`_NoOptimizer`; its saved state is empty): the evaluation never reads it."""
     import gymnasium as gym
     from stable_baselines3 import PPO
     import envs  # noqa: F401  (registers the tasks)
@@ -36,8 +54,12 @@ def make_fake_agents(d: Path) -> Path:
         env = gym.make(env_id)
         for s in seeds:
             name = f"fake-ppo-{short}-s{s}"
-            PPO("MlpPolicy", env, seed=s, n_steps=64, batch_size=64, policy_kwargs={"net_arch": [16]},
-                device="cpu").save(d / f"{name}.zip")
+            model = PPO("MlpPolicy", env, seed=s, n_steps=64, batch_size=64, policy_kwargs={"net_arch": [16]},
+                        device="cpu", _init_setup_model=False)
+            model.policy_kwargs["optimizer_class"] = _NoOptimizer
+            model._setup_model()          # what PPO(...) runs last, the policy's optimizer the inert one
+            del model.policy_kwargs["optimizer_class"]   # the saved data as PPO(...)'s
+            model.save(d / f"{name}.zip")
             entries[name] = {"env_id": env_id, "algo": "ppo", "group": "fake-ppo", "seed": s, "env_kwargs": {},
                              "files": {"model": {"path": f"{name}.zip", "sha256": sha256_of(d / f"{name}.zip")}}}
         env.close()

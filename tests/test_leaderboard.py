@@ -146,8 +146,8 @@ def test_writes_the_docs_and_the_readme_block(tmp_path):
 def test_check_passes_on_the_readme_and_catches_a_changed_number(tmp_path, capsys):
     assert tool.main(["--check"]) == 0        # the README's own block, against the file it names
     # a changed number is caught: a README block written from the small test file (one rebuild of it, not a
-    # second one of the README's results file, about 14 s: cProfile of `python -m eval.tools.leaderboard --check`), one
-    # overall score changed
+    # second one of the README's results files: `python -m eval.tools.leaderboard --check` takes 5.6 CPU s, 13.1-13.7
+    # before eval.stats kept its resampling draws), one overall score changed
     readme = tmp_path / "README.md"
     readme.write_text("# x\n\n<!-- leaderboard:begin results=none -->\n<!-- leaderboard:end -->\n")
     assert tool.main([str(DATA), "--docs", str(tmp_path / "lb.md"), "--readme", str(readme)]) == 0

@@ -258,3 +258,97 @@ def test_aggregates_match_rliable():
     assert np.allclose(A.iqm(stack, axis=0), [rm.aggregate_iqm(x), rm.aggregate_iqm(x[::-1])])
     p, ci = A.stratified_bootstrap(x, task_bootstrap=True)
     assert ci[0] <= p <= ci[1] and A.stratified_bootstrap(x, task_bootstrap=True) == (p, ci)
+
+
+def _direct(kind, *a, **k):
+    """The resamplings as they were written before their draws were kept (eval.stats.metrics.kept): a generator
+    from the seed, the draws, ``x[rows, cols]`` and numpy's mean and comparisons, every call."""
+    from eval.stats import aggregates as A
+    if kind == "bootstrap_ci":
+        (x,), n_boot, seed, stratified = a, k["n_boot"], k["seed"], k["stratified"]
+        S, E = x.shape
+        rng = np.random.default_rng(seed)
+        if stratified:
+            rows, cols = rng.integers(0, S, size=(n_boot, S, E)), np.broadcast_to(np.arange(E), (n_boot, S, E))
+        else:
+            rows = np.broadcast_to(rng.integers(0, S, size=(n_boot, S))[:, :, None], (n_boot, S, E))
+            cols = rng.integers(0, E, size=(n_boot, S, E))
+        return x[rows, cols].mean(axis=(1, 2))
+    if kind == "overall":
+        (mats,), n_boot, seed = a, k["n_boot"], k["seed"]
+        S = mats[0].shape[0]
+        rng = np.random.default_rng(seed)
+        rows_b = rng.integers(0, S, size=(n_boot, S))
+        return np.stack([m[rows_b[:, :, None], rng.integers(0, m.shape[1], size=(n_boot, S, m.shape[1]))].mean(axis=(1, 2))
+                         for m in mats], axis=1)
+    x, reps, seed = a[0], k["reps"], k["seed"]
+    rng = np.random.default_rng(seed)
+    if kind == "profile":
+        xb = A._resample_runs(rng, x, reps).reshape(reps, -1)
+        return (xb[:, None, :] > a[1][None, :, None]).mean(axis=2)
+    if kind == "improvement":
+        return A.probability_of_improvement(A._resample_runs(rng, x, reps), A._resample_runs(rng, a[1], reps))
+    xb = A._resample_runs(rng, x, reps)   # "iqm": with the tasks resampled too
+    xb = np.take_along_axis(xb, rng.integers(0, x.shape[1], size=(reps, 1, x.shape[1])).repeat(x.shape[0], axis=1), axis=2)
+    return A.iqm(xb, axis=0)
+
+
+def test_kept_draws_resample_bit_for_bit(monkeypatch):
+    """The bootstraps' draws, kept per process and shape (eval.stats.metrics.kept), give the very floats the direct
+    resampling gives (==, no tolerance): bootstrap_ci (two-stage and stratified, 0/1 and other data),
+    criterion_intervals' overall resamples (a call whose conditions begin as a kept call's reuses its draws,
+    one that differs draws on from the generator's kept state), the performance profile's fractions above τ
+    (NaN and infinity included), the probability of improvement's and the IQM's bootstraps; with the store so
+    small that it drops entries, and with nothing kept at all."""
+    from eval.stats import aggregates as A
+    rng = np.random.default_rng(5)
+
+    def same(a, b):   # equal floats, NaN where NaN (the infinite score's IQM)
+        return np.array_equal(np.asarray(a, dtype=float), np.asarray(b, dtype=float), equal_nan=True)
+
+    def check():
+        for S, E in ((1, 7), (3, 10), (2, 33)):
+            for x in ((rng.random((S, E)) < 0.6).astype(float), rng.normal(size=(S, E)), rng.integers(0, 3, (S, E)) / 4):
+                for strat in (False, True):
+                    idx_form = M._boot_draws(0, 300, S, E, strat, M._binary(x))
+                    got = M._resample_means(x, idx_form, M._binary(x))
+                    assert np.array_equal(got, _direct("bootstrap_ci", x, n_boot=300, seed=0, stratified=strat))
+        widths = [10, 10, 4, 10, 25]
+        for cut in (5, 3, 5):                      # the three conditions' draws are the five's first three
+            for data in ("binary", "other"):
+                mats = [(rng.random((3, w)) < 0.5).astype(float) if data == "binary" else rng.random((3, w))
+                        for w in widths[:cut]]
+                counts = data == "binary"
+                got = np.stack([M._resample_means(m, d, counts)
+                                for m, d in zip(mats, M._overall_draws(2, 400, 3, [m.shape[1] for m in mats], counts))], axis=1)
+                assert np.array_equal(got, _direct("overall", mats, n_boot=400, seed=2))
+        for n, m in ((1, 9), (3, 12), (5, 4)):
+            x = rng.integers(0, 5, (n, m)) / 4.0
+            x[0, 0] = np.nan if n == 3 else x[0, 0]
+            x[-1, -1] = np.inf if n == 5 else x[-1, -1]
+            y = rng.integers(0, 5, (3, m)) / 4.0
+            tau = A.TAU[A.PENDULUM_ID]
+            _, lo, hi = A.performance_profile(x, tau, reps=300, seed=1)
+            assert same((lo, hi), A._pct(_direct("profile", x, tau, reps=300, seed=1), 0.95))
+            _, ci = A.independent_bootstrap(x, y, reps=300, seed=3)
+            assert same(ci, A._pct(_direct("improvement", x, y, reps=300, seed=3), 0.95))
+            if n != 3:
+                _, ci = A.stratified_bootstrap(x, reps=300, seed=4, task_bootstrap=True)
+                assert same(ci, A._pct(_direct("iqm", x, reps=300, seed=4), 0.95))
+
+    from collections import OrderedDict
+
+    def fresh(budget):   # an empty store of this many bytes (the session's own is put back afterwards)
+        monkeypatch.setattr(M, "_KEPT", OrderedDict())
+        monkeypatch.setattr(M, "_kept_bytes", 0)
+        monkeypatch.setattr(M, "KEPT_BYTES", budget)
+
+    fresh(M.KEPT_BYTES)
+    check()
+    assert M._KEPT
+    fresh(200_000)          # a few entries at a time: most are dropped again
+    check()
+    assert 0 < M._kept_bytes <= 200_000
+    fresh(0)                # nothing kept
+    check()
+    assert not M._KEPT

@@ -125,6 +125,59 @@ def test_side_by_side_shares_the_time_axis(tmp_path, pendulum_episode):
         A.episode_gif(tmp_path / "x.gif", scene, {"time": tr["time"], "qpos": tr["qpos"]}, "c", "x")
 
 
+def _frames_whole(panels, idx_per_panel, title):
+    """eval.report.animate's frames as drawn before it worked on the changed rows only: each frame's geometry
+    drawn on a new white supersampled image, the whole image reduced, the whole layer pasted."""
+    from PIL import ImageDraw
+    pal = A._palette_image()
+    n = max(len(ix) for ix in idx_per_panel)
+    head = panels[0].y0
+    W, H = A.PANEL_W * len(panels), A.PANEL_H + head + 22
+    layer = Image.new("RGBA", (W, H), A.WHITE + (0,))
+    dl = ImageDraw.Draw(layer)
+    if title:
+        dl.text((W / 2, 5), title, fill=A.BLACK, font=A._font(15), anchor="ma")
+    for k, p in enumerate(panels):
+        p.static_text(dl)
+        if k:
+            dl.line([(p.x0, head), (p.x0, head + A.PANEL_H)], fill=A.LIGHT, width=2)
+    A._legend(dl, panels[0].s.env_id, head + A.PANEL_H)
+    out = []
+    for f in range(n):
+        big = Image.new("RGB", (W * A.SS, H * A.SS), A.WHITE)
+        dg = ImageDraw.Draw(big)
+        rows = [int(ix[min(f, len(ix) - 1)]) for ix in idx_per_panel]
+        for p, i in zip(panels, rows):
+            p.geometry(dg, i)
+        im = big.reduce(A.SS)
+        im.paste(layer, (0, 0), layer)
+        d = ImageDraw.Draw(im)
+        for p, i in zip(panels, rows):
+            p.text(d, i)
+        out.append(im.quantize(palette=pal, dither=Image.Dither.NONE))
+    return out
+
+
+def test_frames_are_the_whole_frames_drawn(pendulum_episode, arm_episode):
+    """The frames drawn on the geometry's rows and the layer's visible rows only (eval.report.animate._frames)
+    are, byte for byte, the frames drawn, reduced and pasted whole: an arm that falls away from its reference
+    (the zero torque), the pendulum, and two pendulum panels side by side under a title, one shorter."""
+    (pkw, ptr), (akw, atr) = pendulum_episode, arm_episode
+    pen, arm = A.scene_for(PENDULUM_ID, pkw), A.scene_for(ARM_ID, akw)
+    short = {k: (v[:51] if isinstance(v, np.ndarray) and len(v) == len(ptr["time"]) else v) for k, v in ptr.items()}
+    cases = []
+    for scene, tr in ((arm, atr), (pen, ptr)):
+        p = A._Panel(scene, tr, "zero", "disturbance-default", "seed 3\nline two")
+        cases.append(([p], [A.frame_indices(p.t, A.FRAME_S[scene.env_id])[::2]], None))
+    panels = [A._Panel(pen, t, c, "c", x0=k * A.PANEL_W, y0=26) for k, (t, c) in enumerate(((ptr, "a"), (short, "b")))]
+    idx0 = A.frame_indices(ptr["time"], A.FRAME_S[PENDULUM_ID])
+    cases.append((panels, [idx0, np.minimum(idx0, len(short["time"]) - 1)], "title"))
+    for panels, idx, title in cases:
+        got, want = A._frames(panels, idx, title), _frames_whole(panels, idx, title)
+        assert len(got) == len(want) > 5
+        assert all(g.tobytes() == w.tobytes() and g.getpalette() == w.getpalette() for g, w in zip(got, want))
+
+
 def test_frame_indices():
     t = np.arange(0, 1.0001, 0.005)
     idx = A.frame_indices(t, 0.05)

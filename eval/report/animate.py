@@ -318,8 +318,61 @@ def _legend(d, env_id: str, y: int) -> None:
         x += 28 + int(d.textlength(name, font=f)) + 18
 
 
+class _Rows:
+    """An ImageDraw of the supersampled image that also keeps the pixel rows its shapes can reach: the
+    y-extent of every point it draws, widened by half a line's width (PIL draws a wide line as the
+    polygon and, with ``joint="curve"``, the circles of that width about its points)."""
+
+    def __init__(self, draw: ImageDraw.ImageDraw):
+        self.d, self.lo, self.hi = draw, math.inf, -math.inf
+
+    def _reach(self, ys, half: float) -> None:
+        self.lo, self.hi = min(self.lo, min(ys) - half), max(self.hi, max(ys) + half)
+
+    def line(self, xy, fill=None, width: int = 1, joint=None) -> None:
+        self._reach([y for _, y in xy], width / 2)
+        self.d.line(xy, fill=fill, width=width, joint=joint)
+
+    def rectangle(self, xy, fill=None) -> None:
+        self._reach((xy[1], xy[3]), 0.0)
+        self.d.rectangle(xy, fill=fill)
+
+    def ellipse(self, xy, fill=None) -> None:
+        self._reach((xy[1], xy[3]), 0.0)
+        self.d.ellipse(xy, fill=fill)
+
+    def band(self, height: int) -> tuple[int, int] | None:
+        """The rows [y0, y1) (multiples of SS, within ``height``) that hold everything drawn, with a margin of
+        2 SS + 2 px; None if nothing was drawn."""
+        if self.lo > self.hi:
+            return None
+        pad = 2 * SS + 2
+        y0 = max(0, int(math.floor((self.lo - pad) / SS)) * SS)
+        y1 = min(height, int(math.ceil((self.hi + pad + 1) / SS)) * SS)
+        return (y0, y1) if y1 > y0 else None
+
+
+def _row_runs(alpha: np.ndarray) -> list[tuple[int, int]]:
+    """The runs [a, b) of rows of ``alpha`` (an alpha channel) that hold a pixel not fully transparent."""
+    used = np.concatenate([[False], alpha.any(axis=1), [False]])
+    edges = np.flatnonzero(used[1:] != used[:-1])
+    return list(zip(edges[::2].tolist(), edges[1::2].tolist()))
+
+
 def _frames(panels: Sequence[_Panel], idx_per_panel: Sequence[np.ndarray], title: str | None):
-    """The frames (palette images) of panels already placed at their offsets."""
+    """The frames (palette images) of panels already placed at their offsets.
+
+    Each frame is the geometry drawn on a white supersampled image and reduced, the shared layer (the text
+    every frame has) pasted through its alpha, then the frame's own text.  Only what can differ from white
+    is worked on, which gives the same pixels: the geometry's rows (:class:`_Rows`: the supersampled image is
+    reduced there, the rest of the frame is white as a reduced white image is, and only those rows are
+    whitened again for the next frame) and the layer's rows that hold a visible pixel (a fully transparent
+    pixel pasted through its alpha leaves the frame's pixel as it is).  The same bytes as drawing, reducing and
+    pasting every whole frame (tests/test_outputs.py; the smoke suite's eight GIFs compared file for file), for
+    about a fifth less CPU time: 5.8 against 7.2 CPU s for a pendulum and an arm episode and a side-by-side of
+    each (best of five, interleaved).  A drawing call of :meth:`_Panel.geometry` other than ``line``,
+    ``rectangle`` and ``ellipse`` needs its rows in :class:`_Rows` first.
+    """
     global _PALETTE
     if _PALETTE is None:
         _PALETTE = _palette_image()
@@ -336,15 +389,23 @@ def _frames(panels: Sequence[_Panel], idx_per_panel: Sequence[np.ndarray], title
         if k:
             dl.line([(p.x0, head), (p.x0, head + PANEL_H)], fill=LIGHT, width=2)
     _legend(dl, panels[0].s.env_id, head + PANEL_H)
+    strips = [(a, layer.crop((0, a, W, b))) for a, b in _row_runs(np.asarray(layer.getchannel("A")))]
+    big = Image.new("RGB", (W * SS, H * SS), WHITE)   # white again after each frame (below)
+    white = Image.new("RGB", (W, H), WHITE)
     out = []
     for f in range(n):
-        big = Image.new("RGB", (W * SS, H * SS), WHITE)
-        dg = ImageDraw.Draw(big)
+        dg = _Rows(ImageDraw.Draw(big))
         rows = [int(ix[min(f, len(ix) - 1)]) for ix in idx_per_panel]
         for p, i in zip(panels, rows):
             p.geometry(dg, i)
-        im = big.reduce(SS)
-        im.paste(layer, (0, 0), layer)
+        im = white.copy()
+        band = dg.band(H * SS)
+        if band is not None:
+            y0, y1 = band
+            im.paste(big.reduce(SS, box=(0, y0, W * SS, y1)), (0, y0 // SS))
+            big.paste(WHITE, (0, y0, W * SS, y1))
+        for a, strip in strips:
+            im.paste(strip, (0, a), strip)
         d = ImageDraw.Draw(im)
         for p, i in zip(panels, rows):
             p.text(d, i)
@@ -402,7 +463,7 @@ def render_gifs(tasks: Sequence[tuple[str, tuple, dict]], workers: int = 1) -> l
     :func:`side_by_side_gif` (``"side_by_side"``), in up to ``workers`` processes ('spawn'); returns their paths
     in order.
 
-    A GIF costs about 1.6 CPU s (200 frames of the pendulum or 160 of the arm) and a report has one per
+    A GIF costs about 1.4 CPU s (200 frames of the pendulum or 160 of the arm) and a report has one per
     controller and scenario, so they are most of a report's time; they are drawn apart from each other, and
     each file is the same bytes whatever the worker count (the same code on the same trace; tested)."""
     tasks = list(tasks)

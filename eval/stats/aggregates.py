@@ -37,7 +37,10 @@ The bootstrap is rliable's algorithm re-implemented here (:func:`stratified_boot
 generator: ``rliable.library`` imports ``arch``, whose 7.2 release fails to import
 under the pinned pandas 3; ``rliable.metrics``' IQM is used as is, its
 probability of improvement in an exact form (:func:`probability_of_improvement_rliable`: the same numbers
-without scipy's per-task call).  The same doc gives the same intervals.
+without scipy's per-task call).  The same doc gives the same intervals.  The bootstraps' draws are kept per
+process, seed and shape (:func:`eval.stats.metrics.kept`), and the performance profile's and the probability
+of improvement's resamples are counted (how often each run is drawn) rather than gathered: the same floats,
+bit for bit (tests/test_metrics.py).
 """
 from __future__ import annotations
 
@@ -45,7 +48,7 @@ from typing import Any
 
 import numpy as np
 
-from .metrics import criterion_intervals
+from .metrics import compact_indices, criterion_intervals, draw_counts, kept, take_compact
 
 ARM_ID = "TwoLinkArmTracking-v0"
 PENDULUM_ID = "DoublePendulumBalance-v0"
@@ -175,6 +178,37 @@ def _resample_runs(rng, x: np.ndarray, reps: int) -> np.ndarray:
     return x[rng.integers(0, n, size=(reps, n, m)), np.arange(m)[None, None, :]]
 
 
+# The bootstraps below draw from a generator started at their seed, so a shape and a seed always draw the
+# same runs: the draws are kept per process (eval.stats.metrics.kept) and each resample gathered from them --
+# the same array as _resample_runs' (a take of the flattened scores), or, where the statistic counts (the
+# performance profile's fractions above τ, the probability of improvement's pairs), the counts of each run
+# drawn, so that the statistic's sums of ones become exact float32 products of small integers: the same
+# floats, bit for bit (tests/test_metrics.py; docs/testing.md has the CPU time).
+def _runs_flat(rng, n: int, m: int, reps: int) -> np.ndarray:
+    """The flat indices (reps, n, m) into an n × m matrix of :func:`_resample_runs`' draws from ``rng``."""
+    return rng.integers(0, n, size=(reps, n, m)) * m + np.arange(m)
+
+
+def _run_counts(rng, n: int, m: int, reps: int) -> np.ndarray:
+    """(tasks, reps, runs) float32: how often each run is drawn for each task in each of :func:`_resample_runs`'
+    resamples from ``rng``."""
+    a = rng.integers(0, n, size=(reps, n, m))
+    key = (np.arange(m)[None, None, :] * reps + np.arange(reps)[:, None, None]) * n + a
+    return np.bincount(key.ravel(), minlength=m * reps * n).reshape(m, reps, n).astype(np.float32)
+
+
+def _improvement_resampled(x: np.ndarray, y: np.ndarray, cx: np.ndarray, cy: np.ndarray) -> np.ndarray:
+    """:func:`probability_of_improvement` of the resamples whose run counts are ``cx``, ``cy`` (:func:`_run_counts`):
+    per resample and task the pairs with x − y > 0 and = 0, the same differences of the same floats as the
+    resampled pairs', counted (exact: float32 sums of small integers), then the same float operations."""
+    d = x.T[:, :, None] - y.T[:, None, :]                      # (tasks, runs_x, runs_y)
+    nxy = x.shape[0] * y.shape[0]
+    def pairs(hit):   # (reps, tasks): the resampled pairs with hit
+        return np.ascontiguousarray(((cx @ hit.astype(np.float32)) * cy).sum(axis=2).T, dtype=np.float64)
+    p = pairs(d > 0) / nxy + 0.5 * (pairs(d == 0) / nxy)
+    return p.mean(axis=-1)
+
+
 def stratified_bootstrap(scores: np.ndarray, func=None, reps: int = REPS, seed: int = SEED,
                          task_bootstrap: bool = False, confidence: float = 0.95) -> tuple[float, tuple[float, float]]:
     """rliable's ``StratifiedBootstrap`` percentile interval of the IQM of ``scores`` (runs × tasks).
@@ -188,11 +222,16 @@ def stratified_bootstrap(scores: np.ndarray, func=None, reps: int = REPS, seed: 
     """
     func = func or iqm
     x = np.asarray(scores, dtype=float)
-    rng = np.random.default_rng(seed)
-    xb = _resample_runs(rng, x, reps)
-    if task_bootstrap:
-        m = x.shape[1]
-        xb = np.take_along_axis(xb, rng.integers(0, m, size=(reps, 1, m)).repeat(x.shape[0], axis=1), axis=2)
+    n, m = x.shape
+
+    def draws():   # the runs within each task, then the tasks: one generator from the seed
+        rng = np.random.default_rng(seed)
+        flat = _runs_flat(rng, n, m, reps)
+        if task_bootstrap:
+            flat = np.take_along_axis(flat, rng.integers(0, m, size=(reps, 1, m)).repeat(n, axis=1), axis=2)
+        return (compact_indices(flat, n * m),)
+    idx = kept(("stratified_bootstrap", seed, reps, n, m, bool(task_bootstrap)), draws)[0]
+    xb = take_compact(np.ascontiguousarray(x).reshape(-1), idx)   # the resamples, as _resample_runs (+ the tasks') gave them
     stats = func(xb, axis=0)
     return float(func(x)), tuple(float(v) for v in _pct(stats, confidence))
 
@@ -201,8 +240,13 @@ def independent_bootstrap(x: np.ndarray, y: np.ndarray, reps: int = REPS, seed: 
                           confidence: float = 0.95) -> tuple[float, tuple[float, float]]:
     """rliable's ``StratifiedIndependentBootstrap`` of P(X > Y): runs of x and of y resampled independently."""
     x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
-    rng = np.random.default_rng(seed)
-    stats = probability_of_improvement(_resample_runs(rng, x, reps), _resample_runs(rng, y, reps))
+    (nx, m), ny = x.shape, y.shape[0]
+
+    def draws():   # x's runs, then y's, from one generator
+        rng = np.random.default_rng(seed)
+        return _run_counts(rng, nx, m, reps), _run_counts(rng, ny, m, reps)
+    cx, cy = kept(("independent_bootstrap", seed, reps, nx, ny, m), draws)
+    stats = _improvement_resampled(x, y, cx, cy)
     return float(probability_of_improvement(x, y)), tuple(float(v) for v in _pct(stats, confidence))
 
 
@@ -231,7 +275,8 @@ def improvement(x: np.ndarray, y: np.ndarray, reps: int = REPS, seed: int = SEED
     m = x.shape[1]
     if m < 2:
         return {"mean": point, "ci_low": None, "ci_high": None, "resampled": "none"}
-    cols = np.random.default_rng(seed).integers(0, m, size=(reps, m))
+    cols = kept(("improvement-tasks", seed, reps, m),
+                lambda: (compact_indices(np.random.default_rng(seed).integers(0, m, size=(reps, m)), m),))[0]
     stats = probability_of_improvement(x[:, cols].transpose(1, 0, 2), y[:, cols].transpose(1, 0, 2))
     return dict(_ci(point, _pct(stats, confidence)), resampled="tasks")
 
@@ -241,8 +286,14 @@ def performance_profile(scores: np.ndarray, tau: np.ndarray, reps: int = REPS, s
     """rliable's score-distribution profile: fraction of (run, task) scores > τ, with stratified-bootstrap bands."""
     x = np.asarray(scores, dtype=float)
     prof = (x.reshape(-1)[None, :] > tau[:, None]).mean(axis=1)
-    xb = _resample_runs(np.random.default_rng(seed), x, reps).reshape(reps, -1)
-    boots = (xb[:, None, :] > tau[None, :, None]).mean(axis=2)
+    n, m = x.shape
+    # the fraction above τ of each resample (_resample_runs): how often it drew each score (kept) times
+    # [score > τ], summed, over the n m values (exact: float32 sums of small integers), as mean() of the
+    # comparisons gives it
+    counts = kept(("performance_profile", seed, reps, n, m),
+                  lambda: (draw_counts(_runs_flat(np.random.default_rng(seed), n, m, reps), n * m),))[0]
+    above = (np.ascontiguousarray(x).reshape(-1)[:, None] > np.asarray(tau)[None, :]).astype(np.float32)
+    boots = (counts @ above).astype(np.float64) / (n * m)
     lo, hi = _pct(boots, confidence)
     return prof, lo, hi
 
