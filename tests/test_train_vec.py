@@ -28,28 +28,33 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 import envs  # noqa: F401
 from agents.wrappers import apply_wrappers
 from agents.wrappers.vector import unbatchable
+from train.config import load_yaml
 from train.vec_env import BatchedVecEnv, VecEnvError, make_batched_vec_env
 
 ROOT = Path(__file__).resolve().parent.parent
 PEN, ARM = "DoublePendulumBalance-v0", "TwoLinkArmTracking-v0"
 TOL = 1e-5  # float32 observations and rewards of order 1-100: a few ulps
-_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)   # libyaml's parser where built: the same documents
+
+
+def recipe_sections():
+    """(recipe path, env id, env_wrapper spec, env kwargs) of every task section of every shipped recipe file
+    (train.config.load_yaml: parsed once per content)."""
+    for path in sorted((ROOT / "agents" / "hyperparams").rglob("*.yml")):
+        doc = load_yaml(path)
+        for env_id in (PEN, ARM):
+            if env_id in doc:
+                kw = dict(doc[env_id].get("env_kwargs") or (doc.get("env_kwargs") or {}).get(env_id) or {})
+                yield path, env_id, doc[env_id].get("env_wrapper"), kw
 
 
 def shipped_stacks():
     """(recipe file, env id, env_wrapper spec, env kwargs) of every shipped recipe, one per distinct stack."""
     out, seen = [], set()
-    for path in sorted((ROOT / "agents" / "hyperparams").rglob("*.yml")):
-        doc = yaml.load(path.read_text(), Loader=_LOADER) or {}
-        for env_id in (PEN, ARM):
-            if env_id not in doc:
-                continue
-            spec = doc[env_id].get("env_wrapper")
-            kw = dict(doc[env_id].get("env_kwargs") or (doc.get("env_kwargs") or {}).get(env_id) or {})
-            key = (env_id, json.dumps(spec, sort_keys=True), json.dumps(kw, sort_keys=True))
-            if key not in seen:
-                seen.add(key)
-                out.append((str(path.relative_to(ROOT)), env_id, spec, kw))
+    for path, env_id, spec, kw in recipe_sections():
+        key = (env_id, json.dumps(spec, sort_keys=True), json.dumps(kw, sort_keys=True))
+        if key not in seen:
+            seen.add(key)
+            out.append((str(path.relative_to(ROOT)), env_id, spec, kw))
     return out
 
 
@@ -139,16 +144,10 @@ def test_sampled_stacks_cover_every_shipped_stack():
     sampled = {stack_shape(*s[1:]) for s in SAMPLED}
     assert len(sampled) == len(SAMPLED)
     n = 0
-    for path in sorted((ROOT / "agents" / "hyperparams").rglob("*.yml")):
-        doc = yaml.load(path.read_text(), Loader=_LOADER) or {}
-        for env_id in (PEN, ARM):
-            if env_id not in doc:
-                continue
-            spec = doc[env_id].get("env_wrapper")
-            kw = dict(doc[env_id].get("env_kwargs") or (doc.get("env_kwargs") or {}).get(env_id) or {})
-            if unbatchable(spec) is None:
-                n += 1
-                assert stack_shape(env_id, spec, kw) in sampled, (path, env_id)
+    for path, env_id, spec, kw in recipe_sections():
+        if unbatchable(spec) is None:
+            n += 1
+            assert stack_shape(env_id, spec, kw) in sampled, (path, env_id)
     assert n >= len(BATCHABLE) > len(SAMPLED)
     # what the shape tells apart and what it does not
     sfc = [{"agents.wrappers.PendulumStateFeedback": {"scale": 1.0, "gate": 3.0, "blend": True}}]
