@@ -26,7 +26,7 @@ import math
 import numpy as np
 
 from envs.episode import PAD_ROWS, _is_batched, make_env, rollout as _rollout, rollout_batch, run_episodes
-from envs.files import write_json_atomic
+from envs.files import update_json_locked
 from envs.scoring import arm_metrics, judged_window, pendulum_metrics, wrap_deg
 
 #: the committed evaluation seeds of this quick score (training env seeds are 16·seed + i < 160)
@@ -271,7 +271,8 @@ def update_manifest(names, manifest=None, checks_only: bool = False) -> int:
     committed agents in place.
 
     The manifest is rewritten atomically after each agent (an interrupted run keeps
-    the agents done so far); nothing else in an entry changes.
+    the agents done so far), re-read under the lock exports take (:func:`envs.files.update_json_locked`), so
+    that an export running meanwhile keeps its entry; nothing else in an entry changes.
     """
     import json
 
@@ -279,13 +280,17 @@ def update_manifest(names, manifest=None, checks_only: bool = False) -> int:
     path = agents.MANIFEST if manifest is None else manifest
     for name in names:
         pol = agents.load(name, manifest=manifest)  # sha256 first
-        new_check = check(pol)
-        doc = agents.read_manifest(manifest)
+        new = {"check": check(pol)}
         if not checks_only:
-            doc["agents"][name]["score"] = score(pol, seeds=EVAL_SEEDS)
-        doc["agents"][name]["check"] = new_check
-        write_json_atomic(path, doc, indent=1, sort_keys=True)
-        print(name, json.dumps(new_check), flush=True)
+            new["score"] = score(pol, seeds=EVAL_SEEDS)
+
+        def put(doc, name=name, new=new):   # under the export's lock, on the file as it is now
+            if name not in doc.get("agents", {}):
+                raise ValueError(f"{path}: agent {name!r} was removed from the manifest while it was re-scored; "
+                                 "the agents before it are updated")
+            doc["agents"][name].update(new)
+        update_json_locked(path, put, indent=1, sort_keys=True)
+        print(name, json.dumps(new["check"]), flush=True)
     return 0
 
 
@@ -343,7 +348,10 @@ def main(argv=None) -> int:
         print(json.dumps(score(agents.load_run(a.run, a.which), env_kwargs=cond, seeds=seeds), indent=1))
         return 0
     if a.update_manifest:
-        return update_manifest(a.names or agents.names(), checks_only=a.checks_only)
+        try:
+            return update_manifest(a.names or agents.names(), checks_only=a.checks_only)
+        except ValueError as e:   # the manifest changed under the re-score, or is not JSON: the message names it
+            p.error(str(e))
     names = a.names or agents.names()
     unknown = [n for n in names if n not in agents.names()]
     if unknown:

@@ -19,7 +19,9 @@ there was one, is left as it was.  Missing parent folders are created.
 
 :func:`atomic_write` writes text or bytes, :func:`atomic_path` hands a temporary path to writers that
 need a file name, :func:`write_json_atomic` writes one JSON document (``json.dumps`` and a final
-newline), and :func:`json_default` turns numpy scalars and arrays into JSON numbers and lists.
+newline), :func:`update_json_locked` re-reads, changes and rewrites one JSON document under an exclusive lock
+(writers running at the same time keep each other's changes), and :func:`json_default` turns numpy scalars and
+arrays into JSON numbers and lists.
 """
 from __future__ import annotations
 
@@ -30,7 +32,7 @@ import tempfile
 from pathlib import Path
 from typing import Any, Iterator
 
-__all__ = ["atomic_write", "atomic_path", "write_json_atomic", "json_default", "umask"]
+__all__ = ["atomic_write", "atomic_path", "write_json_atomic", "update_json_locked", "json_default", "umask"]
 
 #: the mode bits a new file gets before the umask, as ``open()`` makes them (rw for user, group, others)
 _NEW_FILE_MODE = 0o666
@@ -197,3 +199,58 @@ def write_json_atomic(path, doc: Any, **json_kwargs) -> Path:
         ``path``.
     """
     return atomic_write(path, json.dumps(doc, **json_kwargs) + "\n")
+
+
+def update_json_locked(path, change, default: Any = None, **json_kwargs) -> Any:
+    """Read the JSON document at ``path``, apply ``change`` to it and write it back, under an exclusive lock.
+
+    The lock (``fcntl.flock`` on ``<path>.lock`` beside it) is held from the read to the atomic write
+    (:func:`write_json_atomic`), so that writers running at the same time (the seeds of a group exported side
+    by side, a re-score beside an export) each apply their change to the others' result instead of the last
+    one to finish dropping the others'.  Do the slow work (scoring, training) before the call, not in ``change``.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The JSON file.  Its parent folders are created.
+    change : callable
+        ``change(doc)`` changes ``doc`` in place, or returns a new document (anything but ``None``).
+    default : object, optional
+        The document when ``path`` does not exist yet (a fresh copy is made of it: ``json`` round trip);
+        ``None`` (default): a missing file is an error.
+    **json_kwargs
+        Passed to :func:`json.dumps` (``indent``, ``sort_keys``, ...).
+
+    Returns
+    -------
+    object
+        The document written.
+
+    Raises
+    ------
+    FileNotFoundError
+        ``path`` does not exist and no ``default`` is given.
+    ValueError
+        ``path`` is not a JSON document (the file is left as it is).
+    """
+    import fcntl
+    path = _target(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path.with_name(path.name + ".lock"), "a") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            if path.is_file():
+                try:
+                    doc = json.loads(path.read_text())
+                except json.JSONDecodeError as e:
+                    raise ValueError(f"{path}: not a JSON document ({e}); left as it is") from e
+            elif default is not None:
+                doc = json.loads(json.dumps(default))
+            else:
+                raise FileNotFoundError(f"{path}: no such JSON file to update")
+            out = change(doc)
+            doc = doc if out is None else out
+            write_json_atomic(path, doc, **json_kwargs)
+            return doc
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)

@@ -8,7 +8,7 @@ import stat
 import numpy as np
 import pytest
 
-from envs.files import atomic_path, atomic_write, json_default, umask, write_json_atomic
+from envs.files import atomic_path, atomic_write, json_default, umask, update_json_locked, write_json_atomic
 
 
 def _mode(path) -> int:
@@ -167,3 +167,21 @@ def test_atomic_path_serves_writers_that_need_a_file_name(tmp_path):
         np.savez(tmp, x=np.arange(4))
     assert np.load(tmp_path / "arr.npz")["x"].tolist() == [0, 1, 2, 3]
     assert _leftovers(tmp_path, {"fig.png", "arr.npz"}) == []
+
+
+def test_update_json_locked_changes_and_refuses_by_name(tmp_path):
+    """update_json_locked: applies the change to the file as it is (in place or by return), creates the file from
+    a copy of ``default``, and refuses a missing file without one and a file that is not JSON, leaving it as it was."""
+    p = tmp_path / "d" / "m.json"
+    default = {"agents": {}}
+    doc = update_json_locked(p, lambda d: d["agents"].update(a=1), default=default, sort_keys=True)
+    assert doc == {"agents": {"a": 1}} and default == {"agents": {}} and json.loads(p.read_text()) == doc
+    assert update_json_locked(p, lambda d: {"replaced": d["agents"]["a"] + 1}) == {"replaced": 2}
+    assert json.loads(p.read_text()) == {"replaced": 2}
+    with pytest.raises(FileNotFoundError, match="no such JSON file"):
+        update_json_locked(tmp_path / "absent.json", lambda d: None)
+    bad = tmp_path / "bad.json"
+    bad.write_text("{not json")
+    with pytest.raises(ValueError, match="bad.json: not a JSON document"):
+        update_json_locked(bad, lambda d: None, default={})
+    assert bad.read_text() == "{not json"

@@ -39,7 +39,7 @@ from pathlib import Path
 
 import yaml
 
-from envs.files import write_json_atomic
+from envs.files import update_json_locked
 
 from .convert import CONVERTED, ConvertError, sbx_to_sb3
 
@@ -90,22 +90,14 @@ def trial_run_dir(sweep_dir: Path, trial: str) -> tuple[Path, dict]:
 def put_entry(manifest_path: Path, name: str, entry: dict, top: dict | None = None) -> None:
     """Write one agent's entry (and the top-level fields ``top``) into the manifest, keeping every other entry.
 
-    The file is read again under an exclusive lock (``<manifest>.lock``, ``fcntl.flock``) and written
-    atomically before the lock is released, so that exports running at the same time (the seeds of a group,
+    The file is read again under an exclusive lock (``<manifest>.lock``: :func:`envs.files.update_json_locked`)
+    and written atomically before the lock is released, so that exports running at the same time (the seeds of a group,
     each scored for about a minute between reading the manifest and writing it) add their entries instead of
     the last one to finish dropping the others'."""
-    import fcntl
-    manifest_path = Path(manifest_path)
-    manifest_path.parent.mkdir(parents=True, exist_ok=True)
-    with open(manifest_path.with_name(manifest_path.name + ".lock"), "a") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        try:
-            doc = json.loads(manifest_path.read_text()) if manifest_path.is_file() else {"agents": {}}
-            doc.update(top or {})
-            doc.setdefault("agents", {})[name] = entry
-            write_json_atomic(manifest_path, doc, indent=1, sort_keys=True)
-        finally:
-            fcntl.flock(lock, fcntl.LOCK_UN)
+    def put(doc):
+        doc.update(top or {})
+        doc.setdefault("agents", {})[name] = entry
+    update_json_locked(manifest_path, put, default={"agents": {}}, indent=1, sort_keys=True)
 
 
 def export(a: ExportArgs) -> dict:

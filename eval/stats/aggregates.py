@@ -167,8 +167,12 @@ def probability_of_improvement_rliable(x: np.ndarray, y: np.ndarray) -> float:
 
 
 def _pct(stats, confidence):
+    """The percentile interval of ``stats`` along axis 0.  Where resampled statistics are infinite (an infinite score
+    in the IQM's middle half), an end interpolated between two infinities is NaN (inf − inf), without numpy's
+    warning; the other ends are as numpy gives them."""
     a = (1 - confidence) / 2
-    lo, hi = np.percentile(stats, [100 * a, 100 * (1 - a)], axis=0)
+    with np.errstate(invalid="ignore"):
+        lo, hi = np.percentile(stats, [100 * a, 100 * (1 - a)], axis=0)
     return lo, hi
 
 
