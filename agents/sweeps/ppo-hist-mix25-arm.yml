@@ -16,9 +16,11 @@
 # for bit, at 1.6-2x the env steps per CPU s); their periodic evaluation runs on the same analytic engine.  A
 # recipe chosen here is retrained on the shipped engine (PyBullet) on seeds 0-2 before it is judged.
 # Budget on 2 cores (the two seeds side by side, one trial at a time): 24 trials of at most 1M env steps a seed,
-# ASHA at 200k and 600k; 10 episodes an evaluation every 100k.  At ~1,900 env steps per CPU s (ppo-hist-rand-mix25's
-# 1,206 on PyBullet x 1.6) a 1M seed-trial is ~9 min with its evaluations; with ASHA (~380k steps a trial on
-# average) ~4 min, 24 trials ~2 h of both cores.
+# ASHA at 200k and 600k; 10 episodes an evaluation every 200k (the rungs' steps and the end).  Measured on this
+# file's first trial: 200k steps of training ~130 CPU s a seed on the batched env, one evaluation of 10 randomized
+# episodes ~65 CPU s (a single env, 1,600 steps an episode; at every 100k the evaluations cost as much as the
+# training); a 1M seed-trial ~16 CPU min, a trial pruned at 200k ~3.3; with ASHA (about a third past 200k, a
+# ninth past 600k) 24 trials ~3 h of both cores.
 name: ppo-hist-mix25-arm-optuna
 algo: ppo
 env_id: TwoLinkArmTracking-v0
@@ -30,7 +32,7 @@ max_concurrent: 2
 metric: score             # mean over the tuning seeds of -RMS tracking error (deg) on randomized episodes
 mode: max
 scheduler: {type: asha, grace_period: 200000, reduction_factor: 3}
-eval_freq: 100000
+eval_freq: 200000
 eval_episodes: 10         # 10 randomized episodes of 8 s (1,600 steps at 200 Hz) a seed and evaluation
 eval_randomize: true
 optuna_seed: 0
