@@ -41,6 +41,10 @@ def write(tmp_path, doc, name="s.yml") -> Path:
 BASE = {"algo": "ppo", "env_id": PEN, "seeds": [0], "timesteps": 2000}
 
 
+#: shipped searches that keep their recipe's control rate (test_shipped_sweep_files_are_valid)
+FIXED_RATE = {"ppo-hist-mix25-arm.yml"}
+
+
 def test_shipped_sweep_files_are_valid():
     """Every shipped file loads and validates (keys, Optuna space, overrides, trial configs built)."""
     import importlib.util
@@ -56,14 +60,17 @@ def test_shipped_sweep_files_are_valid():
         # at least 6 trials: the SAC files were sized to 6 for the session that ran them (their tables carry the sha256)
         assert sw.kind == "search" and sw.num_samples >= 6 and sw.scheduler["type"] == "asha", path.name
         keys = set(sw.search)
-        assert "env_kwargs.control_hz" in keys, path.name                   # control rate is searched
+        # the control rate is searched, except where the file keeps its recipe's: ppo-hist-mix25-arm searches the
+        # history's length in control steps, whose span in ms (what holds a delay) the rate would change with it
+        assert ("env_kwargs.control_hz" in keys) != (path.name in FIXED_RATE), path.name
         assert any(k.startswith("env_wrapper.") for k in keys), path.name     # reward shaping is searched
         assert "learning_rate" in keys and "gamma" in keys
         assert all(s < 62 for s in sw.seeds)  # training env seeds stay below eval/seeds.json's 1000
         tasks.add((sw.algos[0], sw.env_ids[0]))
     assert tasks >= {(a, e) for a in ("ppo", "sac", "td3") for e in (PEN, ARM)}
     # the randomized groups' searches: 24 trials, two tuning seeds, the objective on the randomized task
-    for name in ("ppo-rand-arm", "ppo-res-rand-dip", "ppo-res-hist-1f-dip") + (("sac-hist-1f-dip",) if has_sbx else ()):
+    for name in ("ppo-rand-arm", "ppo-res-rand-dip", "ppo-res-hist-1f-dip", "ppo-hist-mix25-arm") + (
+            ("sac-hist-1f-dip",) if has_sbx else ()):
         sw = load_sweep(ROOT / "agents" / "sweeps" / f"{name}.yml")
         assert sw.num_samples >= 24 and sw.seeds == [20, 21] and sw.multi_seed and sw.eval_randomize, name
         assert "randomized" in sw.conf_file, name
@@ -111,6 +118,21 @@ def test_refusals_before_anything_is_written(tmp_path):
     with pytest.raises(SweepError, match="belongs to another sweep"):
         run_sweep(SweepArgs(str(ok), out=str(other)))
     assert json.loads((other / "sweep.json").read_text()) == meta and (other / "results.csv").read_text() == "keep me\n"
+    # the same sweep with an edited comment: taken as the same (new sha256 recorded, the old kept); a changed
+    # value is another sweep, refused with the folder untouched
+    from train.sweeps.tune import prepare_folder
+    same = tmp_path / "same"
+    prepare_folder(load_sweep(ok), same, resume=False)
+    first = json.loads((same / "sweep.json").read_text())
+    ok.write_text("# a comment added\n" + ok.read_text())
+    prepare_folder(load_sweep(ok), same, resume=False)
+    meta2 = json.loads((same / "sweep.json").read_text())
+    assert meta2["sha256"] == load_sweep(ok).sha256 != first["sha256"] and meta2["previous_sha256"] == [first["sha256"]]
+    assert (same / "sweep.yml").read_bytes() == ok.read_bytes()
+    changed = write(tmp_path, {**BASE, "timesteps": 3000}, "changed.yml")
+    with pytest.raises(SweepError, match="belongs to another sweep"):
+        prepare_folder(load_sweep(changed), same, resume=False)
+    assert json.loads((same / "sweep.json").read_text()) == meta2
     with pytest.raises(SweepError, match="holds no sweep"):
         run_sweep(SweepArgs(str(ok), out=str(tmp_path / "none"), resume=True))
     assert set(SWEEP_KEYS) >= {"algo", "env_id", "seeds", "timesteps", "grid", "search", "num_samples",

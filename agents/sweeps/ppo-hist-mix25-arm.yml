@@ -5,7 +5,8 @@
 # What it searches: first the recipe's training distribution and memory (the nominal share, the history lengths),
 # the levers that moved the arm's randomized groups (docs/pure-agents.md: the nominal share traded the nominal
 # accuracy against the lag and the delay, the history held part of the delay), then PPO's learning rate, epochs,
-# discount, GAE, entropy, initial spread and width, and the reward's fine width.  The space leaves out
+# discount, GAE, entropy, initial spread and width, and the reward's fine width.  The control rate is not searched
+# (the recipe's 200 Hz): the history is counted in control steps, and the delay it can hold is its span in ms.  The space leaves out
 # ppo-rand-arm.yml's expensive corners (20 epochs, 256-wide networks, 64-sample batches: the trials of 30-60 min).
 # Objective as ppo-rand-arm.yml's: -RMS tracking error over both joints (deg) on episodes drawn from the recipe's
 # randomize block (the arm's shipped ranges, all at once: the inside ranges of docs/statistics.md; no held-out

@@ -10,6 +10,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+import yaml
+
 from envs.files import write_json_atomic
 from envs.progress import progress_bar
 
@@ -152,15 +154,35 @@ def check_ray_address(address: str, timeout_s: float) -> None:
                          f"(docs/cluster.md)?") from None
 
 
+def _same_document(copy: Path, path: Path) -> bool:
+    """Whether the folder's copy of a sweep file and the file parse to one YAML document (False if the copy is
+    missing or either does not parse)."""
+    from train.config import load_yaml
+    try:
+        return copy.is_file() and load_yaml(copy) == load_yaml(path)
+    except (OSError, ValueError, yaml.YAMLError):   # unreadable: not the same sweep; the sha256 refusal names the folder
+        return False
+
+
 def prepare_folder(sw: Sweep, out: Path, resume: bool, flag: str = "--resume") -> None:
     """Check the sweep folder belongs to this sweep (sha256 of the sweep file), then record it.
 
     ``resume``: the folder must already hold this sweep's Tune state (``flag`` names the option in errors).
+    A sweep file whose bytes changed since the folder was made but whose YAML document did not (an edited
+    comment: the folder's copy ``sweep.yml`` and the file parse to the same document) is the same sweep: the folder
+    takes the file's new sha256 and copy, the old sha256 kept in ``sweep.json``'s ``previous_sha256``, with a note.
     """
     meta_path = out / "sweep.json"
     state = out / "tune"
     if meta_path.is_file():
         meta = json.loads(meta_path.read_text())
+        if meta.get("sha256") != sw.sha256 and _same_document(out / "sweep.yml", sw.path):
+            print(f"note: {sw.path.name} changed since {out} was made (sha256 {str(meta.get('sha256'))[:12]}... -> "
+                  f"{sw.sha256[:12]}...) but its YAML document did not (comments only): the same sweep", flush=True)
+            meta = dict(meta, sha256=sw.sha256,
+                        previous_sha256=list(meta.get("previous_sha256", [])) + [meta.get("sha256")])
+            (out / "sweep.yml").write_bytes(sw.path.read_bytes())
+            write_json_atomic(meta_path, meta, indent=1)
         if meta.get("sha256") != sw.sha256:
             raise SweepError(f"{out} belongs to another sweep (its sweep file {meta.get('sweep_file')} has sha256 "
                              f"{str(meta.get('sha256'))[:12]}..., {sw.path.name} has {sw.sha256[:12]}...): "
