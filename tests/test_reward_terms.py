@@ -147,3 +147,20 @@ def test_same_seed_same_table(tmp_path, capsys):
     assert ps["on_stop"]["total"] < ps["off_stop"]["total"] - 1.0
     assert rt.main(argv[:-4] + ["700100", "--env-kwargs", "episode_s:2.0", "--quiet"]) == 0
     assert capsys.readouterr().out != outs[0]
+
+
+def test_touch_rule_as_at_the_end_of_training_whatever_the_order():
+    """A recipe whose touch rule starts at a later step (ppo-hist-1f.yml: each env's 20,000th) is audited with the
+    rule on from the first step, so that a controller's episodes do not depend on how many steps the controllers
+    before it ran: the same episode, first or after another controller, and a touch after the grace ends it."""
+    rec = rt.load_recipe("agents/hyperparams/randomized/ppo-hist-1f.yml", {"episode_s": 6.0, "randomize": None})
+    assert rec.bonus_kwargs["touch_from_step"] == 0 and rec.bonus_kwargs["terminate_on_touch"]
+    env = rt.make_audit_env(rec)
+    try:
+        alone = rt.run_episode(env, rt.build_controller("dip-sfc", env, rec), 700002, rec.gamma)
+        rt.run_episode(env, rt.build_controller("zero", env, rec), 700003, rec.gamma)
+        after = rt.run_episode(env, rt.build_controller("dip-sfc", env, rec), 700002, rec.gamma)
+    finally:
+        env.close()
+    assert alone == after
+    assert alone["steps"] < 300 and alone["fell"], alone["steps"]   # dip-sfc touches the stop after the 3 s grace: ended

@@ -8,7 +8,8 @@ Usage::
 
 The recipe's ``DoublePendulumBalance-v0`` section gives the training episodes: its ``env_kwargs`` (control rate,
 episode length, ``terminate_fall_deg``, the ``randomize`` ranges, drawn per episode from the episode's seed) and
-its :class:`agents.wrappers.PendulumAliveBonus` (its kwargs as trained, training-only rules on), whose reward is
+its :class:`agents.wrappers.PendulumAliveBonus` (its kwargs as trained, training-only rules on, the touch rule
+from the first step: ``touch_from_step`` 0, its state at the end of training), whose reward is
 split into its terms by :func:`agents.wrappers.rewards.pendulum_bonus_terms` -- the function the wrapper's own
 ``step`` calls, so the terms add up to the reward the training saw.  The recipe's other wrappers are not applied:
 every controller acts on the env's own action (an agent's :class:`agents.policy.Policy` applies its own prior),
@@ -142,7 +143,11 @@ def load_recipe(path: str | Path, env_overrides: dict | None = None) -> Recipe:
     if not 0.0 < gamma <= 1.0:
         raise RewardAuditError(f"recipe {path}: gamma must be in (0, 1], got {gamma!r}")
     env_kwargs.update(env_overrides or {})
-    rec = Recipe(str(path), env_kwargs, bonus[0], gamma, [n for n, _ in spec if n != BONUS],
+    # the touch rule as at the end of training: its per-env step gate (touch_from_step) long passed.  The audit's
+    # one wrapper counts every controller's steps in turn, so a gate left at the recipe's value would switch the
+    # rule on part-way through the controllers, and their numbers would depend on their order.
+    kwargs = dict(bonus[0], **({"touch_from_step": 0} if "touch_from_step" in bonus[0] else {}))
+    rec = Recipe(str(path), env_kwargs, kwargs, gamma, [n for n, _ in spec if n != BONUS],
                  dict(env_overrides or {}))
     try:
         make_audit_env(rec, "analytic").close()
