@@ -12,7 +12,7 @@ from typing import Any
 
 import yaml
 
-from envs.files import write_json_atomic
+from envs.files import atomic_write, write_json_atomic
 from envs.progress import progress_bar
 
 from ..run import TrainArgs, train
@@ -181,7 +181,7 @@ def prepare_folder(sw: Sweep, out: Path, resume: bool, flag: str = "--resume") -
                   f"{sw.sha256[:12]}...) but its YAML document did not (comments only): the same sweep", flush=True)
             meta = dict(meta, sha256=sw.sha256,
                         previous_sha256=list(meta.get("previous_sha256", [])) + [meta.get("sha256")])
-            (out / "sweep.yml").write_bytes(sw.path.read_bytes())
+            atomic_write(out / "sweep.yml", sw.path.read_bytes())
             write_json_atomic(meta_path, meta, indent=1)
         if meta.get("sha256") != sw.sha256:
             raise SweepError(f"{out} belongs to another sweep (its sweep file {meta.get('sweep_file')} has sha256 "
@@ -201,7 +201,7 @@ def prepare_folder(sw: Sweep, out: Path, resume: bool, flag: str = "--resume") -
                 "metric": sw.metric, "mode": sw.mode,
                 "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
         write_json_atomic(meta_path, meta, indent=1)
-        (out / "sweep.yml").write_bytes(sw.path.read_bytes())
+        atomic_write(out / "sweep.yml", sw.path.read_bytes())
 
 
 def init_ray(address: str | None, num_cpus: int | None, timeout_s: float, threads: int):
