@@ -225,6 +225,23 @@ def test_tiny_sweep_interrupted_resumes_and_exports(tmp_path, ray_2cpu):
     rows = list(__import__("csv").DictReader(open(out / "results.csv")))
     assert [r["status"] for r in rows].count("finished") == 1, rows
 
+    # the folder lost (a new checkout has only the table): a new folder continues from the table, training only
+    # the trial that did not end there (num_samples 2, one ended), the ended one told to Optuna, not retrained
+    import shutil
+    table = tmp_path / "committed"
+    table.mkdir()
+    for f in ("results.csv", "results.md"):
+        shutil.copy(out / f, table / f)
+    out2 = tmp_path / "continued"
+    p = subprocess.run(_sweep_cmd(sweep, out2, "--continue-from", str(table), "--quiet", ray=on), cwd=ROOT, env=env,
+                       capture_output=True, text=True, timeout=400)
+    assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
+    rows2 = list(__import__("csv").DictReader(open(out2 / "results.csv")))
+    assert len(rows2) == 2 and all(r["status"] == "finished" for r in rows2), rows2
+    assert {r["trial_id"] for r in rows2} >= {first.name} and sorted(int(r["rank"]) for r in rows2) == [1, 2]
+    assert [p.name for p in (out2 / "trials").iterdir()] == [t for t in (r["trial_id"] for r in rows2) if t != first.name]
+    assert json.loads((out2 / "sweep.json").read_text())["continues"]["ended_trials"] == [first.name]
+
     p = subprocess.run(_sweep_cmd(sweep, out, "--resume", ray=on), cwd=ROOT, env=env, capture_output=True,
                        text=True, timeout=400)
     assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
@@ -386,3 +403,96 @@ def test_tiny_search_over_two_tuning_seeds_reports_their_mean(tmp_path):
         assert cfg["seed"] == s and cfg["eval_randomize"] is True and cfg["eval_env_seed"] == 500000 + s
         assert cfg["eval_env_kwargs"]["randomize"] == cfg["env_kwargs"]["randomize"]
         assert "--eval-randomize" in (trial / f"seed-{s}" / "command.txt").read_text()
+
+
+ARM_SEARCH = ROOT / "agents" / "sweeps" / "ppo-hist-mix25-arm.yml"
+ARM_TABLE = ROOT / "agents" / "sweeps" / "results" / "ppo-hist-mix25-arm"
+
+
+def test_continue_from_the_committed_table_tells_optuna_its_ended_trials(tmp_path):
+    """The arm's headline search continued from its committed table (15 trials: 3 finished, 10 pruned, 2
+    unfinished; written by the sweep file before a comment edit, whose copy is beside the table): the 13 that
+    ended count and are told to Optuna with their metrics, labels mapped back; the 2 unfinished are drawn again;
+    the new folder's tables hold the 13 ranked with its own trials, and its best.yml is the table's best."""
+    from ray.tune.search.optuna import OptunaSearch  # noqa: F401 (imported as the sweep does; no Ray started)
+
+    from train.sweeps.prior import PRIOR_FILE, load_prior, searcher_points
+    from train.sweeps.tables import write_tables
+    from train.sweeps.tune import n_trials, optuna_search, param_space, prepare_folder
+    sw = load_sweep(ARM_SEARCH)
+    prior = load_prior(sw, ARM_TABLE)
+    assert len(prior.rows) == 13 and sorted(prior.dropped) == ["17b24b3a", "f3f496d7"]
+    assert [r["status"] for r in prior.rows].count("finished") == 3 and n_trials(sw, len(prior.rows)) == 11
+    points, rewards = searcher_points(sw, prior.rows)
+    best = points[rewards.index(max(rewards))]
+    assert max(rewards) == pytest.approx(-0.5610396109387961)
+    assert best["learning_rate"] == "lin_5e-4" and best["policy_kwargs.net_arch"] == "medium"
+    assert best["env_wrapper.ObsActionHistory.action_steps"] == 8 and best["gamma"] == 0.98
+    searcher = optuna_search(sw, prior)
+    space, _ = param_space(sw)
+    assert searcher.set_search_properties(sw.metric, sw.mode, space)
+    told = searcher._ot_study.trials
+    assert len(told) == 13 and max(t.value for t in told) == pytest.approx(max(rewards))
+    cfg = searcher.suggest("new-1")       # TPE's first draw after them: a point of the space
+    assert 0.1 <= cfg["env_wrapper.RandomizationCurriculum.nominal_share"] <= 0.5 and cfg["gamma"] in (0.98, 0.99)
+
+    out = tmp_path / "continued"
+    prepare_folder(sw, out, False, prior=prior)
+    meta = json.loads((out / "sweep.json").read_text())
+    assert meta["continues"]["ended_trials"] == [r["trial_id"] for r in prior.rows]
+    assert (out / PRIOR_FILE).read_bytes() == (ARM_TABLE / "results.csv").read_bytes()
+    rows = write_tables(sw, out, [], {})
+    assert len(rows) == 13 and rows[0]["trial_id"] == "346ece94" and rows[0]["rank"] == 1
+    assert [r.get("rank") for r in rows[:3]] == [1, 2, 3]
+    assert "Continued from the table" in (out / "results.md").read_text()
+    assert (out / "best.yml").read_text().splitlines()[0].endswith("best trial 346ece94: score = -0.561")
+    hp, ekw = cfgmod.load_hyperparams("ppo", ARM, out / "best.yml")
+    assert hp["gae_lambda"] == 0.95 and ekw["control_hz"] == 200.0
+    with pytest.raises(SweepError, match="already holds a sweep; continue it with --resume"):
+        prepare_folder(sw, out, False, prior=prior)
+
+
+def test_continue_from_refuses_a_table_of_another_search(tmp_path):
+    """Another search's table, another version of the file, a row outside the space or with another fixed
+    value, a table already at num_samples: each refused, naming what differs."""
+    from train.sweeps.prior import load_prior
+    sw = load_sweep(ARM_SEARCH)
+    with pytest.raises(SweepError, match="table of sweep 'sac-hist-1f-dip-optuna', not of 'ppo-hist-mix25-arm-optuna'"):
+        load_prior(sw, ROOT / "agents" / "sweeps" / "results" / "sac-hist-1f-dip")
+    with pytest.raises(SweepError, match="does not exist"):
+        load_prior(sw, tmp_path)
+
+    def copy(name, csv_text=None, md=None, sweep_yml=True):
+        d = tmp_path / name
+        d.mkdir()
+        (d / "results.csv").write_text(csv_text or (ARM_TABLE / "results.csv").read_text())
+        (d / "results.md").write_text(md or (ARM_TABLE / "results.md").read_text())
+        if sweep_yml is True:
+            (d / "sweep.yml").write_bytes((ARM_TABLE / "sweep.yml").read_bytes())
+        elif sweep_yml:
+            (d / "sweep.yml").write_text(sweep_yml)
+        return d
+
+    with pytest.raises(SweepError, match="holds no sweep.yml to compare"):
+        load_prior(sw, copy("no-copy", sweep_yml=False))
+    other = (ARM_TABLE / "sweep.yml").read_text().replace("num_samples: 24", "num_samples: 30")
+    with pytest.raises(SweepError, match="not the sha256 6372f240821a"):
+        load_prior(sw, copy("edited", sweep_yml=other))
+    csv_text = (ARM_TABLE / "results.csv").read_text()
+    with pytest.raises(SweepError, match=r"row 2 \(trial 346ece94\): gamma = 0.95 is none of the search's choices"):
+        load_prior(sw, copy("gamma", csv_text.replace('""gamma"": 0.98', '""gamma"": 0.95', 1)))
+    with pytest.raises(SweepError, match=r"nominal_share = 0.6\d* is outside the search's uniform range \[0.1, 0.5\]"):
+        load_prior(sw, copy("share", csv_text.replace('nominal_share"": 0.33', 'nominal_share"": 0.63', 1)))
+    with pytest.raises(SweepError, match="fixed vec_env = 'dummy', the search fixes 'batched'"):
+        load_prior(sw, copy("fixed", csv_text.replace('""vec_env"": ""batched""', '""vec_env"": ""dummy""', 1)))
+    lines = csv_text.splitlines()
+    with pytest.raises(SweepError, match="the trial id is listed twice"):
+        load_prior(sw, copy("twice", "\n".join(lines[:2] + lines[1:]) + "\n"))
+    few = tmp_path / "few.yml"
+    few.write_text(ARM_SEARCH.read_text().replace("num_samples: 24", "num_samples: 13"))
+    md = (ARM_TABLE / "results.md").read_text().replace("6372f240821a", load_sweep(few).sha256[:12])
+    with pytest.raises(SweepError, match="already holds 13 ended trials of the search's num_samples 13"):
+        load_prior(load_sweep(few), copy("full", md=md, sweep_yml=False))
+    grid = write(tmp_path, dict(BASE, grid={"gamma": [0.98, 0.99]}), "grid.yml")
+    with pytest.raises(SweepError, match="a grid sweep has no searcher"):
+        load_prior(load_sweep(grid), ARM_TABLE)

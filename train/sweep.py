@@ -2,7 +2,7 @@
 
 Usage::
 
-    python -m train.sweep SWEEP.yml [--out DIR] [--resume] [--ray-address ADDR] [--num-cpus N]
+    python -m train.sweep SWEEP.yml [--out DIR] [--resume | --continue-from TABLE_DIR] [--ray-address ADDR] [--num-cpus N]
 
 A sweep file (format: docs/sweeps.md, :data:`SWEEP_KEYS`) names the algorithm(s),
 env id(s), seeds and timesteps, and either a ``grid`` of overrides or an Optuna
@@ -47,6 +47,10 @@ def main(argv=None) -> int:
     p.add_argument("sweep_file")
     p.add_argument("--out", default=None, help="sweep folder (default runs/sweeps/<name>)")
     p.add_argument("--resume", action="store_true", help="continue an interrupted sweep in --out (Tuner.restore)")
+    p.add_argument("--continue-from", default=None, metavar="TABLE_DIR",
+                   help="start --out as the continuation of this search's table (results.csv and results.md, e.g. "
+                        "agents/sweeps/results/<name>): its ended trials count towards num_samples and are told to "
+                        "Optuna before it draws (train.sweeps.prior)")
     p.add_argument("--ray-address", default=None,
                    help="Ray cluster address as for ray.init(address=...) (default: $RAY_ADDRESS, else a local Ray)")
     p.add_argument("--num-cpus", type=int, default=None, help="logical CPUs of a local Ray (default: all)")
@@ -58,10 +62,13 @@ def main(argv=None) -> int:
     a = p.parse_args(argv)
     if a.report and a.resume:
         p.error("--report and --resume exclude each other")
+    if a.continue_from and (a.resume or a.report):
+        p.error("--continue-from starts a new sweep folder; --resume and --report read a folder's own copy of the table")
     try:
         _, rows = run_sweep(SweepArgs(sweep_file=a.sweep_file, out=a.out, resume=a.resume,
                                       ray_address=a.ray_address, num_cpus=a.num_cpus, ray_timeout_s=a.ray_timeout,
-                                      report=a.report, quiet=a.quiet))
+                                      report=a.report, quiet=a.quiet,
+                                      continue_from=a.continue_from))
     except SweepError as e:
         raise SystemExit(f"python -m train.sweep: {e}") from None
     return 130 if any(r["status"] == "unfinished" for r in rows) else 0

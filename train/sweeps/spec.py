@@ -61,6 +61,7 @@ class SweepArgs:
     ray_timeout_s: float = 5.0
     report: bool = False       # rewrite the result tables from the saved state, train nothing
     quiet: bool = False        # no progress bar (there is none off a terminal either)
+    continue_from: str | None = None   # a search's committed table whose ended trials this new folder continues
 
 
 @dataclass

@@ -130,6 +130,8 @@ def write_tables(sw: Sweep, out: Path, trials, tune_status: dict) -> list[dict]:
                "timesteps": info.get("num_timesteps") or m.get("timesteps"), "wall_time_s": info.get("wall_time_s"),
                "run_dir": str(run_dir), "overrides": json.dumps(ov, sort_keys=True)}
         rows.append(row)
+    prior = _prior_rows(out)
+    rows += prior
     scored = [r for r in rows if isinstance(r["metric"], (int, float)) and r["status"] == "finished"]
     scored.sort(key=lambda r: r["metric"], reverse=sw.mode == "max")
     for i, r in enumerate(scored):
@@ -146,7 +148,7 @@ def write_tables(sw: Sweep, out: Path, trials, tune_status: dict) -> list[dict]:
     atomic_write(out / "results.csv", buf.getvalue())
     md_cols = [c for c in cols if c not in ("run_dir", "overrides")]
     lines = [f"# Sweep {sw.name}", "", f"sweep file `{sw.path.name}` (sha256 {sw.sha256[:12]}), metric `{sw.metric}` "
-             f"({sw.mode}), {len(rows)} trials, {len(scored)} finished with a metric.", "",
+             f"({sw.mode}), {len(rows)} trials, {len(scored)} finished with a metric.", *_continues_note(out, prior), "",
              "| " + " | ".join(md_cols) + " |", "|" + "---|" * len(md_cols)]
     for r in rows:
         lines.append("| " + " | ".join(_md(r.get(c)) for c in md_cols) + " |")
@@ -166,6 +168,35 @@ def write_best_yml(sw: Sweep, out: Path, row: dict) -> None:
               f"best trial {row['trial_id']}: {sw.metric} = {row['metric']:.4g}\n"
               f"# train with: python -m train --algo {row['algo']} --env {row['env_id']} --conf-file best.yml\n")
     atomic_write(out / "best.yml", header + yaml.safe_dump({row["env_id"]: section}, sort_keys=False))
+
+
+_NUMERIC = ("metric", "best_metric", "balanced_fraction", "rms_theta1_deg", "rms_deg", "mean_reward", "wall_time_s")
+
+
+def _prior_rows(out: Path) -> list[dict]:
+    """The ended rows of the table a continued search started from (``out/prior.csv``), as written there."""
+    from .prior import ENDED_STATUSES, PRIOR_FILE, prior_rows
+    rows = []
+    for r in prior_rows(Path(out) / PRIOR_FILE):
+        if r.get("status") not in ENDED_STATUSES:
+            continue   # unfinished there: drawn again here
+        row = {k: (None if v == "" else v) for k, v in r.items() if k != "rank"}
+        for k in _NUMERIC:
+            if row.get(k) is not None:
+                row[k] = float(row[k])
+        if row.get("timesteps") is not None:
+            row["timesteps"] = int(float(row["timesteps"]))
+        rows.append(row)
+    return rows
+
+
+def _continues_note(out: Path, prior: list[dict]) -> list[str]:
+    if not prior:
+        return []
+    meta = json.loads((Path(out) / "sweep.json").read_text()).get("continues", {})
+    return ["", f"Continued from the table `{meta.get('table', 'prior.csv')}` (csv sha256 "
+            f"{str(meta.get('csv_sha256', '?'))[:12]}): {len(prior)} of these trials ended there and were told to "
+            f"Optuna before it drew the others (train.sweeps.prior); their run_dir is that search's folder."]
 
 
 def _cell(v):

@@ -21,7 +21,7 @@ from .overrides import apply_overrides, env_kwargs_diff, hyperparams_diff, train
 from .spec import PROJECT_ROOT, Sweep, SweepArgs, SweepError, objective
 from .tables import write_live_results, write_results
 
-__all__ = ["n_trials", "trial_cpus", "objective", "run_trial", "trial_args", "param_space", "check_ray_address", "prepare_folder", "init_ray", "run_sweep"]
+__all__ = ["n_trials", "trial_cpus", "objective", "run_trial", "trial_args", "param_space", "optuna_search", "check_ray_address", "prepare_folder", "init_ray", "run_sweep"]
 
 
 def trial_args(config: dict, sweep: dict, seed: int, run_dir: Path) -> dict:
@@ -134,6 +134,20 @@ def param_space(sw: Sweep) -> tuple[dict, dict]:
     return space, labels
 
 
+def optuna_search(sw: Sweep, prior=None):
+    """Ray's ``OptunaSearch`` of a search: TPE seeded ``optuna_seed``; continuing a table (``prior``), told its
+    ended trials' points and metrics first and seeded :func:`train.sweeps.prior.continued_seed`."""
+    from ray.tune.search.optuna import OptunaSearch
+    if prior is None:
+        return OptunaSearch(seed=sw.optuna_seed)
+    from .prior import continued_seed, searcher_points
+    points, rewards = searcher_points(sw, prior.rows)
+    seed = continued_seed(sw, len(prior.rows))
+    if not points:
+        return OptunaSearch(seed=seed)
+    return OptunaSearch(seed=seed, points_to_evaluate=points, evaluated_rewards=rewards)
+
+
 def _trial_dirname(trial) -> str:
     return f"trial_{trial.trial_id}"
 
@@ -164,13 +178,17 @@ def _same_document(copy: Path, path: Path) -> bool:
         return False
 
 
-def prepare_folder(sw: Sweep, out: Path, resume: bool, flag: str = "--resume") -> None:
+def prepare_folder(sw: Sweep, out: Path, resume: bool, flag: str = "--resume", prior=None) -> None:
     """Check the sweep folder belongs to this sweep (sha256 of the sweep file), then record it.
 
     ``resume``: the folder must already hold this sweep's Tune state (``flag`` names the option in errors).
     A sweep file whose bytes changed since the folder was made but whose YAML document did not (an edited
     comment: the folder's copy ``sweep.yml`` and the file parse to the same document) is the same sweep: the folder
     takes the file's new sha256 and copy, the old sha256 kept in ``sweep.json``'s ``previous_sha256``, with a note.
+
+    ``prior`` (a :class:`train.sweeps.prior.Prior`, ``--continue-from``): a new folder starts as the continuation of
+    that table: its copy ``prior.csv`` (:data:`~train.sweeps.prior.PRIOR_FILE`) is written and ``sweep.json``
+    records it (``continues``: the table, its sha256, the ended trials told, the unfinished ones drawn again).
     """
     meta_path = out / "sweep.json"
     state = out / "tune"
@@ -189,6 +207,9 @@ def prepare_folder(sw: Sweep, out: Path, resume: bool, flag: str = "--resume") -
                              f"choose another --out")
         if not resume and state.is_dir():
             raise SweepError(f"{out} already holds this sweep: pass --resume to continue it")
+        if prior is not None:
+            raise SweepError(f"--continue-from: {out} already holds a sweep; continue it with --resume, or choose a "
+                             f"new --out")
     elif out.exists() and any(out.iterdir()):
         raise SweepError(f"{out} exists and is not a sweep folder (no sweep.json): choose another --out")
     elif resume:
@@ -200,8 +221,13 @@ def prepare_folder(sw: Sweep, out: Path, resume: bool, flag: str = "--resume") -
         meta = {"sha256": sw.sha256, "sweep_file": str(sw.path), "name": sw.name, "kind": sw.kind,
                 "metric": sw.metric, "mode": sw.mode,
                 "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
-        write_json_atomic(meta_path, meta, indent=1)
+        if prior is not None:
+            from .prior import PRIOR_FILE
+            atomic_write(out / PRIOR_FILE, prior.source.read_bytes())
+            meta["continues"] = {"table": str(prior.source), "csv_sha256": prior.csv_sha256,
+                                 "ended_trials": [r["trial_id"] for r in prior.rows], "redrawn": prior.dropped}
         atomic_write(out / "sweep.yml", sw.path.read_bytes())
+        write_json_atomic(meta_path, meta, indent=1)   # last: a folder with sweep.json is complete
 
 
 def init_ray(address: str | None, num_cpus: int | None, timeout_s: float, threads: int):
@@ -232,10 +258,11 @@ def trial_cpus(sw: Sweep) -> int:
     return sw.threads * (len(sw.seeds) if sw.multi_seed else 1)
 
 
-def n_trials(sw: Sweep) -> int:
-    """How many trials the sweep runs: ``num_samples`` draws of a search, or that many of every grid point."""
+def n_trials(sw: Sweep, n_prior: int = 0) -> int:
+    """How many trials the sweep runs: ``num_samples`` draws of a search (less the ``n_prior`` ended trials of the
+    table it continues), or that many of every grid point."""
     if sw.search:
-        return int(sw.num_samples)
+        return int(sw.num_samples) - int(n_prior)
     n = len(sw.algos) * len(sw.env_ids) * len(sw.seeds)
     for vals in sw.grid.values():
         n *= len(vals)
@@ -282,7 +309,11 @@ def run_sweep(args: SweepArgs) -> tuple[Path, list[dict]]:
     if not address and args.num_cpus is not None and args.num_cpus < cpus:
         raise SweepError(f"--num-cpus {args.num_cpus}: a trial of {sw.name} needs {cpus} CPUs (threads {sw.threads} "
                          f"× {len(sw.seeds)} tuning seeds trained side by side)")
-    prepare_folder(sw, out, args.resume or args.report, "--report" if args.report else "--resume")
+    prior = None
+    if args.continue_from:
+        from .prior import load_prior
+        prior = load_prior(sw, args.continue_from)
+    prepare_folder(sw, out, args.resume or args.report, "--report" if args.report else "--resume", prior=prior)
     os.environ.setdefault("RAY_CHDIR_TO_TRIAL_DIR", "0")
     started = init_ray(args.ray_address, args.num_cpus, args.ray_timeout_s, sw.threads)
     import ray
@@ -308,18 +339,18 @@ def run_sweep(args: SweepArgs) -> tuple[Path, list[dict]]:
                 scheduler = ASHAScheduler(time_attr="timesteps", max_t=sw.timesteps,
                                           grace_period=sw.scheduler["grace_period"],
                                           reduction_factor=sw.scheduler["reduction_factor"])
+            n_prior = len(prior.rows) if prior is not None else 0
             if sw.search:
                 from ray.tune.search import ConcurrencyLimiter
-                from ray.tune.search.optuna import OptunaSearch
-                search_alg = ConcurrencyLimiter(OptunaSearch(seed=sw.optuna_seed), max_concurrent=sw.max_concurrent)
+                search_alg = ConcurrencyLimiter(optuna_search(sw, prior), max_concurrent=sw.max_concurrent)
                 tune_cfg = tune.TuneConfig(metric=sw.metric, mode=sw.mode, search_alg=search_alg,
-                                           scheduler=scheduler, num_samples=sw.num_samples,
+                                           scheduler=scheduler, num_samples=n_trials(sw, n_prior),
                                            trial_dirname_creator=_trial_dirname)
             else:
                 tune_cfg = tune.TuneConfig(metric=sw.metric, mode=sw.mode, scheduler=scheduler,
                                            num_samples=sw.num_samples, max_concurrent_trials=sw.max_concurrent,
                                            trial_dirname_creator=_trial_dirname)
-            bar = _trial_callback(sw, out, n_trials(sw), args.quiet)
+            bar = _trial_callback(sw, out, n_trials(sw, n_prior), args.quiet)
             run_cfg = tune.RunConfig(name="tune", storage_path=str(out), verbose=1 if bar.bar.disable else 0,
                                      callbacks=[bar],
                                      checkpoint_config=tune.CheckpointConfig(num_to_keep=1),
