@@ -450,6 +450,12 @@ def test_continue_from_the_committed_table_tells_optuna_its_ended_trials(tmp_pat
     assert hp["gae_lambda"] == 0.95 and ekw["control_hz"] == 200.0
     with pytest.raises(SweepError, match="already holds a sweep; continue it with --resume"):
         prepare_folder(sw, out, False, prior=prior)
+    with pytest.raises(SweepError, match="--continue-from starts a new sweep folder"):
+        run_sweep(SweepArgs(sweep_file=str(ARM_SEARCH), out=str(out), resume=True, continue_from=str(ARM_TABLE)))
+    # a prior trial ran in the folder the table came from: export says so instead of a missing run folder
+    from train.export import ExportArgs, ExportError, export
+    with pytest.raises(ExportError, match="trial 346ece94 ran in the search this folder continues"):
+        export(ExportArgs(run_dir=None, name="x-s0", sweep=str(out), trial="best", manifest=str(tmp_path / "m.json")))
 
 
 def test_continue_from_refuses_a_table_of_another_search(tmp_path):

@@ -84,7 +84,14 @@ def trial_run_dir(sweep_dir: Path, trial: str) -> tuple[Path, dict]:
         if not match:
             raise ExportError(f"{table}: no trial {trial!r}; trials: {[r['trial_id'] for r in rows]}")
         row = match[0]
-    return Path(row["run_dir"]), row
+    run = Path(row["run_dir"])
+    if not run.exists():
+        from train.sweeps.prior import PRIOR_FILE, prior_rows
+        if any(r["trial_id"] == row["trial_id"] for r in prior_rows(Path(sweep_dir) / PRIOR_FILE)):
+            raise ExportError(f"trial {row['trial_id']} ran in the search this folder continues ({run}, not here): "
+                              f"train its configuration anew, e.g. from {Path(sweep_dir) / 'best.yml'} if it is the "
+                              f"best (python -m train --conf-file ...)")
+    return run, row
 
 
 def put_entry(manifest_path: Path, name: str, entry: dict, top: dict | None = None) -> None:

@@ -310,6 +310,9 @@ def run_sweep(args: SweepArgs) -> tuple[Path, list[dict]]:
         raise SweepError(f"--num-cpus {args.num_cpus}: a trial of {sw.name} needs {cpus} CPUs (threads {sw.threads} "
                          f"× {len(sw.seeds)} tuning seeds trained side by side)")
     prior = None
+    if args.continue_from and (args.resume or args.report):
+        raise SweepError("--continue-from starts a new sweep folder; --resume and --report read the folder's own "
+                         "copy of the table")
     if args.continue_from:
         from .prior import load_prior
         prior = load_prior(sw, args.continue_from)
