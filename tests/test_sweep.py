@@ -406,12 +406,14 @@ def test_tiny_search_over_two_tuning_seeds_reports_their_mean(tmp_path):
 
 
 ARM_SEARCH = ROOT / "agents" / "sweeps" / "ppo-hist-mix25-arm.yml"
-ARM_TABLE = ROOT / "agents" / "sweeps" / "results" / "ppo-hist-mix25-arm"
+#: the arm search's table as committed at 15 of its 24 trials (3 finished, 10 pruned, 2 unfinished), with the
+#: version of the sweep file that wrote it (before a comment edit): the fixture of --continue-from
+ARM_TABLE = ROOT / "tests" / "data" / "sweep-table-15"
 
 
 def test_continue_from_the_committed_table_tells_optuna_its_ended_trials(tmp_path):
-    """The arm's headline search continued from its committed table (15 trials: 3 finished, 10 pruned, 2
-    unfinished; written by the sweep file before a comment edit, whose copy is beside the table): the 13 that
+    """The arm's headline search continued from its table at 15 trials (3 finished, 10 pruned, 2 unfinished;
+    written by the sweep file before a comment edit, whose copy is beside the table): the 13 that
     ended count and are told to Optuna with their metrics, labels mapped back; the 2 unfinished are drawn again;
     the new folder's tables hold the 13 ranked with its own trials, and its best.yml is the table's best."""
     from ray.tune.search.optuna import OptunaSearch  # noqa: F401 (imported as the sweep does; no Ray started)
@@ -499,6 +501,8 @@ def test_continue_from_refuses_a_table_of_another_search(tmp_path):
     md = (ARM_TABLE / "results.md").read_text().replace("6372f240821a", load_sweep(few).sha256[:12])
     with pytest.raises(SweepError, match="already holds 13 ended trials of the search's num_samples 13"):
         load_prior(load_sweep(few), copy("full", md=md, sweep_yml=False))
+    with pytest.raises(SweepError, match="already holds 24 ended trials of the search's num_samples 24"):
+        load_prior(sw, ROOT / "agents" / "sweeps" / "results" / "ppo-hist-mix25-arm")   # the committed table: complete
     grid = write(tmp_path, dict(BASE, grid={"gamma": [0.98, 0.99]}), "grid.yml")
     with pytest.raises(SweepError, match="a grid sweep has no searcher"):
         load_prior(load_sweep(grid), ARM_TABLE)

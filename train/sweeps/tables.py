@@ -170,6 +170,7 @@ def write_best_yml(sw: Sweep, out: Path, row: dict) -> None:
     atomic_write(out / "best.yml", header + yaml.safe_dump({row["env_id"]: section}, sort_keys=False))
 
 
+_TEXT = ("trial_id", "status", "algo", "env_id", "seed", "run_dir", "overrides")
 _NUMERIC = ("metric", "best_metric", "balanced_fraction", "rms_theta1_deg", "rms_deg", "mean_reward", "wall_time_s")
 
 
@@ -181,11 +182,14 @@ def _prior_rows(out: Path) -> list[dict]:
         if r.get("status") not in ENDED_STATUSES:
             continue   # unfinished there: drawn again here
         row = {k: (None if v == "" else v) for k, v in r.items() if k != "rank"}
-        for k in _NUMERIC:
-            if row.get(k) is not None:
-                row[k] = float(row[k])
-        if row.get("timesteps") is not None:
-            row["timesteps"] = int(float(row["timesteps"]))
+        for k, v in row.items():   # numbers back to numbers (the tables format them), text and lists as written
+            if v is not None and k not in _TEXT:
+                try:
+                    n = json.loads(v)
+                except ValueError:
+                    continue
+                if isinstance(n, (int, float)) and not isinstance(n, bool):
+                    row[k] = float(n) if k in _NUMERIC else n
         rows.append(row)
     return rows
 

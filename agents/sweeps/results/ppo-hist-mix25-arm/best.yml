@@ -1,4 +1,4 @@
-# ppo hyperparameters from sweep ppo-hist-mix25-arm-optuna (sweep file sha256 6372f240821a), best trial 346ece94: score = -0.561
+# ppo hyperparameters from sweep ppo-hist-mix25-arm-optuna (sweep file sha256 5127540c5865), best trial 346ece94: score = -0.561
 # train with: python -m train --algo ppo --env TwoLinkArmTracking-v0 --conf-file best.yml
 TwoLinkArmTracking-v0:
   n_envs: 8

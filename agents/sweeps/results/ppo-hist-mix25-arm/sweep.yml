@@ -5,16 +5,17 @@
 # What it searches: first the recipe's training distribution and memory (the nominal share, the history lengths),
 # the levers that moved the arm's randomized groups (docs/pure-agents.md: the nominal share traded the nominal
 # accuracy against the lag and the delay, the history held part of the delay), then PPO's learning rate, epochs,
-# discount, GAE, entropy, initial spread and width, and the reward's fine width.  The space leaves out
+# discount, GAE, entropy, initial spread and width, and the reward's fine width.  The control rate is not searched
+# (the recipe's 200 Hz): the history is counted in control steps, and the delay it can hold is its span in ms.  The space leaves out
 # ppo-rand-arm.yml's expensive corners (20 epochs, 256-wide networks, 64-sample batches: the trials of 30-60 min).
 # Objective as ppo-rand-arm.yml's: -RMS tracking error over both joints (deg) on episodes drawn from the recipe's
 # randomize block (the arm's shipped ranges, all at once: the inside ranges of docs/statistics.md; no held-out
 # condition is drawn, and the nominal share is a training wrapper, so every evaluation episode is randomized),
 # averaged over the tuning seeds 20 and 21 (training envs 320-327 and 336-343, evaluation envs 500020 and
 # 500021: apart from eval/seeds.json's 1000-1099 and agents.score's 900000-900019).
-# Trials train on the batched env (`fixed`, docs/training-vec.md: the same training as single analytic envs, bit
-# for bit, at 1.6-2x the env steps per CPU s); their periodic evaluation runs on the same analytic engine.  A
-# recipe chosen here is retrained on the shipped engine (PyBullet) on seeds 0-2 before it is judged.
+# Trials train as the shipped randomized agents were trained, on the batched env of the analytic engine (`fixed`
+# says so explicitly; it is also python -m train's default, envs.engines.RUN_ENGINE, docs/training-vec.md); their
+# periodic evaluation runs on the same engine.  A recipe chosen here is retrained on seeds 0-2 before it is judged.
 # Budget on 2 cores (the two seeds side by side, one trial at a time): 24 trials of at most 1M env steps a seed,
 # ASHA at 200k and 600k; 10 episodes an evaluation every 200k (the rungs' steps and the end).  Measured on this
 # file's first trial: 200k steps of training ~130 CPU s a seed on the batched env, one evaluation of 10 randomized
