@@ -236,11 +236,17 @@ def test_tiny_sweep_interrupted_resumes_and_exports(tmp_path, ray_2cpu):
     p = subprocess.run(_sweep_cmd(sweep, out2, "--continue-from", str(table), "--quiet", ray=on), cwd=ROOT, env=env,
                        capture_output=True, text=True, timeout=400)
     assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
-    rows2 = list(__import__("csv").DictReader(open(out2 / "results.csv")))
-    assert len(rows2) == 2 and all(r["status"] == "finished" for r in rows2), rows2
-    assert {r["trial_id"] for r in rows2} >= {first.name} and sorted(int(r["rank"]) for r in rows2) == [1, 2]
-    assert [p.name for p in (out2 / "trials").iterdir()] == [t for t in (r["trial_id"] for r in rows2) if t != first.name]
+    rows2 = {r["trial_id"]: r for r in __import__("csv").DictReader(open(out2 / "results.csv"))}
+    (new_id,) = [t for t in rows2 if t != first.name]
+    assert len(rows2) == 2 and rows2[first.name]["status"] == "finished", rows2
+    assert [p.name for p in (out2 / "trials").iterdir()] == [new_id]
     assert json.loads((out2 / "sweep.json").read_text())["continues"]["ended_trials"] == [first.name]
+    # ASHA's rung at 512 steps held the prior trial's value (its scores column): the new trial went on past it
+    # only if it was not below (reduction factor 2: the cutoff is the one recorded value)
+    at = {t: {int(k): v for k, v in json.loads(rows2[t]["scores"] or "{}").items()} for t in rows2}
+    assert min(at[first.name]) == min(at[new_id]) >= 512, at
+    below = at[new_id][min(at[new_id])] < at[first.name][min(at[first.name])]
+    assert rows2[new_id]["status"] == ("pruned" if below else "finished"), (rows2[new_id], at)
 
     p = subprocess.run(_sweep_cmd(sweep, out, "--resume", ray=on), cwd=ROOT, env=env, capture_output=True,
                        text=True, timeout=400)
@@ -506,3 +512,47 @@ def test_continue_from_refuses_a_table_of_another_search(tmp_path):
     grid = write(tmp_path, dict(BASE, grid={"gamma": [0.98, 0.99]}), "grid.yml")
     with pytest.raises(SweepError, match="a grid sweep has no searcher"):
         load_prior(load_sweep(grid), ARM_TABLE)
+
+
+def test_score_history_and_asha_rungs_preloaded_from_a_table(tmp_path):
+    """A table keeps each trial's reported values (``scores``: the tuning seeds' means up to the last reported step;
+    a one-seed trial's evaluation log); continuing from it records them in ASHA's rungs as ASHA would (the first
+    value at or past each milestone), so a new trial worse than the prior ones is stopped at its first rung."""
+    from types import SimpleNamespace as NS
+
+    from ray.tune.schedulers import ASHAScheduler
+
+    from train.sweeps.prior import preload_asha, prior_scores
+    from train.sweeps.tables import score_history
+    doc = dict(BASE, env_id=ARM, seeds=[20, 21], timesteps=1000, num_samples=4, eval_freq=200,
+               scheduler={"type": "asha", "grace_period": 200, "reduction_factor": 3},
+               search={"learning_rate": {"loguniform": [1e-4, 1e-3]}})
+    sw = load_sweep(write(tmp_path, doc))
+    run = tmp_path / "trial"
+    run.mkdir()
+    hist = {str(s): {str(t): {"timesteps": t, "rms_deg": r * s / 20, "episodes": 2}
+                     for t, r in ((200, 4.0), (400, 2.0), (600, 1.0))} for s in (20, 21)}
+    (run / "seeds.json").write_text(json.dumps({"seeds": [20, 21], "reported": 400, "history": hist}))
+    cfg = {"algo": "ppo", "env_id": ARM, "seeds": [20, 21]}
+    got = score_history(sw, run, cfg)
+    assert list(got) == [200, 400]                       # 600 evaluated, not yet reported
+    assert got[200] == pytest.approx(-4.0 * 41 / 40) and got[400] == pytest.approx(-2.0 * 41 / 40)
+    one = tmp_path / "one"
+    one.mkdir()
+    (one / "task_evals.jsonl").write_text("".join(json.dumps({"timesteps": t, "rms_deg": r}) + "\n"
+                                                  for t, r in ((200, 3.0), (400, 1.5))) + '{"cut')
+    assert score_history(sw, one, {"algo": "ppo", "env_id": ARM, "seed": 0}) == {200: -3.0, 400: -1.5}
+
+    rows = [{"trial_id": "good", "scores": json.dumps({"208": -0.5, "608": -0.4, "1000": -0.3})},
+            {"trial_id": "fair", "scores": json.dumps({"208": -1.0, "608": -0.9, "1000": -0.8})},
+            {"trial_id": "bad", "scores": json.dumps({"208": -9.0})},
+            {"trial_id": "old", "scores": ""}]       # a table written before the column: nothing to record
+    assert sorted(prior_scores(rows)) == ["bad", "fair", "good"]
+    sched = ASHAScheduler(time_attr="timesteps", max_t=1000, grace_period=200, reduction_factor=3)
+    assert preload_asha(sched, sw, rows) == 5
+    (bracket,) = sched._brackets
+    rungs = dict(bracket._rungs)
+    assert rungs[200] == {"good": -0.5, "fair": -1.0, "bad": -9.0} and rungs[600] == {"good": -0.4, "fair": -0.9}
+    new = NS(trial_id="new")
+    assert bracket.on_result(new, 208, -2.0) == "STOP"   # below the prior trials' top third at 200
+    assert bracket.on_result(NS(trial_id="new2"), 208, -0.45) == "CONTINUE"

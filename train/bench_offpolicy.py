@@ -129,19 +129,11 @@ def route_command(route: Route, a: StudyArgs, run_dir: Path) -> list[str]:
 
 def read_evals(path: Path) -> list[dict]:
     """The periodic evaluations of ``task_evals.jsonl``, in order; a cut last line (a killed run) is dropped."""
-    path = Path(path)
-    if not path.is_file():
-        return []
-    lines = path.read_text().splitlines()
-    out = []
-    for i, line in enumerate(lines):
-        try:
-            out.append(json.loads(line))
-        except json.JSONDecodeError:
-            if i == len(lines) - 1:
-                break
-            raise StudyError(f"{path}:{i + 1}: not a JSON line: {line[:80]!r}") from None
-    return out
+    from .callbacks import read_eval_log
+    try:
+        return read_eval_log(path)
+    except ValueError as e:
+        raise StudyError(str(e)) from None
 
 
 def first_target(evals: list[dict], target: float, paper_check) -> dict | None:

@@ -33,9 +33,28 @@ from envs.files import atomic_path
 from envs.progress import on_terminal, progress_bar  # noqa: F401  (on_terminal: re-exported)
 
 __all__ = ["TaskEval", "SaveBestStats", "StopOnFlag", "Progress", "on_terminal",
-           "task_metrics"]
+           "task_metrics", "read_eval_log"]
 
 PEN, ARM = "DoublePendulumBalance-v0", "TwoLinkArmTracking-v0"
+
+
+def read_eval_log(path: Path) -> list[dict]:
+    """The periodic evaluations a :class:`TaskEval` wrote to its log (a run's ``task_evals.jsonl``), in order; []
+    without the file.  A cut last line (a killed run) is dropped; any other line that is not JSON is a ValueError
+    naming it."""
+    path = Path(path)
+    if not path.is_file():
+        return []
+    lines = path.read_text().splitlines()
+    out = []
+    for i, line in enumerate(lines):
+        try:
+            out.append(json.loads(line))
+        except json.JSONDecodeError:
+            if i == len(lines) - 1:
+                break
+            raise ValueError(f"{path}:{i + 1}: not a JSON line: {line[:80]!r}") from None
+    return out
 
 
 def task_metrics(env_id: str, episodes: list[dict], dt: float, max_steps: int) -> dict:

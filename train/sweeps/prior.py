@@ -15,11 +15,15 @@ checks it is this search's, and gives:
   ``error`` row has no metric and is not told;
 * ``unfinished`` rows (running when the search stopped) are dropped: their trials are drawn again.
 
-What is not carried over: the ASHA scheduler's rung records (the table keeps a trial's last metric, not its
-value at each rung), so the continued search's scheduler starts empty and prunes only against the trials it
-runs itself (it is more lenient at first: more compute, the same ranking rule); and Optuna's random state, so the
-continued search draws with seed ``optuna_seed + len(prior)`` (:func:`continued_seed`), a function of the table,
-so continuing the same table twice draws the same trials.  The tables of the new folder hold the prior rows
+* the ASHA scheduler's rung records (:func:`preload_asha`): a table written since it keeps every trial's reported
+  values (its ``scores`` column, :func:`train.sweeps.tables.score_history`), and each rung is given the value a
+  trial reported first at or past its milestone, as ASHA recorded it.  A table without that column (written
+  before it) leaves the rungs empty: the continued scheduler prunes only against the trials it runs itself, more
+  leniently at first (more compute, the same rule).
+
+What is not carried over: Optuna's random state, so the continued search draws with seed
+``optuna_seed + len(prior)`` (:func:`continued_seed`), a function of the table, so continuing the same table
+twice draws the same trials.  The tables of the new folder hold the prior rows
 as they were (their ``run_dir`` in the folder that ran them) beside its own trials, ranked together
 (:func:`train.sweeps.tables.write_tables`).
 
@@ -42,7 +46,8 @@ from pathlib import Path
 
 from .spec import Sweep, SweepError
 
-__all__ = ["PRIOR_FILE", "ENDED_STATUSES", "Prior", "load_prior", "prior_rows", "searcher_points", "continued_seed"]
+__all__ = ["PRIOR_FILE", "ENDED_STATUSES", "Prior", "load_prior", "prior_rows", "searcher_points", "continued_seed",
+           "prior_scores", "preload_asha"]
 
 #: the prior table's copy in a continued sweep folder (what its tables and ``--resume`` read)
 PRIOR_FILE = "prior.csv"
@@ -178,6 +183,10 @@ def load_prior(sw: Sweep, source: str | Path) -> Prior:
             if k not in ov:
                 raise SweepError(f"{where}: no value of the searched {k}")
             _in_space(k, spec, ov[k], where)
+        try:
+            prior_scores_of(r)
+        except ValueError as e:
+            raise SweepError(f"{where}: {e}") from None
         if r["status"] != "error":
             try:
                 metric = float(r["metric"])
@@ -209,3 +218,42 @@ def searcher_points(sw: Sweep, rows: list[dict]) -> tuple[list[dict], list[float
 def continued_seed(sw: Sweep, n_prior: int) -> int:
     """The Optuna sampler's seed of a search continued after ``n_prior`` ended trials."""
     return int(sw.optuna_seed) + int(n_prior)
+
+
+def prior_scores_of(row: dict) -> dict[int, float]:
+    """``{timesteps: metric}`` of a table row's ``scores`` cell ({} where the table has none)."""
+    cell = row.get("scores") or ""
+    if not cell:
+        return {}
+    try:
+        doc = json.loads(cell)
+        return {int(k): float(v) for k, v in doc.items()}
+    except (ValueError, TypeError, AttributeError):
+        raise ValueError(f"its scores {cell[:60]!r} are not a {{timesteps: metric}} map") from None
+
+
+def prior_scores(rows: list[dict]) -> dict[str, dict[int, float]]:
+    """Each prior trial's reported values, by trial id (only the rows that have them)."""
+    return {r["trial_id"]: sc for r in rows if (sc := prior_scores_of(r))}
+
+
+def preload_asha(scheduler, sw: Sweep, rows: list[dict]) -> int:
+    """Record the prior trials' values in an ASHA scheduler's rungs, as ASHA would have: at each rung the first
+    value a trial reported at or past its milestone (times ``+1`` for ``mode: max``, ``-1`` for min, ASHA's sign).
+    Returns the number of values recorded.  Reads Ray's ASHA bookkeeping (``_brackets``, ``_rungs``; Ray 2.61):
+    where that is not there, nothing is recorded and a warning says so."""
+    brackets = getattr(scheduler, "_brackets", None)
+    if not isinstance(brackets, list) or not all(isinstance(getattr(b, "_rungs", None), list) for b in brackets):
+        import warnings
+        warnings.warn("this Ray's ASHA keeps its rungs elsewhere: the continued search's scheduler starts empty")
+        return 0
+    sign = 1.0 if sw.mode == "max" else -1.0
+    n = 0
+    for tid, scores in prior_scores(rows).items():
+        for b in brackets:
+            for milestone, recorded in b._rungs:
+                past = [t for t in sorted(scores) if t >= milestone]
+                if past:
+                    recorded[tid] = sign * scores[past[0]]
+                    n += 1
+    return n

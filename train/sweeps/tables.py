@@ -24,12 +24,45 @@ import yaml
 from envs.files import atomic_write
 
 from .overrides import apply_overrides, trial_overrides
-from .seeds import trial_info
-from .spec import Sweep
+from .seeds import STATE_FILE, mean_metrics, trial_info
+from .spec import Sweep, objective
 
 ENDED_FILE = "ended.json"
 
-__all__ = ["ENDED_FILE", "ended_trials", "saved_trial_status", "write_results", "write_live_results", "write_tables", "write_best_yml"]
+__all__ = ["ENDED_FILE", "score_history", "ended_trials", "saved_trial_status", "write_results", "write_live_results", "write_tables", "write_best_yml"]
+
+
+def score_history(sw: Sweep, run_dir: Path, cfg: dict) -> dict[int, float]:
+    """``{timesteps: metric}`` of every evaluation a trial reported to Tune, read from its run folder(s): a
+    trial over several tuning seeds their means (``seeds.json``, :func:`train.sweeps.seeds.mean_metrics`) up to the
+    step it reported last, a one-seed trial its run's evaluation log (:func:`train.callbacks.read_eval_log`, the
+    ``score`` added as :func:`train.sweeps.tune.run_trial` adds it).  The table keeps it (``scores``) so that a
+    search continued from the table can give ASHA the values its rungs recorded (:mod:`train.sweeps.prior`)."""
+    env_id, out = cfg.get("env_id"), {}
+    if "seeds" in cfg:
+        p = Path(run_dir) / STATE_FILE
+        if not p.is_file():
+            return {}
+        doc = json.loads(p.read_text())
+        hist = {int(s): h for s, h in doc.get("history", {}).items()}
+        seeds = [int(x) for x in cfg["seeds"]]
+        if not seeds or any(s not in hist for s in seeds):
+            return {}
+        common = set.intersection(*(set(hist[s]) for s in seeds))
+        for step in sorted(common, key=int):
+            if int(step) > int(doc.get("reported") or 0):
+                continue    # evaluated but not yet reported (the other seed had not reached it)
+            m = mean_metrics(env_id, {s: hist[s][step] for s in seeds})
+            if isinstance(m.get(sw.metric), (int, float)):
+                out[int(m["timesteps"])] = float(m[sw.metric])
+        return out
+    from train.callbacks import read_eval_log
+    from train.run import EVAL_LOG
+    for m in read_eval_log(Path(run_dir) / EVAL_LOG):
+        m = dict(m, score=objective(env_id, m))
+        if isinstance(m.get(sw.metric), (int, float)) and "timesteps" in m:
+            out[int(m["timesteps"])] = float(m[sw.metric])
+    return out
 
 
 def saved_trial_status(tune_dir: Path) -> dict:
@@ -128,7 +161,8 @@ def write_tables(sw: Sweep, out: Path, trials, tune_status: dict) -> list[dict]:
                "balanced_fraction": m.get("balanced_fraction"), "rms_theta1_deg": m.get("rms_theta1_deg"),
                "rms_deg": m.get("rms_deg"), "mean_reward": m.get("mean_reward"),
                "timesteps": info.get("num_timesteps") or m.get("timesteps"), "wall_time_s": info.get("wall_time_s"),
-               "run_dir": str(run_dir), "overrides": json.dumps(ov, sort_keys=True)}
+               "run_dir": str(run_dir), "overrides": json.dumps(ov, sort_keys=True),
+               "scores": json.dumps({str(k): v for k, v in score_history(sw, run_dir, cfg).items()}) if cfg else ""}
         rows.append(row)
     prior = _prior_rows(out)
     rows += prior
@@ -139,14 +173,14 @@ def write_tables(sw: Sweep, out: Path, trials, tune_status: dict) -> list[dict]:
     rows.sort(key=lambda r: (r.get("rank") or 10 ** 9, str(r["trial_id"])))
     cols = ["rank", "trial_id", "status", "algo", "env_id", "seed", *params, "metric", "best_metric",
             "balanced_fraction", "rms_theta1_deg", "rms_deg", "mean_reward", "timesteps", "wall_time_s", "run_dir",
-            "overrides"]
+            "overrides", "scores"]
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=cols)
     w.writeheader()
     for r in rows:
         w.writerow({c: r.get(c, "") if r.get(c) is not None else "" for c in cols})
     atomic_write(out / "results.csv", buf.getvalue())
-    md_cols = [c for c in cols if c not in ("run_dir", "overrides")]
+    md_cols = [c for c in cols if c not in ("run_dir", "overrides", "scores")]
     lines = [f"# Sweep {sw.name}", "", f"sweep file `{sw.path.name}` (sha256 {sw.sha256[:12]}), metric `{sw.metric}` "
              f"({sw.mode}), {len(rows)} trials, {len(scored)} finished with a metric.", *_continues_note(out, prior), "",
              "| " + " | ".join(md_cols) + " |", "|" + "---|" * len(md_cols)]
@@ -170,7 +204,7 @@ def write_best_yml(sw: Sweep, out: Path, row: dict) -> None:
     atomic_write(out / "best.yml", header + yaml.safe_dump({row["env_id"]: section}, sort_keys=False))
 
 
-_TEXT = ("trial_id", "status", "algo", "env_id", "seed", "run_dir", "overrides")
+_TEXT = ("trial_id", "status", "algo", "env_id", "seed", "run_dir", "overrides", "scores")
 _NUMERIC = ("metric", "best_metric", "balanced_fraction", "rms_theta1_deg", "rms_deg", "mean_reward", "wall_time_s")
 
 

@@ -342,6 +342,9 @@ def run_sweep(args: SweepArgs) -> tuple[Path, list[dict]]:
                 scheduler = ASHAScheduler(time_attr="timesteps", max_t=sw.timesteps,
                                           grace_period=sw.scheduler["grace_period"],
                                           reduction_factor=sw.scheduler["reduction_factor"])
+                if prior is not None:
+                    from .prior import preload_asha
+                    preload_asha(scheduler, sw, prior.rows)
             n_prior = len(prior.rows) if prior is not None else 0
             if sw.search:
                 from ray.tune.search import ConcurrencyLimiter
