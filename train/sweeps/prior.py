@@ -1,7 +1,7 @@
 """Continuing a search from its committed table (``python -m train.sweep FILE --continue-from DIR``).
 
 ``--resume`` continues a search from its sweep folder (Tune's saved state, the trials' run folders), which lives
-in ``runs/`` and so on one machine.  A search of 24 trials of ~8 min each outlasts a working day on 2 cores,
+in ``runs/`` and so on one machine.  A 24-trial search can outlast a working day on 2 cores,
 and a new checkout has only what is committed: the table ``results.csv`` (``agents/sweeps/results/<name>/``,
 one row per trial with its overrides and its last reported metric).  :func:`load_prior` reads that table back,
 checks it is this search's, and gives:
@@ -13,15 +13,14 @@ checks it is this search's, and gives:
   ``points_to_evaluate`` + ``evaluated_rewards``).  This is what the searcher was told in the first place:
   Ray's ``OptunaSearch`` reports a trial the ASHA scheduler stopped as complete with its last result.  An
   ``error`` row has no metric and is not told;
-* ``unfinished`` rows (running when the search stopped) are dropped: their trials are drawn again.
-
-* the ASHA scheduler's rung records (:func:`preload_asha`): a table written since it keeps every trial's reported
-  values (its ``scores`` column, :func:`train.sweeps.tables.score_history`), and each rung is given the value a
-  trial reported first at or past its milestone, as ASHA recorded it.  A table without that column (written
+* the ASHA scheduler's rung records (:func:`preload_asha`): a table keeps every trial's reported values (its
+  ``scores`` column, :func:`train.sweeps.tables.score_history`), and each rung is given the value a trial
+  reported first at or past its milestone, as ASHA recorded it.  A table without that column (written
   before it) leaves the rungs empty: the continued scheduler prunes only against the trials it runs itself, more
   leniently at first (more compute, the same rule).
 
-What is not carried over: Optuna's random state, so the continued search draws with seed
+``unfinished`` rows (running when the search stopped) are dropped: their trials are drawn again.  What is not
+carried over: Optuna's random state, so the continued search draws with seed
 ``optuna_seed + len(prior)`` (:func:`continued_seed`), a function of the table, so continuing the same table
 twice draws the same trials.  The tables of the new folder hold the prior rows
 as they were (their ``run_dir`` in the folder that ran them) beside its own trials, ranked together

@@ -1,0 +1,39 @@
+# Ablation of ppo-hist-mix25-tuned.yml (the arm search's best trial), part one: ppo-hist-mix25.yml with only the
+# trial's training distribution and memory (nominal share 0.33, eight actions of history), every PPO, network and
+# reward setting as in ppo-hist-mix25.yml.  Not shipped: its runs are judged from their folders
+# (docs/pure-agents.md, "What the search changed").
+# `python -m train --algo ppo --env TwoLinkArmTracking-v0 --conf-file agents/hyperparams/randomized/ppo-hist-mix25-abl-dist.yml --seed S`
+TwoLinkArmTracking-v0:
+  n_envs: 8
+  n_timesteps: !!float 1e6
+  policy: MlpPolicy
+  normalize: '{''norm_obs'': True, ''norm_reward'': True}'
+  env_wrapper:
+  - agents.wrappers.RandomizationCurriculum: {start_fraction: 1.0, ramp_steps: 1, nominal_share: 0.3346051739240333}
+  - agents.wrappers.ArmTrackingError
+  - agents.wrappers.ArmFineError
+  - agents.wrappers.ObsActionHistory: {obs_steps: 2, action_steps: 8}
+  - agents.wrappers.ArmTrackingReward:
+      sigma_fine_deg: 0.0768204649253981
+      sigma_coarse_deg: 38.06341209673543
+      terminate_deg: 20.0
+      torque_cost: 0.0003677434662105214
+  n_steps: 256
+  batch_size: 256
+  gamma: 0.98
+  gae_lambda: 0.9
+  n_epochs: 5
+  learning_rate: 0.0005176340429875835
+  ent_coef: 0.00022390342721683693
+  clip_range: 0.2
+  policy_kwargs: dict(net_arch=[64, 64], log_std_init=-1.438941647427089)
+  env_kwargs:
+    control_hz: 200.0
+    randomize: &arm_ranges
+      plant: {mass1: [0.7, 1.1], length1: [0.7, 1.1], mass2: [0.7, 1.1], length2: [0.7, 1.1]}
+      plant_friction: [0.0, 12.0]
+      disturbance: {amplitude: [0.0, 56.25], frequency_hz: [0.1, 1.0], phase: random}
+      obs_noise: {angle: [0.0, 0.004], rate: [0.0, 0.04]}
+      action_delay_s: [0.0, 0.025]
+      torque_lag_s: [0.0, 0.025]
+      torque_pulse: {probability: 0.5, time_s: [1.0, 7.0], duration_s: [0.05, 0.15], torque: [[-30.0, 30.0], [-15.0, 15.0]]}
