@@ -12,7 +12,7 @@ from ..run import TRAIN_SEED_STRIDE, TrainArgs, TrainError, check_seed
 from .overrides import apply_overrides, hyperparams_diff
 from .spec import DISTRIBUTIONS, PROJECT_ROOT, REPORTED, SCHEDULER_KEYS, SWEEP_KEYS, Sweep, SweepError
 
-__all__ = ["load_sweep"]
+__all__ = ["load_sweep", "same_document"]
 
 
 def _as_list(v, what: str, typ) -> list:
@@ -225,3 +225,12 @@ def _all_values(sw: Sweep) -> dict:
         (dist, args), = v.items()
         out[k] = _choice_values(v) if dist == "choice" else [args[0], args[1]]
     return out
+
+
+def same_document(copy: Path, path: Path) -> bool:
+    """Whether a copy of a sweep file (a sweep folder's ``sweep.yml``, a committed table's) and the file parse to
+    one YAML document (False if the copy is missing or either does not parse)."""
+    try:
+        return copy.is_file() and cfgmod.load_yaml(copy) == cfgmod.load_yaml(path)
+    except (OSError, ValueError, yaml.YAMLError):   # unreadable: not the same sweep; the sha256 refusal names the folder
+        return False

@@ -43,6 +43,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+from .load import same_document
 from .spec import Sweep, SweepError
 
 __all__ = ["PRIOR_FILE", "ENDED_STATUSES", "Prior", "load_prior", "prior_rows", "searcher_points", "continued_seed",
@@ -93,8 +94,7 @@ def _check_same_sweep(folder: Path, sw: Sweep) -> None:
                          f"{sw.path.name} has {sw.sha256[:12]}..., and the folder holds no sweep.yml to compare")
     if not hashlib.sha256(copy.read_bytes()).hexdigest().startswith(sha):
         raise SweepError(f"--continue-from: {copy} has not the sha256 {sha}... that its results.md names")
-    from .tune import _same_document
-    if not _same_document(copy, sw.path):
+    if not same_document(copy, sw.path):
         raise SweepError(f"--continue-from: {folder}'s table is of another version of {sw.path.name} ({copy} differs "
                          f"in its YAML document, not only in comments)")
 
@@ -239,7 +239,8 @@ def prior_scores(rows: list[dict]) -> dict[str, dict[int, float]]:
 def preload_asha(scheduler, sw: Sweep, rows: list[dict]) -> int:
     """Record the prior trials' values in an ASHA scheduler's rungs, as ASHA would have: at each rung the first
     value a trial reported at or past its milestone (times ``+1`` for ``mode: max``, ``-1`` for min, ASHA's sign).
-    Returns the number of values recorded.  Reads Ray's ASHA bookkeeping (``_brackets``, ``_rungs``; Ray 2.61):
+    Returns the number of values recorded.  Every bracket gets them: :func:`train.sweeps.tune.run_sweep` builds ASHA
+    with its one default bracket.  Reads Ray's ASHA bookkeeping (``_brackets``, ``_rungs``; Ray 2.61):
     where that is not there, nothing is recorded and a warning says so."""
     brackets = getattr(scheduler, "_brackets", None)
     if not isinstance(brackets, list) or not all(isinstance(getattr(b, "_rungs", None), list) for b in brackets):

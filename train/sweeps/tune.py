@@ -10,13 +10,11 @@ import time
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from envs.files import atomic_write, write_json_atomic
 from envs.progress import progress_bar
 
 from ..run import TrainArgs, train
-from .load import load_sweep
+from .load import load_sweep, same_document
 from .overrides import apply_overrides, env_kwargs_diff, hyperparams_diff, train_command, trial_overrides
 from .spec import PROJECT_ROOT, Sweep, SweepArgs, SweepError, objective
 from .tables import write_live_results, write_results
@@ -168,16 +166,6 @@ def check_ray_address(address: str, timeout_s: float) -> None:
                          f"(docs/cluster.md)?") from None
 
 
-def _same_document(copy: Path, path: Path) -> bool:
-    """Whether the folder's copy of a sweep file and the file parse to one YAML document (False if the copy is
-    missing or either does not parse)."""
-    from train.config import load_yaml
-    try:
-        return copy.is_file() and load_yaml(copy) == load_yaml(path)
-    except (OSError, ValueError, yaml.YAMLError):   # unreadable: not the same sweep; the sha256 refusal names the folder
-        return False
-
-
 def prepare_folder(sw: Sweep, out: Path, resume: bool, flag: str = "--resume", prior=None) -> None:
     """Check the sweep folder belongs to this sweep (sha256 of the sweep file), then record it.
 
@@ -194,7 +182,7 @@ def prepare_folder(sw: Sweep, out: Path, resume: bool, flag: str = "--resume", p
     state = out / "tune"
     if meta_path.is_file():
         meta = json.loads(meta_path.read_text())
-        if meta.get("sha256") != sw.sha256 and _same_document(out / "sweep.yml", sw.path):
+        if meta.get("sha256") != sw.sha256 and same_document(out / "sweep.yml", sw.path):
             print(f"note: {sw.path.name} changed since {out} was made (sha256 {str(meta.get('sha256'))[:12]}... -> "
                   f"{sw.sha256[:12]}...) but its YAML document did not (comments only): the same sweep", flush=True)
             meta = dict(meta, sha256=sw.sha256,
