@@ -248,21 +248,35 @@ def test_tiny_sweep_interrupted_resumes_and_exports(tmp_path, ray_2cpu):
     below = at[new_id][min(at[new_id])] < at[first.name][min(at[first.name])]
     assert rows2[new_id]["status"] == ("pruned" if below else "finished"), (rows2[new_id], at)
 
+    stopped = {r["trial_id"]: r for r in rows}
     p = subprocess.run(_sweep_cmd(sweep, out, "--resume", ray=on), cwd=ROOT, env=env, capture_output=True,
                        text=True, timeout=400)
     assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-3000:]
     rows = list(__import__("csv").DictReader(open(out / "results.csv")))
-    assert len(rows) == 2 and all(r["status"] == "finished" for r in rows), rows
-    assert sorted(int(r["rank"]) for r in rows) == [1, 2]
+    by_id = {r["trial_id"]: r for r in rows}
+    (other,) = [t for t in by_id if t != first.name]
+    assert len(rows) == 2 and by_id[first.name]["status"] == "finished", rows
+    # Tune rebuilt ASHA with empty rungs; resume_asha gave it the first trial's value at its 512-step rung, so the
+    # other trial went on past 512 only if it had passed the rung before the stop or is not below that value
+    at = {t: {int(k): v for k, v in json.loads(by_id[t]["scores"] or "{}").items()} for t in by_id}
+    before = {int(k) for k in json.loads((stopped.get(other) or {}).get("scores") or "{}")}
+    if any(k >= 512 for k in before):
+        assert by_id[other]["status"] == "finished", (by_id[other], at)
+    else:
+        below = at[other][min(at[other])] < at[first.name][min(at[first.name])]
+        assert by_id[other]["status"] == ("pruned" if below else "finished"), (by_id[other], at)
+    done = [r for r in rows if r["status"] == "finished"]
+    assert sorted(int(r["rank"]) for r in done) == list(range(1, len(done) + 1))
     for r in rows:
         assert 0.0 <= float(r["balanced_fraction"]) <= 1.0 and float(r["rms_theta1_deg"]) > 0
         assert float(r["metric"]) == pytest.approx(float(r["balanced_fraction"]) - float(r["rms_theta1_deg"]) / 100)
-        assert int(r["timesteps"]) >= 1024 and float(r["wall_time_s"]) > 0
+        assert int(r["timesteps"]) >= (1024 if r["status"] == "finished" else 512)
+        assert r["status"] != "finished" or float(r["wall_time_s"]) > 0
         assert json.loads(r["policy_kwargs.net_arch"]) in ([64, 64], [128, 128], [256, 256])  # a labelled choice, mapped
     # the trial that finished before the interruption was not retrained
     info = json.loads((first / "run.json").read_text())
     assert len(info["sessions"]) == 1 and len((first / "command.txt").read_text().splitlines()) == 1
-    assert (out / "results.md").read_text().count("| finished |") == 2
+    assert (out / "results.md").read_text().count("| finished |") == len(done)
 
     # best.yml: agents/hyperparams' conventions (env kwargs inside the env-id section)
     hp, ekw = cfgmod.load_hyperparams("ppo", PEN, out / "best.yml")
@@ -556,3 +570,56 @@ def test_score_history_and_asha_rungs_preloaded_from_a_table(tmp_path):
     new = NS(trial_id="new")
     assert bracket.on_result(new, 208, -2.0) == "STOP"   # below the prior trials' top third at 200
     assert bracket.on_result(NS(trial_id="new2"), 208, -0.45) == "CONTINUE"
+
+
+def test_resume_gives_asha_the_rungs_of_the_earlier_sessions(tmp_path):
+    """``--resume``: Tune rebuilds the scheduler from tuner.pkl with empty rungs (it does not save it); resume_asha
+    records every value the folder's trials reported to Tune (their result.json, over every session) and a
+    continued folder's prior values, so a trial that passed a rung is not judged there again and a new one is
+    judged against all of them, as in an uninterrupted search."""
+    import warnings
+    from types import SimpleNamespace as NS
+
+    from ray.tune.schedulers import ASHAScheduler
+
+    from train.sweeps.prior import PRIOR_FILE, reported_scores, resume_asha
+    doc = dict(BASE, env_id=ARM, seeds=[20, 21], timesteps=1000, num_samples=6, eval_freq=200,
+               scheduler={"type": "asha", "grace_period": 200, "reduction_factor": 3},
+               search={"learning_rate": {"loguniform": [1e-4, 1e-3]}})
+    sw = load_sweep(write(tmp_path, doc))
+    out = tmp_path / "sweep"
+
+    def results(tid, pairs, tail=""):
+        d = out / "tune" / f"trial_{tid}"
+        d.mkdir(parents=True)
+        (d / "result.json").write_text("".join(json.dumps({"trial_id": tid, "timesteps": t, "score": v, "done": False})
+                                               + "\n" for t, v in pairs) + tail)
+    results("good", [(200, -0.5), (400, -0.45), (600, -0.4), (1000, -0.3)])
+    results("bad", [(200, -9.0)])
+    # running at the stop: reported 208 (and, resumed once from its checkpoint, 208 again with another value);
+    # the last line was cut by the kill
+    results("slow", [(208, -3.0), (208, -2.5), (400, -2.8)], tail='{"trial_id": "slow", "timest')
+    results("none", [])                       # started, nothing reported
+    (out / PRIOR_FILE).write_text("trial_id,status,scores\n"
+                                  'old,finished,"{""200"": -0.6, ""600"": -0.55}"\n'
+                                  'gone,unfinished,"{""200"": -0.1}"\n')   # unfinished there: drawn again here
+    assert reported_scores(out / "tune", "score") == {"good": {200: -0.5, 400: -0.45, 600: -0.4, 1000: -0.3},
+                                                      "bad": {200: -9.0}, "slow": {208: -3.0, 400: -2.8}}
+    sched = ASHAScheduler(time_attr="timesteps", max_t=1000, grace_period=200, reduction_factor=3)
+    tuner = NS(_local_tuner=NS(_tune_config=NS(scheduler=sched)))
+    assert resume_asha(tuner, sw, out) == 6
+    (bracket,) = sched._brackets
+    rungs = dict(bracket._rungs)
+    assert rungs[200] == {"good": -0.5, "bad": -9.0, "slow": -3.0, "old": -0.6}
+    assert rungs[600] == {"good": -0.4, "old": -0.55}
+    # slow passed 200 before the stop: not judged there again, though it is now below the rung's cutoff
+    assert bracket.on_result(NS(trial_id="slow"), 600, -2.0) == "STOP"      # ... but at the next rung, as before
+    assert bracket.on_result(NS(trial_id="new"), 208, -2.0) == "STOP"       # a new trial: judged against all four
+    assert bracket.on_result(NS(trial_id="new2"), 208, -0.55) == "CONTINUE"
+    rungs[600].pop("slow")
+    assert bracket.on_result(NS(trial_id="slow"), 400, -2.0) == "CONTINUE"  # not before its next milestone
+    # a Ray whose restored Tuner holds the scheduler elsewhere: a warning, nothing recorded
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        assert resume_asha(NS(), sw, out) == 0
+    assert "empty rungs" in str(w[0].message)

@@ -47,7 +47,7 @@ from .load import same_document
 from .spec import Sweep, SweepError
 
 __all__ = ["PRIOR_FILE", "ENDED_STATUSES", "Prior", "load_prior", "prior_rows", "searcher_points", "continued_seed",
-           "prior_scores", "preload_asha"]
+           "prior_scores", "preload_asha", "reported_scores", "resume_asha"]
 
 #: the prior table's copy in a continued sweep folder (what its tables and ``--resume`` read)
 PRIOR_FILE = "prior.csv"
@@ -242,14 +242,58 @@ def preload_asha(scheduler, sw: Sweep, rows: list[dict]) -> int:
     Returns the number of values recorded.  Every bracket gets them: :func:`train.sweeps.tune.run_sweep` builds ASHA
     with its one default bracket.  Reads Ray's ASHA bookkeeping (``_brackets``, ``_rungs``; Ray 2.61):
     where that is not there, nothing is recorded and a warning says so."""
+    return _record_rungs(scheduler, sw, prior_scores(rows), "the continued search's")
+
+
+def reported_scores(tune_dir: Path, metric: str, time_attr: str = "timesteps") -> dict[str, dict[int, float]]:
+    """``{trial_id: {timesteps: metric}}``: every value each trial of a sweep folder reported to Tune, read from
+    Tune's own record of them (``tune/trial_<id>/result.json``, one JSON object a result, appended as results
+    arrive, over every session of the search).  A line cut short by a kill, or without the metric, is skipped."""
+    out: dict[str, dict[int, float]] = {}
+    for f in sorted(Path(tune_dir).glob("*/result.json")):
+        for line in f.read_text().splitlines():
+            try:
+                doc = json.loads(line)
+                tid, t, v = str(doc["trial_id"]), int(doc[time_attr]), float(doc[metric])
+            except (ValueError, TypeError, KeyError):
+                continue
+            if math.isfinite(v):
+                out.setdefault(tid, {}).setdefault(t, v)   # the first report of a step (a resumed trial may repeat it)
+    return out
+
+
+def resume_asha(tuner, sw: Sweep, out: Path) -> int:
+    """``--resume``: give a restored search's ASHA scheduler the rung records its earlier sessions made.
+
+    Ray Tune does not save the scheduler with the experiment: ``Tuner.restore`` rebuilds it from ``tuner.pkl``,
+    written when the search started, so its rungs start empty and the resumed search prunes its next trials against
+    its own new results alone (more leniently; a trial that reports 0.0 balanced at the first rung goes on).  Here
+    every value the folder's trials reported to Tune (:func:`reported_scores`) and the prior table's values of a
+    continued folder (``prior.csv``) are recorded as ASHA records them (:func:`preload_asha`): a trial that passed a
+    rung before the stop is not judged there again, a new one is judged against all of them.  Reads the restored
+    Tuner's configuration (``_local_tuner._tune_config.scheduler``; Ray 2.61): where that is not there, nothing is
+    recorded and a warning says so.  Returns the number of values recorded."""
+    scheduler = getattr(getattr(getattr(tuner, "_local_tuner", None), "_tune_config", None), "scheduler", None)
+    if scheduler is None:
+        import warnings
+        warnings.warn("this Ray's restored Tuner keeps its scheduler elsewhere: the resumed search's ASHA starts "
+                      "with empty rungs")
+        return 0
+    scores = {r["trial_id"]: sc for r in prior_rows(Path(out) / PRIOR_FILE)
+              if r.get("status") in ENDED_STATUSES and (sc := prior_scores_of(r))}
+    scores.update(reported_scores(Path(out) / "tune", sw.metric))
+    return _record_rungs(scheduler, sw, scores, "the resumed search's")
+
+
+def _record_rungs(scheduler, sw: Sweep, scores: dict[str, dict[int, float]], whose: str) -> int:
     brackets = getattr(scheduler, "_brackets", None)
     if not isinstance(brackets, list) or not all(isinstance(getattr(b, "_rungs", None), list) for b in brackets):
         import warnings
-        warnings.warn("this Ray's ASHA keeps its rungs elsewhere: the continued search's scheduler starts empty")
+        warnings.warn(f"this Ray's ASHA keeps its rungs elsewhere: {whose} scheduler starts empty")
         return 0
     sign = 1.0 if sw.mode == "max" else -1.0
     n = 0
-    for tid, scores in prior_scores(rows).items():
+    for tid, scores in scores.items():
         for b in brackets:
             for milestone, recorded in b._rungs:
                 past = [t for t in sorted(scores) if t >= milestone]

@@ -322,6 +322,10 @@ def run_sweep(args: SweepArgs) -> tuple[Path, list[dict]]:
         if args.resume or args.report:
             tuner = tune.Tuner.restore(str(state), trainable=trainable, resume_unfinished=True,
                                        resume_errored=True)
+            if args.resume and sw.scheduler["type"] == "asha":   # Tune rebuilt it with empty rungs
+                from .prior import resume_asha
+                print(f"resumed: ASHA's rungs hold the {resume_asha(tuner, sw, out)} values the trials reported "
+                      "before (train.sweeps.prior.resume_asha)", flush=True)
         else:
             space, _ = param_space(sw)
             scheduler = None
