@@ -286,6 +286,7 @@ def resume_asha(tuner, sw: Sweep, out: Path) -> int:
 
 
 def _record_rungs(scheduler, sw: Sweep, scores: dict[str, dict[int, float]], whose: str) -> int:
+    """Record ``{trial_id: {timesteps: metric}}`` in every bracket's rungs (:func:`preload_asha`); the count."""
     brackets = getattr(scheduler, "_brackets", None)
     if not isinstance(brackets, list) or not all(isinstance(getattr(b, "_rungs", None), list) for b in brackets):
         import warnings
@@ -293,11 +294,11 @@ def _record_rungs(scheduler, sw: Sweep, scores: dict[str, dict[int, float]], who
         return 0
     sign = 1.0 if sw.mode == "max" else -1.0
     n = 0
-    for tid, scores in scores.items():
+    for tid, reported in scores.items():
         for b in brackets:
             for milestone, recorded in b._rungs:
-                past = [t for t in sorted(scores) if t >= milestone]
+                past = [t for t in sorted(reported) if t >= milestone]
                 if past:
-                    recorded[tid] = sign * scores[past[0]]
+                    recorded[tid] = sign * reported[past[0]]
                     n += 1
     return n
