@@ -109,7 +109,7 @@ class PriorState:
 
 
 def baseline_prior(spec) -> dict | None:
-    """The checked kwargs ``{"controller", "scale"}`` of the spec's :class:`~agents.wrappers.BaselinePrior`, or None.
+    """The checked kwargs (:meth:`BaselinePrior.check_kwargs`) of the spec's :class:`~agents.wrappers.BaselinePrior`, or None.
 
     Raises
     ------
@@ -270,12 +270,14 @@ class Policy:
             if controller is not None and not np.all(self._episode_start(episode_start, n)):
                 raise ValueError(f"{self.name}: the baseline prior holds {controller.rows} rows, got {n}; a batch "
                                  f"of another size must start every row")
-            controller = BaselinePrior.make_controller(self.prior["controller"], self._make_prior_env())
+            controller = BaselinePrior.make_controller(self.prior, self._make_prior_env())
             start = np.ones(n, bool)
         else:
             start = self._episode_start(episode_start, n).astype(bool)
         prior, _ = controller.predict(raw, episode_start=start)
-        a = BaselinePrior.combine(prior, np.asarray(action, np.float32).reshape(n, self.act_dim), self.prior["scale"])
+        kw = self.prior
+        a = BaselinePrior.combine(prior, np.asarray(action, np.float32).reshape(n, self.act_dim), kw["scale"], raw,
+                                  kw["gate"], kw["blend"])
         return (a[0] if single else a), PriorState(controller, inner)
 
     def _make_prior_env(self):

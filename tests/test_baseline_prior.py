@@ -120,7 +120,19 @@ def test_refusals():
     with pytest.raises(PriorError, match="takes one BaselinePrior"):
         baseline_prior([PRIOR, PRIOR])
     assert baseline_prior([{"agents.wrappers.RandomizationCurriculum": {}}, PRIOR]) == \
-        {"controller": "dip-hybrid-adaptive", "scale": 0.5}
+        {"controller": "dip-hybrid-adaptive", "scale": 0.5, "controller_kwargs": {}, "gate": None, "blend": False}
+    with pytest.raises(PriorError, match="controller_kwargs .*'bse'"):
+        BaselinePrior(env, controller_kwargs={"bse": "sfc"})
+    with pytest.raises(PriorError, match="base must be 'hybrid' or 'sfc'"):
+        BaselinePrior(env, controller_kwargs={"base": "fuzzy"})
+    with pytest.raises(PriorError, match="controller_kwargs must be a mapping"):
+        BaselinePrior(env, controller_kwargs=["base", "sfc"])
+    with pytest.raises(PriorError, match="blend=True needs a gate"):
+        BaselinePrior(env, blend=True)
+    with pytest.raises(PriorError, match="gate must be None or a number > 0"):
+        BaselinePrior(env, gate=0.0)
+    with pytest.raises(PriorError, match="gate is the pendulum's"):
+        BaselinePrior.check_kwargs(controller="arm-mvc", gate=3.0)
     pol = policy([PRIOR], zero=True)
     obs = np.zeros((2, pol.obs_dim), np.float32)
     with pytest.raises(ValueError, match="PriorState"):
@@ -148,3 +160,68 @@ def test_one_definition_of_a_prior():
     for name, e in agents.read_manifest(agents.MANIFEST)["agents"].items():
         fam = family({"kind": "agent", "members": [name], "key": name})
         assert fam.startswith("residual") == ("-res" in e.get("group", e["algo"])), (name, fam)
+
+
+GATED = {"scale": 1.0, "gate": 3.0, "blend": True}   # ppo-res-hist-1f.yml's PendulumStateFeedback
+L1 = {"l1": 0.8, "lc1": 0.8, "I1": 0.64}             # link 1 x 0.8 (envs.randomization.plant_factors)
+
+
+def run_pair(one, two, kw, seed, steps=500, amp=0.3):
+    """Step two wrapped envs with the same random network actions; the largest observation difference and the
+    number of steps."""
+    o1, _ = one.reset(seed=seed)
+    o2, _ = two.reset(seed=seed)
+    rng = np.random.default_rng(seed)
+    diff, n = float(np.abs(o1 - o2).max()), 0
+    for n in range(1, steps + 1):
+        a = rng.uniform(-amp, amp, 1).astype(np.float32)
+        o1, _, te1, tr1, _ = one.step(a)
+        o2, _, te2, tr2, _ = two.step(a)
+        diff = max(diff, float(np.abs(o1 - o2).max()))
+        if te1 or te2 or tr1 or tr2:
+            break
+    return diff, n
+
+
+@pytest.mark.parametrize("plant", [None, L1], ids=["nominal", "link1x0.8"])
+def test_gated_dip_sfc_is_pendulum_state_feedback(plant):
+    """BaselinePrior with dip-sfc, a gate and the blend is PendulumStateFeedback with the same kwargs, bit for bit,
+    on the nominal plant and on a length error (both are the nominal gain whatever the plant)."""
+    from agents.wrappers import PendulumStateFeedback
+    kw = dict(KW, control_hz=50.0, episode_s=10.0, **({} if plant is None else {"plant_error": plant}))
+    diff, n = run_pair(BaselinePrior(gym.make(PENDULUM_ID, **kw), controller="dip-sfc", **GATED),
+                       PendulumStateFeedback(gym.make(PENDULUM_ID, **kw), **GATED), kw, seed=5)
+    assert n == 500 and diff == 0.0
+
+
+def test_identified_gain_prior():
+    """dip-hybrid-adaptive with base "sfc" as a gated prior (ppo-res-hist-1f-id.yml): on the nominal plant it never
+    leaves the nominal candidate and is PendulumStateFeedback bit for bit; on link 1 x 0.8 it identifies link 1's
+    length from the motion while the network acts (the prior faded out far from upright), and near upright its
+    action is then the gain designed on that candidate, not the nominal one."""
+    from agents.wrappers import PendulumStateFeedback
+    kw = dict(KW, control_hz=50.0, episode_s=10.0)
+    ident = {"controller": "dip-hybrid-adaptive", "controller_kwargs": {"base": "sfc"}, **GATED}
+    nominal = BaselinePrior(gym.make(PENDULUM_ID, **kw), **ident)
+    diff, n = run_pair(nominal, PendulumStateFeedback(gym.make(PENDULUM_ID, **kw), **GATED), kw, seed=5)
+    assert n == 500 and diff == 0.0
+    assert nominal.controller.chosen_scales() == [{"mass1": 1.0, "length1": 1.0, "mass2": 1.0, "length2": 1.0}]
+    assert int(nominal.controller.model_switches[0]) == 0
+    kw1 = dict(kw, plant_error=L1)
+    err = BaselinePrior(gym.make(PENDULUM_ID, **kw1), **ident)
+    run_pair(err, PendulumStateFeedback(gym.make(PENDULUM_ID, **kw1), **GATED), kw1, seed=5)
+    assert err.controller.chosen_scales()[0]["length1"] == pytest.approx(0.8)
+    # the same near-upright observation: the identified candidate's gain against the nominal one
+    x = np.array([np.pi / 2 + 0.01, -0.01, 0.004, 0.04, -0.06, 0.1], np.float32)
+    b_id, _ = err.controller.predict(x[None], episode_start=np.array([False]))
+    assert err.controller.chosen_scales()[0]["length1"] == pytest.approx(0.8)   # kept through the jump to x
+    b_nom = PendulumStateFeedback.prior(x[None].astype(np.float64))[0]   # gate 1 near upright with gate None
+    zero = np.zeros((1, 1), np.float32)
+    got = BaselinePrior.combine(b_id, zero, 1.0, x[None], gate=3.0, blend=True)
+    want = PendulumStateFeedback.transform_action(zero, x[None], **GATED)
+    g = PendulumStateFeedback.gate_of_states(PendulumStateFeedback.states(x[None]), 3.0)[0]
+    assert g > 0.9                                               # near upright: the gain acts nearly whole
+    assert abs(float(want[0, 0]) - g * float(b_nom[0])) < 1e-6  # the nominal gain, gated
+    assert abs(float(got[0, 0]) - float(want[0, 0])) > 0.02     # the identified gain differs from it
+    with pytest.raises(ValueError, match="needs the observation"):
+        BaselinePrior.combine(b_id, zero, 1.0, None, gate=3.0)

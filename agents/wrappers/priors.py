@@ -220,26 +220,40 @@ class PendulumStateFeedback(PriorWrapper):
         return cls._prior_and_gate(obs, gate)[0]
 
     @classmethod
-    def _prior_and_gate(cls, obs, gate):
+    def states(cls, obs) -> np.ndarray:
+        """The nominal model's virtual-link state x = (θ1 − 90°, θ̇1, θv, θ̇v) of each observation, ``(n, 4)``
+        (float64; observations ``(..., ≥6)`` flattened to rows)."""
         from envs.models import virtual_angle
-        sfc = cls.controller()
+        C1, C2, C3 = cls.controller()._C
         obs = np.asarray(obs, dtype=np.float64)
         flat = obs.reshape(-1, obs.shape[-1])
-        C1, C2, C3 = sfc._C
         vl = np.array([virtual_angle(C1, C2, C3, t3, w3) for t3, w3 in flat[:, [2, 5]].tolist()]).reshape(-1, 2)
         xs = np.empty((len(flat), 4))
         xs[:, 0] = flat[:, 0] - np.pi / 2
         xs[:, 1] = flat[:, 3]
         xs[:, 2] = (flat[:, 1] + vl[:, 0] + np.pi) % (2 * np.pi) - np.pi   # baselines.pendulum._wrap
         xs[:, 3] = flat[:, 4] + vl[:, 1]
+        return xs
+
+    @staticmethod
+    def gate_of_states(xs, gate: float | None) -> np.ndarray:
+        """The gate ``exp(−(xᵀPx / V0)²)`` of each state row ``(n, 4)``, ``(n,)``; ones for ``gate`` None."""
+        if gate is None:
+            return np.ones(len(xs))
+        P = pendulum_lqr_cost_matrix()
+        q = np.matmul(np.matmul(xs[:, None, :], P), xs[:, :, None])[:, 0, 0]   # xᵀPx per row
+        return np.exp(-(q / gate) ** 2)
+
+    @classmethod
+    def _prior_and_gate(cls, obs, gate):
+        sfc = cls.controller()
+        obs = np.asarray(obs, dtype=np.float64)
+        flat = obs.reshape(-1, obs.shape[-1])
+        xs = cls.states(flat)
         K = sfc.gains(flat[:, 2])                                      # (n, 4)
         prior = -np.matmul(K[:, None, :], xs[:, :, None])[:, 0, 0] / sfc.torque_limit  # dip-sfc's torque
         prior = np.clip(prior, -1.0, 1.0)  # dip-sfc's own saturation, so the residual keeps its authority
-        g = np.ones(len(flat))
-        if gate is not None:
-            P = pendulum_lqr_cost_matrix()
-            q = np.matmul(np.matmul(xs[:, None, :], P), xs[:, :, None])[:, 0, 0]   # xᵀPx per row
-            g = np.exp(-(q / gate) ** 2)
+        g = cls.gate_of_states(xs, gate)
         return (prior * g).reshape(obs.shape[:-1] + (1,)), g
 
     @classmethod
@@ -285,6 +299,20 @@ class BaselinePrior(gym.Wrapper):
     scale : float
         The residual's range as a fraction of the torque limit, in (0, 2] (2: the network can turn any
         baseline action into any other).
+    controller_kwargs : dict, optional
+        Keyword arguments of the baseline (``baselines.make(controller, env, **controller_kwargs)``), e.g.
+        ``{"base": "sfc"}``: dip-hybrid-adaptive's identification with the state feedback designed on the
+        chosen candidate in the place of the switching controller.  Refused by name when the baseline does
+        not take them.
+    gate, blend : float or None, bool
+        Pendulum only: :class:`PendulumStateFeedback`'s gate and hand-over, around this baseline.  With
+        ``gate`` = V0 the baseline's action, saturated to [−1, 1], is faded by ``g = exp(−(xᵀPx / V0)²)``
+        (x the nominal model's virtual-link state of the observation, :meth:`PendulumStateFeedback.states`),
+        and with ``blend`` the network's share by ``1 − g`` too: ``clip(g·sat(b) + (1 − g)·scale·a, −1,
+        1)``.  ``controller="dip-sfc"`` with a gate is :class:`PendulumStateFeedback` with the same
+        kwargs (tests/test_baseline_prior.py).  The baseline sees every observation, in the gate or not, so
+        a controller that identifies the plant keeps identifying it while the network acts.  Without a gate
+        the baseline's action is not saturated first (``clip(b + scale·a, −1, 1)``, as before the option).
     """
 
     #: the Policy carries this wrapper's baseline as predict's state (:class:`agents.policy.PriorState`)
@@ -292,15 +320,20 @@ class BaselinePrior(gym.Wrapper):
     #: a controller inside the agent (:attr:`PriorWrapper.is_prior`)
     is_prior = True
 
-    def __init__(self, env: gym.Env, controller: str = "dip-hybrid-adaptive", scale: float = 0.5):
+    def __init__(self, env: gym.Env, controller: str = "dip-hybrid-adaptive", scale: float = 0.5,
+                 controller_kwargs: dict | None = None, gate: float | None = None, blend: bool = False):
         super().__init__(env)
-        self.kw = self.check_kwargs(controller=controller, scale=scale)
-        self.controller = self.make_controller(self.kw["controller"], env)
+        self.kw = self.check_kwargs(controller=controller, scale=scale, controller_kwargs=controller_kwargs,
+                                    gate=gate, blend=blend)
+        self.controller = self.make_controller(self.kw, env)
         self._obs = None
         self._start = True
 
     @staticmethod
-    def check_kwargs(controller: str = "dip-hybrid-adaptive", scale: float = 0.5) -> dict:
+    def check_kwargs(controller: str = "dip-hybrid-adaptive", scale: float = 0.5,
+                     controller_kwargs: dict | None = None, gate: float | None = None,
+                     blend: bool = False) -> dict:
+        """The kwargs checked and completed: ``{"controller", "scale", "controller_kwargs", "gate", "blend"}``."""
         import baselines
         if not isinstance(controller, str) or controller not in baselines.names():
             raise PriorError(f"BaselinePrior controller must be a baseline name, one of {baselines.names()}; "
@@ -308,24 +341,56 @@ class BaselinePrior(gym.Wrapper):
         if isinstance(scale, bool) or not isinstance(scale, (int, float, np.integer, np.floating)) \
                 or not (np.isfinite(float(scale)) and 0 < float(scale) <= 2):
             raise PriorError(f"BaselinePrior scale must be in (0, 2], got {scale!r}")
-        return {"controller": controller, "scale": float(scale)}
+        if controller_kwargs is None:
+            controller_kwargs = {}
+        if not isinstance(controller_kwargs, dict) or not all(isinstance(k, str) for k in controller_kwargs):
+            raise PriorError(f"BaselinePrior controller_kwargs must be a mapping of keyword names to values, "
+                             f"got {controller_kwargs!r}")
+        if gate is not None and (isinstance(gate, bool) or not isinstance(gate, (int, float, np.integer, np.floating))
+                                 or not (np.isfinite(float(gate)) and float(gate) > 0)):
+            raise PriorError(f"BaselinePrior gate must be None or a number > 0, got {gate!r}")
+        if not isinstance(blend, (bool, np.bool_)):
+            raise PriorError(f"BaselinePrior blend must be true or false, got {blend!r}")
+        if blend and gate is None:
+            raise PriorError("BaselinePrior blend=True needs a gate")
+        if gate is not None and baselines.env_id_of(controller) != "DoublePendulumBalance-v0":
+            raise PriorError(f"BaselinePrior gate is the pendulum's (xᵀPx near upright); {controller!r} runs on "
+                             f"{baselines.env_id_of(controller)}")
+        return {"controller": controller, "scale": float(scale), "controller_kwargs": dict(controller_kwargs),
+                "gate": None if gate is None else float(gate), "blend": bool(blend)}
 
     @staticmethod
-    def make_controller(name: str, env):
-        """The baseline ``name`` for ``env`` (a single env, or a vector env's prototype), refused by name when it
-        runs on another task."""
+    def make_controller(kw: dict, env):
+        """The baseline of the checked kwargs ``kw`` (:meth:`check_kwargs`) for ``env`` (a single env, or a vector
+        env's prototype), refused by name when it runs on another task or does not take its kwargs."""
         import baselines
+        name = kw["controller"]
         u = getattr(env, "unwrapped", env)
         if baselines.env_id_of(name) != getattr(u, "env_id", None):
             raise PriorError(f"BaselinePrior controller {name!r} runs on {baselines.env_id_of(name)}, not on "
                              f"{getattr(u, 'env_id', env)!r}")
-        return baselines.make(name, u)
+        try:
+            return baselines.make(name, u, **kw.get("controller_kwargs", {}))
+        except (TypeError, ValueError) as e:
+            raise PriorError(f"BaselinePrior controller_kwargs {kw.get('controller_kwargs')!r} of {name!r}: {e}") from e
 
     @staticmethod
-    def combine(prior: np.ndarray, action: np.ndarray, scale: float) -> np.ndarray:
-        """The env action(s) for the baseline's action(s) ``prior`` and the network's ``action``, both ``(..., n_a)``."""
+    def combine(prior: np.ndarray, action: np.ndarray, scale: float, obs: np.ndarray | None = None,
+                gate: float | None = None, blend: bool = False) -> np.ndarray:
+        """The env action(s) for the baseline's action(s) ``prior`` and the network's ``action``, both ``(..., n_a)``;
+        with a ``gate``, the raw observation(s) ``obs`` the baseline acted on (class docstring)."""
         a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
-        return np.clip(np.asarray(prior, dtype=np.float64) + float(scale) * a, -1.0, 1.0).astype(np.float32)
+        b = np.asarray(prior, dtype=np.float64)
+        if gate is not None:
+            if obs is None:
+                raise ValueError("BaselinePrior.combine with a gate needs the observation")
+            obs = np.asarray(obs, dtype=np.float64)
+            g = PendulumStateFeedback.gate_of_states(PendulumStateFeedback.states(obs), gate)
+            g = g.reshape(obs.shape[:-1] + (1,))
+            b = np.clip(b, -1.0, 1.0) * g
+            if blend:
+                a = a * (1.0 - g)
+        return np.clip(b + float(scale) * a, -1.0, 1.0).astype(np.float32)
 
     def reset(self, **kwargs):
         obs, info = self.env.reset(**kwargs)
@@ -337,6 +402,8 @@ class BaselinePrior(gym.Wrapper):
             raise RuntimeError("BaselinePrior: step() before reset()")
         prior, _ = self.controller.predict(np.asarray(self._obs, np.float32)[None], episode_start=np.array([self._start]))
         self._start = False
-        obs, r, term, trunc, info = self.env.step(self.combine(prior[0], action, self.kw["scale"]))
+        kw = self.kw
+        obs, r, term, trunc, info = self.env.step(
+            self.combine(prior[0], action, kw["scale"], self._obs, kw["gate"], kw["blend"]))
         self._obs = obs
         return obs, r, term, trunc, info

@@ -146,11 +146,13 @@ class VectorBaselinePrior(VectorWrapper):
     """:class:`BaselinePrior` over the batch: one baseline in its batch form, one row per env, each row started at
     the first step after that env's reset (a partial reset starts only its rows)."""
 
-    def __init__(self, env: VectorEnv, controller: str = "dip-hybrid-adaptive", scale: float = 0.5):
+    def __init__(self, env: VectorEnv, controller: str = "dip-hybrid-adaptive", scale: float = 0.5,
+                 controller_kwargs: dict | None = None, gate: float | None = None, blend: bool = False):
         super().__init__(env)
         self.single_cls = BaselinePrior
-        self.kw = BaselinePrior.check_kwargs(controller=controller, scale=scale)
-        self.controller = BaselinePrior.make_controller(self.kw["controller"], env.unwrapped.proto)
+        self.kw = BaselinePrior.check_kwargs(controller=controller, scale=scale, controller_kwargs=controller_kwargs,
+                                             gate=gate, blend=blend)
+        self.controller = BaselinePrior.make_controller(self.kw, env.unwrapped.proto)
         self._obs = None
         self._start = np.ones(env.num_envs, bool)
 
@@ -165,7 +167,9 @@ class VectorBaselinePrior(VectorWrapper):
             raise RuntimeError("BaselinePrior (batched): step() before reset()")
         prior, _ = self.controller.predict(np.asarray(self._obs, np.float32), episode_start=self._start.copy())
         self._start[:] = False
-        obs, r, term, trunc, info = self.env.step(BaselinePrior.combine(prior, actions, self.kw["scale"]))
+        kw = self.kw
+        obs, r, term, trunc, info = self.env.step(
+            BaselinePrior.combine(prior, actions, kw["scale"], self._obs, kw["gate"], kw["blend"]))
         self._obs = obs
         return obs, r, term, trunc, info
 
