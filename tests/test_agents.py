@@ -43,14 +43,17 @@ TASKS = ("DoublePendulumBalance-v0", "TwoLinkArmTracking-v0")
 def code_path(name: str) -> tuple:
     """What re-scoring agent ``name`` runs: its task, the engine of its check record, algorithm (a recurrent one
     is its own), env kwargs and observation normalization, and, by class, the wrappers of its spec that its Policy applies at inference
-    (observation and action transforms, the history, a prior); reward shaping and training curricula are left
+    (observation and action transforms, the history, a prior with its baseline, the baseline's kwargs and its gate); reward shaping and training curricula are left
     out, as the Policy leaves them out."""
     e = agents.entry(name)
     runs = []
     for n, kw in agents.wrappers.normalize_spec(e.get("env_wrapper")):
         cls = agents.wrappers.get_wrapper(n)
-        if hasattr(cls, "transform") or hasattr(cls, "transform_action") or getattr(cls, "stateful", False) \
-                or baseline_prior([{n: kw}]) is not None:
+        prior = baseline_prior([{n: kw}])
+        if prior is not None:   # the baseline, its kwargs and whether a gate and hand-over surround it select code
+            runs.append((cls.__name__, prior["controller"], json.dumps(prior["controller_kwargs"], sort_keys=True),
+                         prior["gate"] is not None, prior["blend"]))
+        elif hasattr(cls, "transform") or hasattr(cls, "transform_action") or getattr(cls, "stateful", False):
             runs.append(cls.__name__)
     engine = e["check"]["env_kwargs"].get("engine", "pybullet")   # the physics its check record was measured on
     return (e["env_id"], engine, e["algo"], json.dumps(e["env_kwargs"], sort_keys=True),
@@ -118,6 +121,7 @@ def test_rescored_agents_cover_every_code_path():
     assert code_path("ppo-lstm-rand-mix-arm-s0") != code_path("ppo-rand-mix-arm-s0")
     assert code_path("ppo-hist-rand-mix-arm-s0") != code_path("ppo-rand-mix-arm-s0")
     assert code_path("ppo-res-adaptive-1f-mix-dip-s0") != code_path("ppo-res-adaptive-1f-50hz-dip-s0")
+    assert code_path("ppo-res-hist-1f-id-dip-s0") != code_path("ppo-res-adaptive-1f-50hz-dip-s0")   # gate, base sfc
     assert code_path("ppo-res-dip-s0") != code_path("ppo-dip-s0")
     # and joined: training-only wrappers (a nominal share, the reward) do not split a path
     assert code_path("ppo-rand-mix-arm-s0") == code_path("ppo-rand-arm-s0")

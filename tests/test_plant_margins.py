@@ -105,8 +105,9 @@ def test_every_controller_of_the_leaderboard_fails_link_1_and_2_lengths():
     """The claim of docs/pure-agents.md ("Why lengths"), read from the committed leaderboard run: every
     controller that does not identify the plant fails all four; the one that does (dip-hybrid-adaptive,
     "Identifying the plant") holds link 2 × 1.25 in every episode and link 1 × 0.75 in none, and the residuals
-    over it ("Over the adaptive baseline": agents whose BaselinePrior is dip-hybrid-adaptive) hold part of every
-    one of the four, link 1 × 0.75 included."""
+    over it ("Over the adaptive baseline": agents whose BaselinePrior is dip-hybrid-adaptive, its switching design
+    or, in ppo-res-hist-1f-id, the gain designed on its identified candidate) hold part of every one of the four,
+    link 1 × 0.75 included."""
     import agents
     from agents.policy import baseline_prior   # a spec's BaselinePrior kwargs, its defaults filled in (or None)
 
@@ -116,7 +117,7 @@ def test_every_controller_of_the_leaderboard_fails_link_1_and_2_lengths():
     over_adaptive = {g for g, members in agents.groups().items()
                      if (baseline_prior(agents.entry(members[0])["env_wrapper"]) or {}).get("controller")
                      == "dip-hybrid-adaptive"}
-    assert {"ppo-res-adaptive-1f-mix", "ppo-res-adaptive-1f-50hz"} <= over_adaptive
+    assert {"ppo-res-adaptive-1f-mix", "ppo-res-adaptive-1f-50hz", "ppo-res-hist-1f-id"} <= over_adaptive
     four = ("length1-x0.75", "length1-x1.25", "length2-x0.75", "length2-x1.25")
     for ctrl, row in table.items():
         if ctrl in over_adaptive:
