@@ -1,0 +1,252 @@
+"""``python -m eval.tools.disturbance_margins``: what the pendulum's disturbance asks of its motor.
+
+The disturbance of ``DoublePendulumBalance-v0`` (:mod:`envs.pendulum`) is link 3, driven by its servo (joint 3,
+|τ3| ≤ ``servo_torque_limit`` = 1 N·m) to follow θ3(t) = A·sin(2πft + φ).  Joint 1 (the ankle) is passive, with
+its stop at ±10° about the vertical; joint 2 has the motor, |τ2| ≤ ``torque_limit`` = 2 N·m.  The question: how
+much of the motor's torque does a periodic orbit that rides out the disturbance need, per amplitude and
+frequency of the robustness suites' grid (:data:`DEFAULT_AMPLITUDES`, :data:`DEFAULT_FREQUENCIES`)?
+
+The linear steady state at upright, q0 = (π/2, 0, 0), on the nominal plant (``PendulumParams()``, the suites'
+plant) with the joints' viscous friction F = diag(f1, f2, 0) (:func:`envs.models.pendulum_chain`).  From
+:meth:`envs.models.PlanarChain.linearize`, M = A, ∂N/∂q̇ = B (zero at rest) and ∂(N + G)/∂q = C, a phasor
+θ(t) = Re(Θ e^{iωt}) needs the joint torques T = Z(ω) Θ with
+
+    (1)  Z(ω) = C − ω² M + iω F.
+
+θ3's phasor is prescribed, Θ3 = d (the amplitude, rad; its phase φ only shifts time).  Joint 1 is passive, τ1 = 0:
+
+    (2)  Z11 Θ1 + Z12 Θ2 + Z13 d = 0   ⇒   Θ2 = −(Z11 Θ1 + Z13 d) / Z12
+
+(Z12 = C12 − ω² M12 + 0·i ≠ 0 at every ω: C12 < 0 < M12 at upright).  Joint 2's row then gives its torque
+
+    (3)  T2 = a Θ1 + b d,   a = Z21 − Z22 Z11 / Z12,   b = Z23 − Z22 Z13 / Z12,
+
+and joint 3's row the servo's, T3 = Z31 Θ1 + Z32 Θ2 + Z33 d.  Per (amplitude, frequency) the tool prints:
+
+* ``perfect rejection``, the orbit with θ1 ≡ 90° (Θ1 = 0): the motor's torque amplitude |b|·d (eq. 3), θ2's
+  amplitude |Z13 / Z12|·d (eq. 2), and the servo's |Z32 Θ2 + Z33 d|;
+* ``least τ2``: the least motor torque amplitude of any sinusoidal orbit at the forcing frequency (the linear
+  steady state) with θ1's amplitude at most r (``--theta1-bound-deg``, default 9.5°, the suite's "balanced"
+  band): over |Θ1| ≤ r with any phase, min |a Θ1 + b d| =
+
+    (4)  max(0, |b| d − |a| r);
+
+  and the θ1 amplitude at which the motor needs nothing, |b| d / |a| (the passive joint 2's forced orbit);
+
+* each torque as a fraction of its limit, and whether the servo can follow the prescribed θ3 (its torque ≤ 1 N·m);
+* ``nonlinear``: the perfect-rejection orbit of the full model (:func:`envs.models.rnea`, friction included), θ1 ≡
+  90° and θ3 = d·cos ωt exactly, θ2 a Fourier series (``harmonics`` of them) whose joint-1 torque is zero at
+  ``samples`` points of a period (least squares; the residual is in the JSON): the peaks of τ2 and of the servo's τ3.
+  It checks the linear numbers at the suite's amplitudes (24°, 48°), where the small-angle model is stretched.
+
+At zero frequency b = 0 exactly (C21 = C22 and C23 = C13 at upright: with link 1 vertical, links 2-3's gravity
+torque about joint 1 is the one about joint 2), so the static disturbance costs no torque at all; |b| grows with ω.
+What it leaves out: the transient to reach the orbit and the feedback that keeps it (the orbit is unstable
+without one), the control period, delays, and the servo's own tracking (a PD without feed-forward torque, so
+that the real θ3 is not exactly the prescribed one).  These are the numbers of an orbit that exists, not of a
+controller that finds it.  ``--json PATH`` also writes the rows (atomically, :func:`envs.files.write_json_atomic`).
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+
+import numpy as np
+
+from envs.files import write_json_atomic
+from envs.models import PlanarChain, pendulum_chain, rnea
+from envs.params import PendulumParams
+from envs.scoring import STOP_DEV_DEG
+
+from ..run.suites import AMP_SCALES, FREQS, FRESH_PENDULUM, PEND_AMP
+
+__all__ = ["DisturbanceMarginsError", "DEFAULT_AMPLITUDES", "DEFAULT_FREQUENCIES", "DEFAULT_THETA1_BOUND_DEG",
+           "UPRIGHT", "impedance", "coefficients", "margins", "nonlinear_rejection", "grid", "main"]
+
+#: the robustness suite's amplitude scales (× :data:`eval.run.suites.PEND_AMP` = 24°)
+DEFAULT_AMPLITUDES = tuple(AMP_SCALES)
+#: the robustness suite's frequencies (Hz) and the robustness-fresh suite's pendulum ones (3 Hz), sorted
+DEFAULT_FREQUENCIES = tuple(sorted(set(FREQS) | {float(kw["disturbance"]["frequency_hz"]) for _, kw, _ in FRESH_PENDULUM
+                                                  if "frequency_hz" in kw.get("disturbance", {})}))
+#: the linearization point, rad: joint 1 upright (θ1 = 90° from the horizontal), links 2 and 3 straight
+UPRIGHT = (math.pi / 2, 0.0, 0.0)
+#: the suites' "balanced" band for θ1 about upright, deg (|Δθ1| < 9.5°, :data:`envs.scoring.STOP_DEV_DEG`)
+DEFAULT_THETA1_BOUND_DEG = float(STOP_DEV_DEG)
+
+
+class DisturbanceMarginsError(ValueError):
+    """A bad argument of the tool (named in the message)."""
+
+
+def _check(frequency_hz=None, amplitude_deg=None, theta1_bound_deg=None, params: PendulumParams | None = None):
+    """Raise :class:`DisturbanceMarginsError` naming the first bad argument."""
+    if frequency_hz is not None and not (math.isfinite(frequency_hz) and frequency_hz > 0):
+        raise DisturbanceMarginsError(f"frequency must be a finite number > 0 Hz, got {frequency_hz}")
+    if amplitude_deg is not None and not (math.isfinite(amplitude_deg) and amplitude_deg >= 0):
+        raise DisturbanceMarginsError(f"amplitude must be a finite number >= 0, got {amplitude_deg}")
+    if theta1_bound_deg is not None:
+        stop = (params or PendulumParams()).ankle_limit_deg
+        if not (math.isfinite(theta1_bound_deg) and 0 < theta1_bound_deg < stop):
+            raise DisturbanceMarginsError(f"theta1 bound must be in (0, {stop:g}) deg (inside the ankle stop), "
+                                          f"got {theta1_bound_deg}")
+
+
+def impedance(chain: PlanarChain, omega: float, q0=UPRIGHT) -> np.ndarray:
+    """Z(ω) = C − ω² M + iω F of eq. (1) at ``q0`` (3×3 complex, N·m/rad): the torques of the phasor
+    θ = Re(Θ e^{iωt}) are Re(Z Θ e^{iωt}).  ∂N/∂q̇ (B) is left out: it is zero at rest (asserted)."""
+    M, B, C = chain.linearize(q0)
+    if np.abs(B).max() > 1e-12:
+        raise DisturbanceMarginsError(f"∂N/∂q̇ is not zero at q0 = {tuple(q0)} (not a state at rest?)")
+    return C - omega**2 * M + 1j * omega * np.diag(chain.friction)
+
+
+def coefficients(Z: np.ndarray) -> tuple[complex, complex, complex]:
+    """(a, b, Θ2 per unit d at Θ1 = 0) of eqs. (2)-(3): T2 = a Θ1 + b d, Θ2 = −(Z11 Θ1 + Z13 d) / Z12."""
+    if abs(Z[0, 1]) < 1e-12:
+        raise DisturbanceMarginsError("Z12 = 0: joint 1's row does not fix θ2 (eq. 2)")
+    a = Z[1, 0] - Z[1, 1] * Z[0, 0] / Z[0, 1]
+    b = Z[1, 2] - Z[1, 1] * Z[0, 2] / Z[0, 1]
+    return complex(a), complex(b), complex(-Z[0, 2] / Z[0, 1])
+
+
+def margins(amplitude_deg: float, frequency_hz: float, theta1_bound_deg: float = DEFAULT_THETA1_BOUND_DEG,
+            params: PendulumParams | None = None) -> dict:
+    """The linear numbers of one (amplitude of θ3 in deg, frequency in Hz), eqs. (1)-(4), on ``params``
+    (default: the nominal plant).  Torques are amplitudes in N·m, angles in deg; ``*_ratio`` are fractions of
+    the motor's (``torque_limit[0]``) or the servo's (``servo_torque_limit``) limit."""
+    p = params or PendulumParams()
+    _check(frequency_hz, amplitude_deg, theta1_bound_deg, p)
+    w, d, r = 2 * math.pi * frequency_hz, math.radians(amplitude_deg), math.radians(theta1_bound_deg)
+    Z = impedance(pendulum_chain(p), w)
+    a, b, th2 = coefficients(Z)
+    Th2 = th2 * d                                       # eq. (2) at Θ1 = 0
+    servo = abs(Z[2, 1] * Th2 + Z[2, 2] * d)
+    tau2 = abs(b) * d                                   # eq. (3) at Θ1 = 0
+    least = max(0.0, abs(b) * d - abs(a) * r)           # eq. (4)
+    limit, servo_limit = float(p.torque_limit[0]), float(p.servo_torque_limit)
+    return {"amplitude_deg": float(amplitude_deg), "frequency_hz": float(frequency_hz),
+            "theta1_bound_deg": float(theta1_bound_deg), "a_abs": abs(a), "b_abs": abs(b),
+            "tau2": tau2, "tau2_ratio": tau2 / limit, "theta2_deg": math.degrees(abs(Th2)),
+            "servo": float(servo), "servo_ratio": float(servo) / servo_limit, "servo_ok": bool(servo <= servo_limit),
+            "least_tau2": least, "least_tau2_ratio": least / limit,
+            "theta1_for_zero_tau2_deg": math.degrees(abs(b) * d / abs(a)) if abs(a) > 0 else math.inf}
+
+
+def nonlinear_rejection(amplitude_deg: float, frequency_hz: float, params: PendulumParams | None = None,
+                        harmonics: int = 9, samples: int = 64) -> dict:
+    """The full model's perfect-rejection orbit: θ1 ≡ 90°, θ3 = d cos ωt, θ2 = Σ_k Re(c_k e^{ikωt}) (k = 1..
+    ``harmonics``) with joint 1's torque (:func:`envs.models.rnea` + F q̇) zero at ``samples`` times of a period
+    in the least-squares sense, started from the linear Θ2 (eq. 2).  Returns the peaks over those times: ``tau2``,
+    ``servo`` (N·m), ``theta2_deg``, and ``residual`` (the largest |τ1| left, N·m)."""
+    from scipy.optimize import least_squares
+
+    p = params or PendulumParams()
+    _check(frequency_hz, amplitude_deg, None, p)
+    chain = pendulum_chain(p)
+    w, d = 2 * math.pi * frequency_hz, math.radians(amplitude_deg)
+    t = np.arange(samples) / samples * (2 * math.pi / w)
+    k = np.arange(1, harmonics + 1)
+    E = np.exp(1j * w * np.outer(t, k))
+    q1 = np.full(samples, UPRIGHT[0])
+    q3, qd3, qdd3 = d * np.cos(w * t), -d * w * np.sin(w * t), -d * w**2 * np.cos(w * t)
+    z = np.zeros(samples)
+
+    def torques(x):
+        c = x[:harmonics] + 1j * x[harmonics:]
+        q2, qd2, qdd2 = ((E * c * (1j * k * w) ** n).real.sum(axis=1) for n in (0, 1, 2))
+        q, qd, qdd = (np.stack(v, axis=1) for v in ((q1, q2, q3), (z, qd2, qd3), (z, qdd2, qdd3)))
+        return rnea(chain.links, chain.g, q, qd, qdd) + chain.friction * qd, q2
+
+    _, _, th2 = coefficients(impedance(chain, w))
+    x0 = np.zeros(2 * harmonics)
+    x0[0], x0[harmonics] = (th2 * d).real, (th2 * d).imag
+    sol = least_squares(lambda x: torques(x)[0][:, 0], x0, xtol=1e-15, ftol=1e-15, gtol=1e-15)
+    tau, q2 = torques(sol.x)
+    return {"tau2": float(np.abs(tau[:, 1]).max()), "servo": float(np.abs(tau[:, 2]).max()),
+            "theta2_deg": math.degrees(float(np.abs(q2).max())), "residual": float(np.abs(tau[:, 0]).max())}
+
+
+def grid(amplitudes=DEFAULT_AMPLITUDES, frequencies=DEFAULT_FREQUENCIES,
+         theta1_bound_deg: float = DEFAULT_THETA1_BOUND_DEG, params: PendulumParams | None = None) -> list[dict]:
+    """:func:`margins` and :func:`nonlinear_rejection` per (amplitude scale × 24°, frequency), amplitude-major;
+    each row also has ``amplitude_scale`` and ``nonlinear`` (zeros at zero amplitude, where the orbit is rest)."""
+    for s in amplitudes:
+        if not (math.isfinite(s) and s >= 0):
+            raise DisturbanceMarginsError(f"--amplitudes must be finite scales >= 0 (× {PEND_AMP:g}°), got {s}")
+    for f in frequencies:
+        if not (math.isfinite(f) and f > 0):
+            raise DisturbanceMarginsError(f"--frequencies must be finite numbers > 0 Hz, got {f}")
+    _check(theta1_bound_deg=theta1_bound_deg, params=params)
+    rows = []
+    for s in amplitudes:
+        for f in frequencies:
+            r = {"amplitude_scale": float(s), **margins(s * PEND_AMP, f, theta1_bound_deg, params)}
+            r["nonlinear"] = (nonlinear_rejection(s * PEND_AMP, f, params) if s > 0 else
+                              {"tau2": 0.0, "servo": 0.0, "theta2_deg": 0.0, "residual": 0.0})
+            rows.append(r)
+    return rows
+
+
+def _table(rows, p: PendulumParams) -> str:
+    limit, servo_limit = float(p.torque_limit[0]), float(p.servo_torque_limit)
+    bound = rows[0]["theta1_bound_deg"] if rows else DEFAULT_THETA1_BOUND_DEG
+    out = [f"Amplitudes (peaks) of the steady periodic orbits at upright; motor limit {limit:g} N·m, servo "
+           f"{servo_limit:g} N·m.  θ1 ≡ 0: the perfect-rejection orbit (eqs. 2-3); least τ2: any orbit with θ1 "
+           f"within ±{bound:g}° (eq. 4); nonlinear: the full model's θ1 ≡ 0 orbit.\n",
+           "| amplitude | f (Hz) | τ2, θ1 ≡ 0 (N·m) | of limit | θ2 (deg) | servo τ3 (N·m) | servo ≤ limit "
+           f"| least τ2, θ1 within ±{bound:g}° (N·m) | of limit | θ1 for τ2 = 0 (deg) | nonlinear τ2 (N·m) "
+           "| nonlinear servo (N·m) |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        nl = r["nonlinear"]
+        out.append(f"| {r['amplitude_scale']:g}× ({r['amplitude_deg']:g}°) | {r['frequency_hz']:g} | "
+                   f"{r['tau2']:.4f} | {100 * r['tau2_ratio']:.1f} % | {r['theta2_deg']:.2f} | {r['servo']:.3f} | "
+                   f"{'yes' if r['servo_ok'] else '**no**'} | {r['least_tau2']:.4f} | "
+                   f"{100 * r['least_tau2_ratio']:.1f} % | {r['theta1_for_zero_tau2_deg']:.2f} | "
+                   f"{nl['tau2']:.4f} | {nl['servo']:.3f} |")
+    return "\n".join(out)
+
+
+def _parse(argv):
+    p = argparse.ArgumentParser(prog="python -m eval.tools.disturbance_margins", description=__doc__.split("\n")[0])
+    p.add_argument("--amplitudes", type=float, nargs="+", default=list(DEFAULT_AMPLITUDES),
+                   help=f"θ3 amplitudes as scales of {PEND_AMP:g}° (default: the robustness suite's)")
+    p.add_argument("--frequencies", type=float, nargs="+", default=list(DEFAULT_FREQUENCIES),
+                   help="θ3 frequencies, Hz > 0 (default: the robustness suites')")
+    p.add_argument("--theta1-bound-deg", type=float, default=DEFAULT_THETA1_BOUND_DEG,
+                   help="θ1's amplitude bound about upright for the least τ2, deg, inside the ankle stop")
+    p.add_argument("--json", default=None, help="also write the rows here")
+    a = p.parse_args(argv)
+    if any(not (math.isfinite(s) and s >= 0) for s in a.amplitudes):
+        p.error(f"--amplitudes must be finite scales >= 0 (× {PEND_AMP:g}°), got {a.amplitudes}")
+    if any(not (math.isfinite(f) and f > 0) for f in a.frequencies):
+        p.error(f"--frequencies must be finite numbers > 0 Hz, got {a.frequencies}")
+    stop = PendulumParams().ankle_limit_deg
+    if not (math.isfinite(a.theta1_bound_deg) and 0 < a.theta1_bound_deg < stop):
+        p.error(f"--theta1-bound-deg must be in (0, {stop:g}) (inside the ankle stop), got {a.theta1_bound_deg}")
+    return a
+
+
+def main(argv=None) -> int:
+    a = _parse(argv)
+    c0 = time.process_time()
+    params = PendulumParams()
+    try:
+        rows = grid(a.amplitudes, a.frequencies, a.theta1_bound_deg, params)
+    except DisturbanceMarginsError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(_table(rows, params))
+    cpu = time.process_time() - c0
+    print(f"\n{len(rows)} rows, {cpu:.2f} CPU s")
+    if a.json:
+        write_json_atomic(a.json, {"args": vars(a), "torque_limit": float(params.torque_limit[0]),
+                                   "servo_torque_limit": float(params.servo_torque_limit), "rows": rows,
+                                   "cpu_s": cpu}, indent=1)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
