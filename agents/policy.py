@@ -49,10 +49,11 @@ from envs.episode import PAD_ROWS, pad_batch
 from .algos import RECURRENT, algo_class
 from .inference import InferenceOnlyError, deterministic_actor, load_model  # noqa: F401  (re-exported)
 from .wrappers import action_transforms, get_wrapper, normalize_spec, obs_transforms, raw_obs_dim, split_history
+from .wrappers.identification import IdentifiedPlant
 from .wrappers.priors import BaselinePrior, PriorError
 from .wrappers.history import fresh_history, history_dim, push, stack_history
 
-__all__ = ["INTERFACE_KEYS", "Policy", "PriorState", "baseline_prior", "build_policy", "interface_kwargs",
+__all__ = ["INTERFACE_KEYS", "Policy", "PriorState", "baseline_prior", "carried_controller", "build_policy", "interface_kwargs",
            "load_run", "read_obs_stats", "sha256_of"]
 
 #: env kwargs that change what an observation/action means or when it is taken:
@@ -108,27 +109,40 @@ class PriorState:
         return f"PriorState({getattr(self.controller, 'name', self.controller)!r}, rows={getattr(self.controller, 'rows', None)})"
 
 
-def baseline_prior(spec) -> dict | None:
-    """The checked kwargs (:meth:`BaselinePrior.check_kwargs`) of the spec's :class:`~agents.wrappers.BaselinePrior`, or None.
+def carried_controller(spec) -> tuple | None:
+    """``(class, checked kwargs)`` of the spec's wrapper that holds a baseline with its state
+    (:class:`~agents.wrappers.BaselinePrior`, :class:`~agents.wrappers.IdentifiedPlant`: ``carries_controller``), or
+    None.
 
     Raises
     ------
     PriorError
         More than one, or a wrapper inside it (before it in the list) that transforms observations or actions
-        or holds a history: the baseline must see the raw observation and give the env its action last.
+        or holds a history: the baseline must see the raw observation (and a prior give the env its action last).
     """
     items = normalize_spec(spec)
     at = [i for i, (n, _) in enumerate(items) if getattr(get_wrapper(n), "carries_controller", False)]
     if not at:
         return None
     if len(at) > 1:
-        raise PriorError(f"an env_wrapper spec takes one BaselinePrior, this one has {len(at)}")
-    for name, _ in items[:at[0]]:
-        cls = get_wrapper(name)
-        if hasattr(cls, "transform") or hasattr(cls, "transform_action") or getattr(cls, "stateful", False):
-            raise PriorError(f"BaselinePrior must be the innermost wrapper that touches observations or actions; "
-                             f"{name} is inside it (list it after BaselinePrior)")
-    return BaselinePrior.check_kwargs(**items[at[0]][1])
+        raise PriorError(f"an env_wrapper spec takes one wrapper that carries a baseline (BaselinePrior or "
+                         f"IdentifiedPlant), this one has {len(at)}")
+    name = items[at[0]][0]
+    cls = get_wrapper(name)
+    for inner, _ in items[:at[0]]:
+        c = get_wrapper(inner)
+        if hasattr(c, "transform") or hasattr(c, "transform_action") or getattr(c, "stateful", False):
+            raise PriorError(f"{cls.__name__} must be the innermost wrapper that touches observations or actions; "
+                             f"{inner} is inside it (list it after {cls.__name__})")
+    return cls, cls.check_kwargs(**items[at[0]][1])
+
+
+def baseline_prior(spec) -> dict | None:
+    """The checked kwargs (:meth:`BaselinePrior.check_kwargs`) of the spec's :class:`~agents.wrappers.BaselinePrior`,
+    or None (also for a spec whose baseline is an :class:`~agents.wrappers.IdentifiedPlant`'s); errors as
+    :func:`carried_controller`'s."""
+    carried = carried_controller(spec)
+    return carried[1] if carried is not None and carried[0] is BaselinePrior else None
 
 
 class Policy:
@@ -180,8 +194,12 @@ class Policy:
         self._action_transforms = action_transforms(inside)
         self._outer_action_transforms = action_transforms(outside)
         self.meta = dict(meta or {})
+        carried = carried_controller(wrapper)
         self.prior = baseline_prior(wrapper)   # None, or the BaselinePrior's kwargs
+        #: None, or the IdentifiedPlant's kwargs: a baseline's identified plant appended to the observation
+        self.observer = carried[1] if carried is not None and carried[0] is IdentifiedPlant else None
         self._prior_env = None
+        self._scale_table = None
         self.recurrent = algo in RECURRENT
         # a feed-forward agent pads its network's input itself (_feedforward), so its rows do not depend on the
         # batch size; a recurrent one is padded by the episode loop (its LSTM state is per row)
@@ -197,9 +215,12 @@ class Policy:
         n_model = int(model.observation_space.shape[0])
         self.act_dim = int(model.action_space.shape[0])
         self.obs_dim = raw_obs_dim(wrapper, n_model, self.act_dim)
+        self._net_obs_dim = self.obs_dim   # what predict_network takes: the observer's scales appended
+        if self.observer is not None:
+            self.obs_dim -= IdentifiedPlant.n_features(self.observer)
         self._hist_dim = None   # the size of the observation the history wraps
         if self.history is not None:
-            seen = np.zeros((1, self.obs_dim), np.float32)
+            seen = np.zeros((1, self._net_obs_dim), np.float32)
             for transform in self._transforms:
                 seen = transform(seen)
             self._hist_dim = int(seen.shape[-1])
@@ -238,6 +259,9 @@ class Policy:
         if self.history is not None:
             raise ValueError(f"{self.name}: the network's input of an agent with ObsActionHistory depends on the "
                              f"history: only predict(obs, state, episode_start) gives it")
+        if self.observer is not None:
+            raise ValueError(f"{self.name}: the network's input of an agent with IdentifiedPlant holds the identified "
+                             f"plant, which depends on the episode so far: only predict(obs, state, episode_start) gives it")
         x = np.asarray(obs, dtype=np.float32)
         for transform in self._transforms:
             x = transform(x)
@@ -254,14 +278,17 @@ class Policy:
         """Action(s) in [−1, 1] and the state (:meth:`predict_network`); an agent with a
         :class:`~agents.wrappers.BaselinePrior` adds its baseline's action, the baseline carried in a
         :class:`PriorState` (None: a fresh one, every row started)."""
-        if self.prior is None:
+        carried = self.prior if self.prior is not None else self.observer
+        if carried is None:
             return self.predict_network(obs, state, episode_start, deterministic)
         if state is not None and not isinstance(state, PriorState):
-            raise ValueError(f"{self.name}: the state of an agent with BaselinePrior is the PriorState predict "
-                             f"returned (or None at an episode's start), got {type(state).__name__}")
-        action, inner = self.predict_network(obs, None if state is None else state.inner, episode_start,
-                                             deterministic)
+            raise ValueError(f"{self.name}: the state of an agent with {'BaselinePrior' if self.prior else 'IdentifiedPlant'}"
+                             f" is the PriorState predict returned (or None at an episode's start), got "
+                             f"{type(state).__name__}")
         raw = np.asarray(obs, dtype=np.float32)
+        if raw.ndim not in (1, 2) or raw.shape[-1] != self.obs_dim:
+            raise ValueError(f"{self.name}: observation must have shape ({self.obs_dim},) or (n, {self.obs_dim}), "
+                             f"got {raw.shape}")
         single = raw.ndim == 1
         raw = raw[None] if single else raw
         n = raw.shape[0]
@@ -270,10 +297,20 @@ class Policy:
             if controller is not None and not np.all(self._episode_start(episode_start, n)):
                 raise ValueError(f"{self.name}: the baseline prior holds {controller.rows} rows, got {n}; a batch "
                                  f"of another size must start every row")
-            controller = BaselinePrior.make_controller(self.prior, self._make_prior_env())
+            controller = (BaselinePrior if self.prior is not None else IdentifiedPlant).make_controller(
+                carried, self._make_prior_env())
             start = np.ones(n, bool)
         else:
             start = self._episode_start(episode_start, n).astype(bool)
+        inner = None if state is None else state.inner
+        if self.observer is not None:   # the network acts on the observation with the identified plant appended
+            if self._scale_table is None:
+                self._scale_table = IdentifiedPlant.scale_table(controller)
+            seen = IdentifiedPlant.observe(controller, self._scale_table, raw, start)
+            action, inner = self.predict_network(seen, inner, start, deterministic)
+            action = np.asarray(action, np.float32).reshape(n, self.act_dim)
+            return (action[0] if single else action), PriorState(controller, inner)
+        action, inner = self.predict_network(raw, inner, start, deterministic)
         prior, _ = controller.predict(raw, episode_start=start)
         kw = self.prior
         a = BaselinePrior.combine(prior, np.asarray(action, np.float32).reshape(n, self.act_dim), kw["scale"], raw,
@@ -300,9 +337,9 @@ class Policy:
         and returns the buffers with this step's observation and action pushed in.
         """
         obs = np.asarray(obs, dtype=np.float32)
-        if obs.ndim not in (1, 2) or obs.shape[-1] != self.obs_dim:
-            raise ValueError(f"{self.name}: observation must have shape ({self.obs_dim},) or (n, {self.obs_dim}), "
-                             f"got {obs.shape}")
+        d = self._net_obs_dim
+        if obs.ndim not in (1, 2) or obs.shape[-1] != d:
+            raise ValueError(f"{self.name}: observation must have shape ({d},) or (n, {d}), got {obs.shape}")
         if not np.all(np.isfinite(obs)):
             raise ValueError(f"{self.name}: observation contains NaN or infinity")
         single = obs.ndim == 1

@@ -117,7 +117,7 @@ def test_refusals():
         BaselinePrior(env, controller="arm-mvc")
     with pytest.raises(PriorError, match="innermost"):
         baseline_prior([{"agents.wrappers.PendulumStateFeedback": {"scale": 1.0}}, PRIOR])
-    with pytest.raises(PriorError, match="takes one BaselinePrior"):
+    with pytest.raises(PriorError, match="takes one wrapper that carries a baseline"):
         baseline_prior([PRIOR, PRIOR])
     assert baseline_prior([{"agents.wrappers.RandomizationCurriculum": {}}, PRIOR]) == \
         {"controller": "dip-hybrid-adaptive", "scale": 0.5, "controller_kwargs": {}, "gate": None, "blend": False}

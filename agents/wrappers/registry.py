@@ -7,6 +7,7 @@ import gymnasium as gym
 
 from .curricula import ArmPayloadMix, PendulumStartCurriculum, RandomizationCurriculum
 from .history import HistoryError, ObsActionHistory, check_history_kwargs, history_dim
+from .identification import IdentifiedPlant
 from .observations import ArmFineError, ArmTrackingError, PendulumFineObs
 from .priors import ActionScale, ArmComputedTorque, BaselinePrior, PendulumStateFeedback
 from .rewards import ArmTrackingReward, PendulumAliveBonus
@@ -30,6 +31,7 @@ WRAPPERS = {
     "agents.wrappers.ArmFineError": ArmFineError,
     "agents.wrappers.ObsActionHistory": ObsActionHistory,
     "agents.wrappers.BaselinePrior": BaselinePrior,
+    "agents.wrappers.IdentifiedPlant": IdentifiedPlant,
 }
 
 

@@ -24,6 +24,7 @@ from gymnasium.vector import AutoresetMode, VectorActionWrapper, VectorEnv, Vect
 from gymnasium.vector.utils import batch_space
 
 from .curricula import ArmPayloadMix, PendulumStartCurriculum, RandomizationCurriculum
+from .identification import IdentifiedPlant
 from .history import (HistoryError, ObsActionHistory, check_history_kwargs, check_history_spaces, fresh_history,
                       history_dim, push, stack_history)
 from .nominal import pendulum_lqr_cost_matrix
@@ -33,7 +34,7 @@ from .registry import get_wrapper, normalize_spec
 from .rewards import (ArmTrackingReward, PendulumAliveBonus, check_terminate_deg, pendulum_bonus_sum,
                       pendulum_bonus_terms)
 
-__all__ = ["BATCHED", "NOT_BATCHED", "VectorObsTransform", "VectorActionScale", "VectorPrior", "VectorBaselinePrior",
+__all__ = ["BATCHED", "NOT_BATCHED", "VectorObsTransform", "VectorActionScale", "VectorPrior", "VectorBaselinePrior", "VectorIdentifiedPlant",
            "VectorArmTrackingReward", "VectorPendulumAliveBonus", "VectorPendulumStartCurriculum",
            "VectorRandomizationCurriculum", "VectorObsActionHistory",
            "unbatchable", "apply_vector_wrappers", "reset_rows"]
@@ -172,6 +173,53 @@ class VectorBaselinePrior(VectorWrapper):
             BaselinePrior.combine(prior, actions, kw["scale"], self._obs, kw["gate"], kw["blend"]))
         self._obs = obs
         return obs, r, term, trunc, info
+
+
+class VectorIdentifiedPlant(VectorWrapper):
+    """:class:`IdentifiedPlant` over the batch: one baseline per env, each stepped on its env's rows as the single
+    wrapper steps its own (a batch of one row), so a partial reset starts only the reset envs' baselines and the
+    others are not stepped twice.  The identification is a matrix product per row over the candidates, cheap
+    beside the env; the baselines' batch form is row for row their scalar form (tests/test_baselines_batched.py),
+    so the agent's :class:`agents.policy.Policy`, which carries one baseline over a batch of episodes, sees the
+    same values."""
+
+    def __init__(self, env: VectorEnv, controller: str = "dip-hybrid-adaptive", controller_kwargs: dict | None = None):
+        super().__init__(env)
+        self.single_cls = IdentifiedPlant
+        self.kw = IdentifiedPlant.check_kwargs(controller=controller, controller_kwargs=controller_kwargs)
+        proto = env.unwrapped.proto
+        self.controllers = [IdentifiedPlant.make_controller(self.kw, proto) for _ in range(env.num_envs)]
+        self._table = IdentifiedPlant.scale_table(self.controllers[0])
+        box = env.single_observation_space
+        k = self._table.shape[1]
+        self.single_observation_space = spaces.Box(np.concatenate([box.low, np.full(k, -1.0, np.float32)]),
+                                                   np.concatenate([box.high, np.full(k, 1.0, np.float32)]),
+                                                   dtype=np.float32)
+        self.observation_space = batch_space(self.single_observation_space, env.num_envs)
+        self._out = None
+
+    def _observe(self, obs, rows, start: bool) -> np.ndarray:
+        obs = np.asarray(obs, np.float32).reshape(self.num_envs, -1)
+        out = np.empty((self.num_envs, self.single_observation_space.shape[0]), np.float32) if self._out is None \
+            else self._out.copy()
+        for i in np.flatnonzero(rows):
+            out[i] = IdentifiedPlant.observe(self.controllers[i], self._table, obs[i:i + 1], [start])[0]
+        return out
+
+    def reset(self, *, seed=None, options=None):
+        obs, info = self.env.reset(seed=seed, options=options)
+        rows = reset_rows(self.env, options)
+        if self._out is None and not rows.all():
+            raise ValueError("IdentifiedPlant (batched): a partial reset before the first reset of every env")
+        self._out = self._observe(obs, rows, True)
+        return self._out.copy(), info
+
+    def step(self, actions):
+        if self._out is None:
+            raise RuntimeError("IdentifiedPlant (batched): step() before reset()")
+        obs, r, term, trunc, info = self.env.step(actions)
+        self._out = self._observe(obs, np.ones(self.num_envs, bool), False)
+        return self._out.copy(), r, term, trunc, info
 
 
 class VectorArmTrackingReward(VectorWrapper):
@@ -473,6 +521,7 @@ BATCHED = {
     RandomizationCurriculum: VectorRandomizationCurriculum,
     ObsActionHistory: VectorObsActionHistory,
     BaselinePrior: VectorBaselinePrior,
+    IdentifiedPlant: VectorIdentifiedPlant,
 }
 
 

@@ -1,0 +1,104 @@
+"""What the agent is told about the plant: :class:`IdentifiedPlant` appends the plant a classical identifier has
+chosen to the observation; the network decides the whole action (no prior)."""
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from .priors import BaselinePrior, PriorError
+
+__all__ = ["IdentifiedPlant"]
+
+
+class IdentifiedPlant(gym.Wrapper):
+    """Append the plant scales a baseline's online identification has chosen to the observation.
+
+    ``observation = (raw observation, s − 1)``, ``s`` the plant scales of the candidate the baseline has chosen
+    after this observation (``dip-hybrid-adaptive``: masses and lengths of links 1 and 2, each in 0.7-1.1, so
+    the appended values lie in [−0.3, 0.1]; :mod:`baselines.adaptive`).  The baseline sees every observation of
+    the episode, from its first, and its action is not used: the env gets the network's action (after the
+    spec's other wrappers), so an agent with this wrapper and no prior is a pure agent whose input holds the
+    identified model.  That is the other way "Over the adaptive baseline" (docs/pure-agents.md) names of giving
+    a learned controller the identified plant without the adaptive controller's switching design: as an input,
+    where :class:`BaselinePrior` with ``controller_kwargs={"base": "sfc"}`` gives it as the prior's gain.
+
+    The scales are a function of the observations so far, like a history, so :class:`agents.policy.Policy`
+    carries the baseline as the state of ``predict`` (:class:`agents.policy.PriorState`, one row per episode),
+    as it carries a :class:`BaselinePrior`'s.  It must be the innermost wrapper that touches observations or
+    actions (curricula may be inside it), so that it sees the raw observation.
+
+    Parameters
+    ----------
+    env : gym.Env
+        An env of the baseline's task.
+    controller : str
+        A baseline that identifies the plant: it keeps ``candidates`` (a list of scale dicts) and ``model`` (the
+        chosen candidate's index per row), as :class:`baselines.adaptive.AdaptiveController` does.
+    controller_kwargs : dict, optional
+        Its keyword arguments (``baselines.make``), e.g. ``{"base": "sfc"}``, which skips the switching
+        controller's capture prediction the action would need (the identification is the same).
+    """
+
+    #: the Policy carries this wrapper's baseline as predict's state (:class:`agents.policy.PriorState`)
+    carries_controller = True
+    #: not a prior: the network's action reaches the env unchanged by it (:attr:`PriorWrapper.is_prior`)
+    is_prior = False
+
+    def __init__(self, env: gym.Env, controller: str = "dip-hybrid-adaptive", controller_kwargs: dict | None = None):
+        super().__init__(env)
+        self.kw = self.check_kwargs(controller=controller, controller_kwargs=controller_kwargs)
+        self.controller = self.make_controller(self.kw, env)
+        self._table = self.scale_table(self.controller)
+        box = env.observation_space
+        if not isinstance(box, spaces.Box) or len(box.shape) != 1:
+            raise PriorError(f"IdentifiedPlant needs a flat Box observation, got {box}")
+        k = self._table.shape[1]
+        self.observation_space = spaces.Box(np.concatenate([box.low, np.full(k, -1.0, np.float32)]),
+                                            np.concatenate([box.high, np.full(k, 1.0, np.float32)]), dtype=np.float32)
+
+    @staticmethod
+    def check_kwargs(controller: str = "dip-hybrid-adaptive", controller_kwargs: dict | None = None) -> dict:
+        """The kwargs checked and completed: ``{"controller", "controller_kwargs"}``."""
+        kw = BaselinePrior.check_kwargs(controller=controller, controller_kwargs=controller_kwargs)
+        return {"controller": kw["controller"], "controller_kwargs": kw["controller_kwargs"]}
+
+    @staticmethod
+    def make_controller(kw: dict, env):
+        """The baseline for ``env`` (a single env, or a vector env's prototype); refused by name when it does not
+        identify the plant."""
+        ctrl = BaselinePrior.make_controller(kw, env)
+        if not (hasattr(ctrl, "candidates") and hasattr(ctrl, "model")):
+            raise PriorError(f"IdentifiedPlant controller {kw['controller']!r} does not identify the plant (it has no "
+                             f"candidate plants and chosen model); use dip-hybrid-adaptive")
+        return ctrl
+
+    @staticmethod
+    def scale_table(controller) -> np.ndarray:
+        """The candidates' scales − 1, ``(n_candidates, n_scales)`` float32, the scales in the candidates' order."""
+        keys = list(controller.candidates[0])
+        return (np.array([[c[k] for k in keys] for c in controller.candidates], dtype=np.float64) - 1.0).astype(np.float32)
+
+    @staticmethod
+    def n_features(kw: dict) -> int:
+        """How many values the wrapper appends for its checked kwargs (the baseline's number of plant scales)."""
+        from baselines.adaptive import DEFAULT_SCALES
+        scales = kw.get("controller_kwargs", {}).get("scales")
+        return len(scales if scales is not None else DEFAULT_SCALES)
+
+    @classmethod
+    def observe(cls, controller, table, obs, start) -> np.ndarray:
+        """Observations ``(n, d)`` with the identified scales appended, ``(n, d + k)``: the baseline steps on
+        ``obs`` (rows with ``start`` begin an episode) and its chosen candidates' scales are read."""
+        obs = np.asarray(obs, np.float32)
+        controller.predict(obs, episode_start=np.asarray(start, bool))
+        feats = table[np.atleast_1d(np.asarray(controller.model, dtype=np.int64))]
+        return np.concatenate([obs, feats], axis=-1).astype(np.float32)
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        return self.observe(self.controller, self._table, obs[None], [True])[0], info
+
+    def step(self, action):
+        obs, r, term, trunc, info = self.env.step(action)
+        return self.observe(self.controller, self._table, obs[None], [False])[0], r, term, trunc, info
