@@ -50,12 +50,15 @@ class IdentifiedPlant(gym.Wrapper):
         self.kw = self.check_kwargs(controller=controller, controller_kwargs=controller_kwargs)
         self.controller = self.make_controller(self.kw, env)
         self._table = self.scale_table(self.controller)
-        box = env.observation_space
+        self.observation_space = self.observation_box(env.observation_space, self._table.shape[1])
+
+    @staticmethod
+    def observation_box(box, k: int) -> spaces.Box:
+        """The observation space with ``k`` scales − 1 appended (each in [−1, 1])."""
         if not isinstance(box, spaces.Box) or len(box.shape) != 1:
             raise PriorError(f"IdentifiedPlant needs a flat Box observation, got {box}")
-        k = self._table.shape[1]
-        self.observation_space = spaces.Box(np.concatenate([box.low, np.full(k, -1.0, np.float32)]),
-                                            np.concatenate([box.high, np.full(k, 1.0, np.float32)]), dtype=np.float32)
+        return spaces.Box(np.concatenate([box.low, np.full(k, -1.0, np.float32)]),
+                          np.concatenate([box.high, np.full(k, 1.0, np.float32)]), dtype=np.float32)
 
     @staticmethod
     def check_kwargs(controller: str = "dip-hybrid-adaptive", controller_kwargs: dict | None = None) -> dict:

@@ -190,11 +190,8 @@ class VectorIdentifiedPlant(VectorWrapper):
         proto = env.unwrapped.proto
         self.controllers = [IdentifiedPlant.make_controller(self.kw, proto) for _ in range(env.num_envs)]
         self._table = IdentifiedPlant.scale_table(self.controllers[0])
-        box = env.single_observation_space
-        k = self._table.shape[1]
-        self.single_observation_space = spaces.Box(np.concatenate([box.low, np.full(k, -1.0, np.float32)]),
-                                                   np.concatenate([box.high, np.full(k, 1.0, np.float32)]),
-                                                   dtype=np.float32)
+        self.single_observation_space = IdentifiedPlant.observation_box(env.single_observation_space,
+                                                                        self._table.shape[1])
         self.observation_space = batch_space(self.single_observation_space, env.num_envs)
         self._out = None
 
