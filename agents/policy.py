@@ -276,8 +276,9 @@ class Policy:
 
     def predict(self, obs, state=None, episode_start=None, deterministic=True):
         """Action(s) in [−1, 1] and the state (:meth:`predict_network`); an agent with a
-        :class:`~agents.wrappers.BaselinePrior` adds its baseline's action, the baseline carried in a
-        :class:`PriorState` (None: a fresh one, every row started)."""
+        :class:`~agents.wrappers.BaselinePrior` adds its baseline's action, and one with an
+        :class:`~agents.wrappers.IdentifiedPlant` appends its baseline's identified plant to the observation before
+        the network acts; the baseline is carried in a :class:`PriorState` (None: a fresh one, every row started)."""
         carried = self.prior if self.prior is not None else self.observer
         if carried is None:
             return self.predict_network(obs, state, episode_start, deterministic)

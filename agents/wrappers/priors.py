@@ -312,7 +312,8 @@ class BaselinePrior(gym.Wrapper):
         1)``.  ``controller="dip-sfc"`` with a gate is :class:`PendulumStateFeedback` with the same
         kwargs (tests/test_baseline_prior.py).  The baseline sees every observation, in the gate or not, so
         a controller that identifies the plant keeps identifying it while the network acts.  Without a gate
-        the baseline's action is not saturated first (``clip(b + scale·a, −1, 1)``, as before the option).
+        the baseline's action is not saturated first (``clip(b + scale·a, −1, 1)``: the
+        ppo-res-adaptive recipes' form).
     """
 
     #: the Policy carries this wrapper's baseline as predict's state (:class:`agents.policy.PriorState`)
