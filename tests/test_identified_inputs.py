@@ -1,0 +1,40 @@
+"""eval.tools.identified_inputs on a shipped agent: the claim of docs/pure-agents.md ("The identified plant as a pure
+agent's input") that sac-hist-1f-id's network learned on appended scales whose normalization std is about 0.01-0.02,
+so one 0.1 step of the candidates' grid enters as 4-11 stds, and that under the suite's smallest measurement noise
+the identification leaves the nominal candidate on part of the steps and the agent does not stay upright, where on
+the nominal task it does (measured on seeds 0-2 with 5 episodes each: stds 0.009-0.023; nominal 0.00 off-nominal
+and 5/5 upright; noise 0.18-0.51 off-nominal and 0/5)."""
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+import agents
+from eval.tools import identified_inputs as ii
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def test_seed_1_inputs_and_episodes():
+    pol = agents.load("sac-hist-1f-id-dip-s1")
+    std = ii.feature_scales(pol)
+    assert std.shape == (4,) and np.all((0.005 < std) & (std < 0.03)), std
+    off, up = ii.episode_stats(pol, {}, 1)
+    assert off == 0.0 and up == 1
+    off, up = ii.episode_stats(pol, {"obs_noise": (0.001, 0.01)}, 1)
+    assert off > 0.1 and up == 0, (off, up)
+
+
+def test_cli_refusals():
+    def run(*args):
+        return subprocess.run([sys.executable, "-m", "eval.tools.identified_inputs", *args], cwd=ROOT,
+                              capture_output=True, text=True)
+    r = run("sac-hist-1f-mix-dip-s0", "--episodes", "1")
+    assert r.returncode == 2 and "has no agents.wrappers.IdentifiedPlant" in r.stderr and "Traceback" not in r.stderr
+    r = run("sac-hist-1f-id-dip-s0", "--episodes", "0")
+    assert r.returncode == 2 and "--episodes must be >= 1" in r.stderr
+    r = run("no-such-agent")
+    assert r.returncode == 2 and "unknown agent" in r.stderr
