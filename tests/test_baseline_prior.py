@@ -120,7 +120,8 @@ def test_refusals():
     with pytest.raises(PriorError, match="takes one wrapper that carries a baseline"):
         baseline_prior([PRIOR, PRIOR])
     assert baseline_prior([{"agents.wrappers.RandomizationCurriculum": {}}, PRIOR]) == \
-        {"controller": "dip-hybrid-adaptive", "scale": 0.5, "controller_kwargs": {}, "gate": None, "blend": False}
+        {"controller": "dip-hybrid-adaptive", "scale": 0.5, "controller_kwargs": {}, "gate": None, "blend": False,
+         "floor": 0.0}
     with pytest.raises(PriorError, match="controller_kwargs .*'bse'"):
         BaselinePrior(env, controller_kwargs={"bse": "sfc"})
     with pytest.raises(PriorError, match="base must be 'hybrid' or 'sfc'"):
@@ -131,6 +132,10 @@ def test_refusals():
         BaselinePrior(env, blend=True)
     with pytest.raises(PriorError, match="gate must be None or a number > 0"):
         BaselinePrior(env, gate=0.0)
+    with pytest.raises(PriorError, match="floor must be in"):
+        BaselinePrior(env, gate=3.0, blend=True, floor=1.0)
+    with pytest.raises(PriorError, match="floor > 0 needs blend=True"):
+        BaselinePrior(env, gate=3.0, floor=0.25)
     with pytest.raises(PriorError, match="gate is the pendulum's"):
         BaselinePrior.check_kwargs(controller="arm-mvc", gate=3.0)
     pol = policy([PRIOR], zero=True)
@@ -225,3 +230,18 @@ def test_identified_gain_prior():
     assert abs(float(got[0, 0]) - float(want[0, 0])) > 0.02     # the identified gain differs from it
     with pytest.raises(ValueError, match="needs the observation"):
         BaselinePrior.combine(b_id, zero, 1.0, None, gate=3.0)
+
+
+def test_floor_keeps_the_networks_share_near_upright():
+    """``floor``: the network's share is floor + (1 − floor)(1 − g), so where the gate is nearly 1 a floor of 0.25
+    leaves it about a quarter of its range (the blend alone: 1 − g), and the baseline's part is unchanged."""
+    from agents.wrappers import PendulumStateFeedback
+    x = np.array([[np.pi / 2 + 0.005, -0.005, 0.002, 0.02, -0.03, 0.05]])
+    g = PendulumStateFeedback.gate_of_states(PendulumStateFeedback.states(x), 3.0)[0]
+    b, one, zero = np.array([[0.1]]), np.ones((1, 1)), np.zeros((1, 1))
+    for floor in (0.0, 0.25):
+        base = BaselinePrior.combine(b, zero, 0.5, x, gate=3.0, blend=True, floor=floor)
+        step = BaselinePrior.combine(b, one, 0.5, x, gate=3.0, blend=True, floor=floor) - base
+        assert abs(float(base[0, 0]) - 0.1 * g) < 1e-7
+        assert abs(float(step[0, 0]) - 0.5 * (floor + (1 - floor) * (1 - g))) < 1e-6
+    assert g > 0.95 and 0.5 * 0.25 < float(step[0, 0]) < 0.5 * 0.3

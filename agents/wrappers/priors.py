@@ -310,7 +310,10 @@ class BaselinePrior(gym.Wrapper):
         (x the nominal model's virtual-link state of the observation, :meth:`PendulumStateFeedback.states`),
         and with ``blend`` the network's share by ``1 − g`` too: ``clip(g·sat(b) + (1 − g)·scale·a, −1,
         1)``.  ``controller="dip-sfc"`` with a gate is :class:`PendulumStateFeedback` with the same
-        kwargs (tests/test_baseline_prior.py).  The baseline sees every observation, in the gate or not, so
+        kwargs (tests/test_baseline_prior.py).  ``floor`` (with ``blend``; default 0) keeps that share of the
+        network's authority where the gate is 1: its share is ``floor + (1 − floor)(1 − g)``, so near upright the
+        network can still add up to ``floor·scale`` of the torque limit to the gain.  The baseline sees every
+        observation, in the gate or not, so
         a controller that identifies the plant keeps identifying it while the network acts.  Without a gate
         the baseline's action is not saturated first (``clip(b + scale·a, −1, 1)``: the
         ppo-res-adaptive recipes' form).
@@ -322,10 +325,11 @@ class BaselinePrior(gym.Wrapper):
     is_prior = True
 
     def __init__(self, env: gym.Env, controller: str = "dip-hybrid-adaptive", scale: float = 0.5,
-                 controller_kwargs: dict | None = None, gate: float | None = None, blend: bool = False):
+                 controller_kwargs: dict | None = None, gate: float | None = None, blend: bool = False,
+                 floor: float = 0.0):
         super().__init__(env)
         self.kw = self.check_kwargs(controller=controller, scale=scale, controller_kwargs=controller_kwargs,
-                                    gate=gate, blend=blend)
+                                    gate=gate, blend=blend, floor=floor)
         self.controller = self.make_controller(self.kw, env)
         self._obs = None
         self._start = True
@@ -333,8 +337,9 @@ class BaselinePrior(gym.Wrapper):
     @staticmethod
     def check_kwargs(controller: str = "dip-hybrid-adaptive", scale: float = 0.5,
                      controller_kwargs: dict | None = None, gate: float | None = None,
-                     blend: bool = False) -> dict:
-        """The kwargs checked and completed: ``{"controller", "scale", "controller_kwargs", "gate", "blend"}``."""
+                     blend: bool = False, floor: float = 0.0) -> dict:
+        """The kwargs checked and completed: ``{"controller", "scale", "controller_kwargs", "gate", "blend",
+        "floor"}``."""
         import baselines
         if not isinstance(controller, str) or controller not in baselines.names():
             raise PriorError(f"BaselinePrior controller must be a baseline name, one of {baselines.names()}; "
@@ -354,11 +359,16 @@ class BaselinePrior(gym.Wrapper):
             raise PriorError(f"BaselinePrior blend must be true or false, got {blend!r}")
         if blend and gate is None:
             raise PriorError("BaselinePrior blend=True needs a gate")
+        if isinstance(floor, bool) or not isinstance(floor, (int, float, np.integer, np.floating)) \
+                or not (0.0 <= float(floor) < 1.0):
+            raise PriorError(f"BaselinePrior floor must be in [0, 1), got {floor!r}")
+        if float(floor) > 0 and not blend:
+            raise PriorError("BaselinePrior floor > 0 needs blend=True (it bounds the hand-over's fade)")
         if gate is not None and baselines.env_id_of(controller) != "DoublePendulumBalance-v0":
             raise PriorError(f"BaselinePrior gate is the pendulum's (xᵀPx near upright); {controller!r} runs on "
                              f"{baselines.env_id_of(controller)}")
         return {"controller": controller, "scale": float(scale), "controller_kwargs": dict(controller_kwargs),
-                "gate": None if gate is None else float(gate), "blend": bool(blend)}
+                "gate": None if gate is None else float(gate), "blend": bool(blend), "floor": float(floor)}
 
     @staticmethod
     def make_controller(kw: dict, env):
@@ -377,7 +387,7 @@ class BaselinePrior(gym.Wrapper):
 
     @staticmethod
     def combine(prior: np.ndarray, action: np.ndarray, scale: float, obs: np.ndarray | None = None,
-                gate: float | None = None, blend: bool = False) -> np.ndarray:
+                gate: float | None = None, blend: bool = False, floor: float = 0.0) -> np.ndarray:
         """The env action(s) for the baseline's action(s) ``prior`` and the network's ``action``, both ``(..., n_a)``;
         with a ``gate``, the raw observation(s) ``obs`` the baseline acted on (class docstring)."""
         a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
@@ -390,7 +400,7 @@ class BaselinePrior(gym.Wrapper):
             g = g.reshape(obs.shape[:-1] + (1,))
             b = np.clip(b, -1.0, 1.0) * g
             if blend:
-                a = a * (1.0 - g)
+                a = a * (1.0 - g) if floor == 0 else a * (floor + (1.0 - floor) * (1.0 - g))
         return np.clip(b + float(scale) * a, -1.0, 1.0).astype(np.float32)
 
     def reset(self, **kwargs):
@@ -405,6 +415,6 @@ class BaselinePrior(gym.Wrapper):
         self._start = False
         kw = self.kw
         obs, r, term, trunc, info = self.env.step(
-            self.combine(prior[0], action, kw["scale"], self._obs, kw["gate"], kw["blend"]))
+            self.combine(prior[0], action, kw["scale"], self._obs, kw["gate"], kw["blend"], kw["floor"]))
         self._obs = obs
         return obs, r, term, trunc, info

@@ -148,11 +148,12 @@ class VectorBaselinePrior(VectorWrapper):
     the first step after that env's reset (a partial reset starts only its rows)."""
 
     def __init__(self, env: VectorEnv, controller: str = "dip-hybrid-adaptive", scale: float = 0.5,
-                 controller_kwargs: dict | None = None, gate: float | None = None, blend: bool = False):
+                 controller_kwargs: dict | None = None, gate: float | None = None, blend: bool = False,
+                 floor: float = 0.0):
         super().__init__(env)
         self.single_cls = BaselinePrior
         self.kw = BaselinePrior.check_kwargs(controller=controller, scale=scale, controller_kwargs=controller_kwargs,
-                                             gate=gate, blend=blend)
+                                             gate=gate, blend=blend, floor=floor)
         self.controller = BaselinePrior.make_controller(self.kw, env.unwrapped.proto)
         self._obs = None
         self._start = np.ones(env.num_envs, bool)
@@ -170,7 +171,7 @@ class VectorBaselinePrior(VectorWrapper):
         self._start[:] = False
         kw = self.kw
         obs, r, term, trunc, info = self.env.step(
-            BaselinePrior.combine(prior, actions, kw["scale"], self._obs, kw["gate"], kw["blend"]))
+            BaselinePrior.combine(prior, actions, kw["scale"], self._obs, kw["gate"], kw["blend"], kw["floor"]))
         self._obs = obs
         return obs, r, term, trunc, info
 
