@@ -107,7 +107,10 @@ def test_every_controller_of_the_leaderboard_fails_link_1_and_2_lengths():
     "Identifying the plant") holds link 2 × 1.25 in every episode and link 1 × 0.75 in none, and the residuals
     over it ("Over the adaptive baseline": agents whose BaselinePrior is dip-hybrid-adaptive, its switching design
     or, in ppo-res-hist-1f-id, the gain designed on its identified candidate) hold part of every one of the four,
-    link 1 × 0.75 included."""
+    link 1 × 0.75 included; ppo-res-hist-1f-id-floor (the same prior, the network keeping a share near upright)
+    holds three of them, link 2 × 0.75 in no episode.  sac-hist-1f-id, whose input holds the identified plant but
+    which has no prior, fails all four like the agents that do not identify it ("The identified plant as a pure
+    agent's input")."""
     import agents
     from agents.policy import baseline_prior   # a spec's BaselinePrior kwargs, its defaults filled in (or None)
 
@@ -117,11 +120,15 @@ def test_every_controller_of_the_leaderboard_fails_link_1_and_2_lengths():
     over_adaptive = {g for g, members in agents.groups().items()
                      if (baseline_prior(agents.entry(members[0])["env_wrapper"]) or {}).get("controller")
                      == "dip-hybrid-adaptive"}
-    assert {"ppo-res-adaptive-1f-mix", "ppo-res-adaptive-1f-50hz", "ppo-res-hist-1f-id"} <= over_adaptive
+    assert {"ppo-res-adaptive-1f-mix", "ppo-res-adaptive-1f-50hz", "ppo-res-hist-1f-id", "ppo-res-hist-1f-id-floor"} \
+        <= over_adaptive and "sac-hist-1f-id" not in over_adaptive
     four = ("length1-x0.75", "length1-x1.25", "length2-x0.75", "length2-x1.25")
+    all_four = {"ppo-res-adaptive-1f-mix", "ppo-res-adaptive-1f-50hz", "ppo-res-hist-1f-id"}
     for ctrl, row in table.items():
-        if ctrl in over_adaptive:
+        if ctrl in all_four:
             assert all(row[n] > 0.0 for n in four), ctrl
+        elif ctrl in over_adaptive:
+            assert sum(row[n] > 0.0 for n in four) >= 3, ctrl
         elif ctrl != "dip-hybrid-adaptive":
             assert all(row[n] == 0.0 for n in four), ctrl
     ada = table["dip-hybrid-adaptive"]
