@@ -1,9 +1,9 @@
 """eval.tools.identified_inputs on a shipped agent: the claim of docs/pure-agents.md ("The identified plant as a pure
 agent's input") that sac-hist-1f-id's network learned on appended scales whose normalization std is about 0.01-0.02,
 so one 0.1 step of the candidates' grid enters as 4-11 stds, and that under the suite's smallest measurement noise
-the identification leaves the nominal candidate on part of the steps and the agent does not stay upright, where on
-the nominal task it does (measured on seeds 0-2 with 5 episodes each: stds 0.009-0.023; nominal 0.00 off-nominal
-and 5/5 upright; noise 0.18-0.51 off-nominal and 0/5)."""
+the identification leaves the nominal candidate on part of the steps and the agent does not balance, where on the
+nominal task it does (measured on seeds 0-2 with 5 episodes each: stds 0.009-0.023; nominal 0.00 off-nominal and
+5/5 balanced; noise 0.22-0.50 off-nominal and 0/5)."""
 from __future__ import annotations
 
 import subprocess
@@ -22,10 +22,10 @@ def test_seed_1_inputs_and_episodes():
     pol = agents.load("sac-hist-1f-id-dip-s1")
     std = ii.feature_scales(pol)
     assert std.shape == (4,) and np.all((0.005 < std) & (std < 0.03)), std
-    off, up = ii.episode_stats(pol, {}, 1)
-    assert off == 0.0 and up == 1
-    off, up = ii.episode_stats(pol, {"obs_noise": (0.001, 0.01)}, 1)
-    assert off > 0.1 and up == 0, (off, up)
+    off, balanced = ii.episode_stats(pol, {}, 1)
+    assert off == 0.0 and balanced == 1
+    off, balanced = ii.episode_stats(pol, {"obs_noise": (0.001, 0.01)}, 1)
+    assert off > 0.1 and balanced == 0, (off, balanced)
 
 
 def test_cli_refusals():

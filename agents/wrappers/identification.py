@@ -89,8 +89,8 @@ class IdentifiedPlant(gym.Wrapper):
         scales = kw.get("controller_kwargs", {}).get("scales")
         return len(scales if scales is not None else DEFAULT_SCALES)
 
-    @classmethod
-    def observe(cls, controller, table, obs, start) -> np.ndarray:
+    @staticmethod
+    def observe(controller, table, obs, start) -> np.ndarray:
         """Observations ``(n, d)`` with the identified scales appended, ``(n, d + k)``: the baseline steps on
         ``obs`` (rows with ``start`` begin an episode) and its chosen candidates' scales are read."""
         obs = np.asarray(obs, np.float32)

@@ -10,8 +10,7 @@ prints, per agent:
 * per condition (the nominal task and the measurement noise 0.001 rad, 0.01 rad/s, the robustness suite's smallest;
   ``--noise`` sets it), over ``--episodes`` episodes from the tuning seeds 3000, 3001, ... (never the evaluation
   seeds of ``eval/seeds.json``): the fraction of steps on which the identification is off the nominal candidate, and
-  how many episodes end upright (|θ1 − 90°| < 9.5° over the last 10 s of a 15 s episode, the suite's balanced band
-  without its stop margin).
+  how many episodes are balanced (the suites' success over the env's 20 s episode, :mod:`envs.scoring`).
 
 It answers why such an agent can lose conditions whose plant is nominal: when noise moves the identification off
 the nominal candidate, the network gets inputs many training stds away from what it mostly saw.
@@ -27,7 +26,6 @@ import numpy as np
 __all__ = ["IdentifiedInputsError", "feature_scales", "episode_stats", "main"]
 
 TUNING_SEED = 3000
-UPRIGHT_DEG = 9.5
 
 
 class IdentifiedInputsError(ValueError):
@@ -51,28 +49,40 @@ def feature_scales(policy) -> np.ndarray:
     return np.asarray(policy._std[d:d + k], dtype=np.float64)
 
 
-def episode_stats(policy, env_kwargs: dict, episodes: int, seconds: float = 15.0) -> tuple[float, int]:
-    """(mean fraction of steps off the nominal candidate, episodes upright over their last 10 s) for the agent on
-    ``env_kwargs`` (its own control rate), ``episodes`` episodes from the tuning seeds."""
-    from envs.episode import PENDULUM_ID, make_env
+class _Counting:
+    """The agent with a count of the steps its identification spends off the nominal candidate (its episodes'
+    first row; the episode loop's padding rows copy it)."""
+
+    def __init__(self, policy):
+        self.policy, self.off, self.steps = policy, 0, 0
+
+    def __getattr__(self, name):
+        return getattr(self.policy, name)
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        action, state = self.policy.predict(obs, state, episode_start, deterministic)
+        ctrl = state.controller
+        self.off += int(np.asarray(ctrl.model).ravel()[0] != ctrl.start_model)
+        self.steps += 1
+        return action, state
+
+
+def episode_stats(policy, env_kwargs: dict, episodes: int) -> tuple[float, int]:
+    """(mean fraction of steps off the nominal candidate, episodes balanced) for the agent on ``env_kwargs`` (its own
+    control rate, the env's episode length), ``episodes`` episodes from the tuning seeds; *balanced* is the suites'
+    success (:func:`envs.scoring.pendulum_metrics`, SPEC section 2), each episode run by the one episode loop
+    (:func:`envs.episode.rollout`)."""
+    from envs.episode import PENDULUM_ID, make_env, rollout
+    from envs.scoring import pendulum_metrics
     _observer(policy)
-    kw = {"engine": "analytic", **policy.env_kwargs, "episode_s": seconds, **env_kwargs}
-    off, upright = [], 0
+    kw = {"engine": "analytic", **policy.env_kwargs, **env_kwargs}
+    off, balanced = [], 0
     for i in range(episodes):
-        env = make_env(PENDULUM_ID, kw)
-        o, _ = env.reset(seed=TUNING_SEED + i)
-        n_judged = int(round(10.0 / env.unwrapped.dt))
-        state, k, dev = None, 0, []
-        for t in range(env.unwrapped.max_steps):
-            a, state = policy.predict(o, state, episode_start=(t == 0))
-            k += int(np.asarray(state.controller.model)[0] != state.controller.start_model)
-            o, _, te, tr, _ = env.step(a)
-            dev.append(abs(np.degrees(o[0]) - 90.0))
-            if te or tr:
-                break
-        off.append(k / (t + 1))
-        upright += int(len(dev) >= n_judged and max(dev[-n_judged:]) < UPRIGHT_DEG)
-    return float(np.mean(off)), upright
+        counting = _Counting(policy)
+        trace, _ = rollout(make_env(PENDULUM_ID, kw), counting, TUNING_SEED + i)
+        off.append(counting.off / max(counting.steps, 1))
+        balanced += int(pendulum_metrics(trace)["success"] > 0)
+    return float(np.mean(off)), balanced
 
 
 def main(argv=None) -> int:
@@ -94,8 +104,8 @@ def main(argv=None) -> int:
         unknown = [n for n in names if n not in agents.names()]
         if unknown:
             raise IdentifiedInputsError(f"unknown agent(s) {unknown}")
-        print("| agent | std of the appended values | a 0.1 step in stds | nominal: off-nominal, upright | "
-              f"noise {args.noise[0]:g} rad, {args.noise[1]:g} rad/s: off-nominal, upright |")
+        print("| agent | std of the appended values | a 0.1 step in stds | nominal: off-nominal, balanced | "
+              f"noise {args.noise[0]:g} rad, {args.noise[1]:g} rad/s: off-nominal, balanced |")
         print("|---|---|---|---|---|")
         for name in names:
             pol = agents.load(name)
