@@ -306,7 +306,7 @@ class Policy:
         inner = None if state is None else state.inner
         if self.observer is not None:   # the network acts on the observation with the identified plant appended
             if self._scale_table is None:
-                self._scale_table = IdentifiedPlant.scale_table(controller)
+                self._scale_table = IdentifiedPlant.scale_table(controller, self.observer["encoding_std"])
             seen = IdentifiedPlant.observe(controller, self._scale_table, raw, start)
             action, inner = self.predict_network(seen, inner, start, deterministic)
             action = np.asarray(action, np.float32).reshape(n, self.act_dim)

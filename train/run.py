@@ -40,7 +40,7 @@ from .checkpoints import Checkpoints, latest_checkpoint, save_checkpoint, save_f
 
 __all__ = ["TrainArgs", "TrainError", "RunResult", "run_engine", "train", "make_config", "make_envs", "make_model",
            "make_callbacks", "learn", "save", "default_eval_schedule", "eval_command", "check_seed", "steps_run",
-           "latest_checkpoint", "save_checkpoint", "choose_vec", "build_vec_env", "ENV_SHORT", "TRAIN_SEED_STRIDE",
+           "latest_checkpoint", "save_checkpoint", "choose_vec", "build_vec_env", "pin_fixed_dims", "ENV_SHORT", "TRAIN_SEED_STRIDE",
            "EVAL_ENV_SEED_OFFSET", "DEFAULT_VEC", "EVAL_LOG"]
 
 ENV_SHORT = {"DoublePendulumBalance-v0": "dip", "TwoLinkArmTracking-v0": "arm"}
@@ -269,8 +269,25 @@ def build_vec_env(env_id, env_kwargs, wrapper, n_envs, seed, normalize, gamma, t
             kw.setdefault("gamma", gamma)
             if not training:
                 kw.update(training=False, norm_reward=False)
+            inner = venv
             venv = VecNormalize(venv, **kw)
+            pin_fixed_dims(venv, inner)
     return venv
+
+
+def pin_fixed_dims(venv, inner) -> tuple[int, ...]:
+    """Give the new VecNormalize ``venv`` a :class:`agents.normalization.PinnedMeanStd` when ``inner``'s wrappers
+    encode entries with a fixed scale (:func:`agents.normalization.fixed_obs_dims`; e.g. IdentifiedPlant's
+    ``encoding_std``), so its statistics, saved with the model, keep mean 0 and variance 1 there; the pinned
+    indices (empty: nothing changed)."""
+    from agents.normalization import PinnedMeanStd, fixed_obs_dims
+    base = inner.envs[0] if hasattr(inner, "envs") else getattr(inner, "venv", None)
+    if base is None:
+        raise TrainError(f"cannot read the wrappers of a {type(inner).__name__} (a DummyVecEnv or BatchedVecEnv)")
+    dims = fixed_obs_dims(base)
+    if dims and getattr(venv, "norm_obs", False):
+        venv.obs_rms = PinnedMeanStd(venv.obs_rms.mean.shape, dims)
+    return dims
 
 
 def choose_vec(env_id: str, env_kwargs: dict, wrapper, requested: str | None) -> tuple[str, dict, str | None]:

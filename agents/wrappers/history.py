@@ -19,7 +19,7 @@ import numpy as np
 from gymnasium import spaces
 
 __all__ = ["ObsActionHistory", "HistoryError", "HISTORY_DEFAULTS", "check_history_kwargs", "check_history_spaces",
-           "history_dim", "fresh_history", "push", "stack_history"]
+           "history_dim", "history_fixed_dims", "fresh_history", "push", "stack_history"]
 
 
 class HistoryError(ValueError):
@@ -60,6 +60,16 @@ def check_history_kwargs(**kwargs) -> tuple[int, int]:
 def history_dim(obs_dim: int, act_dim: int, obs_steps: int, action_steps: int) -> int:
     """The size of the observation with the history: ``(1 + obs_steps)·obs_dim + action_steps·act_dim``."""
     return (1 + obs_steps) * obs_dim + action_steps * act_dim
+
+
+def history_fixed_dims(dims, obs_dim: int, obs_steps: int) -> tuple[int, ...]:
+    """Where entries ``dims`` of the wrapped observation (``obs_dim`` values) are after the history: their copy in
+    each of ``o_t, o_{t-1} … o_{t-k}`` (:func:`stack_history`), sorted."""
+    dims = [int(d) for d in dims]
+    bad = [d for d in dims if not 0 <= d < obs_dim]
+    if bad:
+        raise HistoryError(f"entries {bad} are not in a {obs_dim}-value observation")
+    return tuple(sorted(d + j * obs_dim for j in range(1 + obs_steps) for d in dims))
 
 
 def fresh_history(obs: np.ndarray, obs_steps: int, action_steps: int, act_dim: int):
@@ -145,6 +155,10 @@ class ObsActionHistory(gym.Wrapper):
         n = history_dim(self.n_obs, self.n_act, self.obs_steps, self.action_steps)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float32)
         self._obs = self._obs_prev = self._act_prev = None
+
+    def map_fixed_dims(self, dims) -> tuple[int, ...]:
+        """Where the inner observation's entries ``dims`` are in this one (every copy, :func:`history_fixed_dims`)."""
+        return history_fixed_dims(dims, self.n_obs, self.obs_steps)
 
     def reset(self, **kwargs):
         obs, info = self.env.reset(**kwargs)

@@ -38,6 +38,13 @@ class IdentifiedPlant(gym.Wrapper):
     controller_kwargs : dict, optional
         Its keyword arguments (``baselines.make``), e.g. ``{"base": "sfc"}``, which skips the switching
         controller's capture prediction the action would need (the identification is the same).
+    encoding_std : float, optional
+        A fixed scale for the appended values: ``(s − 1) / encoding_std`` is appended, and the entries are declared
+        to the training's observation normalization as already scaled (``own_fixed_dims``;
+        :mod:`agents.normalization`), so VecNormalize leaves them alone (mean 0, variance 1 in its statistics).
+        None (default): ``s − 1``, normalized by its spread over training like every other entry, which on a task
+        whose plant is mostly nominal is tiny (a 0.1 step then reaches the network at 4-11 training stds:
+        docs/pure-agents.md).  With 0.1, one step of the candidates' grid is one unit.
     """
 
     #: the Policy carries this wrapper's baseline as predict's state (:class:`agents.policy.PriorState`)
@@ -45,26 +52,48 @@ class IdentifiedPlant(gym.Wrapper):
     #: not a prior: the network's action reaches the env unchanged by it (:attr:`PriorWrapper.is_prior`)
     is_prior = False
 
-    def __init__(self, env: gym.Env, controller: str = "dip-hybrid-adaptive", controller_kwargs: dict | None = None):
+    def __init__(self, env: gym.Env, controller: str = "dip-hybrid-adaptive", controller_kwargs: dict | None = None,
+                 encoding_std: float | None = None):
         super().__init__(env)
-        self.kw = self.check_kwargs(controller=controller, controller_kwargs=controller_kwargs)
+        self.kw = self.check_kwargs(controller=controller, controller_kwargs=controller_kwargs,
+                                    encoding_std=encoding_std)
         self.controller = self.make_controller(self.kw, env)
-        self._table = self.scale_table(self.controller)
-        self.observation_space = self.observation_box(env.observation_space, self._table.shape[1])
+        self._table = self.scale_table(self.controller, self.kw["encoding_std"])
+        self._n_in = int(env.observation_space.shape[0])
+        self.observation_space = self.observation_box(env.observation_space, self._table.shape[1],
+                                                      self.kw["encoding_std"])
 
     @staticmethod
-    def observation_box(box, k: int) -> spaces.Box:
-        """The observation space with ``k`` scales − 1 appended (each in [−1, 1])."""
+    def observation_box(box, k: int, encoding_std: float | None = None) -> spaces.Box:
+        """The observation space with ``k`` scales − 1 appended (each in [−1, 1], over ``encoding_std`` if given)."""
         if not isinstance(box, spaces.Box) or len(box.shape) != 1:
             raise PriorError(f"IdentifiedPlant needs a flat Box observation, got {box}")
-        return spaces.Box(np.concatenate([box.low, np.full(k, -1.0, np.float32)]),
-                          np.concatenate([box.high, np.full(k, 1.0, np.float32)]), dtype=np.float32)
+        b = 1.0 if encoding_std is None else 1.0 / encoding_std
+        return spaces.Box(np.concatenate([box.low, np.full(k, -b, np.float32)]),
+                          np.concatenate([box.high, np.full(k, b, np.float32)]), dtype=np.float32)
 
     @staticmethod
-    def check_kwargs(controller: str = "dip-hybrid-adaptive", controller_kwargs: dict | None = None) -> dict:
-        """The kwargs checked and completed: ``{"controller", "controller_kwargs"}``."""
+    def check_kwargs(controller: str = "dip-hybrid-adaptive", controller_kwargs: dict | None = None,
+                     encoding_std: float | None = None) -> dict:
+        """The kwargs checked and completed: ``{"controller", "controller_kwargs", "encoding_std"}``."""
         kw = BaselinePrior.check_kwargs(controller=controller, controller_kwargs=controller_kwargs)
-        return {"controller": kw["controller"], "controller_kwargs": kw["controller_kwargs"]}
+        if encoding_std is not None:
+            if isinstance(encoding_std, bool) or not isinstance(encoding_std, (int, float)) or not (
+                    np.isfinite(encoding_std) and encoding_std > 0):
+                raise PriorError(f"IdentifiedPlant encoding_std must be None or a finite number > 0, "
+                                 f"got {encoding_std!r}")
+            encoding_std = float(encoding_std)
+        return {"controller": kw["controller"], "controller_kwargs": kw["controller_kwargs"],
+                "encoding_std": encoding_std}
+
+    @staticmethod
+    def appended_dims(n_in: int, k: int, encoding_std: float | None) -> tuple[int, ...]:
+        """Indices of the appended values in the wrapped observation when they have a fixed scale, else ()."""
+        return tuple(range(n_in, n_in + k)) if encoding_std is not None else ()
+
+    def own_fixed_dims(self) -> tuple[int, ...]:
+        """The entries this wrapper scales itself (``encoding_std``), for :func:`agents.normalization.fixed_obs_dims`."""
+        return self.appended_dims(self._n_in, self._table.shape[1], self.kw["encoding_std"])
 
     @staticmethod
     def make_controller(kw: dict, env):
@@ -77,10 +106,14 @@ class IdentifiedPlant(gym.Wrapper):
         return ctrl
 
     @staticmethod
-    def scale_table(controller) -> np.ndarray:
-        """The candidates' scales − 1, ``(n_candidates, n_scales)`` float32, the scales in the candidates' order."""
+    def scale_table(controller, encoding_std: float | None = None) -> np.ndarray:
+        """The candidates' scales − 1 (over ``encoding_std`` if given), ``(n_candidates, n_scales)`` float32, the
+        scales in the candidates' order."""
         keys = list(controller.candidates[0])
-        return (np.array([[c[k] for k in keys] for c in controller.candidates], dtype=np.float64) - 1.0).astype(np.float32)
+        table = np.array([[c[k] for k in keys] for c in controller.candidates], dtype=np.float64) - 1.0
+        if encoding_std is not None:
+            table = table / encoding_std
+        return table.astype(np.float32)
 
     @staticmethod
     def n_features(kw: dict) -> int:

@@ -26,7 +26,7 @@ from gymnasium.vector.utils import batch_space
 from .curricula import ArmPayloadMix, PendulumStartCurriculum, RandomizationCurriculum
 from .identification import IdentifiedPlant
 from .history import (HistoryError, ObsActionHistory, check_history_kwargs, check_history_spaces, fresh_history,
-                      history_dim, push, stack_history)
+                      history_dim, history_fixed_dims, push, stack_history)
 from .nominal import pendulum_lqr_cost_matrix
 from .observations import ArmFineError, ArmTrackingError, PendulumFineObs
 from .priors import ActionScale, ArmComputedTorque, BaselinePrior, PendulumStateFeedback
@@ -184,17 +184,24 @@ class VectorIdentifiedPlant(VectorWrapper):
     so the agent's :class:`agents.policy.Policy`, which carries one baseline over a batch of episodes, sees the
     same values."""
 
-    def __init__(self, env: VectorEnv, controller: str = "dip-hybrid-adaptive", controller_kwargs: dict | None = None):
+    def __init__(self, env: VectorEnv, controller: str = "dip-hybrid-adaptive", controller_kwargs: dict | None = None,
+                 encoding_std: float | None = None):
         super().__init__(env)
         self.single_cls = IdentifiedPlant
-        self.kw = IdentifiedPlant.check_kwargs(controller=controller, controller_kwargs=controller_kwargs)
+        self.kw = IdentifiedPlant.check_kwargs(controller=controller, controller_kwargs=controller_kwargs,
+                                               encoding_std=encoding_std)
         proto = env.unwrapped.proto
         self.controllers = [IdentifiedPlant.make_controller(self.kw, proto) for _ in range(env.num_envs)]
-        self._table = IdentifiedPlant.scale_table(self.controllers[0])
+        self._table = IdentifiedPlant.scale_table(self.controllers[0], self.kw["encoding_std"])
+        self._n_in = int(env.single_observation_space.shape[0])
         self.single_observation_space = IdentifiedPlant.observation_box(env.single_observation_space,
-                                                                        self._table.shape[1])
+                                                                        self._table.shape[1], self.kw["encoding_std"])
         self.observation_space = batch_space(self.single_observation_space, env.num_envs)
         self._out = None
+
+    def own_fixed_dims(self) -> tuple[int, ...]:
+        """As :meth:`IdentifiedPlant.own_fixed_dims`."""
+        return IdentifiedPlant.appended_dims(self._n_in, self._table.shape[1], self.kw["encoding_std"])
 
     def _observe(self, obs, rows, start: bool) -> np.ndarray:
         obs = np.asarray(obs, np.float32).reshape(self.num_envs, -1)
@@ -482,6 +489,10 @@ class VectorObsActionHistory(VectorWrapper):
         self._obs = None
         self._obs_prev = np.zeros((env.num_envs, self.obs_steps, self.n_obs), np.float32)
         self._act_prev = np.zeros((env.num_envs, self.action_steps, self.n_act), np.float32)
+
+    def map_fixed_dims(self, dims) -> tuple[int, ...]:
+        """As :meth:`ObsActionHistory.map_fixed_dims`."""
+        return history_fixed_dims(dims, self.n_obs, self.obs_steps)
 
     def reset(self, *, seed=None, options=None):
         obs, info = self.env.reset(seed=seed, options=options)

@@ -5,8 +5,9 @@ scales its baseline's online identification has chosen, minus 1, to every observ
 the frozen observation normalization of training (VecNormalize: (x − mean) / std, clipped at ± clip).  The tool
 prints, per agent:
 
-* the normalization's std of each appended value, and how many stds a scale 0.1 off nominal (one step of the
-  candidates' grid) enters the network as: the inputs' scale the network learned on;
+* the normalization's std of each appended value (times the wrapper's ``encoding_std``, if it has one), and how many
+  stds a scale 0.1 off nominal (one step of the candidates' grid) enters the network as: the inputs' scale the
+  network learned on;
 * per condition (the nominal task and the measurement noise 0.001 rad, 0.01 rad/s, the robustness suite's smallest;
   ``--noise`` sets it), over ``--episodes`` episodes from the tuning seeds 3000, 3001, ... (never the evaluation
   seeds of ``eval/seeds.json``): the fraction of steps on which the identification is off the nominal candidate, and
@@ -39,14 +40,17 @@ def _observer(policy):
 
 
 def feature_scales(policy) -> np.ndarray:
-    """The normalization std of each appended value of the agent's current observation, ``(k,)`` (ones without
-    normalization)."""
+    """How much one unit of each appended scale − 1 is divided by before the network sees it, ``(k,)``: the
+    normalization's std of the entry of the agent's current observation, times the wrapper's ``encoding_std`` when
+    it has one (its entries are then pinned at variance 1, :mod:`agents.normalization`); ones without either."""
     from agents.wrappers import IdentifiedPlant
-    k = IdentifiedPlant.n_features(_observer(policy))
+    kw = _observer(policy)
+    k = IdentifiedPlant.n_features(kw)
     d = policy.obs_dim
+    enc = 1.0 if kw.get("encoding_std") is None else float(kw["encoding_std"])
     if policy._mean is None:
-        return np.ones(k)
-    return np.asarray(policy._std[d:d + k], dtype=np.float64)
+        return np.full(k, enc)
+    return np.asarray(policy._std[d:d + k], dtype=np.float64) * enc
 
 
 class _Counting:
