@@ -6,6 +6,11 @@ Numbers measured with ``python -m eval.tools.disturbance_margins`` on the nomina
 0.671 N·m (under its 1 N·m); the full model's orbit (harmonic balance) agrees: 0.0132 / 0.0716 / 0.3144 N·m,
 servo 0.080 / 0.202 / 0.689 N·m.  The servo runs out before the motor: at 4 Hz and 1.5× / 2× (36°, 48°) it
 needs 1.007 / 1.342 N·m (1.066 / 1.478 in the full model), while the motor needs 0.47 / 0.63 N·m.
+
+The closed loop of the nominal gain k(0) (dip-sfc, the residual agents' prior), θ3 as its input: |Θ1/θ3| =
+0.007 / 0.158 / 0.420 / 0.578 at 0.1 / 0.5 / 1 / 2 Hz, so 24° at 1 Hz swings θ1 by 10.07° (past 9.5°) and the
+prior's gate falls to 0.28 (below 0.5 for 38 % of a cycle); the θ3 feedforward designed at 1 Hz (0.3437 θ3 +
+0.0839 θ̇3) removes that swing.  Checked against a time integration of the linear closed loop.
 """
 import json
 import math
@@ -129,24 +134,119 @@ def test_the_cli(tmp_path):
     lines = r.stdout.splitlines()
     row = next(ln for ln in lines if ln.startswith("| 1× (24°) | 1 |"))
     assert "| 0.0132 | 0.7 % | 4.72 | 0.079 | yes |" in row
-    assert sum(ln.startswith("| ") and "×" in ln and "amplitude" not in ln for ln in lines) == 35
+    assert sum(ln.startswith("| ") and "×" in ln and "amplitude" not in ln for ln in lines) == 70   # 2 tables
+    row = next(ln for ln in lines if ln.startswith("| 1× (24°) | 1 | 0.420 |"))
+    assert "| 10.07 | **no** |" in row and row.endswith("| 0.00 | yes |")
     assert lines[-1].startswith("35 rows, ") and lines[-1].endswith(" CPU s")
-    assert float(lines[-1].split()[2]) < 2.0
+    assert float(lines[-1].split()[2]) < 4.0          # about 1 s, + 1.7 s if python-control (the gate's P) is new
     doc = json.loads(out.read_text())
-    assert len(doc["rows"]) == 35 and doc["torque_limit"] == 2.0
+    assert len(doc["rows"]) == 35 and doc["torque_limit"] == 2.0 and len(doc["closed_loop"]["rows"]) == 35
+    assert len(doc["closed_loop"]["poles"]) == 4 and doc["closed_loop"]["feedforward"][0] == pytest.approx(0.3437, abs=1e-4)
     one = next(x for x in doc["rows"] if x["amplitude_scale"] == 1.0 and x["frequency_hz"] == 1.0)
     assert one["tau2"] == pytest.approx(0.0132, rel=2e-3)
     r = run_here("eval.tools.disturbance_margins", "--amplitudes", "1", "--frequencies", "2", "4",
                  "--theta1-bound-deg", "2")
     assert r.returncode == 0 and "least τ2, θ1 within ±2°" in r.stdout and "| 1× (24°) | 4 |" in r.stdout
+    r = run_here("eval.tools.disturbance_margins", "--sections", "closed-loop", "--amplitudes", "1", "--frequencies", "1")
+    assert r.returncode == 0 and "least τ2" not in r.stdout and "Closed loop" in r.stdout, r.stderr
     for args, msg in ((("--frequencies", "0"), "--frequencies must be finite numbers > 0 Hz"),
                       (("--frequencies", "1", "-2"), "--frequencies must be finite numbers > 0 Hz"),
                       (("--amplitudes", "-0.5"), "--amplitudes must be finite scales >= 0"),
                       (("--theta1-bound-deg", "0"), "--theta1-bound-deg must be in (0, 10)"),
-                      (("--theta1-bound-deg", "10"), "--theta1-bound-deg must be in (0, 10)")):
+                      (("--theta1-bound-deg", "10"), "--theta1-bound-deg must be in (0, 10)"),
+                      (("--gate", "0"), "--gate must be a finite number > 0"),
+                      (("--ff-design-hz", "-1"), "--ff-design-hz must be a finite number > 0 Hz"),
+                      (("--sections", "none"), "invalid choice")):
         r = run_here("eval.tools.disturbance_margins", *args)
         assert r.returncode == 2 and msg in r.stderr and "Traceback" not in r.stderr, args
     with pytest.raises(dm.DisturbanceMarginsError, match="frequency must be"):
         dm.margins(24.0, -1.0)
     with pytest.raises(dm.DisturbanceMarginsError, match="theta1 bound"):
         dm.margins(24.0, 1.0, theta1_bound_deg=12.0)
+    with pytest.raises(dm.DisturbanceMarginsError, match="gate must be"):
+        dm.closed_loop(24.0, 1.0, gate=-3.0)
+
+
+def _simulated_orbit(amplitude_deg, frequency_hz, feedforward=(0.0, 0.0), periods=6):
+    """The linear closed loop integrated in time (scipy), from rest, θ3 = d sin ωt: built here from the chain's
+    M, C, friction, the baseline's design gain and eq. 9's κ, not from the tool.  Returns the last two periods'
+    (amplitudes of Δθ1, θ2 and τ2 by a sine fit, the observations (θ1..θ̇3) at 360 times of the last period)."""
+    from scipy.integrate import solve_ivp
+    from baselines.design import pendulum_sfc_gain
+    from envs.models import virtual_link_constants
+    p = PendulumParams()
+    M, _, C = CHAIN.linearize(dm.UPRIGHT)
+    F, K = np.diag(CHAIN.friction), pendulum_sfc_gain(p, 0.0)[0]
+    C1, C2, C3 = virtual_link_constants(p)
+    kn = (C1 * C3 + C1 * C2) / (C2 + C3) ** 2
+    w, d = 2 * math.pi * frequency_hz, math.radians(amplitude_deg)
+
+    def tau2(t, z):
+        q3, qd3 = d * math.sin(w * t), d * w * math.cos(w * t)
+        return -K @ [z[0], z[2], z[1] + kn * q3, z[3] + kn * qd3] + feedforward[0] * q3 + feedforward[1] * qd3
+
+    def rhs(t, z):
+        q3, qdd3 = d * math.sin(w * t), -d * w**2 * math.sin(w * t)
+        f = np.array([0.0, tau2(t, z)]) - C[:2, :2] @ z[:2] - F[:2, :2] @ z[2:] - C[:2, 2] * q3 - M[:2, 2] * qdd3
+        return np.concatenate([z[2:], np.linalg.solve(M[:2, :2], f)])
+
+    T = periods / frequency_hz
+    t = T - 2 / frequency_hz + np.arange(720) / 360 / frequency_hz
+    z = solve_ivp(rhs, (0, T), np.zeros(4), t_eval=t, rtol=1e-10, atol=1e-12, method="DOP853").y
+    basis = np.stack([np.sin(w * t), np.cos(w * t), np.ones_like(t)], axis=1)
+    amp = [math.hypot(*np.linalg.lstsq(basis, v, rcond=None)[0][:2])
+           for v in (z[0], z[1], [tau2(ti, zi) for ti, zi in zip(t, z.T)])]
+    last = slice(360, 720)
+    obs = np.stack([z[0, last] + math.pi / 2, z[1, last], d * np.sin(w * t[last]),
+                    z[2, last], z[3, last], d * w * np.cos(w * t[last])], axis=1)
+    return (math.degrees(amp[0]), math.degrees(amp[1]), amp[2]), obs
+
+
+def test_the_closed_loop_orbit_is_the_time_simulations():
+    """24° at 1 Hz: the phasor orbit's Δθ1, θ2, τ2 amplitudes within 1 % of the integrated linear loop's
+    (measured: within 1e-10), the gate minimum along the simulated orbit (the agents' own gate of its observations)
+    within 1e-3 (2e-13); and the numbers of the diagnosis: |Θ1/θ3| 0.420 (10.07° > 9.5°), gate min 0.28, 38 % below 0.5."""
+    from agents.wrappers import PendulumStateFeedback as PSF
+    r = dm.closed_loop(24.0, 1.0)
+    (th1, th2, tau2), obs = _simulated_orbit(24.0, 1.0)
+    assert r["dtheta1_deg"] == pytest.approx(th1, rel=1e-2) and r["gain"] == pytest.approx(th1 / 24.0, rel=1e-2)
+    assert r["theta2_deg"] == pytest.approx(th2, rel=1e-2) and r["tau2"] == pytest.approx(tau2, rel=1e-2)
+    assert r["gate_min"] == pytest.approx(PSF.gate_of_states(PSF.states(obs), 3.0).min(), abs=1e-3)
+    assert r["gain"] == pytest.approx(0.420, abs=1e-3) and r["dtheta1_deg"] == pytest.approx(10.07, abs=0.01)
+    assert not r["dtheta1_ok"] and r["gate_min"] == pytest.approx(0.28, abs=0.01)
+    assert r["gate_below_half"] == pytest.approx(0.378, abs=0.01)
+    gains = [dm.closed_loop(24.0, f)["gain"] for f in (0.1, 0.5, 2.0)]
+    assert gains == pytest.approx([0.007, 0.158, 0.578], abs=1e-3)
+    assert dm.closed_loop(24.0, 0.5)["dtheta1_ok"] and dm.closed_loop(24.0, 0.5)["gate_min"] > 0.9
+
+
+def test_the_closed_loop_poles_are_the_designs():
+    """The 3-link plant with θ3 ≡ 0 is the virtual-link design model at θ3 = 0: its loop's characteristic
+    polynomial is (s + λ)⁴, λ = 7.5 (baselines.design.PENDULUM_LAMBDA, StateFeedback's default), to 1e-6 (1e-12)
+    (the quadruple root itself splits by ~ε^(1/4): within 0.02 of −7.5)."""
+    from baselines.design import PENDULUM_LAMBDA, pendulum_linearization, pendulum_sfc_gain
+    from baselines.pendulum import StateFeedback
+    p = PendulumParams()
+    assert PENDULUM_LAMBDA == 7.5 and StateFeedback(p, 2.0).lam == 7.5
+    np.testing.assert_array_equal(dm.sfc_gain(), pendulum_sfc_gain(p, 0.0)[0])
+    poles = dm.closed_loop_poles()
+    assert poles.shape == (4,) and np.all(poles.real < 0) and np.abs(poles + 7.5).max() < 0.02
+    np.testing.assert_allclose(np.poly(poles).real, np.poly([-7.5] * 4), rtol=1e-6)
+    A, B = pendulum_linearization(p, 0.0)
+    np.testing.assert_allclose(np.poly(A - B @ pendulum_sfc_gain(p, 0.0)), np.poly(poles).real, rtol=1e-6)
+
+
+def test_the_feedforward_removes_the_swing_at_its_design_frequency():
+    """c = (0.3437, 0.0839) at 1 Hz; its orbit is the perfect-rejection one (τ2 = the margins' |b| d); in the
+    integrated loop Δθ1's amplitude falls below 1e-3 of the one without (1e-10); at 2 Hz (detuned) it still cuts 13.87°
+    to 3.57°, at 0.1 Hz it costs 5.5° (the static part c0 θ3 of a rejection that the static case does not need)."""
+    ff = dm.rejection_feedforward(1.0)
+    assert ff == pytest.approx((0.3437, 0.0839), abs=1e-4)
+    th1, _, _, T2 = dm.closed_loop_phasors(1.0, feedforward=ff)
+    assert abs(th1) < 1e-12 and abs(T2) * math.radians(24) == pytest.approx(dm.margins(24.0, 1.0)["tau2"], rel=1e-9)
+    (sim1, _, _), _ = _simulated_orbit(24.0, 1.0, ff)
+    (sim0, _, _), _ = _simulated_orbit(24.0, 1.0)
+    assert sim1 < 1e-3 * sim0
+    r = dm.closed_loop(24.0, 2.0)
+    assert r["ff_dtheta1_deg"] == pytest.approx(3.57, abs=0.01) and r["dtheta1_deg"] == pytest.approx(13.87, abs=0.01)
+    assert dm.closed_loop(24.0, 0.1)["ff_dtheta1_deg"] == pytest.approx(5.52, abs=0.01)

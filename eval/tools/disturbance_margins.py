@@ -44,7 +44,21 @@ torque about joint 1 is the one about joint 2), so the static disturbance costs 
 What it leaves out: the transient to reach the orbit and the feedback that keeps it (the orbit is unstable
 without one), the control period, delays, and the servo's own tracking (a PD without feed-forward torque, so
 that the real θ3 is not exactly the prescribed one).  These are the numbers of an orbit that exists, not of a
-controller that finds it.  ``--json PATH`` also writes the rows (atomically, :func:`envs.files.write_json_atomic`).
+controller that finds it.
+
+``closed loop`` (second table): the controller that does find one near upright, the nominal gain k = k(0) of
+Nam & Yi's state feedback (``dip-sfc``, :class:`baselines.pendulum.StateFeedback`; the prior of the residual
+agents, :meth:`agents.wrappers.PendulumStateFeedback.controller`), τ2 = −k x + c0 θ3 + c1 θ̇3 with x = (Δθ1, θ̇1,
+θv, θ̇v), θv = θ2 + κ θ3 (κ = dθ2n/dθ3 at 0, :func:`envs.models.virtual_angle`).  Rows 1-2 of eq. (1) with T2 =
+−(k1 Θ1 + kv (Θ2 + κ d)) + (c0 + iω c1) d, k1 = k_θ1 + iω k_θ̇1, kv = k_θv + iω k_θ̇v, give the steady orbit's
+phasors (:func:`closed_loop_phasors`): |Θ1/θ3|, the amplitudes of Δθ1, θ2, θv and τ2, and the residual prior's
+gate exp(−(xᵀPx/V0)²) (``--gate`` V0, the agents' 3; :meth:`~agents.wrappers.PendulumStateFeedback.gate_of_states`
+on the orbit's observations) -- its minimum over a cycle and the fraction of the cycle below 0.5.  Without a
+feedforward (c = 0) the loop reads the orbit's θv swing as an error; the feedforward of
+:func:`rejection_feedforward` makes the perfect-rejection orbit (Θ1 = 0) an orbit of the loop at
+``--ff-design-hz`` (default 1 Hz): c0 + iω c1 = b + kv (Θ2/d + κ) there.  The loop's continuous poles (θ3 ≡ 0,
+:func:`closed_loop_poles`) are the design's four at −7.5.  ``--json PATH`` also writes the rows (atomically,
+:func:`envs.files.write_json_atomic`).
 """
 from __future__ import annotations
 
@@ -56,14 +70,16 @@ import time
 import numpy as np
 
 from envs.files import write_json_atomic
-from envs.models import PlanarChain, pendulum_chain, rnea
+from envs.models import PlanarChain, pendulum_chain, rnea, virtual_angle, virtual_link_constants
 from envs.params import PendulumParams
 from envs.scoring import STOP_DEV_DEG
 
 from ..run.suites import AMP_SCALES, FREQS, FRESH_PENDULUM, PEND_AMP
 
 __all__ = ["DisturbanceMarginsError", "DEFAULT_AMPLITUDES", "DEFAULT_FREQUENCIES", "DEFAULT_THETA1_BOUND_DEG",
-           "UPRIGHT", "impedance", "coefficients", "margins", "nonlinear_rejection", "grid", "main"]
+           "DEFAULT_GATE", "DEFAULT_FF_DESIGN_HZ", "UPRIGHT", "impedance", "coefficients", "margins",
+           "nonlinear_rejection", "grid", "sfc_gain", "closed_loop_phasors", "rejection_feedforward",
+           "closed_loop_poles", "closed_loop", "closed_loop_grid", "main"]
 
 #: the robustness suite's amplitude scales (× :data:`eval.run.suites.PEND_AMP` = 24°)
 DEFAULT_AMPLITUDES = tuple(AMP_SCALES)
@@ -74,6 +90,10 @@ DEFAULT_FREQUENCIES = tuple(sorted(set(FREQS) | {float(kw["disturbance"]["freque
 UPRIGHT = (math.pi / 2, 0.0, 0.0)
 #: the suites' "balanced" band for θ1 about upright, deg (|Δθ1| < 9.5°, :data:`envs.scoring.STOP_DEV_DEG`)
 DEFAULT_THETA1_BOUND_DEG = float(STOP_DEV_DEG)
+#: the residual agents' gate V0 (``gate`` of PendulumStateFeedback / BaselinePrior in agents/trained/manifest.json)
+DEFAULT_GATE = 3.0
+#: the frequency (Hz) at which the θ3 feedforward of :func:`rejection_feedforward` is designed
+DEFAULT_FF_DESIGN_HZ = 1.0
 
 
 class DisturbanceMarginsError(ValueError):
@@ -189,6 +209,91 @@ def grid(amplitudes=DEFAULT_AMPLITUDES, frequencies=DEFAULT_FREQUENCIES,
     return rows
 
 
+def sfc_gain() -> np.ndarray:
+    """k(0), shape (4,): the gain of the residual agents' prior (their nominal ``dip-sfc``) at θ3 = 0."""
+    from agents.wrappers import PendulumStateFeedback
+    return np.asarray(PendulumStateFeedback.controller().gain(0.0), dtype=float)
+
+
+def _kappa(p: PendulumParams) -> float:
+    """κ = dθ2n/dθ3 at θ3 = 0 (θ̇2n per unit θ̇3, eq. 9)."""
+    return virtual_angle(*virtual_link_constants(p), 0.0, 1.0)[1]
+
+
+def closed_loop_phasors(frequency_hz: float, params: PendulumParams | None = None, feedforward=(0.0, 0.0)):
+    """(Θ1, Θ2, Θv, T2) per unit θ3 phasor (d = 1 rad; T2 in N·m/rad) of the linear loop τ2 = −k(0) x + c0 θ3 +
+    c1 θ̇3 on ``params`` (default nominal; the gain is always the nominal prior's), ``feedforward`` = (c0, c1)."""
+    p = params or PendulumParams()
+    _check(frequency_hz, params=p)
+    w, K, kn = 2 * math.pi * frequency_hz, sfc_gain(), _kappa(p)
+    Z = impedance(pendulum_chain(p), w)
+    k1, kv, u = K[0] + 1j * w * K[1], K[2] + 1j * w * K[3], feedforward[0] + 1j * w * feedforward[1]
+    A = Z[:2, :2].astype(complex)
+    A[1] += (k1, kv)
+    th1, th2 = np.linalg.solve(A, -Z[:2, 2] + np.array([0.0, u - kv * kn]))
+    return complex(th1), complex(th2), complex(th2 + kn), complex(-(k1 * th1 + kv * (th2 + kn)) + u)
+
+
+def rejection_feedforward(frequency_hz: float = DEFAULT_FF_DESIGN_HZ, params: PendulumParams | None = None):
+    """(c0 N·m/rad, c1 N·m·s/rad) with which the perfect-rejection orbit at ``frequency_hz`` is the loop's orbit."""
+    p = params or PendulumParams()
+    _check(frequency_hz, params=p)
+    w, K = 2 * math.pi * frequency_hz, sfc_gain()
+    _, b, th2 = coefficients(impedance(pendulum_chain(p), w))
+    u = b + (K[2] + 1j * w * K[3]) * (th2 + _kappa(p))
+    return float(u.real), float(u.imag / w)
+
+
+def closed_loop_poles(params: PendulumParams | None = None) -> np.ndarray:
+    """The continuous loop's eigenvalues (1/s, θ3 ≡ 0, state (θ1, θ2, θ̇1, θ̇2)), sorted."""
+    chain = pendulum_chain(params or PendulumParams())
+    M, _, C = chain.linearize(UPRIGHT)
+    K, Mi, F = sfc_gain(), np.linalg.inv(M[:2, :2]), np.diag(chain.friction[:2])
+    Kp, Kd = np.array([[0.0, 0.0], [K[0], K[2]]]), np.array([[0.0, 0.0], [K[1], K[3]]])
+    A = np.block([[np.zeros((2, 2)), np.eye(2)], [-Mi @ (C[:2, :2] + Kp), -Mi @ (F + Kd)]])
+    return np.sort_complex(np.linalg.eigvals(A))
+
+
+def closed_loop(amplitude_deg: float, frequency_hz: float, theta1_bound_deg: float = DEFAULT_THETA1_BOUND_DEG,
+                gate: float = DEFAULT_GATE, ff_design_hz: float = DEFAULT_FF_DESIGN_HZ,
+                params: PendulumParams | None = None, samples: int = 360) -> dict:
+    """The loop's steady orbit at one (θ3 amplitude deg, Hz): ``gain`` |Θ1/θ3|, amplitudes ``dtheta1_deg``,
+    ``theta2_deg``, ``thetav_deg``, ``tau2`` (N·m), ``gate_min`` and ``gate_below_half`` (fraction of ``samples``
+    times of a cycle) of the prior's gate, and ``ff_dtheta1_deg`` with :func:`rejection_feedforward` at
+    ``ff_design_hz``; ``*_ok``: the amplitude below ``theta1_bound_deg``.  The gate reads the orbit's joint
+    angles as the agents do (θv with the full θ2n(θ3) of eq. 4, not κ θ3: at 24° / 1 Hz 0.28, 38 % of the cycle,
+    against 0.29, 36 % with the linear θv); the prior's k(|θ3|) is taken at θ3 = 0 (its change is second order)."""
+    from agents.wrappers import PendulumStateFeedback as PSF
+
+    p = params or PendulumParams()
+    _check(frequency_hz, amplitude_deg, theta1_bound_deg, p)
+    _check(ff_design_hz)
+    if not (math.isfinite(gate) and gate > 0):
+        raise DisturbanceMarginsError(f"gate must be a finite number > 0, got {gate}")
+    w, d = 2 * math.pi * frequency_hz, math.radians(amplitude_deg)
+    th1, th2, thv, T2 = closed_loop_phasors(frequency_hz, p)
+    ff1 = closed_loop_phasors(frequency_hz, p, rejection_feedforward(ff_design_hz, p))[0]
+    e = np.exp(1j * w * np.arange(samples) / samples / frequency_hz) * d
+    obs = np.stack([(z * e * s).real for s in (1, 1j * w) for z in (th1, th2, 1.0)], axis=1)
+    obs[:, 0] += math.pi / 2
+    g = PSF.gate_of_states(PSF.states(obs), gate)
+    r = theta1_bound_deg
+    return {"amplitude_deg": float(amplitude_deg), "frequency_hz": float(frequency_hz), "theta1_bound_deg": float(r),
+            "gate": float(gate), "ff_design_hz": float(ff_design_hz), "gain": abs(th1),
+            "dtheta1_deg": abs(th1) * amplitude_deg, "dtheta1_ok": bool(abs(th1) * amplitude_deg < r),
+            "theta2_deg": abs(th2) * amplitude_deg, "thetav_deg": abs(thv) * amplitude_deg, "tau2": abs(T2) * d,
+            "gate_min": float(g.min()), "gate_below_half": float(np.mean(g < 0.5)),
+            "ff_dtheta1_deg": abs(ff1) * amplitude_deg, "ff_dtheta1_ok": bool(abs(ff1) * amplitude_deg < r)}
+
+
+def closed_loop_grid(amplitudes=DEFAULT_AMPLITUDES, frequencies=DEFAULT_FREQUENCIES,
+                     theta1_bound_deg: float = DEFAULT_THETA1_BOUND_DEG, gate: float = DEFAULT_GATE,
+                     ff_design_hz: float = DEFAULT_FF_DESIGN_HZ, params: PendulumParams | None = None) -> list[dict]:
+    """:func:`closed_loop` per (amplitude scale × 24°, frequency), amplitude-major, with ``amplitude_scale``."""
+    return [{"amplitude_scale": float(s), **closed_loop(s * PEND_AMP, f, theta1_bound_deg, gate, ff_design_hz, params)}
+            for s in amplitudes for f in frequencies]
+
+
 def _table(rows, p: PendulumParams) -> str:
     limit, servo_limit = float(p.torque_limit[0]), float(p.servo_torque_limit)
     bound = rows[0]["theta1_bound_deg"] if rows else DEFAULT_THETA1_BOUND_DEG
@@ -209,6 +314,29 @@ def _table(rows, p: PendulumParams) -> str:
     return "\n".join(out)
 
 
+def _closed_table(rows, poles, ff) -> str:
+    bound = rows[0]["theta1_bound_deg"] if rows else DEFAULT_THETA1_BOUND_DEG
+    gate, fd = (rows[0]["gate"], rows[0]["ff_design_hz"]) if rows else (DEFAULT_GATE, DEFAULT_FF_DESIGN_HZ)
+    out = [f"\nClosed loop of the nominal state-feedback gain k(0) (dip-sfc, the residual prior), θ3 as the input: "
+           f"the steady orbit's amplitudes, the prior's gate exp(−(xᵀPx/{gate:g})²) along it; continuous poles "
+           + ", ".join(f"{z.real:.2f}{z.imag:+.2f}j" for z in poles)
+           + f".  FF: τ2 = −k x + {ff[0]:.4f}·θ3 + {ff[1]:.4f}·θ̇3 (perfect rejection at {fd:g} Hz).\n",
+           f"| amplitude | f (Hz) | \\|Θ1/θ3\\| | Δθ1 (deg) | Δθ1 < {bound:g}° | θ2 (deg) | θv (deg) | τ2 (N·m) "
+           f"| gate min | gate < 0.5 | Δθ1 with FF (deg) | with FF < {bound:g}° |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        out.append(f"| {r['amplitude_scale']:g}× ({r['amplitude_deg']:g}°) | {r['frequency_hz']:g} | {r['gain']:.3f} | "
+                   f"{r['dtheta1_deg']:.2f} | {'yes' if r['dtheta1_ok'] else '**no**'} | {r['theta2_deg']:.2f} | "
+                   f"{r['thetav_deg']:.2f} | {r['tau2']:.3f} | {r['gate_min']:.2f} | "
+                   f"{100 * r['gate_below_half']:.0f} % | {r['ff_dtheta1_deg']:.2f} | "
+                   f"{'yes' if r['ff_dtheta1_ok'] else '**no**'} |")
+    return "\n".join(out)
+
+
+#: the tables of the command line (``--sections``)
+SECTIONS = ("margins", "closed-loop")
+
+
 def _parse(argv):
     p = argparse.ArgumentParser(prog="python -m eval.tools.disturbance_margins", description=__doc__.split("\n")[0])
     p.add_argument("--amplitudes", type=float, nargs="+", default=list(DEFAULT_AMPLITUDES),
@@ -217,6 +345,11 @@ def _parse(argv):
                    help="θ3 frequencies, Hz > 0 (default: the robustness suites')")
     p.add_argument("--theta1-bound-deg", type=float, default=DEFAULT_THETA1_BOUND_DEG,
                    help="θ1's amplitude bound about upright for the least τ2, deg, inside the ankle stop")
+    p.add_argument("--sections", nargs="+", choices=SECTIONS, default=list(SECTIONS),
+                   help="the tables to print (default: both)")
+    p.add_argument("--gate", type=float, default=DEFAULT_GATE, help="the prior's gate V0 (> 0; the agents' 3)")
+    p.add_argument("--ff-design-hz", type=float, default=DEFAULT_FF_DESIGN_HZ,
+                   help="frequency at which the θ3 feedforward rejects θ3 perfectly, Hz > 0")
     p.add_argument("--json", default=None, help="also write the rows here")
     a = p.parse_args(argv)
     if any(not (math.isfinite(s) and s >= 0) for s in a.amplitudes):
@@ -226,6 +359,10 @@ def _parse(argv):
     stop = PendulumParams().ankle_limit_deg
     if not (math.isfinite(a.theta1_bound_deg) and 0 < a.theta1_bound_deg < stop):
         p.error(f"--theta1-bound-deg must be in (0, {stop:g}) (inside the ankle stop), got {a.theta1_bound_deg}")
+    if not (math.isfinite(a.gate) and a.gate > 0):
+        p.error(f"--gate must be a finite number > 0, got {a.gate}")
+    if not (math.isfinite(a.ff_design_hz) and a.ff_design_hz > 0):
+        p.error(f"--ff-design-hz must be a finite number > 0 Hz, got {a.ff_design_hz}")
     return a
 
 
@@ -233,18 +370,26 @@ def main(argv=None) -> int:
     a = _parse(argv)
     c0 = time.process_time()
     params = PendulumParams()
+    rows, closed, doc = [], [], {}
     try:
-        rows = grid(a.amplitudes, a.frequencies, a.theta1_bound_deg, params)
+        if "margins" in a.sections:
+            rows = grid(a.amplitudes, a.frequencies, a.theta1_bound_deg, params)
+            print(_table(rows, params))
+        if "closed-loop" in a.sections:
+            closed = closed_loop_grid(a.amplitudes, a.frequencies, a.theta1_bound_deg, a.gate, a.ff_design_hz, params)
+            poles, ff = closed_loop_poles(params), rejection_feedforward(a.ff_design_hz, params)
+            print(_closed_table(closed, poles, ff))
+            doc = {"gain": sfc_gain().tolist(), "poles": [[z.real, z.imag] for z in poles.tolist()],
+                   "feedforward": list(ff)}
     except DisturbanceMarginsError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    print(_table(rows, params))
     cpu = time.process_time() - c0
-    print(f"\n{len(rows)} rows, {cpu:.2f} CPU s")
+    print(f"\n{max(len(rows), len(closed))} rows, {cpu:.2f} CPU s")
     if a.json:
         write_json_atomic(a.json, {"args": vars(a), "torque_limit": float(params.torque_limit[0]),
                                    "servo_torque_limit": float(params.servo_torque_limit), "rows": rows,
-                                   "cpu_s": cpu}, indent=1)
+                                   "closed_loop": {**doc, "rows": closed}, "cpu_s": cpu}, indent=1)
     return 0
 
 
