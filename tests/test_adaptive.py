@@ -145,7 +145,8 @@ def test_fit_tool_refuses_bad_input_by_name(capsys):
     from eval.tools.adaptive_fit import main
     for argv, match in ((["--first-seed", "990"], "evaluation seeds"), (["--episodes", "0"], "--episodes"),
                         (["--kwargs", "[1]"], "JSON object"), (["--control-hz", "0"], "--control-hz"),
-                        (["--control-hz", "2000"], "--control-hz")):
+                        (["--control-hz", "2000"], "--control-hz"), (["--factors", "0"], "--factors"),
+                        (["--controllers", "lqr"], "invalid choice")):
         with pytest.raises(SystemExit) as e:
             main(argv)
         assert e.value.code == 2 and match in capsys.readouterr().err
@@ -153,6 +154,32 @@ def test_fit_tool_refuses_bad_input_by_name(capsys):
     assert "unknown keyword argument(s) ['gain']" in capsys.readouterr().err
     assert main(["--criteria", "heights", "--episodes", "1"]) == 2
     assert "heights" in capsys.readouterr().err
+
+
+def test_fit_tool_scores_the_identification_against_the_nearest_candidate(tmp_path):
+    """eval.tools.adaptive_fit's identification figures.  The true candidate is the nearest grid point: x 0.75
+    ties 0.7 and 0.8 (both count), x 1.25 is the grid's edge 1.1, link 3 (off the candidates' axes) the nominal
+    one.  At the residuals' 50 Hz on the first tuning seed, with the default gates: the nominal plant stays on
+    the nominal candidate at every fitted step, and link 1 x 0.8 (a candidate, ``--factors 0.8``) is reached
+    once min_samples (10) samples are fitted, no sooner than 0.2 s, and kept (measured: at 0.40 s, the link on
+    the stop from 0.1 to 0.26 s; on it at 446 of the 455 fitted steps, the 9 before it off)."""
+    import json
+    from eval.tools.adaptive_fit import conditions, main, true_candidates
+    cands, one = scale_grid(), {k: 1.0 for k in DEFAULT_SCALES}
+    kw = {c["name"]: c["kwargs"] for c in conditions(["masses", "lengths"])}
+    assert [cands[i] for i in true_candidates(cands, kw["length1-x0.75"])] == [dict(one, length1=0.7),
+                                                                               dict(one, length1=0.8)]
+    assert [cands[i] for i in true_candidates(cands, kw["mass2-x1.25"])] == [dict(one, mass2=1.1)]
+    assert [cands[i] for i in true_candidates(cands, kw["length3-x1.25"])] == [one]
+    path = tmp_path / "fit.json"
+    assert main(["--criteria", "lengths", "--factors", "0.8", "--episodes", "1", "--control-hz", "50",
+                 "--controllers", "dip-hybrid-adaptive", "--json", str(path)]) == 0
+    rows = {r["condition"]: r for r in json.loads(path.read_text())["rows"]}
+    assert list(rows) == ["nominal", "length1-x0.8", "length2-x0.8", "length3-x0.8"]
+    assert (rows["nominal"]["on_truth"], rows["nominal"]["reach_s"]) == (1.0, 0.0)
+    r = rows["length1-x0.8"]
+    assert r["true_candidates"] == [dict(one, length1=0.8)] and r["final_candidate"] == dict(one, length1=0.8)
+    assert r["reached"] == 1 and 0.2 <= r["reach_s"] <= 0.5 and r["on_truth"] >= 0.95, r
 
 
 def test_lazy_gain_table_gives_the_full_tables_gains_bit_for_bit():
