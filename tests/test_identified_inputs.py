@@ -38,3 +38,20 @@ def test_cli_refusals():
     assert r.returncode == 2 and "--episodes must be >= 1" in r.stderr
     r = run("no-such-agent")
     assert r.returncode == 2 and "unknown agent" in r.stderr
+    r = run("sac-hist-1f-id-dip-s0", "--episodes", "1", "--criteria", "no-such-criterion")
+    assert r.returncode == 2 and "no-such-criterion" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_plant_error_conditions_of_the_encoded_agent():
+    """docs/pure-agents.md (sac-hist-1f-id-enc): on a mass error of link 1 the identification under the agent's own
+    control stays mostly on the nominal candidate, rarely on the true one, and the agent does not balance (measured
+    on seed 0, 2 episodes: on nominal 0.72, on the true candidate 0.03, 0/2); on link 3, off the candidates' scales,
+    the true candidate is the nominal one."""
+    from eval.tools.adaptive_fit import conditions
+    pol = agents.load("sac-hist-1f-id-enc-dip-s0")
+    assert np.allclose(ii.feature_scales(pol), 0.1)        # encoding_std 0.1, pinned at variance 1
+    kw = {c["name"]: c["kwargs"] for c in conditions(["masses"])}
+    st = ii.condition_stats(pol, kw["mass1-x0.75"], 1)
+    assert st["on_nominal"] > 0.5 and st["on_truth"] < 0.2 and st["balanced"] == 0, st
+    st = ii.condition_stats(pol, kw["mass3-x1.25"], 1)
+    assert st["on_truth"] == st["on_nominal"], st

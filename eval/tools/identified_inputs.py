@@ -13,6 +13,10 @@ prints, per agent:
   seeds of ``eval/seeds.json``): the fraction of steps on which the identification is off the nominal candidate, and
   how many episodes are balanced (the suites' success over the env's 20 s episode, :mod:`envs.scoring`).
 
+``--criteria masses lengths`` (any of the robustness suite's pendulum criteria) adds a table over those conditions
+(the suite's env kwargs): the fraction of steps on the nominal candidate and on the candidate nearest the simulated
+plant (:func:`eval.tools.adaptive_fit.true_candidates`), and the episodes balanced.
+
 It answers why such an agent can lose conditions whose plant is nominal: when noise moves the identification off
 the nominal candidate, the network gets inputs many training stds away from what it mostly saw.
 """
@@ -24,7 +28,7 @@ import time
 
 import numpy as np
 
-__all__ = ["IdentifiedInputsError", "feature_scales", "episode_stats", "main"]
+__all__ = ["IdentifiedInputsError", "feature_scales", "condition_stats", "episode_stats", "main"]
 
 TUNING_SEED = 3000
 
@@ -54,11 +58,11 @@ def feature_scales(policy) -> np.ndarray:
 
 
 class _Counting:
-    """The agent with a count of the steps its identification spends off the nominal candidate (its episodes'
-    first row; the episode loop's padding rows copy it)."""
+    """The agent with the candidate its identification has chosen after each step recorded (its episodes' first
+    row; the episode loop's padding rows copy it)."""
 
     def __init__(self, policy):
-        self.policy, self.off, self.steps = policy, 0, 0
+        self.policy, self.models, self.start_model = policy, [], None
 
     def __getattr__(self, name):
         return getattr(self.policy, name)
@@ -66,27 +70,46 @@ class _Counting:
     def predict(self, obs, state=None, episode_start=None, deterministic=True):
         action, state = self.policy.predict(obs, state, episode_start, deterministic)
         ctrl = state.controller
-        self.off += int(np.asarray(ctrl.model).ravel()[0] != ctrl.start_model)
-        self.steps += 1
+        self.models.append(int(np.asarray(ctrl.model).ravel()[0]))
+        self.start_model = ctrl.start_model
         return action, state
 
 
-def episode_stats(policy, env_kwargs: dict, episodes: int) -> tuple[float, int]:
-    """(mean fraction of steps off the nominal candidate, episodes balanced) for the agent on ``env_kwargs`` (its own
-    control rate, the env's episode length), ``episodes`` episodes from the tuning seeds; *balanced* is the suites'
-    success (:func:`envs.scoring.pendulum_metrics`, SPEC section 2), each episode run by the one episode loop
-    (:func:`envs.episode.rollout`)."""
+def condition_stats(policy, env_kwargs: dict, episodes: int) -> dict:
+    """How the agent's identification and the agent do on ``env_kwargs`` (its own control rate, the env's episode
+    length), ``episodes`` episodes from the tuning seeds, each run by the one episode loop
+    (:func:`envs.episode.rollout`): ``on_nominal`` and ``on_truth``, the mean over the episodes of the fraction of
+    steps on the nominal candidate and on a candidate nearest the simulated plant
+    (:func:`eval.tools.adaptive_fit.true_candidates`: the nominal one where the plant error is off the candidates'
+    scales), and ``balanced``, the episodes the suites count a success (:func:`envs.scoring.pendulum_metrics`, SPEC
+    section 2)."""
     from envs.episode import PENDULUM_ID, make_env, rollout
     from envs.scoring import pendulum_metrics
+    from .adaptive_fit import true_candidates
     _observer(policy)
     kw = {"engine": "analytic", **policy.env_kwargs, **env_kwargs}
-    off, balanced = [], 0
+    nominal, truth, balanced = [], [], 0
     for i in range(episodes):
         counting = _Counting(policy)
-        trace, _ = rollout(make_env(PENDULUM_ID, kw), counting, TUNING_SEED + i)
-        off.append(counting.off / max(counting.steps, 1))
+        env = make_env(PENDULUM_ID, kw)
+        trace, _ = rollout(env, counting, TUNING_SEED + i)
+        models = np.asarray(counting.models, dtype=np.int64)
+        true = true_candidates(_candidates(policy, env), kw)
+        nominal.append(float(np.mean(models == counting.start_model)) if models.size else 1.0)
+        truth.append(float(np.mean(np.isin(models, true))) if models.size else 0.0)
         balanced += int(pendulum_metrics(trace)["success"] > 0)
-    return float(np.mean(off)), balanced
+    return {"on_nominal": float(np.mean(nominal)), "on_truth": float(np.mean(truth)), "balanced": balanced}
+
+
+def _candidates(policy, env) -> list[dict]:
+    from agents.wrappers import IdentifiedPlant
+    return IdentifiedPlant.make_controller(_observer(policy), env).candidates
+
+
+def episode_stats(policy, env_kwargs: dict, episodes: int) -> tuple[float, int]:
+    """(mean fraction of steps off the nominal candidate, episodes balanced): :func:`condition_stats`."""
+    st = condition_stats(policy, env_kwargs, episodes)
+    return 1.0 - st["on_nominal"], st["balanced"]
 
 
 def main(argv=None) -> int:
@@ -95,6 +118,9 @@ def main(argv=None) -> int:
     ap.add_argument("--episodes", type=int, default=5, help="episodes per condition (tuning seeds 3000, ...)")
     ap.add_argument("--noise", type=float, nargs=2, default=(0.001, 0.01), metavar=("ANGLE", "RATE"),
                     help="the noisy condition's std, rad and rad/s")
+    ap.add_argument("--criteria", nargs="+", default=None,
+                    help="also a table over the robustness suite's pendulum conditions of these criteria (e.g. "
+                         "masses lengths): steps on the nominal and on the true candidate, episodes balanced")
     args = ap.parse_args(argv)
     import agents
     t0 = time.process_time()
@@ -108,6 +134,13 @@ def main(argv=None) -> int:
         unknown = [n for n in names if n not in agents.names()]
         if unknown:
             raise IdentifiedInputsError(f"unknown agent(s) {unknown}")
+        conds = []
+        if args.criteria is not None:
+            from .adaptive_fit import AdaptiveFitError, conditions
+            try:
+                conds = [c for c in conditions(args.criteria) if c["name"] != "nominal"]
+            except AdaptiveFitError as e:
+                raise IdentifiedInputsError(str(e)) from None
         print("| agent | std of the appended values | a 0.1 step in stds | nominal: off-nominal, balanced | "
               f"noise {args.noise[0]:g} rad, {args.noise[1]:g} rad/s: off-nominal, balanced |")
         print("|---|---|---|---|---|")
@@ -120,6 +153,18 @@ def main(argv=None) -> int:
                 cells.append(f"{off:.2f}, {up}/{args.episodes}")
             print(f"| {name} | {' '.join(f'{s:.3f}' for s in std)} | {' '.join(f'{0.1 / s:.0f}' for s in std)} | "
                   f"{cells[0]} | {cells[1]} |")
+        if conds:
+            print("\nPer condition (the suite's env kwargs; tuning seeds): steps on the nominal candidate / on the "
+                  "true one (nearest the simulated plant), episodes balanced\n")
+            print("| agent | " + " | ".join(c["name"] for c in conds) + " |")
+            print("|---|" + "---|" * len(conds))
+            for name in names:
+                pol = agents.load(name)
+                row = []
+                for c in conds:
+                    st = condition_stats(pol, c["kwargs"], args.episodes)
+                    row.append(f"{st['on_nominal']:.2f} / {st['on_truth']:.2f}, {st['balanced']}/{args.episodes}")
+                print(f"| {name} | " + " | ".join(row) + " |")
     except IdentifiedInputsError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
