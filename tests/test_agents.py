@@ -43,7 +43,8 @@ TASKS = ("DoublePendulumBalance-v0", "TwoLinkArmTracking-v0")
 def code_path(name: str) -> tuple:
     """What re-scoring agent ``name`` runs: its task, the engine of its check record, algorithm (a recurrent one
     is its own), env kwargs and observation normalization, and, by class, the wrappers of its spec that its Policy applies at inference
-    (observation and action transforms, the history, a prior with its baseline, the baseline's kwargs and its gate); reward shaping and training curricula are left
+    (observation and action transforms, the history, a prior with its baseline, the baseline's kwargs and its gate,
+    an identified plant with its baseline's kwargs and whether its scales have a fixed encoding); reward shaping and training curricula are left
     out, as the Policy leaves them out."""
     e = agents.entry(name)
     runs = []
@@ -53,6 +54,10 @@ def code_path(name: str) -> tuple:
         if prior is not None:   # the baseline, its kwargs and whether a gate and hand-over surround it select code
             runs.append((cls.__name__, prior["controller"], json.dumps(prior["controller_kwargs"], sort_keys=True),
                          prior["gate"] is not None, prior["blend"]))
+        elif getattr(cls, "carries_controller", False):   # IdentifiedPlant: its baseline, kwargs and encoding
+            ckw = cls.check_kwargs(**kw)
+            runs.append((cls.__name__, ckw["controller"], json.dumps(ckw["controller_kwargs"], sort_keys=True),
+                         ckw["encoding_std"] is not None))
         elif hasattr(cls, "transform") or hasattr(cls, "transform_action") or getattr(cls, "stateful", False):
             runs.append(cls.__name__)
     engine = e["check"]["env_kwargs"].get("engine", "pybullet")   # the physics its check record was measured on
