@@ -315,7 +315,7 @@ class Policy:
         prior, _ = controller.predict(raw, episode_start=start)
         kw = self.prior
         a = BaselinePrior.combine(prior, np.asarray(action, np.float32).reshape(n, self.act_dim), kw["scale"], raw,
-                                  kw["gate"], kw["blend"], kw["floor"])
+                                  kw["gate"], kw["blend"], kw["floor"], kw["feedforward"])
         return (a[0] if single else a), PriorState(controller, inner)
 
     def _make_prior_env(self):

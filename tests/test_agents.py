@@ -53,7 +53,7 @@ def code_path(name: str) -> tuple:
         prior = baseline_prior([{n: kw}])
         if prior is not None:   # the baseline, its kwargs and whether a gate and hand-over surround it select code
             runs.append((cls.__name__, prior["controller"], json.dumps(prior["controller_kwargs"], sort_keys=True),
-                         prior["gate"] is not None, prior["blend"]))
+                         prior["gate"] is not None, prior["blend"], prior["feedforward"] is not None))
         elif getattr(cls, "carries_controller", False):   # IdentifiedPlant: its baseline, kwargs and encoding
             ckw = cls.check_kwargs(**kw)
             runs.append((cls.__name__, ckw["controller"], json.dumps(ckw["controller_kwargs"], sort_keys=True),

@@ -121,7 +121,7 @@ def test_refusals():
         baseline_prior([PRIOR, PRIOR])
     assert baseline_prior([{"agents.wrappers.RandomizationCurriculum": {}}, PRIOR]) == \
         {"controller": "dip-hybrid-adaptive", "scale": 0.5, "controller_kwargs": {}, "gate": None, "blend": False,
-         "floor": 0.0}
+         "floor": 0.0, "feedforward": None}
     with pytest.raises(PriorError, match="controller_kwargs .*'bse'"):
         BaselinePrior(env, controller_kwargs={"bse": "sfc"})
     with pytest.raises(PriorError, match="base must be 'hybrid' or 'sfc'"):
@@ -245,3 +245,43 @@ def test_floor_keeps_the_networks_share_near_upright():
         assert abs(float(base[0, 0]) - 0.1 * g) < 1e-7
         assert abs(float(step[0, 0]) - 0.5 * (floor + (1 - floor) * (1 - g))) < 1e-6
     assert g > 0.95 and 0.5 * 0.25 < float(step[0, 0]) < 0.5 * 0.3
+
+
+def test_feedforward_adds_the_disturbance_model():
+    """``feedforward`` [c0, c1]: (c0 θ3 + c1 θ̇3) / τmax is added to the baseline's action before the gate's
+    saturation; [0, 0] is no feedforward bit for bit; the Policy acts as the training wrappers with it (bit for
+    bit, on a batch of the vector env too); bad values are refused by name."""
+    from agents.wrappers import PendulumStateFeedback
+    x = np.array([[np.pi / 2 + 0.005, -0.005, 0.3, 0.02, -0.03, 1.5]])
+    b, zero = np.array([[0.1]]), np.zeros((1, 1))
+    g = PendulumStateFeedback.gate_of_states(PendulumStateFeedback.states(x), 3.0)[0]
+    none = BaselinePrior.combine(b, zero, 0.5, x, gate=3.0, blend=True)
+    assert np.array_equal(BaselinePrior.combine(b, zero, 0.5, x, gate=3.0, blend=True, feedforward=[0.0, 0.0]), none)
+    ff = BaselinePrior.combine(b, zero, 0.5, x, gate=3.0, blend=True, feedforward=[0.3437, 0.0839])
+    assert abs(float(ff[0, 0]) - g * (0.1 + (0.3437 * 0.3 + 0.0839 * 1.5) / 2.0)) < 1e-6
+    spec = [{"agents.wrappers.BaselinePrior": {"controller": "dip-sfc", "scale": 0.5, "gate": 3.0, "blend": True,
+                                               "feedforward": [0.3437, 0.0839]}}]
+    kw = dict(KW, control_hz=50.0)
+    pol = policy(spec, zero=False)
+    env = apply_wrappers(gym.make(PENDULUM_ID, **kw), spec)
+    raw = make_env(PENDULUM_ID, kw)
+    obs, _ = env.reset(seed=23)
+    o, _ = raw.reset(seed=23)
+    state = None
+    for t in range(60):
+        obs, _, te, tr, info = env.step(np.clip(pol._feedforward(obs[None].astype(np.float32), True)[0], -1, 1))
+        a, state = pol.predict(o, state, episode_start=(t == 0))
+        o, _, te2, tr2, info2 = raw.step(a)
+        assert np.array_equal(info["qpos"], info2["qpos"]), t
+        if te or tr:
+            break
+    seeds = [41, 42]
+    batch = rollout_vector(make_vector_env(PENDULUM_ID, [kw, kw]), pol, seeds)
+    for seed, got in zip(seeds, batch):
+        want, _ = rollout(make_env(PENDULUM_ID, kw), pol, seed)
+        assert np.array_equal(got["torque"], want["torque"])
+    for bad in ([0.3], [0.3, float("nan")], "0.3", [True, 0.1]):
+        with pytest.raises(PriorError, match="feedforward must be None or"):
+            BaselinePrior.check_kwargs(controller="dip-sfc", feedforward=bad)
+    with pytest.raises(PriorError, match="feedforward is of the pendulum"):
+        BaselinePrior.check_kwargs(controller="arm-ecc", feedforward=[0.1, 0.1])

@@ -317,6 +317,13 @@ class BaselinePrior(gym.Wrapper):
         a controller that identifies the plant keeps identifying it while the network acts.  Without a gate
         the baseline's action is not saturated first (``clip(b + scale·a, −1, 1)``: the
         ppo-res-adaptive recipes' form).
+    feedforward : [c0, c1] or None
+        Pendulum only, NOT the papers' (they have no model of the disturbance): ``(c0 θ3 + c1 θ̇3) / τmax`` added to
+        the baseline's action before the gate's saturation (N·m per rad and per rad/s of the disturbance link,
+        τmax the nominal torque limit), an internal model of the periodic disturbance.  Designed with
+        :func:`eval.tools.disturbance_margins.rejection_feedforward` it makes the nominal gain's loop reject the
+        disturbance at one frequency (docs/pure-agents.md, "Why the residuals and the classical controllers lose
+        the 1 Hz disturbance").  None (default): no feedforward, the action as before.
     """
 
     #: the Policy carries this wrapper's baseline as predict's state (:class:`agents.policy.PriorState`)
@@ -326,10 +333,10 @@ class BaselinePrior(gym.Wrapper):
 
     def __init__(self, env: gym.Env, controller: str = "dip-hybrid-adaptive", scale: float = 0.5,
                  controller_kwargs: dict | None = None, gate: float | None = None, blend: bool = False,
-                 floor: float = 0.0):
+                 floor: float = 0.0, feedforward=None):
         super().__init__(env)
         self.kw = self.check_kwargs(controller=controller, scale=scale, controller_kwargs=controller_kwargs,
-                                    gate=gate, blend=blend, floor=floor)
+                                    gate=gate, blend=blend, floor=floor, feedforward=feedforward)
         self.controller = self.make_controller(self.kw, env)
         self._obs = None
         self._start = True
@@ -337,9 +344,9 @@ class BaselinePrior(gym.Wrapper):
     @staticmethod
     def check_kwargs(controller: str = "dip-hybrid-adaptive", scale: float = 0.5,
                      controller_kwargs: dict | None = None, gate: float | None = None,
-                     blend: bool = False, floor: float = 0.0) -> dict:
+                     blend: bool = False, floor: float = 0.0, feedforward=None) -> dict:
         """The kwargs checked and completed: ``{"controller", "scale", "controller_kwargs", "gate", "blend",
-        "floor"}``."""
+        "floor", "feedforward"}``."""
         import baselines
         if not isinstance(controller, str) or controller not in baselines.names():
             raise PriorError(f"BaselinePrior controller must be a baseline name, one of {baselines.names()}; "
@@ -367,8 +374,20 @@ class BaselinePrior(gym.Wrapper):
         if gate is not None and baselines.env_id_of(controller) != "DoublePendulumBalance-v0":
             raise PriorError(f"BaselinePrior gate is the pendulum's (xᵀPx near upright); {controller!r} runs on "
                              f"{baselines.env_id_of(controller)}")
+        if feedforward is not None:
+            ok = isinstance(feedforward, (list, tuple)) and len(feedforward) == 2 and all(
+                not isinstance(c, bool) and isinstance(c, (int, float, np.integer, np.floating)) and np.isfinite(float(c))
+                for c in feedforward)
+            if not ok:
+                raise PriorError(f"BaselinePrior feedforward must be None or [c0 N·m/rad, c1 N·m·s/rad], two finite "
+                                 f"numbers; got {feedforward!r}")
+            if baselines.env_id_of(controller) != "DoublePendulumBalance-v0":
+                raise PriorError(f"BaselinePrior feedforward is of the pendulum's disturbance link θ3; {controller!r} "
+                                 f"runs on {baselines.env_id_of(controller)}")
+            feedforward = [float(feedforward[0]), float(feedforward[1])]
         return {"controller": controller, "scale": float(scale), "controller_kwargs": dict(controller_kwargs),
-                "gate": None if gate is None else float(gate), "blend": bool(blend), "floor": float(floor)}
+                "gate": None if gate is None else float(gate), "blend": bool(blend), "floor": float(floor),
+                "feedforward": feedforward}
 
     @staticmethod
     def make_controller(kw: dict, env):
@@ -387,11 +406,17 @@ class BaselinePrior(gym.Wrapper):
 
     @staticmethod
     def combine(prior: np.ndarray, action: np.ndarray, scale: float, obs: np.ndarray | None = None,
-                gate: float | None = None, blend: bool = False, floor: float = 0.0) -> np.ndarray:
+                gate: float | None = None, blend: bool = False, floor: float = 0.0, feedforward=None) -> np.ndarray:
         """The env action(s) for the baseline's action(s) ``prior`` and the network's ``action``, both ``(..., n_a)``;
-        with a ``gate``, the raw observation(s) ``obs`` the baseline acted on (class docstring)."""
+        with a ``gate`` or a ``feedforward``, the raw observation(s) ``obs`` the baseline acted on (class docstring)."""
         a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
         b = np.asarray(prior, dtype=np.float64)
+        if feedforward is not None:
+            if obs is None:
+                raise ValueError("BaselinePrior.combine with a feedforward needs the observation")
+            o = np.asarray(obs, dtype=np.float64)
+            tau_max = float(PendulumStateFeedback.controller().torque_limit)
+            b = b + ((feedforward[0] * o[..., 2] + feedforward[1] * o[..., 5]) / tau_max)[..., None]
         if gate is not None:
             if obs is None:
                 raise ValueError("BaselinePrior.combine with a gate needs the observation")
@@ -415,6 +440,7 @@ class BaselinePrior(gym.Wrapper):
         self._start = False
         kw = self.kw
         obs, r, term, trunc, info = self.env.step(
-            self.combine(prior[0], action, kw["scale"], self._obs, kw["gate"], kw["blend"], kw["floor"]))
+            self.combine(prior[0], action, kw["scale"], self._obs, kw["gate"], kw["blend"], kw["floor"],
+                         kw["feedforward"]))
         self._obs = obs
         return obs, r, term, trunc, info

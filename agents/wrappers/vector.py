@@ -149,11 +149,11 @@ class VectorBaselinePrior(VectorWrapper):
 
     def __init__(self, env: VectorEnv, controller: str = "dip-hybrid-adaptive", scale: float = 0.5,
                  controller_kwargs: dict | None = None, gate: float | None = None, blend: bool = False,
-                 floor: float = 0.0):
+                 floor: float = 0.0, feedforward=None):
         super().__init__(env)
         self.single_cls = BaselinePrior
         self.kw = BaselinePrior.check_kwargs(controller=controller, scale=scale, controller_kwargs=controller_kwargs,
-                                             gate=gate, blend=blend, floor=floor)
+                                             gate=gate, blend=blend, floor=floor, feedforward=feedforward)
         self.controller = BaselinePrior.make_controller(self.kw, env.unwrapped.proto)
         self._obs = None
         self._start = np.ones(env.num_envs, bool)
@@ -171,7 +171,8 @@ class VectorBaselinePrior(VectorWrapper):
         self._start[:] = False
         kw = self.kw
         obs, r, term, trunc, info = self.env.step(
-            BaselinePrior.combine(prior, actions, kw["scale"], self._obs, kw["gate"], kw["blend"], kw["floor"]))
+            BaselinePrior.combine(prior, actions, kw["scale"], self._obs, kw["gate"], kw["blend"], kw["floor"],
+                                  kw["feedforward"]))
         self._obs = obs
         return obs, r, term, trunc, info
 
