@@ -345,7 +345,8 @@ class AdaptiveController(Controller):
         Each candidate's controller (module docstring).
 
     After each step ``model`` is the chosen candidate's index into ``candidates`` (per row in batch form),
-    ``mode`` the switching controller's mode, ``model_switches`` the number of changes of model.
+    ``mode`` the switching controller's mode, ``model_switches`` the number of changes of model, ``fitted`` the
+    number of samples fitted so far (a step adds one when link 1 is off the stop at both ends).
     """
 
     name = "dip-hybrid-adaptive"
@@ -403,7 +404,7 @@ class AdaptiveController(Controller):
         self._tau = fresh(getattr(self, "_tau", None), rows, n)
         self.model, self.mode = self._model.copy(), None
         self.switches, self.model_switches = self._switches.copy(), self._model_switches.copy()
-        self.theta2d, self.last_tau = self._theta2d.copy(), self._tau.copy()
+        self.theta2d, self.last_tau, self.fitted = self._theta2d.copy(), self._tau.copy(), self._count.copy()
 
     # -- identification ------------------------------------------------------------
     def samples(self, prev, obs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -466,8 +467,8 @@ class AdaptiveController(Controller):
         self._switches = self._switches + ((old != _UNSET) & (new != old))
         self._mode_rows, self._theta2d, self._tau = new, theta2d, tau
         self.mode = np.asarray(MODES)[new]
-        # _model and _model_switches change in place at the next step: what is read after this one is a copy
-        self.model, self.model_switches = self._model.copy(), self._model_switches.copy()
+        # _model, _model_switches and _count change in place at the next step: what is read after this one is a copy
+        self.model, self.model_switches, self.fitted = self._model.copy(), self._model_switches.copy(), self._count.copy()
         self.switches, self.theta2d, self.last_tau = self._switches, theta2d, tau
         return (tau / self.torque_limit)[:, None]
 
@@ -477,6 +478,7 @@ class AdaptiveController(Controller):
         self.mode, self.model = str(self.mode[0]), int(self.model[0])
         self.theta2d, self.last_tau = float(self.theta2d[0]), float(self.last_tau[0])
         self.switches, self.model_switches = int(self._switches[0]), int(self._model_switches[0])
+        self.fitted = int(self._count[0])
         return a[0]
 
     def chosen_scales(self) -> list[dict]:

@@ -130,7 +130,7 @@ def identification(traces, truth) -> dict:
     ----------
     traces : list of dict
         Episodes of :class:`baselines.adaptive.AdaptiveController` recorded with the attributes ``model`` (the
-        chosen candidate after each step) and ``_count`` (the samples fitted so far).
+        chosen candidate after each step) and ``fitted`` (the samples fitted so far).
     truth : sequence of int
         The true candidates' indices.
 
@@ -146,7 +146,7 @@ def identification(traces, truth) -> dict:
     times = []
     for t in traces:
         hit = np.isin(np.asarray(t["model"], dtype=np.int64).ravel(), list(truth))
-        fit = np.diff(np.asarray(t["_count"], dtype=np.int64).ravel(), prepend=0) > 0
+        fit = np.diff(np.asarray(t["fitted"], dtype=np.int64).ravel(), prepend=0) > 0
         on, fitted = on + int((hit & fit).sum()), fitted + int(fit.sum())
         first = np.flatnonzero(hit)
         times.append(float(t["time"][first[0]]) if first.size else math.inf)
@@ -192,7 +192,7 @@ def fit_table(criteria=("masses", "lengths"), episodes: int = 20, first_seed: in
         truth = None if ada is None else true_candidates(ada.candidates, c["kwargs"])   # refused before any episode
         for name, ctrl in ctrls.items():
             t = time.process_time()
-            attrs = ("model", "_count") if name == "dip-hybrid-adaptive" else ()   # _count: samples fitted so far
+            attrs = ("model", "fitted") if name == "dip-hybrid-adaptive" else ()
             row[name], traces = _balanced(c["kwargs"], ctrl, seeds, attrs)
             row["cpu_s"][name] = round(time.process_time() - t, 1)
             if attrs:
