@@ -62,7 +62,7 @@ class _Counting:
     row; the episode loop's padding rows copy it)."""
 
     def __init__(self, policy):
-        self.policy, self.models, self.start_model = policy, [], None
+        self.policy, self.models, self.start_model, self.candidates = policy, [], None, None
 
     def __getattr__(self, name):
         return getattr(self.policy, name)
@@ -71,7 +71,7 @@ class _Counting:
         action, state = self.policy.predict(obs, state, episode_start, deterministic)
         ctrl = state.controller
         self.models.append(int(np.asarray(ctrl.model).ravel()[0]))
-        self.start_model = ctrl.start_model
+        self.start_model, self.candidates = ctrl.start_model, ctrl.candidates
         return action, state
 
 
@@ -91,19 +91,13 @@ def condition_stats(policy, env_kwargs: dict, episodes: int) -> dict:
     nominal, truth, balanced = [], [], 0
     for i in range(episodes):
         counting = _Counting(policy)
-        env = make_env(PENDULUM_ID, kw)
-        trace, _ = rollout(env, counting, TUNING_SEED + i)
+        trace, _ = rollout(make_env(PENDULUM_ID, kw), counting, TUNING_SEED + i)
         models = np.asarray(counting.models, dtype=np.int64)
-        true = true_candidates(_candidates(policy, env), kw)
+        true = true_candidates(counting.candidates, kw)
         nominal.append(float(np.mean(models == counting.start_model)) if models.size else 1.0)
         truth.append(float(np.mean(np.isin(models, true))) if models.size else 0.0)
         balanced += int(pendulum_metrics(trace)["success"] > 0)
     return {"on_nominal": float(np.mean(nominal)), "on_truth": float(np.mean(truth)), "balanced": balanced}
-
-
-def _candidates(policy, env) -> list[dict]:
-    from agents.wrappers import IdentifiedPlant
-    return IdentifiedPlant.make_controller(_observer(policy), env).candidates
 
 
 def episode_stats(policy, env_kwargs: dict, episodes: int) -> tuple[float, int]:
