@@ -36,6 +36,8 @@ left out, and a quantity left out keeps the env kwarg's value)
                             N·m per robot joint}: with probability p an episode gets a
                             push (torques drawn per joint, signed ranges allowed)
 ``one_factor``              true / false (default false): one factor at a time (below)
+``one_factor_weights``      {criterion: weight >= 0} (with ``one_factor``; default every
+                            criterion 1): how often each criterion is picked (below)
 ==========================  ==========================================================
 
 Draws (:func:`draw`), in this order: the plant scales in the order of
@@ -50,13 +52,17 @@ the keys the spec names are drawn.
 One factor at a time (``one_factor: true``).  By default an episode applies every draw at once.  With
 ``one_factor`` it applies one: after the draws above (the same number, in the same order), two more uniforms
 pick one of the robustness criteria the spec randomizes (:data:`CRITERIA`, the names of the robustness
-suite's criteria, each equally likely) and, within it, one unit (a plant criterion: one link's scale; the
+suite's criteria, each equally likely unless ``one_factor_weights`` says otherwise) and, within it, one unit (a plant criterion: one link's scale; the
 others: the whole group, e.g. both joints' friction, both noise levels, the push with its probability; either
 disturbance criterion draws the amplitude and the frequency together, as the suite's grid varies them).
 Every other draw is replaced by the env's own value (``neutral``: the plant scale 1.0, the env kwargs'
 friction, disturbance, noise, delay, lag and push), so the draws in the info are the values the episode runs
 with; the disturbance's random phase is drawn in every episode (a nuisance, not a criterion).  The choice is
-in the info too: ``one_factor.criterion`` (the index in :data:`CRITERIA`) and ``one_factor.unit``.  This is
+in the info too: ``one_factor.criterion`` (the index in :data:`CRITERIA`) and ``one_factor.unit``.
+``one_factor_weights`` (e.g. ``{lengths: 4, masses: 2}``) makes a criterion picked in proportion to its weight
+(a criterion it does not name weighs 1; a weight of 0 never picks it).  It changes only which criterion the
+same uniform picks, not the number or order of the draws, and not the ranges: the inside / held-out split
+(:func:`covers`) does not read it.  This is
 the distribution of the robustness suite's conditions, which perturb one quantity each; :func:`covers`
 reads it so (a condition is inside when one unit's range covers it and everything else is the training
 value).
@@ -90,12 +96,14 @@ from typing import Any, Mapping
 
 import numpy as np
 
-__all__ = ["RandomizationError", "SPEC_KEYS", "CENTRE_KEYS", "CRITERIA", "check_spec", "plant_scales", "draw",
+__all__ = ["RandomizationError", "SPEC_KEYS", "ONE_FACTOR_KEYS", "CENTRE_KEYS", "CRITERIA", "check_spec", "plant_scales", "draw",
            "episode_kwargs", "plant_factors", "covers", "narrow", "check_fraction", "max_delay_s", "units",
            "restrict"]
 
 SPEC_KEYS = ("plant", "plant_friction", "disturbance", "obs_noise", "action_delay_s", "torque_lag_s",
-             "torque_pulse", "one_factor")
+             "torque_pulse", "one_factor", "one_factor_weights")
+#: the keys that say how the draws are applied (one factor at a time), not ranges
+ONE_FACTOR_KEYS = ("one_factor", "one_factor_weights")
 #: the robustness criteria a ``one_factor`` episode picks from, in this order (the robustness suite's names)
 CRITERIA = ("disturbance amplitude", "disturbance frequency", "masses", "lengths", "inertias", "friction",
             "measurement noise", "action delay", "torque lag", "torque pulse")
@@ -211,7 +219,36 @@ def check_spec(spec: Mapping[str, Any] | None, env_id: str) -> dict | None:
                 raise RandomizationError("randomize one_factor: the spec randomizes no criterion to pick from "
                                          "(a random disturbance phase alone is not one)")
             out["one_factor"] = True
+    if "one_factor_weights" in spec:
+        out["one_factor_weights"] = _weights(spec["one_factor_weights"], out)
     return out
+
+
+def _weights(value, out: Mapping[str, Any]) -> dict[str, float]:
+    """``one_factor_weights`` checked against a checked spec ``out``: {criterion: weight} over every criterion
+    the spec randomizes, in :data:`CRITERIA` order (1.0 where ``value`` names none)."""
+    if not out.get("one_factor"):
+        raise RandomizationError("randomize one_factor_weights: only with one_factor: true (all at once, every "
+                                 "criterion moves in every episode)")
+    crits = list(units(out))
+    if not isinstance(value, Mapping) or not value:
+        raise RandomizationError(f"randomize one_factor_weights: expected a dict {{criterion: weight}} with "
+                                 f"criteria from {crits}, got {value!r}")
+    unknown = [k for k in value if k not in crits]
+    if unknown:
+        raise RandomizationError(f"randomize one_factor_weights: {unknown} not criteria this spec randomizes; "
+                                 f"valid: {crits}")
+    w = {}
+    for c in crits:
+        x = value.get(c, 1.0)
+        if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x) or x < 0:
+            raise RandomizationError(f"randomize one_factor_weights[{c!r}]: expected a finite number >= 0, "
+                                     f"got {x!r}")
+        w[c] = float(x)
+    if not sum(w.values()) > 0:
+        raise RandomizationError(f"randomize one_factor_weights: every weight is 0, so no criterion can be "
+                                 f"picked: {dict(value)!r}")
+    return w
 
 
 def _unit_of(key: str) -> tuple[str, str] | None:
@@ -265,7 +302,7 @@ def restrict(spec: Mapping[str, Any], unit: str) -> dict:
 
 def _draw_keys(spec: Mapping[str, Any]) -> list[str]:
     """The flat keys :func:`draw` returns for a checked spec, in order (without the one-factor choice)."""
-    return list(draw(np.random.default_rng(0), {k: v for k, v in spec.items() if k != "one_factor"}))
+    return list(draw(np.random.default_rng(0), {k: v for k, v in spec.items() if k not in ONE_FACTOR_KEYS}))
 
 
 def max_delay_s(spec: Mapping[str, Any] | None) -> float:
@@ -344,7 +381,7 @@ def narrow(spec: Mapping[str, Any] | None, fraction: float, env_id: str,
                         for k, r in value.items()}
         elif key == "torque_pulse":
             out[key] = dict(value, probability=value["probability"] * f)
-        elif key == "one_factor":
+        elif key in ONE_FACTOR_KEYS:
             out[key] = value
         else:
             out[key] = _shrink(value, centre.get(key, value[0]), f)
@@ -401,7 +438,12 @@ def draw(rng: np.random.Generator, spec: Mapping[str, Any] | None, n_friction: i
     if spec.get("one_factor"):
         groups = _groups(out)  # the keys just drawn: no second draw to find them
         crits = list(groups)
-        c = crits[min(int(rng.uniform() * len(crits)), len(crits) - 1)]
+        weights = spec.get("one_factor_weights")
+        if weights is None:
+            c = crits[min(int(rng.uniform() * len(crits)), len(crits) - 1)]
+        else:  # the same one uniform, read against the cumulative weights (a zero-weight criterion has no width)
+            cum = np.cumsum([weights[k] for k in crits])
+            c = crits[min(int(np.searchsorted(cum, float(rng.uniform()) * cum[-1], side="right")), len(crits) - 1)]
         us = groups[c]
         unit = us[min(int(rng.uniform() * len(us)), len(us) - 1)]
         neutral = dict(neutral or {})

@@ -11,7 +11,7 @@ from gymnasium.utils import seeding
 import envs  # noqa: F401  (registers the ids)
 from envs.models import arm_chain
 from envs.params import ArmParams, PendulumParams
-from envs.randomization import RandomizationError, check_spec, covers, draw, plant_factors, plant_scales
+from envs.randomization import ONE_FACTOR_KEYS, RandomizationError, check_spec, covers, draw, plant_factors, plant_scales
 from eval.run.suites import NOMINAL_CRITERIA, get_suite, merge_kwargs
 from train.config import SAFE_LOADER, load_yaml
 
@@ -260,7 +260,7 @@ def test_randomized_recipes_of_a_task_share_its_ranges():
     """One training distribution per task (the protocol's inside / held-out split depends on it)."""
     for env_id, rows in _recipes().items():
         # drawn all at once or one factor at a time: the same ranges
-        specs = {yaml.safe_dump({k: v for k, v in kw["randomize"].items() if k != "one_factor"}) for _, kw in rows}
+        specs = {yaml.safe_dump({k: v for k, v in kw["randomize"].items() if k not in ONE_FACTOR_KEYS}) for _, kw in rows}
         assert len(specs) == 1, (env_id, [name for name, _ in rows])
 
 
@@ -426,7 +426,7 @@ def test_one_factor_applies_one_unit_and_the_env_values_elsewhere(env_id):
     assert min(counts.values()) >= 8, counts
     # the same stream as all at once: the picked unit's value is the all-at-once draw of the same generator
     rng_a, rng_b = np.random.default_rng(9), np.random.default_rng(9)
-    all_at_once = draw(rng_a, {k: v for k, v in spec.items() if k != "one_factor"}, neutral=None)
+    all_at_once = draw(rng_a, {k: v for k, v in spec.items() if k not in ONE_FACTOR_KEYS}, neutral=None)
     one = draw(rng_b, spec, neutral=neutral)
     crit = CRITERIA[int(one["one_factor.criterion"])]
     unit = groups[crit][int(one["one_factor.unit"])]
@@ -452,9 +452,71 @@ def test_one_factor_ranges_split_the_robustness_conditions_alike_and_refuse_comb
     assert not covers(one, both, env_id, train_kwargs=train)
 
 
+@pytest.mark.parametrize("env_id", [ARM, PEND])
+def test_one_factor_weights_pick_criteria_in_proportion_and_leave_the_stream_alone(env_id):
+    """``one_factor_weights``: unit weights give the unweighted draws bit for bit; other weights change only
+    which criterion the same uniform picks (every drawn value, the unit's index rule and the next episode's
+    draws stay those of the unweighted stream), criteria come in proportion to their weights, a zero weight
+    is never picked, and the inside / held-out split does not read the weights."""
+    from envs.randomization import CRITERIA, units
+    base = check_spec(dict(FULL[env_id], one_factor=True), env_id)
+    crits = list(units(base))
+    neutral = _neutral(env_id)
+    ones = check_spec(dict(FULL[env_id], one_factor=True, one_factor_weights={c: 1 for c in crits}), env_id)
+    weights = {"lengths": 4.0, "masses": 2.0, "friction": 0.0}
+    weighted = check_spec(dict(FULL[env_id], one_factor=True, one_factor_weights=weights), env_id)
+    assert list(weighted["one_factor_weights"]) == crits   # every criterion, in CRITERIA order, 1.0 by default
+    assert weighted["one_factor_weights"]["torque lag"] == 1.0 and weighted["one_factor_weights"]["friction"] == 0.0
+    r0, r1, r2 = (np.random.default_rng(5) for _ in range(3))
+    counts = dict.fromkeys(crits, 0)
+    n = 2000
+    for _ in range(n):
+        a, b, w = draw(r0, base, neutral=neutral), draw(r1, ones, neutral=neutral), draw(r2, weighted, neutral=neutral)
+        assert a == b
+        assert set(w) == set(a) and w["disturbance.phase"] == a["disturbance.phase"]
+        crit = CRITERIA[int(w["one_factor.criterion"])]
+        counts[crit] += 1
+        # the unit within the criterion comes from the same (second) uniform as the unweighted draw's
+        us = units(weighted)[crit]
+        unit = us[int(w["one_factor.unit"])]
+        moved = [k for k in w if k.startswith(unit)]
+        assert moved
+    assert counts["friction"] == 0
+    total = sum(weighted["one_factor_weights"].values())
+    for c in crits:   # binomial(2000, p): 4.5 sd either side of the expected count
+        p = weighted["one_factor_weights"][c] / total
+        assert abs(counts[c] - n * p) <= 4.5 * np.sqrt(n * p * (1 - p)) + 1e-9, (c, counts[c], n * p)
+    # the stream after the weighted draws is the unweighted one's: the same number of uniforms per episode
+    assert r0.uniform() == r2.uniform()
+    # the ranges, so the split, are the same with and without weights
+    sc = next(s for s in get_suite("robustness")["scenarios"] if s["env_id"] == env_id)
+    train = _shipped(env_id)
+    for cond in sc["conditions"]:
+        kw = merge_kwargs(sc["base"], cond["kwargs"])
+        assert covers(weighted, kw, env_id, train_kwargs=train) == covers(base, kw, env_id, train_kwargs=train)
+
+
+def _neutral(env_id):
+    """The env's own value of every flat draw key (what an unpicked unit runs with), from the env itself."""
+    env = gym.make(env_id, engine="analytic", randomize=dict(FULL[env_id], one_factor=True))
+    neutral = dict(env.unwrapped._neutral)
+    env.close()
+    return neutral
+
+
 @pytest.mark.parametrize("spec,words", [
     ({"action_delay_s": [0.0, 0.02], "one_factor": "yes"}, "one_factor: expected true or false"),
     ({"disturbance": {"phase": "random"}, "one_factor": True}, "no criterion to pick from"),
+    ({"action_delay_s": [0.0, 0.02], "one_factor_weights": {"action delay": 2}}, "only with one_factor: true"),
+    ({"action_delay_s": [0.0, 0.02], "one_factor": True, "one_factor_weights": {"lengths": 2}},
+     r"\['lengths'\] not criteria this spec randomizes"),
+    ({"action_delay_s": [0.0, 0.02], "torque_lag_s": [0.0, 0.02], "one_factor": True,
+      "one_factor_weights": {"torque lag": -1}}, r"one_factor_weights\['torque lag'\]: expected a finite number >= 0"),
+    ({"action_delay_s": [0.0, 0.02], "one_factor": True, "one_factor_weights": {"action delay": True}},
+     "expected a finite number >= 0"),
+    ({"action_delay_s": [0.0, 0.02], "one_factor": True, "one_factor_weights": {"action delay": 0}},
+     "every weight is 0"),
+    ({"action_delay_s": [0.0, 0.02], "one_factor": True, "one_factor_weights": [2]}, "expected a dict"),
 ])
 def test_bad_one_factor_specs_refused_by_name(spec, words):
     with pytest.raises(RandomizationError, match=words):

@@ -284,3 +284,14 @@ def test_one_factor_vector_env_equals_single_envs_bit_for_bit(env_id):
     for e in episodes:
         moved = {k for k in ("mass1", "length2", "inertia2", "length3") if k in e and e[k] != 1.0}
         assert len(moved) <= 1, e
+
+
+@pytest.mark.parametrize("env_id", envs.ENV_IDS)
+def test_one_factor_weights_vector_env_equals_single_envs_bit_for_bit(env_id):
+    """``one_factor_weights`` in the vector env: row i equals single env i bit for bit, and a zero-weight
+    criterion never comes."""
+    from envs.randomization import CRITERIA
+    spec = dict(SPECS[env_id], one_factor=True, one_factor_weights={"lengths": 5, "action delay": 0})
+    _, episodes = _run(env_id, {"randomize": spec, "episode_s": 0.15}, 3, 100)
+    picked = [CRITERIA[int(e["one_factor.criterion"])] for e in episodes]
+    assert "action delay" not in picked and picked.count("lengths") >= 2, picked

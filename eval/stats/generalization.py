@@ -30,7 +30,7 @@ from pathlib import Path
 import yaml
 
 from envs.files import atomic_write
-from envs.randomization import covers
+from envs.randomization import ONE_FACTOR_KEYS, covers
 
 from ..run.suites import get_suite, robustness_suites
 
@@ -60,7 +60,7 @@ def shipped_ranges(env_id: str, folder: Path = RANGES_DIR) -> tuple[dict, dict]:
 
 
 def _ranges_only(spec: dict) -> dict:
-    return {k: v for k, v in spec.items() if k != "one_factor"}
+    return {k: v for k, v in spec.items() if k not in ONE_FACTOR_KEYS}
 
 
 def split(env_id: str, conditions: list[dict], base: dict, folder: Path = RANGES_DIR) -> dict[str, bool]:
