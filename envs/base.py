@@ -94,7 +94,8 @@ joints as given.  ``None`` keeps the default named.
 ``randomize``           None or a dict of ranges drawn at every reset (``plant``,
                         ``plant_friction``, ``disturbance``, ``obs_noise``,
                         ``action_delay_s``, ``torque_lag_s``, ``torque_pulse``; and
-                        ``one_factor: true`` to move one of them an episode):
+                        ``one_factor: true`` to move one of them an episode, with
+                        ``one_factor_weights`` saying how often each is picked):
                         :mod:`envs.randomization`; the draws in ``info["randomization"]``;
                         ``env.unwrapped.set_randomize_fraction(f)`` narrows them (a curriculum)
 ``render_mode``         None or ``"rgb_array"``
