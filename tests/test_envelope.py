@@ -94,9 +94,10 @@ def committed():
     return doc, table
 
 
-def _independent(doc, controllers=None):
+def _independent(doc, controllers=None, reached=False):
     """The envelope overall from the records, apart from the module: per condition the best mean of
-    per_episode.success, per criterion the mean over its conditions, overall the mean over criteria."""
+    per_episode.success (``reached``: 1 where it is above 0), per criterion the mean over its conditions, overall
+    the mean over criteria."""
     best, crit = {}, {}
     for r in doc["records"]:
         if r["task"] != PENDULUM or (controllers is not None and r["controller"] not in controllers):
@@ -106,6 +107,7 @@ def _independent(doc, controllers=None):
         crit[n] = r["condition"]["criteria"]
     per = {}
     for n, v in best.items():
+        v = float(v > 0) if reached else v
         for c in crit[n]:
             per.setdefault(c, []).append(v)
     return float(np.mean([np.mean(v) for v in per.values()])), {c: float(np.mean(v)) for c, v in per.items()}
@@ -116,22 +118,28 @@ def test_committed_pendulum_envelope(committed):
     e = ENV.task_envelope(doc["records"], table)
     env = e["envelope"]
     assert all(env["overall"] >= x["overall"]["mean"] for x in table["rows"])
-    assert len(e["controllers"]) == len(table["rows"]) == 31
+    n = len(table["rows"])
+    assert len(e["controllers"]) == n >= 31
     overall, per = _independent(doc)
     assert env["overall"] == pytest.approx(overall, abs=1e-12)
     assert env["criteria"] == pytest.approx(per, abs=1e-12)
-    assert env["overall"] == pytest.approx(0.8626, abs=5e-5)
-    want = {"disturbance amplitude": 1.00, "disturbance frequency": 0.72, "masses": 1.00, "lengths": 0.73,
-            "friction": 1.00, "measurement noise": 0.75, "action delay": 0.75, "torque lag": 0.99,
-            "torque pulse": 0.68, "inertias": 1.00}
-    assert {c: round(v, 2) for c, v in env["criteria"].items()} == want
-    assert e["best"]["controller"] == "ppo-res-hist-1f-id"
-    assert e["best"]["overall"] == pytest.approx(0.7748, abs=5e-5)
+    # measured on the 31 controllers of 25 Dec 2026; a controller merged later can only raise an envelope
+    assert env["overall"] >= 0.8626 - 5e-5
+    floor = {"disturbance amplitude": 1.00, "disturbance frequency": 0.72, "masses": 1.00, "lengths": 0.73,
+             "friction": 1.00, "measurement noise": 0.75, "action delay": 0.75, "torque lag": 0.99,
+             "torque pulse": 0.68, "inertias": 1.00}
+    assert all(env["criteria"][c] >= v - 0.005 for c, v in floor.items()), env["criteria"]
+    # every condition anyone balanced once, held: 0.91 while the four nobody holds stay so (5/6, 3/4 × 3)
+    assert env["reached"]["overall"] == pytest.approx(_independent(doc, reached=True)[0], abs=1e-12)
+    assert env["reached"]["overall"] >= env["overall"] and env["reached"]["inside"] == 1.0
+    assert e["best"]["overall"] == max(x["overall"]["mean"] for x in table["rows"]) >= 0.7748 - 5e-5
     conds = {c["name"]: c for c in e["conditions"]}
     unheld = [c["name"] for c in e["conditions"] if c["best"] < 0.5]
-    for n in ("amp-1x-freq-4Hz", "delay-40ms"):
-        assert n in unheld and conds[n]["best"] == 0.0 and conds[n]["held_by"] == []
-        assert conds[n]["side"] == "held out" and conds[n]["controllers"] == 31
+    for name in ("amp-1x-freq-4Hz", "delay-40ms"):
+        assert name in unheld and conds[name]["best"] == 0.0 and conds[name]["held_by"] == []
+        assert conds[name]["side"] == "held out" and conds[name]["controllers"] == n
+    if all(conds[k]["best"] == 0.0 for k in ("amp-1x-freq-4Hz", "noise-0.01-0.1", "delay-40ms", "pulse-0.2Nm")):
+        assert env["reached"]["overall"] == pytest.approx((6 + 5 / 6 + 3 * 0.75) / 10, abs=1e-12)
     assert conds["delay-40ms"]["criteria"] == ["action delay"]
 
 

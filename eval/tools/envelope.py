@@ -31,6 +31,9 @@ default both) over the controllers of the leaderboard's ``--families`` (the name
   numbers the leaderboard's own; the difference is what the best single controller leaves on the table.  The
   envelope's scores are point values: the best of many controllers per condition is biased upwards (every
   controller's noise is maximized over), so no interval is given and the envelope is a ceiling, not a controller.
+* **what was reached at all**: the same scores with every condition that some controller balanced in at least one
+  episode counted as held in every episode, and the others (balanced by nobody) as lost: the most a controller
+  could score without holding anything no controller has held.
 * **the conditions no controller holds**: envelope below ``--below`` (default 0.5), with their criteria and side.
 
 Markdown to stdout; ``--json OUT`` also writes everything (atomically, :func:`envs.files.write_json_atomic`).  The
@@ -193,7 +196,8 @@ def task_envelope(records: list[dict], table: dict, families=None, controllers=N
     -------
     dict or None
         ``task``, ``families``, ``controllers`` (considered, in leaderboard order), ``criteria``, ``split``,
-        ``envelope`` (``overall``, ``inside``, ``held_out``, ``gap``, ``criteria``), ``best`` (the same of the top
+        ``envelope`` (``overall``, ``inside``, ``held_out``, ``gap``, ``criteria``, ``reached``: the overall,
+        inside and held-out scores of every condition anyone balanced once counted as held), ``best`` (the same of the top
         considered leaderboard row, with ``controller`` and ``family``), ``conditions`` (per condition
         ``scenario``, ``name``, ``criteria``, ``grid`` (a cell of the disturbance grid), ``inside`` (True, False,
         None without criteria or split), ``side``, ``best`` (the envelope), ``held_by`` (every controller at that
@@ -230,6 +234,12 @@ def task_envelope(records: list[dict], table: dict, families=None, controllers=N
         side = scores([c for c in out_conds if c["inside"] is want]) if split else None
         env[key] = side["overall"] if side else None
     env["gap"] = None if None in (env["inside"], env["held_out"]) else env["inside"] - env["held_out"]
+    # every condition some controller balanced in at least one episode, held in all: the ceiling of what was reached
+    reached = [dict(c, fraction=Fraction(int(c["fraction"] > 0))) for c in out_conds]
+    env["reached"] = {"overall": (scores(reached, crit) or {}).get("overall")}
+    for key, want in (("inside", True), ("held_out", False)):
+        side = scores([c for c in reached if c["inside"] is want]) if split else None
+        env["reached"][key] = side["overall"] if side else None
     top = rows[0]
     sp = top["split"] or {}
     best = {"controller": top["controller"], "family": top["family"], "runs": top["runs"],
@@ -357,7 +367,10 @@ def markdown(rep: dict) -> str:
                   + (f", {b['runs']} seeds" if b["runs"] > 1 else "") + f") | **{_f(b['overall'])}** | "
                   f"{_f(b['inside'])} | {_f(b['held_out'])} | {_f(b['gap'])} |"]
             diff = [None if None in (env[k], b[k]) else env[k] - b[k] for k in ("overall", "inside", "held_out")]
-            L += ["| left on the table (envelope − best) | " + " | ".join(_f(v) for v in diff) + " | |", ""]
+            r = env["reached"]
+            L += ["| left on the table (envelope − best) | " + " | ".join(_f(v) for v in diff) + " | |",
+                  f"| every condition anyone balanced once, held in every episode | {_f(r['overall'])} | "
+                  f"{_f(r['inside'])} | {_f(r['held_out'])} | |", ""]
             L += ["| criterion | conditions | envelope | " + b["controller"] + " | difference |",
                   "|---|---|---|---|---|"]
             for c in e["criteria"]:
