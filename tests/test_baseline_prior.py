@@ -42,11 +42,12 @@ def spec_of_recipe():
     return [w for w in spec if "Curriculum" not in next(iter(w))]
 
 
-def policy(spec, zero: bool, seed: int = 3) -> Policy:
-    """A PPO agent on the wrapped env, untrained (its network's weights from ``seed``), or with a last layer of
-    zeros (its action 0), without normalization."""
+def policy(spec, zero: bool, seed: int = 3, kw=None) -> Policy:
+    """A PPO agent on the wrapped env (``kw``, default KW), untrained (its network's weights from ``seed``), or with a
+    last layer of zeros (its action 0), without normalization."""
     from stable_baselines3 import PPO
-    env = apply_wrappers(gym.make(PENDULUM_ID, **KW), spec)
+    kw = KW if kw is None else kw
+    env = apply_wrappers(gym.make(PENDULUM_ID, **kw), spec)
     model = PPO("MlpPolicy", env, seed=seed, device="cpu", policy_kwargs={"net_arch": [16]})
     if zero:
         with torch.no_grad():
@@ -57,7 +58,7 @@ def policy(spec, zero: bool, seed: int = 3) -> Policy:
             model.policy.action_net.weight.mul_(3.0)
             model.policy.action_net.bias.fill_(0.2)
     return Policy(model, None, name="res-adaptive-test", algo="ppo", seed=seed, env_id=PENDULUM_ID,
-                  env_kwargs={"control_hz": 200.0}, train_env_kwargs=KW, wrapper=spec)
+                  env_kwargs={"control_hz": kw["control_hz"]}, train_env_kwargs=kw, wrapper=spec)
 
 
 def test_zero_network_is_the_baseline_itself():
@@ -285,3 +286,62 @@ def test_feedforward_adds_the_disturbance_model():
             BaselinePrior.check_kwargs(controller="dip-sfc", feedforward=bad)
     with pytest.raises(PriorError, match="feedforward is of the pendulum"):
         BaselinePrior.check_kwargs(controller="arm-ecc", feedforward=[0.1, 0.1])
+
+
+def test_adaptive_feedforward_single_vector_and_policy_agree():
+    """``feedforward`` {adaptive}: the frequency estimate is per row inside the controller (BaselinePrior.make_controller
+    wraps the baseline), so the single wrapper, the vector wrapper's rows (each its own window, a partial reset
+    starting only its row) and the Policy act alike, bit for bit; the checked kwargs record the options completed."""
+    from agents.wrappers.vector import VectorBaselinePrior
+    ff = {"adaptive": {"window_s": 0.5}}
+    # no gate: the gated prior lets go of the pendulum on these starts, and its gate then hides the feedforward
+    # (the gated form step by step: tests/test_disturbance_ff.py)
+    prior = {"controller": "dip-sfc", "scale": 0.5, "feedforward": ff}
+    spec = [{"agents.wrappers.BaselinePrior": prior}]
+    assert baseline_prior(spec)["feedforward"] == {"adaptive": {"window_s": 0.5, "min_amplitude_deg": 3.0,
+                                                                "min_hz": 0.05, "max_hz": 4.5}}
+    # 50 Hz (the window 25 steps; the Policy's own env must have the rate: the estimate reads dt), 150 steps, from
+    # upright at rest (dip-sfc's saturated first kick at 50 Hz loses link 2 from most random starts)
+    kw = dict(KW, control_hz=50.0, episode_s=3.0)
+    start = {"qpos": [np.pi / 2, 0.0], "qvel": [0.0, 0.0]}
+    pol = policy(spec, zero=True, kw=kw)      # the network 0: the pendulum held by the prior
+    env = apply_wrappers(gym.make(PENDULUM_ID, **kw), spec)
+    raw = make_env(PENDULUM_ID, kw)
+    obs, _ = env.reset(seed=23, options=start)
+    o, _ = raw.reset(seed=23, options=start)
+    state = None
+    for t in range(150):
+        obs, _, te, tr, info = env.step(np.clip(pol._feedforward(obs[None].astype(np.float32), True)[0], -1, 1))
+        a, state = pol.predict(o, state, episode_start=(t == 0))
+        o, _, te2, tr2, info2 = raw.step(a)
+        assert np.array_equal(info["qpos"], info2["qpos"]), t
+        if te or tr:
+            break
+    assert t == 149 and state.controller.ff_active.all() and env.get_wrapper_attr("controller").ff_active.all()
+    assert state.controller.frequency_hz[0] == pytest.approx(0.5, rel=0.02)
+    kws = [kw, dict(kw, disturbance={"frequency_hz": 0.25})]
+    batch = rollout_vector(make_vector_env(PENDULUM_ID, kws), pol, [41, 42], options=start)
+    fixed = policy([{"agents.wrappers.BaselinePrior": dict(prior, feedforward=None)}], zero=True, kw=kw)
+    for k, seed, got in zip(kws, [41, 42], batch):
+        want, _ = rollout(make_env(PENDULUM_ID, k), pol, seed, options=start)
+        assert np.array_equal(got["torque"], want["torque"])
+        none, _ = rollout(make_env(PENDULUM_ID, k), fixed, seed, options=start)    # the feedforward acts: not the prior without it
+        assert np.array_equal(none["torque"][:24], want["torque"][:24]) and np.abs(none["torque"] - want["torque"]).max() > 0.01
+    # the vector wrapper against single wrappers, the same residual actions, row 1 reset alone at step 40
+    vec = VectorBaselinePrior(make_vector_env(PENDULUM_ID, kws), **prior)
+    singles = [BaselinePrior(make_env(PENDULUM_ID, k), **prior) for k in kws]
+    ov, _ = vec.reset(seed=[5, 6], options=start)
+    os_ = [s.reset(seed=sd, options=start)[0] for s, sd in zip(singles, (5, 6))]
+    rng = np.random.default_rng(5)
+    for t in range(70):
+        if t == 40:
+            ov, _ = vec.reset(seed=[None, 9], options={"reset_mask": np.array([False, True]), **start})
+            os_[1] = singles[1].reset(seed=9, options=start)[0]
+        assert np.array_equal(ov, np.stack(os_)), t
+        a = rng.uniform(-0.05, 0.05, (2, 1)).astype(np.float32)
+        ov, *_ = vec.step(a)
+        os_ = [s.step(a[i])[0] for i, s in enumerate(singles)]
+        if t == 50:   # row 1 restarted its window at 40 (no feedforward for 25 steps), row 0 kept its own
+            assert vec.controller.ff_active.tolist() == [True, False]
+    assert vec.controller.ff_active.all()
+    np.testing.assert_array_equal(vec.controller.omega_hat, [s.controller.omega_hat[0] for s in singles])

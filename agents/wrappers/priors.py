@@ -324,6 +324,13 @@ class BaselinePrior(gym.Wrapper):
         :func:`eval.tools.disturbance_margins.rejection_feedforward` it makes the nominal gain's loop reject the
         disturbance at one frequency (docs/pure-agents.md, "Why the residuals and the classical controllers lose
         the 1 Hz disturbance").  None (default): no feedforward, the action as before.
+        ``{"adaptive": {window_s, min_amplitude_deg, min_hz, max_hz}}`` (any of the options, defaults of
+        :data:`baselines.disturbance_ff.ADAPTIVE_DEFAULTS`; ``{"adaptive": {}}`` all defaults): the same term with
+        (c0, c1) = :func:`~baselines.disturbance_ff.rejection_feedforward` at the disturbance's frequency as
+        estimated online per episode from the observed θ3, θ̇3 (:class:`baselines.disturbance_ff.AdaptiveFeedforward`,
+        built around the baseline by :meth:`make_controller`, so that this wrapper, the vector one and the Policy
+        all have it; 0 until its window is full or while θ3 stays small).  :meth:`check_kwargs` returns its options
+        completed, the manifest's record.
     """
 
     #: the Policy carries this wrapper's baseline as predict's state (:class:`agents.policy.PriorState`)
@@ -346,7 +353,7 @@ class BaselinePrior(gym.Wrapper):
                      controller_kwargs: dict | None = None, gate: float | None = None,
                      blend: bool = False, floor: float = 0.0, feedforward=None) -> dict:
         """The kwargs checked and completed: ``{"controller", "scale", "controller_kwargs", "gate", "blend",
-        "floor", "feedforward"}``."""
+        "floor", "feedforward"}`` (``feedforward``: None, [c0, c1] as floats, or {"adaptive": its options completed})."""
         import baselines
         if not isinstance(controller, str) or controller not in baselines.names():
             raise PriorError(f"BaselinePrior controller must be a baseline name, one of {baselines.names()}; "
@@ -375,19 +382,35 @@ class BaselinePrior(gym.Wrapper):
             raise PriorError(f"BaselinePrior gate is the pendulum's (xᵀPx near upright); {controller!r} runs on "
                              f"{baselines.env_id_of(controller)}")
         if feedforward is not None:
-            ok = isinstance(feedforward, (list, tuple)) and len(feedforward) == 2 and all(
-                not isinstance(c, bool) and isinstance(c, (int, float, np.integer, np.floating)) and np.isfinite(float(c))
-                for c in feedforward)
-            if not ok:
-                raise PriorError(f"BaselinePrior feedforward must be None or [c0 N·m/rad, c1 N·m·s/rad], two finite "
-                                 f"numbers; got {feedforward!r}")
             if baselines.env_id_of(controller) != "DoublePendulumBalance-v0":
                 raise PriorError(f"BaselinePrior feedforward is of the pendulum's disturbance link θ3; {controller!r} "
                                  f"runs on {baselines.env_id_of(controller)}")
-            feedforward = [float(feedforward[0]), float(feedforward[1])]
+            if isinstance(feedforward, dict):
+                feedforward = {"adaptive": BaselinePrior.check_adaptive(feedforward)}
+            else:
+                ok = isinstance(feedforward, (list, tuple)) and len(feedforward) == 2 and all(
+                    not isinstance(c, bool) and isinstance(c, (int, float, np.integer, np.floating))
+                    and np.isfinite(float(c)) for c in feedforward)
+                if not ok:
+                    raise PriorError(f"BaselinePrior feedforward must be None or [c0 N·m/rad, c1 N·m·s/rad], two finite "
+                                     f"numbers, or {{adaptive: {{options}}}}; got {feedforward!r}")
+                feedforward = [float(feedforward[0]), float(feedforward[1])]
         return {"controller": controller, "scale": float(scale), "controller_kwargs": dict(controller_kwargs),
                 "gate": None if gate is None else float(gate), "blend": bool(blend), "floor": float(floor),
                 "feedforward": feedforward}
+
+    @staticmethod
+    def check_adaptive(feedforward: dict) -> dict:
+        """The options of ``feedforward={"adaptive": {...}}`` checked and completed
+        (:func:`baselines.disturbance_ff.check_adaptive_options`), refused by name with :class:`PriorError`."""
+        from baselines.disturbance_ff import ADAPTIVE_DEFAULTS, DisturbanceModelError, check_adaptive_options
+        if set(feedforward) != {"adaptive"}:
+            raise PriorError(f"BaselinePrior feedforward as a mapping takes the one key 'adaptive' (its options "
+                             f"{sorted(ADAPTIVE_DEFAULTS)}), got the key(s) {sorted(map(str, feedforward))}")
+        try:
+            return check_adaptive_options(feedforward["adaptive"])
+        except DisturbanceModelError as e:
+            raise PriorError(f"BaselinePrior feedforward: {e}") from e
 
     @staticmethod
     def make_controller(kw: dict, env):
@@ -400,9 +423,18 @@ class BaselinePrior(gym.Wrapper):
             raise PriorError(f"BaselinePrior controller {name!r} runs on {baselines.env_id_of(name)}, not on "
                              f"{getattr(u, 'env_id', env)!r}")
         try:
-            return baselines.make(name, u, **kw.get("controller_kwargs", {}))
+            ctrl = baselines.make(name, u, **kw.get("controller_kwargs", {}))
         except (TypeError, ValueError) as e:
             raise PriorError(f"BaselinePrior controller_kwargs {kw.get('controller_kwargs')!r} of {name!r}: {e}") from e
+        ff = kw.get("feedforward")
+        if isinstance(ff, dict):   # the adaptive feedforward: a state per row, so a wrapper of the baseline
+            from baselines.disturbance_ff import AdaptiveFeedforward, DisturbanceModelError
+            try:
+                ctrl = AdaptiveFeedforward(ctrl, u.nominal_params, u.dt,
+                                           float(PendulumStateFeedback.controller().torque_limit), **ff["adaptive"])
+            except DisturbanceModelError as e:
+                raise PriorError(f"BaselinePrior feedforward: {e}") from e
+        return ctrl
 
     @staticmethod
     def combine(prior: np.ndarray, action: np.ndarray, scale: float, obs: np.ndarray | None = None,
@@ -411,7 +443,7 @@ class BaselinePrior(gym.Wrapper):
         with a ``gate`` or a ``feedforward``, the raw observation(s) ``obs`` the baseline acted on (class docstring)."""
         a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
         b = np.asarray(prior, dtype=np.float64)
-        if feedforward is not None:
+        if feedforward is not None and not isinstance(feedforward, dict):   # the adaptive one is the controller's
             if obs is None:
                 raise ValueError("BaselinePrior.combine with a feedforward needs the observation")
             o = np.asarray(obs, dtype=np.float64)

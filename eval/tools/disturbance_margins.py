@@ -57,7 +57,10 @@ on the orbit's observations) -- its minimum over a cycle and the fraction of the
 feedforward (c = 0) the loop reads the orbit's θv swing as an error; the feedforward of
 :func:`rejection_feedforward` makes the perfect-rejection orbit (Θ1 = 0) an orbit of the loop at
 ``--ff-design-hz`` (default 1 Hz): c0 + iω c1 = b + kv (Θ2/d + κ) there.  The loop's continuous poles (θ3 ≡ 0,
-:func:`closed_loop_poles`) are the design's four at −7.5.  ``--json PATH`` also writes the rows (atomically,
+:func:`closed_loop_poles`) are the design's four at −7.5.  The model the feedforward needs (:func:`impedance`,
+:func:`coefficients`, :func:`rejection_feedforward`, κ, the gain k(0) of the nominal ``dip-sfc``) lives in
+:mod:`baselines.disturbance_ff`, the one place of it (its frequency-adaptive feedforward reads it); this tool
+re-exports it.  ``--json PATH`` also writes the rows (atomically,
 :func:`envs.files.write_json_atomic`).
 """
 from __future__ import annotations
@@ -69,8 +72,10 @@ import time
 
 import numpy as np
 
+from baselines.disturbance_ff import UPRIGHT, DisturbanceModelError, coefficients, impedance, rejection_feedforward
+from baselines.disturbance_ff import kappa as _kappa
 from envs.files import write_json_atomic
-from envs.models import PlanarChain, pendulum_chain, rnea, virtual_angle, virtual_link_constants
+from envs.models import pendulum_chain, rnea
 from envs.params import PendulumParams
 from envs.scoring import STOP_DEV_DEG
 
@@ -86,8 +91,6 @@ DEFAULT_AMPLITUDES = tuple(AMP_SCALES)
 #: the robustness suite's frequencies (Hz) and the robustness-fresh suite's pendulum ones (3 Hz), sorted
 DEFAULT_FREQUENCIES = tuple(sorted(set(FREQS) | {float(kw["disturbance"]["frequency_hz"]) for _, kw, _ in FRESH_PENDULUM
                                                   if "frequency_hz" in kw.get("disturbance", {})}))
-#: the linearization point, rad: joint 1 upright (θ1 = 90° from the horizontal), links 2 and 3 straight
-UPRIGHT = (math.pi / 2, 0.0, 0.0)
 #: the suites' "balanced" band for θ1 about upright, deg (|Δθ1| < 9.5°, :data:`envs.scoring.STOP_DEV_DEG`)
 DEFAULT_THETA1_BOUND_DEG = float(STOP_DEV_DEG)
 #: the residual agents' gate V0 (``gate`` of PendulumStateFeedback / BaselinePrior in agents/trained/manifest.json)
@@ -96,8 +99,10 @@ DEFAULT_GATE = 3.0
 DEFAULT_FF_DESIGN_HZ = 1.0
 
 
-class DisturbanceMarginsError(ValueError):
-    """A bad argument of the tool (named in the message)."""
+class DisturbanceMarginsError(DisturbanceModelError):
+    """A bad argument of the tool (named in the message).  The linear model's own functions (:func:`impedance`,
+    :func:`coefficients`, :func:`rejection_feedforward`: :mod:`baselines.disturbance_ff`, re-exported here) raise
+    its base class, :class:`baselines.disturbance_ff.DisturbanceModelError`."""
 
 
 def _check(frequency_hz=None, amplitude_deg=None, theta1_bound_deg=None, params: PendulumParams | None = None):
@@ -111,24 +116,6 @@ def _check(frequency_hz=None, amplitude_deg=None, theta1_bound_deg=None, params:
         if not (math.isfinite(theta1_bound_deg) and 0 < theta1_bound_deg < stop):
             raise DisturbanceMarginsError(f"theta1 bound must be in (0, {stop:g}) deg (inside the ankle stop), "
                                           f"got {theta1_bound_deg}")
-
-
-def impedance(chain: PlanarChain, omega: float, q0=UPRIGHT) -> np.ndarray:
-    """Z(ω) = C − ω² M + iω F of eq. (1) at ``q0`` (3×3 complex, N·m/rad): the torques of the phasor
-    θ = Re(Θ e^{iωt}) are Re(Z Θ e^{iωt}).  ∂N/∂q̇ (B) is left out: it is zero at rest (asserted)."""
-    M, B, C = chain.linearize(q0)
-    if np.abs(B).max() > 1e-12:
-        raise DisturbanceMarginsError(f"∂N/∂q̇ is not zero at q0 = {tuple(q0)} (not a state at rest?)")
-    return C - omega**2 * M + 1j * omega * np.diag(chain.friction)
-
-
-def coefficients(Z: np.ndarray) -> tuple[complex, complex, complex]:
-    """(a, b, Θ2 per unit d at Θ1 = 0) of eqs. (2)-(3): T2 = a Θ1 + b d, Θ2 = −(Z11 Θ1 + Z13 d) / Z12."""
-    if abs(Z[0, 1]) < 1e-12:
-        raise DisturbanceMarginsError("Z12 = 0: joint 1's row does not fix θ2 (eq. 2)")
-    a = Z[1, 0] - Z[1, 1] * Z[0, 0] / Z[0, 1]
-    b = Z[1, 2] - Z[1, 1] * Z[0, 2] / Z[0, 1]
-    return complex(a), complex(b), complex(-Z[0, 2] / Z[0, 1])
 
 
 def margins(amplitude_deg: float, frequency_hz: float, theta1_bound_deg: float = DEFAULT_THETA1_BOUND_DEG,
@@ -210,14 +197,10 @@ def grid(amplitudes=DEFAULT_AMPLITUDES, frequencies=DEFAULT_FREQUENCIES,
 
 
 def sfc_gain() -> np.ndarray:
-    """k(0), shape (4,): the gain of the residual agents' prior (their nominal ``dip-sfc``) at θ3 = 0."""
+    """k(0), shape (4,): the gain of the residual agents' prior (their nominal ``dip-sfc``) at θ3 = 0 (the same
+    numbers as :func:`baselines.disturbance_ff.nominal_gain`, the gain :func:`rejection_feedforward` designs with)."""
     from agents.wrappers import PendulumStateFeedback
     return np.asarray(PendulumStateFeedback.controller().gain(0.0), dtype=float)
-
-
-def _kappa(p: PendulumParams) -> float:
-    """κ = dθ2n/dθ3 at θ3 = 0 (θ̇2n per unit θ̇3, eq. 9)."""
-    return virtual_angle(*virtual_link_constants(p), 0.0, 1.0)[1]
 
 
 def closed_loop_phasors(frequency_hz: float, params: PendulumParams | None = None, feedforward=(0.0, 0.0)):
@@ -232,16 +215,6 @@ def closed_loop_phasors(frequency_hz: float, params: PendulumParams | None = Non
     A[1] += (k1, kv)
     th1, th2 = np.linalg.solve(A, -Z[:2, 2] + np.array([0.0, u - kv * kn]))
     return complex(th1), complex(th2), complex(th2 + kn), complex(-(k1 * th1 + kv * (th2 + kn)) + u)
-
-
-def rejection_feedforward(frequency_hz: float = DEFAULT_FF_DESIGN_HZ, params: PendulumParams | None = None):
-    """(c0 N·m/rad, c1 N·m·s/rad) with which the perfect-rejection orbit at ``frequency_hz`` is the loop's orbit."""
-    p = params or PendulumParams()
-    _check(frequency_hz, params=p)
-    w, K = 2 * math.pi * frequency_hz, sfc_gain()
-    _, b, th2 = coefficients(impedance(pendulum_chain(p), w))
-    u = b + (K[2] + 1j * w * K[3]) * (th2 + _kappa(p))
-    return float(u.real), float(u.imag / w)
 
 
 def closed_loop_poles(params: PendulumParams | None = None) -> np.ndarray:
@@ -381,7 +354,7 @@ def main(argv=None) -> int:
             print(_closed_table(closed, poles, ff))
             doc = {"gain": sfc_gain().tolist(), "poles": [[z.real, z.imag] for z in poles.tolist()],
                    "feedforward": list(ff)}
-    except DisturbanceMarginsError as exc:
+    except DisturbanceModelError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     cpu = time.process_time() - c0
