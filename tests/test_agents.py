@@ -44,7 +44,7 @@ def code_path(name: str) -> tuple:
     """What re-scoring agent ``name`` runs: its task, the engine of its check record, algorithm (a recurrent one
     is its own), env kwargs and observation normalization, and, by class, the wrappers of its spec that its Policy applies at inference
     (observation and action transforms, the history, a prior with its baseline, the baseline's kwargs and its gate,
-    an identified plant with its baseline's kwargs and whether its scales have a fixed encoding); reward shaping and training curricula are left
+    its feedforward (none, fixed or adaptive), an identified plant with its baseline's kwargs and whether its scales have a fixed encoding); reward shaping and training curricula are left
     out, as the Policy leaves them out."""
     e = agents.entry(name)
     runs = []
@@ -53,7 +53,8 @@ def code_path(name: str) -> tuple:
         prior = baseline_prior([{n: kw}])
         if prior is not None:   # the baseline, its kwargs and whether a gate and hand-over surround it select code
             runs.append((cls.__name__, prior["controller"], json.dumps(prior["controller_kwargs"], sort_keys=True),
-                         prior["gate"] is not None, prior["blend"], prior["feedforward"] is not None))
+                         prior["gate"] is not None, prior["blend"],
+                         None if prior["feedforward"] is None else type(prior["feedforward"]).__name__))
         elif getattr(cls, "carries_controller", False):   # IdentifiedPlant: its baseline, kwargs and encoding
             ckw = cls.check_kwargs(**kw)
             runs.append((cls.__name__, ckw["controller"], json.dumps(ckw["controller_kwargs"], sort_keys=True),
