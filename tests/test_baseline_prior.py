@@ -266,16 +266,7 @@ def test_feedforward_adds_the_disturbance_model():
     pol = policy(spec, zero=False)
     env = apply_wrappers(gym.make(PENDULUM_ID, **kw), spec)
     raw = make_env(PENDULUM_ID, kw)
-    obs, _ = env.reset(seed=23)
-    o, _ = raw.reset(seed=23)
-    state = None
-    for t in range(60):
-        obs, _, te, tr, info = env.step(np.clip(pol._feedforward(obs[None].astype(np.float32), True)[0], -1, 1))
-        a, state = pol.predict(o, state, episode_start=(t == 0))
-        o, _, te2, tr2, info2 = raw.step(a)
-        assert np.array_equal(info["qpos"], info2["qpos"]), t
-        if te or tr:
-            break
+    _policy_follows_wrapper(env, raw, pol, 60, seed=23)
     seeds = [41, 42]
     batch = rollout_vector(make_vector_env(PENDULUM_ID, [kw, kw]), pol, seeds)
     for seed, got in zip(seeds, batch):
@@ -286,6 +277,22 @@ def test_feedforward_adds_the_disturbance_model():
             BaselinePrior.check_kwargs(controller="dip-sfc", feedforward=bad)
     with pytest.raises(PriorError, match="feedforward is of the pendulum"):
         BaselinePrior.check_kwargs(controller="arm-ecc", feedforward=[0.1, 0.1])
+
+
+def _policy_follows_wrapper(env, raw, pol, steps, seed, options=None):
+    """Step the training wrappers ``env`` with the network's own action and the Policy ``pol`` on the bare env ``raw``
+    side by side; assert the same joint positions at every step; return the last step index and the Policy's state."""
+    obs, _ = env.reset(seed=seed, options=options)
+    o, _ = raw.reset(seed=seed, options=options)
+    state = None
+    for t in range(steps):
+        obs, _, te, tr, info = env.step(np.clip(pol._feedforward(obs[None].astype(np.float32), True)[0], -1, 1))
+        a, state = pol.predict(o, state, episode_start=(t == 0))
+        o, _, _, _, info2 = raw.step(a)
+        assert np.array_equal(info["qpos"], info2["qpos"]), t
+        if te or tr:
+            break
+    return t, state
 
 
 def test_adaptive_feedforward_single_vector_and_policy_agree():
@@ -307,16 +314,7 @@ def test_adaptive_feedforward_single_vector_and_policy_agree():
     pol = policy(spec, zero=True, kw=kw)      # the network 0: the pendulum held by the prior
     env = apply_wrappers(gym.make(PENDULUM_ID, **kw), spec)
     raw = make_env(PENDULUM_ID, kw)
-    obs, _ = env.reset(seed=23, options=start)
-    o, _ = raw.reset(seed=23, options=start)
-    state = None
-    for t in range(150):
-        obs, _, te, tr, info = env.step(np.clip(pol._feedforward(obs[None].astype(np.float32), True)[0], -1, 1))
-        a, state = pol.predict(o, state, episode_start=(t == 0))
-        o, _, te2, tr2, info2 = raw.step(a)
-        assert np.array_equal(info["qpos"], info2["qpos"]), t
-        if te or tr:
-            break
+    t, state = _policy_follows_wrapper(env, raw, pol, 150, seed=23, options=start)
     assert t == 149 and state.controller.ff_active.all() and env.get_wrapper_attr("controller").ff_active.all()
     assert state.controller.frequency_hz[0] == pytest.approx(0.5, rel=0.02)
     kws = [kw, dict(kw, disturbance={"frequency_hz": 0.25})]
