@@ -72,7 +72,8 @@ import time
 
 import numpy as np
 
-from baselines.disturbance_ff import UPRIGHT, DisturbanceModelError, coefficients, impedance, rejection_feedforward
+from baselines.disturbance_ff import (UPRIGHT, DisturbanceModelError, coefficients, impedance, nominal_gain,
+                                      rejection_feedforward)
 from baselines.disturbance_ff import kappa as _kappa
 from envs.files import write_json_atomic
 from envs.models import pendulum_chain, rnea
@@ -197,10 +198,10 @@ def grid(amplitudes=DEFAULT_AMPLITUDES, frequencies=DEFAULT_FREQUENCIES,
 
 
 def sfc_gain() -> np.ndarray:
-    """k(0), shape (4,): the gain of the residual agents' prior (their nominal ``dip-sfc``) at θ3 = 0 (the same
-    numbers as :func:`baselines.disturbance_ff.nominal_gain`, the gain :func:`rejection_feedforward` designs with)."""
-    from agents.wrappers import PendulumStateFeedback
-    return np.asarray(PendulumStateFeedback.controller().gain(0.0), dtype=float)
+    """k(0), shape (4,): the gain of the residual agents' prior (their nominal ``dip-sfc``) at θ3 = 0:
+    :func:`baselines.disturbance_ff.nominal_gain`, the gain :func:`rejection_feedforward` designs with
+    (tests/test_disturbance_ff.py checks it against the agents' ``PendulumStateFeedback``)."""
+    return nominal_gain()
 
 
 def closed_loop_phasors(frequency_hz: float, params: PendulumParams | None = None, feedforward=(0.0, 0.0)):
