@@ -136,7 +136,7 @@ def test_the_cli(tmp_path):
     assert "| 0.0132 | 0.7 % | 4.72 | 0.079 | yes |" in row
     assert sum(ln.startswith("| ") and "×" in ln and "amplitude" not in ln for ln in lines) == 70   # 2 tables
     row = next(ln for ln in lines if ln.startswith("| 1× (24°) | 1 | 0.420 |"))
-    assert "| 10.07 | **no** |" in row and row.endswith("| 0.00 | yes |")
+    assert "| 10.07 | **no** |" in row and row.endswith("| 0.00 | yes | 0.00 |")
     assert lines[-1].startswith("35 rows, ") and lines[-1].endswith(" CPU s")
     assert float(lines[-1].split()[2]) < 4.0          # about 1 s, + 1.7 s if python-control (the gate's P) is new
     doc = json.loads(out.read_text())
@@ -250,3 +250,25 @@ def test_the_feedforward_removes_the_swing_at_its_design_frequency():
     r = dm.closed_loop(24.0, 2.0)
     assert r["ff_dtheta1_deg"] == pytest.approx(3.57, abs=0.01) and r["dtheta1_deg"] == pytest.approx(13.87, abs=0.01)
     assert dm.closed_loop(24.0, 0.1)["ff_dtheta1_deg"] == pytest.approx(5.52, abs=0.01)
+
+
+def test_adaptive_feedforward_column_and_a_conditions_plant(capsys):
+    """The closed loop's adaptive column (the rejection design at the row's own frequency) is the perfect rejection
+    on the nominal plant at every frequency; on a plant-error condition of the suite (``--condition``) the gain and
+    both feedforwards stay nominal: on link 3 × 1.25 at 24° / 0.5 Hz the orbit swings θ1 by 6.52° without a
+    feedforward and 1.94° with the adaptive one (the model's reading of ppo-res-hist-1f-id-aff's loss there: not
+    the linear loop).  An unknown condition is refused by name."""
+    for f in (0.1, 0.5, 1.0, 2.0, 4.0):
+        assert dm.closed_loop(24.0, f)["aff_dtheta1_deg"] < 1e-12
+    plant = dm.condition_plant("length3-x1.25")
+    nominal = PendulumParams()
+    assert plant.l3 == pytest.approx(1.25 * nominal.l3) and plant.m3 == nominal.m3
+    r = dm.closed_loop(24.0, 0.5, params=plant)
+    assert r["dtheta1_deg"] == pytest.approx(6.52, abs=0.01) and r["aff_dtheta1_deg"] == pytest.approx(1.94, abs=0.01)
+    assert r["ff_dtheta1_deg"] == pytest.approx(2.53, abs=0.01)
+    assert dm.main(["--sections", "closed-loop", "--amplitudes", "1", "--frequencies", "0.5", "--condition",
+                    "length3-x1.25"]) == 0
+    out = capsys.readouterr().out
+    assert "condition length3-x1.25" in out and "| 6.52 |" in out and "| 1.94 |" in out
+    assert dm.main(["--sections", "closed-loop", "--condition", "bogus"]) == 2
+    assert "--condition 'bogus': not one of" in capsys.readouterr().err

@@ -85,7 +85,7 @@ from ..run.suites import AMP_SCALES, FREQS, FRESH_PENDULUM, PEND_AMP
 __all__ = ["DisturbanceMarginsError", "DEFAULT_AMPLITUDES", "DEFAULT_FREQUENCIES", "DEFAULT_THETA1_BOUND_DEG",
            "DEFAULT_GATE", "DEFAULT_FF_DESIGN_HZ", "UPRIGHT", "impedance", "coefficients", "margins",
            "nonlinear_rejection", "grid", "sfc_gain", "closed_loop_phasors", "rejection_feedforward",
-           "closed_loop_poles", "closed_loop", "closed_loop_grid", "main"]
+           "closed_loop_poles", "closed_loop", "condition_plant", "closed_loop_grid", "main"]
 
 #: the robustness suite's amplitude scales (× :data:`eval.run.suites.PEND_AMP` = 24°)
 DEFAULT_AMPLITUDES = tuple(AMP_SCALES)
@@ -233,8 +233,11 @@ def closed_loop(amplitude_deg: float, frequency_hz: float, theta1_bound_deg: flo
                 params: PendulumParams | None = None, samples: int = 360) -> dict:
     """The loop's steady orbit at one (θ3 amplitude deg, Hz): ``gain`` |Θ1/θ3|, amplitudes ``dtheta1_deg``,
     ``theta2_deg``, ``thetav_deg``, ``tau2`` (N·m), ``gate_min`` and ``gate_below_half`` (fraction of ``samples``
-    times of a cycle) of the prior's gate, and ``ff_dtheta1_deg`` with :func:`rejection_feedforward` at
-    ``ff_design_hz``; ``*_ok``: the amplitude below ``theta1_bound_deg``.  The gate reads the orbit's joint
+    times of a cycle) of the prior's gate, ``ff_dtheta1_deg`` with :func:`rejection_feedforward` at
+    ``ff_design_hz`` and ``aff_dtheta1_deg`` with it at ``frequency_hz`` itself (the adaptive feedforward of
+    :class:`baselines.disturbance_ff.AdaptiveFeedforward` once its estimate has converged), both designed on the
+    nominal model as the agents' priors are, on the plant ``params``; ``*_ok``: the amplitude below
+    ``theta1_bound_deg``.  The gate reads the orbit's joint
     angles as the agents do (θv with the full θ2n(θ3) of eq. 4, not κ θ3: at 24° / 1 Hz 0.28, 38 % of the cycle,
     against 0.29, 36 % with the linear θv); the prior's k(|θ3|) is taken at θ3 = 0 (its change is second order)."""
     from agents.wrappers import PendulumStateFeedback as PSF
@@ -246,7 +249,9 @@ def closed_loop(amplitude_deg: float, frequency_hz: float, theta1_bound_deg: flo
         raise DisturbanceMarginsError(f"gate must be a finite number > 0, got {gate}")
     w, d = 2 * math.pi * frequency_hz, math.radians(amplitude_deg)
     th1, th2, thv, T2 = closed_loop_phasors(frequency_hz, p)
-    ff1 = closed_loop_phasors(frequency_hz, p, rejection_feedforward(ff_design_hz, p))[0]
+    # the feedforwards are designed on the nominal model, as the agents' priors design them, whatever the plant
+    ff1 = closed_loop_phasors(frequency_hz, p, rejection_feedforward(ff_design_hz))[0]
+    aff1 = closed_loop_phasors(frequency_hz, p, rejection_feedforward(frequency_hz))[0]
     e = np.exp(1j * w * np.arange(samples) / samples / frequency_hz) * d
     obs = np.stack([(z * e * s).real for s in (1, 1j * w) for z in (th1, th2, 1.0)], axis=1)
     obs[:, 0] += math.pi / 2
@@ -257,7 +262,27 @@ def closed_loop(amplitude_deg: float, frequency_hz: float, theta1_bound_deg: flo
             "dtheta1_deg": abs(th1) * amplitude_deg, "dtheta1_ok": bool(abs(th1) * amplitude_deg < r),
             "theta2_deg": abs(th2) * amplitude_deg, "thetav_deg": abs(thv) * amplitude_deg, "tau2": abs(T2) * d,
             "gate_min": float(g.min()), "gate_below_half": float(np.mean(g < 0.5)),
-            "ff_dtheta1_deg": abs(ff1) * amplitude_deg, "ff_dtheta1_ok": bool(abs(ff1) * amplitude_deg < r)}
+            "ff_dtheta1_deg": abs(ff1) * amplitude_deg, "ff_dtheta1_ok": bool(abs(ff1) * amplitude_deg < r),
+            "aff_dtheta1_deg": abs(aff1) * amplitude_deg, "aff_dtheta1_ok": bool(abs(aff1) * amplitude_deg < r)}
+
+
+def condition_plant(name: str) -> PendulumParams:
+    """The simulated plant of the robustness suite's pendulum condition ``name``, one that changes the plant only
+    (a mass, length or inertia error: ``plant_error``), built as the env builds it.  DisturbanceMarginsError for
+    another name, naming the valid ones."""
+    from envs.episode import PENDULUM_ID, make_env
+
+    from ..run.suites import PENDULUM_PLANT_ERRORS, scenario_conditions
+    conds = {c["name"]: c for c in scenario_conditions("robustness", PENDULUM_ID, list(PENDULUM_PLANT_ERRORS))
+             if c["criterion"] is not None}
+    if name not in conds:
+        raise DisturbanceMarginsError(f"--condition {name!r}: not one of the robustness suite's pendulum plant "
+                                      f"conditions; valid: {sorted(conds)}")
+    env = make_env(PENDULUM_ID, {**conds[name]["kwargs"], "engine": "analytic"})
+    try:
+        return env.unwrapped.plant_params
+    finally:
+        env.close()
 
 
 def closed_loop_grid(amplitudes=DEFAULT_AMPLITUDES, frequencies=DEFAULT_FREQUENCIES,
@@ -288,22 +313,25 @@ def _table(rows, p: PendulumParams) -> str:
     return "\n".join(out)
 
 
-def _closed_table(rows, poles, ff) -> str:
+def _closed_table(rows, poles, ff, condition: str | None = None) -> str:
+    plant = (f"  The plant: the robustness suite's condition {condition} (the gain and the feedforwards still the "
+             "nominal model's)." if condition else "")
     bound = rows[0]["theta1_bound_deg"] if rows else DEFAULT_THETA1_BOUND_DEG
     gate, fd = (rows[0]["gate"], rows[0]["ff_design_hz"]) if rows else (DEFAULT_GATE, DEFAULT_FF_DESIGN_HZ)
     out = [f"\nClosed loop of the nominal state-feedback gain k(0) (dip-sfc, the residual prior), θ3 as the input: "
            f"the steady orbit's amplitudes, the prior's gate exp(−(xᵀPx/{gate:g})²) along it; continuous poles "
            + ", ".join(f"{z.real:.2f}{z.imag:+.2f}j" for z in poles)
-           + f".  FF: τ2 = −k x + {ff[0]:.4f}·θ3 + {ff[1]:.4f}·θ̇3 (perfect rejection at {fd:g} Hz).\n",
+           + f".  FF: τ2 = −k x + {ff[0]:.4f}·θ3 + {ff[1]:.4f}·θ̇3 (perfect rejection at {fd:g} Hz); adaptive FF: the "
+           f"same design at the row's own frequency (both on the nominal model).{plant}\n",
            f"| amplitude | f (Hz) | \\|Θ1/θ3\\| | Δθ1 (deg) | Δθ1 < {bound:g}° | θ2 (deg) | θv (deg) | τ2 (N·m) "
-           f"| gate min | gate < 0.5 | Δθ1 with FF (deg) | with FF < {bound:g}° |",
-           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+           f"| gate min | gate < 0.5 | Δθ1 with FF (deg) | with FF < {bound:g}° | Δθ1 with adaptive FF (deg) |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         out.append(f"| {r['amplitude_scale']:g}× ({r['amplitude_deg']:g}°) | {r['frequency_hz']:g} | {r['gain']:.3f} | "
                    f"{r['dtheta1_deg']:.2f} | {'yes' if r['dtheta1_ok'] else '**no**'} | {r['theta2_deg']:.2f} | "
                    f"{r['thetav_deg']:.2f} | {r['tau2']:.3f} | {r['gate_min']:.2f} | "
                    f"{100 * r['gate_below_half']:.0f} % | {r['ff_dtheta1_deg']:.2f} | "
-                   f"{'yes' if r['ff_dtheta1_ok'] else '**no**'} |")
+                   f"{'yes' if r['ff_dtheta1_ok'] else '**no**'} | {r['aff_dtheta1_deg']:.2f} |")
     return "\n".join(out)
 
 
@@ -324,6 +352,9 @@ def _parse(argv):
     p.add_argument("--gate", type=float, default=DEFAULT_GATE, help="the prior's gate V0 (> 0; the agents' 3)")
     p.add_argument("--ff-design-hz", type=float, default=DEFAULT_FF_DESIGN_HZ,
                    help="frequency at which the θ3 feedforward rejects θ3 perfectly, Hz > 0")
+    p.add_argument("--condition", default=None, help="closed loop on the plant of this robustness-suite pendulum "
+                                                     "condition (a mass, length or inertia error, e.g. length3-x1.25); "
+                                                     "the gain and the feedforwards stay nominal")
     p.add_argument("--json", default=None, help="also write the rows here")
     a = p.parse_args(argv)
     if any(not (math.isfinite(s) and s >= 0) for s in a.amplitudes):
@@ -350,9 +381,10 @@ def main(argv=None) -> int:
             rows = grid(a.amplitudes, a.frequencies, a.theta1_bound_deg, params)
             print(_table(rows, params))
         if "closed-loop" in a.sections:
-            closed = closed_loop_grid(a.amplitudes, a.frequencies, a.theta1_bound_deg, a.gate, a.ff_design_hz, params)
-            poles, ff = closed_loop_poles(params), rejection_feedforward(a.ff_design_hz, params)
-            print(_closed_table(closed, poles, ff))
+            plant = condition_plant(a.condition) if a.condition else params
+            closed = closed_loop_grid(a.amplitudes, a.frequencies, a.theta1_bound_deg, a.gate, a.ff_design_hz, plant)
+            poles, ff = closed_loop_poles(plant), rejection_feedforward(a.ff_design_hz, params)
+            print(_closed_table(closed, poles, ff, a.condition))
             doc = {"gain": sfc_gain().tolist(), "poles": [[z.real, z.imag] for z in poles.tolist()],
                    "feedforward": list(ff)}
     except DisturbanceModelError as exc:
