@@ -56,7 +56,10 @@ gate exp(−(xᵀPx/V0)²) (``--gate`` V0, the agents' 3; :meth:`~agents.wrapper
 on the orbit's observations) -- its minimum over a cycle and the fraction of the cycle below 0.5.  Without a
 feedforward (c = 0) the loop reads the orbit's θv swing as an error; the feedforward of
 :func:`rejection_feedforward` makes the perfect-rejection orbit (Θ1 = 0) an orbit of the loop at
-``--ff-design-hz`` (default 1 Hz): c0 + iω c1 = b + kv (Θ2/d + κ) there.  The loop's continuous poles (θ3 ≡ 0,
+``--ff-design-hz`` (default 1 Hz): c0 + iω c1 = b + kv (Θ2/d + κ) there; the adaptive column designs it at each
+row's own frequency (the adaptive feedforward, converged).  ``--condition NAME`` runs the loop on the plant of a
+robustness-suite pendulum plant condition (e.g. ``length3-x1.25``), the gain and both feedforwards still designed on
+the nominal model, as the agents' priors are.  The loop's continuous poles (θ3 ≡ 0,
 :func:`closed_loop_poles`) are the design's four at −7.5.  The model the feedforward needs (:func:`impedance`,
 :func:`coefficients`, :func:`rejection_feedforward`, κ, the gain k(0) of the nominal ``dip-sfc``) lives in
 :mod:`baselines.disturbance_ff`, the one place of it (its frequency-adaptive feedforward reads it); this tool
