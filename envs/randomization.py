@@ -438,12 +438,11 @@ def draw(rng: np.random.Generator, spec: Mapping[str, Any] | None, n_friction: i
     if spec.get("one_factor"):
         groups = _groups(out)  # the keys just drawn: no second draw to find them
         crits = list(groups)
-        weights = spec.get("one_factor_weights")
-        if weights is None:
-            c = crits[min(int(rng.uniform() * len(crits)), len(crits) - 1)]
-        else:  # the same one uniform, read against the cumulative weights (a zero-weight criterion has no width)
-            cum = np.cumsum([weights[k] for k in crits])
-            c = crits[min(int(np.searchsorted(cum, float(rng.uniform()) * cum[-1], side="right")), len(crits) - 1)]
+        # one uniform read against the cumulative weights (a zero-weight criterion has no width); with every weight 1
+        # (the default) that is int(u · n), the pick of the specs written before the weights, bit for bit
+        weights = spec.get("one_factor_weights") or dict.fromkeys(crits, 1.0)
+        cum = np.cumsum([weights[k] for k in crits])
+        c = crits[min(int(np.searchsorted(cum, float(rng.uniform()) * cum[-1], side="right")), len(crits) - 1)]
         us = groups[c]
         unit = us[min(int(rng.uniform() * len(us)), len(us) - 1)]
         neutral = dict(neutral or {})

@@ -467,12 +467,18 @@ def test_one_factor_weights_pick_criteria_in_proportion_and_leave_the_stream_alo
     weighted = check_spec(dict(FULL[env_id], one_factor=True, one_factor_weights=weights), env_id)
     assert list(weighted["one_factor_weights"]) == crits   # every criterion, in CRITERIA order, 1.0 by default
     assert weighted["one_factor_weights"]["torque lag"] == 1.0 and weighted["one_factor_weights"]["friction"] == 0.0
-    r0, r1, r2 = (np.random.default_rng(5) for _ in range(3))
+    r0, r1, r2, r3 = (np.random.default_rng(5) for _ in range(4))
     counts = dict.fromkeys(crits, 0)
     n = 2000
+    ranges = {k: v for k, v in base.items() if k not in ONE_FACTOR_KEYS}
     for _ in range(n):
         a, b, w = draw(r0, base, neutral=neutral), draw(r1, ones, neutral=neutral), draw(r2, weighted, neutral=neutral)
         assert a == b
+        # the unweighted pick is int(u · n) of the uniform after the value draws (the form before the weights)
+        draw(r3, ranges)
+        u, v = r3.uniform(), r3.uniform()
+        assert CRITERIA[int(a["one_factor.criterion"])] == crits[int(u * len(crits))]
+        assert int(a["one_factor.unit"]) == int(v * len(units(base)[crits[int(u * len(crits))]]))
         assert set(w) == set(a) and w["disturbance.phase"] == a["disturbance.phase"]
         crit = CRITERIA[int(w["one_factor.criterion"])]
         counts[crit] += 1
