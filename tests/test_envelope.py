@@ -179,7 +179,7 @@ def test_missing_file(tmp_path, capsys):
     missing = tmp_path / "nothing-here.json"
     assert ENV.main([str(missing)]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("error: ") and "nothing-here.json: no such file or folder" in err
+    assert err.startswith("error: ") and "nothing-here.json: no results.json there" in err
     (tmp_path / "run").mkdir()
     with pytest.raises(ENV.EnvelopeError, match="no results.json there"):
         ENV.read([tmp_path / "run"])

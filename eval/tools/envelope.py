@@ -47,7 +47,6 @@ import math
 import sys
 import time
 from fractions import Fraction
-from pathlib import Path
 
 import numpy as np
 
@@ -100,9 +99,6 @@ def read(paths, replace: bool = False) -> list[dict]:
         raise EnvelopeError("no results given")
     by_suite: dict = {}
     for path in paths:
-        p = Path(path)
-        if not p.exists() and not (not p.is_absolute() and (LB.ROOT / p).exists()):
-            raise EnvelopeError(f"{path}: no such file or folder")
         try:
             doc = LB.load(path)
             if not isinstance(doc, dict):
