@@ -17,8 +17,9 @@ object itself holds no state and row i of a batch is the episode of row i alone.
 
 An agent trained with :class:`agents.wrappers.ObsActionHistory` (its previous observations and last
 actions in the observation) has its history carried the same way: ``state`` is ``(obs_prev, act_prev)``,
-``(n, obs_steps, d)`` and ``(n, action_steps, n_a)`` float32 (the buffers of
-:mod:`agents.wrappers.history`, ``d`` the size of the observation the history wraps), made fresh for the
+``(n, depth, d)`` and ``(n, action_steps, n_a)`` float32 (the buffers of
+:mod:`agents.wrappers.history`, ``d`` the size of the observation the history wraps, ``depth`` its
+``obs_steps`` or, with a long memory, ``long_steps × long_stride`` when that is more), made fresh for the
 rows whose ``episode_start`` is true (the first observation repeated, zero actions, as the wrapper's
 reset), and the action recorded is the one the wrapper saw in training (after the action transforms of
 the wrappers outside it, clipped to [-1, 1]).  A recurrent agent with a history is refused (one ``state``
@@ -51,7 +52,7 @@ from .inference import InferenceOnlyError, deterministic_actor, load_model  # no
 from .wrappers import action_transforms, get_wrapper, normalize_spec, obs_transforms, raw_obs_dim, split_history
 from .wrappers.identification import IdentifiedPlant
 from .wrappers.priors import BaselinePrior, PriorError
-from .wrappers.history import fresh_history, history_dim, push, stack_history
+from .wrappers.history import check_history_kwargs, fresh_history, history_dim, push, stack_history
 
 __all__ = ["INTERFACE_KEYS", "Policy", "PriorState", "baseline_prior", "carried_controller", "build_policy", "interface_kwargs",
            "load_run", "read_obs_stats", "sha256_of"]
@@ -189,6 +190,7 @@ class Policy:
         self.train_env_kwargs = dict(train_env_kwargs or {})
         self.wrapper_name = wrapper
         inside, self.history, outside = split_history(wrapper)   # history: None or its kwargs
+        self._history_layout = None if self.history is None else check_history_kwargs(**self.history)
         self._transforms = obs_transforms(inside)           # the whole spec's when it has no history
         self._outer_transforms = obs_transforms(outside)
         self._action_transforms = action_transforms(inside)
@@ -381,7 +383,8 @@ class Policy:
         """:meth:`predict` of an agent with :class:`~agents.wrappers.ObsActionHistory`; ``inner`` (n, d) is the
         observation the history wraps (after the transforms of the wrappers inside it)."""
         n = inner.shape[0]
-        fresh = fresh_history(inner, self.history["obs_steps"], self.history["action_steps"], self.act_dim)
+        layout = self._history_layout
+        fresh = fresh_history(inner, layout.depth, layout.action_steps, self.act_dim)
         if state is None:
             obs_prev, act_prev = fresh
         else:
@@ -389,7 +392,7 @@ class Policy:
             start = self._episode_start(episode_start, n).astype(bool)
             obs_prev, act_prev = (np.where(start[:, None, None], f, np.asarray(s, np.float32))
                                   for f, s in zip(fresh, state))
-        seen = stack_history(inner, obs_prev, act_prev)
+        seen = stack_history(inner, obs_prev, act_prev, layout.obs_index)
         for transform in self._outer_transforms:
             seen = transform(seen)
         action = self._feedforward(self._normalize_seen(seen), deterministic)
@@ -403,7 +406,8 @@ class Policy:
 
     def _check_history_state(self, state, n: int) -> None:
         """Refuse a history state that is not ``(obs_prev, act_prev)`` of this agent's shapes for ``n`` rows."""
-        want = ((n, self.history["obs_steps"], self._hist_dim), (n, self.history["action_steps"], self.act_dim))
+        layout = self._history_layout
+        want = ((n, layout.depth, self._hist_dim), (n, layout.action_steps, self.act_dim))
         if not (isinstance(state, (tuple, list)) and len(state) == 2 and
                 all(np.shape(s) == w for s, w in zip(state, want))):
             shapes = [np.shape(s) for s in state] if isinstance(state, (tuple, list)) else type(state).__name__

@@ -66,6 +66,22 @@ def test_bad_kwargs_refused_by_name(kw, match):
     env.close()
 
 
+@pytest.mark.parametrize("kw,match", [
+    ({"long_steps": -1}, "long_steps must be >= 0"),
+    ({"long_steps": 2, "long_stride": 0}, "long_stride must be >= 1"),
+    ({"long_stride": 5}, "long_stride 5 without long_steps does nothing"),
+    ({"obs_steps": 3, "long_steps": 2, "long_stride": 3}, r"would repeat a dense one; take long_stride > 3"),
+    ({"long_steps": 1.5, "long_stride": 5}, "long_steps must be a whole number"),
+])
+def test_bad_long_memory_refused_by_name(kw, match):
+    env = gym.make(ARM, engine="analytic")
+    with pytest.raises(HistoryError, match=match):
+        ObsActionHistory(env, **kw)
+    with pytest.raises(HistoryError, match=match):
+        split_history([{H: kw}])
+    env.close()
+
+
 def test_spec_refusals():
     """Two histories, obs_transforms over a history, a recurrent training recipe with one: each refused."""
     from train.config import resolve
@@ -78,6 +94,13 @@ def test_spec_refusals():
     assert split_history(FINE) == ([{n: {}} for n in FINE], None, [])
     assert raw_obs_dim([H], 12 * 3 + 2 * 6, act_dim=2) == 12
     assert raw_obs_dim(FINE + [H], 72, act_dim=2) == 12
+    long = {H: {"obs_steps": 1, "action_steps": 2, "long_steps": 3, "long_stride": 4}}
+    assert raw_obs_dim([long], 12 * (1 + 1 + 3) + 2 * 2, act_dim=2) == 12
+    with pytest.raises(HistoryError, match=r"no ObsActionHistory\(obs_steps=1, action_steps=2, long_steps=3, "):
+        raw_obs_dim([long], 12 * 3 + 2 * 2, act_dim=2)
+    # the recorded kwargs: a long memory's two only when it has one (a plain history recorded as before)
+    assert split_history([long])[1] == long[H]
+    assert split_history([{H: {"obs_steps": 2, "long_stride": 1}}])[1] == {"obs_steps": 2, "action_steps": 6}
 
 
 def test_layout_and_reset():
@@ -105,6 +128,41 @@ def test_layout_and_reset():
     outer.close()
 
 
+def test_long_memory_layout():
+    """With ``long_steps`` L = 3 every ``long_stride`` s = 4 steps beside a dense history of k = 1 and m = 2:
+    x_t = [o_t, o_{t-1}, o_{t-4}, o_{t-8}, o_{t-12}, a_{t-1}, a_{t-2}], the first observation standing in
+    for every step before the episode; the buffer holds L·s = 12 observations; the pinned entries of the inner
+    observation are mapped into all five copies."""
+    k, m, L, s = 1, 2, 3, 4
+    spec = FINE + [{H: {"obs_steps": k, "action_steps": m, "long_steps": L, "long_stride": s}}]
+    inner = apply_wrappers(gym.make(ARM, **KW), FINE)
+    outer = apply_wrappers(gym.make(ARM, **KW), spec)
+    hist = outer
+    while not isinstance(hist, ObsActionHistory):
+        hist = hist.env
+    assert hist.layout.depth == 12 and hist.layout.obs_index.tolist() == [0, 3, 7, 11]
+    assert hist.map_fixed_dims([0, 19]) == tuple(sorted(j * 20 + d for j in range(5) for d in (0, 19)))
+    o, _ = inner.reset(seed=4)
+    x, _ = outer.reset(seed=4)
+    assert x.shape == ((1 + k + L) * 20 + m * 2,) and x.dtype == np.float32
+    assert np.array_equal(x, np.concatenate([o] * 5 + [np.zeros(4, np.float32)]))
+    rng = np.random.default_rng(2)
+    obs, acts = [o], []
+    for t in range(39):   # the 40-step episode (0.2 s at 200 Hz): every long entry past the start by the end
+        a = rng.uniform(-1.5, 1.5, 2).astype(np.float32)
+        o, *_ = inner.step(a)
+        x, *_ = outer.step(a)
+        obs.insert(0, o)
+        acts.insert(0, np.clip(a, -1, 1))
+        pad_o = obs + [obs[-1]] * 12          # pad_o[i] = o_{t-i}
+        pad_a = acts + [np.zeros(2, np.float32)] * m
+        want = [pad_o[0], pad_o[1]] + [pad_o[j * s] for j in range(1, L + 1)] + pad_a[:m]
+        assert np.array_equal(x, np.concatenate(want)), t
+    assert len(obs) > 12 + 1   # the oldest entry shown, o_{t-12}, was a real observation at the end
+    inner.close()
+    outer.close()
+
+
 def _single_and_vector(spec, n, seed, kw):
     singles = [apply_wrappers(gym.make(ARM, **kw), spec) for _ in range(n)]
     common = {k: v for k, v in kw.items() if k != "engine"}
@@ -113,18 +171,27 @@ def _single_and_vector(spec, n, seed, kw):
     return singles, apply_vector_wrappers(vec, spec)
 
 
-def test_vector_history_is_the_single_wrapper_row_by_row():
+LONG = {H: {"obs_steps": 2, "action_steps": 6, "long_steps": 4, "long_stride": 5}}
+
+
+@pytest.mark.parametrize("long", [False, True], ids=["recipe", "recipe-long-memory"])
+def test_vector_history_is_the_single_wrapper_row_by_row(long):
     """The recipe's stack, batched over 3 rows, and 3 single stacks with the same seeds and actions: the same
     observations bit for bit over 150 steps of 40-step episodes, each row reset alone when it ends
-    (``reset_mask``), as the batched training VecEnv resets.  Measured: equal to the bit (the history copies
-    float32 values; the inner stacks are bit-equal as tests/test_train_vec.py measures)."""
+    (``reset_mask``), as the batched training VecEnv resets; the same with a long memory in the recipe's history
+    (4 observations every 5 steps: a 20-step buffer, refilled at each row's reset).  Measured: equal to the
+    bit (the history copies float32 values; the inner stacks are bit-equal as tests/test_train_vec.py
+    measures)."""
     rec = _recipe()
     kw = dict(rec["env_kwargs"], **KW)
+    wrapper = [LONG if isinstance(w, dict) and H in w else w for w in rec["env_wrapper"]] if long \
+        else rec["env_wrapper"]
     n = 3
-    singles, vec = _single_and_vector(rec["env_wrapper"], n, 5, kw)
+    singles, vec = _single_and_vector(wrapper, n, 5, kw)
     cur = vec
     while not isinstance(cur, VectorObsActionHistory):
         cur = cur.env
+    assert cur.layout.long_steps == (4 if long else 0)
     xv, _ = vec.reset(seed=5)
     xs = np.stack([s.reset(seed=5 + i)[0] for i, s in enumerate(singles)])
     assert np.array_equal(xv, xs)
@@ -163,6 +230,9 @@ SPECS = {
                                                                           {"scale": 0.5}}],
     # the history alone on the raw observation (raw_obs_dim from the model's size)
     "history-only": [{H: {"obs_steps": 1, "action_steps": 2}}],
+    # a long memory (3 observations every 4 steps) beside the dense history, then an action wrapper
+    "fine+long-memory+scale": FINE + [{H: {"obs_steps": 1, "action_steps": 2, "long_steps": 3, "long_stride": 4}},
+                                      {"agents.wrappers.ActionScale": {"scale": 0.5}}],
 }
 
 

@@ -168,3 +168,26 @@ def test_pendulum_plant_error_scales_as_the_module_docstring_says():
                        (("masses", 1, 0.0), "factor 0.0")):
         with pytest.raises(ValueError, match=match):
             pendulum_plant_error(*bad)
+
+
+def test_no_static_gain_holds_link_1_over_the_recipes_length_range():
+    """:func:`eval.tools.plant_margins.range_search`: over the shipped recipes' whole training range of link 1's
+    length, × 0.7-1.1 in steps of 0.05 (nine plants and the nominal), the search finds no gain (measured +1.50
+    1/s at maxiter 200, popsize 20; +1.52 at this test's 60 and 10); for the nominal plant with × 0.75 alone it
+    finds one (−1.34 here, −1.93 at 200 and 20), checked here plant by plant.  So a memoryless policy cannot hold every plant the recipes train
+    on near upright, and × 0.75, one of the suite's inside conditions, only with a gain made for it."""
+    assert pm.range_factors(0.7, 1.1, 0.05) == [0.7, 0.75, 0.8, 0.85, 0.9, 0.95, 1.0, 1.05, 1.1]
+    assert pm.range_factors(0.75, 0.9, 0.1) == [0.75, 0.85]          # 1 added only when the range holds it
+    assert pm.range_factors(0.8, 1.2, 0.15) == [0.8, 0.95, 1.0, 1.1]
+    whole, = pm.range_search(["lengths"], 0.7, 1.1, 0.05, maxiter=60, popsize=10, links=(1,))
+    assert whole["worst_abscissa"] > 1.0 and len(whole["factors"]) == 9
+    pair, = pm.range_search(["lengths"], 0.75, 1.0, 0.25, maxiter=60, popsize=10, links=(1,))
+    assert pair["factors"] == [0.75, 1.0] and pair["worst_abscissa"] < -1.0
+    K = np.asarray(pair["gain"])
+    for f in (1.0, 0.75):
+        plant = pm._params({"plant_error": pm.pendulum_plant_error("lengths", 1, f)})[0]
+        assert spectral_abscissa(*pendulum_linearization(plant, 0.0), K) < 0
+    with pytest.raises(pm.PlantMarginsError, match="need 0 < LOW < HIGH"):
+        pm.range_search(["lengths"], 1.1, 0.7)
+    r = run_here("eval.tools.plant_margins", "--range", "1.1", "0.7", "--episodes", "0")
+    assert r.returncode == 2 and "--range must be LOW HIGH with 0 < LOW < HIGH" in r.stderr

@@ -96,7 +96,8 @@ def apply_wrappers(env: gym.Env, spec, evaluation: bool = False) -> gym.Env:
 def split_history(spec) -> tuple[list, dict | None, list]:
     """``(inside, kwargs, outside)``: a spec split at its :class:`ObsActionHistory`: the specs (lists of
     ``{name: kwargs}``) of the wrappers before it in the list and after it, and its checked kwargs
-    ``{"obs_steps", "action_steps"}``; ``(the whole spec, None, [])`` when it has none.
+    ``{"obs_steps", "action_steps"}`` (and ``"long_steps", "long_stride"`` when it has a long memory:
+    :meth:`~agents.wrappers.history.HistoryLayout.kwargs`); ``(the whole spec, None, [])`` when it has none.
 
     Raises
     ------
@@ -111,9 +112,8 @@ def split_history(spec) -> tuple[list, dict | None, list]:
     if len(at) > 1:
         raise HistoryError(f"an env_wrapper spec takes one ObsActionHistory, this one has {len(at)}")
     i = at[0]
-    o, a = check_history_kwargs(**items[i][1])
-    return ([{n: kw} for n, kw in items[:i]], {"obs_steps": o, "action_steps": a},
-            [{n: kw} for n, kw in items[i + 1:]])
+    layout = check_history_kwargs(**items[i][1])
+    return ([{n: kw} for n, kw in items[:i]], layout.kwargs(), [{n: kw} for n, kw in items[i + 1:]])
 
 
 def obs_transforms(spec) -> list:
@@ -153,7 +153,7 @@ def raw_obs_dim(spec, model_obs_dim: int, act_dim: int | None = None) -> int:
     """The env's observation size before the spec's observation wrappers.
 
     When an :class:`ObsActionHistory` is the first of them, the size is that of its input, ``(n − m·n_a) /
-    (1 + k)`` with ``n`` its output size (the next observation wrapper's input, or ``model_obs_dim``),
+    (1 + k + L)`` with ``n`` its output size (the next observation wrapper's input, or ``model_obs_dim``),
     which needs ``act_dim`` (:math:`n_a`).
     """
     obs_wrappers = [(get_wrapper(n), kw) for n, kw in normalize_spec(spec)
@@ -165,10 +165,11 @@ def raw_obs_dim(spec, model_obs_dim: int, act_dim: int | None = None) -> int:
         return cls.n_in
     if act_dim is None:
         raise HistoryError("raw_obs_dim of a spec that starts with ObsActionHistory needs act_dim")
-    o, a = check_history_kwargs(**kw)
+    layout = check_history_kwargs(**kw)
     n_out = obs_wrappers[1][0].n_in if len(obs_wrappers) > 1 else int(model_obs_dim)
-    d, rest = divmod(n_out - a * int(act_dim), 1 + o)
-    if rest or d < 1 or history_dim(d, int(act_dim), o, a) != n_out:
-        raise HistoryError(f"an observation of {n_out} values is no ObsActionHistory(obs_steps={o}, "
-                           f"action_steps={a}) of a {act_dim}-dim action")
+    d, rest = divmod(n_out - layout.action_steps * int(act_dim), layout.obs_copies)
+    if rest or d < 1 or history_dim(d, int(act_dim), **layout.kwargs()) != n_out:
+        args = ", ".join(f"{k}={v}" for k, v in layout.kwargs().items())
+        raise HistoryError(f"an observation of {n_out} values is no ObsActionHistory({args}) of a "
+                           f"{act_dim}-dim action")
     return d

@@ -481,19 +481,20 @@ class VectorObsActionHistory(VectorWrapper):
 
     def __init__(self, env: VectorEnv, **kwargs):
         super().__init__(env)
-        self.obs_steps, self.action_steps = check_history_kwargs(**kwargs)
+        self.layout = check_history_kwargs(**kwargs)
+        self.obs_steps, self.action_steps = self.layout.obs_steps, self.layout.action_steps
         _need_disabled(env, "ObsActionHistory")
         self.n_obs, self.n_act = check_history_spaces(env.single_observation_space, env.single_action_space)
-        n = history_dim(self.n_obs, self.n_act, self.obs_steps, self.action_steps)
+        n = history_dim(self.n_obs, self.n_act, **self.layout.kwargs())
         self.single_observation_space = spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float32)
         self.observation_space = batch_space(self.single_observation_space, env.num_envs)
         self._obs = None
-        self._obs_prev = np.zeros((env.num_envs, self.obs_steps, self.n_obs), np.float32)
+        self._obs_prev = np.zeros((env.num_envs, self.layout.depth, self.n_obs), np.float32)
         self._act_prev = np.zeros((env.num_envs, self.action_steps, self.n_act), np.float32)
 
     def map_fixed_dims(self, dims) -> tuple[int, ...]:
         """As :meth:`ObsActionHistory.map_fixed_dims`."""
-        return history_fixed_dims(dims, self.n_obs, self.obs_steps)
+        return history_fixed_dims(dims, self.n_obs, self.layout.obs_copies)
 
     def reset(self, *, seed=None, options=None):
         obs, info = self.env.reset(seed=seed, options=options)
@@ -502,9 +503,9 @@ class VectorObsActionHistory(VectorWrapper):
         if self._obs is None and not rows.all():
             raise HistoryError("ObsActionHistory (batched): a partial reset before the first reset of every env")
         self._obs = obs.copy()   # a partial reset returns every env's observation (the others unchanged)
-        self._obs_prev[rows], self._act_prev[rows] = fresh_history(obs[rows], self.obs_steps, self.action_steps,
+        self._obs_prev[rows], self._act_prev[rows] = fresh_history(obs[rows], self.layout.depth, self.action_steps,
                                                                    self.n_act)
-        return stack_history(self._obs, self._obs_prev, self._act_prev), info
+        return stack_history(self._obs, self._obs_prev, self._act_prev, self.layout.obs_index), info
 
     def step(self, actions):
         if self._obs is None:
@@ -514,7 +515,7 @@ class VectorObsActionHistory(VectorWrapper):
         obs, r, term, trunc, info = self.env.step(actions)
         self._obs_prev = push(self._obs_prev, self._obs)
         self._obs = np.asarray(obs, dtype=np.float32).reshape(self.num_envs, self.n_obs).copy()
-        return stack_history(self._obs, self._obs_prev, self._act_prev), r, term, trunc, info
+        return stack_history(self._obs, self._obs_prev, self._act_prev, self.layout.obs_index), r, term, trunc, info
 
 
 #: single-env wrapper class -> a function (vector env, **kwargs) -> its batched form

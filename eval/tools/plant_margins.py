@@ -23,6 +23,10 @@ inertias; :mod:`eval.run.suites`) it prints, from the same env kwargs the suite 
   none was found (evidence, not a proof).  A memoryless policy's linearization at upright is such a gain (the
   policy's inputs θ3, θ̇3 enter as a fixed offset for a frozen θ3), so where no gain exists a policy
   without memory cannot stabilize all three plants near upright; it has to identify the plant.
+* ``--range LOW HIGH`` (e.g. the shipped recipes' 0.7 1.1): the same search over one link's whole training
+  range (:func:`range_search`): the plants with that link's factor at LOW, LOW + ``--range-step`` … HIGH and
+  the nominal plant, per criterion and link.  It asks whether a memoryless policy could hold every plant a
+  recipe trains on, not only the suite's two errors.
 
 Continuous-time and unsaturated: the torque limit (2 N·m) and the control period are not in the
 eigenvalues (they are in the episodes).  ``--json PATH`` also writes the table (atomically).
@@ -45,8 +49,8 @@ from envs.scoring import pendulum_metrics
 from ..run.rollout import PENDULUM_ID
 from ..run.suites import PENDULUM_PLANT_ERRORS, eval_seeds, pendulum_plant_error, scenario_conditions
 
-__all__ = ["PlantMarginsError", "conditions", "margins", "stable_interval", "episodes", "group_search", "results_table",
-           "main"]
+__all__ = ["PlantMarginsError", "conditions", "margins", "stable_interval", "episodes", "group_search", "range_search",
+           "results_table", "main"]
 
 CRITERIA = tuple(PENDULUM_PLANT_ERRORS)      # masses, lengths, inertias
 
@@ -170,6 +174,42 @@ def group_search(conds: list[dict], bound: float = 10.0, seed: int = 0, maxiter:
     return rows
 
 
+def range_factors(low: float, high: float, step: float) -> list[float]:
+    """``low, low + step … high`` (``high`` included when the steps reach it within 1e-9), with 1 added
+    when the range holds it and the grid misses it; rounded to 1e-9."""
+    vals = [low + k * step for k in range(int(math.floor((high - low) / step + 1e-9)) + 1)]
+    vals = sorted({round(v, 9) for v in vals} | ({1.0} if low <= 1.0 <= high else set()))
+    return vals
+
+
+def range_search(criteria=CRITERIA, low: float = 0.7, high: float = 1.1, step: float = 0.05, bound: float = 10.0,
+                 seed: int = 0, maxiter: int = 300, popsize: int = 30, links=(1, 2, 3)) -> list[dict]:
+    """:func:`baselines.design.common_gain_search` in ± ``bound`` × |paper gain| over the nominal plant and the
+    plants with one link's factor at each of :func:`range_factors` (``low`` … ``high``), scaled as the suite
+    scales that criterion (:func:`eval.run.suites.pendulum_plant_error`, which is how the randomized recipes'
+    draws scale it too: :func:`envs.randomization.plant_factors`); a row per criterion and link of ``links``."""
+    if not (0 < low < high and step > 0 and all(map(math.isfinite, (low, high, step)))):
+        raise PlantMarginsError(f"--range {low:g} {high:g} with --range-step {step:g}: need 0 < LOW < HIGH and a "
+                                f"step > 0")
+    bad = sorted(set(criteria) - set(CRITERIA))
+    if bad:
+        raise PlantMarginsError(f"criteria {bad}: not plant-error criteria of the pendulum; valid: {list(CRITERIA)}")
+    _, nom, _ = _params({})
+    K0 = pendulum_sfc_gain(nom, 0.0).ravel()
+    box = [(-bound * abs(k), bound * abs(k)) for k in K0]
+    factors = range_factors(low, high, step)
+    rows = []
+    for crit in criteria:
+        for link in links:
+            plants = [pendulum_linearization(_params({})[0], 0.0)] + [
+                pendulum_linearization(_params({"plant_error": pendulum_plant_error(crit, link, f)})[0], 0.0)
+                for f in factors if f != 1.0]
+            K, worst = common_gain_search(plants, box, seed=seed, maxiter=maxiter, popsize=popsize)
+            rows.append({"criterion": crit, "link": link, "factors": factors, "worst_abscissa": worst,
+                         "gain": K.tolist(), "gain_over_paper": (K / K0).tolist()})
+    return rows
+
+
 def results_table(path, names) -> dict[str, dict[str, float]]:
     """``{controller: {condition: success rate}}`` of the pendulum's conditions ``names`` in a results file."""
     try:
@@ -195,8 +235,15 @@ def _parse(argv):
     p.add_argument("--bound", type=float, default=10.0, help="search box: ± bound × |paper gain|")
     p.add_argument("--seed", type=int, default=0, help="seed of the gain search")
     p.add_argument("--results", default=None, help="a robustness results.json: every controller's success too")
+    p.add_argument("--range", type=float, nargs=2, default=None, metavar=("LOW", "HIGH"),
+                   help="also search one gain over each link's whole factor range (e.g. the recipes' 0.7 1.1)")
+    p.add_argument("--range-step", type=float, default=0.05, help="the range's grid step (default 0.05)")
     p.add_argument("--json", default=None, help="also write the table here")
     a = p.parse_args(argv)
+    if a.range is not None and not (0 < a.range[0] < a.range[1] and math.isfinite(a.range[1])):
+        p.error(f"--range must be LOW HIGH with 0 < LOW < HIGH, got {a.range}")
+    if not (math.isfinite(a.range_step) and a.range_step > 0):
+        p.error(f"--range-step must be a finite number > 0, got {a.range_step}")
     if a.episodes < 0 or a.episodes > len(eval_seeds()):
         p.error(f"--episodes must be in [0, {len(eval_seeds())}] (the committed evaluation seeds), got {a.episodes}")
     if not (math.isfinite(a.bound) and a.bound > 0):
@@ -245,6 +292,16 @@ def main(argv=None) -> int:
     for g in groups:
         print(f"| {g['criterion']} | {g['set']} | {g['worst_abscissa']:+.2f} | "
               f"{', '.join(f'{v:+.1f}' for v in g['gain_over_paper'])} |")
+    ranged = []
+    if a.range is not None:
+        ranged = range_search(a.criteria, a.range[0], a.range[1], a.range_step, a.bound, a.seed)
+        print(f"\nOne static gain for the nominal plant and one link's whole range, factors "
+              f"{', '.join(f'{f:g}' for f in ranged[0]['factors'])} (box ± {a.bound:g} × |paper gain|; below 0: a "
+              "gain that holds them all):\n\n| criterion | link | worst max Re λ (1/s) | gain found / paper gain |\n"
+              "|---|---|---|---|")
+        for g in ranged:
+            print(f"| {g['criterion']} | {g['link']} | {g['worst_abscissa']:+.2f} | "
+                  f"{', '.join(f'{v:+.1f}' for v in g['gain_over_paper'])} |", flush=True)
     if table:
         names = [c["name"] for c in conds]
         print(f"\nSuccess per condition in {a.results}:\n\n| controller | " + " | ".join(names) + " |\n|---|"
@@ -255,7 +312,7 @@ def main(argv=None) -> int:
     print(f"\n{wall:.0f} s wall, {cpu:.0f} CPU s")
     if a.json:
         write_json_atomic(a.json, {"args": vars(a), "conditions": rows, "intervals": intervals, "groups": groups,
-                                    "results": table})
+                                    "range_groups": ranged, "results": table})
     return 0
 
 
