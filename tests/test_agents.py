@@ -43,7 +43,7 @@ TASKS = ("DoublePendulumBalance-v0", "TwoLinkArmTracking-v0")
 def code_path(name: str) -> tuple:
     """What re-scoring agent ``name`` runs: its task, the engine of its check record, algorithm (a recurrent one
     is its own), env kwargs and observation normalization, and, by class, the wrappers of its spec that its Policy applies at inference
-    (observation and action transforms, the history, a prior with its baseline, the baseline's kwargs and its gate,
+    (observation and action transforms, the history and whether it has a long memory, a prior with its baseline, the baseline's kwargs and its gate,
     its feedforward (none, fixed or adaptive), an identified plant with its baseline's kwargs and whether its scales have a fixed encoding); reward shaping and training curricula are left
     out, as the Policy leaves them out."""
     e = agents.entry(name)
@@ -59,7 +59,9 @@ def code_path(name: str) -> tuple:
             ckw = cls.check_kwargs(**kw)
             runs.append((cls.__name__, ckw["controller"], json.dumps(ckw["controller_kwargs"], sort_keys=True),
                          ckw["encoding_std"] is not None))
-        elif hasattr(cls, "transform") or hasattr(cls, "transform_action") or getattr(cls, "stateful", False):
+        elif getattr(cls, "stateful", False):   # ObsActionHistory: a long memory shows its buffer at an index
+            runs.append((cls.__name__, bool((kw or {}).get("long_steps", 0))))
+        elif hasattr(cls, "transform") or hasattr(cls, "transform_action"):
             runs.append(cls.__name__)
     engine = e["check"]["env_kwargs"].get("engine", "pybullet")   # the physics its check record was measured on
     return (e["env_id"], engine, e["algo"], json.dumps(e["env_kwargs"], sort_keys=True),
