@@ -139,6 +139,22 @@ def groups(env_id: str | None = None, manifest=None) -> dict[str, list[str]]:
     return {k: sorted(v, key=lambda n: agents_[n]["seed"]) for k, v in sorted(out.items())}
 
 
+def expand(names_or_groups, manifest=None) -> list[str]:
+    """Agent names from names and group names (a group: its members, in seed order), in the order given.
+
+    Raises
+    ------
+    ValueError
+        Names that are neither an agent nor a group (``unknown agent(s) [...]``).
+    """
+    gs = groups(manifest=manifest)
+    out = [m for a in names_or_groups for m in (gs[a] if a in gs else [a])]
+    unknown = [n for n in out if n not in _merged(manifest)[0]]
+    if unknown:
+        raise ValueError(f"unknown agent(s) {unknown}")
+    return out
+
+
 def entry(name: str, manifest=None) -> dict:
     """The manifest entry of one agent (ValueError for an unknown name)."""
     agents_ = _merged(manifest)[0]

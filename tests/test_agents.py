@@ -110,6 +110,11 @@ def test_groups_and_names():
     assert sorted(sum(agents.groups().values(), [])) == NAMES
     with pytest.raises(ValueError, match="unknown agent"):
         agents.load("ppo-dip-s99")
+    members = g["sac-hist-1f-long-300k"]
+    assert agents.expand(["sac-hist-1f-long-300k", "ppo-dip-s0"]) == members + ["ppo-dip-s0"]
+    assert [agents.entry(n)["seed"] for n in members] == [0, 1, 2]
+    with pytest.raises(ValueError, match=r"unknown agent\(s\) \['ppo-dip-s99'\]"):
+        agents.expand(["ppo-dip-s0", "ppo-dip-s99"])
 
 
 def test_every_committed_agents_files_match_their_sha256():

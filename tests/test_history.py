@@ -56,24 +56,14 @@ def test_recipe_is_ppo_mix_with_the_history_after_arm_fine_error():
     ({"action_steps": "3"}, "action_steps must be a whole number"),
     ({"obs_steps": True}, "obs_steps must be a whole number"),
     ({"obs_steps": 0, "action_steps": 0}, "adds nothing"),
-])
-def test_bad_kwargs_refused_by_name(kw, match):
-    env = gym.make(ARM, engine="analytic")
-    with pytest.raises(HistoryError, match=match):
-        ObsActionHistory(env, **kw)
-    with pytest.raises(HistoryError, match=match):
-        split_history([{H: kw}])
-    env.close()
-
-
-@pytest.mark.parametrize("kw,match", [
+    # the long memory's
     ({"long_steps": -1}, "long_steps must be >= 0"),
     ({"long_steps": 2, "long_stride": 0}, "long_stride must be >= 1"),
     ({"long_stride": 5}, "long_stride 5 without long_steps does nothing"),
     ({"obs_steps": 3, "long_steps": 2, "long_stride": 3}, r"would repeat a dense one; take long_stride > 3"),
     ({"long_steps": 1.5, "long_stride": 5}, "long_steps must be a whole number"),
 ])
-def test_bad_long_memory_refused_by_name(kw, match):
+def test_bad_kwargs_refused_by_name(kw, match):
     env = gym.make(ARM, engine="analytic")
     with pytest.raises(HistoryError, match=match):
         ObsActionHistory(env, **kw)

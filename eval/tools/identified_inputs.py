@@ -123,11 +123,10 @@ def main(argv=None) -> int:
             raise IdentifiedInputsError(f"--episodes must be >= 1, got {args.episodes}")
         if min(args.noise) < 0:
             raise IdentifiedInputsError(f"--noise must be >= 0, got {args.noise}")
-        groups = agents.groups()
-        names = [m for a in args.agents for m in (groups[a] if a in groups else [a])]
-        unknown = [n for n in names if n not in agents.names()]
-        if unknown:
-            raise IdentifiedInputsError(f"unknown agent(s) {unknown}")
+        try:
+            names = agents.expand(args.agents)
+        except ValueError as exc:
+            raise IdentifiedInputsError(str(exc)) from None
         conds = []
         if args.criteria is not None:
             from .adaptive_fit import AdaptiveFitError, conditions

@@ -117,11 +117,10 @@ def main(argv=None) -> int:
     try:
         if args.episodes < 1:
             raise MemoryUseError(f"--episodes must be >= 1, got {args.episodes}")
-        groups = agents.groups()
-        names = [m for a in args.agents for m in (groups[a] if a in groups else [a])]
-        unknown = [n for n in names if n not in agents.names()]
-        if unknown:
-            raise MemoryUseError(f"unknown agent(s) {unknown}")
+        try:
+            names = agents.expand(args.agents)
+        except ValueError as exc:
+            raise MemoryUseError(str(exc)) from None
         for name in names:
             pol = agents.load(name)
             layout = _layout(pol)
