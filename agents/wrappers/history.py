@@ -105,7 +105,8 @@ def check_history_kwargs(**kwargs) -> HistoryLayout:
     if v["long_stride"] < 1:
         raise HistoryError(f"ObsActionHistory long_stride must be >= 1 control step, got {kwargs['long_stride']!r}")
     if v["obs_steps"] == v["action_steps"] == v["long_steps"] == 0:
-        raise HistoryError("ObsActionHistory with obs_steps 0 and action_steps 0 adds nothing: set one of them > 0")
+        raise HistoryError("ObsActionHistory with obs_steps, action_steps and long_steps 0 adds nothing: set one of "
+                           "them > 0")
     if v["long_steps"] == 0 and v["long_stride"] != 1:
         raise HistoryError(f"ObsActionHistory long_stride {v['long_stride']} without long_steps does nothing: "
                            "set long_steps > 0 or drop long_stride")
