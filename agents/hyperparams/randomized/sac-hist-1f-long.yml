@@ -5,9 +5,9 @@
 # Why: no static gain holds link 1's length over the recipe's own range [0.7, 1.1] near upright, nor both of a
 # link's suite errors (docs/pure-agents.md, "Why lengths"), so holding them needs a memory long enough to infer
 # the plant from how it has answered; a 60 ms history is nearly static.  The span, 1 s, is one period of the
-# fastest trained disturbance (1 Hz) and 7-50 time constants of the unstable loops the length errors give the
-# nominal gain; it was set from those time scales before training, not tuned.  Chosen after sac-hist-1f-all's
-# scores were read.  The ranges, so the inside / held-out split, are unchanged.  SBX SAC: `make setup-sbx` first.
+# fastest trained disturbance (1 Hz) and 1.4-18 time constants of the unstable loops the suite's length errors
+# give the nominal gain (+1.41 to +17.88 1/s); it was set from those time scales before training, not tuned.
+# Chosen after sac-hist-1f-all's scores were read.  The ranges, so the inside / held-out split, are unchanged.  SBX SAC: `make setup-sbx` first.
 # Agents trained from this file form the group "sac-hist-1f-long".
 # `python -m train --algo sbx-sac --env DoublePendulumBalance-v0 --conf-file agents/hyperparams/randomized/sac-hist-1f-long.yml --seed S`
 DoublePendulumBalance-v0:
