@@ -190,7 +190,8 @@ class Policy:
         self.train_env_kwargs = dict(train_env_kwargs or {})
         self.wrapper_name = wrapper
         inside, self.history, outside = split_history(wrapper)   # history: None or its kwargs
-        self._history_layout = None if self.history is None else check_history_kwargs(**self.history)
+        #: None, or the history's :class:`~agents.wrappers.history.HistoryLayout` (what its state holds and shows)
+        self.history_layout = None if self.history is None else check_history_kwargs(**self.history)
         self._transforms = obs_transforms(inside)           # the whole spec's when it has no history
         self._outer_transforms = obs_transforms(outside)
         self._action_transforms = action_transforms(inside)
@@ -383,7 +384,7 @@ class Policy:
         """:meth:`predict` of an agent with :class:`~agents.wrappers.ObsActionHistory`; ``inner`` (n, d) is the
         observation the history wraps (after the transforms of the wrappers inside it)."""
         n = inner.shape[0]
-        layout = self._history_layout
+        layout = self.history_layout
         fresh = fresh_history(inner, layout.depth, layout.action_steps, self.act_dim)
         if state is None:
             obs_prev, act_prev = fresh
@@ -406,7 +407,7 @@ class Policy:
 
     def _check_history_state(self, state, n: int) -> None:
         """Refuse a history state that is not ``(obs_prev, act_prev)`` of this agent's shapes for ``n`` rows."""
-        layout = self._history_layout
+        layout = self.history_layout
         want = ((n, layout.depth, self._hist_dim), (n, layout.action_steps, self.act_dim))
         if not (isinstance(state, (tuple, list)) and len(state) == 2 and
                 all(np.shape(s) == w for s, w in zip(state, want))):

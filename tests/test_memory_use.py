@@ -41,7 +41,7 @@ def test_the_long_memory_agent_leans_on_its_memory():
     r = mu.condition_use(pol, {}, 1)
     assert r["outcome"] == 1.0
     assert r["delta"] > 0.02 and r["ratio"] > 1.0
-    layout = pol._history_layout
+    layout = pol.history_layout
     obs = np.zeros(pol.obs_dim, np.float32)
     _, state = pol.predict(obs, None, np.array([True]))
     fresh = tuple(np.asarray(x).copy() for x in state)

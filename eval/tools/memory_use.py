@@ -38,7 +38,7 @@ class MemoryUseError(ValueError):
 
 
 def _layout(policy):
-    layout = getattr(policy, "_history_layout", None)
+    layout = getattr(policy, "history_layout", None)
     if layout is None or layout.long_steps == 0:
         raise MemoryUseError(f"{policy.name} has no long memory (an ObsActionHistory with long_steps > 0 in its "
                              f"env_wrapper spec)")
