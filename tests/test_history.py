@@ -311,3 +311,19 @@ def test_policy_refusals(trained):
     env.close()
     with pytest.raises(ValueError, match="recurrent agent .* with agents.wrappers.ObsActionHistory is not supported"):
         Policy(model, None, name="x", algo="ppo-lstm", seed=0, env_id=ARM, wrapper=spec)
+
+
+def test_memory_use_reads_an_arm_agents_long_memory(trained):
+    """eval.tools.memory_use on the arm (its outcome the episodes' mean RMS error, deg): the long-memory stack's
+    agent, whose actions span the range, moves them when its memory is withheld (measured |Δa| 0.054 against |a|
+    0.103 on one 40-step episode, RMS error 20.5°: an untrained agent); the stacks without a long memory are refused
+    by name."""
+    from eval.tools import memory_use as mu
+    spec, pol, _ = trained
+    if pol.history_layout.long_steps == 0:
+        with pytest.raises(mu.MemoryUseError, match="has no long memory"):
+            mu.condition_use(pol, KW, 1)
+        return
+    r = mu.condition_use(pol, KW, 1)
+    assert 0.0 < r["outcome"] < 360.0 and r["action"] > 0.05
+    assert r["delta"] > 0.02 and r["ratio"] == pytest.approx(r["delta"] / r["action"])
