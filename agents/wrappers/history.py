@@ -20,6 +20,7 @@ is the dense one, deeper (:attr:`HistoryLayout.depth`); :attr:`HistoryLayout.obs
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import gymnasium as gym
 import numpy as np
@@ -56,10 +57,10 @@ class HistoryLayout:
         """Previous observations held per row: ``max(k, L·s)``."""
         return max(self.obs_steps, self.long_steps * self.long_stride)
 
-    @property
+    @cached_property
     def obs_index(self) -> np.ndarray:
         """Which held observations are shown, in order (entry i of the buffer is :math:`o_{t-1-i}`): the dense
-        ``0 … k−1``, then ``s−1, 2s−1 … Ls−1``."""
+        ``0 … k−1``, then ``s−1, 2s−1 … Ls−1`` (built once per layout: every step reads it)."""
         dense = list(range(self.obs_steps))
         return np.array(dense + [j * self.long_stride - 1 for j in range(1, self.long_steps + 1)], dtype=np.intp)
 
@@ -225,7 +226,6 @@ class ObsActionHistory(gym.Wrapper):
     def __init__(self, env: gym.Env, **kwargs):
         super().__init__(env)
         self.layout = check_history_kwargs(**kwargs)
-        self.obs_steps, self.action_steps = self.layout.obs_steps, self.layout.action_steps
         self.n_obs, self.n_act = check_history_spaces(env.observation_space, env.action_space)
         n = history_dim(self.n_obs, self.n_act, **self.layout.kwargs())
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float32)
@@ -238,7 +238,8 @@ class ObsActionHistory(gym.Wrapper):
     def reset(self, **kwargs):
         obs, info = self.env.reset(**kwargs)
         self._obs = np.asarray(obs, dtype=np.float32).reshape(1, self.n_obs)
-        self._obs_prev, self._act_prev = fresh_history(self._obs, self.layout.depth, self.action_steps, self.n_act)
+        self._obs_prev, self._act_prev = fresh_history(self._obs, self.layout.depth, self.layout.action_steps,
+                                                       self.n_act)
         return stack_history(self._obs, self._obs_prev, self._act_prev, self.layout.obs_index)[0], info
 
     def step(self, action):

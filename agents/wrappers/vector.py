@@ -482,7 +482,6 @@ class VectorObsActionHistory(VectorWrapper):
     def __init__(self, env: VectorEnv, **kwargs):
         super().__init__(env)
         self.layout = check_history_kwargs(**kwargs)
-        self.obs_steps, self.action_steps = self.layout.obs_steps, self.layout.action_steps
         _need_disabled(env, "ObsActionHistory")
         self.n_obs, self.n_act = check_history_spaces(env.single_observation_space, env.single_action_space)
         n = history_dim(self.n_obs, self.n_act, **self.layout.kwargs())
@@ -490,7 +489,7 @@ class VectorObsActionHistory(VectorWrapper):
         self.observation_space = batch_space(self.single_observation_space, env.num_envs)
         self._obs = None
         self._obs_prev = np.zeros((env.num_envs, self.layout.depth, self.n_obs), np.float32)
-        self._act_prev = np.zeros((env.num_envs, self.action_steps, self.n_act), np.float32)
+        self._act_prev = np.zeros((env.num_envs, self.layout.action_steps, self.n_act), np.float32)
 
     def map_fixed_dims(self, dims) -> tuple[int, ...]:
         """As :meth:`ObsActionHistory.map_fixed_dims`."""
@@ -503,8 +502,8 @@ class VectorObsActionHistory(VectorWrapper):
         if self._obs is None and not rows.all():
             raise HistoryError("ObsActionHistory (batched): a partial reset before the first reset of every env")
         self._obs = obs.copy()   # a partial reset returns every env's observation (the others unchanged)
-        self._obs_prev[rows], self._act_prev[rows] = fresh_history(obs[rows], self.layout.depth, self.action_steps,
-                                                                   self.n_act)
+        fresh = fresh_history(obs[rows], self.layout.depth, self.layout.action_steps, self.n_act)
+        self._obs_prev[rows], self._act_prev[rows] = fresh
         return stack_history(self._obs, self._obs_prev, self._act_prev, self.layout.obs_index), info
 
     def step(self, actions):
