@@ -177,9 +177,8 @@ def group_search(conds: list[dict], bound: float = 10.0, seed: int = 0, maxiter:
 def range_factors(low: float, high: float, step: float) -> list[float]:
     """``low, low + step … high`` (``high`` included when the steps reach it within 1e-9), with 1 added
     when the range holds it and the grid misses it; rounded to 1e-9."""
-    vals = [low + k * step for k in range(int(math.floor((high - low) / step + 1e-9)) + 1)]
-    vals = sorted({round(v, 9) for v in vals} | ({1.0} if low <= 1.0 <= high else set()))
-    return vals
+    vals = {round(low + k * step, 9) for k in range(int(math.floor((high - low) / step + 1e-9)) + 1)}
+    return sorted(vals | ({1.0} if low <= 1.0 <= high else set()))
 
 
 def range_search(criteria=CRITERIA, low: float = 0.7, high: float = 1.1, step: float = 0.05, bound: float = 10.0,
@@ -194,14 +193,15 @@ def range_search(criteria=CRITERIA, low: float = 0.7, high: float = 1.1, step: f
     bad = sorted(set(criteria) - set(CRITERIA))
     if bad:
         raise PlantMarginsError(f"criteria {bad}: not plant-error criteria of the pendulum; valid: {list(CRITERIA)}")
-    _, nom, _ = _params({})
+    plant, nom, _ = _params({})
     K0 = pendulum_sfc_gain(nom, 0.0).ravel()
     box = [(-bound * abs(k), bound * abs(k)) for k in K0]
+    nominal = pendulum_linearization(plant, 0.0)
     factors = range_factors(low, high, step)
     rows = []
     for crit in criteria:
         for link in links:
-            plants = [pendulum_linearization(_params({})[0], 0.0)] + [
+            plants = [nominal] + [
                 pendulum_linearization(_params({"plant_error": pendulum_plant_error(crit, link, f)})[0], 0.0)
                 for f in factors if f != 1.0]
             K, worst = common_gain_search(plants, box, seed=seed, maxiter=maxiter, popsize=popsize)
