@@ -1,9 +1,8 @@
 """eval.tools.memory_use: how much an agent with a long memory reads it.
 
 The withholding itself (each long entry replaced by the oldest dense one, the dense entries and the actions kept),
-the probe's like-for-like comparison (a state whose held entries are all equal, as at an episode's start, gives
-the same action withheld or not: a change of exactly 0), the measured reliance of the shipped long-memory agent
-on the nominal task, and the refusals.  Nothing here is timed.
+the measured reliance of the shipped long-memory agent on the nominal task, and the refusals (the arm's path is
+in tests/test_history.py, on the long-memory agent it trains).  Nothing here is timed.
 """
 from __future__ import annotations
 
@@ -35,20 +34,10 @@ def test_withheld_replaces_the_long_entries_by_the_oldest_dense_one():
 def test_the_long_memory_agent_leans_on_its_memory():
     """sac-hist-1f-long-300k-dip-s0 on the nominal task, one episode from tuning seed 3000: withholding its long
     memory moves its action by more than the action's own size (measured |Δa| 0.079 against |a| 0.032, the mean of
-    two episodes); the episode is its own (balanced, as measured).  And the probe compares like with like: on a
-    state whose held entries all equal the observation's, withheld and not give the same action bit for bit."""
-    pol = agents.load(LONG)
-    r = mu.condition_use(pol, {}, 1)
+    two episodes); the episode is its own (balanced, as measured)."""
+    r = mu.condition_use(agents.load(LONG), {}, 1)
     assert r["outcome"] == 1.0
     assert r["delta"] > 0.02 and r["ratio"] > 1.0
-    layout = pol.history_layout
-    obs = np.zeros(pol.obs_dim, np.float32)
-    _, state = pol.predict(obs, None, np.array([True]))
-    fresh = tuple(np.asarray(x).copy() for x in state)
-    fresh[0][:] = fresh[0][:, :1]                                     # every held observation the same
-    a1, _ = pol.predict(obs, fresh, np.array([False]))
-    a2, _ = pol.predict(obs, mu.withheld(fresh, layout), np.array([False]))
-    assert np.array_equal(a1, a2)
 
 
 def test_refusals():
