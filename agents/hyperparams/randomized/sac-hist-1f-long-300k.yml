@@ -1,9 +1,9 @@
 # Randomized pure SAC on the pendulum with a memory of a second, at twice the budget:
 # agents/hyperparams/randomized/sac-hist-1f-long.yml (group sac-hist-1f-long: sac-hist-1f-all's recipe with ten
 # observations more, every fifth control step, 1 s back) with one change, 300k steps (150k).  Why: its seed 0 at
-# 150k steps was still learning (the nominal evaluation 0 of 5 balanced at 112.5k, 4 of 5 at 150k, where
-# sac-hist-1f-all balanced 5 of 5 from 45k: the wider input learns slower), so at 150k it cannot tell what the
-# memory buys.  Chosen after that seed's curve and robustness scores were read; untuned otherwise.  The ranges,
+# 150k steps was still learning (its curve balances none of 5 random starts up to 105k steps, sac-hist-1f-all's
+# seed 0 all 5 from 45k; its last in-training evaluation 4 of 5 at 150k: the wider input learns slower), so at
+# 150k it cannot tell what the memory buys.  Chosen after that seed's curve and robustness scores were read; untuned otherwise.  The ranges,
 # so the inside / held-out split, are unchanged.  SBX SAC: `make setup-sbx` first.
 # Agents trained from this file form the group "sac-hist-1f-long-300k".
 # `python -m train --algo sbx-sac --env DoublePendulumBalance-v0 --conf-file agents/hyperparams/randomized/sac-hist-1f-long-300k.yml --seed S`
