@@ -131,6 +131,8 @@ def test_long_memory_layout():
     while not isinstance(hist, ObsActionHistory):
         hist = hist.env
     assert hist.layout.depth == 12 and hist.layout.obs_index.tolist() == [0, 3, 7, 11]
+    from agents.wrappers.history import check_history_kwargs
+    assert check_history_kwargs(obs_steps=k, action_steps=m).obs_index is None   # no long memory: no index copied
     assert hist.map_fixed_dims([0, 19]) == tuple(sorted(j * 20 + d for j in range(5) for d in (0, 19)))
     o, _ = inner.reset(seed=4)
     x, _ = outer.reset(seed=4)

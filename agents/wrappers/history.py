@@ -58,9 +58,12 @@ class HistoryLayout:
         return max(self.obs_steps, self.long_steps * self.long_stride)
 
     @cached_property
-    def obs_index(self) -> np.ndarray:
+    def obs_index(self) -> np.ndarray | None:
         """Which held observations are shown, in order (entry i of the buffer is :math:`o_{t-1-i}`): the dense
-        ``0 … k−1``, then ``s−1, 2s−1 … Ls−1`` (built once per layout: every step reads it)."""
+        ``0 … k−1``, then ``s−1, 2s−1 … Ls−1``; None without a long memory, where the buffer is shown whole and
+        :func:`stack_history` copies no index (built once per layout: every step reads it)."""
+        if self.long_steps == 0:
+            return None
         dense = list(range(self.obs_steps))
         return np.array(dense + [j * self.long_stride - 1 for j in range(1, self.long_steps + 1)], dtype=np.intp)
 
